@@ -1,0 +1,30 @@
+# Python extension smoothstack._core (built by scikit-build-core). The C++ core in cpp/ is
+# a CMake project of its own, usable without Python.
+cmake_minimum_required(VERSION 3.18)
+project(smoothstack_python LANGUAGES CXX)
+
+find_package(Python 3.10 COMPONENTS Interpreter Development.Module REQUIRED)
+
+# Eigen comes from the cmeel-eigen wheel: `python -m cmeel cmake` prints its prefix.
+execute_process(COMMAND "${Python_EXECUTABLE}" -m cmeel cmake
+  OUTPUT_VARIABLE CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE
+  RESULT_VARIABLE CMEEL_RESULT ERROR_QUIET)
+if(CMEEL_RESULT EQUAL 0 AND CMEEL_PREFIX)
+  list(APPEND CMAKE_PREFIX_PATH "${CMEEL_PREFIX}")
+endif()
+
+execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+  OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE)
+find_package(nanobind CONFIG REQUIRED)
+
+set(SMOOTHSTACK_INSTALL OFF CACHE BOOL "" FORCE)  # the wheel ships the extension only
+add_subdirectory(cpp)
+
+nanobind_add_module(_core NB_STATIC NOMINSIZE
+  bindings/module.cpp
+  bindings/init_errors.cpp
+  bindings/init_solver.cpp
+  bindings/init_tasks.cpp
+  bindings/init_stack.cpp)
+target_link_libraries(_core PRIVATE smoothstack)
+install(TARGETS _core LIBRARY DESTINATION smoothstack)

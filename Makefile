@@ -1,0 +1,72 @@
+# smoothstack -- the two commands of the README:
+#   make demo   the paper's experiment (Section VI), writes its report
+#   make test   every test: C++ (GoogleTest) and Python (pytest)
+# Both create or refresh the virtual environment .venv and install smoothstack (editable).
+
+PYTHON  ?= python3
+VENV    := .venv
+PY      := $(VENV)/bin/python
+PIP     := $(PY) -m pip
+DEPS    := $(VENV)/.deps-installed
+BUILT   := $(VENV)/.smoothstack-built
+CPP_BUILD := build/cpp
+JOBS    ?= 2
+SOURCES := $(shell find cpp bindings -name '*.cpp' -o -name '*.hpp' -o -name 'CMakeLists.txt' 2>/dev/null) CMakeLists.txt pyproject.toml
+
+.PHONY: demo test test-cpp test-python install bench lint format stubs clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+
+# Build and runtime dependencies, refreshed when pyproject.toml changes.
+$(DEPS): pyproject.toml | $(PY)
+	$(PIP) install --quiet --upgrade pip
+	$(PIP) install --quiet "scikit-build-core>=0.10" "nanobind>=2.4" "cmeel-eigen>=3.4" \
+	  "numpy>=1.24" "pin>=3.0" "example-robot-data-loaders>=4.1" "matplotlib>=3.7" \
+	  "meshcat>=0.3.2" "pyyaml>=6.0" "pytest>=7" "hypothesis>=6.100" "ruff>=0.5"
+	touch $@
+
+# Editable install; the build directory is kept, so a rebuild is incremental.
+$(BUILT): $(DEPS) $(SOURCES)
+	$(PIP) install --quiet --no-build-isolation --no-deps -e .
+	touch $@
+
+install: $(BUILT)
+
+demo: install
+	$(PY) -m smoothstack.experiments.paper
+
+# GoogleTest comes from Debian (libgtest-dev); installed here if missing (CI runs as root).
+$(CPP_BUILD)/build.ninja: $(DEPS) cpp/CMakeLists.txt
+	@if [ ! -f /usr/include/gtest/gtest.h ] && [ ! -f /usr/local/include/gtest/gtest.h ]; then \
+	  echo "GoogleTest not found: installing libgtest-dev"; \
+	  (apt-get update -qq && apt-get install -y -qq libgtest-dev) >/dev/null; fi
+	cmake -S cpp -B $(CPP_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release \
+	  -DSMOOTHSTACK_BUILD_TESTS=ON -DSMOOTHSTACK_BUILD_BENCHMARKS=ON \
+	  -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake)" >/dev/null
+
+test-cpp: $(CPP_BUILD)/build.ninja
+	cmake --build $(CPP_BUILD) -j $(JOBS)
+	cd $(CPP_BUILD) && ctest --output-on-failure -j $(JOBS)
+
+test-python: install
+	$(PY) -m pytest -q
+
+test: test-cpp test-python
+
+bench: install $(CPP_BUILD)/build.ninja
+	cmake --build $(CPP_BUILD) -j $(JOBS)
+	$(PY) benchmarks/run.py
+
+lint: $(DEPS)
+	$(PY) -m ruff check python tests benchmarks examples
+	$(PY) -m ruff format --check python tests benchmarks examples
+
+format: $(DEPS)
+	$(PY) -m ruff format python tests benchmarks examples
+
+stubs: install
+	$(PY) -m nanobind.stubgen -q -m smoothstack._core -o python/smoothstack/_core.pyi
+
+clean:
+	rm -rf build $(BUILT)

@@ -1,0 +1,79 @@
+#include <nanobind/eigen/dense.h>
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <string>
+
+#include "bindings.hpp"
+#include "smoothstack/baselines.hpp"
+#include "smoothstack/errors.hpp"
+#include "smoothstack/solver.hpp"
+
+using namespace nb::literals;
+using smoothstack::Index;
+using smoothstack::LevelRef;
+using smoothstack::MatrixXd;
+using smoothstack::VectorXd;
+
+namespace {
+std::vector<LevelRef> makeLevels(const std::vector<MatrixXd>& Js, const std::vector<VectorXd>& refs,
+                                 const std::vector<double>& dampings) {
+  if (Js.size() != refs.size()) throw smoothstack::InvalidInput("as many J as refs are needed");
+  std::vector<LevelRef> levels;
+  levels.reserve(Js.size());
+  for (std::size_t i = 0; i < Js.size(); ++i) {
+    const double d = i < dampings.size() ? dampings[i] : -1.0;
+    levels.push_back({Js[i], refs[i], d});
+  }
+  return levels;
+}
+}  // namespace
+
+void init_solver(nb::module_& m) {
+  using smoothstack::HierarchicalSolver;
+  using smoothstack::LevelDiagnostics;
+
+  nb::class_<LevelDiagnostics>(m, "LevelDiagnostics", "Per-level result of a solve.")
+      .def_ro("rank", &LevelDiagnostics::rank, "Rank of the projected Jacobian J_i P_{i-1}.")
+      .def_ro("residual", &LevelDiagnostics::residual, "||J_i qdot - ref_i|| for the final qdot.")
+      .def_ro("nullspace_dim", &LevelDiagnostics::nullspace_dim,
+              "Dimension of the null space left after the level.")
+      .def("__repr__", [](const LevelDiagnostics& d) {
+        return "LevelDiagnostics(rank=" + std::to_string(d.rank) +
+               ", residual=" + std::to_string(d.residual) +
+               ", nullspace_dim=" + std::to_string(d.nullspace_dim) + ")";
+      });
+
+  nb::class_<HierarchicalSolver>(m, "HierarchicalSolver")
+      .def(
+          "__init__",
+          [](HierarchicalSolver* self, Index nv, double damping, double rank_threshold) {
+            new (self) HierarchicalSolver(nv, {damping, rank_threshold});
+          },
+          "nv"_a, "damping"_a = 0.0, "rank_threshold"_a = 1e-10)
+      .def("set_weight", &HierarchicalSolver::setWeight, "W"_a)
+      .def("clear_weight", &HierarchicalSolver::clearWeight)
+      .def_prop_ro("nv", &HierarchicalSolver::nv)
+      .def(
+          "solve",
+          [](HierarchicalSolver& s, const std::vector<MatrixXd>& Js,
+             const std::vector<VectorXd>& refs, const std::vector<double>& dampings) {
+            return VectorXd(s.solve(makeLevels(Js, refs, dampings)));
+          },
+          "Js"_a, "refs"_a, "dampings"_a = std::vector<double>{})
+      .def_prop_ro("diagnostics", &HierarchicalSolver::diagnostics);
+
+  m.def(
+      "solve_weighted",
+      [](const std::vector<MatrixXd>& Js, const std::vector<VectorXd>& refs, Index nv,
+         double epsilon) { return smoothstack::solveWeighted(makeLevels(Js, refs, {}), nv, epsilon); },
+      "Js"_a, "refs"_a, "nv"_a, "epsilon"_a);
+  m.def(
+      "solve_activation",
+      [](const std::vector<MatrixXd>& Js, const std::vector<VectorXd>& refs, Index nv,
+         const std::vector<double>& activation, double damping) {
+        return smoothstack::solveActivation(makeLevels(Js, refs, {}), nv, activation, damping);
+      },
+      "Js"_a, "refs"_a, "nv"_a, "activation"_a, "damping"_a = 0.0);
+}

@@ -1,0 +1,46 @@
+#include <nanobind/eigen/dense.h>
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/shared_ptr.h>
+#include <nanobind/stl/string.h>
+
+#include "bindings.hpp"
+#include "smoothstack/task.hpp"
+
+using namespace nb::literals;
+
+void init_tasks(nb::module_& m) {
+  using smoothstack::LinearTask;
+  using smoothstack::MatrixXd;
+  using smoothstack::Task;
+  using smoothstack::VectorXd;
+
+  nb::class_<Task>(m, "Task", "A named (J, ref) pair as the stack sees it.")
+      .def_prop_ro("name", &Task::name)
+      .def_prop_ro("dim", &Task::rows, "Number of rows of J.")
+      .def_prop_ro("nv", &Task::cols, "Number of columns of J.")
+      .def_prop_rw("damping", &Task::damping, &Task::setDamping,
+                   "Damping of this task's level (None: the stack's).")
+      .def_prop_ro(
+          "J", [](const Task& t) { return MatrixXd(t.jacobian()); }, "Current Jacobian (copy).")
+      .def_prop_ro(
+          "ref", [](const Task& t) { return VectorXd(t.reference()); },
+          "Current reference e_dot* (copy).");
+
+  nb::class_<LinearTask, Task>(m, "LinearTask",
+                               "A task with a constant Jacobian J (dim x nv) and reference ref, "
+                               "settable at any time.")
+      .def(nb::init<std::string, const MatrixXd&, const VectorXd&>(), "name"_a, "J"_a, "ref"_a)
+      .def_prop_rw(
+          "J", [](const LinearTask& t) { return MatrixXd(t.jacobian()); },
+          [](LinearTask& t, const MatrixXd& J) { t.setJacobian(J); })
+      .def_prop_rw(
+          "ref", [](const LinearTask& t) { return VectorXd(t.reference()); },
+          [](LinearTask& t, const VectorXd& r) { t.setReference(r); })
+      .def(
+          "set", [](LinearTask& t, const MatrixXd& J, const VectorXd& ref) { t.set(J, ref); },
+          "J"_a, "ref"_a, "Sets J and ref together (validated first: on error nothing changes).")
+      .def("__repr__", [](const LinearTask& t) {
+        return "LinearTask('" + t.name() + "', dim=" + std::to_string(t.rows()) +
+               ", nv=" + std::to_string(t.cols()) + ")";
+      });
+}

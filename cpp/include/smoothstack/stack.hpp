@@ -1,0 +1,223 @@
+// A stack of tasks whose content and order change while the robot moves, with a
+// control law that stays continuous (Keith et al. 2011, Sections IV-V, eq. 18-19).
+//
+// Requests (push, insert, remove, swap, move, clear) may come from any thread; they are
+// validated at once against the requested order (and throw before any state changes),
+// queued, and applied at the start of the next step(). The stack then plans elementary
+// transitions that take its current order to the requested one:
+//   * activation at the bottom: the new level's contribution weighted by alpha (eq. 19);
+//   * deactivation at the bottom: the same, alpha going to 0;
+//   * swap of two adjacent levels: blend of the two control laws (eq. 18), computing only
+//     those two levels twice (the levels below see the same null space either way);
+// composed as in the paper: an insertion is an activation then swaps upward, a removal swaps
+// downward then a deactivation, a distant swap successive adjacent swaps (bubble order).
+// Transitions on disjoint levels run concurrently; a transition whose levels are busy waits.
+// A request that undoes a transition under way reverses it from its current alpha.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "smoothstack/profile.hpp"
+#include "smoothstack/solver.hpp"
+#include "smoothstack/task.hpp"
+
+namespace smoothstack {
+
+enum class Mode {
+  Smooth,   ///< continuous transitions (the paper's method)
+  Classic,  ///< every operation applied at once: the discontinuous reference behaviour
+};
+
+enum class Strategy {
+  Sequential,  ///< adjacent swaps + bottom (de)activations: levels in between undisturbed
+  Direct,      ///< one blend between the old and the new stack's laws: faster, but the
+               ///< levels in between are disturbed during the blend (Section IV-C)
+};
+
+enum class Method {
+  Blend,       ///< eq. 18: interpolate the control laws of both orders
+  Activation,  ///< eq. 15/16: one weighted minimisation with an activation matrix (baseline)
+};
+
+struct StackOptions {
+  double duration = 0.3;  ///< default transition duration [s]
+  Profile profile = Profile::Smoothstep;
+  Mode mode = Mode::Smooth;
+  Strategy strategy = Strategy::Sequential;
+  Method method = Method::Blend;
+  double damping = 0.0;           ///< delta of eq. 7-8 for tasks without their own
+  double rank_threshold = 1e-10;  ///< see HierarchicalSolver
+  bool skip_compatible = true;    ///< swap compatible tasks at once (Section IV-C)
+  double compatibility_tolerance = 1e-6;  ///< ||qdot[i|j] - qdot[j|i]||_inf [rad/s] to skip
+};
+
+/// Something that happened in the stack, for logs and charts.
+struct Event {
+  double time = 0.0;  ///< stack time [s]
+  std::string kind;   ///< requested, activation_started, activation_finished, ...
+  std::string task;
+  std::string other;  ///< the other task of a swap, or the operation of a request
+  Index level = -1;
+  double duration = 0.0;
+};
+
+/// One level of the stack as computed at the last step.
+struct ActiveEntry {
+  std::string name;
+  Index level = 0;
+  std::string state;    ///< active, activating, deactivating, swapping, direct
+  double weight = 1.0;  ///< weight of the level's contribution (alpha of eq. 19)
+};
+
+/// A transition under way.
+struct TransitionInfo {
+  std::string kind;  ///< activation, deactivation, swap, direct
+  std::vector<std::string> tasks;
+  Index level = 0;
+  double alpha = 0.0;     ///< profile(progress)
+  double progress = 0.0;  ///< normalised time s in [0, 1]
+  double start_time = 0.0;
+  double duration = 0.0;
+  bool reversed = false;  ///< running backwards (undoing itself)
+};
+
+using TaskPtr = std::shared_ptr<Task>;
+
+class Stack {
+ public:
+  explicit Stack(Index nv, StackOptions options = {});
+  ~Stack();
+  Stack(const Stack&) = delete;
+  Stack& operator=(const Stack&) = delete;
+
+  // --- requests: any thread; validated now, applied at the next step -------------------
+  void push(TaskPtr task, std::optional<double> duration = std::nullopt);
+  void insert(TaskPtr task, Index level, std::optional<double> duration = std::nullopt);
+  void remove(const std::string& name, std::optional<double> duration = std::nullopt);
+  void swap(const std::string& a, const std::string& b,
+            std::optional<double> duration = std::nullopt);
+  void move(const std::string& name, Index level, std::optional<double> duration = std::nullopt);
+  void clear(std::optional<double> duration = std::nullopt);
+
+  // --- control loop ----------------------------------------------------------------------
+  /// Advances the clock by dt [s], applies queued requests, and returns qdot for the tasks'
+  /// current Jacobians and references. Throws (before any state change) on a bad dt or a
+  /// task whose J or ref has the wrong size or is not finite. Does not allocate once the
+  /// sizes are fixed, outside steps where the stack's structure changes.
+  const VectorXd& step(double dt);
+
+  // --- state (any thread; a consistent snapshot) -----------------------------------------
+  std::vector<std::string> order() const;  ///< requested priority order, level 0 first
+  bool busy() const;                       ///< requests pending or transitions under way
+  double time() const;
+  std::vector<ActiveEntry> active() const;
+  std::vector<TransitionInfo> transitions() const;
+  std::vector<Event> events() const;
+  void clearEvents();
+  std::vector<LevelDiagnostics> diagnostics() const;  ///< per active entry, last step
+  VectorXd qdot() const;                              ///< last step's output
+  TaskPtr task(const std::string& name) const;        ///< requested or still present
+  /// Names of the tasks the next step may read: requested, or still in the stack.
+  std::vector<std::string> taskNames() const;
+  Index nv() const { return nv_; }
+  const StackOptions& options() const { return options_; }
+
+ private:
+  enum class Op { Push, Insert, Remove, Swap, Move, Clear };
+  enum class Kind { Activate, Deactivate, Swap, Direct };
+  struct Request {
+    Op op;
+    TaskPtr task;
+    std::string name;
+    std::string other;
+    Index level = 0;
+    double duration = 0.0;
+  };
+  struct Transition {
+    explicit Transition(Kind k) : kind(k) {}
+    Kind kind;
+    Task* a = nullptr;  // the task; for a swap, the upper one at the start
+    Task* b = nullptr;  // for a swap, the lower one at the start
+    double s = 0.0;     // progress in [0, 1]
+    int dir = 1;        // +1 forward, -1 reversing
+    double duration = 0.0;
+    double start_time = 0.0;
+    bool reversed = false;
+    bool check_compat = false;
+    bool skip = false;
+    std::vector<Task*> from, to;  // direct blend
+  };
+  struct Registered {
+    TaskPtr task;
+    double duration;     // duration of the last operation naming it
+    std::uint64_t seq;   // order of that operation
+  };
+
+  // request side (mutex_)
+  double checkedDuration(std::optional<double> d) const;
+  Index requestedIndex(const std::string& name) const;  // -1 if absent
+  void checkNewTask(const TaskPtr& task) const;
+  void enqueue(Request r);
+
+  // control side (state_mutex_)
+  void applyRequest(const Request& r);
+  void advance(double dt);
+  void reconcile();
+  void evaluate();
+  void evaluateDirect(const Transition& tr);
+  void addTask(Cascade& c, Task* t, double weight);
+  void addActivationPair(Cascade& c, Task* upper, Task* lower, double alpha);
+  bool startTransition(Transition tr, Index level);
+  void finish(std::size_t index, bool forward);
+  Transition* transitionOf(const Task* t);
+  const Transition* transitionOf(const Task* t) const;
+  bool inTarget(const Task* t) const;
+  Index desiredRank(const Task* t) const;
+  Index entryIndex(const Task* t) const;
+  Registered* registered(const Task* t);
+  double durationFor(const Task* a, const Task* b = nullptr);
+  void releaseIfGone(Task* t);
+  void log(const char* kind, const Task* t, const Task* other, Index level, double duration);
+  void syncPresent();
+
+  Index nv_;
+  StackOptions options_;
+
+  mutable std::mutex mutex_;  // requests
+  std::vector<Request> pending_;
+  std::vector<TaskPtr> requested_;      // requested order
+  std::vector<std::string> present_;    // names physically in the stack (for validation)
+  std::vector<Task*> present_ptr_;
+
+  mutable std::mutex state_mutex_;  // everything below
+  std::vector<Request> processing_;
+  std::vector<Registered> registry_;  // tasks requested or still present
+  std::vector<Task*> target_;
+  std::vector<Task*> entries_;  // the stack as computed, level 0 first
+  std::vector<Transition> transitions_;
+  std::vector<Event> events_;
+  std::vector<LevelDiagnostics> diagnostics_;
+  std::uint64_t seq_ = 0;
+  double time_ = 0.0;
+  double last_duration_ = 0.0;
+  bool dirty_ = false;
+  Cascade cascade_;
+  Cascade branch_;
+  MatrixXd pairJ_;
+  VectorXd pairRef_;
+  VectorXd qdot_;
+};
+
+Mode modeFromString(const std::string& name);
+Strategy strategyFromString(const std::string& name);
+Method methodFromString(const std::string& name);
+const char* toString(Mode m) noexcept;
+const char* toString(Strategy s) noexcept;
+const char* toString(Method m) noexcept;
+
+}  // namespace smoothstack

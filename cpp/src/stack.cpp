@@ -1,0 +1,853 @@
+#include "smoothstack/stack.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "smoothstack/errors.hpp"
+
+namespace smoothstack {
+
+namespace {
+constexpr double kEnd = 1e-9;  // progress this close to 0 or 1 ends a transition
+
+const char* kindName(int k) {
+  static const char* names[] = {"activation", "deactivation", "swap", "direct"};
+  return names[k];
+}
+}  // namespace
+
+Mode modeFromString(const std::string& name) {
+  if (name == "smooth") return Mode::Smooth;
+  if (name == "classic") return Mode::Classic;
+  throw InvalidInput("unknown mode '" + name + "' (expected smooth or classic)");
+}
+Strategy strategyFromString(const std::string& name) {
+  if (name == "sequential") return Strategy::Sequential;
+  if (name == "direct") return Strategy::Direct;
+  throw InvalidInput("unknown strategy '" + name + "' (expected sequential or direct)");
+}
+Method methodFromString(const std::string& name) {
+  if (name == "blend") return Method::Blend;
+  if (name == "activation") return Method::Activation;
+  throw InvalidInput("unknown method '" + name + "' (expected blend or activation)");
+}
+const char* toString(Mode m) noexcept { return m == Mode::Smooth ? "smooth" : "classic"; }
+const char* toString(Strategy s) noexcept {
+  return s == Strategy::Sequential ? "sequential" : "direct";
+}
+const char* toString(Method m) noexcept { return m == Method::Blend ? "blend" : "activation"; }
+
+Stack::Stack(Index nv, StackOptions options) : nv_(nv), options_(options) {
+  if (nv <= 0) throw InvalidInput("nv must be positive, got " + std::to_string(nv));
+  if (!std::isfinite(options.duration) || options.duration < 0.0) {
+    throw InvalidInput("duration must be finite and >= 0, got " +
+                       std::to_string(options.duration));
+  }
+  if (!std::isfinite(options.damping) || options.damping < 0.0) {
+    throw InvalidInput("damping must be finite and >= 0, got " + std::to_string(options.damping));
+  }
+  if (!std::isfinite(options.rank_threshold) || options.rank_threshold < 0.0) {
+    throw InvalidInput("rank_threshold must be finite and >= 0");
+  }
+  if (!std::isfinite(options.compatibility_tolerance) || options.compatibility_tolerance < 0.0) {
+    throw InvalidInput("compatibility_tolerance must be finite and >= 0");
+  }
+  last_duration_ = options.duration;
+  cascade_.resize(nv, 6);
+  branch_.resize(nv, 6);
+  pairJ_.resize(12, nv);
+  pairRef_.resize(12);
+  qdot_.setZero(nv);
+  transitions_.reserve(16);
+  pending_.reserve(16);
+  processing_.reserve(16);
+  events_.reserve(256);
+}
+
+Stack::~Stack() = default;
+
+// ---------------------------------------------------------------- requests (any thread)
+
+double Stack::checkedDuration(std::optional<double> d) const {
+  if (!d) return options_.duration;
+  if (!std::isfinite(*d) || *d < 0.0) {
+    throw InvalidInput("duration must be finite and >= 0, got " + std::to_string(*d));
+  }
+  return *d;
+}
+
+Index Stack::requestedIndex(const std::string& name) const {
+  for (std::size_t i = 0; i < requested_.size(); ++i) {
+    if (requested_[i]->name() == name) return static_cast<Index>(i);
+  }
+  return -1;
+}
+
+void Stack::checkNewTask(const TaskPtr& task) const {
+  if (!task) throw InvalidInput("task is null");
+  if (task->cols() != nv_) {
+    throw InvalidInput("task '" + task->name() + "': J has " + std::to_string(task->cols()) +
+                       " columns, the stack has nv = " + std::to_string(nv_));
+  }
+  if (requestedIndex(task->name()) >= 0) {
+    throw DuplicateTask("task '" + task->name() + "' is already in the stack");
+  }
+  for (std::size_t i = 0; i < present_.size(); ++i) {
+    // The same object may come back while it is being removed (that reverses the removal);
+    // another task of the same name may not.
+    if (present_[i] == task->name() && present_ptr_[i] != task.get()) {
+      throw DuplicateTask("task '" + task->name() +
+                          "' is still in the stack (being removed); use another name");
+    }
+  }
+}
+
+void Stack::enqueue(Request r) { pending_.push_back(std::move(r)); }
+
+void Stack::push(TaskPtr task, std::optional<double> duration) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const double d = checkedDuration(duration);
+  checkNewTask(task);
+  const std::string name = task->name();
+  requested_.push_back(task);
+  enqueue({Op::Push, std::move(task), name, "", 0, d});
+}
+
+void Stack::insert(TaskPtr task, Index level, std::optional<double> duration) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const double d = checkedDuration(duration);
+  checkNewTask(task);
+  const Index n = static_cast<Index>(requested_.size());
+  if (level < 0 || level > n) {
+    throw InvalidInput("insert level " + std::to_string(level) + " out of range [0, " +
+                       std::to_string(n) + "]");
+  }
+  const std::string name = task->name();
+  requested_.insert(requested_.begin() + level, task);
+  enqueue({Op::Insert, std::move(task), name, "", level, d});
+}
+
+void Stack::remove(const std::string& name, std::optional<double> duration) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const double d = checkedDuration(duration);
+  const Index i = requestedIndex(name);
+  if (i < 0) throw UnknownTask("no task '" + name + "' in the stack");
+  requested_.erase(requested_.begin() + i);
+  enqueue({Op::Remove, nullptr, name, "", i, d});
+}
+
+void Stack::swap(const std::string& a, const std::string& b, std::optional<double> duration) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const double d = checkedDuration(duration);
+  const Index i = requestedIndex(a);
+  if (i < 0) throw UnknownTask("no task '" + a + "' in the stack");
+  const Index j = requestedIndex(b);
+  if (j < 0) throw UnknownTask("no task '" + b + "' in the stack");
+  if (i == j) throw InvalidInput("cannot swap task '" + a + "' with itself");
+  std::swap(requested_[i], requested_[j]);
+  enqueue({Op::Swap, nullptr, a, b, 0, d});
+}
+
+void Stack::move(const std::string& name, Index level, std::optional<double> duration) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const double d = checkedDuration(duration);
+  const Index i = requestedIndex(name);
+  if (i < 0) throw UnknownTask("no task '" + name + "' in the stack");
+  const Index n = static_cast<Index>(requested_.size());
+  if (level < 0 || level >= n) {
+    throw InvalidInput("move level " + std::to_string(level) + " out of range [0, " +
+                       std::to_string(n - 1) + "]");
+  }
+  TaskPtr t = requested_[i];
+  requested_.erase(requested_.begin() + i);
+  requested_.insert(requested_.begin() + level, t);
+  enqueue({Op::Move, nullptr, name, "", level, d});
+}
+
+void Stack::clear(std::optional<double> duration) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const double d = checkedDuration(duration);
+  requested_.clear();
+  enqueue({Op::Clear, nullptr, "", "", 0, d});
+}
+
+std::vector<std::string> Stack::order() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<std::string> names;
+  names.reserve(requested_.size());
+  for (const auto& t : requested_) names.push_back(t->name());
+  return names;
+}
+
+std::vector<std::string> Stack::taskNames() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<std::string> names;
+  for (const auto& t : requested_) names.push_back(t->name());
+  for (const auto& n : present_) {
+    if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+  }
+  return names;
+}
+
+TaskPtr Stack::task(const std::string& name) const {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const Index i = requestedIndex(name);
+    if (i >= 0) return requested_[i];
+  }
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  for (const auto& r : registry_) {
+    if (r.task->name() == name) return r.task;
+  }
+  throw UnknownTask("no task '" + name + "' in the stack");
+}
+
+// ---------------------------------------------------------------- control loop
+
+const VectorXd& Stack::step(double dt) {
+  if (!std::isfinite(dt) || dt < 0.0) {
+    throw InvalidInput("dt must be finite and >= 0, got " + std::to_string(dt));
+  }
+  std::lock_guard<std::mutex> state_lock(state_mutex_);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    processing_.swap(pending_);  // O(1): step never waits on requesters for long
+  }
+  // Validate every task the step may read before anything changes.
+  auto check = [&](Task& t) {
+    t.update(time_ + dt);
+    const MatrixXd& J = t.jacobian();
+    const VectorXd& ref = t.reference();
+    if (J.rows() != t.rows() || J.cols() != nv_ || ref.size() != t.rows()) {
+      throw InvalidInput("task '" + t.name() + "': J is " + std::to_string(J.rows()) + " x " +
+                         std::to_string(J.cols()) + " and ref has " + std::to_string(ref.size()) +
+                         " entries, expected " + std::to_string(t.rows()) + " x " +
+                         std::to_string(nv_));
+    }
+    if (!J.allFinite() || !ref.allFinite()) {
+      throw InvalidInput("task '" + t.name() + "': J or ref contains NaN or Inf");
+    }
+  };
+  try {
+    for (auto& r : registry_) check(*r.task);
+    for (auto& r : processing_) {
+      if (r.task) check(*r.task);
+    }
+  } catch (...) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pending_.insert(pending_.begin(), processing_.begin(), processing_.end());
+    processing_.clear();
+    throw;
+  }
+
+  time_ += dt;
+  advance(dt);
+  for (const Request& r : processing_) applyRequest(r);
+  if (!processing_.empty()) dirty_ = true;
+  processing_.clear();
+  for (int guard = 0; guard < 4096; ++guard) {
+    if (dirty_) reconcile();
+    evaluate();
+    // Compatible swaps found during the evaluation are done at once (Section IV-C); the
+    // stack is then planned and evaluated again in the same step.
+    bool skipped = false;
+    for (std::size_t i = 0; i < transitions_.size();) {
+      if (transitions_[i].skip) {
+        Transition& tr = transitions_[i];
+        log("swap_skipped", tr.a, tr.b, entryIndex(tr.a), 0.0);
+        const Index ia = entryIndex(tr.a);
+        const Index ib = entryIndex(tr.b);
+        std::swap(entries_[ia], entries_[ib]);
+        transitions_.erase(transitions_.begin() + static_cast<std::ptrdiff_t>(i));
+        skipped = true;
+      } else {
+        ++i;
+      }
+    }
+    if (!skipped) break;
+    dirty_ = true;
+  }
+  if (!cascade_.qdot().allFinite()) {
+    throw NumericalError("the solve produced a non-finite qdot (check the tasks' scaling)");
+  }
+  qdot_ = cascade_.qdot();
+  syncPresent();
+  return qdot_;
+}
+
+void Stack::applyRequest(const Request& r) {
+  const std::uint64_t seq = ++seq_;
+  auto touch = [&](Task* t) {
+    if (Registered* reg = registered(t)) {
+      reg->duration = r.duration;
+      reg->seq = seq;
+    }
+  };
+  auto find = [&](const std::string& name) -> Task* {
+    for (Task* t : target_) {
+      if (t->name() == name) return t;
+    }
+    return nullptr;
+  };
+  static const char* op_names[] = {"push", "insert", "remove", "swap", "move", "clear"};
+  const char* op = op_names[static_cast<int>(r.op)];
+  Event ev{time_, "requested", r.name, op, -1, r.duration};
+  last_duration_ = r.duration;
+  switch (r.op) {
+    case Op::Push:
+    case Op::Insert: {
+      Task* t = r.task.get();
+      if (!registered(t)) {
+        registry_.push_back({r.task, r.duration, seq});
+        cascade_.reserveRows(t->rows());
+        branch_.reserveRows(t->rows());
+        Index max_rows = 0;
+        for (const auto& reg : registry_) max_rows = std::max(max_rows, reg.task->rows());
+        if (pairJ_.rows() < 2 * max_rows) {
+          pairJ_.resize(2 * max_rows, nv_);
+          pairRef_.resize(2 * max_rows);
+        }
+      }
+      touch(t);
+      const Index level =
+          r.op == Op::Push ? static_cast<Index>(target_.size())
+                           : std::min<Index>(r.level, static_cast<Index>(target_.size()));
+      target_.insert(target_.begin() + level, t);
+      ev.level = level;
+      break;
+    }
+    case Op::Remove: {
+      Task* t = find(r.name);
+      if (t) {
+        touch(t);
+        ev.level = std::find(target_.begin(), target_.end(), t) - target_.begin();
+        target_.erase(std::find(target_.begin(), target_.end(), t));
+      }
+      break;
+    }
+    case Op::Swap: {
+      Task* a = find(r.name);
+      Task* b = find(r.other);
+      ev.task = r.name + "," + r.other;
+      if (a && b) {
+        touch(a);
+        touch(b);
+        std::iter_swap(std::find(target_.begin(), target_.end(), a),
+                       std::find(target_.begin(), target_.end(), b));
+      }
+      break;
+    }
+    case Op::Move: {
+      Task* t = find(r.name);
+      if (t) {
+        touch(t);
+        target_.erase(std::find(target_.begin(), target_.end(), t));
+        const Index level = std::min<Index>(r.level, static_cast<Index>(target_.size()));
+        target_.insert(target_.begin() + level, t);
+        ev.level = level;
+      }
+      break;
+    }
+    case Op::Clear:
+      for (Task* t : target_) touch(t);
+      target_.clear();
+      break;
+  }
+  events_.push_back(std::move(ev));
+  // Tasks neither requested nor present any more (e.g. pushed then removed before a step).
+  for (std::size_t i = 0; i < registry_.size();) {
+    Task* t = registry_[i].task.get();
+    if (!inTarget(t) && entryIndex(t) < 0) {
+      registry_.erase(registry_.begin() + static_cast<std::ptrdiff_t>(i));
+    } else {
+      ++i;
+    }
+  }
+}
+
+void Stack::advance(double dt) {
+  if (dt <= 0.0) return;
+  for (std::size_t i = 0; i < transitions_.size();) {
+    Transition& tr = transitions_[i];
+    tr.s += tr.dir * dt / tr.duration;
+    if (tr.dir > 0 && tr.s >= 1.0 - kEnd) {
+      finish(i, true);
+    } else if (tr.dir < 0 && tr.s <= kEnd) {
+      finish(i, false);
+    } else {
+      ++i;
+    }
+  }
+}
+
+void Stack::finish(std::size_t index, bool forward) {
+  Transition tr = std::move(transitions_[index]);
+  transitions_.erase(transitions_.begin() + static_cast<std::ptrdiff_t>(index));
+  dirty_ = true;
+  const double elapsed = time_ - tr.start_time;
+  switch (tr.kind) {
+    case Kind::Activate:
+      if (forward) {
+        log("activation_finished", tr.a, nullptr, entryIndex(tr.a), elapsed);
+      } else {
+        log("cancelled", tr.a, nullptr, entryIndex(tr.a), elapsed);
+        entries_.erase(entries_.begin() + entryIndex(tr.a));
+        releaseIfGone(tr.a);
+      }
+      break;
+    case Kind::Deactivate:
+      if (forward) {
+        log("deactivation_finished", tr.a, nullptr, entryIndex(tr.a), elapsed);
+        entries_.erase(entries_.begin() + entryIndex(tr.a));
+        releaseIfGone(tr.a);
+      } else {
+        log("cancelled", tr.a, nullptr, entryIndex(tr.a), elapsed);
+      }
+      break;
+    case Kind::Swap:
+      if (forward) {
+        const Index ia = entryIndex(tr.a);
+        const Index ib = entryIndex(tr.b);
+        std::swap(entries_[ia], entries_[ib]);
+        log("swap_finished", tr.a, tr.b, std::min(ia, ib), elapsed);
+      } else {
+        log("cancelled", tr.a, tr.b, entryIndex(tr.a), elapsed);
+      }
+      break;
+    case Kind::Direct:
+      if (forward) {
+        entries_ = tr.to;
+        log("direct_finished", nullptr, nullptr, -1, elapsed);
+        for (Task* t : tr.from) releaseIfGone(t);
+      } else {
+        entries_ = tr.from;
+        log("cancelled", nullptr, nullptr, -1, elapsed);
+        for (Task* t : tr.to) releaseIfGone(t);
+      }
+      break;
+  }
+}
+
+bool Stack::startTransition(Transition tr, Index level) {
+  tr.start_time = time_;
+  const bool instant = options_.mode == Mode::Classic || tr.duration <= 0.0;
+  static const char* started[] = {"activation_started", "deactivation_started", "swap_started",
+                                  "direct_started"};
+  log(started[static_cast<int>(tr.kind)], tr.a, tr.b, level, instant ? 0.0 : tr.duration);
+  if (tr.kind == Kind::Activate) entries_.push_back(tr.a);
+  if (instant) {
+    tr.s = 1.0;
+    transitions_.push_back(std::move(tr));
+    finish(transitions_.size() - 1, true);
+  } else {
+    transitions_.push_back(std::move(tr));
+  }
+  return true;
+}
+
+void Stack::reconcile() {
+  dirty_ = false;
+  for (int guard = 0; guard < 4096; ++guard) {
+    bool changed = false;
+    // 1. Transitions that now go against the requested order run backwards from where
+    //    they are (no jump: alpha is continuous).
+    for (Transition& tr : transitions_) {
+      bool want_forward = true;
+      switch (tr.kind) {
+        case Kind::Activate:
+          // Undo an activation only at the bottom: a level above others cannot vanish
+          // without giving their null space a jump; it is removed the normal way instead.
+          want_forward = inTarget(tr.a) || entryIndex(tr.a) + 1 != Index(entries_.size());
+          break;
+        case Kind::Deactivate:
+          want_forward = !inTarget(tr.a);
+          break;
+        case Kind::Swap:
+          want_forward = desiredRank(tr.b) < desiredRank(tr.a);
+          break;
+        case Kind::Direct:
+          want_forward = !(target_ == tr.from);
+          break;
+      }
+      const int dir = want_forward ? 1 : -1;
+      if (dir != tr.dir) {
+        tr.dir = dir;
+        tr.reversed = dir < 0;
+        log("reversed", tr.a, tr.b, tr.a ? entryIndex(tr.a) : -1, tr.duration);
+      }
+    }
+    if (options_.strategy == Strategy::Direct && options_.mode == Mode::Smooth) {
+      if (transitions_.empty() && entries_ != target_) {
+        Transition tr{Kind::Direct};
+        tr.from = entries_;
+        tr.to = target_;
+        tr.duration = last_duration_;
+        startTransition(std::move(tr), -1);
+        changed = true;
+      }
+      if (!changed) break;
+      continue;
+    }
+    auto idle = [&](const Task* t) { return transitionOf(t) == nullptr; };
+    // 2a. Deactivation of the lowest level, if it is no longer requested.
+    if (!entries_.empty()) {
+      Task* last = entries_.back();
+      if (idle(last) && !inTarget(last)) {
+        Transition tr{Kind::Deactivate};
+        tr.a = last;
+        tr.duration = durationFor(last);
+        startTransition(std::move(tr), static_cast<Index>(entries_.size()) - 1);
+        changed = true;
+      }
+    }
+    // 2b. Adjacent swaps of idle levels that are in the wrong order (bubble order: the
+    //     fewest adjacent swaps, disjoint pairs concurrently).
+    for (std::size_t i = 0; i + 1 < entries_.size();) {
+      Task* up = entries_[i];
+      Task* low = entries_[i + 1];
+      if (idle(up) && idle(low) && desiredRank(low) < desiredRank(up)) {
+        Transition tr{Kind::Swap};
+        tr.a = up;
+        tr.b = low;
+        tr.duration = durationFor(up, low);
+        tr.check_compat = options_.skip_compatible;
+        startTransition(std::move(tr), static_cast<Index>(i));
+        changed = true;
+        i += 2;
+      } else {
+        ++i;
+      }
+    }
+    // 2c. Activation at the bottom of requested tasks not yet in the stack; not below a
+    //     level being removed (its null space would jump when that level goes).
+    for (Task* t : target_) {
+      if (entryIndex(t) >= 0) continue;
+      if (!entries_.empty()) {
+        const Transition* tr = transitionOf(entries_.back());
+        if (tr && tr->kind == Kind::Deactivate) break;
+      }
+      Transition tr{Kind::Activate};
+      tr.a = t;
+      tr.duration = durationFor(t);
+      startTransition(std::move(tr), static_cast<Index>(entries_.size()));
+      changed = true;
+    }
+    if (!changed) break;
+  }
+}
+
+void Stack::addTask(Cascade& c, Task* t, double weight) {
+  const double damping = t->damping().value_or(options_.damping);
+  c.addLevel(t->jacobian(), t->reference(), damping, options_.rank_threshold, weight);
+}
+
+void Stack::addActivationPair(Cascade& c, Task* upper, Task* lower, double alpha) {
+  // Eq. 15/16 inside the null space of the levels above: one level [(1-a) J_u; a J_l].
+  const Index mu = upper->rows();
+  const Index ml = lower->rows();
+  pairJ_.topRows(mu) = (1.0 - alpha) * upper->jacobian();
+  pairJ_.middleRows(mu, ml) = alpha * lower->jacobian();
+  pairRef_.head(mu) = (1.0 - alpha) * upper->reference();
+  pairRef_.segment(mu, ml) = alpha * lower->reference();
+  c.reserveRows(mu + ml);
+  c.addLevel(pairJ_.topRows(mu + ml), pairRef_.head(mu + ml), options_.damping,
+             options_.rank_threshold);
+}
+
+void Stack::evaluate() {
+  if (diagnostics_.size() != entries_.size()) diagnostics_.resize(entries_.size());
+  for (const Transition& tr : transitions_) {
+    if (tr.kind == Kind::Direct) {
+      evaluateDirect(tr);
+      return;
+    }
+  }
+  cascade_.reset();
+  const bool activation = options_.method == Method::Activation;
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    Task* t = entries_[i];
+    Transition* tr = transitionOf(t);
+    if (tr && tr->kind == Kind::Swap && tr->a == t && i + 1 < entries_.size()) {
+      Task* low = entries_[i + 1];
+      const double alpha = profileValue(options_.profile, tr->s);
+      const bool need_branch = tr->check_compat || !activation;
+      if (need_branch) {
+        // Eq. 18: both orders from the same state; the levels below are affine in the qdot
+        // they receive and see the same null space, so blending here blends the whole law.
+        branch_.copyStateFrom(cascade_);
+        addTask(branch_, low, 1.0);
+        addTask(branch_, t, 1.0);
+      }
+      const Index off_before = cascade_.nullspaceDim();
+      if (activation && alpha > 0.0 && alpha < 1.0) {
+        addActivationPair(cascade_, t, low, alpha);
+        const Index rank = off_before - cascade_.nullspaceDim();
+        diagnostics_[i] = {rank, 0.0, cascade_.nullspaceDim()};
+        diagnostics_[i + 1] = {0, 0.0, cascade_.nullspaceDim()};
+      } else {
+        const Index r0 = cascade_.nullspaceDim();
+        const Index k1 = [&] {
+          const double damping = t->damping().value_or(options_.damping);
+          return cascade_.addLevel(t->jacobian(), t->reference(), damping,
+                                   options_.rank_threshold);
+        }();
+        const Index k2 = [&] {
+          const double damping = low->damping().value_or(options_.damping);
+          return cascade_.addLevel(low->jacobian(), low->reference(), damping,
+                                   options_.rank_threshold);
+        }();
+        diagnostics_[i] = {k1, 0.0, r0 - k1};
+        diagnostics_[i + 1] = {k2, 0.0, r0 - k1 - k2};
+      }
+      if (tr->check_compat) {
+        tr->check_compat = false;
+        const double diff = (cascade_.qdot() - branch_.qdot()).lpNorm<Eigen::Infinity>();
+        if (diff <= options_.compatibility_tolerance) tr->skip = true;
+      }
+      if (!activation) {
+        cascade_.qdot() = (1.0 - alpha) * cascade_.qdot() + alpha * branch_.qdot();
+      }
+      ++i;
+      continue;
+    }
+    double weight = 1.0;
+    if (tr && tr->kind == Kind::Activate) weight = profileValue(options_.profile, tr->s);
+    if (tr && tr->kind == Kind::Deactivate) weight = 1.0 - profileValue(options_.profile, tr->s);
+    const Index r0 = cascade_.nullspaceDim();
+    Index k = 0;
+    if (activation && weight < 1.0) {
+      // Eq. 15 with one task: (a J P)^+ (a e) -- a jump at a = 0+ when undamped.
+      if (weight > 0.0) {
+        const Index m = t->rows();
+        pairJ_.topRows(m) = weight * t->jacobian();
+        pairRef_.head(m) = weight * t->reference();
+        k = cascade_.addLevel(pairJ_.topRows(m), pairRef_.head(m),
+                              t->damping().value_or(options_.damping), options_.rank_threshold);
+      }
+    } else {
+      const double damping = t->damping().value_or(options_.damping);
+      k = cascade_.addLevel(t->jacobian(), t->reference(), damping, options_.rank_threshold,
+                            weight);
+    }
+    diagnostics_[i] = {k, 0.0, r0 - k};
+  }
+  const VectorXd& q = cascade_.qdot();
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    const Task* t = entries_[i];
+    double sq = 0.0;
+    for (Index row = 0; row < t->rows(); ++row) {
+      const double e = t->jacobian().row(row).dot(q) - t->reference()(row);
+      sq += e * e;
+    }
+    diagnostics_[i].residual = std::sqrt(sq);
+  }
+}
+
+void Stack::evaluateDirect(const Transition& tr) {
+  const double alpha = profileValue(options_.profile, tr.s);
+  cascade_.reset();
+  for (std::size_t i = 0; i < tr.from.size(); ++i) {
+    const Index k = [&] {
+      Task* t = tr.from[i];
+      return cascade_.addLevel(t->jacobian(), t->reference(),
+                               t->damping().value_or(options_.damping), options_.rank_threshold);
+    }();
+    if (i < diagnostics_.size()) diagnostics_[i] = {k, 0.0, cascade_.nullspaceDim()};
+  }
+  branch_.reset();
+  for (Task* t : tr.to) addTask(branch_, t, 1.0);
+  cascade_.qdot() = (1.0 - alpha) * cascade_.qdot() + alpha * branch_.qdot();
+}
+
+// ---------------------------------------------------------------- helpers
+
+Stack::Transition* Stack::transitionOf(const Task* t) {
+  for (Transition& tr : transitions_) {
+    if (tr.a == t || tr.b == t || tr.kind == Kind::Direct) return &tr;
+  }
+  return nullptr;
+}
+
+const Stack::Transition* Stack::transitionOf(const Task* t) const {
+  for (const Transition& tr : transitions_) {
+    if (tr.a == t || tr.b == t || tr.kind == Kind::Direct) return &tr;
+  }
+  return nullptr;
+}
+
+bool Stack::inTarget(const Task* t) const {
+  return std::find(target_.begin(), target_.end(), t) != target_.end();
+}
+
+Index Stack::desiredRank(const Task* t) const {
+  // The requested order, then the tasks being removed in their current order (so that they
+  // keep their relative order on the way down and leave from the bottom).
+  const auto it = std::find(target_.begin(), target_.end(), t);
+  if (it != target_.end()) return it - target_.begin();
+  Index rank = static_cast<Index>(target_.size());
+  for (const Task* e : entries_) {
+    if (e == t) return rank;
+    if (!inTarget(e)) ++rank;
+  }
+  return rank;
+}
+
+Index Stack::entryIndex(const Task* t) const {
+  const auto it = std::find(entries_.begin(), entries_.end(), t);
+  return it == entries_.end() ? -1 : it - entries_.begin();
+}
+
+Stack::Registered* Stack::registered(const Task* t) {
+  for (auto& r : registry_) {
+    if (r.task.get() == t) return &r;
+  }
+  return nullptr;
+}
+
+double Stack::durationFor(const Task* a, const Task* b) {
+  // The duration of the most recent operation that named one of the tasks.
+  const Registered* ra = registered(a);
+  const Registered* rb = b ? registered(b) : nullptr;
+  if (ra && rb) return ra->seq >= rb->seq ? ra->duration : rb->duration;
+  if (ra) return ra->duration;
+  if (rb) return rb->duration;
+  return options_.duration;
+}
+
+void Stack::releaseIfGone(Task* t) {
+  if (inTarget(t) || entryIndex(t) >= 0) return;
+  for (std::size_t i = 0; i < registry_.size(); ++i) {
+    if (registry_[i].task.get() == t) {
+      registry_.erase(registry_.begin() + static_cast<std::ptrdiff_t>(i));
+      return;
+    }
+  }
+}
+
+void Stack::log(const char* kind, const Task* t, const Task* other, Index level,
+                double duration) {
+  events_.push_back(
+      {time_, kind, t ? t->name() : "", other ? other->name() : "", level, duration});
+}
+
+void Stack::syncPresent() {
+  // Names physically present, for the requesters' duplicate check. Only rewritten when the
+  // structure changed (compared by pointer, no allocation otherwise).
+  std::lock_guard<std::mutex> lock(mutex_);
+  bool same = present_ptr_.size() == registry_.size();
+  for (std::size_t i = 0; same && i < registry_.size(); ++i) {
+    same = present_ptr_[i] == registry_[i].task.get();
+  }
+  if (same) return;
+  present_.clear();
+  present_ptr_.clear();
+  for (const auto& r : registry_) {
+    present_.push_back(r.task->name());
+    present_ptr_.push_back(r.task.get());
+  }
+}
+
+// ---------------------------------------------------------------- state
+
+bool Stack::busy() const {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!pending_.empty()) return true;
+  }
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  return !transitions_.empty() || entries_ != target_;
+}
+
+double Stack::time() const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  return time_;
+}
+
+std::vector<ActiveEntry> Stack::active() const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  std::vector<ActiveEntry> out;
+  for (const Transition& tr : transitions_) {
+    if (tr.kind != Kind::Direct) continue;
+    const double alpha = profileValue(options_.profile, tr.s);
+    for (std::size_t i = 0; i < tr.to.size(); ++i) {
+      const bool kept = std::find(tr.from.begin(), tr.from.end(), tr.to[i]) != tr.from.end();
+      out.push_back({tr.to[i]->name(), static_cast<Index>(i), "direct", kept ? 1.0 : alpha});
+    }
+    for (std::size_t i = 0; i < tr.from.size(); ++i) {
+      if (std::find(tr.to.begin(), tr.to.end(), tr.from[i]) != tr.to.end()) continue;
+      out.push_back({tr.from[i]->name(), static_cast<Index>(i), "direct", 1.0 - alpha});
+    }
+    return out;
+  }
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    const Task* t = entries_[i];
+    const Transition* tr = transitionOf(t);
+    ActiveEntry e{t->name(), static_cast<Index>(i), "active", 1.0};
+    if (tr) {
+      const double alpha = profileValue(options_.profile, tr->s);
+      switch (tr->kind) {
+        case Kind::Activate:
+          e.state = "activating";
+          e.weight = alpha;
+          break;
+        case Kind::Deactivate:
+          e.state = "deactivating";
+          e.weight = 1.0 - alpha;
+          break;
+        case Kind::Swap:
+          e.state = "swapping";
+          break;
+        case Kind::Direct:
+          e.state = "direct";
+          break;
+      }
+    }
+    out.push_back(e);
+  }
+  return out;
+}
+
+std::vector<TransitionInfo> Stack::transitions() const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  std::vector<TransitionInfo> out;
+  for (const Transition& tr : transitions_) {
+    TransitionInfo info;
+    info.kind = kindName(static_cast<int>(tr.kind));
+    if (tr.a) info.tasks.push_back(tr.a->name());
+    if (tr.b) info.tasks.push_back(tr.b->name());
+    if (tr.kind == Kind::Direct) {
+      for (const Task* t : tr.to) info.tasks.push_back(t->name());
+    }
+    info.level = tr.a ? entryIndex(tr.a) : 0;
+    info.alpha = profileValue(options_.profile, tr.s);
+    info.progress = tr.s;
+    info.start_time = tr.start_time;
+    info.duration = tr.duration;
+    info.reversed = tr.reversed;
+    out.push_back(std::move(info));
+  }
+  return out;
+}
+
+std::vector<Event> Stack::events() const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  return events_;
+}
+
+void Stack::clearEvents() {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  events_.clear();
+}
+
+std::vector<LevelDiagnostics> Stack::diagnostics() const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  return diagnostics_;
+}
+
+VectorXd Stack::qdot() const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  return qdot_;
+}
+
+}  // namespace smoothstack

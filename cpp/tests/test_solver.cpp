@@ -1,0 +1,184 @@
+// The strict hierarchy against an independent reference (SVD + explicit projectors, eq. 5/8).
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <Eigen/QR>
+#include <Eigen/SVD>
+#include <random>
+
+#include "smoothstack/baselines.hpp"
+#include "smoothstack/errors.hpp"
+#include "smoothstack/solver.hpp"
+
+using namespace smoothstack;
+
+namespace {
+
+struct Problem {
+  std::vector<MatrixXd> J;
+  std::vector<VectorXd> ref;
+  std::vector<LevelRef> levels() const {
+    std::vector<LevelRef> out;
+    for (std::size_t i = 0; i < J.size(); ++i) out.push_back({J[i], ref[i], -1.0});
+    return out;
+  }
+};
+
+// Thresholded pseudo-inverse and projector update, the textbook way.
+VectorXd reference(const Problem& p, Index nv, double damping) {
+  VectorXd q = VectorXd::Zero(nv);
+  MatrixXd P = MatrixXd::Identity(nv, nv);
+  for (std::size_t i = 0; i < p.J.size(); ++i) {
+    const MatrixXd A = p.J[i] * P;
+    Eigen::JacobiSVD<MatrixXd> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const double tol = 1e-10 * p.J[i].norm();
+    const VectorXd& s = svd.singularValues();
+    Index k = 0;
+    while (k < s.size() && s(k) > tol) ++k;
+    const VectorXd b = p.ref[i] - p.J[i] * q;
+    VectorXd inc = VectorXd::Zero(nv);
+    for (Index j = 0; j < k; ++j) {
+      const double f = s(j) / (s(j) * s(j) + damping);
+      inc += svd.matrixV().col(j) * (f * svd.matrixU().col(j).dot(b));
+    }
+    q += inc;
+    P -= svd.matrixV().leftCols(k) * svd.matrixV().leftCols(k).transpose();
+  }
+  return q;
+}
+
+Problem randomProblem(std::mt19937& gen, Index nv, int levels, bool deficient) {
+  std::normal_distribution<double> n;
+  std::uniform_int_distribution<int> rows(1, 6);
+  Problem p;
+  for (int l = 0; l < levels; ++l) {
+    const Index m = rows(gen);
+    MatrixXd J = MatrixXd::NullaryExpr(m, nv, [&] { return n(gen); });
+    if (deficient && m > 1) {
+      const MatrixXd A = MatrixXd::NullaryExpr(m, 1, [&] { return n(gen); });
+      const MatrixXd B = MatrixXd::NullaryExpr(1, nv, [&] { return n(gen); });
+      J = A * B;  // rank 1
+    }
+    p.J.push_back(J);
+    p.ref.push_back(VectorXd::NullaryExpr(m, [&] { return n(gen); }));
+  }
+  return p;
+}
+
+}  // namespace
+
+TEST(HierarchicalSolver, PaperSectionIIIExample) {
+  const MatrixXd I = MatrixXd::Identity(3, 3);
+  MatrixXd J1(2, 3), J2(2, 3);
+  J1 << I.row(0), I.row(1);
+  J2 << I.row(0), I.row(2);
+  const VectorXd r1 = VectorXd::Constant(2, 1.0), r2 = VectorXd::Constant(2, 2.0);
+  HierarchicalSolver s(3);
+  EXPECT_TRUE(s.solve({{J1, r1}, {J2, r2}}).isApprox(Eigen::Vector3d(1, 1, 2)));
+  EXPECT_TRUE(s.solve({{J2, r2}, {J1, r1}}).isApprox(Eigen::Vector3d(2, 1, 2)));
+}
+
+TEST(HierarchicalSolver, MatchesReferenceOnRandomProblems) {
+  std::mt19937 gen(42);
+  for (int trial = 0; trial < 200; ++trial) {
+    const Index nv = 3 + trial % 20;
+    const Problem p = randomProblem(gen, nv, 1 + trial % 6, trial % 3 == 0);
+    const double damping = trial % 2 ? 0.0 : 1e-2;
+    HierarchicalSolver s(nv, {damping, 1e-10});
+    const VectorXd q = s.solve(p.levels());
+    const VectorXd expected = reference(p, nv, damping);
+    EXPECT_LE((q - expected).norm(), 1e-9 * std::max(1.0, expected.norm())) << "trial " << trial;
+  }
+}
+
+TEST(HierarchicalSolver, ShadowedLevelHasRankZeroAndNoContribution) {
+  std::mt19937 gen(7);
+  const Index nv = 6;
+  Problem p = randomProblem(gen, nv, 0, false);
+  MatrixXd J1 = MatrixXd::Random(4, nv), J2 = MatrixXd::Random(2, nv);
+  p.J = {J1, J2, MatrixXd(J1.topRows(2) + J2)};  // level 2 lies in the rows above
+  p.ref = {VectorXd::Random(4), VectorXd::Random(2), VectorXd::Random(2)};
+  HierarchicalSolver s(nv);
+  const VectorXd q = s.solve(p.levels());
+  EXPECT_EQ(s.diagnostics()[0].rank, 4);
+  EXPECT_EQ(s.diagnostics()[1].rank, 2);
+  EXPECT_EQ(s.diagnostics()[2].rank, 0);
+  EXPECT_EQ(s.diagnostics()[2].nullspace_dim, 0);
+  EXPECT_LT(q.norm(), 1e3);
+  const VectorXd q2 = s.solve({{J1, p.ref[0]}, {J2, p.ref[1]}});
+  EXPECT_LE((q - q2).norm(), 1e-12);
+}
+
+TEST(HierarchicalSolver, LowerLevelsNeverChangeHigherResiduals) {
+  std::mt19937 gen(3);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Index nv = 8;
+    const Problem p = randomProblem(gen, nv, 4, trial % 2 == 0);
+    HierarchicalSolver s(nv);
+    s.solve(p.levels());
+    const auto full = s.diagnostics();
+    Problem top = p;
+    top.J.resize(2);
+    top.ref.resize(2);
+    s.solve(top.levels());
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_NEAR(full[i].residual, s.diagnostics()[i].residual, 1e-9) << trial;
+    }
+  }
+}
+
+TEST(HierarchicalSolver, WeightedMinimumNorm) {
+  const Index nv = 5;
+  MatrixXd J = MatrixXd::Random(2, nv);
+  VectorXd r = VectorXd::Random(2);
+  MatrixXd A = MatrixXd::Random(nv, nv);
+  MatrixXd W = A * A.transpose() + MatrixXd::Identity(nv, nv);
+  HierarchicalSolver s(nv);
+  s.setWeight(W);
+  const VectorXd q = s.solve({{J, r}});
+  // Weighted pseudo-inverse: W^-1 J^T (J W^-1 J^T)^-1 r
+  const MatrixXd Wi = W.inverse();
+  const VectorXd expected = Wi * J.transpose() * (J * Wi * J.transpose()).inverse() * r;
+  EXPECT_LE((q - expected).norm(), 1e-9);
+}
+
+TEST(HierarchicalSolver, BadInputThrowsNamingTheLevel) {
+  HierarchicalSolver s(3);
+  MatrixXd J = MatrixXd::Ones(2, 3), Jbad = MatrixXd::Ones(2, 4);
+  VectorXd r = VectorXd::Ones(2), r3 = VectorXd::Ones(3);
+  EXPECT_THROW(s.solve({{J, r}, {Jbad, r}}), InvalidInput);
+  EXPECT_THROW(s.solve({{J, r3}}), InvalidInput);
+  J(0, 0) = std::nan("");
+  try {
+    s.solve({{MatrixXd::Ones(2, 3), r}, {J, r}});
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("level 1"), std::string::npos);
+  }
+  EXPECT_THROW(HierarchicalSolver(3, {-1.0, 1e-10}), InvalidInput);
+  EXPECT_THROW(s.setWeight(-MatrixXd::Identity(3, 3)), InvalidInput);
+  EXPECT_TRUE(s.solve({}).isZero());
+}
+
+TEST(Baselines, WeightedTendsToHierarchy) {
+  std::mt19937 gen(5);
+  const Problem p = randomProblem(gen, 7, 3, false);
+  HierarchicalSolver s(7);
+  const VectorXd strict = s.solve(p.levels());
+  double prev = 1e9;
+  for (double eps : {1e-2, 1e-4, 1e-6}) {
+    const double err = (solveWeighted(p.levels(), 7, eps) - strict).norm();
+    EXPECT_LT(err, prev);
+    prev = err;
+  }
+  EXPECT_THROW(solveWeighted(p.levels(), 7, 0.0), InvalidInput);
+}
+
+TEST(Baselines, ActivationAtFullWeightIsStackedLeastSquares) {
+  MatrixXd J = MatrixXd::Random(3, 5);
+  VectorXd r = VectorXd::Random(3);
+  const VectorXd q = solveActivation({{J.topRows(1), r.head(1)}, {J.bottomRows(2), r.tail(2)}}, 5,
+                                     {1.0, 1.0}, 0.0);
+  const VectorXd expected = J.completeOrthogonalDecomposition().solve(r);
+  EXPECT_LE((q - expected).norm(), 1e-10);
+}

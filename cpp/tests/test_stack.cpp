@@ -1,0 +1,169 @@
+// The scheduler: eq. 18-19 on the paper's example, continuity, reversal, bad input, threads.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <random>
+#include <thread>
+
+#include "smoothstack/errors.hpp"
+#include "smoothstack/stack.hpp"
+
+using namespace smoothstack;
+
+namespace {
+
+std::shared_ptr<LinearTask> rowsOfIdentity(const std::string& name, std::vector<int> rows,
+                                           const VectorXd& ref, Index nv = 3) {
+  MatrixXd J = MatrixXd::Zero(static_cast<Index>(rows.size()), nv);
+  for (std::size_t i = 0; i < rows.size(); ++i) J(static_cast<Index>(i), rows[i]) = 1.0;
+  return std::make_shared<LinearTask>(name, J, ref);
+}
+
+StackOptions linearOptions(double duration) {
+  StackOptions o;
+  o.duration = duration;
+  o.profile = Profile::Linear;
+  return o;
+}
+
+}  // namespace
+
+TEST(Stack, LinearSwapFollowsEq18OnThePaperExample) {
+  const double D = 0.1, dt = 0.01;
+  Stack s(3, linearOptions(D));
+  s.push(rowsOfIdentity("e1", {0, 1}, VectorXd::Constant(2, 1.0)), 0.0);
+  s.push(rowsOfIdentity("e2", {0, 2}, VectorXd::Constant(2, 2.0)), 0.0);
+  EXPECT_TRUE(s.step(dt).isApprox(Eigen::Vector3d(1, 1, 2)));
+  s.swap("e1", "e2");
+  const Eigen::Vector3d q12(1, 1, 2), q21(2, 1, 2);
+  for (int k = 0; k <= 10; ++k) {
+    const double alpha = std::min(1.0, k * dt / D);
+    const VectorXd q = s.step(dt);
+    EXPECT_LE((q - (alpha * q21 + (1 - alpha) * q12)).norm(), 1e-9) << "step " << k;
+  }
+  EXPECT_FALSE(s.busy());
+  EXPECT_EQ(s.order(), (std::vector<std::string>{"e2", "e1"}));
+  EXPECT_TRUE(s.step(dt).isApprox(q21));
+}
+
+TEST(Stack, ClassicJumpsWhereSmoothDoesNot) {
+  for (Mode mode : {Mode::Classic, Mode::Smooth}) {
+    StackOptions o;
+    o.mode = mode;
+    o.duration = 0.3;
+    Stack s(3, o);
+    const double dt = 0.002;
+    double max_jump = 0.0;
+    VectorXd prev = s.step(dt);
+    for (int k = 0; k < 1000; ++k) {
+      if (k == 10) s.push(rowsOfIdentity("e1", {0, 1}, VectorXd::Constant(2, 1.0)));
+      if (k == 300) s.push(rowsOfIdentity("e2", {0, 2}, VectorXd::Constant(2, 2.0)));
+      if (k == 600) s.swap("e1", "e2");
+      const VectorXd q = s.step(dt);
+      max_jump = std::max(max_jump, (q - prev).lpNorm<Eigen::Infinity>());
+      prev = q;
+    }
+    if (mode == Mode::Classic) {
+      EXPECT_GE(max_jump, 0.99);
+    } else {
+      EXPECT_LE(max_jump, 2.0 * 1.5 * dt / 0.3 + 1e-12);  // |dq| <= max diff * max alpha' * dt
+    }
+  }
+}
+
+TEST(Stack, RemovalWhileInsertingReversesWithoutJump) {
+  Stack s(3, linearOptions(0.1));
+  s.push(rowsOfIdentity("e1", {0}, VectorXd::Constant(1, 1.0)));
+  VectorXd prev = s.step(0.01);
+  for (int k = 0; k < 4; ++k) prev = s.step(0.01);  // alpha = 0.4
+  s.remove("e1");
+  double max_jump = 0.0;
+  for (int k = 0; k < 10; ++k) {
+    const VectorXd q = s.step(0.01);
+    max_jump = std::max(max_jump, (q - prev).norm());
+    prev = q;
+  }
+  EXPECT_LE(max_jump, 0.1 + 1e-9);
+  EXPECT_TRUE(prev.isZero());
+  EXPECT_FALSE(s.busy());
+  bool reversed = false;
+  for (const Event& e : s.events()) reversed |= e.kind == "reversed";
+  EXPECT_TRUE(reversed);
+}
+
+TEST(Stack, CompatibleSwapIsSkipped) {
+  Stack s(3, linearOptions(0.1));
+  s.push(rowsOfIdentity("a", {0}, VectorXd::Constant(1, 1.0)), 0.0);
+  s.push(rowsOfIdentity("b", {1}, VectorXd::Constant(1, 2.0)), 0.0);
+  s.step(0.01);
+  s.swap("a", "b");
+  s.step(0.01);
+  EXPECT_FALSE(s.busy());
+  EXPECT_EQ(s.events().back().kind, "swap_skipped");
+}
+
+TEST(Stack, BadRequestsThrowAndChangeNothing) {
+  Stack s(3);
+  auto e1 = rowsOfIdentity("e1", {0}, VectorXd::Constant(1, 1.0));
+  s.push(e1);
+  EXPECT_THROW(s.push(rowsOfIdentity("e1", {1}, VectorXd::Constant(1, 1.0))), DuplicateTask);
+  EXPECT_THROW(s.remove("nope"), UnknownTask);
+  EXPECT_THROW(s.swap("e1", "nope"), UnknownTask);
+  EXPECT_THROW(s.insert(rowsOfIdentity("x", {1}, VectorXd::Ones(1)), 5), InvalidInput);
+  EXPECT_THROW(s.move("e1", 1), InvalidInput);
+  EXPECT_THROW(s.push(rowsOfIdentity("y", {1}, VectorXd::Ones(1), 4)), InvalidInput);
+  EXPECT_THROW(s.push(rowsOfIdentity("z", {1}, VectorXd::Ones(1)), -1.0), InvalidInput);
+  EXPECT_THROW(s.step(-0.1), InvalidInput);
+  EXPECT_THROW(s.step(std::nan("")), InvalidInput);
+  EXPECT_EQ(s.order(), std::vector<std::string>{"e1"});
+  EXPECT_EQ(s.time(), 0.0);
+  MatrixXd bad = MatrixXd::Zero(1, 3);
+  bad(0, 0) = std::nan("");
+  EXPECT_THROW(e1->setJacobian(bad), InvalidInput);
+  EXPECT_TRUE(e1->jacobian().allFinite());
+}
+
+TEST(Stack, RequestsFromOtherThreadsWhileStepping) {
+  Stack s(6);
+  std::atomic<bool> stop{false};
+  std::atomic<int> accepted{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 3; ++t) {
+    threads.emplace_back([&, t] {
+      std::mt19937 gen(t);
+      for (int i = 0; i < 2000 && !stop; ++i) {
+        const std::string name = "t" + std::to_string(gen() % 5);
+        try {
+          switch (gen() % 4) {
+            case 0:
+              s.push(std::make_shared<LinearTask>(name, MatrixXd::Random(2, 6),
+                                                  VectorXd::Random(2)));
+              break;
+            case 1:
+              s.remove(name);
+              break;
+            case 2:
+              s.swap(name, "t" + std::to_string(gen() % 5));
+              break;
+            default:
+              s.move(name, 0);
+          }
+          ++accepted;
+        } catch (const InvalidInput&) {
+          // unknown / duplicate names are expected here
+        }
+      }
+    });
+  }
+  for (int k = 0; k < 3000; ++k) {
+    const VectorXd q = s.step(0.001);
+    ASSERT_TRUE(q.allFinite());
+  }
+  stop = true;
+  for (auto& th : threads) th.join();
+  s.clear(0.01);
+  for (int k = 0; k < 2000 && s.busy(); ++k) s.step(0.01);
+  EXPECT_FALSE(s.busy());
+  EXPECT_TRUE(s.step(0.01).isZero());
+  EXPECT_GT(accepted.load(), 0);
+}

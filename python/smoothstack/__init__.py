@@ -1,0 +1,60 @@
+"""smoothstack: prioritized task-space control with continuous task scheduling.
+
+The solver and the scheduler live in the C++ core (``smoothstack._core``); this
+package adds robot tasks on Pinocchio, scenario files, figures and reports.
+Heavy submodules are imported on first use, so ``import smoothstack`` stays fast.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from .exceptions import (
+    DuplicateTaskError,
+    InvalidInputError,
+    NumericalError,
+    ScenarioError,
+    SmoothstackError,
+    UnknownNameError,
+    UnknownTaskError,
+)
+
+__version__ = "0.1.0"
+
+# name -> module that defines it (imported lazily, PEP 562).
+_LAZY = {
+    "solve": "._solver",
+    "solve_weighted": "._solver",
+    "solve_activation": "._solver",
+    "HierarchicalSolver": "._solver",
+    "LevelDiagnostics": "._solver",
+    "LinearTask": "._core",
+    "Stack": ".stack",
+    "Robot": ".robot",
+    "tasks": ".tasks",
+}
+
+__all__ = [
+    "DuplicateTaskError",
+    "InvalidInputError",
+    "NumericalError",
+    "ScenarioError",
+    "SmoothstackError",
+    "UnknownNameError",
+    "UnknownTaskError",
+    *_LAZY,
+]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        module = importlib.import_module(_LAZY[name], __name__)
+        value = module if name == "tasks" else getattr(module, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'smoothstack' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -1,0 +1,184 @@
+"""Python front end of the C++ solvers: input conversion and checks, then one call.
+
+The math lives in ``cpp/src/solver.cpp`` (strict hierarchy, eq. 5-8) and
+``cpp/src/baselines.cpp`` (eq. 12 and eq. 15-16).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .exceptions import InvalidInputError
+
+LevelDiagnostics = _core.LevelDiagnostics
+
+__all__ = [
+    "HierarchicalSolver",
+    "LevelDiagnostics",
+    "solve",
+    "solve_activation",
+    "solve_weighted",
+]
+
+
+def _as_levels(levels: Sequence[Any], nv: int | None = None) -> tuple[list, list, int]:
+    """Converts ``[(J, ref), ...]`` to float64 arrays, checking shapes level by level."""
+    if isinstance(levels, np.ndarray) or not isinstance(levels, Sequence):
+        raise InvalidInputError("levels must be a sequence of (J, ref) pairs")
+    Js, refs = [], []
+    for i, level in enumerate(levels):
+        try:
+            J, ref = level
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"level {i}: expected a (J, ref) pair") from None
+        try:
+            J = np.asarray(J, dtype=np.float64)
+            ref = np.asarray(ref, dtype=np.float64)
+        except (TypeError, ValueError) as err:
+            raise InvalidInputError(f"level {i}: J and ref must be numeric arrays ({err})") from None
+        if J.ndim != 2:
+            raise InvalidInputError(f"level {i}: J must be 2-D (m, nv), got shape {J.shape}")
+        if ref.ndim != 1:
+            raise InvalidInputError(f"level {i}: ref must be 1-D (m,), got shape {ref.shape}")
+        if nv is None:
+            nv = J.shape[1]
+        Js.append(J)
+        refs.append(ref)
+    if nv is None:
+        raise InvalidInputError("an empty list of levels needs nv (use HierarchicalSolver(nv))")
+    return Js, refs, int(nv)
+
+
+def _dampings(damping: float | Sequence[float], n: int) -> list[float]:
+    if np.ndim(damping) == 0:
+        values = [float(damping)] * n
+    else:
+        values = [float(d) for d in damping]
+        if len(values) != n:
+            raise InvalidInputError(f"damping has {len(values)} entries for {n} levels")
+    for i, d in enumerate(values):
+        if not np.isfinite(d) or d < 0.0:
+            raise InvalidInputError(f"level {i}: damping must be finite and >= 0, got {d}")
+    return values
+
+
+class HierarchicalSolver:
+    r"""Strict-priority least squares (eq. 5), damped (eq. 7-8), minimum (W-)norm (eq. 6).
+
+    Level :math:`i` solves :math:`\min_{\dot q \in S_i} \tfrac12\|J_i \dot q - \dot e^*_i\|^2
+    + \tfrac12 \delta_i \|\dot q\|_W^2` in the null space :math:`S_i` of the levels above,
+    so a lower level never changes the residual of a higher one.
+
+    Args:
+        nv: Number of velocity variables (columns of every J).
+        damping: Default :math:`\delta \ge 0` of eq. 7 (units of J², e.g. m²/rad²).
+        weight: Optional SPD matrix W (nv, nv): minimum :math:`\dot q^T W \dot q` instead of
+            the Euclidean norm (the damping term then uses the same norm).
+        rank_threshold: Singular values of the projected Jacobian below
+            ``rank_threshold * ||J_i||_F`` (the *unprojected* Jacobian) count as zero.
+
+    The workspaces are kept between calls: once the problem's shape is fixed, a solve does
+    not allocate in C++.
+    """
+
+    def __init__(
+        self,
+        nv: int,
+        damping: float = 0.0,
+        weight: np.ndarray | None = None,
+        rank_threshold: float = 1e-10,
+    ) -> None:
+        self._damping = _dampings(damping, 1)[0]
+        self._core = _core.HierarchicalSolver(int(nv), self._damping, float(rank_threshold))
+        if weight is not None:
+            W = np.asarray(weight, dtype=np.float64)
+            if W.ndim != 2:
+                raise InvalidInputError(f"weight must be a 2-D (nv, nv) matrix, got {W.shape}")
+            self._core.set_weight(W)
+
+    @property
+    def nv(self) -> int:
+        """Number of velocity variables."""
+        return self._core.nv
+
+    def solve(
+        self, levels: Sequence[Any], damping: float | Sequence[float] | None = None
+    ) -> np.ndarray:
+        """Solves the hierarchy; ``levels[0]`` has the highest priority.
+
+        Args:
+            levels: Sequence of ``(J, ref)`` with J of shape (m_i, nv), ref (m_i,).
+            damping: Overrides the solver's damping, globally or one value per level.
+
+        Returns:
+            q̇ of shape (nv,).
+
+        Raises:
+            InvalidInputError: a shape mismatch, NaN/Inf, or a negative damping, naming the
+                level; nothing is computed.
+        """
+        Js, refs, _ = _as_levels(levels, self.nv)
+        dampings = (
+            [self._damping] * len(Js) if damping is None else _dampings(damping, len(Js))
+        )
+        return self._core.solve(Js, refs, dampings)
+
+    @property
+    def diagnostics(self) -> list[LevelDiagnostics]:
+        """Per level of the last solve: ``rank``, ``residual``, ``nullspace_dim``."""
+        return list(self._core.diagnostics)
+
+
+def solve(
+    levels: Sequence[Any],
+    damping: float | Sequence[float] = 0.0,
+    weight: np.ndarray | None = None,
+    rank_threshold: float = 1e-10,
+) -> np.ndarray:
+    """Solves a strict hierarchy once (see :class:`HierarchicalSolver`).
+
+    Example:
+        >>> import numpy as np, smoothstack
+        >>> I = np.eye(3)
+        >>> smoothstack.solve([(I[[0, 1]], [1, 1]), (I[[0, 2]], [2, 2])])
+        array([1., 1., 2.])
+    """
+    Js, refs, nv = _as_levels(levels)
+    solver = HierarchicalSolver(nv, 0.0, weight, rank_threshold)
+    return solver.solve(list(zip(Js, refs, strict=True)), _dampings(damping, len(Js)))
+
+
+def solve_weighted(levels: Sequence[Any], epsilon: float) -> np.ndarray:
+    r"""The weighted approximation of a hierarchy (eq. 12), a baseline.
+
+    :math:`\min_{\dot q} \sum_i \epsilon^{i} \|J_i \dot q - \dot e^*_i\|^2 + \epsilon^n
+    \|\dot q\|^2`. Tends to the strict hierarchy as :math:`\epsilon \to 0`, but the lowest
+    levels are lost to round-off when :math:`\epsilon^n` is tiny (Section II-C).
+
+    Args:
+        levels: Sequence of ``(J, ref)``.
+        epsilon: Weight ratio between consecutive levels, > 0.
+    """
+    Js, refs, nv = _as_levels(levels)
+    return _core.solve_weighted(Js, refs, nv, float(epsilon))
+
+
+def solve_activation(
+    levels: Sequence[Any], activation: Sequence[float], damping: float = 0.0
+) -> np.ndarray:
+    r"""One minimisation with an activation matrix (eq. 15; damped: eq. 16), a baseline.
+
+    :math:`\dot q = (H J)^+ H \dot e^*`, H = blockdiag(activation[i] I). Discontinuous when
+    the rank of HJ changes (Section IV-A.2).
+
+    Args:
+        levels: Sequence of ``(J, ref)``, stacked.
+        activation: One weight >= 0 per level.
+        damping: :math:`\delta \ge 0`; > 0 gives :math:`(HJ)^T (HJ (HJ)^T + \delta I)^{-1}`.
+    """
+    Js, refs, nv = _as_levels(levels)
+    return _core.solve_activation(Js, refs, nv, [float(a) for a in activation], float(damping))
