@@ -27,7 +27,9 @@ void init_stack(nb::module_& m) {
       .def_ro("name", &ActiveEntry::name)
       .def_ro("level", &ActiveEntry::level)
       .def_ro("state", &ActiveEntry::state)
-      .def_ro("weight", &ActiveEntry::weight)
+      .def_ro("alpha", &ActiveEntry::weight,
+              "Weight of the level's contribution at the last step (alpha of eq. 19).")
+      .def_ro("weight", &ActiveEntry::weight, "Same as alpha.")
       .def("__repr__", [](const ActiveEntry& e) {
         return "ActiveEntry('" + e.name + "', level=" + std::to_string(e.level) + ", state='" +
                e.state + "', weight=" + std::to_string(e.weight) + ")";

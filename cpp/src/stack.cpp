@@ -216,7 +216,7 @@ const VectorXd& Stack::step(double dt) {
   }
   // Validate every task the step may read before anything changes.
   auto check = [&](Task& t) {
-    t.update(time_ + dt);
+    t.update(time_);
     const MatrixXd& J = t.jacobian();
     const VectorXd& ref = t.reference();
     if (J.rows() != t.rows() || J.cols() != nv_ || ref.size() != t.rows()) {
@@ -241,8 +241,9 @@ const VectorXd& Stack::step(double dt) {
     throw;
   }
 
-  time_ += dt;
-  advance(dt);
+  // The step computes qdot at time_ (the requests are applied, and logged, at that time),
+  // then the clock and the transitions advance by dt for the next step.
+  finishDue();
   for (const Request& r : processing_) applyRequest(r);
   if (!processing_.empty()) dirty_ = true;
   processing_.clear();
@@ -272,6 +273,8 @@ const VectorXd& Stack::step(double dt) {
     throw NumericalError("the solve produced a non-finite qdot (check the tasks' scaling)");
   }
   qdot_ = cascade_.qdot();
+  time_ += dt;
+  advance(dt);
   syncPresent();
   return qdot_;
 }
@@ -368,9 +371,14 @@ void Stack::applyRequest(const Request& r) {
 
 void Stack::advance(double dt) {
   if (dt <= 0.0) return;
+  for (Transition& tr : transitions_) {
+    tr.s = std::clamp(tr.s + tr.dir * dt / tr.duration, 0.0, 1.0);
+  }
+}
+
+void Stack::finishDue() {
   for (std::size_t i = 0; i < transitions_.size();) {
     Transition& tr = transitions_[i];
-    tr.s += tr.dir * dt / tr.duration;
     if (tr.dir > 0 && tr.s >= 1.0 - kEnd) {
       finish(i, true);
     } else if (tr.dir < 0 && tr.s <= kEnd) {
@@ -557,6 +565,7 @@ void Stack::addActivationPair(Cascade& c, Task* upper, Task* lower, double alpha
 
 void Stack::evaluate() {
   if (diagnostics_.size() != entries_.size()) diagnostics_.resize(entries_.size());
+  for (Transition& tr : transitions_) tr.s_used = tr.s;
   for (const Transition& tr : transitions_) {
     if (tr.kind == Kind::Direct) {
       evaluateDirect(tr);
@@ -769,7 +778,7 @@ std::vector<ActiveEntry> Stack::active() const {
   std::vector<ActiveEntry> out;
   for (const Transition& tr : transitions_) {
     if (tr.kind != Kind::Direct) continue;
-    const double alpha = profileValue(options_.profile, tr.s);
+    const double alpha = profileValue(options_.profile, tr.s_used);
     for (std::size_t i = 0; i < tr.to.size(); ++i) {
       const bool kept = std::find(tr.from.begin(), tr.from.end(), tr.to[i]) != tr.from.end();
       out.push_back({tr.to[i]->name(), static_cast<Index>(i), "direct", kept ? 1.0 : alpha});
@@ -785,7 +794,7 @@ std::vector<ActiveEntry> Stack::active() const {
     const Transition* tr = transitionOf(t);
     ActiveEntry e{t->name(), static_cast<Index>(i), "active", 1.0};
     if (tr) {
-      const double alpha = profileValue(options_.profile, tr->s);
+      const double alpha = profileValue(options_.profile, tr->s_used);
       switch (tr->kind) {
         case Kind::Activate:
           e.state = "activating";
@@ -820,8 +829,8 @@ std::vector<TransitionInfo> Stack::transitions() const {
       for (const Task* t : tr.to) info.tasks.push_back(t->name());
     }
     info.level = tr.a ? entryIndex(tr.a) : 0;
-    info.alpha = profileValue(options_.profile, tr.s);
-    info.progress = tr.s;
+    info.alpha = profileValue(options_.profile, tr.s_used);
+    info.progress = tr.s_used;
     info.start_time = tr.start_time;
     info.duration = tr.duration;
     info.reversed = tr.reversed;

@@ -13,6 +13,7 @@ from typing import Any
 from .exceptions import (
     DuplicateTaskError,
     InvalidInputError,
+    NotUpdatedError,
     NumericalError,
     ScenarioError,
     SmoothstackError,
@@ -38,6 +39,7 @@ _LAZY = {
 __all__ = [
     "DuplicateTaskError",
     "InvalidInputError",
+    "NotUpdatedError",
     "NumericalError",
     "ScenarioError",
     "SmoothstackError",

@@ -53,13 +53,18 @@ def _as_levels(levels: Sequence[Any], nv: int | None = None) -> tuple[list, list
     return Js, refs, int(nv)
 
 
-def _dampings(damping: float | Sequence[float], n: int) -> list[float]:
-    if np.ndim(damping) == 0:
-        values = [float(damping)] * n
-    else:
-        values = [float(d) for d in damping]
-        if len(values) != n:
-            raise InvalidInputError(f"damping has {len(values)} entries for {n} levels")
+def _dampings(damping: float | Sequence[float] | None, n: int) -> list[float]:
+    if damping is None:
+        damping = 0.0
+    try:
+        if np.ndim(damping) == 0:
+            values = [float(damping)] * n
+        else:
+            values = [float(d) for d in damping]
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"damping must be a number or one number per level, got {damping!r}") from None
+    if len(values) != n:
+        raise InvalidInputError(f"damping has {len(values)} entries for {n} levels")
     for i, d in enumerate(values):
         if not np.isfinite(d) or d < 0.0:
             raise InvalidInputError(f"level {i}: damping must be finite and >= 0, got {d}")

@@ -17,6 +17,7 @@ __all__ = [
     "UnknownNameError",
     "ScenarioError",
     "NumericalError",
+    "NotUpdatedError",
 ]
 
 
@@ -49,3 +50,7 @@ class ScenarioError(InvalidInputError):
 
 class NumericalError(SmoothstackError, ArithmeticError):
     """A computation produced a non-finite value (never returned to the caller)."""
+
+
+class NotUpdatedError(SmoothstackError, RuntimeError):
+    """A kinematic query on a :class:`~smoothstack.Robot` before its first ``update(q)``."""

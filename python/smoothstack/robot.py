@@ -25,13 +25,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import InvalidInputError, SmoothstackError, UnknownNameError
+from .exceptions import InvalidInputError, NotUpdatedError, UnknownNameError
 
 __all__ = ["Robot", "NotUpdatedError", "close_matches_message"]
-
-
-class NotUpdatedError(SmoothstackError, RuntimeError):
-    """A kinematic query on a :class:`Robot` before its first :meth:`Robot.update`."""
 
 
 def close_matches_message(kind: str, name: object, candidates: Iterable[str]) -> str:

@@ -159,7 +159,11 @@ class Stack:
     # ------------------------------------------------------------------ control loop
 
     def step(self, dt: float, q: np.ndarray | None = None) -> np.ndarray:
-        """Advances the stack's clock by ``dt`` [s] and returns q̇ (nv,).
+        """Returns q̇ (nv,) at the stack's current time, then advances its clock by ``dt``.
+
+        Requests made since the last step are applied (and logged) at the current time;
+        a transition started now contributes with α = 0 at this step, α advancing by
+        ``dt / duration`` (through the profile) at each following step.
 
         Args:
             dt: Control period [s], finite and >= 0.

@@ -71,7 +71,7 @@ struct ActiveEntry {
   std::string name;
   Index level = 0;
   std::string state;    ///< active, activating, deactivating, swapping, direct
-  double weight = 1.0;  ///< weight of the level's contribution (alpha of eq. 19)
+  double weight = 1.0;  ///< weight of the level's contribution at the last step (eq. 19)
 };
 
 /// A transition under way.
@@ -79,8 +79,8 @@ struct TransitionInfo {
   std::string kind;  ///< activation, deactivation, swap, direct
   std::vector<std::string> tasks;
   Index level = 0;
-  double alpha = 0.0;     ///< profile(progress)
-  double progress = 0.0;  ///< normalised time s in [0, 1]
+  double alpha = 0.0;     ///< profile(progress), as used by the last step
+  double progress = 0.0;  ///< normalised time s in [0, 1], as used by the last step
   double start_time = 0.0;
   double duration = 0.0;
   bool reversed = false;  ///< running backwards (undoing itself)
@@ -105,8 +105,8 @@ class Stack {
   void clear(std::optional<double> duration = std::nullopt);
 
   // --- control loop ----------------------------------------------------------------------
-  /// Advances the clock by dt [s], applies queued requests, and returns qdot for the tasks'
-  /// current Jacobians and references. Throws (before any state change) on a bad dt or a
+  /// Applies queued requests at the current time, returns qdot for the tasks' current
+  /// Jacobians and references, then advances the clock and the transitions by dt [s]. Throws (before any state change) on a bad dt or a
   /// task whose J or ref has the wrong size or is not finite. Does not allocate once the
   /// sizes are fixed, outside steps where the stack's structure changes.
   const VectorXd& step(double dt);
@@ -144,6 +144,7 @@ class Stack {
     Task* a = nullptr;  // the task; for a swap, the upper one at the start
     Task* b = nullptr;  // for a swap, the lower one at the start
     double s = 0.0;     // progress in [0, 1]
+    double s_used = 0.0;  // progress used by the last evaluation (what the accessors report)
     int dir = 1;        // +1 forward, -1 reversing
     double duration = 0.0;
     double start_time = 0.0;
@@ -167,6 +168,7 @@ class Stack {
   // control side (state_mutex_)
   void applyRequest(const Request& r);
   void advance(double dt);
+  void finishDue();
   void reconcile();
   void evaluate();
   void evaluateDirect(const Transition& tr);

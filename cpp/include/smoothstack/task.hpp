@@ -25,7 +25,7 @@ class Task {
   Index rows() const { return rows_; }
   Index cols() const { return cols_; }
 
-  /// Called by the stack at the start of each step, with the stack's time after the step.
+  /// Called by the stack at the start of each step, with the time of that step [s].
   virtual void update(double /*time*/) {}
   virtual const MatrixXd& jacobian() const = 0;
   virtual const VectorXd& reference() const = 0;

@@ -1,0 +1,154 @@
+"""Reports of runs: figures, metrics, an HTML page and a 3D replay.
+
+:func:`write_report` writes, in one folder::
+
+    index.html          everything below, with tables of the metrics
+    metrics.json        the numbers (see :mod:`smoothstack.report.metrics`)
+    run_<label>.npz     each run's raw trajectories (see :meth:`Run.save_npz`)
+    tracking_<label>.npz  each servoed tracking (if given)
+    control.png         q̇ and the stack content (Figs. 2 and 4)
+    task_velocity.png   J q̇ of one task (Figs. 3 and 5)
+    chest.png           a joint's reference velocity and tracking error (Figs. 7 and 8)
+    errors.png          task errors
+    replay.html         the meshcat 3D replay (optional)
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from ..runner import Run
+from .metrics import chest_joint, compute_metrics, first_insertion
+
+__all__ = ["write_report", "compute_metrics"]
+
+
+def _slug(label: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", label) or "run"
+
+
+def _velocity_task(runs: Mapping[str, Run]) -> str | None:
+    first = next(iter(runs.values()))
+    name = first.meta.get("velocity_task")
+    if name:
+        return str(name)
+    pushed = [op["task"] for op in first.operations if op["op"] in ("push", "insert")]
+    return pushed[-1] if pushed else (first.task_names[-1] if first.task_names else None)
+
+
+def write_report(
+    outdir: str | Path,
+    runs: Mapping[str, Run],
+    tracking: Mapping[str, Any] | None = None,
+    title: str = "smoothstack report",
+    replay: bool = True,
+    joint: str | None = None,
+    velocity_task: str | None = None,
+    replay_fps: float = 25.0,
+    replay_geometry: str = "auto",
+) -> Path:
+    """Write the report of some runs (e.g. ``{"classic": ..., "smooth": ...}``).
+
+    Args:
+        outdir: The folder (created if needed).
+        runs: label -> :class:`~smoothstack.runner.Run`, drawn side by side in this order.
+        tracking: label -> :class:`~smoothstack.simulation.Tracking`, optional.
+        title: Page title.
+        replay: Write the meshcat replay (needs the runs' robot; starts a local meshcat
+            server for a few seconds).
+        joint: Joint of Figs. 7-8 and of the tracking metrics; defaults to
+            ``run.meta["chest_joint"]`` or the joint that moves most at the first insertion.
+        velocity_task: Task of Figs. 3/5; defaults to ``run.meta["velocity_task"]`` or the
+            last task pushed by the schedule.
+        replay_fps: Frame rate of the replay.
+        replay_geometry: ``"visual"``, ``"collision"`` or ``"auto"``.
+
+    Returns:
+        The path of ``index.html``.
+    """
+    from . import figures
+    from .html import write_index
+
+    if not runs:
+        raise ValueError("write_report needs at least one run")
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    first = next(iter(runs.values()))
+    joint = joint or chest_joint(first)
+    start = first_insertion(first)
+    velocity_task = velocity_task or _velocity_task(runs)
+
+    metrics = compute_metrics(runs, tracking, joint)
+    data_files = []
+    for label, run in runs.items():
+        name = f"run_{_slug(label)}.npz"
+        run.save_npz(outdir / name)
+        data_files.append(name)
+    for label, tr in (tracking or {}).items():
+        name = f"tracking_{_slug(label)}.npz"
+        tr.save_npz(outdir / name)
+        data_files.append(name)
+
+    labels = " | ".join(runs)
+    figs = [
+        (
+            "control.png",
+            f"Joint velocities q̇ and stack content ({labels}), as Figs. 2 and 4. "
+            "Bars: tasks by priority level (0 = highest, at the bottom); shading: insertion "
+            "(yellow), removal (red), swap (green); red crosses: swaps.",
+        )
+    ]
+    figures.fig_control(runs, outdir / "control.png")
+    if velocity_task and velocity_task in first.task_velocity:
+        figures.fig_task_velocity(runs, velocity_task, outdir / "task_velocity.png")
+        figs.append(
+            ("task_velocity.png", f"Task-space velocity J q̇ of {velocity_task}, as Figs. 3 and 5.")
+        )
+    if joint in first.joint_names:
+        figures.fig_chest(runs, tracking, joint, start, outdir / "chest.png")
+        figs.append(
+            (
+                "chest.png",
+                f"{joint}: reference velocity around the first insertion "
+                f"(t = {start:g} s, Fig. 7)"
+                + ("; tracking error under PD servos (Fig. 8)." if tracking else "."),
+            )
+        )
+    figures.fig_errors(runs, outdir / "errors.png")
+    figs.append(("errors.png", "Task error norms while each task is in the stack."))
+
+    replay_info = None
+    notes = []
+    if replay:
+        from .replay import write_replay
+
+        try:
+            replay_info = write_replay(
+                outdir / "replay.html", runs, fps=replay_fps, geometry=replay_geometry
+            )
+        except Exception as exc:  # noqa: BLE001 - the rest of the report stays useful
+            notes.append(f"3D replay not written: {type(exc).__name__}: {exc}")
+    if replay_info:
+        metrics["replay"] = {k: replay_info[k] for k in ("bytes", "frames", "fps", "geometry")}
+    if tracking:
+        cfg = next(iter(tracking.values())).config
+        metrics["servo"] = cfg
+        joints = (
+            f"elastic joints ({cfg['spring_frequency']:g} Hz)" if cfg["elastic"] else "rigid joints"
+        )
+        notes.append(
+            "Tracking (Section VI-B): waist fixed, PD servos at "
+            f"{cfg.get('rate') or first.rate:g} Hz (bandwidth {cfg['pd_frequency']:g} Hz, "
+            f"ζ = {cfg['pd_damping']:g}), no velocity feedforward, no integral term, "
+            f"gravity {'on' if cfg['gravity'] else 'off'}, torques clipped to the effort "
+            f"limits, {joints}."
+        )
+    (outdir / "metrics.json").write_text(
+        json.dumps(metrics, indent=2, default=str), encoding="utf-8"
+    )
+    data_files.insert(0, "metrics.json")
+    return write_index(outdir, title, metrics, figs, data_files, replay_info, notes)

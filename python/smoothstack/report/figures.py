@@ -1,0 +1,286 @@
+"""Figures of a report, in the manner of the paper's Figs. 2-5, 7 and 8 (matplotlib, Agg).
+
+* :func:`fig_control` (Figs. 2 and 4): ``q̇`` of every joint over time, and below it the
+  stack content: each task a horizontal bar at its priority level (level 0, the highest
+  priority, at the bottom), transition zones shaded (insertion yellow, removal red, swap
+  green) and swaps marked with red crosses. One column per run, side by side.
+* :func:`fig_task_velocity` (Figs. 3 and 5): the task-space velocity ``J q̇`` of one task.
+* :func:`fig_chest` (Figs. 7 and 8): a joint's reference velocity around the first
+  insertion, and its tracking error ``q* − q`` under the PD servos.
+* :func:`fig_errors`: the error norm of every task.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
+
+from ..runner import STATES, Run  # noqa: E402
+
+__all__ = [
+    "ZONE_COLORS",
+    "stack_chart",
+    "fig_control",
+    "fig_task_velocity",
+    "fig_chest",
+    "fig_errors",
+]
+
+#: Shading of the transition zones, by per-level state.
+ZONE_COLORS = {
+    "activating": "#ffe066",
+    "deactivating": "#ff8a80",
+    "swapping": "#9be59b",
+    "direct": "#b3c7ff",
+}
+_ZONE_LABELS = {
+    "activating": "insertion",
+    "deactivating": "removal",
+    "swapping": "swap",
+    "direct": "direct blend",
+}
+_DPI = 110
+
+
+def _runs_of_state(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Index intervals ``[a, b)`` where ``mask`` is true."""
+    if not np.any(mask):
+        return []
+    m = np.concatenate(([False], mask, [False])).astype(np.int8)
+    d = np.diff(m)
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True))
+
+
+def _task_colors(names: list[str]) -> dict[str, Any]:
+    cmap = plt.get_cmap("tab10")
+    return {n: cmap(i % 10) for i, n in enumerate(names)}
+
+
+def stack_chart(ax: Any, run: Run, colors: Mapping[str, Any] | None = None) -> None:
+    """Draw the stack content of a run over time on ``ax``.
+
+    Each task is a bar at its level (level 0 at the bottom); the bar is paler while the
+    task's weight ``alpha`` is below one. The background is shaded where a transition is
+    under way (yellow insertion, red removal, green swap), and swaps are marked by red
+    crosses at the middle of each swap, between the two levels.
+
+    Args:
+        ax: A matplotlib axes.
+        run: The run.
+        colors: Task name -> color.
+    """
+    t = run.t
+    dt = run.dt
+    names = [n for n in run.task_names if np.any(run.level[n] >= 0)]
+    colors = dict(colors or _task_colors(run.task_names))
+    nlev = 1 + max((int(run.level[n].max()) for n in names), default=0)
+
+    # Background zones: union over tasks of each transition state.
+    for state, color in ZONE_COLORS.items():
+        code = STATES.index(state)
+        mask = np.zeros(t.size, dtype=bool)
+        for n in names:
+            mask |= run.state[n] == code
+        for a, b in _runs_of_state(mask):
+            ax.axvspan(t[a], t[b - 1] + dt, color=color, alpha=0.55, lw=0, zorder=0)
+
+    for n in names:
+        lv = run.level[n].astype(int)
+        present = lv >= 0
+        # Split the presence into segments of constant level.
+        change = np.flatnonzero(np.diff(lv) != 0) + 1
+        bounds = np.concatenate(([0], change, [t.size]))
+        for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+            if not present[a]:
+                continue
+            alpha = float(np.clip(np.mean(run.alpha[n][a:b]), 0.25, 1.0))
+            ax.broken_barh(
+                [(t[a], (b - a) * dt)],
+                (lv[a] - 0.35, 0.7),
+                facecolors=colors[n],
+                alpha=alpha,
+                edgecolor="k",
+                lw=0.4,
+                zorder=2,
+            )
+        first = int(np.argmax(present))
+        ax.text(t[first] + 0.02, lv[first], n, va="center", ha="left", fontsize=7, zorder=3)
+
+    # Swaps: a cross in the middle of each swapping interval, between the two levels.
+    swap_code = STATES.index("swapping")
+    done: set[tuple[int, int]] = set()
+    for n in names:
+        for a, b in _runs_of_state(run.state[n] == swap_code):
+            if (a, b) in done:
+                continue
+            done.add((a, b))
+            mid = (a + b - 1) // 2
+            levels = [run.level[m][mid] for m in names if run.state[m][mid] == swap_code]
+            y = float(np.mean(levels)) if levels else float(run.level[n][mid])
+            ax.plot(t[mid], y, marker="x", color="red", ms=7, mew=2, zorder=4)
+
+    ax.set_ylim(-0.6, max(nlev, 1) - 0.4)
+    ax.set_yticks(range(max(nlev, 1)))
+    ax.set_ylabel("level\n(0 = top priority)", fontsize=8)
+    ax.set_xlabel("time (s)")
+    ax.set_xlim(t[0], t[-1] + dt)
+    handles = [
+        Patch(color=c, alpha=0.55, label=_ZONE_LABELS[s])
+        for s, c in ZONE_COLORS.items()
+        if s != "direct"
+    ]
+    ax.legend(handles=handles, loc="upper right", fontsize=7, ncol=3, framealpha=0.8)
+
+
+def _columns(runs: Mapping[str, Run], rows: int, height: float, ratios: list[float] | None = None):
+    fig, axes = plt.subplots(
+        rows,
+        len(runs),
+        figsize=(6.2 * len(runs), height),
+        squeeze=False,
+        sharex="col",
+        gridspec_kw={"height_ratios": ratios} if ratios else None,
+    )
+    return fig, axes
+
+
+def fig_control(runs: Mapping[str, Run], path: str | Path) -> Path:
+    """Figs. 2 and 4: ``q̇`` of all joints and the stack content, one column per run.
+
+    Args:
+        runs: label -> run.
+        path: The PNG to write.
+
+    Returns:
+        The path written.
+    """
+    fig, axes = _columns(runs, 2, 7.0, [2.2, 1.0])
+    names = list(dict.fromkeys(n for r in runs.values() for n in r.task_names))
+    colors = _task_colors(names)  # the same color for a task in every column
+    ymax = max(float(np.max(np.abs(r.joint_qdot))) for r in runs.values()) * 1.05 or 1.0
+    for col, (label, run) in enumerate(runs.items()):
+        ax = axes[0, col]
+        ax.plot(run.t, run.joint_qdot, lw=0.8)
+        ax.set_ylim(-ymax, ymax)
+        ax.set_title(f"{label}: joint velocities q̇", fontsize=10)
+        ax.set_ylabel("q̇ (rad/s)")
+        ax.grid(alpha=0.3)
+        stack_chart(axes[1, col], run, colors)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def fig_task_velocity(runs: Mapping[str, Run], task: str, path: str | Path) -> Path:
+    """Figs. 3 and 5: the task-space velocity ``J q̇`` of ``task``, one column per run.
+
+    Args:
+        runs: label -> run.
+        task: The task's name.
+        path: The PNG to write.
+    """
+    fig, axes = _columns(runs, 1, 3.4)
+    rows = ["x", "y", "z", "rx", "ry", "rz"]
+    vals = [r.task_velocity[task] for r in runs.values() if task in r.task_velocity]
+    ymax = (
+        max((float(np.nanmax(np.abs(v))) for v in vals if np.any(np.isfinite(v))), default=1.0)
+        * 1.05
+    )
+    for col, (label, run) in enumerate(runs.items()):
+        ax = axes[0, col]
+        v = run.task_velocity.get(task)
+        if v is not None:
+            for i in range(v.shape[1]):
+                ax.plot(run.t, v[:, i], lw=0.9, label=rows[i] if v.shape[1] == 6 else str(i))
+        ax.set_ylim(-ymax, ymax)
+        ax.set_title(f"{label}: task-space velocity of {task} (J q̇)", fontsize=10)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("m/s, rad/s")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, ncol=6, loc="upper right")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def fig_chest(
+    runs: Mapping[str, Run],
+    tracking: Mapping[str, Any] | None,
+    joint: str,
+    start: float,
+    path: str | Path,
+    window: tuple[float, float] = (-0.2, 1.0),
+) -> Path:
+    """Figs. 7 and 8: one joint's reference velocity and its tracking error.
+
+    Args:
+        runs: label -> run.
+        tracking: label -> :class:`~smoothstack.simulation.Tracking`, or ``None`` (only
+            the velocity panel is drawn).
+        joint: The joint.
+        start: The first insertion (s); the zoom is ``start + window``.
+        path: The PNG to write.
+        window: The zoom around ``start`` (s).
+    """
+    panels = 3 if tracking else 1
+    fig, axes = plt.subplots(panels, 1, figsize=(9, 2.8 * panels), squeeze=False)
+    ax = axes[0, 0]
+    a, b = start + window[0], start + window[1]
+    for label, run in runs.items():
+        col = run.v_indices[run.joint_names.index(joint)]
+        sel = (run.t >= a) & (run.t <= b)
+        ax.plot(run.t[sel], run.qdot[sel, col], lw=1.2, label=label, drawstyle="steps-post")
+    ax.axvline(start, color="k", lw=0.6, ls=":")
+    ax.set_title(f"reference velocity of {joint} around the first insertion (Fig. 7)", fontsize=10)
+    ax.set_ylabel("q̇* (rad/s)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    if tracking:
+        for label, tr in tracking.items():
+            j = tr.index(joint)
+            e = tr.error[:, j] * 1e3
+            sel = (tr.t >= a) & (tr.t <= b)
+            axes[1, 0].plot(tr.t[sel], e[sel], lw=1.0, label=label)
+            axes[2, 0].plot(tr.t, e, lw=0.8, label=label)
+        axes[1, 0].axvline(start, color="k", lw=0.6, ls=":")
+        axes[1, 0].set_title(f"tracking error q* − q of {joint} (Fig. 8)", fontsize=10)
+        axes[2, 0].set_title("tracking error over the whole run", fontsize=10)
+        for ax in axes[1:, 0]:
+            ax.set_ylabel("q* − q (mrad)")
+            ax.legend(fontsize=8)
+            ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time (s)")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def fig_errors(runs: Mapping[str, Run], path: str | Path) -> Path:
+    """The error norm ``‖e‖`` of every task over time (log scale), one column per run."""
+    fig, axes = _columns(runs, 1, 3.4)
+    for col, (label, run) in enumerate(runs.items()):
+        ax = axes[0, col]
+        for n, e in run.error_norm.items():
+            if np.any(np.isfinite(e)):
+                ax.semilogy(run.t, np.maximum(e, 1e-16), lw=1.0, label=n)
+        ax.set_title(f"{label}: task errors ‖e‖ (while in the stack)", fontsize=10)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("‖e‖ (m, rad)")
+        ax.set_ylim(1e-17, 10)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _save(fig: Any, path: str | Path) -> Path:
+    path = Path(path)
+    fig.savefig(path, dpi=_DPI)
+    plt.close(fig)
+    return path

@@ -1,0 +1,169 @@
+"""A self-contained 3D replay of runs (meshcat), viewable offline from the report folder.
+
+The runs are shown side by side in one scene (the first at the origin, the others
+shifted along ``y``), animated in sync with meshcat's animation player. The file is
+meshcat's static HTML: the viewer's JavaScript, the meshes and the animation in one
+page that needs no server and no network.
+
+meshcat-python needs its zmq server to assemble the page: it is started as a local
+subprocess (on localhost) and terminated when the file is written.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import warnings
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..runner import Run
+
+__all__ = ["write_replay", "DEFAULT_MAX_BYTES"]
+
+#: Above this size the visual meshes are replaced by the (lighter) collision meshes.
+DEFAULT_MAX_BYTES = 40_000_000
+
+
+def _mesh_bytes(geometry_model: Any) -> int:
+    seen: set[str] = set()
+    total = 0
+    for obj in geometry_model.geometryObjects:
+        path = getattr(obj, "meshPath", "")
+        if path and path not in seen and Path(path).is_file():
+            seen.add(path)
+            total += Path(path).stat().st_size
+    return total
+
+
+def _geometry(robot: Any, choice: str, max_bytes: int) -> tuple[Any, str]:
+    """The geometry model to show and a note on the choice."""
+    import pinocchio as pin
+
+    visual = robot.visual_model
+    collision = None
+    if robot.urdf_path is not None and choice in ("collision", "auto"):
+        with contextlib.suppress(Exception), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            collision = pin.buildGeomFromUrdf(
+                robot.model, robot.urdf_path, pin.GeometryType.COLLISION, robot.package_dirs
+            )
+    if choice == "collision" and collision is not None:
+        return collision, "collision meshes (requested)"
+    if visual is None:
+        return collision, "collision meshes (no visual model)"
+    size = _mesh_bytes(visual)
+    # base64 in the page inflates the meshes by 4/3, twice for two robots, etc.
+    if choice == "auto" and collision is not None and size * 4 / 3 > max_bytes:
+        return collision, f"collision meshes (visual meshes {size / 1e6:.0f} MB too large)"
+    return visual, f"visual meshes ({size / 1e6:.1f} MB on disk)"
+
+
+def write_replay(
+    path: str | Path,
+    runs: Mapping[str, Run],
+    robot: Any = None,
+    fps: float = 25.0,
+    geometry: str = "auto",
+    spacing: float = 1.2,
+    max_bytes: int = DEFAULT_MAX_BYTES,
+) -> dict[str, Any]:
+    """Write the runs as one animated, self-contained meshcat HTML page.
+
+    Args:
+        path: The ``.html`` file to write.
+        runs: label -> run; all of the same robot.
+        robot: The :class:`smoothstack.robot.Robot` of the runs; loaded from
+            ``run.meta["robot"]`` (example-robot-data) when ``None``.
+        fps: Frame rate of the animation (frames per second of run time); the runs are
+            subsampled to it.
+        geometry: ``"visual"``, ``"collision"`` or ``"auto"`` (visual unless its meshes
+            would make the page larger than ``max_bytes``).
+        spacing: Offset between the robots along ``y`` (m).
+        max_bytes: Size limit of ``"auto"`` (bytes).
+
+    Returns:
+        A summary: ``path``, ``bytes``, ``frames``, ``fps``, ``geometry`` (a note),
+        ``labels`` and ``offsets`` (m).
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # meshcat's old zmq imports
+        import meshcat
+        import meshcat.animation
+        import meshcat.servers.zmqserver  # noqa: F401
+        from pinocchio.visualize import MeshcatVisualizer
+
+    path = Path(path)
+    labels = list(runs)
+    first = runs[labels[0]]
+    if robot is None:
+        from ..robot import Robot
+
+        robot = Robot.from_example(str(first.meta.get("robot", "talos")))
+    geom, note = _geometry(robot, geometry, max_bytes)
+
+    # meshcat prints the server's URL; keep the report's output clean.
+    with contextlib.redirect_stdout(io.StringIO()):
+        viewer = meshcat.Visualizer()
+    server = getattr(viewer.window, "server_proc", None)
+    try:
+        visualizers = []
+        for label in labels:
+            viz = MeshcatVisualizer(robot.model, None, geom)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                viz.initViewer(viewer=viewer)
+                viz.loadViewerModel(rootNodeName=f"robot_{label}")
+            visualizers.append(viz)
+
+        free_flyer = bool(getattr(robot, "free_flyer", False))
+        offsets = {label: float(i * spacing) for i, label in enumerate(labels)}
+        n_frames = max(
+            [1] + [int(np.floor((runs[lbl].t[-1] - runs[lbl].t[0]) * fps)) + 1 for lbl in labels]
+        )
+        anim = meshcat.animation.Animation(default_framerate=int(round(fps)))
+        for f in range(n_frames):
+            t = f / fps
+            with anim.at_frame(viewer, f) as frame:
+                for viz, label in zip(visualizers, labels, strict=True):
+                    run = runs[label]
+                    k = min(int(round(t * run.rate)), run.n_steps - 1)
+                    q = np.array(run.q[k], dtype=np.float64)
+                    shift = offsets[label]
+                    if free_flyer:
+                        q[1] += shift  # move the floating base; else the root node is shifted
+                    viz.viewer = frame  # record the placements into the animation
+                    viz.display(q)
+        for viz in visualizers:
+            viz.viewer = viewer
+        if not free_flyer:
+            for label in labels:
+                viewer[f"robot_{label}"].set_transform(_translation(0.0, offsets[label], 0.0))
+        viewer.set_animation(anim, play=True, repetitions=1000)
+        html = viewer.static_html()
+    finally:
+        if server is not None:
+            server.terminate()
+            try:
+                server.wait(timeout=5)
+            except Exception:  # noqa: BLE001 - a server that will not stop is killed
+                server.kill()
+    path.write_text(html, encoding="utf-8")
+    return {
+        "path": str(path),
+        "bytes": path.stat().st_size,
+        "frames": n_frames,
+        "fps": fps,
+        "geometry": note,
+        "labels": labels,
+        "offsets": offsets,
+    }
+
+
+def _translation(x: float, y: float, z: float) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = (x, y, z)
+    return m

@@ -1,0 +1,509 @@
+"""Run a schedule of stack operations on a robot and record what happened.
+
+The runner is generic: it knows nothing about a particular robot, task set or
+experiment. At each control step ``k`` (time ``t = k / rate``) it applies the
+operations that are due, asks the stack for ``q̇`` at the current ``q``, records
+the state and integrates ``q`` on the robot's configuration manifold::
+
+    for k in range(N):
+        apply operations with time <= t_k
+        qdot = stack.step(1 / rate, q)
+        record(t_k, q, qdot, task errors, task velocities J·qdot, stack content)
+        q = robot.integrate(q, qdot, 1 / rate)
+
+The resulting :class:`Run` holds plain numpy arrays and can be saved with
+:meth:`Run.save_npz` and read back with :meth:`Run.load_npz`.
+"""
+
+from __future__ import annotations
+
+import json
+import time as _time
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .exceptions import InvalidInputError, UnknownTaskError
+
+__all__ = ["OPERATIONS", "STATES", "Operation", "Run", "run_schedule", "print_progress"]
+
+#: The operations a schedule may contain (the stack's request methods).
+OPERATIONS = ("push", "insert", "remove", "swap", "move", "clear")
+
+#: Codes of the per-step level states stored in :attr:`Run.state` (index = code).
+STATES = ("absent", "active", "activating", "deactivating", "swapping", "direct")
+
+# Times within this many seconds of a control instant count as due at that instant,
+# so that e.g. 0.5 s at 500 Hz lands on step 250 despite rounding.
+_TIME_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class Operation:
+    """One request to the stack at a given time.
+
+    Args:
+        time: When the request is made (s, schedule time ``k / rate``).
+        op: One of :data:`OPERATIONS`.
+        task: For ``push``/``insert``: the task object or its key in the ``tasks``
+            mapping given to :func:`run_schedule`. For the other operations, a task
+            (or name) may be given instead of ``name``.
+        name: The task named by ``remove``, ``swap`` (first task) and ``move``.
+        other: The second task of a ``swap``.
+        level: The target level of ``insert`` and ``move`` (0 = highest priority).
+        duration: Transition duration (s); ``None`` uses the stack's default.
+    """
+
+    time: float
+    op: str
+    task: Any = None
+    name: str | None = None
+    other: str | None = None
+    level: int | None = None
+    duration: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.op not in OPERATIONS:
+            raise InvalidInputError(f"unknown operation {self.op!r}; expected one of {OPERATIONS}")
+        if not np.isfinite(self.time) or self.time < 0.0:
+            raise InvalidInputError(f"operation time must be finite and >= 0, got {self.time}")
+        if self.op in ("push", "insert") and self.task is None:
+            raise InvalidInputError(f"{self.op!r} needs a task")
+        if self.op in ("insert", "move") and self.level is None:
+            raise InvalidInputError(f"{self.op!r} needs a level")
+        if self.op in ("remove", "swap", "move") and self.target_name is None:
+            raise InvalidInputError(f"{self.op!r} needs a task name")
+        if self.op == "swap" and self.other is None:
+            raise InvalidInputError("'swap' needs the other task's name")
+
+    @property
+    def target_name(self) -> str | None:
+        """The name of the task the operation is about (``None`` for ``clear``)."""
+        if self.name is not None:
+            return str(self.name)
+        if self.task is None:
+            return None
+        return self.task if isinstance(self.task, str) else str(self.task.name)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Return a JSON-friendly description (the task by name)."""
+        return {
+            "time": float(self.time),
+            "op": self.op,
+            "task": self.target_name,
+            "other": self.other,
+            "level": self.level,
+            "duration": self.duration,
+        }
+
+
+@dataclass
+class Run:
+    """The record of one run of a schedule (all arrays over the ``N`` control steps).
+
+    Attributes:
+        t: Schedule time of each step (s), shape ``(N,)``.
+        q: Configuration at the step, before integration, shape ``(N, nq)``.
+        qdot: Stack output, shape ``(N, nv)`` (rad/s, m/s).
+        task_names: Names of the recorded tasks (the ``tasks`` mapping and any other
+            task seen in the stack).
+        error: Task error ``e(q)`` of each task, name -> ``(N, dim)``, evaluated at every
+            step whether or not the task is in the stack (``NaN`` for a task that could
+            not be evaluated, e.g. one only known by name).
+        task_velocity: ``J·q̇`` of each task, name -> ``(N, dim)``, ``NaN`` when the task
+            is not in the stack.
+        level: Level of each task in the computed stack, name -> ``(N,)`` int, ``-1``
+            when absent.
+        state: State code (index in :data:`STATES`) of each task, name -> ``(N,)`` int.
+        alpha: Weight of each task's contribution (eq. 19's alpha), name -> ``(N,)``,
+            ``0`` when absent.
+        events: The stack's events as dicts (time, kind, task, other, level, duration).
+        step_time: Wall time of each control step (s), task evaluation and
+            ``stack.step`` included, shape ``(N,)``.
+        stack_time: The stack's clock after each step (s), shape ``(N,)``.
+        operations: The schedule, as dicts.
+        rate: Control rate (Hz).
+        joint_names: Names of the actuated joints.
+        v_indices: Indices in ``qdot`` of the actuated joints' velocities.
+        q_indices: Indices in ``q`` of the actuated joints' coordinates.
+        lower_limits: Lower position limits over ``q[q_indices]``.
+        upper_limits: Upper position limits over ``q[q_indices]``.
+        meta: Free-form JSON-serialisable description (mode, robot, parameters...).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    task_names: list[str]
+    error: dict[str, np.ndarray]
+    task_velocity: dict[str, np.ndarray]
+    level: dict[str, np.ndarray]
+    state: dict[str, np.ndarray]
+    alpha: dict[str, np.ndarray]
+    events: list[dict[str, Any]]
+    step_time: np.ndarray
+    stack_time: np.ndarray
+    operations: list[dict[str, Any]]
+    rate: float
+    joint_names: list[str] = field(default_factory=list)
+    v_indices: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    q_indices: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    lower_limits: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    upper_limits: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ derived
+    @property
+    def dt(self) -> float:
+        """Control period (s)."""
+        return 1.0 / self.rate
+
+    @property
+    def n_steps(self) -> int:
+        """Number of control steps ``N``."""
+        return int(self.t.shape[0])
+
+    @property
+    def in_stack(self) -> dict[str, np.ndarray]:
+        """Whether each task is in the computed stack, name -> ``(N,)`` bool."""
+        return {n: lv >= 0 for n, lv in self.level.items()}
+
+    @property
+    def error_norm(self) -> dict[str, np.ndarray]:
+        """``‖e‖`` of each task, name -> ``(N,)``, ``NaN`` when not in the stack."""
+        out = {}
+        for n, e in self.error.items():
+            norm = np.linalg.norm(e, axis=1) if e.shape[1] else np.zeros(e.shape[0])
+            out[n] = np.where(self.level[n] >= 0, norm, np.nan)
+        return out
+
+    @property
+    def joint_qdot(self) -> np.ndarray:
+        """Velocities of the actuated joints only, shape ``(N, len(joint_names))``."""
+        if self.v_indices.size == 0:
+            return self.qdot
+        return self.qdot[:, self.v_indices]
+
+    @property
+    def joint_q(self) -> np.ndarray:
+        """Positions of the actuated joints only, shape ``(N, len(joint_names))``."""
+        if self.q_indices.size == 0:
+            return self.q
+        return self.q[:, self.q_indices]
+
+    def joint_limit_margin(self, moving_only: bool = True) -> dict[str, float]:
+        """Smallest distance to a position limit over the run, per actuated joint (rad, m).
+
+        Negative values are violations. Joints without finite limits are left out.
+
+        Args:
+            moving_only: Leave out the joints that do not move (e.g. a gripper resting on
+                its limit in the initial configuration).
+        """
+        if self.lower_limits.size == 0:
+            return {}
+        q = self.joint_q
+        margin = np.minimum(q - self.lower_limits, self.upper_limits - q).min(axis=0)
+        keep = np.isfinite(self.lower_limits) & np.isfinite(self.upper_limits)
+        keep &= self.upper_limits - self.lower_limits < 1e6
+        if moving_only:
+            keep &= np.ptp(q, axis=0) > 1e-9
+        return {n: float(m) for n, m, f in zip(self.joint_names, margin, keep, strict=True) if f}
+
+    # ------------------------------------------------------------------ files
+    def save_npz(self, path: str | Path) -> Path:
+        """Write the run to a compressed ``.npz`` file.
+
+        Arrays keep their names (``t``, ``q``, ``qdot``, ``step_time``...); per-task
+        arrays are stored as ``error/<name>``, ``task_velocity/<name>``, ``level/<name>``,
+        ``state/<name>`` and ``alpha/<name>``; events, operations and metadata as JSON
+        strings.
+
+        Args:
+            path: The file to write (``.npz`` is appended by numpy if missing).
+
+        Returns:
+            The path written.
+        """
+        path = Path(path)
+        arrays: dict[str, Any] = {
+            "t": self.t,
+            "q": self.q,
+            "qdot": self.qdot,
+            "step_time": self.step_time,
+            "stack_time": self.stack_time,
+            "rate": np.float64(self.rate),
+            "v_indices": np.asarray(self.v_indices, dtype=np.int64),
+            "q_indices": np.asarray(self.q_indices, dtype=np.int64),
+            "lower_limits": self.lower_limits,
+            "upper_limits": self.upper_limits,
+            "task_names": np.array(json.dumps(self.task_names)),
+            "joint_names": np.array(json.dumps(self.joint_names)),
+            "events": np.array(json.dumps(self.events)),
+            "operations": np.array(json.dumps(self.operations)),
+            "meta": np.array(json.dumps(self.meta, default=_json_default)),
+        }
+        for group in ("error", "task_velocity", "level", "state", "alpha"):
+            for name, arr in getattr(self, group).items():
+                arrays[f"{group}/{name}"] = arr
+        np.savez_compressed(path, **arrays)
+        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+
+    @classmethod
+    def load_npz(cls, path: str | Path) -> Run:
+        """Read a run written by :meth:`save_npz`."""
+        with np.load(path, allow_pickle=False) as f:
+            names = json.loads(str(f["task_names"]))
+            groups: dict[str, dict[str, np.ndarray]] = {
+                g: {} for g in ("error", "task_velocity", "level", "state", "alpha")
+            }
+            for key in f.files:
+                group, sep, name = key.partition("/")
+                if sep and group in groups:
+                    groups[group][name] = f[key]
+            return cls(
+                t=f["t"],
+                q=f["q"],
+                qdot=f["qdot"],
+                task_names=names,
+                events=json.loads(str(f["events"])),
+                step_time=f["step_time"],
+                stack_time=f["stack_time"],
+                operations=json.loads(str(f["operations"])),
+                rate=float(f["rate"]),
+                joint_names=json.loads(str(f["joint_names"])),
+                v_indices=f["v_indices"].astype(np.intp),
+                q_indices=f["q_indices"].astype(np.intp),
+                lower_limits=f["lower_limits"],
+                upper_limits=f["upper_limits"],
+                meta=json.loads(str(f["meta"])),
+                **groups,
+            )
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    return str(obj)
+
+
+def print_progress(label: str, every: float = 0.25) -> Callable[[int, int], None]:
+    """Return a progress callback that prints one line ``label: 100.0% (2500/2500 steps, 1.2 s)``.
+
+    On a terminal the line is rewritten as the run goes; in a log it is printed once, at
+    the end of the run.
+
+    Args:
+        label: Printed before the percentage.
+        every: Rewrite the line at most once per this fraction of the run (in (0, 1]).
+    """
+    import sys
+
+    state = {"next": every, "start": _time.perf_counter()}
+    tty = sys.stdout.isatty()
+
+    def callback(k: int, n: int) -> None:
+        frac = (k + 1) / n
+        elapsed = _time.perf_counter() - state["start"]
+        line = f"  {label}: {100 * frac:5.1f}% ({k + 1}/{n} steps, {elapsed:.1f} s)"
+        if k + 1 == n:
+            print(("\r" if tty else "") + line, flush=True)  # one line per run in logs
+        elif tty and frac + 1e-12 >= state["next"]:
+            state["next"] = frac + every
+            print("\r" + line, end="", flush=True)
+
+    return callback
+
+
+def _event_dict(ev: Any) -> dict[str, Any]:
+    if isinstance(ev, Mapping):
+        src = ev
+        get = src.get
+    else:
+
+        def get(key: str, default: Any = None) -> Any:
+            return getattr(ev, key, default)
+
+    level = get("level", -1)
+    return {
+        "time": float(get("time", 0.0)),
+        "kind": str(get("kind", "")),
+        "task": str(get("task", "") or ""),
+        "other": str(get("other", "") or ""),
+        "level": int(level) if level is not None else -1,
+        "duration": float(get("duration", 0.0) or 0.0),
+    }
+
+
+def _entry_fields(entry: Any) -> tuple[str, int, str, float]:
+    """(name, level, state, alpha) of an ActiveEntry (``alpha`` or the C++ ``weight``)."""
+    alpha = getattr(entry, "alpha", None)
+    if alpha is None:
+        alpha = getattr(entry, "weight", 1.0)
+    return str(entry.name), int(entry.level), str(entry.state), float(alpha)
+
+
+def _apply(stack: Any, op: Operation, tasks: Mapping[str, Any]) -> None:
+    def resolve(task: Any) -> Any:
+        if isinstance(task, str):
+            if task not in tasks:
+                raise UnknownTaskError(f"schedule names task {task!r}, not in the task mapping")
+            return tasks[task]
+        return task
+
+    kw = {} if op.duration is None else {"duration": float(op.duration)}
+    if op.op == "push":
+        stack.push(resolve(op.task), **kw)
+    elif op.op == "insert":
+        stack.insert(resolve(op.task), int(op.level), **kw)
+    elif op.op == "remove":
+        stack.remove(op.target_name, **kw)
+    elif op.op == "swap":
+        stack.swap(op.target_name, str(op.other), **kw)
+    elif op.op == "move":
+        stack.move(op.target_name, int(op.level), **kw)
+    else:  # clear
+        stack.clear(**kw)
+
+
+def run_schedule(
+    robot: Any,
+    stack: Any,
+    tasks: Mapping[str, Any],
+    operations: Iterable[Operation],
+    rate: float,
+    duration: float,
+    q0: Any = None,
+    progress: Callable[[int, int], None] | None = None,
+    meta: Mapping[str, Any] | None = None,
+) -> Run:
+    """Run a schedule of stack operations on a robot and record the motion.
+
+    Args:
+        robot: A :class:`smoothstack.robot.Robot` (``update``, ``integrate``, ``nq``,
+            ``nv``...).
+        stack: A :class:`smoothstack.Stack` (``push``... ``step(dt, q)``, ``active``,
+            ``events``), normally empty at the start.
+        tasks: The tasks to record, name -> task; operations may refer to them by
+            name. Tasks that are not robot tasks only need ``name`` and ``dim``; their
+            errors are recorded as ``NaN`` unless they have ``compute_error``.
+        operations: The schedule; operations due at the same instant are applied in
+            the given order (a stable sort by time).
+        rate: Control rate (Hz), ``> 0``.
+        duration: Length of the run (s); ``N = round(duration * rate)`` steps.
+        q0: Initial configuration, shape ``(nq,)``; defaults to ``robot.q0``.
+        progress: Called as ``progress(k, N)`` after each step.
+        meta: Extra JSON-serialisable description stored in :attr:`Run.meta`.
+
+    Returns:
+        The :class:`Run`.
+
+    Raises:
+        InvalidInputError: A bad rate, duration, configuration or operation.
+    """
+    rate = float(rate)
+    if not np.isfinite(rate) or rate <= 0.0:
+        raise InvalidInputError(f"rate must be > 0 Hz, got {rate}")
+    if not np.isfinite(duration) or duration <= 0.0:
+        raise InvalidInputError(f"duration must be > 0 s, got {duration}")
+    dt = 1.0 / rate
+    n = max(1, int(round(duration * rate)))
+    q = np.array(robot.q0 if q0 is None else q0, dtype=np.float64, copy=True)
+    if q.shape != (robot.nq,):
+        raise InvalidInputError(f"q0 must have shape ({robot.nq},), got {q.shape}")
+    ops = sorted(operations, key=lambda o: o.time)  # stable: same-time order kept
+    for op in ops:
+        if not isinstance(op, Operation):
+            raise InvalidInputError(f"operations must be Operation objects, got {op!r}")
+
+    tasks = dict(tasks)
+    for op in ops:
+        # Tasks pushed as objects are recorded too.
+        if op.op in ("push", "insert") and not isinstance(op.task, str):
+            tasks.setdefault(str(op.task.name), op.task)
+    names = list(tasks)
+    dims = {name: int(getattr(task, "dim", 0)) for name, task in tasks.items()}
+
+    q_log = np.empty((n, robot.nq))
+    qdot_log = np.empty((n, robot.nv))
+    step_time = np.empty(n)
+    stack_time = np.empty(n)
+    error = {name: np.full((n, dims[name]), np.nan) for name in names}
+    velocity = {name: np.full((n, dims[name]), np.nan) for name in names}
+    level = {name: np.full(n, -1, dtype=np.int16) for name in names}
+    state = {name: np.zeros(n, dtype=np.int8) for name in names}
+    alpha = {name: np.zeros(n) for name in names}
+    state_code = {s: i for i, s in enumerate(STATES)}
+
+    i_op = 0
+    for k in range(n):
+        t = k * dt
+        while i_op < len(ops) and ops[i_op].time <= t + _TIME_TOLERANCE:
+            _apply(stack, ops[i_op], tasks)
+            i_op += 1
+
+        start = _time.perf_counter()
+        qdot = np.array(stack.step(dt, q), dtype=np.float64, copy=True)
+        step_time[k] = _time.perf_counter() - start
+        stack_time[k] = float(stack.time)
+
+        # Recording, outside the timed section. update() is cheap when the stack
+        # already evaluated its robot tasks at this q.
+        robot.update(q)
+        present = set()
+        for entry in stack.active:
+            name, lv, st, a = _entry_fields(entry)
+            if name not in level:  # a task pushed outside the mapping (e.g. by a hook)
+                names.append(name)
+                dims[name] = 0
+                error[name] = np.full((n, 0), np.nan)
+                velocity[name] = np.full((n, 0), np.nan)
+                level[name] = np.full(n, -1, dtype=np.int16)
+                state[name] = np.zeros(n, dtype=np.int8)
+                alpha[name] = np.zeros(n)
+            level[name][k] = lv
+            state[name][k] = state_code.get(st, 0)
+            alpha[name][k] = a
+            present.add(name)
+        for name in names:
+            task = tasks.get(name)
+            if task is None or not hasattr(task, "compute_error"):
+                continue
+            error[name][k] = task.compute_error(robot)
+            if name in present:
+                velocity[name][k] = task.compute_jacobian(robot) @ qdot
+
+        q_log[k] = q
+        qdot_log[k] = qdot
+        q = robot.integrate(q, qdot, dt)
+        if progress is not None:
+            progress(k, n)
+
+    events = [_event_dict(ev) for ev in stack.events]
+    return Run(
+        t=np.arange(n) * dt,
+        q=q_log,
+        qdot=qdot_log,
+        task_names=names,
+        error=error,
+        task_velocity=velocity,
+        level=level,
+        state=state,
+        alpha=alpha,
+        events=events,
+        step_time=step_time,
+        stack_time=stack_time,
+        operations=[op.as_dict() for op in ops],
+        rate=rate,
+        joint_names=list(getattr(robot, "joint_names", [])),
+        v_indices=np.asarray(getattr(robot, "v_indices", np.zeros(0)), dtype=np.intp),
+        q_indices=np.asarray(getattr(robot, "q_indices", np.zeros(0)), dtype=np.intp),
+        lower_limits=np.asarray(getattr(robot, "lower_limits", np.zeros(0)), dtype=np.float64),
+        upper_limits=np.asarray(getattr(robot, "upper_limits", np.zeros(0)), dtype=np.float64),
+        meta=dict(meta or {}),
+    )

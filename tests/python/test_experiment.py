@@ -1,0 +1,116 @@
+"""Section VI-A on TALOS: what the paper claims about the classic and the smooth stack.
+
+Both runs take about half a second each at the paper's 500 Hz, so the claims are checked
+at the real rate (per-step changes scale with the control period).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from smoothstack.experiments import paper
+from smoothstack.report.metrics import operation_jumps, step_changes, typical_change
+
+DURATION = 4.5  # the smooth removals end at 3.9 s
+
+
+@pytest.fixture(scope="module")
+def runs():
+    config = paper.PaperConfig(duration=DURATION)
+    return paper.run_modes(config, progress=False)
+
+
+def _scheduled_ops(run):
+    # The waist push at t = 0 changes nothing (its error is zero): leave it out.
+    return [op for op in operation_jumps(run) if op["time"] > 0]
+
+
+def test_schedule_is_the_papers():
+    ops = paper.schedule(paper.PaperConfig())
+    assert [(o.time, o.op, o.target_name) for o in ops] == [
+        (0.0, "push", "waist"),
+        (0.5, "push", "head"),
+        (1.0, "push", "right_hand"),
+        (1.5, "push", "left_hand"),
+        (2.0, "remove", "head"),
+        (3.0, "remove", "right_hand"),
+        (3.5, "remove", "left_hand"),
+    ]
+
+
+def test_config_roundtrip():
+    config = paper.PaperConfig()
+    assert paper.PaperConfig.from_dict(config.to_dict()) == config
+    assert config.replace(rate=100.0, duration=None).rate == 100.0
+
+
+def test_classic_jumps_at_every_insertion_and_removal(runs):
+    run = runs["classic"]
+    ops = _scheduled_ops(run)
+    assert len(ops) == 6
+    for op in ops:
+        assert op["over_typical"] > 20.0, op
+
+
+def test_smooth_has_no_jump(runs):
+    smooth, classic = runs["smooth"], runs["classic"]
+    d = step_changes(smooth)
+    assert d.max() < 10.0 * typical_change(smooth)
+    for op in _scheduled_ops(smooth):
+        assert op["over_typical"] < 3.0, op
+    assert step_changes(classic).max() > 20.0 * d.max()
+
+
+def test_waist_holds_exactly_while_others_move(runs):
+    for run in runs.values():
+        assert np.nanmax(run.error_norm["waist"]) < 1e-8
+        head = run.error_norm["head"]
+        assert np.nanmax(head) - np.nanmin(head) > 0.05  # the head task does move
+        assert np.abs(run.q[:, :7] - run.q[0, :7]).max() < 1e-10  # the free flyer stays
+
+
+def test_head_task_is_infeasible_and_hands_need_the_torso(runs):
+    run = runs["classic"]
+    k = int(2.0 * run.rate) - 1  # last step with the head
+    assert run.error_norm["head"][k] > 0.03
+    # With the head gone the hands converge much further (they get the torso back).
+    k_rh = int(3.0 * run.rate) - 1
+    assert run.error_norm["right_hand"][k_rh] < 0.3 * run.error_norm["right_hand"][k]
+
+
+def test_removing_head_jumps_left_hand_velocity_in_classic_only(runs):
+    # Fig. 3 vs Fig. 5: the left hand's task-space velocity at the head's removal.
+    jumps = {}
+    for mode, run in runs.items():
+        v = run.task_velocity["left_hand"]
+        k = int(2.0 * run.rate)
+        sel = slice(int(1.6 * run.rate), int(3.4 * run.rate))
+        dv = np.abs(np.diff(v[sel], axis=0)).max(axis=1)
+        jumps[mode] = (np.abs(v[k] - v[k - 1]).max(), np.median(dv))
+    assert jumps["classic"][0] > 20.0 * jumps["classic"][1]
+    assert jumps["smooth"][0] < 5.0 * jumps["smooth"][1]
+
+
+def test_final_stack_and_smooth_sequence(runs):
+    for run in runs.values():
+        assert run.meta["final_stack"] == ["waist"]
+        for name in ("head", "right_hand", "left_hand"):
+            assert run.level[name][-1] == -1
+    ev = [(e["kind"], e["task"], e["other"]) for e in runs["smooth"].events]
+    # The head is swapped below both hands before it is deactivated (Section VI-A).
+    i1 = ev.index(("swap_started", "head", "right_hand"))
+    i2 = ev.index(("swap_started", "head", "left_hand"))
+    i3 = ev.index(("deactivation_started", "head", ""))
+    assert i1 < i2 < i3
+    finished = [
+        e["time"]
+        for e in runs["smooth"].events
+        if e["kind"] == "deactivation_finished" and e["task"] == "head"
+    ]
+    assert finished and 2.8 < finished[0] < 3.0
+
+
+def test_motion_stays_inside_joint_limits(runs):
+    for run in runs.values():
+        margin = run.meta["joint_limit_margin"]["margin"]
+        assert margin > 0.05
