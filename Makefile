@@ -23,7 +23,7 @@ $(DEPS): pyproject.toml | $(PY)
 	$(PIP) install --quiet --upgrade pip
 	$(PIP) install --quiet "scikit-build-core>=0.10" "nanobind>=2.4" "cmeel-eigen>=3.4" \
 	  "numpy>=1.24" "pin>=3.0" "example-robot-data-loaders>=4.1" "matplotlib>=3.7" \
-	  "meshcat>=0.3.2" "pyyaml>=6.0" "pytest>=7" "hypothesis>=6.100" "ruff>=0.5"
+	  "meshcat>=0.3.2" "pyyaml>=6.0" "pytest>=7" "hypothesis>=6.100" "ruff>=0.5" "clang-format>=18"
 	touch $@
 
 # Editable install; the build directory is kept, so a rebuild is incremental.
@@ -48,6 +48,12 @@ $(CPP_BUILD)/build.ninja: $(DEPS) cpp/CMakeLists.txt
 test-cpp: $(CPP_BUILD)/build.ninja
 	cmake --build $(CPP_BUILD) -j $(JOBS)
 	cd $(CPP_BUILD) && ctest --output-on-failure -j $(JOBS)
+	@# The CMake package: install the core, then build and run a C++ user of it.
+	cmake --install $(CPP_BUILD) --prefix build/install >/dev/null
+	cmake -S examples/cpp -B build/cpp-example -G Ninja \
+	  -DCMAKE_PREFIX_PATH="$(CURDIR)/build/install;$$($(PY) -m cmeel cmake)" >/dev/null
+	cmake --build build/cpp-example
+	./build/cpp-example/swap_example
 
 test-python: install
 	$(PY) -m pytest -q
@@ -58,12 +64,16 @@ bench: install $(CPP_BUILD)/build.ninja
 	cmake --build $(CPP_BUILD) -j $(JOBS)
 	$(PY) benchmarks/run.py
 
+CXX_SOURCES = $(shell find cpp bindings examples/cpp benchmarks -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
+
 lint: $(DEPS)
 	$(PY) -m ruff check python tests benchmarks examples
 	$(PY) -m ruff format --check python tests benchmarks examples
+	$(VENV)/bin/clang-format --dry-run --Werror $(CXX_SOURCES)
 
 format: $(DEPS)
 	$(PY) -m ruff format python tests benchmarks examples
+	$(VENV)/bin/clang-format -i $(CXX_SOURCES)
 
 stubs: install
 	$(PY) -m nanobind.stubgen -q -m smoothstack._core -o python/smoothstack/_core.pyi

@@ -67,7 +67,9 @@ void init_solver(nb::module_& m) {
   m.def(
       "solve_weighted",
       [](const std::vector<MatrixXd>& Js, const std::vector<VectorXd>& refs, Index nv,
-         double epsilon) { return smoothstack::solveWeighted(makeLevels(Js, refs, {}), nv, epsilon); },
+         double epsilon) {
+        return smoothstack::solveWeighted(makeLevels(Js, refs, {}), nv, epsilon);
+      },
       "Js"_a, "refs"_a, "nv"_a, "epsilon"_a);
   m.def(
       "solve_activation",

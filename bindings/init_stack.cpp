@@ -20,8 +20,8 @@ void init_stack(nb::module_& m) {
       .def_ro("level", &Event::level)
       .def_ro("duration", &Event::duration)
       .def("__repr__", [](const Event& e) {
-        return "Event(time=" + std::to_string(e.time) + ", kind='" + e.kind + "', task='" +
-               e.task + "', other='" + e.other + "', level=" + std::to_string(e.level) + ")";
+        return "Event(time=" + std::to_string(e.time) + ", kind='" + e.kind + "', task='" + e.task +
+               "', other='" + e.other + "', level=" + std::to_string(e.level) + ")";
       });
   nb::class_<ActiveEntry>(m, "ActiveEntry", "One level of the stack as computed now.")
       .def_ro("name", &ActiveEntry::name)
@@ -100,10 +100,12 @@ void init_stack(nb::module_& m) {
       .def_prop_ro("strategy", [](const Stack& s) { return toString(s.options().strategy); })
       .def_prop_ro("method", [](const Stack& s) { return toString(s.options().method); });
 
-  m.def("profile_value", [](const std::string& p, double s) {
-    return profileValue(profileFromString(p), s);
-  }, "profile"_a, "s"_a, "alpha(s) of a transition profile.");
-  m.def("profile_max_slope", [](const std::string& p) {
-    return profileMaxSlope(profileFromString(p));
-  }, "profile"_a, "max |d alpha/ds| of a profile.");
+  m.def(
+      "profile_value",
+      [](const std::string& p, double s) { return profileValue(profileFromString(p), s); },
+      "profile"_a, "s"_a, "alpha(s) of a transition profile.");
+  m.def(
+      "profile_max_slope",
+      [](const std::string& p) { return profileMaxSlope(profileFromString(p)); }, "profile"_a,
+      "max |d alpha/ds| of a profile.");
 }

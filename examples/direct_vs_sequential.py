@@ -1,11 +1,13 @@
 """Section IV-C: a swap of distant tasks, by successive adjacent swaps or by one blend.
 
-The sequential strategy passes through valid hierarchies (each step blends two orders that
-differ by one adjacent swap): it takes one transition per adjacent swap. The direct
-strategy blends the old stack's law with the new one's in a single transition: faster, but
-the levels in between see a law that is neither hierarchy's, which is what the paper warns
-about. This prints the time each takes and how far the middle task strays from what it gets
-in either hierarchy.
+``strategy="sequential"`` (the paper's method) goes through intermediate hierarchies, each
+step blending two orders that differ by one adjacent swap, so every pairwise priority is
+exchanged one at a time: it takes one transition per adjacent swap. ``strategy="direct"``
+blends the law of the old stack with the law of the new one in a single transition: faster,
+but during the blend the law is no hierarchy at all, only a mix of the two end ones (the
+paper's warning about the tasks in between). This prints, for both, the time taken and each
+task's residual ‖J q̇ − ė*‖ along the way: sequentially, a, b, c go through the orders
+[b, a, c] and [b, c, a] on the way, one exchange of priorities at a time.
 """
 
 import numpy as np
@@ -14,7 +16,11 @@ import smoothstack as ss
 
 rng = np.random.default_rng(7)
 nv = 7
-tasks = [ss.LinearTask(n, rng.standard_normal((3, nv)), rng.standard_normal(3)) for n in "abc"]
+# b, in between, conflicts with both a and c: its behaviour depends on the order.
+tasks = [
+    ss.LinearTask(n, rng.standard_normal((m, nv)), rng.standard_normal(m))
+    for n, m in zip("abc", (3, 5, 3), strict=True)
+]
 
 
 def run(strategy):
@@ -23,22 +29,19 @@ def run(strategy):
         stack.push(t, duration=0.0)
     stack.step(0.01)
     stack.swap("a", "c")
-    middle = []
-    steps = 0
+    residuals, steps = [], 0
     while stack.busy:
         qdot = stack.step(0.01)
-        middle.append(tasks[1].J @ qdot - tasks[1].ref)  # residual of the task in between
+        residuals.append([np.linalg.norm(t.J @ qdot - t.ref) for t in tasks])
         steps += 1
-    return steps * 0.01, np.array(middle)
+    return steps * 0.01, np.array(residuals), stack.order
 
 
-def middle_residual(order):
-    qdot = ss.solve([(t.J, t.ref) for t in order])
-    return tasks[1].J @ qdot - tasks[1].ref
-
-
-ends = [middle_residual(tasks), middle_residual(tasks[::-1])]
 for strategy in ("sequential", "direct"):
-    took, middle = run(strategy)
-    stray = max(min(np.linalg.norm(r - e) for e in ends) for r in middle)
-    print(f"{strategy:10s}: {took:.2f} s, middle task strays up to {stray:.3f} from both ends")
+    took, residuals, order = run(strategy)
+    print(f"{strategy}: {took:.2f} s to reach {order}")
+    for i, t in enumerate(tasks):
+        r = residuals[:, i]
+        print(
+            f"  {t.name}: residual {r[0]:.3f} -> {r[-1]:.3f}, range [{r.min():.3f}, {r.max():.3f}]"
+        )

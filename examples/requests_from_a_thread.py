@@ -10,7 +10,9 @@ import smoothstack as ss
 rng = np.random.default_rng(0)
 nv = 6
 stack = ss.Stack(nv, duration=0.05)
-tasks = [ss.LinearTask(f"t{i}", rng.standard_normal((2, nv)), rng.standard_normal(2)) for i in range(3)]
+tasks = [
+    ss.LinearTask(f"t{i}", rng.standard_normal((2, nv)), rng.standard_normal(2)) for i in range(3)
+]
 
 
 def planner():

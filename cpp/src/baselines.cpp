@@ -47,8 +47,8 @@ VectorXd solveWeighted(const std::vector<LevelRef>& levels, Index nv, double eps
 VectorXd solveActivation(const std::vector<LevelRef>& levels, Index nv,
                          const std::vector<double>& activation, double damping) {
   if (activation.size() != levels.size()) {
-    throw InvalidInput("activation has " + std::to_string(activation.size()) +
-                       " entries for " + std::to_string(levels.size()) + " levels");
+    throw InvalidInput("activation has " + std::to_string(activation.size()) + " entries for " +
+                       std::to_string(levels.size()) + " levels");
   }
   for (std::size_t i = 0; i < activation.size(); ++i) {
     if (!std::isfinite(activation[i]) || activation[i] < 0.0) {

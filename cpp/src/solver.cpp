@@ -236,7 +236,8 @@ void validateWeight(const MatrixXd& W, Index nv) {
   if (llt.info() != Eigen::Success) throw InvalidInput("weight must be positive definite");
   const double dmin = llt.matrixL().toDenseMatrix().diagonal().cwiseAbs().minCoeff();
   const double dmax = llt.matrixL().toDenseMatrix().diagonal().cwiseAbs().maxCoeff();
-  if (!(dmin > 1e-8 * dmax)) throw InvalidInput("weight must be positive definite (ill-conditioned)");
+  if (!(dmin > 1e-8 * dmax))
+    throw InvalidInput("weight must be positive definite (ill-conditioned)");
 }
 
 void HierarchicalSolver::setWeight(const MatrixXd& W) {

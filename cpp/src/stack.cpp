@@ -41,8 +41,7 @@ const char* toString(Method m) noexcept { return m == Method::Blend ? "blend" : 
 Stack::Stack(Index nv, StackOptions options) : nv_(nv), options_(options) {
   if (nv <= 0) throw InvalidInput("nv must be positive, got " + std::to_string(nv));
   if (!std::isfinite(options.duration) || options.duration < 0.0) {
-    throw InvalidInput("duration must be finite and >= 0, got " +
-                       std::to_string(options.duration));
+    throw InvalidInput("duration must be finite and >= 0, got " + std::to_string(options.duration));
   }
   if (!std::isfinite(options.damping) || options.damping < 0.0) {
     throw InvalidInput("damping must be finite and >= 0, got " + std::to_string(options.damping));
@@ -313,9 +312,9 @@ void Stack::applyRequest(const Request& r) {
         }
       }
       touch(t);
-      const Index level =
-          r.op == Op::Push ? static_cast<Index>(target_.size())
-                           : std::min<Index>(r.level, static_cast<Index>(target_.size()));
+      const Index level = r.op == Op::Push
+                              ? static_cast<Index>(target_.size())
+                              : std::min<Index>(r.level, static_cast<Index>(target_.size()));
       target_.insert(target_.begin() + level, t);
       ev.level = level;
       break;
@@ -598,8 +597,7 @@ void Stack::evaluate() {
         const Index r0 = cascade_.nullspaceDim();
         const Index k1 = [&] {
           const double damping = t->damping().value_or(options_.damping);
-          return cascade_.addLevel(t->jacobian(), t->reference(), damping,
-                                   options_.rank_threshold);
+          return cascade_.addLevel(t->jacobian(), t->reference(), damping, options_.rank_threshold);
         }();
         const Index k2 = [&] {
           const double damping = low->damping().value_or(options_.damping);
@@ -734,10 +732,8 @@ void Stack::releaseIfGone(Task* t) {
   }
 }
 
-void Stack::log(const char* kind, const Task* t, const Task* other, Index level,
-                double duration) {
-  events_.push_back(
-      {time_, kind, t ? t->name() : "", other ? other->name() : "", level, duration});
+void Stack::log(const char* kind, const Task* t, const Task* other, Index level, double duration) {
+  events_.push_back({time_, kind, t ? t->name() : "", other ? other->name() : "", level, duration});
 }
 
 void Stack::syncPresent() {

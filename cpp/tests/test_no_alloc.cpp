@@ -81,8 +81,8 @@ TEST(NoAlloc, StackStepInAndOutOfTransitions) {
   Stack s(nv, o);
   std::vector<std::shared_ptr<LinearTask>> tasks;
   for (int i = 0; i < 4; ++i) {
-    tasks.push_back(std::make_shared<LinearTask>("t" + std::to_string(i),
-                                                 MatrixXd::Random(6, nv), VectorXd::Random(6)));
+    tasks.push_back(std::make_shared<LinearTask>("t" + std::to_string(i), MatrixXd::Random(6, nv),
+                                                 VectorXd::Random(6)));
     s.push(tasks.back(), 0.0);
   }
   const double dt = 0.002;

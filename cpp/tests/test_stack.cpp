@@ -127,6 +127,7 @@ TEST(Stack, RequestsFromOtherThreadsWhileStepping) {
   Stack s(6);
   std::atomic<bool> stop{false};
   std::atomic<int> accepted{0};
+  std::atomic<int> done{0};
   std::vector<std::thread> threads;
   for (int t = 0; t < 3; ++t) {
     threads.emplace_back([&, t] {
@@ -136,8 +137,8 @@ TEST(Stack, RequestsFromOtherThreadsWhileStepping) {
         try {
           switch (gen() % 4) {
             case 0:
-              s.push(std::make_shared<LinearTask>(name, MatrixXd::Random(2, 6),
-                                                  VectorXd::Random(2)));
+              s.push(
+                  std::make_shared<LinearTask>(name, MatrixXd::Random(2, 6), VectorXd::Random(2)));
               break;
             case 1:
               s.remove(name);
@@ -153,11 +154,15 @@ TEST(Stack, RequestsFromOtherThreadsWhileStepping) {
           // unknown / duplicate names are expected here
         }
       }
+      ++done;
     });
   }
-  for (int k = 0; k < 3000; ++k) {
+  // Step for as long as the requesters run (each makes a bounded number of requests).
+  long steps = 0;
+  while (done.load() < 3 && steps < 50'000'000) {
     const VectorXd q = s.step(0.001);
     ASSERT_TRUE(q.allFinite());
+    ++steps;
   }
   stop = true;
   for (auto& th : threads) th.join();

@@ -39,7 +39,9 @@ def _as_levels(levels: Sequence[Any], nv: int | None = None) -> tuple[list, list
             J = np.asarray(J, dtype=np.float64)
             ref = np.asarray(ref, dtype=np.float64)
         except (TypeError, ValueError) as err:
-            raise InvalidInputError(f"level {i}: J and ref must be numeric arrays ({err})") from None
+            raise InvalidInputError(
+                f"level {i}: J and ref must be numeric arrays ({err})"
+            ) from None
         if J.ndim != 2:
             raise InvalidInputError(f"level {i}: J must be 2-D (m, nv), got shape {J.shape}")
         if ref.ndim != 1:
@@ -62,7 +64,9 @@ def _dampings(damping: float | Sequence[float] | None, n: int) -> list[float]:
         else:
             values = [float(d) for d in damping]
     except (TypeError, ValueError):
-        raise InvalidInputError(f"damping must be a number or one number per level, got {damping!r}") from None
+        raise InvalidInputError(
+            f"damping must be a number or one number per level, got {damping!r}"
+        ) from None
     if len(values) != n:
         raise InvalidInputError(f"damping has {len(values)} entries for {n} levels")
     for i, d in enumerate(values):
@@ -127,9 +131,7 @@ class HierarchicalSolver:
                 level; nothing is computed.
         """
         Js, refs, _ = _as_levels(levels, self.nv)
-        dampings = (
-            [self._damping] * len(Js) if damping is None else _dampings(damping, len(Js))
-        )
+        dampings = [self._damping] * len(Js) if damping is None else _dampings(damping, len(Js))
         return self._core.solve(Js, refs, dampings)
 
     @property

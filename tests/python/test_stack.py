@@ -49,7 +49,10 @@ def max_step_change(qdots):
 
 def test_outside_transitions_step_is_the_exact_hierarchy():
     rng = np.random.default_rng(0)
-    tasks = [ss.LinearTask(f"t{i}", rng.standard_normal((3, 7)), rng.standard_normal(3)) for i in range(4)]
+    tasks = [
+        ss.LinearTask(f"t{i}", rng.standard_normal((3, 7)), rng.standard_normal(3))
+        for i in range(4)
+    ]
     stack = ss.Stack(7, duration=0.05)
     for t in tasks:
         stack.push(t)
@@ -165,7 +168,9 @@ def test_swap_back_reverses_from_current_alpha():
 def test_removal_of_a_task_while_others_are_removed_runs_concurrently():
     # The paper (Fig. 4): e_R starts its removal while e_H's removal is still going.
     rng = np.random.default_rng(2)
-    w, h, r, l_ = (ss.LinearTask(n, rng.standard_normal((2, 8)), rng.standard_normal(2)) for n in "whrl")
+    w, h, r, l_ = (
+        ss.LinearTask(n, rng.standard_normal((2, 8)), rng.standard_normal(2)) for n in "whrl"
+    )
     stack = ss.Stack(8, duration=0.1, skip_compatible=False)
     for t in (w, h, r, l_):
         stack.push(t, duration=0)
@@ -174,7 +179,11 @@ def test_removal_of_a_task_while_others_are_removed_runs_concurrently():
     run(stack, 80, 0.01, schedule)
     assert stack.order == ["w", "l"] == [x.name for x in stack.active]
     h_end = max(e.time for e in stack.events if e.task == "h" and e.kind.endswith("finished"))
-    r_start = min(e.time for e in stack.events if "r" in (e.task, e.other) and e.kind == "swap_started" and e.time > 0.1)
+    r_start = min(
+        e.time
+        for e in stack.events
+        if "r" in (e.task, e.other) and e.kind == "swap_started" and e.time > 0.1
+    )
     assert r_start < h_end
 
 
@@ -199,7 +208,7 @@ def test_direct_strategy_is_one_blend_and_faster():
     seq.swap("a", "c")
     direct.swap("a", "c")
     steps_seq = steps_direct = 0
-    for k in range(200):
+    for _ in range(200):
         if seq.busy:
             seq.step(0.01)
             steps_seq += 1
@@ -278,7 +287,9 @@ def test_bad_requests_raise_and_change_nothing():
         with pytest.raises(exc):
             call()
         assert snapshot(stack) == before
-    assert issubclass(UnknownTaskError, ValueError) and issubclass(UnknownTaskError, SmoothstackError)
+    assert issubclass(UnknownTaskError, ValueError) and issubclass(
+        UnknownTaskError, SmoothstackError
+    )
 
 
 def test_bad_task_values_raise_and_keep_the_old_ones():
@@ -373,7 +384,10 @@ def test_step_never_returns_nan_near_singularities():
 def test_requests_from_other_threads_while_stepping():
     rng = np.random.default_rng(4)
     stack = ss.Stack(6, duration=0.02)
-    pool = [ss.LinearTask(f"t{i}", rng.standard_normal((2, 6)), rng.standard_normal(2)) for i in range(5)]
+    pool = [
+        ss.LinearTask(f"t{i}", rng.standard_normal((2, 6)), rng.standard_normal(2))
+        for i in range(5)
+    ]
     stop = threading.Event()
     errors = []
 
@@ -460,7 +474,9 @@ def pure_law_diameter(tasks, damping):
     return max(np.abs(laws[:, None, :] - laws[None, :, :]).max(axis=2).max(), 1e-12)
 
 
-@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(scenarios())
 def test_random_operation_sequences(case):
     tasks, ops, profile, damping, strategy = case
@@ -524,7 +540,10 @@ def test_random_operation_sequences(case):
 @given(st.integers(0, 2**31 - 1), st.integers(0, 2))
 def test_levels_above_a_transition_keep_their_exact_solution(seed, level):
     rng = np.random.default_rng(seed)
-    tasks = [ss.LinearTask(f"t{i}", rng.standard_normal((2, 9)), rng.standard_normal(2)) for i in range(4)]
+    tasks = [
+        ss.LinearTask(f"t{i}", rng.standard_normal((2, 9)), rng.standard_normal(2))
+        for i in range(4)
+    ]
     stack = ss.Stack(9, duration=0.1, skip_compatible=False)
     for t in tasks:
         stack.push(t, duration=0)

@@ -75,15 +75,15 @@ class Cascade {
   bool identity_ = true;  // Z is the identity (skip the product J Z)
   bool has_metric_ = false;
   double metric_scale_ = 1.0;  // largest column norm of Z0, scales the rank threshold
-  MatrixXd Z0_;               // initial basis: W^{-1/2}-like factor L^{-T}
+  MatrixXd Z0_;                // initial basis: W^{-1/2}-like factor L^{-T}
   MatrixXd Zbuf_;
   VectorXd qdot_;
   // workspaces
   MatrixXd W_;    // (J Z)^T, then its Householder QR   (nv x max_rows)
   VectorXd tau_;  // Householder coefficients
   Eigen::VectorXi perm_;
-  VectorXd b_;    // ref - J qdot, permuted
-  MatrixXd M_;    // small least-squares matrix [L; sqrt(delta) I]  ((2 max_rows) x max_rows)
+  VectorXd b_;  // ref - J qdot, permuted
+  MatrixXd M_;  // small least-squares matrix [L; sqrt(delta) I]  ((2 max_rows) x max_rows)
   VectorXd rhs_;
   VectorXd y_;
   VectorXd work_;  // Householder application workspace (size >= nv)
@@ -91,8 +91,8 @@ class Cascade {
 
 /// Options shared by the solvers.
 struct SolverOptions {
-  double damping = 0.0;          ///< delta of eq. 7, for every level without its own
-  double rank_threshold = 1e-10; ///< singular values below threshold * ||J_i|| count as zero
+  double damping = 0.0;           ///< delta of eq. 7, for every level without its own
+  double rank_threshold = 1e-10;  ///< singular values below threshold * ||J_i|| count as zero
 };
 
 /// The strict hierarchy of eq. 5 (damped: eq. 8), minimum norm (eq. 6) or minimum W-norm.

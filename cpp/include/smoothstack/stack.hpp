@@ -50,9 +50,9 @@ struct StackOptions {
   Mode mode = Mode::Smooth;
   Strategy strategy = Strategy::Sequential;
   Method method = Method::Blend;
-  double damping = 0.0;           ///< delta of eq. 7-8 for tasks without their own
-  double rank_threshold = 1e-10;  ///< see HierarchicalSolver
-  bool skip_compatible = true;    ///< swap compatible tasks at once (Section IV-C)
+  double damping = 0.0;                   ///< delta of eq. 7-8 for tasks without their own
+  double rank_threshold = 1e-10;          ///< see HierarchicalSolver
+  bool skip_compatible = true;            ///< swap compatible tasks at once (Section IV-C)
   double compatibility_tolerance = 1e-6;  ///< ||qdot[i|j] - qdot[j|i]||_inf [rad/s] to skip
 };
 
@@ -106,9 +106,10 @@ class Stack {
 
   // --- control loop ----------------------------------------------------------------------
   /// Applies queued requests at the current time, returns qdot for the tasks' current
-  /// Jacobians and references, then advances the clock and the transitions by dt [s]. Throws (before any state change) on a bad dt or a
-  /// task whose J or ref has the wrong size or is not finite. Does not allocate once the
-  /// sizes are fixed, outside steps where the stack's structure changes.
+  /// Jacobians and references, then advances the clock and the transitions by dt [s]. Throws
+  /// (before any state change) on a bad dt or a task whose J or ref has the wrong size or is not
+  /// finite. Does not allocate once the sizes are fixed, outside steps where the stack's structure
+  /// changes.
   const VectorXd& step(double dt);
 
   // --- state (any thread; a consistent snapshot) -----------------------------------------
@@ -141,11 +142,11 @@ class Stack {
   struct Transition {
     explicit Transition(Kind k) : kind(k) {}
     Kind kind;
-    Task* a = nullptr;  // the task; for a swap, the upper one at the start
-    Task* b = nullptr;  // for a swap, the lower one at the start
-    double s = 0.0;     // progress in [0, 1]
+    Task* a = nullptr;    // the task; for a swap, the upper one at the start
+    Task* b = nullptr;    // for a swap, the lower one at the start
+    double s = 0.0;       // progress in [0, 1]
     double s_used = 0.0;  // progress used by the last evaluation (what the accessors report)
-    int dir = 1;        // +1 forward, -1 reversing
+    int dir = 1;          // +1 forward, -1 reversing
     double duration = 0.0;
     double start_time = 0.0;
     bool reversed = false;
@@ -155,8 +156,8 @@ class Stack {
   };
   struct Registered {
     TaskPtr task;
-    double duration;     // duration of the last operation naming it
-    std::uint64_t seq;   // order of that operation
+    double duration;    // duration of the last operation naming it
+    std::uint64_t seq;  // order of that operation
   };
 
   // request side (mutex_)
@@ -192,8 +193,8 @@ class Stack {
 
   mutable std::mutex mutex_;  // requests
   std::vector<Request> pending_;
-  std::vector<TaskPtr> requested_;      // requested order
-  std::vector<std::string> present_;    // names physically in the stack (for validation)
+  std::vector<TaskPtr> requested_;    // requested order
+  std::vector<std::string> present_;  // names physically in the stack (for validation)
   std::vector<Task*> present_ptr_;
 
   mutable std::mutex state_mutex_;  // everything below

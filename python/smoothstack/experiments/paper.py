@@ -227,7 +227,8 @@ def build_tasks(robot: Any, config: PaperConfig, q0: np.ndarray | None = None) -
 
 def schedule(config: PaperConfig) -> list[Operation]:
     """The schedule: the waist at t = 0, then each task pushed at its start, removed at its end."""
-    ops = [Operation(config.waist.start, "push", config.waist.name)]
+    # The waist is held from the start (duration 0: there is nothing to blend from).
+    ops = [Operation(config.waist.start, "push", config.waist.name, duration=0.0)]
     for goal in config.tasks:
         ops.append(Operation(goal.start, "push", goal.name))
         if goal.end is not None:
