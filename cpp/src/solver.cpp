@@ -20,6 +20,10 @@ void Cascade::resize(Index nv, Index max_rows) {
   }
   nv_ = nv;
   Zbuf_.resize(nv, nv);
+  H_.resize(nv, nv);
+  Ztmp_.resize(nv, nv);
+  hcoeffs_.resize(nv);
+  v_.resize(nv);
   qdot_.setZero(nv);
   work_.resize(std::max<Index>(nv, 1) + 2 * std::max<Index>(max_rows, 1));
   max_rows_ = 0;
@@ -57,12 +61,9 @@ void Cascade::clearMetric() {
 }
 
 void Cascade::reset() {
-  if (has_metric_) {
-    Zbuf_ = Z0_;
-  } else {
-    Zbuf_.setIdentity();
-  }
-  identity_ = !has_metric_;
+  // The basis starts implicit: Z = Z0 Q(:, K:) with Q the product of the K reflectors kept
+  // in H_; nothing to fill here.
+  explicit_ = false;
   off_ = 0;
   r_ = nv_;
   qdot_.setZero();
@@ -72,8 +73,26 @@ void Cascade::copyStateFrom(const Cascade& other) {
   qdot_ = other.qdot_;
   off_ = other.off_;
   r_ = other.r_;
-  identity_ = other.identity_;
-  Zbuf_.middleCols(off_, r_) = other.Zbuf_.middleCols(off_, r_);
+  explicit_ = other.explicit_;
+  if (explicit_) {
+    Zbuf_.middleCols(off_, r_) = other.Zbuf_.middleCols(off_, r_);
+  } else {
+    H_.leftCols(off_) = other.H_.leftCols(off_);
+    hcoeffs_.head(off_) = other.hcoeffs_.head(off_);
+  }
+}
+
+void Cascade::materialize() {
+  // Z = Z0 Q [0; I_r]: the kept reflectors applied, last first, to the trailing identity.
+  auto E = (has_metric_ ? Ztmp_ : Zbuf_).middleCols(off_, r_);
+  E.setZero();
+  E.bottomRows(r_).setIdentity();
+  for (Index j = off_ - 1; j >= 0; --j) {
+    E.bottomRows(nv_ - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, nv_ - j - 1),
+                                                    hcoeffs_(j), work_.data());
+  }
+  if (has_metric_) Zbuf_.middleCols(off_, r_).noalias() = Z0_ * E;
+  explicit_ = true;
 }
 
 Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
@@ -88,13 +107,24 @@ Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<co
   b.noalias() = ref;
   b.noalias() -= J * qdot_;
 
-  // W = (J Z)^T, r x m.
-  auto W = W_.topLeftCorner(r, m);
-  if (identity_) {
-    W = J.transpose();
+  // W = (J Z)^T, r x m. While the levels above used few directions, Z stays implicit:
+  // (J Z)^T = rows K.. of Q^T Z0^T J^T, the K kept reflectors applied in order to J^T.
+  const Index K = off_;
+  if (!explicit_) {
+    auto full = W_.topLeftCorner(nv_, m);
+    if (has_metric_) {
+      full.noalias() = Z0_.transpose() * J.transpose();
+    } else {
+      full = J.transpose();
+    }
+    for (Index j = 0; j < K; ++j) {
+      full.bottomRows(nv_ - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, nv_ - j - 1),
+                                                         hcoeffs_(j), work_.data());
+    }
   } else {
-    W.noalias() = Zbuf_.middleCols(off_, r).transpose() * J.transpose();
+    W_.topLeftCorner(r, m).noalias() = Zbuf_.middleCols(off_, r).transpose() * J.transpose();
   }
+  auto W = W_.block(explicit_ ? 0 : K, 0, r, m);
 
   // Rank threshold from the unprojected Jacobian: when the levels above consumed all the
   // directions this level needs, (J Z) has round-off singular values that must count as 0.
@@ -171,16 +201,38 @@ Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<co
     M.topLeftCorner(k, k).triangularView<Eigen::Upper>().solveInPlace(y);
   }
 
-  // Z <- Z Q: the first k columns span the level's row space (where y lives), the
+  // Z <- Z Q_level: its first k columns span the level's row space (where y lives), the
   // others the null space left to the levels below.
-  for (Index i = 0; i < k; ++i) {
-    Zbuf_.middleCols(off_ + i, r - i)
-        .applyHouseholderOnTheRight(W.col(i).segment(i + 1, r - i - 1), tau_(i), work_.data());
+  if (!explicit_) {
+    // Keep the level's reflectors (global index K + i acts on coordinates K + i ..), and
+    // add Z0 Q [0; y; 0] to qdot: the reflectors applied to a vector, last first.
+    for (Index i = 0; i < k; ++i) {
+      H_.col(K + i).segment(K + i + 1, r - i - 1) = W.col(i).segment(i + 1, r - i - 1);
+      hcoeffs_(K + i) = tau_(i);
+    }
+    v_.setZero();
+    v_.segment(K, k) = y;
+    for (Index j = K + k - 1; j >= 0; --j) {
+      v_.tail(nv_ - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, nv_ - j - 1), hcoeffs_(j),
+                                                 work_.data());
+    }
+    if (has_metric_) {
+      qdot_.noalias() += weight * (Z0_ * v_);
+    } else {
+      qdot_.noalias() += weight * v_;
+    }
+  } else {
+    for (Index i = 0; i < k; ++i) {
+      Zbuf_.middleCols(off_ + i, r - i)
+          .applyHouseholderOnTheRight(W.col(i).segment(i + 1, r - i - 1), tau_(i), work_.data());
+    }
+    qdot_.noalias() += weight * (Zbuf_.middleCols(off_, k) * y);
   }
-  qdot_.noalias() += weight * (Zbuf_.middleCols(off_, k) * y);
   off_ += k;
   r_ -= k;
-  identity_ = false;
+  // Applying K reflectors costs ~4 m K nv per level, an explicit basis ~6 m r nv: switch once
+  // the levels above hold about twice the directions left (keeps the cost linear in levels).
+  if (!explicit_ && r_ > 0 && off_ > 2 * r_) materialize();
   return k;
 }
 

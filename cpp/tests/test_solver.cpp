@@ -182,3 +182,25 @@ TEST(Baselines, ActivationAtFullWeightIsStackedLeastSquares) {
   const VectorXd expected = J.completeOrthogonalDecomposition().solve(r);
   EXPECT_LE((q - expected).norm(), 1e-10);
 }
+
+// Many small levels: the basis goes from implicit (reflectors) to explicit mid-cascade.
+TEST(HierarchicalSolver, ImplicitAndExplicitBasisAgreeWithReference) {
+  std::mt19937 gen(11);
+  std::normal_distribution<double> n;
+  for (int trial = 0; trial < 40; ++trial) {
+    const Index nv = 12 + trial % 7;
+    Problem p;
+    for (int l = 0; l < 14; ++l) {
+      const Index m = 1 + l % 2;
+      p.J.push_back(MatrixXd::NullaryExpr(m, nv, [&] { return n(gen); }));
+      p.ref.push_back(VectorXd::NullaryExpr(m, [&] { return n(gen); }));
+    }
+    const double damping = trial % 2 ? 0.0 : 1e-3;
+    HierarchicalSolver s(nv, {damping, 1e-10});
+    const VectorXd expected = reference(p, nv, damping);
+    EXPECT_LE((s.solve(p.levels()) - expected).norm(), 1e-9 * std::max(1.0, expected.norm()));
+    // The weighted norm with W = I must give the same.
+    s.setWeight(MatrixXd::Identity(nv, nv));
+    EXPECT_LE((s.solve(p.levels()) - expected).norm(), 1e-9 * std::max(1.0, expected.norm()));
+  }
+}

@@ -113,9 +113,13 @@ class Stack:
 
     @staticmethod
     def _evaluate(task: Any) -> tuple[np.ndarray, np.ndarray]:
-        J = np.asarray(task.compute_jacobian(task.robot), dtype=np.float64)
-        ref = np.asarray(task.compute_reference(task.robot), dtype=np.float64)
-        return J, ref
+        # compute() returns both at once (sharing work) where a task provides it.
+        compute = getattr(task, "compute", None)
+        if compute is not None:
+            J, ref = compute(task.robot)
+        else:
+            J, ref = task.compute_jacobian(task.robot), task.compute_reference(task.robot)
+        return np.asarray(J, dtype=np.float64), np.asarray(ref, dtype=np.float64)
 
     def _register(self, task: Any, core_task: _core.Task) -> None:
         self._tasks[core_task.name] = task
@@ -187,14 +191,10 @@ class Stack:
                     robots = {id(t.robot): t.robot for t, _ in self._mirrors.values()}
                     for robot in robots.values():
                         robot.update(q)
-                    # Evaluate everything before touching any mirror: a bad task leaves
-                    # all of them as they were.
-                    values = [(m, *self._evaluate(t)) for t, m in self._mirrors.values()]
-                    for _, J, ref in values:
-                        if not (np.all(np.isfinite(J)) and np.all(np.isfinite(ref))):
-                            raise InvalidInputError("a task produced NaN or Inf in J or ref")
-                    for mirror, J, ref in values:
-                        mirror.set(J, ref)
+                    # set() checks shapes and NaN and raises before the core steps: the
+                    # stack's clock and transitions are untouched by a failing task.
+                    for task, mirror in self._mirrors.values():
+                        mirror.set(*self._evaluate(task))
             return self._core.step(dt)
 
     # ------------------------------------------------------------------ state

@@ -186,6 +186,21 @@ def test_jacobian_matches_finite_differences(robots, key, case):
             assert np.linalg.norm(numeric - analytic) <= 1e-5 * scale, (case, key)
 
 
+@pytest.mark.parametrize("key", ROBOTS)
+@pytest.mark.parametrize("case", list(CASES))
+def test_compute_is_jacobian_and_reference(robots, key, case):
+    """compute() (what the stack reads) is exactly (compute_jacobian, compute_reference)."""
+    robot = robots[key]
+    rng = np.random.default_rng(zlib.crc32(f"compute/{key}/{case}".encode()))
+    robot.update(random_configuration(robot, rng))
+    task = build_case(case, key, robot, rng)
+    robot.update(random_configuration(robot, rng))  # away from the target
+    J, ref = task.compute(robot)
+    np.testing.assert_allclose(J, task.compute_jacobian(robot), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ref, task.compute_reference(robot), rtol=0, atol=1e-12)
+    assert np.linalg.norm(ref) > 0
+
+
 def test_random_configurations_are_seeded(robots):
     robot = robots["ur5"]
     a = random_configuration(robot, np.random.default_rng(3))

@@ -1,14 +1,15 @@
 // Strict-priority (hierarchical) least squares: the paper's eq. 5-8.
 //
-// The cascade keeps an explicit basis Z of the null space S_i left by the levels
-// above (Z is W-orthonormal: Z^T W Z = I, with W = I for the plain minimum norm).
+// The cascade keeps a basis Z of the null space S_i left by the levels above (Z is
+// W-orthonormal: Z^T W Z = I, with W = I for the plain minimum norm): implicit, as the
+// Householder reflectors of the levels above, while they used few directions; explicit after.
 // Level i solves, in the coordinates u of that basis,
 //     min_u 1/2 ||J_i Z u - (ref_i - J_i qdot)||^2 + 1/2 delta ||u||^2
 // with a column-pivoted Householder QR of (J_i Z)^T, whose rank is decided with
 // an absolute threshold scaled by the *unprojected* J_i, then updates
 //     qdot <- qdot + w Z u,    Z <- Z Q2   (Q2: null-space part of the QR's Q).
-// The Householder reflections are applied to Z in place; no n x n projector is
-// ever formed and nothing is allocated once the workspaces have their size.
+// No n x n projector is ever formed and nothing is allocated once the workspaces have
+// their size.
 #pragma once
 
 #include <Eigen/Core>
@@ -70,13 +71,19 @@ class Cascade {
  private:
   Index nv_ = 0;
   Index max_rows_ = 0;
-  Index off_ = 0;  // the current basis is Zbuf_.middleCols(off_, r_)
-  Index r_ = 0;
-  bool identity_ = true;  // Z is the identity (skip the product J Z)
+  void materialize();
+
+  Index off_ = 0;          // directions used by the levels above (K); Z = Z0 Q(:, K:)
+  Index r_ = 0;            // dimension of the null space left
+  bool explicit_ = false;  // Z held explicitly in Zbuf_.middleCols(off_, r_)
   bool has_metric_ = false;
   double metric_scale_ = 1.0;  // largest column norm of Z0, scales the rank threshold
   MatrixXd Z0_;                // initial basis: W^{-1/2}-like factor L^{-T}
-  MatrixXd Zbuf_;
+  MatrixXd H_;                 // column j: essential part of reflector j (below row j)
+  VectorXd hcoeffs_;           // their coefficients
+  MatrixXd Zbuf_;              // the explicit basis, once materialised
+  MatrixXd Ztmp_;              // materialisation workspace (weighted norm)
+  VectorXd v_;
   VectorXd qdot_;
   // workspaces
   MatrixXd W_;    // (J Z)^T, then its Householder QR   (nv x max_rows)

@@ -280,7 +280,19 @@ class Task:
             robot: The robot, already updated at the current ``q``; defaults to
                 :attr:`robot`.
         """
-        ref = -self._gain * self.compute_error(robot)
+        return self._reference_from_error(self.compute_error(robot))
+
+    def compute(self, robot: Robot | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(J, ė*)`` together: what the stack reads at each step.
+
+        Subclasses override it when the Jacobian and the error share work (a frame's
+        placement, its SE(3) logarithm); the result equals
+        ``(compute_jacobian(robot), compute_reference(robot))``.
+        """
+        return self.compute_jacobian(robot), self.compute_reference(robot)
+
+    def _reference_from_error(self, error: np.ndarray) -> np.ndarray:
+        ref = -self._gain * error
         if self._feedforward is not None:
             ref = ref + self._feedforward
         return ref

@@ -204,5 +204,16 @@ class FrameTask(Task):
             out[lin.size :] = (jlog[ang]) @ jac[3:]
         return out
 
+    def compute(self, robot: Robot | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(J, ė*)``, sharing the placement and its logarithm between them."""
+        robot = self._resolve(robot)
+        if self._error != "log6":
+            return self.compute_jacobian(robot), self.compute_reference(robot)
+        relative = self._target.actInv(robot.frame_placement(self._frame_id))
+        jac = robot.frame_jacobian(self._frame_id, pin.LOCAL)
+        J = (pin.Jlog6(relative) @ jac)[self._rows]
+        error = np.asarray(pin.log6(relative).vector, dtype=np.float64)[self._rows]
+        return J, self._reference_from_error(error)
+
     def _repr_fields(self) -> str:
         return f"frame={self._frame!r}, error={self._error!r}"
