@@ -360,7 +360,7 @@ void Stack::applyRequest(const Request& r) {
   // Tasks neither requested nor present any more (e.g. pushed then removed before a step).
   for (std::size_t i = 0; i < registry_.size();) {
     Task* t = registry_[i].task.get();
-    if (!inTarget(t) && entryIndex(t) < 0) {
+    if (!inUse(t)) {
       registry_.erase(registry_.begin() + static_cast<std::ptrdiff_t>(i));
     } else {
       ++i;
@@ -722,8 +722,19 @@ double Stack::durationFor(const Task* a, const Task* b) {
   return options_.duration;
 }
 
+bool Stack::inUse(const Task* t) const {
+  if (inTarget(t) || entryIndex(t) >= 0) return true;
+  // A direct blend still evaluates the tasks of both its stacks.
+  for (const Transition& tr : transitions_) {
+    if (tr.a == t || tr.b == t) return true;
+    if (std::find(tr.from.begin(), tr.from.end(), t) != tr.from.end()) return true;
+    if (std::find(tr.to.begin(), tr.to.end(), t) != tr.to.end()) return true;
+  }
+  return false;
+}
+
 void Stack::releaseIfGone(Task* t) {
-  if (inTarget(t) || entryIndex(t) >= 0) return;
+  if (inUse(t)) return;
   for (std::size_t i = 0; i < registry_.size(); ++i) {
     if (registry_[i].task.get() == t) {
       registry_.erase(registry_.begin() + static_cast<std::ptrdiff_t>(i));

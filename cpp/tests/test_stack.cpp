@@ -172,3 +172,37 @@ TEST(Stack, RequestsFromOtherThreadsWhileStepping) {
   EXPECT_TRUE(s.step(0.01).isZero());
   EXPECT_GT(accepted.load(), 0);
 }
+
+// A direct blend keeps evaluating the tasks of its target stack: a clear() during the blend
+// must not release them (it used to: use after free).
+TEST(Stack, ClearDuringADirectBlendKeepsTheBlendedTasksAlive) {
+  StackOptions o;
+  o.strategy = Strategy::Direct;
+  o.duration = 0.3;
+  Stack s(3, o);
+  std::weak_ptr<LinearTask> watch;
+  {
+    auto a = rowsOfIdentity("a", {0}, VectorXd::Constant(1, 1.0));
+    auto b = rowsOfIdentity("b", {1}, VectorXd::Constant(1, 2.0));
+    watch = b;
+    s.push(a);
+    s.step(0.05);
+    s.step(0.05);
+    s.push(b);  // second blend starts once the first is over
+    for (int k = 0; k < 6; ++k) s.step(0.05);
+  }
+  s.clear();
+  VectorXd prev = s.step(0.05);  // applies the clear while the blend toward {a, b} is under way
+  EXPECT_FALSE(watch.expired());
+  double jump = 0.0;
+  for (int k = 0; k < 40; ++k) {
+    const VectorXd q = s.step(0.05);
+    ASSERT_TRUE(q.allFinite());
+    jump = std::max(jump, (q - prev).lpNorm<Eigen::Infinity>());
+    prev = q;
+  }
+  EXPECT_LE(jump, 2.0 * 1.5 * 0.05 / 0.3 + 1e-9);
+  EXPECT_FALSE(s.busy());
+  EXPECT_TRUE(s.qdot().isZero());
+  EXPECT_TRUE(watch.expired());  // released once no blend uses it
+}

@@ -81,8 +81,18 @@ _STACK_UNITS = {
 }
 
 _TOP_KEYS = (
-    "title", "description", "robot", "nv", "variables", "initial", "rate", "duration",
-    "stack", "tasks", "timeline", "report",
+    "title",
+    "description",
+    "robot",
+    "nv",
+    "variables",
+    "initial",
+    "rate",
+    "duration",
+    "stack",
+    "tasks",
+    "timeline",
+    "report",
 )
 _ROBOT_KEYS = ("urdf", "package_dirs", "free_flyer", "srdf", "reference")
 _REPORT_KEYS = ("joint", "velocity_task")
@@ -135,7 +145,9 @@ class Problem:
 
     def __str__(self) -> str:
         where = self.file if self.line is None else f"{self.file}:{self.line}"
-        return f"{where}: {self.field}: {self.message}" if self.field else f"{where}: {self.message}"
+        return (
+            f"{where}: {self.field}: {self.message}" if self.field else f"{where}: {self.message}"
+        )
 
 
 def _scenario_error(problems: list[Problem]) -> ScenarioError:
@@ -203,7 +215,11 @@ class _Checker:
         return False
 
     def keys(
-        self, value: Mapping[str, Any], path: Path_, required: Any = (), optional: Any = (),
+        self,
+        value: Mapping[str, Any],
+        path: Path_,
+        required: Any = (),
+        optional: Any = (),
         context: str = "",
     ) -> bool:
         """Check the keys of a mapping; return whether every required key is present."""
@@ -226,8 +242,14 @@ class _Checker:
 
     # -------------------------------------------------------------- scalars
     def number(
-        self, value: Any, path: Path_, *, minimum: float | None = None, positive: bool = False,
-        unit: str = "", what: str = "a number",
+        self,
+        value: Any,
+        path: Path_,
+        *,
+        minimum: float | None = None,
+        positive: bool = False,
+        unit: str = "",
+        what: str = "a number",
     ) -> float | None:
         units = f" [{unit}]" if unit else ""
         bound = " > 0" if positive else (f" >= {minimum:g}" if minimum is not None else "")
@@ -344,19 +366,30 @@ def _read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
 
 
 def _to_data(
-    loader: yaml.SafeLoader, node: yaml.Node, path: Path_, marks: dict[Path_, int],
-    problems: list[Problem], label: str,
+    loader: yaml.SafeLoader,
+    node: yaml.Node,
+    path: Path_,
+    marks: dict[Path_, int],
+    problems: list[Problem],
+    label: str,
 ) -> Any:
     marks.setdefault(path, node.start_mark.line + 1)
     if isinstance(node, yaml.MappingNode):
+        own = {id(k) for k, _ in node.value}
         loader.flatten_mapping(node)  # resolves "<<: *anchor" merges
         out: dict[str, Any] = {}
+        merged: set[str] = set()  # keys from a merge, which the mapping's own keys override
         for key_node, value_node in node.value:
             line = key_node.start_mark.line + 1
             if not isinstance(key_node, yaml.ScalarNode):
                 problems.append(Problem(label, line, _field(path), "a key must be a plain name"))
                 continue
             key = str(loader.construct_object(key_node))
+            if id(key_node) not in own:
+                merged.add(key)
+            elif key in merged:
+                merged.discard(key)
+                out.pop(key)
             if key in out:
                 problems.append(
                     Problem(label, line, _field(path + (key,)), "duplicate key (given twice)")
@@ -538,26 +571,38 @@ def _check_task(ck: _Checker, name: str, value: Any, robot_free: bool) -> TaskSp
     if not ck.mapping(value, path, f"the parameters of task {name!r}"):
         return None
     if "type" not in value:
-        ck.add(path + ("type",), "missing field: 'type' is required (one of "
-               + ", ".join(TASK_TYPES) + ")")
+        ck.add(
+            path + ("type",),
+            "missing field: 'type' is required (one of " + ", ".join(TASK_TYPES) + ")",
+        )
         return None
     kind = ck.string(value["type"], path + ("type",), TASK_TYPES)
     if kind is None:
         return None
     required, optional = _TASK_KEYS[kind]
-    ck.keys(value, path, ("type", *required), (*optional, "description"),
-            f"for a task of type '{kind}'")
+    ck.keys(
+        value, path, ("type", *required), (*optional, "description"), f"for a task of type '{kind}'"
+    )
     if robot_free and kind != "linear":
-        ck.add(path + ("type",), f"a '{kind}' task needs a robot: add 'robot:' at the top of "
-               "the file, or use type 'linear' (constant J and ref)")
+        ck.add(
+            path + ("type",),
+            f"a '{kind}' task needs a robot: add 'robot:' at the top of "
+            "the file, or use type 'linear' (constant J and ref)",
+        )
         return None
     p: dict[str, Any] = {}
     if "gain" in value:
-        p["gain"] = ck.number(value["gain"], path + ("gain",), minimum=0.0, unit="1/s",
-                              what="a gain")
+        p["gain"] = ck.number(
+            value["gain"], path + ("gain",), minimum=0.0, unit="1/s", what="a gain"
+        )
     if "damping" in value:
-        p["damping"] = ck.number(value["damping"], path + ("damping",), minimum=0.0,
-                                 unit="units of J², e.g. m²", what="a damping")
+        p["damping"] = ck.number(
+            value["damping"],
+            path + ("damping",),
+            minimum=0.0,
+            unit="units of J², e.g. m²",
+            what="a damping",
+        )
     for key in ("frame", "reference_frame"):
         if key in value:
             p[key] = ck.string(value[key], path + (key,), what="a frame name")
@@ -568,8 +613,11 @@ def _check_task(ck: _Checker, name: str, value: Any, robot_free: bool) -> TaskSp
         )
         if not ok:
             axes = "xyz" if kind == "com" else "xyzrpy"
-            ck.add(path + ("mask",), f"expected a string of axes in the order {axes!r} "
-                   f"(e.g. 'xyz') or a list of {len(axes)} true/false, got {_describe(mask)}")
+            ck.add(
+                path + ("mask",),
+                f"expected a string of axes in the order {axes!r} "
+                f"(e.g. 'xyz') or a list of {len(axes)} true/false, got {_describe(mask)}",
+            )
         p["mask"] = mask
     if "error" in value:
         p["error"] = ck.string(value["error"], path + ("error",), ("log6", "decoupled"))
@@ -584,13 +632,15 @@ def _check_task(ck: _Checker, name: str, value: Any, robot_free: bool) -> TaskSp
     if "joints" in value:
         p["joints"] = _joint_values(ck, value["joints"], path + ("joints",), kind == "joint")
     if "configuration" in value:
-        p["configuration"] = ck.string(value["configuration"], path + ("configuration",),
-                                       what="a reference configuration name")
+        p["configuration"] = ck.string(
+            value["configuration"], path + ("configuration",), what="a reference configuration name"
+        )
     if kind == "linear" and "J" in value and "ref" in value:
         p["J"] = ck.matrix(value["J"], path + ("J",), None, "a Jacobian J (m rows of nv)")
         if p["J"] is not None:
-            p["ref"] = ck.vector(value["ref"], path + ("ref",), p["J"].shape[0],
-                                 what="numbers (one per row of J)")
+            p["ref"] = ck.vector(
+                value["ref"], path + ("ref",), p["J"].shape[0], what="numbers (one per row of J)"
+            )
     return TaskSpec(name, kind, p, ck.line(path))
 
 
@@ -622,8 +672,11 @@ def _stack_value(ck: _Checker, key: str, value: Any, path: Path_) -> Any:
 def _check_timeline(ck: _Checker, value: Any, duration: float | None) -> list[TimelineEntry]:
     path: Path_ = ("timeline",)
     if not isinstance(value, list):
-        ck.add(path, f"expected a list of operations ('- {{t: 0.0, op: push, task: NAME}}'), "
-               f"got {_describe(value)}")
+        ck.add(
+            path,
+            f"expected a list of operations ('- {{t: 0.0, op: push, task: NAME}}'), "
+            f"got {_describe(value)}",
+        )
         return []
     out = []
     last = None
@@ -636,8 +689,10 @@ def _check_timeline(ck: _Checker, value: Any, duration: float | None) -> list[Ti
             item["task"] = item.pop("name")  # 'name' is an alias of 'task'
             ck.marks = {**ck.marks, ipath + ("task",): ck.line(ipath + ("name",))}
         if "op" not in item:
-            ck.add(ipath + ("op",), "missing field: 'op' is required (one of "
-                   + ", ".join(OPERATIONS) + ")")
+            ck.add(
+                ipath + ("op",),
+                "missing field: 'op' is required (one of " + ", ".join(OPERATIONS) + ")",
+            )
             continue
         op = ck.string(item["op"], ipath + ("op",), OPERATIONS)
         if op is None:
@@ -649,22 +704,29 @@ def _check_timeline(ck: _Checker, value: Any, duration: float | None) -> list[Ti
         if t is None:
             continue
         if last is not None and t < last - _TIME_TOLERANCE:
-            ck.add(ipath + ("t",), f"times out of order: t = {t:g} s comes after t = {last:g} s "
-                   "(list the operations in time order)")
+            ck.add(
+                ipath + ("t",),
+                f"times out of order: t = {t:g} s comes after t = {last:g} s "
+                "(list the operations in time order)",
+            )
         elif duration is not None and t >= duration - _TIME_TOLERANCE:
-            ck.add(ipath + ("t",), f"t = {t:g} s is beyond the duration ({duration:g} s): "
-                   "expected 0 <= t < duration")
+            ck.add(
+                ipath + ("t",),
+                f"t = {t:g} s is beyond the duration ({duration:g} s): expected 0 <= t < duration",
+            )
         last = t if last is None else max(last, t)
         entry: dict[str, Any] = {}
         for key in ("task", "other"):
             if key in item:
                 entry[key] = ck.string(item[key], ipath + (key,), what="a task name")
         if "level" in item:
-            entry["level"] = ck.integer(item["level"], ipath + ("level",), 0,
-                                        what="a level (0 = highest priority)")
+            entry["level"] = ck.integer(
+                item["level"], ipath + ("level",), 0, what="a level (0 = highest priority)"
+            )
         if "duration" in item:
-            entry["duration"] = ck.number(item["duration"], ipath + ("duration",), minimum=0.0,
-                                          unit="s", what="a duration")
+            entry["duration"] = ck.number(
+                item["duration"], ipath + ("duration",), minimum=0.0, unit="s", what="a duration"
+            )
         if any(v is None for v in entry.values()):
             continue
         out.append(TimelineEntry(i, t, op, line=ck.line(ipath), **entry))
@@ -680,33 +742,41 @@ def _simulate_order(ck: _Checker, entries: list[TimelineEntry], names: Any) -> N
         now = f"at t = {e.t:g} s"
         stack_now = f"(stack then, top first: [{', '.join(order)}])"
 
-        def absent(task: str, key: str, ipath: Path_ = ipath, now: str = now,
-                   stack_now: str = stack_now) -> bool:
+        def absent(
+            task: str, key: str, ipath: Path_ = ipath, now: str = now, stack_now: str = stack_now
+        ) -> bool:
             if task not in names:
-                ck.add(ipath + (key,),
-                       f"unknown task {task!r}{_suggest(task, names)}; the tasks are: "
-                       + ", ".join(names))
+                ck.add(
+                    ipath + (key,),
+                    f"unknown task {task!r}{_suggest(task, names)}; the tasks are: "
+                    + ", ".join(names),
+                )
                 return True
             if task not in order:
                 left = f"; it left the stack at t = {gone[task]:g} s" if task in gone else ""
-                ck.add(ipath + (key,), f"task {task!r} is not in the stack {now}{left} "
-                       f"{stack_now}")
+                ck.add(ipath + (key,), f"task {task!r} is not in the stack {now}{left} {stack_now}")
                 return True
             return False
 
         if e.op in ("push", "insert"):
             if e.task not in names:
-                ck.add(ipath + ("task",), f"unknown task {e.task!r}{_suggest(e.task, names)}; "
-                       "the tasks are: " + ", ".join(names))
+                ck.add(
+                    ipath + ("task",),
+                    f"unknown task {e.task!r}{_suggest(e.task, names)}; "
+                    "the tasks are: " + ", ".join(names),
+                )
                 continue
             if e.task in order:
-                ck.add(ipath + ("task",), f"task {e.task!r} is already in the stack {now} "
-                       f"{stack_now}")
+                ck.add(
+                    ipath + ("task",), f"task {e.task!r} is already in the stack {now} {stack_now}"
+                )
                 continue
             level = len(order) if e.op == "push" else e.level
             if level > len(order):
-                ck.add(ipath + ("level",), f"level {level} out of range {now}: expected 0 to "
-                       f"{len(order)} {stack_now}")
+                ck.add(
+                    ipath + ("level",),
+                    f"level {level} out of range {now}: expected 0 to {len(order)} {stack_now}",
+                )
                 continue
             order.insert(level, e.task)
         elif e.op == "remove":
@@ -725,8 +795,11 @@ def _simulate_order(ck: _Checker, entries: list[TimelineEntry], names: Any) -> N
             if absent(e.task, "task"):
                 continue
             if e.level > len(order) - 1:
-                ck.add(ipath + ("level",), f"level {e.level} out of range {now}: expected 0 to "
-                       f"{len(order) - 1} {stack_now}")
+                ck.add(
+                    ipath + ("level",),
+                    f"level {e.level} out of range {now}: expected 0 to "
+                    f"{len(order) - 1} {stack_now}",
+                )
                 continue
             order.remove(e.task)
             order.insert(e.level, e.task)
@@ -863,8 +936,11 @@ class Scenario:
         out = dict(self.stack)
         for key, value in overrides.items():
             if key not in STACK_DEFAULTS:
-                ck.add(("stack", key), f"unknown setting{_suggest(key, STACK_DEFAULTS)}; "
-                       "expected one of: " + ", ".join(STACK_DEFAULTS))
+                ck.add(
+                    ("stack", key),
+                    f"unknown setting{_suggest(key, STACK_DEFAULTS)}; "
+                    "expected one of: " + ", ".join(STACK_DEFAULTS),
+                )
                 continue
             parsed = _stack_value(ck, key, value, ("stack", key))
             if parsed is not None:
@@ -873,18 +949,25 @@ class Scenario:
             raise _scenario_error(ck.problems)
         return out
 
-    def run_length(self, rate: float | None = None, duration: float | None = None
-                   ) -> tuple[float, float]:
+    def run_length(
+        self, rate: float | None = None, duration: float | None = None
+    ) -> tuple[float, float]:
         """``(rate [Hz], duration [s])`` with the overrides applied (checked).
 
         Raises:
             ScenarioError: A rate or duration that is not > 0.
         """
         ck = _Checker("command line", {})
-        r = self.rate if rate is None else ck.number(rate, ("rate",), positive=True, unit="Hz",
-                                                     what="a rate")
-        d = self.duration if duration is None else ck.number(
-            duration, ("duration",), positive=True, unit="s", what="a duration")
+        r = (
+            self.rate
+            if rate is None
+            else ck.number(rate, ("rate",), positive=True, unit="Hz", what="a rate")
+        )
+        d = (
+            self.duration
+            if duration is None
+            else ck.number(duration, ("duration",), positive=True, unit="s", what="a duration")
+        )
         if ck.problems:
             raise _scenario_error(ck.problems)
         return float(r), float(d)
@@ -927,8 +1010,13 @@ class Scenario:
         if ck.problems:
             raise _scenario_error(ck.problems)
         stack = Stack(
-            self.nv, duration=cfg["transition"], profile=cfg["profile"], mode=cfg["mode"],
-            damping=cfg["damping"], strategy=cfg["strategy"], method=cfg["method"],
+            self.nv,
+            duration=cfg["transition"],
+            profile=cfg["profile"],
+            mode=cfg["mode"],
+            damping=cfg["damping"],
+            strategy=cfg["strategy"],
+            method=cfg["method"],
             skip_compatible=cfg["skip_compatible"],
             compatibility_tolerance=cfg["compatibility_tolerance"],
             rank_threshold=cfg["rank_threshold"],
@@ -938,14 +1026,20 @@ class Scenario:
             if e.op in ("push", "insert"):
                 ops.append(Operation(e.t, e.op, task=e.task, level=e.level, duration=e.duration))
             else:
-                ops.append(Operation(e.t, e.op, name=e.task, other=e.other, level=e.level,
-                                     duration=e.duration))
+                ops.append(
+                    Operation(
+                        e.t, e.op, name=e.task, other=e.other, level=e.level, duration=e.duration
+                    )
+                )
         return self.robot, stack, tasks, ops, q0
 
     def summary(self) -> str:
         """One line: robot, tasks, operations, duration, rate and stack settings."""
-        who = (f"robot {self.robot_spec.describe()} (nv {self.nv})" if self.robot_spec
-               else f"no robot (nv {self.nv})")
+        who = (
+            f"robot {self.robot_spec.describe()} (nv {self.nv})"
+            if self.robot_spec
+            else f"no robot (nv {self.nv})"
+        )
         s = self.stack
         return (
             f"{self.title}: {who}, {len(self.tasks)} tasks, {len(self.timeline)} operations "
@@ -961,9 +1055,13 @@ def _load_robot(ck: _Checker, spec: RobotSpec) -> Any:
     try:
         if spec.example is not None:
             return Robot.from_example(spec.example)
-        return Robot.from_urdf(spec.urdf, package_dirs=list(spec.package_dirs),
-                               free_flyer=spec.free_flyer, srdf=spec.srdf,
-                               reference=spec.reference)
+        return Robot.from_urdf(
+            spec.urdf,
+            package_dirs=list(spec.package_dirs),
+            free_flyer=spec.free_flyer,
+            srdf=spec.srdf,
+            reference=spec.reference,
+        )
     except UnknownNameError as exc:
         key = ("robot",) if spec.example is not None else ("robot", "reference")
         ck.add(key, str(exc))
@@ -983,8 +1081,11 @@ def _check_robot_spec(ck: _Checker, value: Any, base: Path) -> RobotSpec | None:
         if value not in robots_loader.ROBOTS:
             from .robot import close_matches_message
 
-            ck.add(path, close_matches_message("robot", value, robots_loader.ROBOTS)
-                   + "; expected an example-robot-data name or {urdf: PATH}")
+            ck.add(
+                path,
+                close_matches_message("robot", value, robots_loader.ROBOTS)
+                + "; expected an example-robot-data name or {urdf: PATH}",
+            )
             return None
         return RobotSpec(example=value)
     if not ck.mapping(value, path, "an example-robot-data name or {urdf: PATH, ...}"):
@@ -998,8 +1099,10 @@ def _check_robot_spec(ck: _Checker, value: Any, base: Path) -> RobotSpec | None:
             return None
         full = (base / os.path.expanduser(name)).resolve()
         if not full.is_file():
-            ck.add(path + (key,), f"file not found: {str(full)!r} (paths are relative to the "
-                   "scenario file)")
+            ck.add(
+                path + (key,),
+                f"file not found: {str(full)!r} (paths are relative to the scenario file)",
+            )
             return None
         return str(full)
 
@@ -1010,8 +1113,9 @@ def _check_robot_spec(ck: _Checker, value: Any, base: Path) -> RobotSpec | None:
         raw = value["package_dirs"]
         raw = [raw] if isinstance(raw, str) else raw
         if not isinstance(raw, list):
-            ck.add(path + ("package_dirs",), f"expected a list of directories, got "
-                   f"{_describe(raw)}")
+            ck.add(
+                path + ("package_dirs",), f"expected a list of directories, got {_describe(raw)}"
+            )
         else:
             for i, d in enumerate(raw):
                 name = ck.string(d, path + ("package_dirs", i), what="a directory")
@@ -1022,12 +1126,17 @@ def _check_robot_spec(ck: _Checker, value: Any, base: Path) -> RobotSpec | None:
         free_flyer = bool(ck.boolean(value["free_flyer"], path + ("free_flyer",)))
     reference = "half_sitting"
     if "reference" in value:
-        reference = ck.string(value["reference"], path + ("reference",),
-                              what="a reference configuration name") or reference
+        reference = (
+            ck.string(
+                value["reference"], path + ("reference",), what="a reference configuration name"
+            )
+            or reference
+        )
     if urdf is None or ("srdf" in value and srdf is None):
         return None
-    return RobotSpec(urdf=urdf, package_dirs=tuple(dirs), free_flyer=free_flyer, srdf=srdf,
-                     reference=reference)
+    return RobotSpec(
+        urdf=urdf, package_dirs=tuple(dirs), free_flyer=free_flyer, srdf=srdf, reference=reference
+    )
 
 
 def _joint_coordinates(
@@ -1044,8 +1153,11 @@ def _joint_coordinates(
     jm = robot.model.joints[jid]
     kind = jm.shortname()
     if jm.nv != 1 or jm.nq not in (1, 2):
-        ck.add(path, f"joint {name!r} ({kind}) has {jm.nv} degrees of freedom; only 1-dof "
-               "joints can be set by value")
+        ck.add(
+            path,
+            f"joint {name!r} ({kind}) has {jm.nv} degrees of freedom; only 1-dof "
+            "joints can be set by value",
+        )
         return None
     # Pinocchio names prismatic joints JointModelP* (PX, PY, PZ, PrismaticUnaligned); every
     # other 1-dof joint is an angle (RX, RY, RZ, RevoluteUnaligned, RUB* continuous...).
@@ -1059,8 +1171,11 @@ def _joint_coordinates(
         units = "m" if prismatic else "rad"
         shown = f"{value:g} {unit}" if unit == "deg" and not prismatic else f"{value:g} {units}"
         hint = "" if prismatic or unit == "deg" else " (angles are in rad unless unit: deg)"
-        ck.add(path, f"{shown} is outside the limits of joint {name!r}: expected "
-               f"{lo:.4g} to {hi:.4g} {units}{hint}")
+        ck.add(
+            path,
+            f"{shown} is outside the limits of joint {name!r}: expected "
+            f"{lo:.4g} to {hi:.4g} {units}{hint}",
+        )
         return None
     return np.array([angle])
 
@@ -1091,13 +1206,15 @@ def _initial_q(ck: _Checker, sc: Scenario) -> np.ndarray:
     robot = sc.robot
     q = robot.q0
     if "configuration" in sc.initial:
-        ref = _reference_configuration(ck, robot, sc.initial["configuration"],
-                                       ("initial", "configuration"))
+        ref = _reference_configuration(
+            ck, robot, sc.initial["configuration"], ("initial", "configuration")
+        )
         if ref is not None:
             q = np.array(ref, dtype=np.float64)
     if "joints" in sc.initial:
-        q = _set_joints(ck, robot, q, sc.initial["joints"], sc.initial.get("unit", "rad"),
-                        ("initial", "joints"))
+        q = _set_joints(
+            ck, robot, q, sc.initial["joints"], sc.initial.get("unit", "rad"), ("initial", "joints")
+        )
     return q
 
 
@@ -1128,8 +1245,10 @@ def _build_tasks(ck: _Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
             return pin.SE3(current)
         if target[0] == "absolute":
             _, pos, rot = target
-            return pin.SE3(current.rotation if rot is None else rot,
-                           current.translation if pos is None else pos)
+            return pin.SE3(
+                current.rotation if rot is None else rot,
+                current.translation if pos is None else pos,
+            )
         _, trans, rot, frame = target
         return offset_placement(current, pin.SE3(np.eye(3) if rot is None else rot, trans), frame)
 
@@ -1142,8 +1261,9 @@ def _build_tasks(ck: _Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
             if spec.type == "linear":
                 J, ref = p["J"], p["ref"]
                 if J.shape[1] != sc.nv:
-                    ck.add(path + ("J",), f"expected rows of nv = {sc.nv} numbers, got "
-                           f"{J.shape[1]}")
+                    ck.add(
+                        path + ("J",), f"expected rows of nv = {sc.nv} numbers, got {J.shape[1]}"
+                    )
                     continue
                 task = _core.LinearTask(spec.name, J, ref)
                 if "damping" in p:
@@ -1153,8 +1273,15 @@ def _build_tasks(ck: _Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
                 if fid is None:
                     continue
                 target = pose(data.oMf[fid], p.get("target"))
-                task = FrameTask(spec.name, robot, fid, target, error=p.get("error", "log6"),
-                                 mask=p.get("mask"), **common)
+                task = FrameTask(
+                    spec.name,
+                    robot,
+                    fid,
+                    target,
+                    error=p.get("error", "log6"),
+                    mask=p.get("mask"),
+                    **common,
+                )
             elif spec.type == "relative_frame":
                 fa, fb = frame_id(spec, "frame"), frame_id(spec, "reference_frame")
                 if fa is None or fb is None:
@@ -1163,8 +1290,15 @@ def _build_tasks(ck: _Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
                     ck.add(path + ("reference_frame",), "expected a frame other than 'frame'")
                     continue
                 current = data.oMf[fb].actInv(data.oMf[fa])
-                task = RelativeFrameTask(spec.name, robot, fa, fb, pose(current, p.get("target")),
-                                         mask=p.get("mask"), **common)
+                task = RelativeFrameTask(
+                    spec.name,
+                    robot,
+                    fa,
+                    fb,
+                    pose(current, p.get("target")),
+                    mask=p.get("mask"),
+                    **common,
+                )
             elif spec.type == "com":
                 com = np.array(pin.centerOfMass(robot.model, robot.model.createData(), q0))
                 target = p.get("target")
@@ -1174,13 +1308,20 @@ def _build_tasks(ck: _Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
             elif spec.type == "posture":
                 base = q0
                 if "configuration" in p:
-                    base = _reference_configuration(ck, robot, p["configuration"],
-                                                    path + ("configuration",))
+                    base = _reference_configuration(
+                        ck, robot, p["configuration"], path + ("configuration",)
+                    )
                     if base is None:
                         continue
                 before = len(ck.problems)
-                target = _set_joints(ck, robot, np.asarray(base), p.get("joints", {}),
-                                     p.get("unit", "rad"), path + ("joints",))
+                target = _set_joints(
+                    ck,
+                    robot,
+                    np.asarray(base),
+                    p.get("joints", {}),
+                    p.get("unit", "rad"),
+                    path + ("joints",),
+                )
                 if len(ck.problems) > before:
                     continue
                 task = PostureTask(spec.name, robot, target, **common)
@@ -1197,16 +1338,21 @@ def _build_tasks(ck: _Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
                     target_q = q0
                 else:
                     names = list(joints)
-                    target_q = _set_joints(ck, robot, q0, joints, p.get("unit", "rad"),
-                                           path + ("joints",))
+                    target_q = _set_joints(
+                        ck, robot, q0, joints, p.get("unit", "rad"), path + ("joints",)
+                    )
                 if len(ck.problems) > before:
                     continue
-                cols = np.concatenate([
-                    np.arange(robot.model.joints[robot.joint_id(n)].idx_q,
-                              robot.model.joints[robot.joint_id(n)].idx_q
-                              + robot.model.joints[robot.joint_id(n)].nq)
-                    for n in names
-                ])
+                cols = np.concatenate(
+                    [
+                        np.arange(
+                            robot.model.joints[robot.joint_id(n)].idx_q,
+                            robot.model.joints[robot.joint_id(n)].idx_q
+                            + robot.model.joints[robot.joint_id(n)].nq,
+                        )
+                        for n in names
+                    ]
+                )
                 task = JointTask(spec.name, robot, names, target_q[cols], **common)
         except InvalidInputError as exc:
             text = str(exc)
@@ -1231,8 +1377,9 @@ def _check_initial(ck: _Checker, value: Any, robot_free: bool, nv: int | None) -
         return out
     ck.keys(value, path, (), ("configuration", "joints", "unit"), "in 'initial'")
     if "configuration" in value:
-        out["configuration"] = ck.string(value["configuration"], path + ("configuration",),
-                                         what="a reference configuration name")
+        out["configuration"] = ck.string(
+            value["configuration"], path + ("configuration",), what="a reference configuration name"
+        )
     if "unit" in value:
         out["unit"] = ck.string(value["unit"], path + ("unit",), ("rad", "deg"))
     if "joints" in value:
@@ -1261,8 +1408,11 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     data, marks = _read_yaml(file, label)
     ck = _Checker(label, marks)
     if not isinstance(data, Mapping):
-        ck.add((), f"expected a mapping of sections (robot, rate, duration, stack, tasks, "
-               f"timeline) at the top of the file, got {_describe(data)}")
+        ck.add(
+            (),
+            f"expected a mapping of sections (robot, rate, duration, stack, tasks, "
+            f"timeline) at the top of the file, got {_describe(data)}",
+        )
         raise _scenario_error(ck.problems)
     ck.keys(data, (), ("duration", "tasks", "timeline"), _TOP_KEYS, "at the top level")
 
@@ -1278,27 +1428,35 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     nv: int | None = None
     if robot_free:
         if "nv" not in data:
-            ck.add(("nv",), "missing field: without 'robot', 'nv' (the number of variables) "
-                   "is required")
+            ck.add(
+                ("nv",),
+                "missing field: without 'robot', 'nv' (the number of variables) is required",
+            )
         else:
             nv = ck.integer(data["nv"], ("nv",), 1, what="a number of variables")
             nv = None if nv < 1 else nv
     else:
         robot_spec = _check_robot_spec(ck, data["robot"], file.resolve().parent)
         if "nv" in data:
-            ck.add(("nv",), "'nv' is for robot-free scenarios; with 'robot' it is the "
-                   "robot's (remove it)")
+            ck.add(
+                ("nv",),
+                "'nv' is for robot-free scenarios; with 'robot' it is the robot's (remove it)",
+            )
         if "variables" in data:
             ck.add(("variables",), "'variables' is for robot-free scenarios (remove it)")
     variables: list[str] = []
     if robot_free and nv is not None:
-        variables = [f"v{i}" for i in range(nv)]
         if "variables" in data:
             raw = data["variables"]
-            if (not isinstance(raw, list) or len(raw) != nv
-                    or not all(isinstance(v, str) and v for v in raw)):
-                ck.add(("variables",), f"expected a list of {nv} names (one per variable), "
-                       f"got {_describe(raw)}")
+            if (
+                not isinstance(raw, list)
+                or len(raw) != nv
+                or not all(isinstance(v, str) and v for v in raw)
+            ):
+                ck.add(
+                    ("variables",),
+                    f"expected a list of {nv} names (one per variable), got {_describe(raw)}",
+                )
             elif len(set(raw)) != nv:
                 ck.add(("variables",), "expected distinct names")
             else:
@@ -1309,8 +1467,9 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
         rate = ck.number(data["rate"], ("rate",), positive=True, unit="Hz", what="a rate") or rate
     duration = None
     if "duration" in data:
-        duration = ck.number(data["duration"], ("duration",), positive=True, unit="s",
-                             what="a duration")
+        duration = ck.number(
+            data["duration"], ("duration",), positive=True, unit="s", what="a duration"
+        )
     stack = dict(STACK_DEFAULTS)
     if "stack" in data:
         stack.update(_check_stack(ck, data["stack"], ("stack",)))
@@ -1325,6 +1484,15 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
                 checked = _check_task(ck, name, spec, robot_free)
                 if checked is not None:
                     tasks[name] = checked
+    if robot_free and nv is not None:
+        # Checked before anything of size nv is allocated: J bounds nv by the file's content.
+        for spec in tasks.values():
+            J = spec.params.get("J")
+            if J is not None and J.shape[1] != nv:
+                ck.add(
+                    ("tasks", spec.name, "J"),
+                    f"expected rows of nv = {nv} numbers, got {J.shape[1]}",
+                )
     timeline: list[TimelineEntry] = []
     if "timeline" in data:
         timeline = _check_timeline(ck, data["timeline"], duration)
@@ -1351,6 +1519,8 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     if ck.problems:
         raise _scenario_error(ck.problems)
 
+    if robot_free and not variables:
+        variables = [f"v{i}" for i in range(int(nv))]  # nv is bounded by J now
     # Second pass: everything that needs the robot model.
     robot = _load_robot(ck, robot_spec) if robot_spec is not None else None
     if ck.problems:
@@ -1364,14 +1534,29 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
 
             ck.add(("report", "joint"), close_matches_message("joint", joint, robot.joint_names))
     elif report.get("joint") is not None and report["joint"] not in variables:
-        ck.add(("report", "joint"), f"unknown variable {report['joint']!r}"
-               f"{_suggest(report['joint'], variables)}; the variables are: "
-               + ", ".join(variables))
+        ck.add(
+            ("report", "joint"),
+            f"unknown variable {report['joint']!r}"
+            f"{_suggest(report['joint'], variables)}; the variables are: " + ", ".join(variables),
+        )
     sc = Scenario(
-        path=file, title=title, description=description, robot_spec=robot_spec, robot=robot,
-        nv=int(nv), variables=variables, rate=float(rate), duration=float(duration),
-        stack=stack, tasks=tasks, timeline=timeline, initial=initial, report=report,
-        warnings=ck.warnings, _marks=marks, _label=label,
+        path=file,
+        title=title,
+        description=description,
+        robot_spec=robot_spec,
+        robot=robot,
+        nv=int(nv),
+        variables=variables,
+        rate=float(rate),
+        duration=float(duration),
+        stack=stack,
+        tasks=tasks,
+        timeline=timeline,
+        initial=initial,
+        report=report,
+        warnings=ck.warnings,
+        _marks=marks,
+        _label=label,
     )
     q0 = _initial_q(ck, sc) if robot is not None else sc.initial_configuration()
     built = _build_tasks(ck, sc, q0)
@@ -1387,8 +1572,9 @@ def _check_with_stack(ck: _Checker, sc: Scenario, tasks: Mapping[str, Any]) -> N
     from . import _core
 
     stack = _core.Stack(sc.nv, duration=sc.stack["transition"])
-    dummies = {n: _core.LinearTask(n, np.zeros((t.dim, sc.nv)), np.zeros(t.dim))
-               for n, t in tasks.items()}
+    dummies = {
+        n: _core.LinearTask(n, np.zeros((t.dim, sc.nv)), np.zeros(t.dim)) for n, t in tasks.items()
+    }
     for e in sc.timeline:
         kw = {} if e.duration is None else {"duration": e.duration}
         try:
@@ -1463,11 +1649,11 @@ def run_scenario(
     schedule = []
     for op in kept:
         if op.op in ("push", "insert") and isinstance(tasks.get(op.task), _core.LinearTask):
-            op = Operation(op.time, op.op, task=tasks[op.task], level=op.level,
-                           duration=op.duration)
+            op = Operation(
+                op.time, op.op, task=tasks[op.task], level=op.level, duration=op.duration
+            )
         schedule.append(op)
-    runner_robot = robot if robot is not None else _PointRobot(scenario.nv, scenario.variables,
-                                                               q0)
+    runner_robot = robot if robot is not None else _PointRobot(scenario.nv, scenario.variables, q0)
     meta: dict[str, Any] = {
         "mode": settings["mode"],
         "label": label or settings["mode"],
@@ -1483,8 +1669,17 @@ def run_scenario(
     for key, meta_key in (("joint", "chest_joint"), ("velocity_task", "velocity_task")):
         if scenario.report.get(key):
             meta[meta_key] = scenario.report[key]
-    run = run_schedule(runner_robot, stack, record, schedule, rate=rate_hz, duration=length,
-                       q0=q0, progress=progress, meta=meta)
+    run = run_schedule(
+        runner_robot,
+        stack,
+        record,
+        schedule,
+        rate=rate_hz,
+        duration=length,
+        q0=q0,
+        progress=progress,
+        meta=meta,
+    )
     run.meta["final_stack"] = [str(e.name) for e in stack.active]
     margins = run.joint_limit_margin()
     if margins:

@@ -555,3 +555,26 @@ def test_levels_above_a_transition_keep_their_exact_solution(seed, level):
         for i in range(level):
             expected = tasks[i].J @ top - tasks[i].ref
             np.testing.assert_allclose(tasks[i].J @ q - tasks[i].ref, expected, atol=1e-9)
+
+
+def test_clear_during_a_direct_blend_with_python_tasks():
+    # Regression: the blend's target tasks were released (and their mirrors deleted) by a
+    # clear() under way, and the core then evaluated a freed task.
+    a = _PyTask("a", I3[[0]], np.array([1.0]))
+    b = _PyTask("b", I3[[1]], np.array([2.0]))
+    stack = ss.Stack(3, strategy="direct", duration=0.3)
+    q = np.zeros(3)
+    schedule = {
+        2: lambda s: s.push(a),
+        4: lambda s: s.push(ss.LinearTask("l", I3[[2]], np.ones(1))),
+    }
+    schedule[10] = lambda s: s.push(b)
+    schedule[16] = lambda s: s.clear()
+    out = []
+    for k in range(60):
+        if k in schedule:
+            schedule[k](stack)
+        out.append(stack.step(0.05, q))
+    assert np.all(np.isfinite(out))
+    assert max_step_change(np.array(out)) <= 2.0 * 1.5 * 0.05 / 0.3 + 1e-9
+    assert not stack.busy and stack.order == [] and stack.active == []

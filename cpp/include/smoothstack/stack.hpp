@@ -184,6 +184,7 @@ class Stack {
   Index entryIndex(const Task* t) const;
   Registered* registered(const Task* t);
   double durationFor(const Task* a, const Task* b = nullptr);
+  bool inUse(const Task* t) const;  // requested, in the stack, or used by a transition
   void releaseIfGone(Task* t);
   void log(const char* kind, const Task* t, const Task* other, Index level, double duration);
   void syncPresent();

@@ -1,0 +1,455 @@
+"""The ``smoothstack`` command line: run, compare and validate scenario files.
+
+::
+
+    smoothstack validate scenarios/ur5_reach.yaml
+    smoothstack run scenarios/ur5_reach.yaml --mode classic -o reports/ur5
+    smoothstack compare scenarios/paper_talos.yaml --tracking
+    smoothstack compare scenarios/ur5_reach.yaml --a damping=0 --b damping=1e-2
+
+Exit codes: 0 success, 2 a usage or scenario error (the message is on stderr, nothing is
+written), 1 a failure while running. See ``docs/scenarios.md`` for the file format.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import time
+import traceback
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from .exceptions import ScenarioError
+
+__all__ = ["main", "build_parser"]
+
+EXIT_OK = 0
+EXIT_FAILURE = 1
+EXIT_USAGE = 2
+
+
+class _UsageError(Exception):
+    """A command-line problem that argparse cannot see (exit code 2)."""
+
+
+class _Progress:
+    """A progress bar on stderr: redrawn in place on a terminal, one final line otherwise."""
+
+    def __init__(self, label: str, enabled: bool = True, width: int = 28) -> None:
+        self.label = label
+        self.enabled = enabled
+        self.width = width
+        self.start = time.perf_counter()
+        self.last = -1.0
+
+    def __call__(self, k: int, n: int) -> None:
+        if not self.enabled:
+            return
+        stream = sys.stderr
+        done = k + 1 == n
+        tty = getattr(stream, "isatty", lambda: False)()
+        now = time.perf_counter()
+        if not done and (not tty or now - self.last < 0.1):
+            return
+        self.last = now
+        frac = (k + 1) / n
+        fill = int(round(frac * self.width))
+        bar = "#" * fill + "." * (self.width - fill)
+        line = (
+            f"  {self.label:>10s} [{bar}] {100 * frac:5.1f}% {k + 1}/{n} steps "
+            f"{now - self.start:5.1f} s"
+        )
+        stream.write(("\r" if tty else "") + line + ("\n" if done else ""))
+        stream.flush()
+
+
+def _override(text: str) -> tuple[str, Any]:
+    from .scenario import parse_override
+
+    try:
+        return parse_override(text)
+    except ScenarioError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("command line: ")) from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``smoothstack`` (subcommands ``run``, ``compare``, ``validate``)."""
+    from . import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="smoothstack",
+        description="Prioritized task-space control with continuous task scheduling "
+        "(Keith et al., IROS 2011): run scenario files and write reports.",
+        epilog="File format: docs/scenarios.md. Exit codes: 0 success, 2 usage or scenario "
+        "error, 1 failure while running.",
+    )
+    parser.add_argument("--version", action="version", version=f"smoothstack {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("scenario", metavar="SCENARIO", help="the scenario file (YAML)")
+    running = argparse.ArgumentParser(add_help=False)
+    running.add_argument(
+        "-o",
+        "--outdir",
+        metavar="OUTDIR",
+        default=None,
+        help="report folder (default: reports/<scenario>-<mode or compare>/)",
+    )
+    running.add_argument(
+        "--duration",
+        type=float,
+        metavar="S",
+        default=None,
+        help="run length in s (replaces the file's; later operations are left out)",
+    )
+    running.add_argument(
+        "--rate",
+        type=float,
+        metavar="HZ",
+        default=None,
+        help="control rate in Hz (replaces the file's)",
+    )
+    running.add_argument(
+        "--tracking",
+        action="store_true",
+        help="also simulate the PD-servoed tracking of each run (Section VI-B; needs a robot)",
+    )
+    running.add_argument(
+        "--no-replay", action="store_true", help="do not write the meshcat 3D replay (faster)"
+    )
+    running.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    running.add_argument("--debug", action="store_true", help="show Python tracebacks of failures")
+
+    p_run = sub.add_parser(
+        "run",
+        parents=[common, running],
+        help="run a scenario and write its report",
+        description="Run a scenario once and write its report: run_<mode>.npz (t, q, qdot, "
+        "per-task errors...), events.json, the figures and index.html. Prints the report's "
+        "path.",
+    )
+    p_run.add_argument(
+        "--mode",
+        choices=("classic", "smooth"),
+        default=None,
+        help="stack mode (default: the file's stack.mode)",
+    )
+    p_run.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        type=_override,
+        default=[],
+        metavar="KEY=VALUE",
+        help="replace a stack setting, e.g. --set damping=1e-2 (repeatable)",
+    )
+
+    p_cmp = sub.add_parser(
+        "compare",
+        parents=[common, running],
+        help="run a scenario twice (classic vs smooth, or two settings) side by side",
+        description="Run a scenario twice and write one report with both runs side by side, "
+        "and print the metrics table. Without --a/--b: classic vs smooth. With them: the "
+        "file's settings changed by --a for the first run and by --b for the second.",
+    )
+    p_cmp.add_argument(
+        "--a",
+        dest="a",
+        action="append",
+        type=_override,
+        default=[],
+        metavar="KEY=VALUE",
+        help="a stack setting of the first run (repeatable)",
+    )
+    p_cmp.add_argument(
+        "--b",
+        dest="b",
+        action="append",
+        type=_override,
+        default=[],
+        metavar="KEY=VALUE",
+        help="a stack setting of the second run (repeatable)",
+    )
+
+    p_val = sub.add_parser(
+        "validate",
+        parents=[common],
+        help="check a scenario without running it",
+        description="Check a scenario file (keys, types, names, the timeline) without "
+        "running it; prints OK and a one-line summary.",
+    )
+    p_val.add_argument("--debug", action="store_true", help="show Python tracebacks")
+    return parser
+
+
+# ---------------------------------------------------------------------- helpers
+
+
+def _default_outdir(scenario: Any, suffix: str) -> Path:
+    return Path("reports") / f"{scenario.path.stem}-{suffix}"
+
+
+def _check_options(scenario: Any, args: argparse.Namespace) -> None:
+    if args.tracking and scenario.robot is None:
+        raise _UsageError("--tracking needs a robot; this scenario has none")
+
+
+def _track(runs: Mapping[str, Any], scenario: Any, quiet: bool) -> dict[str, Any]:
+    from .simulation import track
+
+    out = {}
+    for label, run in runs.items():
+        start = time.perf_counter()
+        out[label] = track(run, robot_model=scenario.robot.model)
+        if not quiet:
+            sys.stderr.write(f"  {label:>10s} tracking {time.perf_counter() - start:5.1f} s\n")
+    return out
+
+
+def _write_outputs(
+    outdir: Path,
+    scenario: Any,
+    runs: Mapping[str, Any],
+    tracking: Mapping[str, Any] | None,
+    replay: bool,
+    title: str,
+) -> Path:
+    from .report import write_report
+
+    # The replay loads the robot by its example-robot-data name (run.meta["robot"]).
+    replay = replay and scenario.robot_spec is not None and bool(scenario.robot_spec.example)
+    index = write_report(outdir, runs, tracking, title=title, replay=replay)
+    events = {
+        "scenario": str(scenario.path),
+        "summary": scenario.summary(),
+        "runs": {
+            label: {
+                "mode": run.meta.get("mode"),
+                "settings": run.meta.get("settings"),
+                "rate": run.rate,
+                "duration": float(run.n_steps * run.dt),
+                "operations": run.operations,
+                "skipped_operations": run.meta.get("skipped_operations", []),
+                "events": run.events,
+                "final_stack": run.meta.get("final_stack"),
+            }
+            for label, run in runs.items()
+        },
+    }
+    (outdir / "events.json").write_text(
+        json.dumps(events, indent=2, default=str) + "\n", encoding="utf-8"
+    )
+    shutil.copyfile(scenario.path, outdir / "scenario.yaml")
+    return index
+
+
+def _fmt(value: Any, spec: str = ".4g") -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return format(value, spec)
+    return str(value)
+
+
+def _metrics_table(runs: Mapping[str, Any]) -> str:
+    """The comparison table printed by ``compare`` (from report.metrics)."""
+    from .report.metrics import compute_metrics
+
+    metrics = compute_metrics(runs)
+    labels = list(runs)
+    rows: list[tuple[str, list[str]]] = []
+
+    def row(name: str, get: Any) -> None:
+        rows.append((name, [_fmt(get(metrics["runs"][lbl])) for lbl in labels]))
+
+    row("max |Δq̇| per step [rad/s]", lambda m: m["jumps"].get("max_dqdot"))
+    row("  at t [s]", lambda m: m["jumps"].get("max_dqdot_time"))
+    row("  joint", lambda m: m["jumps"].get("max_dqdot_joint"))
+    row("peak acceleration [rad/s²]", lambda m: m["jumps"].get("peak_acceleration"))
+    row("max / typical per-step change", lambda m: m["jumps"].get("max_over_typical"))
+    row("max |q̇| [rad/s]", lambda m: m["jumps"].get("max_qdot"))
+    row("median step time [ms]", lambda m: m["step_time"]["median_ms"])
+    row("joint-limit margin [rad]", lambda m: (m["joint_limit_margin"] or {}).get("margin"))
+    row("final stack", lambda m: ", ".join(m["final_stack"] or []) or "(empty)")
+    first = runs[labels[0]]
+    final = {lbl: metrics["runs"][lbl]["phase_errors"][-1]["errors"] for lbl in labels}
+    for name in first.task_names:
+        rows.append((f"final ‖e‖ {name}", [_fmt(final[lbl].get(name)) for lbl in labels]))
+    if len(labels) == 2:
+        a, b = (metrics["runs"][lbl]["jumps"].get("max_dqdot") for lbl in labels)
+        ratio = a / b if a is not None and b else None
+        rows.append((f"max |Δq̇| ratio {labels[0]} / {labels[1]}", [_fmt(ratio), ""]))
+    width = max(len(r[0]) for r in rows)
+    cols = [max(len(lbl), *(len(r[1][i]) for r in rows)) for i, lbl in enumerate(labels)]
+    lines = [
+        " " * width + "  " + "  ".join(f"{lbl:>{c}}" for lbl, c in zip(labels, cols, strict=True))
+    ]
+    for name, values in rows:
+        lines.append(
+            f"{name:<{width}}  " + "  ".join(f"{v:>{c}}" for v, c in zip(values, cols, strict=True))
+        )
+    return "\n".join(lines)
+
+
+def _label(changes: Mapping[str, Any]) -> str:
+    return ",".join(f"{k}={v}" for k, v in changes.items())
+
+
+# ---------------------------------------------------------------------- commands
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    for warning in scenario.warnings:
+        sys.stderr.write(f"warning: {warning}\n")
+    print(f"OK {scenario.summary()}")
+    return EXIT_OK
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .scenario import load_scenario, run_scenario
+
+    scenario = load_scenario(args.scenario)
+    overrides = dict(args.sets)
+    settings = scenario.settings(args.mode, **overrides)  # checked before anything runs
+    scenario.run_length(args.rate, args.duration)
+    _check_options(scenario, args)
+    mode = settings["mode"]
+    outdir = Path(args.outdir) if args.outdir else _default_outdir(scenario, mode)
+
+    def work() -> Path:
+        run = run_scenario(
+            scenario,
+            args.mode,
+            _Progress(mode, not args.quiet),
+            rate=args.rate,
+            duration=args.duration,
+            **overrides,
+        )
+        runs = {mode: run}
+        tracks = _track(runs, scenario, args.quiet) if args.tracking else None
+        return _write_outputs(
+            outdir, scenario, runs, tracks, not args.no_replay, title=f"{scenario.title} ({mode})"
+        )
+
+    index = _running(args, work)
+    if isinstance(index, int):
+        return index
+    print(index.resolve())
+    return EXIT_OK
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .scenario import load_scenario, run_scenario
+
+    scenario = load_scenario(args.scenario)
+    if args.a or args.b:
+        changes = [dict(args.a), dict(args.b)]
+        labels = [_label(c) or "file" for c in changes]
+        if labels[0] == labels[1]:
+            labels = ["a", "b"]
+    else:
+        changes = [{"mode": "classic"}, {"mode": "smooth"}]
+        labels = ["classic", "smooth"]
+    for change in changes:
+        scenario.settings(**change)  # checked before anything runs
+    scenario.run_length(args.rate, args.duration)
+    _check_options(scenario, args)
+    outdir = Path(args.outdir) if args.outdir else _default_outdir(scenario, "compare")
+
+    def work() -> tuple[Path, str]:
+        runs = {}
+        for label, change in zip(labels, changes, strict=True):
+            change = dict(change)
+            mode = change.pop("mode", None)
+            runs[label] = run_scenario(
+                scenario,
+                mode,
+                _Progress(label[:10], not args.quiet),
+                rate=args.rate,
+                duration=args.duration,
+                label=label,
+                **change,
+            )
+        tracks = _track(runs, scenario, args.quiet) if args.tracking else None
+        table = _metrics_table(runs)
+        index = _write_outputs(
+            outdir,
+            scenario,
+            runs,
+            tracks,
+            not args.no_replay,
+            title=f"{scenario.title}: {labels[0]} vs {labels[1]}",
+        )
+        return index, table
+
+    result = _running(args, work)
+    if isinstance(result, int):
+        return result
+    index, table = result
+    print(table)
+    print(index.resolve())
+    return EXIT_OK
+
+
+def _running(args: argparse.Namespace, work: Any) -> Any:
+    """Call ``work()``; a failure there is a run failure (exit 1), reported in one line."""
+    try:
+        return work()
+    except (KeyboardInterrupt, ScenarioError):
+        raise
+    except Exception as exc:  # noqa: BLE001 - reported to the user, with --debug for details
+        if args.debug:
+            traceback.print_exc()
+        hint = "" if args.debug else " (run with --debug for the traceback)"
+        sys.stderr.write(
+            f"smoothstack: error while running {args.scenario}: {type(exc).__name__}: {exc}{hint}\n"
+        )
+        return EXIT_FAILURE
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``smoothstack`` command line.
+
+    Args:
+        argv: The arguments (without the program name); ``None`` reads ``sys.argv``.
+
+    Returns:
+        The exit code: 0 success, 2 usage or scenario error, 1 failure while running.
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a usage error (2, already printed)
+        return int(exc.code) if isinstance(exc.code, int) else EXIT_USAGE
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
+    command = {"run": _cmd_run, "compare": _cmd_compare, "validate": _cmd_validate}
+    try:
+        return command[args.command](args)
+    except ScenarioError as exc:
+        sys.stderr.write(f"smoothstack: {exc}\n")
+        return EXIT_USAGE
+    except _UsageError as exc:
+        sys.stderr.write(f"smoothstack: {exc}\n")
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        sys.stderr.write("smoothstack: interrupted\n")
+        return 130
+    except Exception as exc:  # noqa: BLE001 - never a traceback for a user's command
+        if getattr(args, "debug", False):
+            traceback.print_exc()
+        sys.stderr.write(f"smoothstack: error: {type(exc).__name__}: {exc}\n")
+        return EXIT_FAILURE
+
+
+if __name__ == "__main__":
+    sys.exit(main())
