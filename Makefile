@@ -1,6 +1,6 @@
 # smoothstack -- the two commands of the README:
 #   make demo   the paper's experiment (Section VI), writes its report
-#   make test   every test: C++ (GoogleTest) and Python (pytest)
+#   make test   every test: C++ (GoogleTest) and Python (pytest), then the linters
 # Both create or refresh the virtual environment .venv and install smoothstack (editable).
 
 PYTHON  ?= python3
@@ -23,7 +23,7 @@ $(DEPS): pyproject.toml | $(PY)
 	$(PIP) install --quiet --upgrade pip
 	$(PIP) install --quiet "scikit-build-core>=0.10" "nanobind>=2.4" "cmeel-eigen>=3.4" \
 	  "numpy>=1.24" "pin>=3.0" "example-robot-data-loaders>=4.1" "matplotlib>=3.7" \
-	  "meshcat>=0.3.2" "pyyaml>=6.0" "pytest>=7" "hypothesis>=6.100" "ruff>=0.5" "clang-format>=18"
+	  "meshcat>=0.3.2" "pyyaml>=6.0" "pytest>=7" "hypothesis>=6.100" "ruff==0.17.7" "clang-format==23.1.5"
 	touch $@
 
 # Editable install; the build directory is kept, so a rebuild is incremental.
@@ -58,7 +58,7 @@ test-cpp: $(CPP_BUILD)/build.ninja
 test-python: install
 	$(PY) -m pytest -q
 
-test: test-cpp test-python
+test: test-cpp test-python lint
 
 bench: install $(CPP_BUILD)/build.ninja
 	cmake --build $(CPP_BUILD) -j $(JOBS)

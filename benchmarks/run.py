@@ -9,7 +9,7 @@
    TALOS control cycle against a numpy cascade, pink and mink.
 
 Then the growth fits, the targets (reported with their ratio, never asserted) and the plot
-``benchmarks/scaling.png``.
+``build/bench/scaling.png``.
 
 Usage: ``python benchmarks/run.py [--quick] [--out PATH] [--build-dir DIR]``. The C++
 benchmark is taken from ``build/cpp`` (``make bench`` builds it there) or else built in
@@ -369,7 +369,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "build" / "bench" / "results.json")
     parser.add_argument("--build-dir", type=Path, help="where smoothstack_bench_core is built")
     parser.add_argument(
-        "--plot", type=Path, help="default: benchmarks/scaling.png (next to --out with --quick)"
+        "--plot", type=Path, help="default: build/bench/scaling.png (next to --out with --quick)"
     )
     parser.add_argument("--no-callgrind", action="store_true")
     parser.add_argument("--skip-python", action="store_true")
@@ -397,9 +397,8 @@ def main(argv: list[str] | None = None) -> int:
     print_report(result)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=1) + "\n")
-    plot_path = args.plot or (
-        args.out.with_name("scaling.png") if args.quick else ROOT / "benchmarks" / "scaling.png"
-    )
+    default_plot = ROOT / "build" / "bench" / "scaling.png"
+    plot_path = args.plot or (args.out.with_name("scaling.png") if args.quick else default_plot)
     plot(result, plot_path)
     print(f"\nwrote {args.out} and {plot_path}")
     return 0

@@ -180,7 +180,9 @@ StackBench makeStack(const Problem& p, StackState state, double damping = 0.0) {
   b.stack->step(b.dt);
   const std::size_t expected = state == StackState::Steady ? 0 : 1;
   if (b.stack->transitions().size() != expected) {
-    for (const auto& e : b.stack->events()) std::fprintf(stderr, "%g %s %s %s\n", e.time, e.kind.c_str(), e.task.c_str(), e.other.c_str());
+    for (const auto& e : b.stack->events())
+      std::fprintf(stderr, "%g %s %s %s\n", e.time, e.kind.c_str(), e.task.c_str(),
+                   e.other.c_str());
     throw std::runtime_error("stack benchmark: unexpected number of transitions");
   }
   return b;
@@ -284,11 +286,21 @@ void writeStats(Json& j, const Stats& st) {
 std::vector<Case> paperCases(const Problem& p) {
   std::vector<Case> cases;
   auto qr = std::make_shared<Eigen::HouseholderQR<MatrixXd>>(p.rows(), p.nv);
-  cases.push_back({"qr_floor", [qr, &p] { qr->compute(p.stacked); g_sink = g_sink + qr->matrixQR()(0, 0); }, {}});
+  cases.push_back({"qr_floor",
+                   [qr, &p] {
+                     qr->compute(p.stacked);
+                     g_sink = g_sink + qr->matrixQR()(0, 0);
+                   },
+                   {}});
   // The factorisation a minimum-norm solve of the stacked system needs: QR of J^T.
   auto qrt = std::make_shared<Eigen::HouseholderQR<MatrixXd>>(p.nv, p.rows());
   auto Jt = std::make_shared<MatrixXd>(p.stacked.transpose());
-  cases.push_back({"qr_floor_transposed", [qrt, Jt] { qrt->compute(*Jt); g_sink = g_sink + qrt->matrixQR()(0, 0); }, {}});
+  cases.push_back({"qr_floor_transposed",
+                   [qrt, Jt] {
+                     qrt->compute(*Jt);
+                     g_sink = g_sink + qrt->matrixQR()(0, 0);
+                   },
+                   {}});
   auto solver = std::make_shared<smoothstack::HierarchicalSolver>(p.nv);
   cases.push_back({"solver", [solver, &p] { sink(solver->solve(p.levels)); }, {}});
   auto damped = std::make_shared<smoothstack::HierarchicalSolver>(
@@ -377,7 +389,8 @@ int main(int argc, char** argv) {
     smoothstack::HierarchicalSolver check(p.nv);
     check.solve(p.levels);
     std::string ranks;
-    for (const auto& d : check.diagnostics()) ranks += (ranks.empty() ? "" : ", ") + std::to_string(d.rank);
+    for (const auto& d : check.diagnostics())
+      ranks += (ranks.empty() ? "" : ", ") + std::to_string(d.rank);
     j.raw(", \"paper\": {\"nv\": " + std::to_string(p.nv) +
           ", \"levels\": 4, \"rows\": 24, \"ranks\": [" + ranks + "], \"cases\": {");
     for (std::size_t i = 0; i < cases.size(); ++i) {
@@ -392,9 +405,9 @@ int main(int argc, char** argv) {
   // 4a. Scaling with the DOF: the paper's four 6-row levels (head rank 4) on nv columns.
   // Below nv = 22 the levels above use up every direction and the lowest levels get rank 0.
   {
-    const std::vector<Index> dofs = quick ? std::vector<Index>{10, 38}
-                                          : std::vector<Index>{10, 15, 20, 30, 38, 50, 75,
-                                                               100, 150, 200};
+    const std::vector<Index> dofs =
+        quick ? std::vector<Index>{10, 38}
+              : std::vector<Index>{10, 15, 20, 30, 38, 50, 75, 100, 150, 200};
     j.raw(", \"scaling_dof\": {\"levels\": 4, \"rows\": 6, \"points\": [");
     for (std::size_t k = 0; k < dofs.size(); ++k) {
       const Problem p = denseProblem(dofs[k]);
@@ -433,9 +446,9 @@ int main(int argc, char** argv) {
     std::uniform_int_distribution<int> rows_dist(1, 6);
     std::vector<Index> all_rows;
     for (int i = 0; i < 20; ++i) all_rows.push_back(rows_dist(rng));
-    const std::vector<int> counts = quick ? std::vector<int>{1, 4}
-                                          : std::vector<int>{1, 2, 3, 4, 5, 6, 8, 10, 12, 14,
-                                                             16, 18, 20};
+    const std::vector<int> counts =
+        quick ? std::vector<int>{1, 4}
+              : std::vector<int>{1, 2, 3, 4, 5, 6, 8, 10, 12, 14, 16, 18, 20};
     j.raw(", \"scaling_levels\": {\"nv\": " + std::to_string(nv) + ", \"points\": [");
     for (std::size_t k = 0; k < counts.size(); ++k) {
       const std::vector<Index> rows(all_rows.begin(), all_rows.begin() + counts[k]);

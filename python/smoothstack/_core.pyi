@@ -1,5 +1,4 @@
-"""
-smoothstack C++ core: hierarchical solver and continuous task scheduling
+"""smoothstack C++ core: hierarchical solver and continuous task scheduling
 """
 
 from collections.abc import Sequence
@@ -8,10 +7,7 @@ from typing import Annotated
 import numpy
 from numpy.typing import NDArray
 
-from smoothstack.exceptions import (
-    SmoothstackError as SmoothstackError
-)
-
+from smoothstack.exceptions import SmoothstackError as SmoothstackError
 
 class LevelDiagnostics:
     """Per-level result of a solve."""
@@ -79,8 +75,7 @@ class Task:
         """Current reference e_dot* (copy)."""
 
 class LinearTask(Task):
-    """
-    A task with a constant Jacobian J (dim x nv) and reference ref, settable at any time.
+    """A task with a constant Jacobian J (dim x nv) and reference ref, settable at any time.
     """
 
     def __init__(self, name: str, J: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], ref: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]) -> None: ...
@@ -248,4 +243,4 @@ def profile_value(profile: str, s: float) -> float:
     """alpha(s) of a transition profile."""
 
 def profile_max_slope(profile: str) -> float:
-    """max |d alpha/ds| of a profile."""
+    """Max |d alpha/ds| of a profile."""

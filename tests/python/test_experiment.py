@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from smoothstack.experiments import paper
 from smoothstack.report.metrics import operation_jumps, step_changes, typical_change
 

@@ -7,6 +7,7 @@ import re
 
 import numpy as np
 import pytest
+
 from smoothstack.experiments import paper
 from smoothstack.report import write_report
 from smoothstack.report.metrics import compute_metrics, phases

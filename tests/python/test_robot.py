@@ -8,6 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+
 from smoothstack.exceptions import InvalidInputError, SmoothstackError, UnknownNameError
 from smoothstack.robot import NotUpdatedError, Robot
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+
 import smoothstack
 from smoothstack.exceptions import InvalidInputError
 from smoothstack.robot import Robot

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+
 from smoothstack.experiments import paper
 from smoothstack.simulation import ServoConfig, fixed_base_model, high_pass, residual, track
 

@@ -11,7 +11,8 @@ STUB = Path(__file__).resolve().parents[2] / "python" / "smoothstack" / "_core.p
 
 def test_stubs_are_up_to_date(tmp_path):
     out = tmp_path / "_core.pyi"
-    cmd = [sys.executable, "-m", "nanobind.stubgen", "-q", "-m", "smoothstack._core", "-o", str(out)]
+    module = ["-m", "smoothstack._core"]
+    cmd = [sys.executable, "-m", "nanobind.stubgen", "-q", *module, "-o", str(out)]
     subprocess.run(cmd, check=True, timeout=120)
     assert out.read_text() == STUB.read_text(), "run `make stubs` and commit the result"
 

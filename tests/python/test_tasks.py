@@ -7,6 +7,7 @@ import zlib
 import numpy as np
 import pinocchio as pin
 import pytest
+
 from smoothstack.exceptions import InvalidInputError, SmoothstackError, UnknownNameError
 from smoothstack.robot import NotUpdatedError, Robot
 from smoothstack.tasks import (
