@@ -1,6 +1,6 @@
 # smoothstack -- the two commands of the README:
 #   make demo   the paper's experiment (Section VI), writes its report
-#   make test   every test: C++ (GoogleTest) and Python (pytest), then the linters
+#   make test   the linters, then every test: C++ (GoogleTest) and Python (pytest)
 # Both create or refresh the virtual environment .venv and install smoothstack (editable).
 
 PYTHON  ?= python3
@@ -58,7 +58,7 @@ test-cpp: $(CPP_BUILD)/build.ninja
 test-python: install
 	$(PY) -m pytest -q
 
-test: test-cpp test-python lint
+test: lint test-cpp test-python
 
 bench: install $(CPP_BUILD)/build.ninja
 	cmake --build $(CPP_BUILD) -j $(JOBS)

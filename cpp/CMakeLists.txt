@@ -68,6 +68,10 @@ if(SMOOTHSTACK_BUILD_TESTS)
   target_link_libraries(smoothstack_noalloc_tests PRIVATE Eigen3::Eigen Threads::Threads
     GTest::gtest GTest::gtest_main)
   gtest_discover_tests(smoothstack_noalloc_tests)
+  add_executable(smoothstack_regression_tests tests/test_regressions.cpp)
+  target_link_libraries(smoothstack_regression_tests PRIVATE smoothstack GTest::gtest
+    GTest::gtest_main)
+  gtest_discover_tests(smoothstack_regression_tests)
 endif()
 
 set(SMOOTHSTACK_BENCH_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../benchmarks/cpp)

@@ -24,6 +24,7 @@ void Cascade::resize(Index nv, Index max_rows) {
   Ztmp_.resize(nv, nv);
   hcoeffs_.resize(nv);
   v_.resize(nv);
+  u_.resize(nv);
   qdot_.setZero(nv);
   work_.resize(std::max<Index>(nv, 1) + 2 * std::max<Index>(max_rows, 1));
   max_rows_ = 0;
@@ -128,7 +129,7 @@ Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<co
 
   // Rank threshold from the unprojected Jacobian: when the levels above consumed all the
   // directions this level needs, (J Z) has round-off singular values that must count as 0.
-  const double tol = rank_threshold * J.norm() * metric_scale_;
+  const double tol = rank_threshold * J.stableNorm() * metric_scale_;
 
   // Column-pivoted Householder QR of W: W P = Q R, stopped at the numerical rank.
   for (Index j = 0; j < m; ++j) perm_(j) = static_cast<int>(j);
@@ -201,33 +202,49 @@ Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<co
     M.topLeftCorner(k, k).triangularView<Eigen::Upper>().solveInPlace(y);
   }
 
-  // Z <- Z Q_level: its first k columns span the level's row space (where y lives), the
-  // others the null space left to the levels below.
+  // The level's contribution Z Q_level [y; 0], computed before anything is committed: a
+  // level whose solution is not finite (finite but absurdly scaled J and ref) is dropped,
+  // as rank 0, so that the stack's output stays finite.
+  if (!y.allFinite()) return 0;
+  auto u = u_.head(r);
+  u.setZero();
+  u.head(k) = y;
+  for (Index i = k - 1; i >= 0; --i) {
+    u.segment(i, r - i).applyHouseholderOnTheLeft(W.col(i).segment(i + 1, r - i - 1), tau_(i),
+                                                  work_.data());
+  }
   if (!explicit_) {
-    // Keep the level's reflectors (global index K + i acts on coordinates K + i ..), and
-    // add Z0 Q [0; y; 0] to qdot: the reflectors applied to a vector, last first.
-    for (Index i = 0; i < k; ++i) {
-      H_.col(K + i).segment(K + i + 1, r - i - 1) = W.col(i).segment(i + 1, r - i - 1);
-      hcoeffs_(K + i) = tau_(i);
-    }
-    v_.setZero();
-    v_.segment(K, k) = y;
-    for (Index j = K + k - 1; j >= 0; --j) {
+    // Z = Z0 Q(:, K:), Q the reflectors kept so far: Z u = Z0 Q [0; u], last reflector first.
+    v_.head(K).setZero();
+    v_.tail(r) = u;
+    for (Index j = K - 1; j >= 0; --j) {
       v_.tail(nv_ - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, nv_ - j - 1), hcoeffs_(j),
                                                  work_.data());
     }
     if (has_metric_) {
-      qdot_.noalias() += weight * (Z0_ * v_);
-    } else {
-      qdot_.noalias() += weight * v_;
+      u_.noalias() = Z0_ * v_;
+      v_ = u_;
+    }
+  } else {
+    v_.noalias() = Zbuf_.middleCols(off_, r) * u;
+  }
+  if (!v_.allFinite()) return 0;
+
+  // Commit. Z <- Z Q_level: its first k columns span the level's row space, the others the
+  // null space left to the levels below.
+  if (!explicit_) {
+    // Keep the level's reflectors (global index K + i acts on coordinates K + i ..).
+    for (Index i = 0; i < k; ++i) {
+      H_.col(K + i).segment(K + i + 1, r - i - 1) = W.col(i).segment(i + 1, r - i - 1);
+      hcoeffs_(K + i) = tau_(i);
     }
   } else {
     for (Index i = 0; i < k; ++i) {
       Zbuf_.middleCols(off_ + i, r - i)
           .applyHouseholderOnTheRight(W.col(i).segment(i + 1, r - i - 1), tau_(i), work_.data());
     }
-    qdot_.noalias() += weight * (Zbuf_.middleCols(off_, k) * y);
   }
+  if (weight != 0.0) qdot_.noalias() += weight * v_;
   off_ += k;
   r_ -= k;
   // Applying K reflectors costs ~4 m K nv per level, an explicit basis ~6 m r nv: switch once

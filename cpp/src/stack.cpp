@@ -302,10 +302,11 @@ void Stack::applyRequest(const Request& r) {
       Task* t = r.task.get();
       if (!registered(t)) {
         registry_.push_back({r.task, r.duration, seq});
-        cascade_.reserveRows(t->rows());
-        branch_.reserveRows(t->rows());
         Index max_rows = 0;
         for (const auto& reg : registry_) max_rows = std::max(max_rows, reg.task->rows());
+        // Twice the largest task: the activation method solves two tasks as one level.
+        cascade_.reserveRows(2 * max_rows);
+        branch_.reserveRows(2 * max_rows);
         if (pairJ_.rows() < 2 * max_rows) {
           pairJ_.resize(2 * max_rows, nv_);
           pairRef_.resize(2 * max_rows);
@@ -527,7 +528,8 @@ void Stack::reconcile() {
       }
     }
     // 2c. Activation at the bottom of requested tasks not yet in the stack; not below a
-    //     level being removed (its null space would jump when that level goes).
+    //     level being removed (its null space would jump when that level goes). Below one
+    //     being added is fine: it is there already, with a weight still growing.
     for (Task* t : target_) {
       if (entryIndex(t) >= 0) continue;
       if (!entries_.empty()) {
@@ -557,13 +559,13 @@ void Stack::addActivationPair(Cascade& c, Task* upper, Task* lower, double alpha
   pairJ_.middleRows(mu, ml) = alpha * lower->jacobian();
   pairRef_.head(mu) = (1.0 - alpha) * upper->reference();
   pairRef_.segment(mu, ml) = alpha * lower->reference();
-  c.reserveRows(mu + ml);
-  c.addLevel(pairJ_.topRows(mu + ml), pairRef_.head(mu + ml), options_.damping,
-             options_.rank_threshold);
+  // The pair is one level: it takes the larger of the two tasks' dampings.
+  const double damping = std::max(upper->damping().value_or(options_.damping),
+                                  lower->damping().value_or(options_.damping));
+  c.addLevel(pairJ_.topRows(mu + ml), pairRef_.head(mu + ml), damping, options_.rank_threshold);
 }
 
 void Stack::evaluate() {
-  if (diagnostics_.size() != entries_.size()) diagnostics_.resize(entries_.size());
   for (Transition& tr : transitions_) tr.s_used = tr.s;
   for (const Transition& tr : transitions_) {
     if (tr.kind == Kind::Direct) {
@@ -571,6 +573,7 @@ void Stack::evaluate() {
       return;
     }
   }
+  if (diagnostics_.size() != entries_.size()) diagnostics_.resize(entries_.size());
   cascade_.reset();
   const bool activation = options_.method == Method::Activation;
   for (std::size_t i = 0; i < entries_.size(); ++i) {
@@ -587,25 +590,25 @@ void Stack::evaluate() {
         addTask(branch_, low, 1.0);
         addTask(branch_, t, 1.0);
       }
-      const Index off_before = cascade_.nullspaceDim();
+      const Index r0 = cascade_.nullspaceDim();
       if (activation && alpha > 0.0 && alpha < 1.0) {
         addActivationPair(cascade_, t, low, alpha);
-        const Index rank = off_before - cascade_.nullspaceDim();
-        diagnostics_[i] = {rank, 0.0, cascade_.nullspaceDim()};
+        diagnostics_[i] = {r0 - cascade_.nullspaceDim(), 0.0, cascade_.nullspaceDim()};
         diagnostics_[i + 1] = {0, 0.0, cascade_.nullspaceDim()};
       } else {
-        const Index r0 = cascade_.nullspaceDim();
-        const Index k1 = [&] {
-          const double damping = t->damping().value_or(options_.damping);
-          return cascade_.addLevel(t->jacobian(), t->reference(), damping, options_.rank_threshold);
-        }();
-        const Index k2 = [&] {
-          const double damping = low->damping().value_or(options_.damping);
-          return cascade_.addLevel(low->jacobian(), low->reference(), damping,
-                                   options_.rank_threshold);
-        }();
-        diagnostics_[i] = {k1, 0.0, r0 - k1};
-        diagnostics_[i + 1] = {k2, 0.0, r0 - k1 - k2};
+        // The strict law of one order: the current one, or (activation method, alpha
+        // rounded to 1 before the end) the swapped one, its limit.
+        const bool swapped = activation && alpha >= 1.0;
+        Task* first = swapped ? low : t;
+        Task* second = swapped ? t : low;
+        const Index k1 =
+            cascade_.addLevel(first->jacobian(), first->reference(),
+                              first->damping().value_or(options_.damping), options_.rank_threshold);
+        const Index k2 = cascade_.addLevel(second->jacobian(), second->reference(),
+                                           second->damping().value_or(options_.damping),
+                                           options_.rank_threshold);
+        diagnostics_[i] = {swapped ? k2 : k1, 0.0, swapped ? r0 - k1 - k2 : r0 - k1};
+        diagnostics_[i + 1] = {swapped ? k1 : k2, 0.0, swapped ? r0 - k1 : r0 - k1 - k2};
       }
       if (tr->check_compat) {
         tr->check_compat = false;
@@ -652,19 +655,43 @@ void Stack::evaluate() {
 }
 
 void Stack::evaluateDirect(const Transition& tr) {
+  // One blend of the two stacks' laws. Diagnostics follow active(): the tasks of the new
+  // stack (their ranks in it), then those only in the old one (their ranks in that one).
   const double alpha = profileValue(options_.profile, tr.s);
-  cascade_.reset();
-  for (std::size_t i = 0; i < tr.from.size(); ++i) {
-    const Index k = [&] {
-      Task* t = tr.from[i];
-      return cascade_.addLevel(t->jacobian(), t->reference(),
-                               t->damping().value_or(options_.damping), options_.rank_threshold);
-    }();
-    if (i < diagnostics_.size()) diagnostics_[i] = {k, 0.0, cascade_.nullspaceDim()};
-  }
-  branch_.reset();
-  for (Task* t : tr.to) addTask(branch_, t, 1.0);
+  std::size_t n = tr.to.size();
+  for (Task* t : tr.from) n += std::find(tr.to.begin(), tr.to.end(), t) == tr.to.end();
+  if (diagnostics_.size() != n) diagnostics_.resize(n);
+  auto run = [&](Cascade& c, const std::vector<Task*>& order, bool only_absent_from_to) {
+    c.reset();
+    std::size_t out = tr.to.size();
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      Task* t = order[i];
+      const Index k = c.addLevel(t->jacobian(), t->reference(),
+                                 t->damping().value_or(options_.damping), options_.rank_threshold);
+      if (!only_absent_from_to) {
+        diagnostics_[i] = {k, 0.0, c.nullspaceDim()};
+      } else if (std::find(tr.to.begin(), tr.to.end(), t) == tr.to.end()) {
+        diagnostics_[out++] = {k, 0.0, c.nullspaceDim()};
+      }
+    }
+  };
+  run(cascade_, tr.from, true);
+  run(branch_, tr.to, false);
   cascade_.qdot() = (1.0 - alpha) * cascade_.qdot() + alpha * branch_.qdot();
+  const VectorXd& q = cascade_.qdot();
+  std::size_t out = 0;
+  auto residual = [&](const Task* t) {
+    double sq = 0.0;
+    for (Index row = 0; row < t->rows(); ++row) {
+      const double e = t->jacobian().row(row).dot(q) - t->reference()(row);
+      sq += e * e;
+    }
+    diagnostics_[out++].residual = std::sqrt(sq);
+  };
+  for (const Task* t : tr.to) residual(t);
+  for (const Task* t : tr.from) {
+    if (std::find(tr.to.begin(), tr.to.end(), t) == tr.to.end()) residual(t);
+  }
 }
 
 // ---------------------------------------------------------------- helpers

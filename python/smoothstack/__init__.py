@@ -30,7 +30,7 @@ _LAZY = {
     "solve_activation": "._solver",
     "HierarchicalSolver": "._solver",
     "LevelDiagnostics": "._solver",
-    "LinearTask": "._core",
+    "LinearTask": ".linear_task",
     "Stack": ".stack",
     "Robot": ".robot",
     "tasks": ".tasks",

@@ -1,4 +1,5 @@
-"""smoothstack C++ core: hierarchical solver and continuous task scheduling
+"""
+smoothstack C++ core: hierarchical solver and continuous task scheduling
 """
 
 from collections.abc import Sequence
@@ -7,7 +8,10 @@ from typing import Annotated
 import numpy
 from numpy.typing import NDArray
 
-from smoothstack.exceptions import SmoothstackError as SmoothstackError
+from smoothstack.exceptions import (
+    SmoothstackError as SmoothstackError
+)
+
 
 class LevelDiagnostics:
     """Per-level result of a solve."""
@@ -75,7 +79,8 @@ class Task:
         """Current reference e_dot* (copy)."""
 
 class LinearTask(Task):
-    """A task with a constant Jacobian J (dim x nv) and reference ref, settable at any time.
+    """
+    A task with a constant Jacobian J (dim x nv) and reference ref, settable at any time.
     """
 
     def __init__(self, name: str, J: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], ref: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]) -> None: ...
@@ -243,4 +248,4 @@ def profile_value(profile: str, s: float) -> float:
     """alpha(s) of a transition profile."""
 
 def profile_max_slope(profile: str) -> float:
-    """Max |d alpha/ds| of a profile."""
+    """max |d alpha/ds| of a profile."""

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from ._convert import integer, real, real_array
 from .exceptions import InvalidInputError
 
 LevelDiagnostics = _core.LevelDiagnostics
@@ -35,17 +36,8 @@ def _as_levels(levels: Sequence[Any], nv: int | None = None) -> tuple[list, list
             J, ref = level
         except (TypeError, ValueError):
             raise InvalidInputError(f"level {i}: expected a (J, ref) pair") from None
-        try:
-            J = np.asarray(J, dtype=np.float64)
-            ref = np.asarray(ref, dtype=np.float64)
-        except (TypeError, ValueError) as err:
-            raise InvalidInputError(
-                f"level {i}: J and ref must be numeric arrays ({err})"
-            ) from None
-        if J.ndim != 2:
-            raise InvalidInputError(f"level {i}: J must be 2-D (m, nv), got shape {J.shape}")
-        if ref.ndim != 1:
-            raise InvalidInputError(f"level {i}: ref must be 1-D (m,), got shape {ref.shape}")
+        J = real_array(J, f"level {i}: J", 2)
+        ref = real_array(ref, f"level {i}: ref", 1)
         if nv is None:
             nv = J.shape[1]
         Js.append(J)
@@ -102,12 +94,11 @@ class HierarchicalSolver:
         rank_threshold: float = 1e-10,
     ) -> None:
         self._damping = _dampings(damping, 1)[0]
-        self._core = _core.HierarchicalSolver(int(nv), self._damping, float(rank_threshold))
+        self._core = _core.HierarchicalSolver(
+            integer(nv, "nv"), self._damping, real(rank_threshold, "rank_threshold")
+        )
         if weight is not None:
-            W = np.asarray(weight, dtype=np.float64)
-            if W.ndim != 2:
-                raise InvalidInputError(f"weight must be a 2-D (nv, nv) matrix, got {W.shape}")
-            self._core.set_weight(W)
+            self._core.set_weight(real_array(weight, "weight", 2))
 
     @property
     def nv(self) -> int:
@@ -171,7 +162,7 @@ def solve_weighted(levels: Sequence[Any], epsilon: float) -> np.ndarray:
         epsilon: Weight ratio between consecutive levels, > 0.
     """
     Js, refs, nv = _as_levels(levels)
-    return _core.solve_weighted(Js, refs, nv, float(epsilon))
+    return _core.solve_weighted(Js, refs, nv, real(epsilon, "epsilon"))
 
 
 def solve_activation(
@@ -188,4 +179,5 @@ def solve_activation(
         damping: :math:`\delta \ge 0`; > 0 gives :math:`(HJ)^T (HJ (HJ)^T + \delta I)^{-1}`.
     """
     Js, refs, nv = _as_levels(levels)
-    return _core.solve_activation(Js, refs, nv, [float(a) for a in activation], float(damping))
+    weights = real_array(activation, "activation", 1)
+    return _core.solve_activation(Js, refs, nv, list(weights), real(damping, "damping"))

@@ -1222,8 +1222,8 @@ def _build_tasks(ck: _Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
     """Create every task at ``q0``; problems are recorded against the task's fields."""
     import pinocchio as pin
 
-    from . import _core
     from .exceptions import UnknownNameError
+    from .linear_task import LinearTask
     from .tasks import ComTask, FrameTask, JointTask, PostureTask, RelativeFrameTask
     from .tasks.frame import offset_placement
 
@@ -1265,7 +1265,7 @@ def _build_tasks(ck: _Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
                         path + ("J",), f"expected rows of nv = {sc.nv} numbers, got {J.shape[1]}"
                     )
                     continue
-                task = _core.LinearTask(spec.name, J, ref)
+                task = LinearTask(spec.name, J, ref)
                 if "damping" in p:
                     task.damping = p["damping"]
             elif spec.type == "frame":

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from ._convert import integer, optional_real, real, real_array
 from .exceptions import InvalidInputError
 
 __all__ = ["Stack"]
@@ -67,17 +68,22 @@ class Stack:
         compatibility_tolerance: float = 1e-6,
         rank_threshold: float = 1e-10,
     ) -> None:
+        for name, value in (("profile", profile), ("mode", mode), ("strategy", strategy)):
+            if not isinstance(value, str):
+                raise InvalidInputError(f"{name} must be a string, got {value!r}")
+        if not isinstance(method, str):
+            raise InvalidInputError(f"method must be a string, got {method!r}")
         self._core = _core.Stack(
-            int(nv),
-            duration=float(duration),
-            profile=str(profile),
-            mode=str(mode),
-            damping=float(damping),
-            strategy=str(strategy),
-            method=str(method),
+            integer(nv, "nv"),
+            duration=real(duration, "duration"),
+            profile=profile,
+            mode=mode,
+            damping=real(damping, "damping"),
+            strategy=strategy,
+            method=method,
             skip_compatible=bool(skip_compatible),
-            compatibility_tolerance=float(compatibility_tolerance),
-            rank_threshold=float(rank_threshold),
+            compatibility_tolerance=real(compatibility_tolerance, "compatibility_tolerance"),
+            rank_threshold=real(rank_threshold, "rank_threshold"),
         )
         self._lock = threading.RLock()
         # name -> (python task, mirror LinearTask) for tasks written in Python
@@ -105,7 +111,7 @@ class Stack:
             raise InvalidInputError(
                 f"task '{name}': its robot has nv = {robot.nv}, the stack has nv = {nv}"
             )
-        dim = int(task.dim)
+        dim = integer(task.dim, f"task '{name}': dim")
         J, ref = np.zeros((dim, nv)), np.zeros(dim)
         if robot is not None and getattr(robot, "q", None) is not None:
             J, ref = self._evaluate(task)
@@ -119,16 +125,22 @@ class Stack:
             J, ref = compute(task.robot)
         else:
             J, ref = task.compute_jacobian(task.robot), task.compute_reference(task.robot)
-        return np.asarray(J, dtype=np.float64), np.asarray(ref, dtype=np.float64)
+        name = getattr(task, "name", "?")
+        return real_array(J, f"task '{name}': J"), real_array(ref, f"task '{name}': ref")
 
     def _register(self, task: Any, core_task: _core.Task) -> None:
+        # Names are unique in the core (requested or still present), so a mirror left under
+        # this name belongs to a task that has left the stack: forget it.
         self._tasks[core_task.name] = task
-        if not _is_core_task(task):
+        if _is_core_task(task):
+            self._mirrors.pop(core_task.name, None)
+        else:
             self._mirrors[core_task.name] = (task, core_task)
 
     def push(self, task: Any, duration: float | None = None) -> None:
         """Adds ``task`` at the lowest priority (activation at the bottom, eq. 19)."""
         with self._lock:
+            duration = optional_real(duration, "duration")
             core_task = self._core_task(task)
             self._core.push(core_task, duration)
             self._register(task, core_task)
@@ -136,29 +148,30 @@ class Stack:
     def insert(self, task: Any, level: int, duration: float | None = None) -> None:
         """Adds ``task`` at ``level`` (0 = highest): activation at the bottom, swaps upward."""
         with self._lock:
+            level, duration = integer(level, "level"), optional_real(duration, "duration")
             core_task = self._core_task(task)
-            self._core.insert(core_task, int(level), duration)
+            self._core.insert(core_task, level, duration)
             self._register(task, core_task)
 
     def remove(self, name: str, duration: float | None = None) -> None:
         """Removes a task: swaps downward, then deactivation at the bottom."""
         with self._lock:
-            self._core.remove(str(name), duration)
+            self._core.remove(str(name), optional_real(duration, "duration"))
 
     def swap(self, a: str, b: str, duration: float | None = None) -> None:
         """Exchanges the priorities of two tasks (successive adjacent swaps)."""
         with self._lock:
-            self._core.swap(str(a), str(b), duration)
+            self._core.swap(str(a), str(b), optional_real(duration, "duration"))
 
     def move(self, name: str, level: int, duration: float | None = None) -> None:
         """Moves a task to ``level`` (successive adjacent swaps)."""
         with self._lock:
-            self._core.move(str(name), int(level), duration)
+            self._core.move(str(name), integer(level, "level"), optional_real(duration, "duration"))
 
     def clear(self, duration: float | None = None) -> None:
         """Removes every task."""
         with self._lock:
-            self._core.clear(duration)
+            self._core.clear(optional_real(duration, "duration"))
 
     # ------------------------------------------------------------------ control loop
 
@@ -178,11 +191,16 @@ class Stack:
             InvalidInputError: bad ``dt`` or ``q``, or a task's J/ref of the wrong shape or
                 not finite; the stack, its clock and its transitions are unchanged.
         """
-        dt = float(dt)
+        dt = real(dt, "dt")
         if not np.isfinite(dt) or dt < 0.0:
             raise InvalidInputError(f"dt must be finite and >= 0, got {dt}")
+        if q is not None:
+            q = real_array(q, "q", 1)
+            if not np.all(np.isfinite(q)):
+                raise InvalidInputError("q contains NaN or Inf")
         with self._lock:
             if self._mirrors:
+                nv = self._core.nv
                 live = set(self._core.task_names())
                 for name in [n for n in self._mirrors if n not in live]:
                     del self._mirrors[name]
@@ -191,10 +209,21 @@ class Stack:
                     robots = {id(t.robot): t.robot for t, _ in self._mirrors.values()}
                     for robot in robots.values():
                         robot.update(q)
-                    # set() checks shapes and NaN and raises before the core steps: the
-                    # stack's clock and transitions are untouched by a failing task.
+                    # Evaluate and check every task before touching any mirror: a task that
+                    # fails leaves the mirrors, the clock and the transitions as they were.
+                    values = []
                     for task, mirror in self._mirrors.values():
-                        mirror.set(*self._evaluate(task))
+                        J, ref = self._evaluate(task)
+                        if J.shape != (mirror.dim, nv) or ref.shape != (mirror.dim,):
+                            raise InvalidInputError(
+                                f"task '{mirror.name}': J is {J.shape} and ref {ref.shape}, "
+                                f"expected ({mirror.dim}, {nv}) and ({mirror.dim},)"
+                            )
+                        if not (np.isfinite(J).all() and np.isfinite(ref).all()):
+                            raise InvalidInputError(f"task '{mirror.name}': NaN or Inf in J or ref")
+                        values.append((mirror, J, ref))
+                    for mirror, J, ref in values:
+                        mirror.set(J, ref)
             return self._core.step(dt)
 
     # ------------------------------------------------------------------ state

@@ -464,12 +464,32 @@ def scenarios(draw):
     return tasks, sorted(ops, key=lambda o: o[0]), profile, damping, strategy
 
 
+def _weighted_cascade(levels, damping):
+    """Eq. 8 with each level's contribution scaled by its weight (eq. 19), plain numpy."""
+    q, P = np.zeros(NV), np.eye(NV)
+    for J, ref, w in levels:
+        A = J @ P
+        U, s, Vt = np.linalg.svd(A, full_matrices=False)
+        k = int((s > 1e-10 * np.linalg.norm(J)).sum())
+        b = ref - J @ q
+        q = q + w * (Vt[:k].T * (s[:k] / (s[:k] ** 2 + damping))) @ (U[:, :k].T @ b)
+        P = P - Vt[:k].T @ Vt[:k]
+    return q
+
+
 def pure_law_diameter(tasks, damping):
-    """Largest distance between the laws of any two stacks of these tasks (ordered subsets)."""
+    """Largest distance between the laws the stack blends, for these tasks.
+
+    During transitions q̇ is a multilinear blend, in the alphas, of the laws of stacks made of
+    any ordered subset of the tasks where a level being (de)activated counts with weight 0 or
+    1 (a level being added below another one still being added sees that one's null space).
+    """
     laws = [np.zeros(NV)]
     for k in range(1, len(NAMES) + 1):
         for perm in itertools.permutations(NAMES, k):
-            laws.append(ss.solve([tasks[n] for n in perm], damping=damping))
+            for weights in itertools.product((0.0, 1.0), repeat=k):
+                levels = [(*tasks[n], w) for n, w in zip(perm, weights, strict=True)]
+                laws.append(_weighted_cascade(levels, damping))
     laws = np.array(laws)
     return max(np.abs(laws[:, None, :] - laws[None, :, :]).max(axis=2).max(), 1e-12)
 

@@ -83,7 +83,8 @@ class Cascade {
   VectorXd hcoeffs_;           // their coefficients
   MatrixXd Zbuf_;              // the explicit basis, once materialised
   MatrixXd Ztmp_;              // materialisation workspace (weighted norm)
-  VectorXd v_;
+  VectorXd v_;                 // a level's contribution
+  VectorXd u_;
   VectorXd qdot_;
   // workspaces
   MatrixXd W_;    // (J Z)^T, then its Householder QR   (nv x max_rows)

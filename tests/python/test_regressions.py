@@ -1,0 +1,293 @@
+"""Regressions found in review: each test names the bug it once demonstrated; the others
+cover risky paths that no other test exercised."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import smoothstack as ss
+from smoothstack.exceptions import (
+    DuplicateTaskError,
+    InvalidInputError,
+    SmoothstackError,
+    UnknownTaskError,
+)
+
+I3 = np.eye(3)
+
+
+class _Robot:
+    """A stand-in robot: update(q) stores q (checked), the tasks read it."""
+
+    nv = 2
+
+    def __init__(self):
+        self.q = None
+
+    def update(self, q):
+        q = np.asarray(q, dtype=float)
+        if q.shape != (2,) or not np.all(np.isfinite(q)):
+            raise InvalidInputError(f"bad q {q!r}")
+        self.q = q
+
+
+class _PyTask:
+    """A Python task on one coordinate: e = q[row] - target, J = e_row, ref = -e."""
+
+    def __init__(self, name, row, robot, target=0.0):
+        self.name, self.dim, self.robot = name, 1, robot
+        self.row, self.target = row, target
+        self.bad = False
+
+    def compute_jacobian(self, robot):
+        J = np.zeros((1, 2))
+        J[0, self.row] = 1.0
+        return J
+
+    def compute_reference(self, robot):
+        if self.bad:
+            return np.array([np.nan])
+        return np.array([self.target - robot.q[self.row]])
+
+
+# ----------------------------------------------------------------------------- confirmed bugs
+
+
+# Regression (state changed before an exception, python/smoothstack/stack.py:196-197): step(dt, q)
+# refreshes the mirrors one by one with mirror.set(); when a later task fails (NaN), the earlier
+# mirrors already hold their values at the new q. The step raises, but the next step() without q
+# solves a mix of tasks at the old and the new configuration -- the docstring promises "the stack,
+# its clock and its transitions are unchanged". Fix: evaluate every task first, validate all the
+# arrays (shape + finite), and only then set() the mirrors.
+def test_failed_step_with_q_leaves_the_mirrors_half_updated():
+    robot = _Robot()
+    a = _PyTask("a", 0, robot, target=1.0)
+    b = _PyTask("b", 1, robot, target=1.0)
+    stack = ss.Stack(2, duration=0.0)
+    stack.push(a)
+    stack.push(b)
+    q_old = np.zeros(2)
+    before = stack.step(0.01, q_old).copy()  # [1, 1]
+    b.bad = True
+    with pytest.raises(InvalidInputError):
+        stack.step(0.01, np.array([5.0, 5.0]))
+    b.bad = False
+    # Without q, the tasks keep their last values: those of the last *successful* step.
+    np.testing.assert_allclose(stack.step(0.01), before)
+
+
+# Regression (stale mirror resurrected by name, in stack.py): the
+# wrapper forgets a mirror only when its *name* is no longer in the core. If a Python task leaves
+# the core and a LinearTask of the same name is pushed before the next step, the old mirror stays
+# in _mirrors for good: every step(q) still updates its robot and evaluates the removed task, and
+# fails if that task cannot be evaluated any more. Fix: in _register() of a core task pop any
+# mirror of that name; clean mirrors by identity (core.task(name) is mirror), not by name.
+def test_removed_python_task_still_evaluated_after_its_name_is_reused():
+    robot = _Robot()
+    p = _PyTask("x", 0, robot, target=1.0)
+    stack = ss.Stack(2, duration=0.0)
+    q = np.zeros(2)
+    stack.push(p)
+    stack.step(0.01, q)
+    stack.remove("x")
+    stack.step(0.01, q)  # p is out of the core
+    assert stack.order == [] and stack.active == []
+    stack.push(ss.LinearTask("x", np.array([[0.0, 1.0]]), np.ones(1)))
+    p.bad = True  # p is not in the stack: nothing should evaluate it
+    # Not evaluated (it would raise): the new task alone, at once (duration 0).
+    np.testing.assert_allclose(stack.step(0.01, q), [0.0, 1.0])
+
+
+# Regression (non-smoothstack exceptions at the boundary): exceptions.py promises "Every error
+# raised by smoothstack ... is a SmoothstackError", but plain TypeError / ValueError escape from
+# the int()/float()/iteration conversions in python/smoothstack/stack.py (70-81, 140, 156, 181)
+# and _solver.py (105, 174, 191), and nanobind's TypeError from the bindings (push duration,
+# LinearTask J, task.damping). Fix: convert in try/except and raise InvalidInputError.
+@pytest.mark.parametrize(
+    "call",
+    [
+        pytest.param(lambda: ss.Stack(3, duration="x"), id="Stack-duration-str"),
+        pytest.param(lambda: ss.Stack(None), id="Stack-nv-None"),
+        pytest.param(lambda: ss.Stack(3).step("x"), id="step-dt-str"),
+        pytest.param(lambda: ss.Stack(3).step(None), id="step-dt-None"),
+        pytest.param(
+            lambda: ss.Stack(3).insert(ss.LinearTask("a", I3[[0]], np.ones(1)), "top"),
+            id="insert-level-str",
+        ),
+        pytest.param(
+            lambda: ss.Stack(3).push(ss.LinearTask("a", I3[[0]], np.ones(1)), "slow"),
+            id="push-duration-str",
+        ),
+        pytest.param(lambda: ss.LinearTask("a", np.ones(3), np.ones(1)), id="LinearTask-1d-J"),
+        pytest.param(lambda: ss.solve_activation([(I3, np.ones(3))], 0.5), id="activation-scalar"),
+        pytest.param(lambda: ss.solve_weighted([(I3, np.ones(3))], None), id="epsilon-None"),
+        pytest.param(lambda: ss.HierarchicalSolver("x"), id="solver-nv-str"),
+    ],
+)
+def test_bad_argument_types_raise_smoothstack_errors(call):
+    with pytest.raises(SmoothstackError):
+        call()
+
+
+# Regression (bad q silently accepted, stack.py): the step() docstring says
+# it raises InvalidInputError on a bad q, but q is only looked at when Python tasks exist: with
+# LinearTasks only, a q of the wrong size or full of NaN is ignored. Fix: check q (finite, 1-D)
+# in step() before anything else (its size cannot be checked without a robot, its values can).
+def test_step_rejects_a_nan_q_even_without_python_tasks():
+    stack = ss.Stack(3)
+    stack.push(ss.LinearTask("a", I3[[0]], np.ones(1)))
+    with pytest.raises(InvalidInputError):
+        stack.step(0.01, np.full(3, np.nan))
+
+
+# Regression (silent wrong answer, python/smoothstack/_solver.py:39-40): complex J/ref are cast to
+# float64 with only a ComplexWarning: the imaginary part is dropped and a wrong q' returned.
+def test_complex_jacobian_is_rejected():
+    with pytest.raises(InvalidInputError):
+        ss.solve([(1j * I3, np.ones(3))])
+
+
+# ----------------------------------------------------------------------------- risky paths (pass)
+
+NV = 4
+NAMES = ["a", "b", "c"]
+
+
+@st.composite
+def _sequences(draw):
+    seed = draw(st.integers(0, 2**31 - 1))
+    rng = np.random.default_rng(seed)
+    tasks = {}
+    for n in NAMES:
+        m = draw(st.integers(1, 3))
+        kind = draw(st.sampled_from(["full", "rank1", "conflict"]))
+        if kind == "full":
+            J = rng.standard_normal((m, NV))
+        elif kind == "rank1":
+            J = np.outer(rng.standard_normal(m), rng.standard_normal(NV))
+        else:  # the same rows as a's first row: fully conflicting with it
+            J = np.tile(np.eye(NV)[[0]], (m, 1))
+        tasks[n] = (J, rng.standard_normal(m))
+    # user durations: zero, tiny, very different per op
+    durations = st.sampled_from([None, 0.0, 1e-9, 5e-324, 0.02, 0.5, 3.0])
+    ops = draw(
+        st.lists(
+            st.tuples(
+                st.integers(0, 40),
+                st.sampled_from(["push", "insert", "remove", "swap", "move", "clear"]),
+                st.sampled_from(NAMES),
+                st.sampled_from(NAMES),
+                st.integers(-1, 3),
+                durations,
+            ),
+            max_size=10,
+        )
+    )
+    options = dict(
+        strategy=draw(st.sampled_from(["sequential", "direct"])),
+        method=draw(st.sampled_from(["blend", "activation"])),
+        damping=draw(st.sampled_from([0.0, 1e-2])),
+        profile=draw(st.sampled_from(["linear", "smoothstep", "quintic"])),
+        skip_compatible=draw(st.booleans()),
+    )
+    zero_dt = draw(st.sets(st.integers(0, 60), max_size=8))
+    return tasks, sorted(ops, key=lambda o: o[0]), options, zero_dt
+
+
+@settings(
+    max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
+@given(_sequences())
+def test_random_sequences_with_extreme_durations_and_zero_dt_always_settle(case):
+    # Overlapping ops, durations 0 / subnormal / 3 s, dt = 0 steps, both strategies and
+    # methods, damping, rank-deficient and fully conflicting tasks: only documented errors,
+    # finite output, and the stack always reaches the requested order.
+    tasks, ops, options, zero_dt = case
+    stack = ss.Stack(NV, duration=0.05, **options)
+    objects = {n: ss.LinearTask(n, *tasks[n]) for n in NAMES}
+    by_step: dict[int, list] = {}
+    for op in ops:
+        by_step.setdefault(op[0], []).append(op)
+    for k in range(800):
+        for _, op, a, b, level, duration in by_step.get(k, []):
+            try:
+                if op == "push":
+                    stack.push(objects[a], duration)
+                elif op == "insert":
+                    stack.insert(objects[a], level, duration)
+                elif op == "remove":
+                    stack.remove(a, duration)
+                elif op == "swap":
+                    stack.swap(a, b, duration)
+                elif op == "move":
+                    stack.move(a, level, duration)
+                else:
+                    stack.clear(duration)
+            except (UnknownTaskError, DuplicateTaskError, InvalidInputError):
+                pass
+        q = stack.step(0.0 if k in zero_dt else 0.01)
+        assert np.all(np.isfinite(q))
+        if k > 41 and not stack.busy:
+            break
+    assert not stack.busy
+    assert [a.name for a in stack.active] == stack.order
+    final = [tasks[n] for n in stack.order]
+    expected = ss.solve(final, damping=options["damping"]) if final else np.zeros(NV)
+    np.testing.assert_allclose(stack.step(0.01), expected, atol=1e-8)
+
+
+def test_python_task_repushed_while_being_removed_same_object_reverses_new_object_refused():
+    robot = _Robot()
+    p = _PyTask("p", 0, robot, target=1.0)
+    stack = ss.Stack(2, duration=0.2, profile="linear")
+    q = np.zeros(2)
+    stack.push(p, duration=0.0)
+    stack.step(0.01, q)
+    stack.remove("p")
+    out = [stack.step(0.01, q) for _ in range(5)]
+    with pytest.raises(DuplicateTaskError):  # another object with the name of a leaving task
+        stack.push(_PyTask("p", 1, robot))
+    stack.push(p)  # the same object: the deactivation reverses from where it is
+    out += [stack.step(0.01, q) for _ in range(30)]
+    kinds = [e.kind for e in stack.events]
+    assert "reversed" in kinds and "deactivation_finished" not in kinds
+    assert np.abs(np.diff(np.array(out), axis=0)).max() <= 0.01 / 0.2 + 1e-9
+    assert stack.order == ["p"] and not stack.busy
+
+
+def test_clear_during_a_swap_reverses_it_continuously():
+    e1 = ss.LinearTask("e1", I3[[0, 1]], np.array([1.0, 1.0]))
+    e2 = ss.LinearTask("e2", I3[[0, 2]], np.array([2.0, 2.0]))
+    stack = ss.Stack(3, duration=0.2, profile="linear", skip_compatible=False)
+    stack.push(e1, 0.0)
+    stack.push(e2, 0.0)
+    out = [stack.step(0.01)]
+    stack.swap("e1", "e2")
+    out += [stack.step(0.01) for _ in range(8)]
+    stack.clear()
+    for _ in range(200):
+        out.append(stack.step(0.01))
+        if not stack.busy:
+            break
+    assert not stack.busy and stack.active == []
+    # every step moves one alpha by 0.05; the laws involved differ by at most 2 (|[2,1,2]|inf)
+    assert np.abs(np.diff(np.array(out), axis=0)).max() <= 2.0 * 0.05 + 1e-9
+    assert "reversed" in [e.kind for e in stack.events]
+
+
+def test_same_linear_task_in_two_stacks():
+    t = ss.LinearTask("t", I3[[0]], np.ones(1))
+    s1, s2 = ss.Stack(3, duration=0.0), ss.Stack(3, duration=0.1)
+    s1.push(t)
+    s2.push(t)
+    s1.step(0.01)
+    for _ in range(20):
+        s2.step(0.01)
+    s1.remove("t")
+    s1.step(0.01)
+    t.set(I3[[1]], 2 * np.ones(1))  # s2 still has it and sees the new values
+    np.testing.assert_allclose(s2.step(0.01), [0, 2, 0])
+    np.testing.assert_allclose(s1.step(0.01), 0)
