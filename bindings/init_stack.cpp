@@ -56,7 +56,7 @@ void init_stack(nb::module_& m) {
           [](Stack* self, Index nv, double duration, const std::string& profile,
              const std::string& mode, double damping, const std::string& strategy,
              const std::string& method, bool skip_compatible, double compatibility_tolerance,
-             double rank_threshold) {
+             double rank_threshold, std::size_t max_events) {
             StackOptions o;
             o.duration = duration;
             o.profile = profileFromString(profile);
@@ -67,12 +67,13 @@ void init_stack(nb::module_& m) {
             o.skip_compatible = skip_compatible;
             o.compatibility_tolerance = compatibility_tolerance;
             o.rank_threshold = rank_threshold;
+            o.max_events = max_events;
             new (self) Stack(nv, o);
           },
           "nv"_a, "duration"_a = 0.3, "profile"_a = "smoothstep", "mode"_a = "smooth",
           "damping"_a = 0.0, "strategy"_a = "sequential", "method"_a = "blend",
           "skip_compatible"_a = true, "compatibility_tolerance"_a = 1e-6,
-          "rank_threshold"_a = 1e-10)
+          "rank_threshold"_a = 1e-10, "max_events"_a = 100000)
       .def("push", &Stack::push, "task"_a, "duration"_a = nb::none())
       .def("insert", &Stack::insert, "task"_a, "level"_a, "duration"_a = nb::none())
       .def("remove", &Stack::remove, "name"_a, "duration"_a = nb::none())

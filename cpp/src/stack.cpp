@@ -61,7 +61,7 @@ Stack::Stack(Index nv, StackOptions options) : nv_(nv), options_(options) {
   transitions_.reserve(16);
   pending_.reserve(16);
   processing_.reserve(16);
-  events_.reserve(256);
+  events_.reserve(std::min<std::size_t>(options.max_events > 0 ? options.max_events : 256, 4096));
 }
 
 Stack::~Stack() = default;
@@ -231,7 +231,7 @@ const VectorXd& Stack::step(double dt) {
   try {
     for (auto& r : registry_) check(*r.task);
     for (auto& r : processing_) {
-      if (r.task) check(*r.task);
+      if (r.task && !registered(r.task.get())) check(*r.task);  // updated once per step
     }
   } catch (...) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -771,6 +771,11 @@ void Stack::releaseIfGone(Task* t) {
 }
 
 void Stack::log(const char* kind, const Task* t, const Task* other, Index level, double duration) {
+  // A bounded log: past max_events, the oldest half goes (rare, at a structural change).
+  if (options_.max_events > 0 && events_.size() >= options_.max_events) {
+    events_.erase(events_.begin(),
+                  events_.begin() + static_cast<std::ptrdiff_t>(events_.size() / 2));
+  }
   events_.push_back({time_, kind, t ? t->name() : "", other ? other->name() : "", level, duration});
 }
 

@@ -53,6 +53,7 @@ class Stack:
         skip_compatible: Swap compatible tasks at once (logged as ``swap_skipped``).
         compatibility_tolerance: Threshold of that test [rad/s or m/s, as q̇].
         rank_threshold: See :class:`smoothstack.HierarchicalSolver`.
+        max_events: Bound of the event log (0: unbounded); past it the oldest half goes.
     """
 
     def __init__(
@@ -67,12 +68,15 @@ class Stack:
         skip_compatible: bool = True,
         compatibility_tolerance: float = 1e-6,
         rank_threshold: float = 1e-10,
+        max_events: int = 100000,
     ) -> None:
         for name, value in (("profile", profile), ("mode", mode), ("strategy", strategy)):
             if not isinstance(value, str):
                 raise InvalidInputError(f"{name} must be a string, got {value!r}")
         if not isinstance(method, str):
             raise InvalidInputError(f"method must be a string, got {method!r}")
+        if integer(max_events, "max_events") < 0:
+            raise InvalidInputError(f"max_events must be >= 0, got {max_events}")
         self._core = _core.Stack(
             integer(nv, "nv"),
             duration=real(duration, "duration"),
@@ -84,6 +88,7 @@ class Stack:
             skip_compatible=bool(skip_compatible),
             compatibility_tolerance=real(compatibility_tolerance, "compatibility_tolerance"),
             rank_threshold=real(rank_threshold, "rank_threshold"),
+            max_events=integer(max_events, "max_events"),
         )
         self._lock = threading.RLock()
         # name -> (python task, mirror LinearTask) for tasks written in Python

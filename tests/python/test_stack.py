@@ -598,3 +598,19 @@ def test_clear_during_a_direct_blend_with_python_tasks():
     assert np.all(np.isfinite(out))
     assert max_step_change(np.array(out)) <= 2.0 * 1.5 * 0.05 / 0.3 + 1e-9
     assert not stack.busy and stack.order == [] and stack.active == []
+
+
+def test_event_log_is_bounded():
+    stack = ss.Stack(3, duration=0.0, max_events=50)
+    task = ss.LinearTask("a", I3[[0]], np.ones(1))
+    for _ in range(100):
+        stack.push(task)
+        stack.step(0.01)
+        stack.remove("a")
+        stack.step(0.01)
+    events = stack.events
+    assert 25 <= len(events) <= 50
+    assert events[-1].kind == "deactivation_finished"
+    assert all(a.time <= b.time for a, b in zip(events, events[1:], strict=False))
+    with pytest.raises(InvalidInputError):
+        ss.Stack(3, max_events=-1)

@@ -54,6 +54,7 @@ struct StackOptions {
   double rank_threshold = 1e-10;          ///< see HierarchicalSolver
   bool skip_compatible = true;            ///< swap compatible tasks at once (Section IV-C)
   double compatibility_tolerance = 1e-6;  ///< ||qdot[i|j] - qdot[j|i]||_inf [rad/s] to skip
+  std::size_t max_events = 100000;        ///< event log bound (0: unbounded); the oldest half goes
 };
 
 /// Something that happened in the stack, for logs and charts.

@@ -25,7 +25,8 @@ class Task {
   Index rows() const { return rows_; }
   Index cols() const { return cols_; }
 
-  /// Called by the stack at the start of each step, with the time of that step [s].
+  /// Called by the stack at the start of each step, with the time of that step [s], from the
+  /// thread that calls step(). It must not call the stack (the step holds its state lock).
   virtual void update(double /*time*/) {}
   virtual const MatrixXd& jacobian() const = 0;
   virtual const VectorXd& reference() const = 0;
