@@ -124,6 +124,13 @@ def write_replay(
         n_frames = max(
             [1] + [int(np.floor((runs[lbl].t[-1] - runs[lbl].t[0]) * fps)) + 1 for lbl in labels]
         )
+        # The scene itself at the first frame, so that it is right before (and without) the
+        # animation playing.
+        for viz, label in zip(visualizers, labels, strict=True):
+            q = np.array(runs[label].q[0], dtype=np.float64)
+            if free_flyer:
+                q[1] += offsets[label]
+            viz.display(q)
         anim = meshcat.animation.Animation(default_framerate=int(round(fps)))
         for f in range(n_frames):
             t = f / fps
