@@ -11,6 +11,11 @@ from .exceptions import InvalidInputError
 
 def real_array(value: Any, what: str, ndim: int | None = None) -> np.ndarray:
     """``value`` as a float64 array (complex and non-numeric input refused)."""
+    if type(value) is np.ndarray and value.dtype == np.float64:  # the common case, fast
+        if ndim is not None and value.ndim != ndim:
+            shape = "(m, n)" if ndim == 2 else "(m,)"
+            raise InvalidInputError(f"{what} must be {ndim}-D {shape}, got shape {value.shape}")
+        return value
     try:
         raw = np.asarray(value)
     except Exception as err:  # noqa: BLE001 - numpy raises many kinds here

@@ -102,6 +102,11 @@ class LinearTask(Task):
 
     def __repr__(self) -> str: ...
 
+def set_linear_tasks(tasks: Sequence[LinearTask], Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]]) -> None:
+    """
+    Sets several LinearTasks at once; checks them all first (on error none changes).
+    """
+
 class Event:
     """Something that happened in the stack."""
 

@@ -205,7 +205,6 @@ class Stack:
                 raise InvalidInputError("q contains NaN or Inf")
         with self._lock:
             if self._mirrors:
-                nv = self._core.nv
                 live = set(self._core.task_names())
                 for name in [n for n in self._mirrors if n not in live]:
                     del self._mirrors[name]
@@ -214,21 +213,16 @@ class Stack:
                     robots = {id(t.robot): t.robot for t, _ in self._mirrors.values()}
                     for robot in robots.values():
                         robot.update(q)
-                    # Evaluate and check every task before touching any mirror: a task that
-                    # fails leaves the mirrors, the clock and the transitions as they were.
-                    values = []
+                    # Evaluate every task, then set all the mirrors at once: the core checks
+                    # them all first, so a failing task leaves the mirrors, the clock and the
+                    # transitions as they were.
+                    mirrors, Js, refs = [], [], []
                     for task, mirror in self._mirrors.values():
                         J, ref = self._evaluate(task)
-                        if J.shape != (mirror.dim, nv) or ref.shape != (mirror.dim,):
-                            raise InvalidInputError(
-                                f"task '{mirror.name}': J is {J.shape} and ref {ref.shape}, "
-                                f"expected ({mirror.dim}, {nv}) and ({mirror.dim},)"
-                            )
-                        if not (np.isfinite(J).all() and np.isfinite(ref).all()):
-                            raise InvalidInputError(f"task '{mirror.name}': NaN or Inf in J or ref")
-                        values.append((mirror, J, ref))
-                    for mirror, J, ref in values:
-                        mirror.set(J, ref)
+                        mirrors.append(mirror)
+                        Js.append(J)
+                        refs.append(ref)
+                    _core.set_linear_tasks(mirrors, Js, refs)
             return self._core.step(dt)
 
     # ------------------------------------------------------------------ state

@@ -209,10 +209,16 @@ class FrameTask(Task):
         robot = self._resolve(robot)
         if self._error != "log6":
             return self.compute_jacobian(robot), self.compute_reference(robot)
-        relative = self._target.actInv(robot.frame_placement(self._frame_id))
-        jac = robot.frame_jacobian(self._frame_id, pin.LOCAL)
-        J = (pin.Jlog6(relative) @ jac)[self._rows]
-        error = np.asarray(pin.log6(relative).vector, dtype=np.float64)[self._rows]
+        # The hot path of a control step: read the kinematics the robot computed once, with
+        # no copy and no re-validation of the frame id (checked at construction).
+        robot._require_update("FrameTask.compute")
+        data = robot.data
+        relative = self._target.actInv(data.oMf[self._frame_id])
+        jac = pin.getFrameJacobian(robot.model, data, self._frame_id, pin.LOCAL)
+        J = pin.Jlog6(relative) @ jac
+        error = pin.log6(relative).vector
+        if self.dim < 6:
+            J, error = J[self._rows], error[self._rows]
         return J, self._reference_from_error(error)
 
     def _repr_fields(self) -> str:
