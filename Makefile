@@ -60,7 +60,13 @@ test-python: install
 
 test: lint test-cpp test-python
 
-bench: install $(CPP_BUILD)/build.ninja
+# The peers of the benchmark (pink, mink), installed beside pin without changing it.
+BENCH_DEPS := $(VENV)/.bench-deps-installed
+$(BENCH_DEPS): $(DEPS)
+	$(PIP) install --quiet "pin-pink>=3" "mink>=0.0.5"
+	touch $@
+
+bench: install $(BENCH_DEPS) $(CPP_BUILD)/build.ninja
 	cmake --build $(CPP_BUILD) -j $(JOBS)
 	$(PY) benchmarks/run.py
 
