@@ -139,8 +139,10 @@ def core_cases() -> dict[str, Callable[[], object]]:
         return stack
 
     stacks = {s: make_stack(s) for s in ("steady", "swap", "activation")}
+    hierarchy = load_reference()
     return {
         "numpy_qr_floor": lambda: np.linalg.qr(stacked),
+        "numpy reference cascade (tests)": lambda: hierarchy(levels, NV),
         "solve": lambda: smoothstack.solve(levels),
         "HierarchicalSolver.solve": lambda: solver.solve(levels),
         "_core.HierarchicalSolver.solve": lambda: raw.solve(Js, refs),

@@ -136,8 +136,12 @@ def solve(
     damping: float | Sequence[float] = 0.0,
     weight: np.ndarray | None = None,
     rank_threshold: float = 1e-10,
+    nv: int | None = None,
 ) -> np.ndarray:
     """Solves a strict hierarchy once (see :class:`HierarchicalSolver`).
+
+    ``nv`` is taken from the Jacobians; give it for an empty list of levels (the result is
+    then zeros(nv)) or to check the Jacobians' width.
 
     Example:
         >>> import numpy as np, smoothstack
@@ -145,7 +149,7 @@ def solve(
         >>> smoothstack.solve([(I[[0, 1]], [1, 1]), (I[[0, 2]], [2, 2])])
         array([1., 1., 2.])
     """
-    Js, refs, nv = _as_levels(levels)
+    Js, refs, nv = _as_levels(levels, None if nv is None else integer(nv, "nv"))
     solver = HierarchicalSolver(nv, 0.0, weight, rank_threshold)
     return solver.solve(list(zip(Js, refs, strict=True)), _dampings(damping, len(Js)))
 

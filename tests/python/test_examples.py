@@ -22,3 +22,16 @@ def test_example_runs(path, tmp_path):
 
 def test_there_are_examples():
     assert len(EXAMPLES) >= 4
+
+
+def test_readme_scenario_validates_and_runs(tmp_path):
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    block = readme.split("```yaml\n", 1)[1].split("```", 1)[0]
+    path = tmp_path / "readme.yaml"
+    path.write_text(block)
+    from smoothstack.cli import main
+
+    assert main(["validate", str(path)]) == 0
+    out = tmp_path / "out"
+    assert main(["run", str(path), "-o", str(out), "--duration", "0.5", "--rate", "100", "-q"]) == 0
+    assert (out / "index.html").exists()

@@ -614,3 +614,12 @@ def test_event_log_is_bounded():
     assert all(a.time <= b.time for a, b in zip(events, events[1:], strict=False))
     with pytest.raises(InvalidInputError):
         ss.Stack(3, max_events=-1)
+
+
+def test_solve_of_no_level_is_zero():
+    np.testing.assert_array_equal(ss.solve([], nv=4), np.zeros(4))
+    np.testing.assert_array_equal(ss.HierarchicalSolver(4).solve([]), np.zeros(4))
+    with pytest.raises(InvalidInputError):
+        ss.solve([])
+    with pytest.raises(InvalidInputError):
+        ss.solve([(np.ones((1, 3)), np.ones(1))], nv=4)
