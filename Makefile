@@ -13,7 +13,7 @@ CPP_BUILD := build/cpp
 JOBS    ?= 2
 SOURCES := $(shell find cpp bindings -name '*.cpp' -o -name '*.hpp' -o -name 'CMakeLists.txt' 2>/dev/null) CMakeLists.txt pyproject.toml
 
-.PHONY: demo test test-cpp test-python install bench lint format stubs clean
+.PHONY: demo test test-cpp test-sanitize test-python install bench lint format stubs clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -55,10 +55,21 @@ test-cpp: $(CPP_BUILD)/build.ninja
 	cmake --build build/cpp-example
 	./build/cpp-example/swap_example
 
+# The C++ suite again under AddressSanitizer + UBSan, and the thread tests under TSan.
+SAN_FLAGS = -G Ninja -DCMAKE_BUILD_TYPE=Debug -DSMOOTHSTACK_BUILD_TESTS=ON \
+  -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake)"
+test-sanitize: $(CPP_BUILD)/build.ninja
+	cmake -S cpp -B build/cpp-asan $(SAN_FLAGS) -DSMOOTHSTACK_SANITIZE=address,undefined >/dev/null
+	cmake --build build/cpp-asan -j $(JOBS) --target smoothstack_tests
+	UBSAN_OPTIONS=halt_on_error=1 ./build/cpp-asan/smoothstack_tests --gtest_brief=1
+	cmake -S cpp -B build/cpp-tsan $(SAN_FLAGS) -DSMOOTHSTACK_SANITIZE=thread >/dev/null
+	cmake --build build/cpp-tsan -j $(JOBS) --target smoothstack_tests
+	TSAN_OPTIONS=halt_on_error=1 ./build/cpp-tsan/smoothstack_tests --gtest_brief=1 --gtest_filter='*Thread*'
+
 test-python: install
 	$(PY) -m pytest -q
 
-test: lint test-cpp test-python
+test: lint test-cpp test-sanitize test-python
 
 # The peers of the benchmark (pink, mink), installed beside pin without changing it.
 BENCH_DEPS := $(VENV)/.bench-deps-installed
