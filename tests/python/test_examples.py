@@ -35,3 +35,17 @@ def test_readme_scenario_validates_and_runs(tmp_path):
     out = tmp_path / "out"
     assert main(["run", str(path), "-o", str(out), "--duration", "0.5", "--rate", "100", "-q"]) == 0
     assert (out / "index.html").exists()
+
+
+def test_readme_python_blocks_run():
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    blocks = [b.split("```", 1)[0] for b in readme.split("```python\n")[1:]]
+    assert len(blocks) >= 2
+    import numpy as np
+
+    namespace: dict = {}
+    exec(compile(blocks[0], "README.md", "exec"), namespace)  # noqa: S102 - our own README
+    np.testing.assert_allclose(namespace["qdot"], [2, 1, 2], atol=1e-9)
+    exec(compile(blocks[1], "README.md", "exec"), namespace)  # noqa: S102
+    # The hand's target is its current pose: nothing to do, and nothing done.
+    np.testing.assert_allclose(namespace["qdot"], np.zeros(namespace["robot"].nv), atol=1e-9)
