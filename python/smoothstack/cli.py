@@ -221,9 +221,9 @@ def _write_outputs(
 ) -> Path:
     from .report import write_report
 
-    # The replay loads the robot by its example-robot-data name (run.meta["robot"]).
-    replay = replay and scenario.robot_spec is not None and bool(scenario.robot_spec.example)
-    index = write_report(outdir, runs, tracking, title=title, replay=replay)
+    # A robot-free scenario has nothing to show in 3D.
+    replay = replay and scenario.robot is not None
+    index = write_report(outdir, runs, tracking, title=title, replay=replay, robot=scenario.robot)
     events = {
         "scenario": str(scenario.path),
         "summary": scenario.summary(),

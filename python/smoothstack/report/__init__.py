@@ -50,6 +50,7 @@ def write_report(
     velocity_task: str | None = None,
     replay_fps: float = 25.0,
     replay_geometry: str = "auto",
+    robot: Any = None,
 ) -> Path:
     """Write the report of some runs (e.g. ``{"classic": ..., "smooth": ...}``).
 
@@ -66,6 +67,8 @@ def write_report(
             last task pushed by the schedule.
         replay_fps: Frame rate of the replay.
         replay_geometry: ``"visual"``, ``"collision"`` or ``"auto"``.
+        robot: The :class:`~smoothstack.Robot` of the runs, for the replay; by default it is
+            loaded by its example-robot-data name (``run.meta["robot"]``).
 
     Returns:
         The path of ``index.html``.
@@ -128,7 +131,7 @@ def write_report(
 
         try:
             replay_info = write_replay(
-                outdir / "replay.html", runs, fps=replay_fps, geometry=replay_geometry
+                outdir / "replay.html", runs, robot=robot, fps=replay_fps, geometry=replay_geometry
             )
         except Exception as exc:  # noqa: BLE001 - the rest of the report stays useful
             notes.append(f"3D replay not written: {type(exc).__name__}: {exc}")
