@@ -390,3 +390,13 @@ def two_link_jacobian(q: np.ndarray, l1: float = 1.0, l2: float = 1.0) -> np.nda
     s1, c1 = np.sin(q[0]), np.cos(q[0])
     s12, c12 = np.sin(q[0] + q[1]), np.cos(q[0] + q[1])
     return np.array([[-l1 * s1 - l2 * s12, -l2 * s12], [l1 * c1 + l2 * c12, l2 * c12]])
+
+
+def assert_close(q, q_ref, tol=1e-9, what=""):
+    """Asserts ``|q - q_ref| <= tol * max(1, |q_ref|)``, with equal shapes (a test helper)."""
+    q = np.asarray(q, float)
+    q_ref = np.asarray(q_ref, float)
+    assert q.shape == q_ref.shape, f"{what}: shape {q.shape} != {q_ref.shape}"
+    err = np.linalg.norm(q - q_ref)
+    scale = max(1.0, np.linalg.norm(q_ref))
+    assert err <= tol * scale, f"{what}: |q - q_ref| = {err:.3e} > {tol:.0e} * {scale:.3g}"

@@ -25,13 +25,7 @@ def ss():
     return smoothstack
 
 
-def assert_close(q, q_ref, tol, what=""):
-    q = np.asarray(q, float)
-    q_ref = np.asarray(q_ref, float)
-    assert q.shape == q_ref.shape, f"{what}: shape {q.shape} != {q_ref.shape}"
-    err = np.linalg.norm(q - q_ref)
-    scale = max(1.0, np.linalg.norm(q_ref))
-    assert err <= tol * scale, f"{what}: |q - q_ref| = {err:.3e} > {tol:.0e} * {scale:.3g}"
+assert_close = R.assert_close
 
 
 def random_levels(seed, n, sizes):

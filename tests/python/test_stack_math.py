@@ -37,11 +37,7 @@ def ss():
     return smoothstack
 
 
-def assert_close(q, q_ref, tol=TOL, what=""):
-    q = np.asarray(q, float)
-    q_ref = np.asarray(q_ref, float)
-    err = np.linalg.norm(q - q_ref)
-    assert err <= tol * max(1.0, np.linalg.norm(q_ref)), f"{what}: |q - q_ref| = {err:.3e}"
+assert_close = R.assert_close
 
 
 def settle(stack, max_steps=2000):
