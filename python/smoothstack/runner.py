@@ -28,7 +28,15 @@ import numpy as np
 
 from .exceptions import InvalidInputError, UnknownTaskError
 
-__all__ = ["OPERATIONS", "STATES", "Operation", "Run", "run_schedule", "print_progress"]
+__all__ = [
+    "OPERATIONS",
+    "STATES",
+    "Operation",
+    "Run",
+    "annotate_outcome",
+    "run_schedule",
+    "print_progress",
+]
 
 #: The operations a schedule may contain (the stack's request methods).
 OPERATIONS = ("push", "insert", "remove", "swap", "move", "clear")
@@ -369,6 +377,20 @@ def _apply(stack: Any, op: Operation, tasks: Mapping[str, Any]) -> None:
         stack.move(op.target_name, int(op.level), **kw)
     else:  # clear
         stack.clear(**kw)
+
+
+def annotate_outcome(run: Run, stack: Any) -> Run:
+    """Record in ``run.meta`` what a report shows of a run's outcome.
+
+    ``final_stack``: the stack's levels at the end (names, level 0 first);
+    ``joint_limit_margin``: the joint closest to a limit over the run, and by how much.
+    """
+    run.meta["final_stack"] = [str(e.name) for e in stack.active]
+    margins = run.joint_limit_margin()
+    if margins:
+        worst = min(margins, key=margins.get)
+        run.meta["joint_limit_margin"] = {"joint": worst, "margin": margins[worst]}
+    return run
 
 
 def run_schedule(

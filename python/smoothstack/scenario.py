@@ -1633,7 +1633,7 @@ def run_scenario(
         ScenarioError: Invalid overrides.
     """
     from . import _core
-    from .runner import Operation, run_schedule
+    from .runner import Operation, annotate_outcome, run_schedule
 
     rate_hz, length = scenario.run_length(rate, duration)
     robot, stack, tasks, ops, q0 = scenario.build(mode, **overrides)
@@ -1680,9 +1680,4 @@ def run_scenario(
         progress=progress,
         meta=meta,
     )
-    run.meta["final_stack"] = [str(e.name) for e in stack.active]
-    margins = run.joint_limit_margin()
-    if margins:
-        worst = min(margins, key=margins.get)
-        run.meta["joint_limit_margin"] = {"joint": worst, "margin": margins[worst]}
-    return run
+    return annotate_outcome(run, stack)

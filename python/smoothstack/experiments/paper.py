@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from ..runner import Operation, Run, print_progress, run_schedule
+from ..runner import Operation, Run, annotate_outcome, print_progress, run_schedule
 
 __all__ = [
     "FrameGoal",
@@ -304,12 +304,7 @@ def run(
             "chest_joint": config.chest_joint,
         },
     )
-    result.meta["final_stack"] = [str(e.name) for e in stack.active]
-    margins = result.joint_limit_margin()
-    if margins:
-        worst = min(margins, key=margins.get)
-        result.meta["joint_limit_margin"] = {"joint": worst, "margin": margins[worst]}
-    return result
+    return annotate_outcome(result, stack)
 
 
 def run_modes(
