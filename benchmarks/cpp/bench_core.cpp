@@ -283,6 +283,16 @@ void writeStats(Json& j, const Stats& st) {
 // ------------------------------------------------------------------ the cases
 
 // The paper-size cases, by name (also the names accepted by --callgrind).
+// ", name: {stats}" for each case of a sweep point.
+void writeCases(Json& j, const std::vector<Case>& cases) {
+  for (const auto& c : cases) {
+    j.raw(", ");
+    j.str(c.name);
+    j.raw(": ");
+    writeStats(j, stats(c.samples));
+  }
+}
+
 std::vector<Case> paperCases(const Problem& p) {
   std::vector<Case> cases;
   auto qr = std::make_shared<Eigen::HouseholderQR<MatrixXd>>(p.rows(), p.nv);
@@ -426,12 +436,7 @@ int main(int argc, char** argv) {
       }
       if (k) j.raw(", ");
       j.raw("{\"nv\": " + std::to_string(p.nv));
-      for (auto& c : cases) {
-        j.raw(", ");
-        j.str(c.name);
-        j.raw(": ");
-        writeStats(j, stats(c.samples));
-      }
+      writeCases(j, cases);
       j.raw("}");
     }
     j.raw("]}");
@@ -463,12 +468,7 @@ int main(int argc, char** argv) {
       if (k) j.raw(", ");
       j.raw("{\"levels\": " + std::to_string(counts[k]) +
             ", \"rows\": " + std::to_string(p.rows()));
-      for (auto& c : cases) {
-        j.raw(", ");
-        j.str(c.name);
-        j.raw(": ");
-        writeStats(j, stats(c.samples));
-      }
+      writeCases(j, cases);
       j.raw("}");
     }
     j.raw("]}");
