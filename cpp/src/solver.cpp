@@ -253,6 +253,16 @@ Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<co
   return k;
 }
 
+double residualNorm(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
+                    const VectorXd& qdot) {
+  double sq = 0.0;
+  for (Index row = 0; row < J.rows(); ++row) {
+    const double e = J.row(row).dot(qdot) - ref(row);
+    sq += e * e;
+  }
+  return std::sqrt(sq);
+}
+
 void validateLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
                    Index nv, const char* what, Index index) {
   const std::string where = std::string(what) + " " + std::to_string(index) + ": ";
@@ -337,13 +347,7 @@ const VectorXd& HierarchicalSolver::solve(const std::vector<LevelRef>& levels) {
   }
   const VectorXd& qdot = cascade_.qdot();
   for (std::size_t i = 0; i < levels.size(); ++i) {
-    const LevelRef& lv = levels[i];
-    double sq = 0.0;
-    for (Index row = 0; row < lv.J.rows(); ++row) {
-      const double e = lv.J.row(row).dot(qdot) - lv.ref(row);
-      sq += e * e;
-    }
-    diagnostics_[i].residual = std::sqrt(sq);
+    diagnostics_[i].residual = residualNorm(levels[i].J, levels[i].ref, qdot);
   }
   return qdot;
 }

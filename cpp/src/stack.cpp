@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "smoothstack/errors.hpp"
 
@@ -644,13 +645,7 @@ void Stack::evaluate() {
   }
   const VectorXd& q = cascade_.qdot();
   for (std::size_t i = 0; i < entries_.size(); ++i) {
-    const Task* t = entries_[i];
-    double sq = 0.0;
-    for (Index row = 0; row < t->rows(); ++row) {
-      const double e = t->jacobian().row(row).dot(q) - t->reference()(row);
-      sq += e * e;
-    }
-    diagnostics_[i].residual = std::sqrt(sq);
+    diagnostics_[i].residual = residualNorm(entries_[i]->jacobian(), entries_[i]->reference(), q);
   }
 }
 
@@ -681,12 +676,7 @@ void Stack::evaluateDirect(const Transition& tr) {
   const VectorXd& q = cascade_.qdot();
   std::size_t out = 0;
   auto residual = [&](const Task* t) {
-    double sq = 0.0;
-    for (Index row = 0; row < t->rows(); ++row) {
-      const double e = t->jacobian().row(row).dot(q) - t->reference()(row);
-      sq += e * e;
-    }
-    diagnostics_[out++].residual = std::sqrt(sq);
+    diagnostics_[out++].residual = residualNorm(t->jacobian(), t->reference(), q);
   };
   for (const Task* t : tr.to) residual(t);
   for (const Task* t : tr.from) {
@@ -697,10 +687,7 @@ void Stack::evaluateDirect(const Transition& tr) {
 // ---------------------------------------------------------------- helpers
 
 Stack::Transition* Stack::transitionOf(const Task* t) {
-  for (Transition& tr : transitions_) {
-    if (tr.a == t || tr.b == t || tr.kind == Kind::Direct) return &tr;
-  }
-  return nullptr;
+  return const_cast<Transition*>(std::as_const(*this).transitionOf(t));
 }
 
 const Stack::Transition* Stack::transitionOf(const Task* t) const {

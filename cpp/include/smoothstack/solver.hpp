@@ -132,6 +132,10 @@ class HierarchicalSolver {
 void validateLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
                    Index nv, const char* what, Index index);
 
+/// ||J qdot - ref||, row by row (no temporary: usable in a step that must not allocate).
+double residualNorm(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
+                    const VectorXd& qdot);
+
 /// Throws InvalidInput unless W is nv x nv, finite, symmetric and positive definite.
 void validateWeight(const MatrixXd& W, Index nv);
 
