@@ -122,8 +122,8 @@ TEST(Regression, OverflowingLevelIsDroppedNotThrown) {
 }
 
 // Regression (discontinuity, method = Activation): evaluate() uses the pair formula only for
-// 0 < alpha < 1 (stack.cpp:591) and otherwise solves the two levels in the OLD order with no
-// blend (the `!activation` blend at stack.cpp:615 is skipped). alpha = profile(s) rounds to
+// 0 < alpha < 1 and otherwise solves the two levels in the OLD order with no
+// blend (the `!activation` blend is skipped). alpha = profile(s) rounds to
 // exactly 1.0 while s < 1 - kEnd (quintic: 1 - s < ~2e-6; smoothstep: < ~6e-9), so that step
 // returns the old order's law: a jump there and back. Fix: at alpha >= 1 use the swapped order
 // (addTask(low) then addTask(t)), or test `s` rather than alpha, or finish when alpha == 1.
@@ -165,7 +165,7 @@ TEST(Regression, OverflowingTaskCanBeRemoved) {
 
 // Regression (method = Activation ignores the tasks' own damping during a swap):
 // addActivationPair() solves the pair level [(1-a) J_u; a J_l] with options_.damping
-// (stack.cpp:561), not the tasks' damping() used everywhere else (stack.cpp:548, 599, 633). With
+//, not the tasks' damping() used everywhere else. With
 // the damping set on the tasks only, the swap of two nearly parallel tasks is undamped: q' ~ 1/1e-6
 // for the whole swap. Fix: use e.g. max(d_u, d_l) (or a per-row damping) in addActivationPair.
 TEST(RegressionActivation, SwapPairIgnoresTheTasksDamping) {
@@ -190,17 +190,11 @@ TEST(RegressionActivation, SwapPairIgnoresTheTasksDamping) {
   EXPECT_LT(during, 10.0) << "the damped tasks are solved undamped during the swap";
 }
 
-// Regression (allocation in the steady-state step): the Activation method's pair level has
-// mu + ml rows, but only max(rows) is reserved when tasks are registered (stack.cpp:305-306);
-// addActivationPair() calls Cascade::reserveRows(mu + ml) (stack.cpp:560), which reallocates
-// W_, M_, rhs_, ... on the first step with 0 < alpha < 1 -- a step where the structure does not
-// change. Fix: reserve 2 * max_rows in applyRequest like pairJ_.
-TEST(RegressionAlloc, ActivationMethodSwapAllocatesInAStepWithoutStructuralChange) {
+// Mallocs counted over two steps in the middle of a swap of two 6-row tasks (nv = 20), after
+// the step that starts it (that one logs events and may allocate).
+long mallocsDuringSwap(StackOptions o) {
   const Index nv = 20;
-  StackOptions o;
-  o.method = Method::Activation;
   o.duration = 0.1;
-  o.damping = 1e-3;
   o.skip_compatible = false;
   Stack s(nv, o);
   std::srand(3);
@@ -211,41 +205,30 @@ TEST(RegressionAlloc, ActivationMethodSwapAllocatesInAStepWithoutStructuralChang
   }
   for (int k = 0; k < 3; ++k) s.step(0.01);
   s.swap("t0", "t1");
-  s.step(0.01);  // the swap starts (events: may allocate)
+  s.step(0.01);
   g_mallocs = 0;
   g_counting = true;
   s.step(0.01);  // 0 < alpha < 1, nothing structural
   s.step(0.01);
   g_counting = false;
-  EXPECT_EQ(g_mallocs.load(), 0);
+  return g_mallocs.load();
+}
+
+// Regression (allocation in the steady-state step): the Activation method's pair level has
+// mu + ml rows, but only max(rows) used to be reserved when tasks were registered, so the
+// first step with 0 < alpha < 1 reallocated the cascade's workspaces.
+TEST(RegressionAlloc, ActivationMethodSwapAllocatesInAStepWithoutStructuralChange) {
+  StackOptions o;
+  o.method = Method::Activation;
+  o.damping = 1e-3;
+  EXPECT_EQ(mallocsDuringSwap(o), 0);
 }
 
 // Control for the counter above: the blend method does not allocate during the same swap.
-TEST(RegressionAlloc, BlendMethodSwapDoesNotAllocate) {
-  const Index nv = 20;
-  StackOptions o;
-  o.duration = 0.1;
-  o.skip_compatible = false;
-  Stack s(nv, o);
-  std::srand(3);
-  for (int i = 0; i < 3; ++i) {
-    s.push(std::make_shared<LinearTask>("t" + std::to_string(i), MatrixXd::Random(6, nv),
-                                        VectorXd::Random(6)),
-           0.0);
-  }
-  for (int k = 0; k < 3; ++k) s.step(0.01);
-  s.swap("t0", "t1");
-  s.step(0.01);
-  g_mallocs = 0;
-  g_counting = true;
-  s.step(0.01);
-  s.step(0.01);
-  g_counting = false;
-  EXPECT_EQ(g_mallocs.load(), 0);
-}
+TEST(RegressionAlloc, BlendMethodSwapDoesNotAllocate) { EXPECT_EQ(mallocsDuringSwap({}), 0); }
 
 // Regression (wrong diagnostics, Direct strategy): evaluateDirect() writes {rank, 0.0, nullspace}
-// for the `from` levels and returns before the residual loop (stack.cpp:569-571, 663), so during a
+// for the `from` levels and returns before the residual loop, so during a
 // direct blend every residual reads 0 (and the levels of `to` that are not in `from` are missing).
 TEST(RegressionDirect, DiagnosticsResidualsAreZeroDuringTheBlend) {
   StackOptions o;

@@ -56,7 +56,7 @@ class _PyTask:
 # ----------------------------------------------------------------------------- confirmed bugs
 
 
-# Regression (state changed before an exception, python/smoothstack/stack.py:196-197): step(dt, q)
+# Regression (state changed before an exception, in stack.py): step(dt, q)
 # refreshes the mirrors one by one with mirror.set(); when a later task fails (NaN), the earlier
 # mirrors already hold their values at the new q. The step raises, but the next step() without q
 # solves a mix of tasks at the old and the new configuration -- the docstring promises "the stack,
@@ -143,7 +143,7 @@ def test_step_rejects_a_nan_q_even_without_python_tasks():
         stack.step(0.01, np.full(3, np.nan))
 
 
-# Regression (silent wrong answer, python/smoothstack/_solver.py:39-40): complex J/ref are cast to
+# Regression (silent wrong answer, in _solver.py): complex J/ref used to be cast to
 # float64 with only a ComplexWarning: the imaginary part is dropped and a wrong q' returned.
 def test_complex_jacobian_is_rejected():
     with pytest.raises(InvalidInputError):
