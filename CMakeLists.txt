@@ -17,6 +17,9 @@ execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
   OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE)
 find_package(nanobind CONFIG REQUIRED)
 
+# Found here so that its imported targets (and coal's) are visible to the extension too.
+find_package(pinocchio 3.8 REQUIRED)
+
 set(SMOOTHSTACK_INSTALL OFF CACHE BOOL "" FORCE)  # the wheel ships the extension only
 add_subdirectory(cpp)
 
@@ -25,6 +28,12 @@ nanobind_add_module(_core NB_STATIC NOMINSIZE
   bindings/init_errors.cpp
   bindings/init_solver.cpp
   bindings/init_tasks.cpp
-  bindings/init_stack.cpp)
-target_link_libraries(_core PRIVATE smoothstack)
+  bindings/init_stack.cpp
+  bindings/init_robot.cpp
+  bindings/init_robot_tasks.cpp)
+target_link_libraries(_core PRIVATE smoothstack::core smoothstack::robot)
+# Pinocchio's shared libraries come from the libpinocchio wheel, installed beside this package:
+# site-packages/smoothstack/_core*.so -> site-packages/cmeel.prefix/lib. Nothing is vendored.
+set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib"
+  BUILD_WITH_INSTALL_RPATH OFF)
 install(TARGETS _core LIBRARY DESTINATION smoothstack)

@@ -11,6 +11,10 @@ DEPS    := $(VENV)/.deps-installed
 BUILT   := $(VENV)/.smoothstack-built
 CPP_BUILD := build/cpp
 JOBS    ?= 2
+# example-robot-data's URDFs, for the C++ robot tests.
+ROBOTS_DIR = -DSMOOTHSTACK_ROBOTS_DIR="$$($(PY) -m cmeel cmake)/share/example-robot-data/robots"
+TALOS_FILES = "$$($(PY) -m cmeel cmake)/share/example-robot-data/robots/talos_data/robots/talos_reduced.urdf" \
+  "$$($(PY) -m cmeel cmake)/share/example-robot-data/robots/talos_data/srdf/talos.srdf"
 SOURCES := $(shell find cpp bindings -name '*.cpp' -o -name '*.hpp' -o -name 'CMakeLists.txt' 2>/dev/null) CMakeLists.txt pyproject.toml
 
 .PHONY: demo test test-cpp test-sanitize test-python install bench lint format stubs clean
@@ -22,7 +26,7 @@ $(PY):
 $(DEPS): pyproject.toml | $(PY)
 	$(PIP) install --quiet --upgrade pip
 	$(PIP) install --quiet "scikit-build-core>=0.10" "nanobind>=2.4" "cmeel-eigen>=3.4" \
-	  "numpy>=1.24" "pin>=3.0" "example-robot-data-loaders>=4.1" "matplotlib>=3.7" \
+	  "numpy>=1.24" "pin==4.1.0" "libpinocchio[build]==4.1.0" "example-robot-data-loaders>=4.1" "matplotlib>=3.7" \
 	  "meshcat>=0.3.2" "pyyaml>=6.0" "pytest>=7" "hypothesis>=6.100" "ruff==0.17.7" "clang-format==23.1.5"
 	touch $@
 
@@ -43,7 +47,7 @@ $(CPP_BUILD)/build.ninja: $(DEPS) cpp/CMakeLists.txt
 	  (apt-get update -qq && apt-get install -y -qq libgtest-dev) >/dev/null; fi
 	cmake -S cpp -B $(CPP_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release \
 	  -DSMOOTHSTACK_BUILD_TESTS=ON -DSMOOTHSTACK_BUILD_BENCHMARKS=ON \
-	  -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake)" >/dev/null
+	  -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake)" $(ROBOTS_DIR) >/dev/null
 
 test-cpp: $(CPP_BUILD)/build.ninja
 	cmake --build $(CPP_BUILD) -j $(JOBS)
@@ -54,10 +58,11 @@ test-cpp: $(CPP_BUILD)/build.ninja
 	  -DCMAKE_PREFIX_PATH="$(CURDIR)/build/install;$$($(PY) -m cmeel cmake)" >/dev/null
 	cmake --build build/cpp-example
 	./build/cpp-example/swap_example
+	./build/cpp-example/paper_schedule $(TALOS_FILES)
 
 # The C++ suite again under AddressSanitizer + UBSan, and the thread tests under TSan.
 SAN_FLAGS = -G Ninja -DCMAKE_BUILD_TYPE=Debug -DSMOOTHSTACK_BUILD_TESTS=ON \
-  -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake)"
+  -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake)" $(ROBOTS_DIR)
 test-sanitize: $(CPP_BUILD)/build.ninja
 	cmake -S cpp -B build/cpp-asan $(SAN_FLAGS) -DSMOOTHSTACK_SANITIZE=address,undefined >/dev/null
 	cmake --build build/cpp-asan -j $(JOBS) --target smoothstack_tests

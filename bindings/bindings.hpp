@@ -9,3 +9,5 @@ void init_errors(nb::module_& m);
 void init_solver(nb::module_& m);
 void init_tasks(nb::module_& m);
 void init_stack(nb::module_& m);
+void init_robot(nb::module_& m);
+void init_robot_tasks(nb::module_& m);

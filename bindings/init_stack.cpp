@@ -11,6 +11,7 @@ using namespace nb::literals;
 
 void init_stack(nb::module_& m) {
   using namespace smoothstack;
+  using Release = nb::call_guard<nb::gil_scoped_release>;
 
   nb::class_<Event>(m, "Event", "Something that happened in the stack.")
       .def_ro("time", &Event::time)
@@ -74,26 +75,39 @@ void init_stack(nb::module_& m) {
           "damping"_a = 0.0, "strategy"_a = "sequential", "method"_a = "blend",
           "skip_compatible"_a = true, "compatibility_tolerance"_a = 1e-6,
           "rank_threshold"_a = 1e-10, "max_events"_a = 100000)
-      .def("push", &Stack::push, "task"_a, "duration"_a = nb::none())
-      .def("insert", &Stack::insert, "task"_a, "level"_a, "duration"_a = nb::none())
-      .def("remove", &Stack::remove, "name"_a, "duration"_a = nb::none())
-      .def("swap", &Stack::swap, "a"_a, "b"_a, "duration"_a = nb::none())
-      .def("move", &Stack::move, "name"_a, "level"_a, "duration"_a = nb::none())
-      .def("clear", &Stack::clear, "duration"_a = nb::none())
+      // Every call that takes the stack's locks releases the GIL: the step may call back a
+      // task written in Python (which takes the GIL) while holding its state lock, so a thread
+      // must never wait for a stack lock while holding the GIL.
+      .def("push", &Stack::push, "task"_a, "duration"_a = nb::none(), Release())
+      .def("insert", &Stack::insert, "task"_a, "level"_a, "duration"_a = nb::none(), Release())
+      .def("remove", &Stack::remove, "name"_a, "duration"_a = nb::none(), Release())
+      .def("swap", &Stack::swap, "a"_a, "b"_a, "duration"_a = nb::none(), Release())
+      .def("move", &Stack::move, "name"_a, "level"_a, "duration"_a = nb::none(), Release())
+      .def("clear", &Stack::clear, "duration"_a = nb::none(), Release())
       .def(
-          "step", [](Stack& s, double dt) { return VectorXd(s.step(dt)); }, "dt"_a)
-      .def_prop_ro("order", &Stack::order)
-      .def_prop_ro("busy", &Stack::busy)
-      .def_prop_ro("time", &Stack::time)
-      .def_prop_ro("active", &Stack::active)
-      .def_prop_ro("transitions", &Stack::transitions)
-      .def_prop_ro("events", &Stack::events)
-      .def("clear_events", &Stack::clearEvents)
-      .def_prop_ro("diagnostics", &Stack::diagnostics)
-      .def_prop_ro("qdot", &Stack::qdot)
+          "step", [](Stack& s, double dt) { return VectorXd(s.step(dt)); }, "dt"_a, Release())
+      .def(
+          "step",
+          [](Stack& s, double dt, const nb::DRef<const VectorXd>& q) {
+            return VectorXd(s.step(dt, q));
+          },
+          "dt"_a, "q"_a, Release(),
+          "The whole control cycle: the tasks' robots updated at q once each, every task "
+          "once, the cascade; returns qdot.")
+      .def_prop_ro("order", [](const Stack& s) { nb::gil_scoped_release r; return s.order(); })
+      .def_prop_ro("busy", [](const Stack& s) { nb::gil_scoped_release r; return s.busy(); })
+      .def_prop_ro("time", [](const Stack& s) { nb::gil_scoped_release r; return s.time(); })
+      .def_prop_ro("active", [](const Stack& s) { nb::gil_scoped_release r; return s.active(); })
+      .def_prop_ro("transitions",
+                   [](const Stack& s) { nb::gil_scoped_release r; return s.transitions(); })
+      .def_prop_ro("events", [](const Stack& s) { nb::gil_scoped_release r; return s.events(); })
+      .def("clear_events", &Stack::clearEvents, Release())
+      .def_prop_ro("diagnostics",
+                   [](const Stack& s) { nb::gil_scoped_release r; return s.diagnostics(); })
+      .def_prop_ro("qdot", [](const Stack& s) { nb::gil_scoped_release r; return s.qdot(); })
       .def_prop_ro("nv", &Stack::nv)
-      .def("task", &Stack::task, "name"_a)
-      .def("task_names", &Stack::taskNames)
+      .def("task", &Stack::task, "name"_a, Release())
+      .def("task_names", &Stack::taskNames, Release())
       .def_prop_ro("duration", [](const Stack& s) { return s.options().duration; })
       .def_prop_ro("damping", [](const Stack& s) { return s.options().damping; })
       .def_prop_ro("profile", [](const Stack& s) { return toString(s.options().profile); })

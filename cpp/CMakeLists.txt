@@ -15,31 +15,55 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
 
-add_library(smoothstack
-  src/solver.cpp
-  src/baselines.cpp
-  src/profile.cpp
-  src/task.cpp
+set(SMOOTHSTACK_CORE_SOURCES src/solver.cpp src/baselines.cpp src/profile.cpp src/task.cpp
   src/stack.cpp)
-add_library(smoothstack::smoothstack ALIAS smoothstack)
-target_compile_features(smoothstack PUBLIC cxx_std_17)
-set_target_properties(smoothstack PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_EXTENSIONS OFF)
-target_include_directories(smoothstack PUBLIC
+set(SMOOTHSTACK_ROBOT_SOURCES src/robot.cpp src/tasks/robot_task.cpp src/tasks/frame_task.cpp
+  src/tasks/relative_frame_task.cpp src/tasks/joint_task.cpp src/tasks/posture_task.cpp
+  src/tasks/com_task.cpp)
+
+function(smoothstack_warnings target)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+  endif()
+endfunction()
+
+# smoothstack::core -- the solver and the scheduler: Eigen only.
+add_library(smoothstack_core ${SMOOTHSTACK_CORE_SOURCES})
+add_library(smoothstack::core ALIAS smoothstack_core)
+set_target_properties(smoothstack_core PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_EXTENSIONS OFF
+  EXPORT_NAME core OUTPUT_NAME smoothstack_core)
+target_compile_features(smoothstack_core PUBLIC cxx_std_17)
+target_include_directories(smoothstack_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(smoothstack PUBLIC Eigen3::Eigen)
-if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(smoothstack PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(smoothstack_core PUBLIC Eigen3::Eigen Threads::Threads)
+smoothstack_warnings(smoothstack_core)
+
+# smoothstack::robot -- the robot and its tasks on Pinocchio's C++ library (from the
+# libpinocchio wheel through cmeel, or any Pinocchio 3.8+ install).
+option(SMOOTHSTACK_BUILD_ROBOT "Build smoothstack::robot (needs Pinocchio)" ON)
+if(SMOOTHSTACK_BUILD_ROBOT)
+  find_package(pinocchio 3.8 REQUIRED)
+  add_library(smoothstack_robot ${SMOOTHSTACK_ROBOT_SOURCES})
+  add_library(smoothstack::robot ALIAS smoothstack_robot)
+  set_target_properties(smoothstack_robot PROPERTIES POSITION_INDEPENDENT_CODE ON
+    CXX_EXTENSIONS OFF EXPORT_NAME robot OUTPUT_NAME smoothstack_robot)
+  target_link_libraries(smoothstack_robot PUBLIC smoothstack_core pinocchio::pinocchio_default
+    pinocchio::pinocchio_parsers)
+  smoothstack_warnings(smoothstack_robot)
 endif()
-find_package(Threads REQUIRED)
-target_link_libraries(smoothstack PUBLIC Threads::Threads)
 
 # --- install + CMake package: find_package(smoothstack) / smoothstack::smoothstack
 if(SMOOTHSTACK_INSTALL)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-install(TARGETS smoothstack EXPORT smoothstackTargets
+set(SMOOTHSTACK_INSTALLED_TARGETS smoothstack_core)
+if(SMOOTHSTACK_BUILD_ROBOT)
+  list(APPEND SMOOTHSTACK_INSTALLED_TARGETS smoothstack_robot)
+endif()
+install(TARGETS ${SMOOTHSTACK_INSTALLED_TARGETS} EXPORT smoothstackTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/smoothstack DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
@@ -57,26 +81,46 @@ endif()
 
 if(SMOOTHSTACK_BUILD_TESTS)
   enable_testing()
+  set(SMOOTHSTACK_ROBOTS_DIR "" CACHE PATH
+    "example-robot-data's robots/ folder, for the robot tests")
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_executable(smoothstack_tests tests/test_solver.cpp tests/test_stack.cpp)
-  target_link_libraries(smoothstack_tests PRIVATE smoothstack GTest::gtest GTest::gtest_main)
+  target_link_libraries(smoothstack_tests PRIVATE smoothstack::core GTest::gtest GTest::gtest_main)
   gtest_discover_tests(smoothstack_tests)
-  # The allocation test compiles the core again with Eigen's runtime malloc guard on, and
+  # The allocation test compiles the libraries again with Eigen's runtime malloc guard on, and
   # also counts every operator new of the process.
-  add_executable(smoothstack_noalloc_tests tests/test_no_alloc.cpp
-    src/solver.cpp src/baselines.cpp src/profile.cpp src/task.cpp src/stack.cpp)
+  set(NOALLOC_SOURCES tests/test_no_alloc.cpp ${SMOOTHSTACK_CORE_SOURCES})
+  if(SMOOTHSTACK_BUILD_ROBOT)
+    list(APPEND NOALLOC_SOURCES tests/test_no_alloc_robot.cpp ${SMOOTHSTACK_ROBOT_SOURCES})
+  endif()
+  add_executable(smoothstack_noalloc_tests ${NOALLOC_SOURCES})
   target_include_directories(smoothstack_noalloc_tests PRIVATE include)
   target_compile_definitions(smoothstack_noalloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
   target_compile_options(smoothstack_noalloc_tests PRIVATE -UNDEBUG)  # keep eigen_assert live
   target_compile_features(smoothstack_noalloc_tests PRIVATE cxx_std_17)
   target_link_libraries(smoothstack_noalloc_tests PRIVATE Eigen3::Eigen Threads::Threads
     GTest::gtest GTest::gtest_main)
+  if(SMOOTHSTACK_BUILD_ROBOT)
+    target_link_libraries(smoothstack_noalloc_tests PRIVATE pinocchio::pinocchio_default
+      pinocchio::pinocchio_parsers)
+    target_compile_definitions(smoothstack_noalloc_tests PRIVATE
+      SMOOTHSTACK_ROBOTS_DIR="${SMOOTHSTACK_ROBOTS_DIR}")
+  endif()
   gtest_discover_tests(smoothstack_noalloc_tests)
   add_executable(smoothstack_regression_tests tests/test_regressions.cpp)
-  target_link_libraries(smoothstack_regression_tests PRIVATE smoothstack GTest::gtest
+  target_link_libraries(smoothstack_regression_tests PRIVATE smoothstack::core GTest::gtest
     GTest::gtest_main)
   gtest_discover_tests(smoothstack_regression_tests)
+  if(SMOOTHSTACK_BUILD_ROBOT)
+    # The robot tests read example-robot-data's URDFs (TALOS, UR5, Solo-12).
+    add_executable(smoothstack_robot_tests tests/test_robot.cpp tests/test_robot_tasks.cpp)
+    target_link_libraries(smoothstack_robot_tests PRIVATE smoothstack::robot GTest::gtest
+      GTest::gtest_main)
+    target_compile_definitions(smoothstack_robot_tests PRIVATE
+      SMOOTHSTACK_ROBOTS_DIR="${SMOOTHSTACK_ROBOTS_DIR}")
+    gtest_discover_tests(smoothstack_robot_tests)
+  endif()
 endif()
 
 set(SMOOTHSTACK_BENCH_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../benchmarks/cpp)

@@ -25,8 +25,8 @@ for k in range(1500):
     if k == 750:
         robot.update(q)
         print(
-            f"t = 1.5 s: tool error {np.linalg.norm(tool.compute_error(robot)):.2e}, "
-            f"elbow error {np.linalg.norm(elbow.compute_error(robot)):.3f} rad"
+            f"t = 1.5 s: tool error {np.linalg.norm(tool.compute_error()):.2e}, "
+            f"elbow error {np.linalg.norm(elbow.compute_error()):.3f} rad"
         )
         stack.swap("tool", "elbow")  # the elbow now has priority: smoothly
     qdot = stack.step(dt, q)
@@ -35,10 +35,10 @@ for k in range(1500):
     q = robot.integrate(q, qdot, dt)
 robot.update(q)
 print(
-    f"t = 3.0 s: tool error {np.linalg.norm(tool.compute_error(robot)):.2e}, "
-    f"elbow error {np.linalg.norm(elbow.compute_error(robot)):.2e} rad"
+    f"t = 3.0 s: tool error {np.linalg.norm(tool.compute_error()):.2e}, "
+    f"elbow error {np.linalg.norm(elbow.compute_error()):.2e} rad"
 )
 print(f"largest per-step change of q̇: {peak:.4f} rad/s")
 print("final order:", stack.order)
 assert stack.order == ["elbow", "tool"] and not stack.busy
-assert np.linalg.norm(elbow.compute_error(robot)) < 1e-2
+assert np.linalg.norm(elbow.compute_error()) < 1e-2

@@ -1,7 +1,7 @@
 # C++ micro-benchmarks of the core (std::chrono, no framework). Built when
 # SMOOTHSTACK_BUILD_BENCHMARKS is ON; run by benchmarks/run.py.
 add_executable(smoothstack_bench_core bench_core.cpp)
-target_link_libraries(smoothstack_bench_core PRIVATE smoothstack::smoothstack)
+target_link_libraries(smoothstack_bench_core PRIVATE smoothstack::core)
 target_compile_features(smoothstack_bench_core PRIVATE cxx_std_17)
 # callgrind.h (valgrind's client requests) scopes the instruction counts to the measured
 # loop; it is optional.

@@ -205,7 +205,14 @@ TaskPtr Stack::task(const std::string& name) const {
 
 // ---------------------------------------------------------------- control loop
 
-const VectorXd& Stack::step(double dt) {
+const VectorXd& Stack::step(double dt) { return stepImpl(dt, nullptr); }
+
+const VectorXd& Stack::step(double dt, const Eigen::Ref<const VectorXd>& q) {
+  if (!q.allFinite()) throw InvalidInput("q contains NaN or Inf");
+  return stepImpl(dt, &q);
+}
+
+const VectorXd& Stack::stepImpl(double dt, const Eigen::Ref<const VectorXd>* q) {
   if (!std::isfinite(dt) || dt < 0.0) {
     throw InvalidInput("dt must be finite and >= 0, got " + std::to_string(dt));
   }
@@ -214,6 +221,17 @@ const VectorXd& Stack::step(double dt) {
     std::lock_guard<std::mutex> lock(mutex_);
     processing_.swap(pending_);  // O(1): step never waits on requesters for long
   }
+  // The kinematics every task reads, once per step: a robot shared by several tasks skips
+  // the repeated update (its update() returns at once for the q it already has).
+  auto updateKinematics = [&](const Task& t) {
+    if (Kinematics* k = t.kinematics()) {
+      if (q->size() != k->nq()) {
+        throw InvalidInput("q has " + std::to_string(q->size()) + " entries, the robot of task '" +
+                           t.name() + "' has nq = " + std::to_string(k->nq()));
+      }
+      k->update(*q);
+    }
+  };
   // Validate every task the step may read before anything changes.
   auto check = [&](Task& t) {
     t.update(time_);
@@ -230,6 +248,12 @@ const VectorXd& Stack::step(double dt) {
     }
   };
   try {
+    if (q) {
+      for (auto& r : registry_) updateKinematics(*r.task);
+      for (auto& r : processing_) {
+        if (r.task) updateKinematics(*r.task);
+      }
+    }
     for (auto& r : registry_) check(*r.task);
     for (auto& r : processing_) {
       if (r.task && !registered(r.task.get())) check(*r.task);  // updated once per step

@@ -3,16 +3,54 @@
 // count of every operator new of the process.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cstdlib>
 #include <new>
 
 #include "smoothstack/solver.hpp"
 #include "smoothstack/stack.hpp"
 
-namespace {
+#include "no_alloc.hpp"
+
 std::atomic<long> g_news{0};
+
+#if defined(__GLIBC__)
+// Every malloc of the process too: Pinocchio's precompiled algorithms allocate with Eigen's
+// malloc, which neither the runtime guard of this build nor operator new would see. glibc lets
+// a program interpose malloc and forward to its __libc_ functions.
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+void* malloc(std::size_t n) {
+  ++g_news;
+  return __libc_malloc(n);
 }
+void* calloc(std::size_t n, std::size_t size) {
+  ++g_news;
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t n) {
+  ++g_news;
+  return __libc_realloc(p, n);
+}
+void* memalign(std::size_t alignment, std::size_t n) {
+  ++g_news;
+  return __libc_memalign(alignment, n);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t n) {
+  ++g_news;
+  return __libc_memalign(alignment, n);
+}
+int posix_memalign(void** out, std::size_t alignment, std::size_t n) {
+  ++g_news;
+  *out = __libc_memalign(alignment, n);
+  return *out ? 0 : 12;  // ENOMEM
+}
+void free(void* p) { __libc_free(p); }
+}
+#endif
 
 void* operator new(std::size_t n) {
   ++g_news;
@@ -24,15 +62,6 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 using namespace smoothstack;
 
-namespace {
-struct NoAlloc {
-  long before;
-  NoAlloc() : before(g_news.load()) { Eigen::internal::set_is_malloc_allowed(false); }
-  ~NoAlloc() { Eigen::internal::set_is_malloc_allowed(true); }
-  long count() const { return g_news.load() - before; }
-};
-}  // namespace
-
 // The guard itself must be live in this build (a check that cannot fail proves nothing).
 TEST(NoAllocDeathTest, GuardCatchesAnEigenAllocation) {
   EXPECT_DEATH(
@@ -43,6 +72,15 @@ TEST(NoAllocDeathTest, GuardCatchesAnEigenAllocation) {
       },
       "");
 }
+
+#if defined(__GLIBC__)
+TEST(NoAlloc, CounterSeesMalloc) {
+  const long before = g_news.load();
+  void* volatile p = std::malloc(64);
+  std::free(p);
+  EXPECT_GE(g_news.load() - before, 1);
+}
+#endif
 
 TEST(NoAlloc, CounterSeesOperatorNew) {
   const long before = g_news.load();

@@ -1,10 +1,13 @@
-"""A robot model on Pinocchio, shared by the robot tasks of a stack.
+"""A robot model on Pinocchio's C++ library, shared by the robot tasks of a stack.
 
-A :class:`Robot` owns a ``pinocchio.Model`` and its ``pinocchio.Data``. One call to
-:meth:`Robot.update` per control step computes the kinematics that every task of the
-stack reads (frame placements and the joint Jacobians); the center of mass and its
-Jacobian are computed on first request only, so a stack without a CoM task does not
-pay for them.
+:class:`Robot` is the C++ ``smoothstack::Robot`` (``smoothstack._core.Robot``): it owns a
+``pinocchio::Model`` and its ``pinocchio::Data``. One :meth:`Robot.update` per control step
+(done by :meth:`smoothstack.Stack.step` when it is given ``q``) computes the kinematics that
+every task reads — joint placements, joint Jacobians, frame placements — once; the center of
+mass and its Jacobian are computed on first request after an update only, so a stack without
+a CoM task does not pay for them. This class adds what stays in Python: loading robots of
+example-robot-data, ``pin.SE3`` placements, and a ``pinocchio.Model`` of the same robot
+(:attr:`Robot.model`) for simulation and display.
 
 Conventions (as Pinocchio's):
 
@@ -25,6 +28,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from . import _core
 from .exceptions import InvalidInputError, NotUpdatedError, UnknownNameError
 
 __all__ = ["Robot", "NotUpdatedError", "close_matches_message"]
@@ -79,114 +83,95 @@ def _as_real(value: Any, what: str) -> float:
     return out
 
 
-def _readonly(arr: np.ndarray) -> np.ndarray:
-    arr = np.array(arr, dtype=np.float64, copy=True)
-    arr.flags.writeable = False
-    return arr
+def _readonly(arr: Any, dtype: Any = np.float64) -> np.ndarray:
+    out = np.array(arr, dtype=dtype)
+    out.flags.writeable = False
+    return out
 
 
-class Robot:
-    """A Pinocchio model and data, updated once per control step for all tasks.
+_REFERENCE_FRAMES = {
+    pin.LOCAL: "local",
+    pin.WORLD: "world",
+    pin.LOCAL_WORLD_ALIGNED: "local_world_aligned",
+}
+
+
+class Robot(_core.Robot):
+    """A robot on Pinocchio's C++ library, updated once per control step for all its tasks.
 
     Args:
-        model: The kinematic model. The robot keeps a reference to it (not a copy).
-        q0: The default configuration, shape ``(nq,)``. When ``None``, the reference
-            configuration named ``reference`` is used if the model has it, otherwise
-            ``pin.neutral(model)``.
-        reference: The name of the SRDF reference configuration used as ``q0``. If the
-            model lacks it, ``q0`` falls back on the neutral configuration when the name is
-            the default ``"half_sitting"``; any other missing name raises.
-        name: The robot's name; defaults to ``model.name``.
-        visual_model: An optional ``pin.GeometryModel`` for display (kept, never used
-            by the kinematics).
-
-    Attributes:
-        quaternion_tolerance: Largest accepted deviation ``| ‖quat‖ − 1 |`` of the
-            quaternions (and unit complex numbers) of ``q`` in :meth:`update`,
-            :meth:`integrate` and :meth:`difference`.
+        urdf: A URDF file, or the URDF's XML text.
+        srdf: An optional SRDF file (or XML text) whose reference configurations are loaded.
+        free_flyer: Add a free-flyer root joint (a floating base).
+        reference: The reference configuration used as :attr:`q0` when the SRDF has it. If it
+            lacks it, ``q0`` is the neutral configuration when the name is the default
+            ``"half_sitting"`` (or ``None``); any other missing name raises.
+        q0: An explicit default configuration ``(nq,)`` (overrides ``reference``).
+        locked_joints: Joints removed from the model, locked at their value in ``q0``.
+        name: The robot's name; defaults to the URDF's.
+        package_dirs: Directories searched for ``package://`` meshes (display only).
 
     Raises:
-        InvalidInputError: ``model`` is not a ``pin.Model`` or ``q0`` is not a valid
-            configuration.
-        UnknownNameError: ``reference`` is not one of the model's reference configurations.
+        InvalidInputError: A file cannot be found or parsed, or ``q0`` is invalid.
+        UnknownNameError: ``reference`` or a locked joint is not in the model.
     """
-
-    quaternion_tolerance: float = 1e-6
 
     def __init__(
         self,
-        model: pin.Model,
+        urdf: str | os.PathLike,
         *,
-        q0: Any = None,
+        srdf: str | os.PathLike | None = None,
+        free_flyer: bool = False,
         reference: str | None = "half_sitting",
+        q0: Any = None,
+        locked_joints: Iterable[str] = (),
         name: str | None = None,
-        visual_model: Any = None,
+        package_dirs: str | Iterable[str] | None = None,
     ) -> None:
-        if not isinstance(model, pin.Model):
-            raise InvalidInputError(f"model must be a pinocchio.Model, got {type(model).__name__}")
-        self._model = model
-        self._data = model.createData()
-        self._name = str(name) if name is not None else str(model.name)
-        self._visual_model = visual_model
-        # Where the model came from (None for a bare model); used for display only.
-        self.urdf_path: str | None = None
-        self.srdf_path: str | None = None
-        self.package_dirs: list[str] = []
-
-        self._free_flyer = (
-            model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
-        )
-        first = 2 if self._free_flyer else 1
-        # Actuated joints: every joint but the universe and a free-flyer root; joints
-        # without velocity (e.g. mimic joints) are not driven independently.
-        self._joint_ids = [j for j in range(first, model.njoints) if model.joints[j].nv > 0]
-        self._joint_names = [str(model.names[j]) for j in self._joint_ids]
-        q_idx: list[int] = []
-        v_idx: list[int] = []
-        for j in self._joint_ids:
-            jm = model.joints[j]
-            q_idx.extend(range(jm.idx_q, jm.idx_q + jm.nq))
-            v_idx.extend(range(jm.idx_v, jm.idx_v + jm.nv))
-        self._q_indices = np.array(q_idx, dtype=np.intp)
-        self._v_indices = np.array(v_idx, dtype=np.intp)
-        self._q_indices.flags.writeable = False
-        self._v_indices.flags.writeable = False
-
-        self._configurations = {
-            str(e.key()): np.array(e.data(), dtype=np.float64)
-            for e in model.referenceConfigurations
-        }
-        if q0 is not None:
-            self._q0 = self._validate_q(q0, "q0")
-        elif reference is not None and reference in self._configurations:
-            self._q0 = self._validate_q(self._configurations[reference], f"{reference!r}")
-        elif reference is None or reference == "half_sitting":
-            self._q0 = pin.neutral(model)
-        else:
-            raise UnknownNameError(
-                close_matches_message("reference configuration", reference, self._configurations)
+        if not isinstance(urdf, (str, os.PathLike)):
+            raise InvalidInputError(
+                f"urdf must be a path or the URDF's XML text, got {type(urdf).__name__}"
             )
-        self._q0.flags.writeable = False
-
-        self._q: np.ndarray | None = None
-        self._last_input: bytes | None = None
-        self._com_valid = False
-        self._revision = 0
+        if srdf is not None and not isinstance(srdf, (str, os.PathLike)):
+            raise InvalidInputError(f"srdf must be a path or XML text, got {type(srdf).__name__}")
+        if reference is not None and not isinstance(reference, str):
+            raise InvalidInputError(f"reference must be a string, got {reference!r}")
+        locked = [locked_joints] if isinstance(locked_joints, str) else list(locked_joints)
+        super().__init__(
+            str(urdf),
+            "" if srdf is None else str(srdf),
+            bool(free_flyer),
+            "" if reference is None else reference,
+            [str(j) for j in locked],
+            "" if name is None else str(name),
+        )
+        text = str(urdf)
+        self.urdf_path: str | None = None if text.lstrip().startswith("<") else text
+        self._urdf = text
+        self.srdf_path: str | None = None
+        if srdf is not None and not str(srdf).lstrip().startswith("<"):
+            self.srdf_path = str(srdf)
+        self._srdf = None if srdf is None else str(srdf)
+        self._locked = locked
+        self._reference = "" if reference is None else reference
+        if package_dirs is None:
+            self.package_dirs: list[str] = []
+        elif isinstance(package_dirs, (str, os.PathLike)):
+            self.package_dirs = [str(package_dirs)]
+        else:
+            self.package_dirs = [str(p) for p in package_dirs]
+        if q0 is not None:
+            self._set_q0(_as_vector(q0, self.nq, "q0"))
+        self._pin_model: pin.Model | None = None
+        self._visual_model: Any = None
 
     # ------------------------------------------------------------------ constructors
     @classmethod
     def from_example(cls, name: str, *, verbose: bool = False) -> Robot:
         """Load a robot of example-robot-data by name (``"talos"``, ``"ur5"``, ``"panda"``...).
 
-        The reference configuration of the loader (e.g. TALOS's ``half_sitting``) becomes
-        ``q0``; its visual model is kept for display.
-
-        Args:
-            name: A key of ``example_robot_data.robots_loader.ROBOTS``.
-            verbose: Passed to the loader.
-
-        Returns:
-            The robot, not yet updated.
+        The loader gives the files; its reference configuration (e.g. TALOS's
+        ``half_sitting``) becomes ``q0``, and joints its model has removed are locked.
 
         Raises:
             UnknownNameError: ``name`` is not an example-robot-data robot (the message
@@ -198,16 +183,35 @@ class Robot:
             raise UnknownNameError(close_matches_message("robot", name, robots_loader.ROBOTS))
         inst = robots_loader.ROBOTS[name](verbose=verbose)
         wrapper = inst.robot
+        urdf = inst.df_path
+        srdf = getattr(inst, "srdf_path", None)
+        if srdf is not None and not os.path.isfile(srdf):
+            srdf = None
+        free_flyer = bool(getattr(inst, "free_flyer", False))
+        full = _core.Robot(urdf, srdf or "", free_flyer, "", [], "")
+        reference = getattr(inst, "ref_posture", None)
+        if reference not in full.configurations:
+            reference = None
+        kept = set(wrapper.model.names)
+        locked = [j for j in full.joint_names if j not in kept]
+        package_dirs = []
+        if getattr(inst, "model_path", None):
+            package_dirs = [os.path.join(inst.model_path, "../..")]
         robot = cls(
-            wrapper.model,
-            q0=np.array(wrapper.q0, dtype=np.float64),
+            urdf,
+            srdf=srdf,
+            free_flyer=free_flyer,
+            reference=reference,
+            locked_joints=locked,
             name=name,
-            visual_model=getattr(wrapper, "visual_model", None),
+            package_dirs=package_dirs,
         )
-        robot.urdf_path = getattr(inst, "df_path", None)
-        robot.srdf_path = getattr(inst, "srdf_path", None)
-        if robot.urdf_path is not None and getattr(inst, "model_path", None):
-            robot.package_dirs = [os.path.join(inst.model_path, "../..")]
+        q0 = np.array(wrapper.q0, dtype=np.float64)
+        if q0.shape == (robot.nq,):
+            robot._set_q0(q0)
+        if robot.nq == wrapper.model.nq:
+            robot._pin_model = wrapper.model
+        robot._visual_model = getattr(wrapper, "visual_model", None)
         return robot
 
     @classmethod
@@ -221,19 +225,7 @@ class Robot:
         *,
         name: str | None = None,
     ) -> Robot:
-        """Build the kinematic model of a URDF file (no geometry is loaded).
-
-        Args:
-            path: The URDF file.
-            package_dirs: Directories searched for ``package://`` meshes; kept in
-                :attr:`package_dirs` for the lazily loaded :attr:`visual_model`.
-            free_flyer: Add a free-flyer root joint (a floating base).
-            srdf: An optional SRDF file whose reference configurations are loaded.
-            reference: The reference configuration used as ``q0`` (see :class:`Robot`).
-            name: The robot's name; defaults to the URDF's.
-
-        Returns:
-            The robot, not yet updated.
+        """Build the robot of a URDF file (see :class:`Robot`; no geometry is loaded).
 
         Raises:
             InvalidInputError: A file cannot be read or parsed.
@@ -241,132 +233,86 @@ class Robot:
         """
         if not isinstance(path, (str, os.PathLike)) or not os.path.isfile(path):
             raise InvalidInputError(f"URDF file not found: {path!r}")
-        try:
-            if free_flyer:
-                model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
-            else:
-                model = pin.buildModelFromUrdf(str(path))
-            if srdf is not None:
-                if not os.path.isfile(srdf):
-                    raise InvalidInputError(f"SRDF file not found: {srdf!r}")
-                pin.loadReferenceConfigurations(model, str(srdf), False)
-        except InvalidInputError:
-            raise
-        except (RuntimeError, ValueError) as exc:
-            raise InvalidInputError(f"cannot load {path!r}: {exc}") from None
-        robot = cls(model, reference=reference, name=name)
-        robot.urdf_path = str(path)
-        robot.srdf_path = None if srdf is None else str(srdf)
-        if package_dirs is None:
-            robot.package_dirs = []
-        elif isinstance(package_dirs, (str, os.PathLike)):
-            robot.package_dirs = [str(package_dirs)]
-        else:
-            robot.package_dirs = [str(p) for p in package_dirs]
-        return robot
+        if srdf is not None and (not isinstance(srdf, (str, os.PathLike)) or not os.path.isfile(srdf)):
+            raise InvalidInputError(f"SRDF file not found: {srdf!r}")
+        return cls(
+            path,
+            srdf=srdf,
+            free_flyer=free_flyer,
+            reference=reference,
+            name=name,
+            package_dirs=package_dirs,
+        )
 
-    # ------------------------------------------------------------------ properties
+    # ------------------------------------------------------------------ Python-side models
     @property
     def model(self) -> pin.Model:
-        """The Pinocchio model."""
-        return self._model
+        """A ``pinocchio.Model`` of the same robot, for simulation and display.
 
-    @property
-    def data(self) -> pin.Data:
-        """The Pinocchio data, valid for :attr:`q` after :meth:`update`."""
-        return self._data
-
-    @property
-    def name(self) -> str:
-        """The robot's name."""
-        return self._name
-
-    @property
-    def nq(self) -> int:
-        """Dimension of the configuration ``q``."""
-        return int(self._model.nq)
-
-    @property
-    def nv(self) -> int:
-        """Dimension of the tangent space (velocities, Jacobian columns)."""
-        return int(self._model.nv)
-
-    @property
-    def free_flyer(self) -> bool:
-        """Whether the root joint is a free flyer (a floating base)."""
-        return self._free_flyer
-
-    @property
-    def configurations(self) -> dict[str, np.ndarray]:
-        """The SRDF reference configurations, name → ``q`` (copies)."""
-        return {k: v.copy() for k, v in self._configurations.items()}
-
-    @property
-    def q0(self) -> np.ndarray:
-        """The default configuration (reference configuration or neutral), a copy."""
-        return self._q0.copy()
-
-    @property
-    def q(self) -> np.ndarray | None:
-        """The configuration of the last :meth:`update` (normalized copy), or ``None``."""
-        return None if self._q is None else self._q.copy()
-
-    @property
-    def is_updated(self) -> bool:
-        """Whether :meth:`update` has been called (the kinematic queries are valid)."""
-        return self._q is not None
-
-    @property
-    def revision(self) -> int:
-        """Counts the kinematic recomputations; changes whenever :attr:`data` changes."""
-        return self._revision
-
-    @property
-    def joint_names(self) -> list[str]:
-        """The actuated joints, in model order (no universe, no free-flyer root)."""
-        return list(self._joint_names)
-
-    @property
-    def q_indices(self) -> np.ndarray:
-        """Indices in ``q`` of the actuated joints' coordinates (read-only, model order)."""
-        return self._q_indices
-
-    @property
-    def v_indices(self) -> np.ndarray:
-        """Indices in ``v`` of the actuated joints' velocities (read-only, model order)."""
-        return self._v_indices
-
-    @property
-    def lower_limits(self) -> np.ndarray:
-        """Lower position limits of the actuated joints, over ``q[q_indices]`` (m or rad)."""
-        return _readonly(self._model.lowerPositionLimit[self._q_indices])
-
-    @property
-    def upper_limits(self) -> np.ndarray:
-        """Upper position limits of the actuated joints, over ``q[q_indices]`` (m or rad)."""
-        return _readonly(self._model.upperPositionLimit[self._q_indices])
-
-    @property
-    def velocity_limits(self) -> np.ndarray:
-        """Velocity limits of the actuated joints, over ``v[v_indices]`` (m/s or rad/s)."""
-        return _readonly(self._model.velocityLimit[self._v_indices])
-
-    @property
-    def effort_limits(self) -> np.ndarray:
-        """Effort limits of the actuated joints, over ``v[v_indices]`` (N or N·m)."""
-        return _readonly(self._model.effortLimit[self._v_indices])
+        Built on first use from the same files (the C++ model is not shared with
+        Pinocchio's Python bindings); the kinematics of the control cycle never use it.
+        """
+        if self._pin_model is None:
+            root = (pin.JointModelFreeFlyer(),) if self.free_flyer else ()
+            if self.urdf_path is not None:
+                model = pin.buildModelFromUrdf(self.urdf_path, *root)
+            else:
+                model = pin.buildModelFromXML(self._urdf, *root)
+            if self._srdf is not None:
+                if self.srdf_path is not None:
+                    pin.loadReferenceConfigurations(model, self.srdf_path, False)
+                else:
+                    pin.loadReferenceConfigurationsFromXML(model, self._srdf, False)
+            if self._locked:
+                ids = [model.getJointId(j) for j in self._locked]
+                unlocked = _core.Robot(self._urdf, self._srdf or "", self.free_flyer, self._reference, [], "")
+                model = pin.buildReducedModel(model, ids, np.asarray(unlocked.q0))
+            model.name = self.name
+            self._pin_model = model
+        return self._pin_model
 
     @property
     def visual_model(self) -> Any:
         """The visual ``pin.GeometryModel``, loaded from :attr:`urdf_path` on first use.
 
-        ``None`` if the robot was built from a bare model.
+        ``None`` if the robot was built from XML text.
         """
         if self._visual_model is None and self.urdf_path is not None:
             self._visual_model = pin.buildGeomFromUrdf(
-                self._model, self.urdf_path, pin.GeometryType.VISUAL, package_dirs=self.package_dirs
+                self.model, self.urdf_path, pin.GeometryType.VISUAL, package_dirs=self.package_dirs
             )
         return self._visual_model
+
+    # ------------------------------------------------------------------ read-only views
+    @property
+    def q_indices(self) -> np.ndarray:
+        """Indices in ``q`` of the actuated joints' coordinates (read-only, model order)."""
+        return _readonly(_core.Robot.q_indices.__get__(self), np.intp)
+
+    @property
+    def v_indices(self) -> np.ndarray:
+        """Indices in ``v`` of the actuated joints' velocities (read-only, model order)."""
+        return _readonly(_core.Robot.v_indices.__get__(self), np.intp)
+
+    @property
+    def lower_limits(self) -> np.ndarray:
+        """Lower position limits of the actuated joints, over ``q[q_indices]`` (m or rad)."""
+        return _readonly(_core.Robot.lower_limits.__get__(self))
+
+    @property
+    def upper_limits(self) -> np.ndarray:
+        """Upper position limits of the actuated joints, over ``q[q_indices]`` (m or rad)."""
+        return _readonly(_core.Robot.upper_limits.__get__(self))
+
+    @property
+    def velocity_limits(self) -> np.ndarray:
+        """Velocity limits of the actuated joints, over ``v[v_indices]`` (m/s or rad/s)."""
+        return _readonly(_core.Robot.velocity_limits.__get__(self))
+
+    @property
+    def effort_limits(self) -> np.ndarray:
+        """Effort limits of the actuated joints, over ``v[v_indices]`` (N or N·m)."""
+        return _readonly(_core.Robot.effort_limits.__get__(self))
 
     # ------------------------------------------------------------------ names
     def joint_id(self, name: str) -> int:
@@ -375,17 +321,9 @@ class Robot:
         Raises:
             UnknownNameError: No such joint (the message lists the close matches).
         """
-        if isinstance(name, str) and name != "universe" and self._model.existJointName(name):
-            return int(self._model.getJointId(name))
-        raise UnknownNameError(close_matches_message("joint", name, list(self._model.names)[1:]))
-
-    def joint_q_index(self, name: str) -> int:
-        """Return the index in ``q`` of the first coordinate of joint ``name``."""
-        return int(self._model.joints[self.joint_id(name)].idx_q)
-
-    def joint_v_index(self, name: str) -> int:
-        """Return the index in ``v`` of the first velocity of joint ``name``."""
-        return int(self._model.joints[self.joint_id(name)].idx_v)
+        if not isinstance(name, str):
+            raise UnknownNameError(f"unknown joint {name!r}")
+        return super().joint_id(name)
 
     def frame_id(self, name: str | int) -> int:
         """Return the frame id of ``name`` (an id is checked and returned as is).
@@ -395,30 +333,17 @@ class Robot:
             InvalidInputError: ``name`` is neither a string nor a valid frame id.
         """
         if isinstance(name, str):
-            if self._model.existFrame(name):
-                return int(self._model.getFrameId(name))
-            raise UnknownNameError(
-                close_matches_message("frame", name, [f.name for f in self._model.frames])
-            )
+            return self._frame_id(name)
         if isinstance(name, (Integral, np.integer)) and not isinstance(name, bool):
-            if 0 <= int(name) < self._model.nframes:
-                return int(name)
-            raise InvalidInputError(f"frame id {name} out of range [0, {self._model.nframes})")
+            self._check_frame_id(int(name))
+            return int(name)
         raise InvalidInputError(f"a frame is a name or an id, got {type(name).__name__}")
 
-    # ------------------------------------------------------------------ configurations
-    def _validate_q(self, q: Any, what: str = "q") -> np.ndarray:
-        """Check shape, finiteness and normalization; return a normalized copy."""
-        arr = _as_vector(q, self.nq, what)
-        if self._model.nq != self._model.nv:
-            if not pin.isNormalized(self._model, arr, self.quaternion_tolerance):
-                raise InvalidInputError(
-                    f"{what} has a quaternion (or unit complex) that is not normalized "
-                    f"within {self.quaternion_tolerance:g}"
-                )
-            arr = pin.normalize(self._model, arr)
-        return arr
+    def frame_name(self, frame: str | int) -> str:
+        """The name of a frame given by name or id."""
+        return self.frame_names[self.frame_id(frame)]
 
+    # ------------------------------------------------------------------ configurations
     def validate_configuration(self, q: Any, what: str = "q") -> np.ndarray:
         """Return a normalized float64 copy of ``q`` after checking it.
 
@@ -426,83 +351,27 @@ class Robot:
             InvalidInputError: Not of shape ``(nq,)``, not finite, or a quaternion (unit
                 complex) off the unit sphere by more than :attr:`quaternion_tolerance`.
         """
-        return self._validate_q(q, what)
-
-    def _validate_v(self, v: Any, what: str = "v") -> np.ndarray:
-        return _as_vector(v, self.nv, what)
+        return super().validate_configuration(_as_vector(q, self.nq, what), what)
 
     def update(self, q: Any) -> None:
-        """Compute the kinematics at ``q`` once for every task.
-
-        Runs ``pin.computeJointJacobians`` (which includes the forward-kinematics pass:
-        joint placements ``oMi`` and the joint Jacobians in WORLD) and
-        ``pin.updateFramePlacements``. The CoM and its Jacobian are computed lazily by
-        :meth:`com` / :meth:`com_jacobian`. Nothing is recomputed when ``q`` is
-        bit-identical to the last update.
-
-        Args:
-            q: Configuration, shape ``(nq,)``, finite; quaternions normalized within
-                :attr:`quaternion_tolerance` (they are renormalized for the computation).
+        """Compute the kinematics at ``q`` once for every task (see the C++ ``update``).
 
         Raises:
             InvalidInputError: ``q`` is invalid; the robot is then left unchanged.
         """
-        if isinstance(q, np.ndarray) and q.dtype == np.float64 and q.shape == (self.nq,):
-            key = q.tobytes()
-            if key == self._last_input:
-                return
-        else:
-            key = None
-        arr = self._validate_q(q)
-        if key is None:
-            key = np.asarray(q, dtype=np.float64).tobytes()
-            if key == self._last_input:
-                return
-        pin.computeJointJacobians(self._model, self._data, arr)
-        pin.updateFramePlacements(self._model, self._data)
-        arr.flags.writeable = False
-        self._q = arr
-        self._last_input = key
-        self._com_valid = False
-        self._revision += 1
+        super().update(_as_vector(q, self.nq, "q"))
 
     def integrate(self, q: Any, v: Any, dt: float = 1.0) -> np.ndarray:
-        """Return ``q ⊕ v·dt`` (``pin.integrate(model, q, v*dt)``), a new configuration.
-
-        Args:
-            q: Configuration, shape ``(nq,)``.
-            v: Tangent velocity, shape ``(nv,)`` (m/s, rad/s).
-            dt: Duration (s), finite, may be negative.
-
-        Raises:
-            InvalidInputError: Wrong shape, non-finite value or unnormalized quaternion.
-        """
-        qa = self._validate_q(q)
-        va = self._validate_v(v)
-        h = _as_real(dt, "dt")
-        return np.asarray(pin.integrate(self._model, qa, va * h), dtype=np.float64)
+        """Return ``q ⊕ v·dt`` (``pin.integrate``), a new configuration."""
+        return super().integrate(
+            _as_vector(q, self.nq, "q"), _as_vector(v, self.nv, "v"), _as_real(dt, "dt")
+        )
 
     def difference(self, q0: Any, q1: Any) -> np.ndarray:
-        """Return the tangent vector ``v`` with ``integrate(q0, v, 1) = q1``, shape ``(nv,)``.
-
-        Raises:
-            InvalidInputError: Wrong shape, non-finite value or unnormalized quaternion.
-        """
-        a = self._validate_q(q0, "q0")
-        b = self._validate_q(q1, "q1")
-        return np.asarray(pin.difference(self._model, a, b), dtype=np.float64)
-
-    def neutral(self) -> np.ndarray:
-        """Return ``pin.neutral(model)``."""
-        return np.asarray(pin.neutral(self._model), dtype=np.float64)
+        """Return the tangent vector ``v`` with ``integrate(q0, v, 1) = q1``, shape ``(nv,)``."""
+        return super().difference(_as_vector(q0, self.nq, "q0"), _as_vector(q1, self.nq, "q1"))
 
     # ------------------------------------------------------------------ kinematic queries
-    def _require_update(self, what: str) -> None:
-        if self._q is None:
-            raise NotUpdatedError(
-                f"{what} of robot {self._name!r} queried before the first Robot.update(q)"
-            )
-
     def frame_placement(self, frame: str | int) -> pin.SE3:
         """Return the placement ``oMf`` of a frame in the world (a copy, m).
 
@@ -510,9 +379,7 @@ class Robot:
             NotUpdatedError: Before the first :meth:`update`.
             UnknownNameError: No such frame.
         """
-        fid = self.frame_id(frame)
-        self._require_update("frame_placement")
-        return pin.SE3(self._data.oMf[fid])
+        return pin.SE3(self._frame_placement(self.frame_id(frame)))
 
     def frame_jacobian(self, frame: str | int, reference: Any = pin.LOCAL) -> np.ndarray:
         """Return the frame Jacobian, shape ``(6, nv)``, rows ``[linear; angular]``.
@@ -521,34 +388,11 @@ class Robot:
             frame: Frame name or id.
             reference: ``pin.LOCAL`` (twist in the frame), ``pin.WORLD`` or
                 ``pin.LOCAL_WORLD_ALIGNED`` (frame origin velocity in world axes).
-
-        Raises:
-            NotUpdatedError: Before the first :meth:`update`.
-            UnknownNameError: No such frame.
-            InvalidInputError: ``reference`` is not a ``pin.ReferenceFrame``.
         """
         fid = self.frame_id(frame)
-        if not isinstance(reference, pin.ReferenceFrame):
+        if reference not in _REFERENCE_FRAMES:
             raise InvalidInputError(f"reference must be a pin.ReferenceFrame, got {reference!r}")
-        self._require_update("frame_jacobian")
-        return np.array(pin.getFrameJacobian(self._model, self._data, fid, reference))
-
-    def _ensure_com(self) -> None:
-        self._require_update("the center of mass")
-        if not self._com_valid:
-            # Reuses the joint Jacobians of update(); also fills data.com[0].
-            pin.jacobianCenterOfMass(self._model, self._data, False)
-            self._com_valid = True
-
-    def com(self) -> np.ndarray:
-        """Return the center of mass in the world, shape ``(3,)`` (m), a copy."""
-        self._ensure_com()
-        return np.array(self._data.com[0], dtype=np.float64)
-
-    def com_jacobian(self) -> np.ndarray:
-        """Return the CoM Jacobian in the world, shape ``(3, nv)``, a copy."""
-        self._ensure_com()
-        return np.array(self._data.Jcom, dtype=np.float64)
+        return self._frame_jacobian(fid, _REFERENCE_FRAMES[reference])
 
     def configuration_from(self, values: Mapping[str, Any], q: Any = None) -> np.ndarray:
         """Return ``q`` (default :attr:`q0`) with some joints set by name.
@@ -562,14 +406,14 @@ class Robot:
             UnknownNameError: An unknown joint.
             InvalidInputError: A value of the wrong size.
         """
-        out = self._q0.copy() if q is None else self._validate_q(q)
+        out = self.q0 if q is None else self.validate_configuration(q)
         for jname, value in values.items():
-            jm = self._model.joints[self.joint_id(jname)]
-            out[jm.idx_q : jm.idx_q + jm.nq] = _as_vector(
-                np.atleast_1d(value), jm.nq, f"value of joint {jname!r}"
+            start, nq = self.joint_q_index(jname), self.joint_nq(jname)
+            out[start : start + nq] = _as_vector(
+                np.atleast_1d(value), nq, f"value of joint {jname!r}"
             )
         return out
 
     def __repr__(self) -> str:
-        base = "free-flyer" if self._free_flyer else "fixed-base"
-        return f"Robot({self._name!r}, {base}, nq={self.nq}, nv={self.nv})"
+        base = "free-flyer" if self.free_flyer else "fixed-base"
+        return f"Robot({self.name!r}, {base}, nq={self.nq}, nv={self.nv})"

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _core
 from .exceptions import InvalidInputError, UnknownTaskError
 
 __all__ = [
@@ -494,11 +495,18 @@ def run_schedule(
             present.add(name)
         for name in names:
             task = tasks.get(name)
-            if task is None or not hasattr(task, "compute_error"):
-                continue
-            error[name][k] = task.compute_error(robot)
-            if name in present:
-                velocity[name][k] = task.compute_jacobian(robot) @ qdot
+            if isinstance(task, _core.RobotTask):
+                # The stack's step computed the error and J of its tasks at this q: read the
+                # state they keep. A task outside the stack is evaluated here.
+                if name not in present:
+                    task.update()
+                error[name][k] = task.last_error
+                if name in present:
+                    velocity[name][k] = task.J @ qdot
+            elif task is not None and hasattr(task, "compute_error"):
+                error[name][k] = task.compute_error()
+                if name in present:
+                    velocity[name][k] = task.compute_jacobian() @ qdot
 
         q_log[k] = q
         qdot_log[k] = qdot

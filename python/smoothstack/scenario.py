@@ -851,11 +851,11 @@ class _LinearRecord:
         self.name = task.name
         self.dim = int(task.dim)
 
-    def compute_jacobian(self, robot: Any = None) -> np.ndarray:
+    def compute_jacobian(self) -> np.ndarray:
         """Return the constant ``J``, shape ``(dim, nv)``."""
         return np.array(self._task.J, dtype=np.float64)
 
-    def compute_error(self, robot: Any = None) -> np.ndarray:
+    def compute_error(self) -> np.ndarray:
         """Return ``J q̇ − ė*`` for the stack's last ``q̇``, shape ``(dim,)``."""
         J = np.asarray(self._task.J)
         return J @ np.asarray(self._stack.qdot) - np.asarray(self._task.ref)

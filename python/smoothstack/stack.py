@@ -1,15 +1,13 @@
-"""The task stack: the C++ scheduler, plus robot tasks written in Python.
+"""The task stack: the C++ scheduler, driven with one call per control step.
 
-The C++ ``_core.Stack`` does the scheduling and the solves; it sees every task as a
-(J, ref) pair. A Python task (anything with ``name``, ``dim``, ``compute_jacobian(robot)``
-and ``compute_reference(robot)``, e.g. :class:`smoothstack.tasks.FrameTask`) is mirrored
-by a :class:`smoothstack.LinearTask` that this class refreshes at each :meth:`Stack.step`,
-after one kinematics update per robot.
+The C++ ``_core.Stack`` does the scheduling, the robot update and the solves. Every task is
+a C++ task: :class:`smoothstack.LinearTask`, the robot tasks of :mod:`smoothstack.tasks`
+(computed in C++ on Pinocchio), or a subclass of :class:`smoothstack.tasks.Task` written in
+Python (called back from C++). This class only converts arguments at the boundary.
 """
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Iterable
 from typing import Any
 
@@ -20,10 +18,6 @@ from ._convert import integer, optional_real, real, real_array
 from .exceptions import InvalidInputError
 
 __all__ = ["Stack"]
-
-
-def _is_core_task(task: Any) -> bool:
-    return isinstance(task, _core.Task)
 
 
 class Stack:
@@ -90,93 +84,42 @@ class Stack:
             rank_threshold=real(rank_threshold, "rank_threshold"),
             max_events=integer(max_events, "max_events"),
         )
-        self._lock = threading.RLock()
-        # name -> (python task, mirror LinearTask) for tasks written in Python
-        self._mirrors: dict[str, tuple[Any, _core.LinearTask]] = {}
-        self._tasks: dict[str, Any] = {}  # name -> the object the user gave
 
     # ------------------------------------------------------------------ requests
 
-    def _core_task(self, task: Any) -> _core.Task:
-        if _is_core_task(task):
-            return task
-        for attr in ("name", "dim", "compute_jacobian", "compute_reference"):
-            if not hasattr(task, attr):
-                raise InvalidInputError(
-                    f"{type(task).__name__} is not a task: it has no '{attr}' (see "
-                    "smoothstack.tasks.Task or use smoothstack.LinearTask)"
-                )
-        name = str(task.name)
-        known = self._mirrors.get(name)
-        if known is not None and known[0] is task:
-            return known[1]  # the same task coming back: reuse its mirror (reversal)
-        robot = getattr(task, "robot", None)
-        nv = self.nv
-        if robot is not None and getattr(robot, "nv", nv) != nv:
-            raise InvalidInputError(
-                f"task '{name}': its robot has nv = {robot.nv}, the stack has nv = {nv}"
-            )
-        dim = integer(task.dim, f"task '{name}': dim")
-        J, ref = np.zeros((dim, nv)), np.zeros(dim)
-        if robot is not None and getattr(robot, "q", None) is not None:
-            J, ref = self._evaluate(task)
-        return _core.LinearTask(name, J, ref)
-
     @staticmethod
-    def _evaluate(task: Any) -> tuple[np.ndarray, np.ndarray]:
-        # compute() returns both at once (sharing work) where a task provides it.
-        compute = getattr(task, "compute", None)
-        if compute is not None:
-            J, ref = compute(task.robot)
-        else:
-            J, ref = task.compute_jacobian(task.robot), task.compute_reference(task.robot)
-        name = getattr(task, "name", "?")
-        return real_array(J, f"task '{name}': J"), real_array(ref, f"task '{name}': ref")
-
-    def _register(self, task: Any, core_task: _core.Task) -> None:
-        # Names are unique in the core (requested or still present), so a mirror left under
-        # this name belongs to a task that has left the stack: forget it.
-        self._tasks[core_task.name] = task
-        if _is_core_task(task):
-            self._mirrors.pop(core_task.name, None)
-        else:
-            self._mirrors[core_task.name] = (task, core_task)
+    def _core_task(task: Any) -> _core.Task:
+        if not isinstance(task, _core.Task):
+            raise InvalidInputError(
+                f"{type(task).__name__} is not a task: use smoothstack.LinearTask, a task of "
+                "smoothstack.tasks, or subclass smoothstack.tasks.Task"
+            )
+        return task
 
     def push(self, task: Any, duration: float | None = None) -> None:
         """Adds ``task`` at the lowest priority (activation at the bottom, eq. 19)."""
-        with self._lock:
-            duration = optional_real(duration, "duration")
-            core_task = self._core_task(task)
-            self._core.push(core_task, duration)
-            self._register(task, core_task)
+        self._core.push(self._core_task(task), optional_real(duration, "duration"))
 
     def insert(self, task: Any, level: int, duration: float | None = None) -> None:
         """Adds ``task`` at ``level`` (0 = highest): activation at the bottom, swaps upward."""
-        with self._lock:
-            level, duration = integer(level, "level"), optional_real(duration, "duration")
-            core_task = self._core_task(task)
-            self._core.insert(core_task, level, duration)
-            self._register(task, core_task)
+        level, duration = integer(level, "level"), optional_real(duration, "duration")
+        self._core.insert(self._core_task(task), level, duration)
 
     def remove(self, name: str, duration: float | None = None) -> None:
         """Removes a task: swaps downward, then deactivation at the bottom."""
-        with self._lock:
-            self._core.remove(str(name), optional_real(duration, "duration"))
+        self._core.remove(str(name), optional_real(duration, "duration"))
 
     def swap(self, a: str, b: str, duration: float | None = None) -> None:
         """Exchanges the priorities of two tasks (successive adjacent swaps)."""
-        with self._lock:
-            self._core.swap(str(a), str(b), optional_real(duration, "duration"))
+        self._core.swap(str(a), str(b), optional_real(duration, "duration"))
 
     def move(self, name: str, level: int, duration: float | None = None) -> None:
         """Moves a task to ``level`` (successive adjacent swaps)."""
-        with self._lock:
-            self._core.move(str(name), integer(level, "level"), optional_real(duration, "duration"))
+        self._core.move(str(name), integer(level, "level"), optional_real(duration, "duration"))
 
     def clear(self, duration: float | None = None) -> None:
         """Removes every task."""
-        with self._lock:
-            self._core.clear(optional_real(duration, "duration"))
+        self._core.clear(optional_real(duration, "duration"))
 
     # ------------------------------------------------------------------ control loop
 
@@ -189,41 +132,22 @@ class Stack:
 
         Args:
             dt: Control period [s], finite and >= 0.
-            q: Configuration (nq,) at which the robot tasks are evaluated; each robot is
-                updated once. Without ``q``, robot tasks keep their last Jacobian.
+            q: Configuration (nq,) at which the robot tasks are evaluated: every robot of
+                the stack's tasks is updated once, then each task once, then the cascade —
+                the whole control cycle in one C++ call, with the GIL released (a task written
+                in Python takes it back for its own evaluation). Without ``q``, robot tasks are
+                evaluated at their robot's last update.
 
         Raises:
             InvalidInputError: bad ``dt`` or ``q``, or a task's J/ref of the wrong shape or
                 not finite; the stack, its clock and its transitions are unchanged.
         """
         dt = real(dt, "dt")
-        if not np.isfinite(dt) or dt < 0.0:
-            raise InvalidInputError(f"dt must be finite and >= 0, got {dt}")
-        if q is not None:
-            q = real_array(q, "q", 1)
-            if not np.all(np.isfinite(q)):
-                raise InvalidInputError("q contains NaN or Inf")
-        with self._lock:
-            if self._mirrors:
-                live = set(self._core.task_names())
-                for name in [n for n in self._mirrors if n not in live]:
-                    del self._mirrors[name]
-                    self._tasks.pop(name, None)
-                if q is not None:
-                    robots = {id(t.robot): t.robot for t, _ in self._mirrors.values()}
-                    for robot in robots.values():
-                        robot.update(q)
-                    # Evaluate every task, then set all the mirrors at once: the core checks
-                    # them all first, so a failing task leaves the mirrors, the clock and the
-                    # transitions as they were.
-                    mirrors, Js, refs = [], [], []
-                    for task, mirror in self._mirrors.values():
-                        J, ref = self._evaluate(task)
-                        mirrors.append(mirror)
-                        Js.append(J)
-                        refs.append(ref)
-                    _core.set_linear_tasks(mirrors, Js, refs)
+        if q is None:
             return self._core.step(dt)
+        if type(q) is not np.ndarray or q.dtype != np.float64 or q.ndim != 1:
+            q = real_array(q, "q", 1)
+        return self._core.step(dt, q)
 
     # ------------------------------------------------------------------ state
 
@@ -278,13 +202,12 @@ class Stack:
 
     def task(self, name: str) -> Any:
         """The task object named ``name`` (as given to push/insert)."""
-        core_task = self._core.task(str(name))
-        return self._tasks.get(core_task.name, core_task)
+        return self._core.task(str(name))
 
     @property
     def tasks(self) -> dict[str, Any]:
         """Tasks requested or still in the stack, by name."""
-        return {n: self._tasks[n] for n in self._core.task_names() if n in self._tasks}
+        return {n: self._core.task(n) for n in self._core.task_names()}
 
     def __getattr__(self, name: str) -> Any:
         # duration, damping, profile, mode, strategy, method: read-only settings.

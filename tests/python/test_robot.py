@@ -102,16 +102,24 @@ def test_from_urdf_matches_from_example(talos, ur5):
         Robot.from_urdf(ur5.urdf_path, srdf="/nonexistent/robot.srdf")
 
 
-def test_robot_from_a_bare_model(talos):
-    robot = Robot(talos.model)
+def test_robot_from_files_and_from_xml_text(talos):
+    robot = Robot(talos.urdf_path, srdf=talos.srdf_path, free_flyer=True)
     np.testing.assert_allclose(robot.q0, talos.configurations["half_sitting"])
-    assert Robot(talos.model, reference=None).q0[2] == 0.0  # the neutral configuration
+    neutral = Robot(talos.urdf_path, srdf=talos.srdf_path, free_flyer=True, reference=None)
+    assert neutral.q0[2] == 0.0  # the neutral configuration
     with pytest.raises(UnknownNameError, match="half_sitting"):
-        Robot(talos.model, reference="half_siting")
+        Robot(talos.urdf_path, srdf=talos.srdf_path, free_flyer=True, reference="half_siting")
     with pytest.raises(InvalidInputError):
-        Robot("talos")
+        Robot("talos")  # neither a file nor XML text
     with pytest.raises(InvalidInputError):
-        Robot(talos.model, q0=np.zeros(39))  # zero quaternion
+        Robot(talos.model)
+    with pytest.raises(InvalidInputError):
+        Robot(talos.urdf_path, free_flyer=True, q0=np.zeros(39))  # zero quaternion
+    with open(talos.urdf_path) as f, open(talos.srdf_path) as g:
+        text = Robot(f.read(), srdf=g.read(), free_flyer=True)
+    assert text.urdf_path is None and text.joint_names == talos.joint_names
+    np.testing.assert_allclose(text.q0, robot.q0)
+    assert text.model.nq == robot.nq  # the Python-side model is built from the text too
 
 
 def test_name_lookups(talos):
@@ -307,4 +315,5 @@ def test_visual_model_is_loaded_on_demand(ur5):
     robot = Robot.from_urdf(ur5.urdf_path, package_dirs=ur5.package_dirs)
     assert robot._visual_model is None  # nothing loaded until asked for
     assert robot.visual_model.ngeoms > 0
-    assert Robot(ur5.model).visual_model is None
+    with open(ur5.urdf_path) as f:
+        assert Robot(f.read()).visual_model is None  # no file to find the meshes from

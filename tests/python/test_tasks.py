@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+import smoothstack as ss
 from smoothstack.exceptions import InvalidInputError, SmoothstackError, UnknownNameError
 from smoothstack.robot import NotUpdatedError, Robot
 from smoothstack.tasks import (
@@ -172,15 +173,15 @@ def test_jacobian_matches_finite_differences(robots, key, case):
         q = random_configuration(robot, rng)
         robot.update(q)
         task = build_case(case, key, robot, rng)
-        jac = task.compute_jacobian(robot)
+        jac = task.compute_jacobian()
         assert jac.shape == (task.dim, robot.nv)
-        assert task.compute_error(robot).shape == (task.dim,)
+        assert task.compute_error().shape == (task.dim,)
         for _ in range(3):
             v = rng.standard_normal(robot.nv)
             robot.update(robot.integrate(q, v, h))
-            e_plus = task.compute_error(robot)
+            e_plus = task.compute_error()
             robot.update(robot.integrate(q, v, -h))
-            e_minus = task.compute_error(robot)
+            e_minus = task.compute_error()
             numeric = (e_plus - e_minus) / (2 * h)
             analytic = jac @ v
             scale = max(np.linalg.norm(analytic), 1e-3)
@@ -196,9 +197,9 @@ def test_compute_is_jacobian_and_reference(robots, key, case):
     robot.update(random_configuration(robot, rng))
     task = build_case(case, key, robot, rng)
     robot.update(random_configuration(robot, rng))  # away from the target
-    J, ref = task.compute(robot)
-    np.testing.assert_allclose(J, task.compute_jacobian(robot), rtol=0, atol=1e-12)
-    np.testing.assert_allclose(ref, task.compute_reference(robot), rtol=0, atol=1e-12)
+    J, ref = task.compute()
+    np.testing.assert_allclose(J, task.compute_jacobian(), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ref, task.compute_reference(), rtol=0, atol=1e-12)
     assert np.linalg.norm(ref) > 0
 
 
@@ -227,14 +228,14 @@ def test_task_alone_converges_exponentially(robots, key, case):
     q = robot.integrate(q_home, rng.uniform(-1.0, 1.0, robot.nv), 0.1)
     dt, checks = 1e-3, {250: None, 500: None, 1000: None}
     robot.update(q)
-    e0 = np.linalg.norm(task.compute_error(robot))
+    e0 = np.linalg.norm(task.compute_error())
     assert e0 > 1e-3
     for k in range(1, max(checks) + 1):
-        qdot = np.linalg.pinv(task.compute_jacobian(robot)) @ task.compute_reference(robot)
+        qdot = np.linalg.pinv(task.compute_jacobian()) @ task.compute_reference()
         q = robot.integrate(q, qdot, dt)
         robot.update(q)
         if k in checks:
-            checks[k] = np.linalg.norm(task.compute_error(robot)) / e0
+            checks[k] = np.linalg.norm(task.compute_error()) / e0
     for k, ratio in checks.items():
         expected = np.exp(-task.gain * k * dt)
         # Euler with dt = 1 ms lags exp(−λt) by about n·(λ dt)²/2 = 0.45 % at t = 1 s.
@@ -248,12 +249,11 @@ def test_reference_is_minus_gain_error_plus_feedforward(talos):
     talos.update(talos.q0)
     task = FrameTask("hand", talos, "gripper_left_base_link", error="decoupled", gain=4.0)
     task.set_target_from_current(offset=[0.1, 0.0, -0.05], reference="world")
-    err = task.compute_error(talos)
-    np.testing.assert_allclose(task.compute_reference(talos), -4.0 * err)
-    np.testing.assert_allclose(task.compute_reference(), -4.0 * err)  # robot defaults to own
+    err = task.compute_error()
+    np.testing.assert_allclose(task.compute_reference(), -4.0 * err)
     task.feedforward = np.arange(6.0)
-    np.testing.assert_allclose(task.compute_reference(talos), -4.0 * err + np.arange(6.0))
-    assert isinstance(task, Task)
+    np.testing.assert_allclose(task.compute_reference(), -4.0 * err + np.arange(6.0))
+    assert isinstance(task, ss._core.RobotTask) and not isinstance(task, Task)  # C++ task
     assert task.robot is talos and task.name == "hand" and task.dim == 6 and task.damping is None
 
 
@@ -323,8 +323,8 @@ def test_posture_task_selection_and_default_target(talos):
     talos.update(talos.q0)
     task = PostureTask("posture", talos)
     assert task.dim == talos.nv - 6
-    np.testing.assert_allclose(task.compute_error(talos), 0.0)
-    jac = task.compute_jacobian(talos)
+    np.testing.assert_allclose(task.compute_error(), 0.0)
+    jac = task.compute_jacobian()
     np.testing.assert_array_equal(jac[:, :6], 0.0)
     np.testing.assert_array_equal(jac[:, 6:], np.eye(talos.nv - 6))
     # a full configuration is accepted, its free-flyer part is ignored
@@ -332,7 +332,7 @@ def test_posture_task_selection_and_default_target(talos):
     q[:3] += 1.0
     q[talos.joint_q_index("leg_left_4_joint")] += 0.2
     task.target = q
-    err = task.compute_error(talos)
+    err = task.compute_error()
     expected = np.zeros(task.dim)
     expected[talos.joint_v_index("leg_left_4_joint") - 6] = -0.2
     np.testing.assert_allclose(err, expected, atol=1e-12)
@@ -493,20 +493,10 @@ def test_evaluation_before_update_raises():
     for task in tasks:
         for method in (task.compute_error, task.compute_jacobian, task.compute_reference):
             with pytest.raises(NotUpdatedError):
-                method(fresh)
+                method()
     assert issubclass(NotUpdatedError, SmoothstackError)
     fresh.update(fresh.q0)
     for task in tasks:  # targets were taken at q0, so every error is zero there
         np.testing.assert_allclose(task.compute_error(), 0.0, atol=1e-12)
 
 
-def test_task_refuses_another_model(robots):
-    talos, ur5 = robots["talos"], robots["ur5"]
-    talos.update(talos.q0)
-    ur5.update(ur5.q0)
-    task = FrameTask("f", talos, "left_sole_link")
-    with pytest.raises(InvalidInputError):
-        task.compute_error(ur5)
-    twin = Robot(talos.model)  # same model object: allowed
-    twin.update(talos.q0)
-    np.testing.assert_allclose(task.compute_error(twin), task.compute_error(talos))

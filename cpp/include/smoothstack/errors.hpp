@@ -30,6 +30,18 @@ class DuplicateTask : public InvalidInput {
   using InvalidInput::InvalidInput;
 };
 
+/// A robot, joint or frame name (or id) that does not exist.
+class UnknownName : public InvalidInput {
+ public:
+  using InvalidInput::InvalidInput;
+};
+
+/// A kinematic query on a robot before its first update(q).
+class NotUpdated : public Error {
+ public:
+  using Error::Error;
+};
+
 /// A computation produced a non-finite value.
 class NumericalError : public Error {
  public:

@@ -112,6 +112,10 @@ class Stack {
   /// finite. Does not allocate once the sizes are fixed, outside steps where the stack's structure
   /// changes.
   const VectorXd& step(double dt);
+  /// The same, after updating at q (nq) the kinematics (robot) of every task that reads one,
+  /// once per robot: the whole control cycle in one call. Throws (before any state change) on
+  /// a bad q as well.
+  const VectorXd& step(double dt, const Eigen::Ref<const VectorXd>& q);
 
   // --- state (any thread; a consistent snapshot) -----------------------------------------
   std::vector<std::string> order() const;  ///< requested priority order, level 0 first
@@ -168,6 +172,7 @@ class Stack {
   void enqueue(Request r);
 
   // control side (state_mutex_)
+  const VectorXd& stepImpl(double dt, const Eigen::Ref<const VectorXd>* q);
   void applyRequest(const Request& r);
   void advance(double dt);
   void finishDue();

@@ -5,6 +5,8 @@
 #include <optional>
 #include <string>
 
+#include "smoothstack/kinematics.hpp"
+
 namespace smoothstack {
 
 using Eigen::Index;
@@ -29,6 +31,9 @@ class Task {
   /// thread that calls step(). It must not call the stack (the step holds its state lock).
   virtual void update(double /*time*/) {}
   virtual const MatrixXd& jacobian() const = 0;
+  /// The kinematics this task reads (a robot), updated by Stack::step(dt, q) before
+  /// update(); nullptr for a task that reads none.
+  virtual Kinematics* kinematics() const { return nullptr; }
   virtual const VectorXd& reference() const = 0;
 
   /// Damping of this task's level; empty: the stack's.

@@ -1,4 +1,4 @@
-"""The base class of the robot tasks.
+"""The base of the robot tasks.
 
 A task ``i`` is a differentiable error ``e_i(q) ∈ R^m`` with its Jacobian
 ``J_i = ∂e_i/∂q`` taken in the tangent space (``e(q ⊕ δ) = e(q) + J δ + o(δ)``, with
@@ -10,6 +10,12 @@ error
 so that a task realized exactly (``J q̇ = ė*``) converges as ``e(t) = e(0) exp(−λ t)``
 when the feedforward is zero. The gain ``λ`` is in 1/s; the feedforward is in the
 error's units per second.
+
+The tasks of this package are C++ classes (``smoothstack._core``) computed inside the
+stack's step, with no Python call; the classes here only convert arguments (``pin.SE3``,
+masks given as strings) at the boundary. :class:`Task` is the base for a task written in
+Python: it implements ``compute_error()`` and ``compute_jacobian()``, which the C++ stack
+calls back at every step — the slower path, for prototypes.
 """
 
 from __future__ import annotations
@@ -19,10 +25,11 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .. import _core
 from ..exceptions import InvalidInputError
-from ..robot import Robot, _as_real, _as_vector
+from ..robot import _as_real, _as_vector
 
-__all__ = ["Task", "parse_mask", "as_se3"]
+__all__ = ["Task", "TaskArguments", "parse_mask", "as_se3", "offset_placement"]
 
 _POSE_AXES = "xyzrpy"
 _MASK_ALIASES = {
@@ -123,179 +130,106 @@ def as_se3(value: Any, what: str = "target") -> pin.SE3:
     return pin.SE3(rot.copy(), trans.copy())
 
 
-def current_placement(robot: Robot, frame_id: int) -> pin.SE3:
-    """The frame's placement at ``robot.q``, or at ``robot.q0`` before the first update.
-
-    The ``q0`` case uses a scratch ``pin.Data``, so the robot's state is not touched.
-    """
-    if robot.is_updated:
-        return robot.frame_placement(frame_id)
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, robot.q0)
-    return pin.SE3(data.oMf[frame_id])
-
-
-class Task:
-    """Base class of the robot tasks: the gain, feedforward and damping bookkeeping.
-
-    Subclasses set :attr:`dim` and implement :meth:`compute_error` and
-    :meth:`compute_jacobian`; this class implements :meth:`compute_reference`.
+def offset_placement(current: pin.SE3, offset: Any, reference: str) -> pin.SE3:
+    """Apply ``offset`` to the placement ``current``.
 
     Args:
-        name: Unique name of the task in a stack (a non-empty string).
-        robot: The robot whose kinematics the task reads.
-        dim: Number of rows ``m`` of the task.
-        gain: ``λ ≥ 0`` in 1/s.
-        feedforward: Optional ``ė_ff``, shape ``(dim,)``, in error units per second.
-        damping: Optional damping ``δ ≥ 0`` of this task's level (units of ``J²``);
-            ``None`` uses the stack's.
+        current: The placement ``T`` to offset.
+        offset: A ``pin.SE3``, a ``(4, 4)`` homogeneous matrix, or a translation ``(3,)``.
+        reference: ``"local"``: ``T·offset``, the offset expressed in the frame itself;
+            ``"world"``: the offset expressed in world-aligned axes at the frame origin,
+            ``(R_o R, p + p_o)`` — a world-axis displacement and a rotation about world
+            axes that keeps the origin in place.
 
     Raises:
-        InvalidInputError: An invalid argument.
+        InvalidInputError: An invalid offset or reference.
+    """
+    if reference not in ("local", "world"):
+        raise InvalidInputError(f"reference must be 'local' or 'world', got {reference!r}")
+    if offset is None:
+        return pin.SE3(current)
+    if not isinstance(offset, pin.SE3) and np.shape(offset) == (3,):
+        arr = np.asarray(offset, dtype=np.float64)
+        if not np.all(np.isfinite(arr)):
+            raise InvalidInputError("offset must be finite (got NaN or Inf)")
+        off = pin.SE3(np.eye(3), arr)
+    else:
+        off = as_se3(offset, "offset")
+    if reference == "local":
+        return current * off
+    return pin.SE3(off.rotation @ current.rotation, current.translation + off.translation)
+
+
+def check_name(name: Any) -> str:
+    """A task name: a non-empty string."""
+    if not isinstance(name, str) or not name:
+        raise InvalidInputError(f"a task name must be a non-empty string, got {name!r}")
+    return name
+
+
+def check_robot(robot: Any) -> _core.Robot:
+    """A robot task needs a :class:`smoothstack.Robot`."""
+    if not isinstance(robot, _core.Robot):
+        raise InvalidInputError(
+            f"a robot task needs a smoothstack.Robot, got {type(robot).__name__}"
+        )
+    return robot
+
+
+def check_gain(gain: Any) -> float:
+    """``λ ≥ 0`` (1/s)."""
+    g = _as_real(gain, "gain")
+    if g < 0.0:
+        raise InvalidInputError(f"gain must be >= 0, got {g}")
+    return g
+
+
+class TaskArguments:
+    """The arguments every robot task shares, converted at the Python boundary.
+
+    Mixed into each task class before its C++ base: ``gain``, ``feedforward`` and
+    ``damping`` with their checks, and the ``repr``.
     """
 
-    def __init__(
-        self,
-        name: str,
-        robot: Robot,
-        dim: int,
-        *,
-        gain: float = 1.0,
-        feedforward: Any = None,
-        damping: float | None = None,
-    ) -> None:
-        if not isinstance(name, str) or not name:
-            raise InvalidInputError(f"a task name must be a non-empty string, got {name!r}")
-        self._robot = self._check_robot(robot)
-        self._name = name
-        self._dim = int(dim)
-        self._gain = self._check_gain(gain)
-        self._feedforward = self._check_feedforward(feedforward)
-        self._damping = self._check_damping(damping)
-
-    # ------------------------------------------------------------------ validation
-    @staticmethod
-    def _check_robot(robot: Any) -> Robot:
-        if not isinstance(robot, Robot):
-            raise InvalidInputError(
-                f"a robot task needs a smoothstack.Robot, got {type(robot).__name__}"
-            )
-        return robot
-
-    @staticmethod
-    def _check_gain(gain: Any) -> float:
-        g = _as_real(gain, "gain")
-        if g < 0.0:
-            raise InvalidInputError(f"gain must be >= 0, got {g}")
-        return g
-
-    def _check_feedforward(self, feedforward: Any) -> np.ndarray | None:
-        if feedforward is None:
-            return None
-        ff = _as_vector(feedforward, self._dim, f"feedforward of task {self._name!r}")
-        ff.flags.writeable = False
-        return ff
-
-    @staticmethod
-    def _check_damping(damping: Any) -> float | None:
-        if damping is None:
-            return None
-        d = _as_real(damping, "damping")
-        if d < 0.0:
-            raise InvalidInputError(f"damping must be >= 0, got {d}")
-        return d
-
-    def _resolve(self, robot: Robot | None) -> Robot:
-        """The robot to evaluate on: ``self.robot`` or one sharing its model."""
-        if robot is None or robot is self._robot:
-            return self._robot
-        if not isinstance(robot, Robot) or robot.model is not self._robot.model:
-            raise InvalidInputError(
-                f"task {self._name!r} was built for robot {self._robot.name!r}; "
-                f"it cannot be evaluated on {robot!r}"
-            )
-        return robot
-
-    # ------------------------------------------------------------------ attributes
-    @property
-    def name(self) -> str:
-        """The task's name."""
-        return self._name
-
-    @property
-    def robot(self) -> Robot:
-        """The robot the task was built for."""
-        return self._robot
-
-    @property
-    def dim(self) -> int:
-        """Number of rows ``m`` of the error and of the Jacobian."""
-        return self._dim
-
-    @property
-    def nv(self) -> int:
-        """Number of Jacobian columns (the robot's ``nv``)."""
-        return self._robot.nv
+    def _init_common(self, feedforward: Any, damping: Any) -> None:
+        if feedforward is not None:
+            self.feedforward = feedforward
+        if damping is not None:
+            self.damping = damping
 
     @property
     def gain(self) -> float:
         """``λ ≥ 0`` (1/s) in ``ė* = −λ e + ė_ff``."""
-        return self._gain
+        return _core.RobotTask.gain.__get__(self)
 
     @gain.setter
     def gain(self, value: float) -> None:
-        self._gain = self._check_gain(value)
+        _core.RobotTask.gain.__set__(self, check_gain(value))
 
     @property
     def feedforward(self) -> np.ndarray | None:
-        """The feedforward ``ė_ff``, shape ``(dim,)``, or ``None`` (zero); read-only array."""
-        return self._feedforward
+        """The feedforward ``ė_ff``, shape ``(dim,)``, or ``None`` (zero)."""
+        ff = self._feedforward
+        return None if ff is None else np.array(ff)
 
     @feedforward.setter
     def feedforward(self, value: Any) -> None:
-        self._feedforward = self._check_feedforward(value)
+        self._feedforward = (
+            None if value is None else _as_vector(value, self.dim, f"feedforward of {self.name!r}")
+        )
 
     @property
     def damping(self) -> float | None:
-        """Damping ``δ ≥ 0`` of the task's level, or ``None`` for the stack's."""
-        return self._damping
+        """Damping ``δ ≥ 0`` of the task's level (units of ``J²``), or ``None`` for the stack's."""
+        return _core.Task.damping.__get__(self)
 
     @damping.setter
     def damping(self, value: float | None) -> None:
-        self._damping = self._check_damping(value)
-
-    # ------------------------------------------------------------------ evaluation
-    def compute_error(self, robot: Robot | None = None) -> np.ndarray:
-        """Return the error ``e(q)``, shape ``(dim,)``, at the robot's last update."""
-        raise NotImplementedError
-
-    def compute_jacobian(self, robot: Robot | None = None) -> np.ndarray:
-        """Return ``J = ∂e/∂q`` in the tangent space, shape ``(dim, nv)``."""
-        raise NotImplementedError
-
-    def compute_reference(self, robot: Robot | None = None) -> np.ndarray:
-        """Return ``ė* = −λ e + ė_ff``, shape ``(dim,)``.
-
-        Args:
-            robot: The robot, already updated at the current ``q``; defaults to
-                :attr:`robot`.
-        """
-        return self._reference_from_error(self.compute_error(robot))
-
-    def compute(self, robot: Robot | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Return ``(J, ė*)`` together: what the stack reads at each step.
-
-        Subclasses override it when the Jacobian and the error share work (a frame's
-        placement, its SE(3) logarithm); the result equals
-        ``(compute_jacobian(robot), compute_reference(robot))``.
-        """
-        return self.compute_jacobian(robot), self.compute_reference(robot)
-
-    def _reference_from_error(self, error: np.ndarray) -> np.ndarray:
-        ref = -self._gain * error
-        if self._feedforward is not None:
-            ref = ref + self._feedforward
-        return ref
+        if value is not None:
+            value = _as_real(value, "damping")
+            if value < 0.0:
+                raise InvalidInputError(f"damping must be >= 0, got {value}")
+        _core.Task.damping.__set__(self, value)
 
     def _repr_fields(self) -> str:
         return ""
@@ -303,7 +237,46 @@ class Task:
     def __repr__(self) -> str:
         extra = self._repr_fields()
         extra = f", {extra}" if extra else ""
-        return (
-            f"{type(self).__name__}(name={self._name!r}{extra}, dim={self._dim}, "
-            f"gain={self._gain:g})"
-        )
+        return f"{type(self).__name__}(name={self.name!r}{extra}, dim={self.dim}, gain={self.gain:g})"
+
+
+class Task(TaskArguments, _core.RobotTask):
+    """Base class of a robot task written in Python (the slower path).
+
+    Subclasses implement :meth:`compute_error` and :meth:`compute_jacobian`, reading the
+    robot's last update (``self.robot.frame_placement(...)`` etc.); the stack calls them
+    back once per step from C++ (with the GIL), checks their shapes and finiteness, and
+    forms ``ė* = −λ e + ė_ff``. For speed, write the task in C++ (derive
+    ``smoothstack::RobotTask``) instead.
+
+    Args:
+        name: Unique name of the task in a stack (a non-empty string).
+        robot: The robot whose kinematics the task reads.
+        dim: Number of rows ``m`` of the task.
+        gain: ``λ ≥ 0`` in 1/s.
+        feedforward: Optional ``ė_ff``, shape ``(dim,)``, in error units per second.
+        damping: Optional damping ``δ ≥ 0`` of this task's level; ``None`` uses the stack's.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        robot: Any,
+        dim: int,
+        *,
+        gain: float = 1.0,
+        feedforward: Any = None,
+        damping: float | None = None,
+    ) -> None:
+        if isinstance(dim, bool) or not isinstance(dim, (int, np.integer)) or dim < 0:
+            raise InvalidInputError(f"dim must be an integer >= 0, got {dim!r}")
+        super().__init__(check_name(name), check_robot(robot), int(dim), check_gain(gain))
+        self._init_common(feedforward, damping)
+
+    def compute_error(self) -> np.ndarray:
+        """Return the error ``e(q)``, shape ``(dim,)``, at the robot's last update."""
+        raise NotImplementedError
+
+    def compute_jacobian(self) -> np.ndarray:
+        """Return ``J = ∂e/∂q`` in the tangent space, shape ``(dim, nv)``."""
+        raise NotImplementedError

@@ -6,22 +6,20 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import InvalidInputError
-from ..robot import Robot, _as_vector
-from .joint import JointSpaceTask
+from .. import _core
+from ..robot import _as_vector
+from .base import TaskArguments, check_gain, check_name, check_robot
 
 __all__ = ["PostureTask"]
 
 
-class PostureTask(JointSpaceTask):
+class PostureTask(TaskArguments, _core.PostureTask):
     """Drive the actuated joints (not the free flyer) to a target configuration.
 
-        e = difference(q*, q)[v_indices],    J = I_nv[v_indices]  (= [0 I] with a free flyer)
-
-    ``dim = len(robot.v_indices)`` (``nv − 6`` with a free flyer); rows follow
-    ``robot.v_indices``. For joints whose tangent space is not Euclidean or SO(2),
-    ``J`` uses Pinocchio's ``dDifference`` (see
-    :class:`~smoothstack.tasks.joint.JointSpaceTask`). Units: rad or m; gain in 1/s.
+    Computed in C++: ``e = difference(q*, q)[v_indices]``, ``J = I_nv[v_indices]`` (``[0 I]``
+    with a free flyer; Pinocchio's ``dDifference`` for joints whose tangent space is not
+    Euclidean or SO(2)). ``dim = len(robot.v_indices)`` (``nv − 6`` with a free flyer).
+    Units: rad or m; gain in 1/s.
 
     Args:
         name: Task name.
@@ -34,31 +32,29 @@ class PostureTask(JointSpaceTask):
         damping: Optional per-level damping.
 
     Raises:
-        InvalidInputError: An invalid target or gain.
+        InvalidInputError: An invalid target or gain, or a robot without actuated joints.
     """
 
     def __init__(
         self,
         name: str,
-        robot: Robot,
+        robot: Any,
         target: Any = None,
         *,
         gain: float = 1.0,
         feedforward: Any = None,
         damping: float | None = None,
     ) -> None:
-        robot = self._check_robot(robot)
-        if not robot.joint_names:
-            raise InvalidInputError(f"robot {robot.name!r} has no actuated joint")
-        ids = [robot.joint_id(n) for n in robot.joint_names]
-        super().__init__(name, robot, ids, gain=gain, feedforward=feedforward, damping=damping)
+        robot = check_robot(robot)
+        super().__init__(check_name(name), robot, None, check_gain(gain))
         if target is not None:
             self.set_target(target)
+        self._init_common(feedforward, damping)
 
     @property
     def target(self) -> np.ndarray:
         """The target as a full configuration ``(nq,)`` (free-flyer part from ``q0``)."""
-        return self._q_target.copy()
+        return self.target_configuration
 
     @target.setter
     def target(self, value: Any) -> None:
@@ -69,11 +65,10 @@ class PostureTask(JointSpaceTask):
         robot = self.robot
         shape = np.shape(target) if not isinstance(target, (str, bytes)) else None
         if shape == (robot.nq,):
-            full = _as_vector(target, robot.nq, f"target of task {self.name!r}")
-            values = full[self._q_cols]
+            values = _as_vector(target, robot.nq, f"target of task {self.name!r}")[self.q_indices]
         else:
-            values = _as_vector(target, len(self._q_cols), f"target of task {self.name!r}")
+            values = _as_vector(target, len(self.q_indices), f"target of task {self.name!r}")
         self._set_joint_values(values)
 
     def _repr_fields(self) -> str:
-        return f"joints={len(self._joint_names)}"
+        return f"joints={len(self.joints)}"

@@ -7,24 +7,18 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import InvalidInputError
-from ..robot import Robot
-from .base import Task, as_se3, current_placement, parse_mask
-from .frame import offset_placement
+from .. import _core
+from .base import TaskArguments, as_se3, check_gain, check_name, check_robot, offset_placement
+from .base import parse_mask
 
 __all__ = ["RelativeFrameTask"]
 
 
-class RelativeFrameTask(Task):
+class RelativeFrameTask(TaskArguments, _core.RelativeFrameTask):
     """Drive the pose of frame A relative to frame B, ``T_BA = T_B⁻¹ T_A``, to ``T*``.
 
-    The error is the SE(3) logarithm ``e = log6(T*⁻¹ T_BA)`` (rows
-    ``[v; ω]``, in the target's axes; m and rad). With the LOCAL frame Jacobians ``J_A``,
-    ``J_B`` (``δT_X = T_X exp(J_X δq)``), to first order
-
-        T_BA(q ⊕ δq) = T_BA · exp((J_A − Ad(T_BA⁻¹) J_B) δq)
-
-    so
+    Computed in C++. The error is ``e = log6(T*⁻¹ T_BA)`` (rows ``[v; ω]``, in the target's
+    axes; m and rad). With the LOCAL frame Jacobians ``J_A``, ``J_B``,
 
         J = Jlog6(T*⁻¹ T_BA) · (J_A − Ad(T_BA⁻¹) J_B).
 
@@ -51,7 +45,7 @@ class RelativeFrameTask(Task):
     def __init__(
         self,
         name: str,
-        robot: Robot,
+        robot: Any,
         frame: str | int,
         reference_frame: str | int,
         target: Any = None,
@@ -61,53 +55,38 @@ class RelativeFrameTask(Task):
         feedforward: Any = None,
         damping: float | None = None,
     ) -> None:
-        robot = self._check_robot(robot)
-        self._frame_id = robot.frame_id(frame)
-        self._reference_id = robot.frame_id(reference_frame)
-        if self._frame_id == self._reference_id:
-            raise InvalidInputError("a RelativeFrameTask needs two different frames")
-        self._frame = str(robot.model.frames[self._frame_id].name)
-        self._reference_frame = str(robot.model.frames[self._reference_id].name)
-        self._mask = parse_mask(mask)
-        self._mask.flags.writeable = False
-        self._rows = np.flatnonzero(self._mask)
+        robot = check_robot(robot)
+        matrix = None if target is None else as_se3(target).homogeneous
         super().__init__(
-            name, robot, len(self._rows), gain=gain, feedforward=feedforward, damping=damping
+            check_name(name),
+            robot,
+            robot.frame_name(frame),
+            robot.frame_name(reference_frame),
+            matrix,
+            parse_mask(mask).tolist(),
+            check_gain(gain),
         )
-        self._target = self._current_relative() if target is None else as_se3(target)
-
-    def _current_relative(self) -> pin.SE3:
-        ta = current_placement(self.robot, self._frame_id)
-        tb = current_placement(self.robot, self._reference_id)
-        return tb.actInv(ta)
-
-    @property
-    def frame(self) -> str:
-        """Frame A's name."""
-        return self._frame
-
-    @property
-    def reference_frame(self) -> str:
-        """Frame B's name."""
-        return self._reference_frame
+        self._init_common(feedforward, damping)
 
     @property
     def mask(self) -> np.ndarray:
         """The 6 selected axes (read-only)."""
-        return self._mask
+        out = np.array(self._mask, dtype=bool)
+        out.flags.writeable = False
+        return out
 
     @property
     def target(self) -> pin.SE3:
         """The desired ``T_BA`` (a copy)."""
-        return pin.SE3(self._target)
+        return pin.SE3(self._target())
 
     @target.setter
     def target(self, value: Any) -> None:
-        self._target = as_se3(value)
+        self._set_target(as_se3(value).homogeneous)
 
     def set_target(self, target: Any) -> None:
         """Set the desired ``T_BA`` (``pin.SE3`` or ``(4, 4)`` matrix)."""
-        self._target = as_se3(target)
+        self.target = target
 
     def set_target_from_current(self, offset: Any = None, reference: str = "local") -> pin.SE3:
         """Set the target to the current ``T_BA``, optionally offset.
@@ -120,28 +99,9 @@ class RelativeFrameTask(Task):
         Returns:
             The new target (a copy).
         """
-        self._target = offset_placement(self._current_relative(), offset, reference)
-        return pin.SE3(self._target)
-
-    def _relative(self, robot: Robot) -> pin.SE3:
-        return robot.frame_placement(self._reference_id).actInv(
-            robot.frame_placement(self._frame_id)
-        )
-
-    def compute_error(self, robot: Robot | None = None) -> np.ndarray:
-        """Return the selected rows of ``log6(T*⁻¹ T_BA)`` (m, rad), shape ``(dim,)``."""
-        robot = self._resolve(robot)
-        err = pin.log6(self._target.actInv(self._relative(robot))).vector
-        return np.asarray(err, dtype=np.float64)[self._rows]
-
-    def compute_jacobian(self, robot: Robot | None = None) -> np.ndarray:
-        """Return the selected rows of ``∂e/∂q``, shape ``(dim, nv)``."""
-        robot = self._resolve(robot)
-        rel = self._relative(robot)
-        ja = robot.frame_jacobian(self._frame_id, pin.LOCAL)
-        jb = robot.frame_jacobian(self._reference_id, pin.LOCAL)
-        jrel = ja - rel.inverse().action @ jb
-        return (pin.Jlog6(self._target.actInv(rel))[self._rows]) @ jrel
+        current = pin.SE3(self._current_relative())
+        self.target = offset_placement(current, offset, reference)
+        return self.target
 
     def _repr_fields(self) -> str:
-        return f"frame={self._frame!r}, reference_frame={self._reference_frame!r}"
+        return f"frame={self.frame!r}, reference_frame={self.reference_frame!r}"

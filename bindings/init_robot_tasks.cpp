@@ -1,0 +1,198 @@
+// The robot tasks (C++, on smoothstack::Robot) and RobotTask, which Python subclasses for
+// custom tasks (a trampoline: the slower path, one Python call per evaluation).
+#include <nanobind/eigen/dense.h>
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/pair.h>
+#include <nanobind/stl/shared_ptr.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+#include <nanobind/trampoline.h>
+
+#include "bindings.hpp"
+#include "smoothstack/errors.hpp"
+#include "smoothstack/tasks/com_task.hpp"
+#include "smoothstack/tasks/frame_task.hpp"
+#include "smoothstack/tasks/joint_task.hpp"
+#include "smoothstack/tasks/posture_task.hpp"
+#include "smoothstack/tasks/relative_frame_task.hpp"
+
+using namespace nb::literals;
+using namespace smoothstack;
+
+namespace {
+
+using Matrix4d = Eigen::Matrix4d;
+
+pinocchio::SE3 toSE3(const Matrix4d& M, const std::string& what) {
+  if (!M.allFinite()) throw InvalidInput(what + " must be finite (got NaN or Inf)");
+  if ((M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9) {
+    throw InvalidInput(what + ": the last row of a homogeneous matrix is [0, 0, 0, 1]");
+  }
+  pinocchio::SE3 T(Eigen::Matrix3d(M.topLeftCorner<3, 3>()), Eigen::Vector3d(M.topRightCorner<3, 1>()));
+  validatePlacement(T, what);
+  return T;
+}
+
+std::optional<pinocchio::SE3> optionalSE3(const std::optional<Matrix4d>& M) {
+  if (!M) return std::nullopt;
+  return toSE3(*M, "target");
+}
+
+Matrix4d homogeneous(const pinocchio::SE3& T) { return T.toHomogeneousMatrix(); }
+
+PoseError poseError(const std::string& name) {
+  if (name == "log6") return PoseError::Log6;
+  if (name == "decoupled") return PoseError::Decoupled;
+  throw InvalidInput("error must be 'log6' or 'decoupled', got '" + name + "'");
+}
+
+// A task written in Python: compute_error() and compute_jacobian() return numpy arrays.
+class PyRobotTask : public RobotTask {
+ public:
+  NB_TRAMPOLINE(RobotTask);
+
+ protected:
+  void computeError(Eigen::Ref<VectorXd> error) override {
+    constexpr uint64_t hash = nb::detail::str_hash("compute_error");
+    nb::detail::ticket t(nb_trampoline, "compute_error", hash, true);
+    copyChecked(nb_trampoline.base().attr(t.key)(), error, "compute_error");
+  }
+  void computeJacobian(Eigen::Ref<MatrixXd> J) override {
+    constexpr uint64_t hash = nb::detail::str_hash("compute_jacobian");
+    nb::detail::ticket t(nb_trampoline, "compute_jacobian", hash, true);
+    copyChecked(nb_trampoline.base().attr(t.key)(), J, "compute_jacobian");
+  }
+
+ private:
+  template <typename Out>
+  void copyChecked(nb::handle result, Out& out, const char* what) {
+    using Plain = typename Out::PlainObject;
+    Plain value;
+    if (!nb::try_cast(result, value)) {
+      throw InvalidInput("task '" + name() + "': " + what + "() must return a float array");
+    }
+    if (value.rows() != out.rows() || value.cols() != out.cols()) {
+      throw InvalidInput("task '" + name() + "': " + what + "() returned shape (" +
+                         std::to_string(value.rows()) + ", " + std::to_string(value.cols()) +
+                         "), expected (" + std::to_string(out.rows()) + ", " +
+                         std::to_string(out.cols()) + ")");
+    }
+    out = value;
+  }
+};
+
+}  // namespace
+
+void init_robot_tasks(nb::module_& m) {
+  nb::class_<RobotTask, Task, PyRobotTask>(
+      m, "RobotTask",
+      "Base of the tasks on a Robot: e(q), J = de/dq and e_dot* = -gain e + feedforward. "
+      "Subclass it in Python with compute_error() and compute_jacobian() for a custom task.")
+      .def(nb::init<std::string, std::shared_ptr<Robot>, Index, double>(), "name"_a, "robot"_a,
+           "dim"_a, "gain"_a = 1.0)
+      .def_prop_ro("robot", &RobotTask::robotPtr, "The robot the task reads.")
+      .def_prop_rw("gain", &RobotTask::gain, &RobotTask::setGain,
+                   "lambda >= 0 (1/s) in e_dot* = -lambda e + e_dot_ff.")
+      .def_prop_rw("_feedforward", &RobotTask::feedforward, &RobotTask::setFeedforward)
+      .def_prop_ro("last_error", [](const RobotTask& t) { return VectorXd(t.error()); },
+                   "The error e at the last update (the stack's step, or update()).")
+      .def("update", [](RobotTask& t) { t.update(0.0); },
+           "Recomputes e, J and e_dot* at the robot's last update (NotUpdatedError before).")
+      .def("compute_error", [](RobotTask& t) { t.update(0.0); return VectorXd(t.error()); },
+           "e(q), shape (dim,), at the robot's last update.")
+      .def("compute_jacobian", [](RobotTask& t) { t.update(0.0); return MatrixXd(t.jacobian()); },
+           "J = de/dq in the tangent space, shape (dim, nv).")
+      .def("compute_reference",
+           [](RobotTask& t) { t.update(0.0); return VectorXd(t.reference()); },
+           "e_dot* = -gain e + feedforward, shape (dim,).")
+      .def("compute",
+           [](RobotTask& t) {
+             t.update(0.0);
+             return std::make_pair(MatrixXd(t.jacobian()), VectorXd(t.reference()));
+           },
+           "(J, e_dot*) together: what the stack reads at each step.");
+
+  nb::class_<FrameTask, RobotTask>(m, "FrameTask",
+                                   "The placement of a frame driven to a target placement.")
+      .def(
+          "__init__",
+          [](FrameTask* self, std::string name, std::shared_ptr<Robot> robot,
+             const std::string& frame, const std::optional<Matrix4d>& target,
+             const std::string& error, const std::vector<bool>& mask, double gain) {
+            new (self) FrameTask(std::move(name), std::move(robot), frame, optionalSE3(target),
+                                 poseError(error), mask, gain);
+          },
+          "name"_a, "robot"_a, "frame"_a, "target"_a = nb::none(), "error"_a = "log6",
+          "mask"_a = std::vector<bool>(6, true), "gain"_a = 1.0)
+      .def_prop_ro("frame", &FrameTask::frame, "The frame's name.")
+      .def_prop_ro("frame_id", [](const FrameTask& t) { return Index(t.frameId()); },
+                   "The frame's Pinocchio id.")
+      .def_prop_ro("error",
+                   [](const FrameTask& t) {
+                     return t.errorType() == PoseError::Log6 ? "log6" : "decoupled";
+                   },
+                   "The error convention, 'log6' or 'decoupled'.")
+      .def_prop_ro("_mask", &FrameTask::mask)
+      .def("_target", [](const FrameTask& t) { return homogeneous(t.target()); })
+      .def("_set_target", [](FrameTask& t, const Matrix4d& M) { t.setTarget(toSE3(M, "target")); },
+           "target"_a)
+      .def("_current_placement", [](const FrameTask& t) { return homogeneous(t.currentPlacement()); });
+
+  nb::class_<RelativeFrameTask, RobotTask>(m, "RelativeFrameTask",
+                                           "The pose of a frame A in a frame B driven to a target.")
+      .def(
+          "__init__",
+          [](RelativeFrameTask* self, std::string name, std::shared_ptr<Robot> robot,
+             const std::string& frame, const std::string& reference_frame,
+             const std::optional<Matrix4d>& target, const std::vector<bool>& mask, double gain) {
+            new (self) RelativeFrameTask(std::move(name), std::move(robot), frame, reference_frame,
+                                         optionalSE3(target), mask, gain);
+          },
+          "name"_a, "robot"_a, "frame"_a, "reference_frame"_a, "target"_a = nb::none(),
+          "mask"_a = std::vector<bool>(6, true), "gain"_a = 1.0)
+      .def_prop_ro("frame", &RelativeFrameTask::frame, "Frame A's name.")
+      .def_prop_ro("reference_frame", &RelativeFrameTask::referenceFrame, "Frame B's name.")
+      .def_prop_ro("_mask", &RelativeFrameTask::mask)
+      .def("_target", [](const RelativeFrameTask& t) { return homogeneous(t.target()); })
+      .def("_set_target",
+           [](RelativeFrameTask& t, const Matrix4d& M) { t.setTarget(toSE3(M, "target")); },
+           "target"_a)
+      .def("_current_relative",
+           [](const RelativeFrameTask& t) { return homogeneous(t.currentRelative()); });
+
+  nb::class_<JointSpaceTask, RobotTask>(m, "JointSpaceTask",
+                                        "Joints driven to target values (JointTask, PostureTask).")
+      .def_prop_ro("joints", &JointSpaceTask::joints, "The task's joints, in row order.")
+      .def_prop_ro("q_indices", [](const JointSpaceTask& t) { return Eigen::VectorXi(t.qIndices()); },
+                   "Indices in q of the joints' coordinates (target order).")
+      .def_prop_ro("v_indices", [](const JointSpaceTask& t) { return Eigen::VectorXi(t.vIndices()); },
+                   "Indices in v of the task's rows.")
+      .def_prop_ro("target_configuration",
+                   [](const JointSpaceTask& t) { return VectorXd(t.targetConfiguration()); },
+                   "The target as a full configuration (nq); only the task's joints matter.")
+      .def("_set_target_configuration", &JointSpaceTask::setTargetConfiguration, "q"_a)
+      .def("_joint_values", &JointSpaceTask::jointValues)
+      .def("_set_joint_values", &JointSpaceTask::setJointValues, "values"_a)
+      .def("set_target_from_current", &JointSpaceTask::setTargetFromCurrent,
+           "Sets the target to the joints' current values (robot.q, or q0).");
+
+  nb::class_<JointTask, JointSpaceTask>(m, "JointTask", "A subset of joints driven to targets.")
+      .def(nb::init<std::string, std::shared_ptr<Robot>, const std::vector<std::string>&,
+                    std::optional<VectorXd>, double>(),
+           "name"_a, "robot"_a, "joints"_a, "values"_a = nb::none(), "gain"_a = 1.0);
+
+  nb::class_<PostureTask, JointSpaceTask>(m, "PostureTask",
+                                          "Every actuated joint driven to a configuration.")
+      .def(nb::init<std::string, std::shared_ptr<Robot>, std::optional<VectorXd>, double>(),
+           "name"_a, "robot"_a, "target"_a = nb::none(), "gain"_a = 1.0);
+
+  nb::class_<ComTask, RobotTask>(m, "ComTask", "The centre of mass driven to a target.")
+      .def(nb::init<std::string, std::shared_ptr<Robot>, std::optional<Eigen::Vector3d>,
+                    const AxisMask&, double>(),
+           "name"_a, "robot"_a, "target"_a = nb::none(),
+           "mask"_a = std::vector<bool>(3, true), "gain"_a = 1.0)
+      .def_prop_ro("_mask", &ComTask::mask)
+      .def("_target", [](const ComTask& t) { return Eigen::Vector3d(t.target()); })
+      .def("_set_target", &ComTask::setTarget, "target"_a)
+      .def("_current_com", &ComTask::currentCom);
+}

@@ -1,0 +1,132 @@
+// smoothstack::Robot against Pinocchio's own algorithms, and its input checks.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
+
+#include "robots.hpp"
+#include "smoothstack/errors.hpp"
+
+using namespace smoothstack;
+using smoothstack::test::talos;
+using smoothstack::test::tiago;
+using smoothstack::test::ur5;
+
+namespace {
+VectorXd randomConfiguration(const Robot& r, unsigned seed) {
+  std::srand(seed);
+  VectorXd v = VectorXd::Random(r.nv()) * 0.5;
+  return r.integrate(r.q0(), v, 1.0);
+}
+}  // namespace
+
+TEST(Robot, TalosDescription) {
+  auto r = talos();
+  EXPECT_EQ(r->nq(), 39);
+  EXPECT_EQ(r->nv(), 38);
+  EXPECT_TRUE(r->freeFlyer());
+  EXPECT_EQ(r->jointNames().size(), 32u);
+  EXPECT_EQ(r->vIndices().size(), 32);
+  EXPECT_EQ(r->vIndices()[0], 6);
+  EXPECT_EQ(r->qIndices()[0], 7);
+  // half_sitting from the SRDF: the knees are bent.
+  const VectorXd& hs = r->configurations().at("half_sitting");
+  EXPECT_TRUE(r->q0().isApprox(hs));
+  EXPECT_GT(std::abs(r->q0()[r->model().joints[r->jointId("leg_left_4_joint")].idx_q()]), 0.1);
+  EXPECT_EQ(r->lowerLimits().size(), 32);
+  EXPECT_TRUE((r->lowerLimits().array() <= r->upperLimits().array()).all());
+}
+
+TEST(Robot, FromXmlStringEqualsFromFile) {
+  auto a = ur5();
+  std::ifstream f(test::robotsDir() + "/ur_description/urdf/ur5_robot.urdf");
+  std::string xml((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  RobotDescription d;
+  d.urdf = xml;
+  Robot b(d);
+  EXPECT_EQ(a->nq(), b.nq());
+  EXPECT_EQ(a->jointNames(), b.jointNames());
+}
+
+TEST(Robot, KinematicsMatchPinocchio) {
+  for (auto r : {talos(), ur5(), tiago()}) {
+    const VectorXd q = randomConfiguration(*r, 3);
+    r->update(q);
+    pinocchio::Data data(r->model());
+    pinocchio::framesForwardKinematics(r->model(), data, q);
+    for (pinocchio::FrameIndex f = 0; f < r->model().frames.size(); ++f) {
+      EXPECT_TRUE(r->framePlacement(f).isApprox(data.oMf[f], 1e-12)) << r->frameName(f);
+    }
+  }
+}
+
+TEST(Robot, UpdateSkipsIdenticalConfigurationsAndCountsRevisions) {
+  auto r = ur5();
+  EXPECT_FALSE(r->isUpdated());
+  EXPECT_THROW(r->q(), NotUpdated);
+  const VectorXd q = randomConfiguration(*r, 1);
+  r->update(q);
+  const auto rev = r->revision();
+  r->update(q);
+  EXPECT_EQ(r->revision(), rev);
+  VectorXd q2 = q;
+  q2[0] += 1e-3;
+  r->update(q2);
+  EXPECT_EQ(r->revision(), rev + 1);
+}
+
+TEST(Robot, BadConfigurationsThrowAndLeaveTheRobotUnchanged) {
+  auto r = talos();
+  r->update(r->q0());
+  const auto rev = r->revision();
+  VectorXd nan = r->q0();
+  nan[10] = std::nan("");
+  VectorXd quat = r->q0();
+  quat.segment<4>(3).setConstant(0.9);
+  EXPECT_THROW(r->update(VectorXd::Zero(38)), InvalidInput);
+  EXPECT_THROW(r->update(nan), InvalidInput);
+  EXPECT_THROW(r->update(quat), InvalidInput);
+  EXPECT_EQ(r->revision(), rev);
+  EXPECT_TRUE(r->q().isApprox(r->q0()));
+}
+
+TEST(Robot, IntegrateDifferenceRoundTrip) {
+  for (auto r : {talos(), ur5(), tiago()}) {
+    const VectorXd q0 = randomConfiguration(*r, 5);
+    const VectorXd v = VectorXd::Random(r->nv()) * 0.3;
+    const VectorXd q1 = r->integrate(q0, v, 0.7);
+    EXPECT_TRUE(r->difference(q0, q1).isApprox(0.7 * v, 1e-9));
+  }
+}
+
+TEST(Robot, UnknownNamesSuggestCloseMatches) {
+  auto r = ur5();
+  try {
+    r->frameId("tool");
+    FAIL();
+  } catch (const UnknownName& e) {
+    EXPECT_NE(std::string(e.what()).find("tool0"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(r->jointId("universe"), UnknownName);
+  EXPECT_THROW(r->jointId("shoulder_pan"), UnknownName);
+  RobotDescription d;
+  d.urdf = "/nonexistent.urdf";
+  EXPECT_THROW(Robot{d}, InvalidInput);
+  d.urdf = test::robotsDir() + "/talos_data/robots/talos_reduced.urdf";
+  d.srdf = test::robotsDir() + "/talos_data/srdf/talos.srdf";
+  d.reference = "half_siting";
+  EXPECT_THROW(Robot{d}, UnknownName);
+}
+
+TEST(Robot, LockedJointsAreRemovedAtTheirReferenceValue) {
+  RobotDescription d;
+  d.urdf = test::robotsDir() + "/talos_data/robots/talos_reduced.urdf";
+  d.srdf = test::robotsDir() + "/talos_data/srdf/talos.srdf";
+  d.free_flyer = true;
+  d.locked_joints = {"arm_left_7_joint", "arm_right_7_joint"};
+  Robot r(d);
+  EXPECT_EQ(r.nv(), 36);
+  EXPECT_THROW(r.jointId("arm_left_7_joint"), UnknownName);
+}
