@@ -6,7 +6,8 @@ case alike and the ratios of one run stay meaningful):
 * ``core``: the solver and the stack on the paper-size problem (38 DOF, four 6-row levels,
   the head a 6-row level of rank 4), through the Python API, with ``LinearTask``s.
 * ``cycle``: the full control cycle of the paper scenario on TALOS (waist, head and two
-  hands as ``FrameTask``s): kinematics, task errors and Jacobians, solve, integration;
+  hands as ``FrameTask``s): kinematics, task errors and Jacobians, solve, integration (for
+  smoothstack one ``Stack.step(dt, q)``, all in C++, plus ``Robot.integrate``);
   against a numpy strict cascade (pinv + projectors), pink and mink with the same tasks
   (weights 1e4 / 1e2 / 1: they cannot express strict levels) and Pinocchio's kinematics
   alone as the floor.
@@ -259,9 +260,7 @@ def cycle_cases(quick: bool) -> tuple[dict[str, Callable[[], object]], Callable[
     def numpy_cycle() -> None:
         q = state["numpy_cascade"]
         robot_np.update(q)
-        levels = [
-            (t.compute_jacobian(robot_np), t.compute_reference(robot_np)) for t in tasks_np.values()
-        ]
+        levels = [t.compute() for t in tasks_np.values()]
         v = hierarchy(levels, robot_np.nv, damping=DAMPING)
         state["numpy_cascade"] = robot_np.integrate(q, v, DT)
 
@@ -390,8 +389,6 @@ def breakdown_cases() -> dict[str, Callable[[], object]]:
     stack.step(DT, q0)
     v = stack.qdot
     qs = [q0, robot.integrate(q0, v, DT)]  # alternated: update() skips an unchanged q
-    mirrors = [m for _, m in stack._mirrors.values()]
-    values = [(t.compute_jacobian(robot), t.compute_reference(robot)) for t in tasks]
     flip = [0]
 
     def update() -> None:
@@ -400,19 +397,17 @@ def breakdown_cases() -> dict[str, Callable[[], object]]:
 
     def evaluate() -> None:
         for t in tasks:
-            t.compute_jacobian(robot)
-            t.compute_reference(robot)
+            t.update()
 
-    def set_mirrors() -> None:
-        for m, (J, ref) in zip(mirrors, values, strict=True):
-            m.set(J, ref)
+    def step_q() -> None:
+        flip[0] ^= 1
+        stack.step(DT, qs[flip[0]])
 
     return {
-        "Robot.update (pinocchio + checks)": update,
-        "4 tasks: compute_jacobian + compute_reference": evaluate,
-        "4 LinearTask.set (mirrors)": set_mirrors,
-        "_core.Stack.step (C++ step, damped)": lambda: stack._core.step(DT),
-        "Stack.step without q (wrapper + C++)": lambda: stack.step(DT),
+        "Robot.update (C++ kinematics, from Python)": update,
+        "4 tasks: update (C++, from Python)": evaluate,
+        "_core.Stack.step without q (tasks + solve)": lambda: stack._core.step(DT),
+        "Stack.step(dt, q) (one C++ call: kinematics + tasks + solve)": step_q,
         "Robot.integrate": lambda: robot.integrate(q0, v, DT),
     }
 
