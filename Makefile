@@ -17,7 +17,7 @@ TALOS_FILES = "$$($(PY) -m cmeel cmake)/share/example-robot-data/robots/talos_da
   "$$($(PY) -m cmeel cmake)/share/example-robot-data/robots/talos_data/srdf/talos.srdf"
 SOURCES := $(shell find cpp bindings -name '*.cpp' -o -name '*.hpp' -o -name 'CMakeLists.txt' 2>/dev/null) CMakeLists.txt pyproject.toml
 
-.PHONY: demo test test-cpp test-sanitize test-python install bench lint format stubs clean
+.PHONY: demo test test-cpp test-sanitize test-python test-package install bench lint format stubs clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -74,7 +74,18 @@ test-sanitize: $(CPP_BUILD)/build.ninja
 test-python: install
 	$(PY) -m pytest -q
 
-test: lint test-cpp test-sanitize test-python
+# `pip install .` into a fresh virtual environment (an isolated build from PyPI, not editable),
+# then the README's examples from the installed package alone.
+PKG_VENV := build/pkg-venv
+test-package: $(DEPS)
+	rm -rf $(PKG_VENV)
+	$(PYTHON) -m venv $(PKG_VENV)
+	$(PKG_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(PKG_VENV)/bin/python -m pip install --quiet --config-settings=build-dir=build/pkg-build .
+	cd build && env -u LD_LIBRARY_PATH $(abspath $(PKG_VENV))/bin/python \
+	  $(CURDIR)/tests/package/check_installed.py $(CURDIR)
+
+test: lint test-cpp test-sanitize test-python test-package
 
 # The peers of the benchmark (pink, mink), installed beside pin without changing it.
 BENCH_DEPS := $(VENV)/.bench-deps-installed

@@ -17,8 +17,10 @@ pinocchio::ReferenceFrame referenceFrame(const std::string& name) {
   if (name == "local") return pinocchio::LOCAL;
   if (name == "world") return pinocchio::WORLD;
   if (name == "local_world_aligned") return pinocchio::LOCAL_WORLD_ALIGNED;
-  throw smoothstack::InvalidInput("reference frame must be 'local', 'world' or "
-                                  "'local_world_aligned', got '" + name + "'");
+  throw smoothstack::InvalidInput(
+      "reference frame must be 'local', 'world' or "
+      "'local_world_aligned', got '" +
+      name + "'");
 }
 }  // namespace
 
@@ -52,8 +54,9 @@ void init_robot(nb::module_& m) {
       .def_prop_ro("nv", &Robot::nv, "Dimension of the tangent space (velocities).")
       .def_prop_ro("name", &Robot::name, "The robot's name.")
       .def_prop_ro("free_flyer", &Robot::freeFlyer, "Whether the root joint is a free flyer.")
-      .def_prop_ro("q0", [](const Robot& r) { return VectorXd(r.q0()); },
-                   "The default configuration (reference configuration or neutral), a copy.")
+      .def_prop_ro(
+          "q0", [](const Robot& r) { return VectorXd(r.q0()); },
+          "The default configuration (reference configuration or neutral), a copy.")
       .def("_set_q0", &Robot::setQ0, "q0"_a)
       .def_prop_ro("configurations", &Robot::configurations,
                    "The SRDF reference configurations, name -> q (copies).")
@@ -62,10 +65,12 @@ void init_robot(nb::module_& m) {
                    "Largest accepted | ||quat|| - 1 | of the quaternions of a configuration.")
       .def_prop_ro("joint_names", &Robot::jointNames,
                    "The actuated joints, in model order (no universe, no free-flyer root).")
-      .def_prop_ro("q_indices", [](const Robot& r) { return Eigen::VectorXi(r.qIndices()); },
-                   "Indices in q of the actuated joints' coordinates (model order).")
-      .def_prop_ro("v_indices", [](const Robot& r) { return Eigen::VectorXi(r.vIndices()); },
-                   "Indices in v of the actuated joints' velocities (model order).")
+      .def_prop_ro(
+          "q_indices", [](const Robot& r) { return Eigen::VectorXi(r.qIndices()); },
+          "Indices in q of the actuated joints' coordinates (model order).")
+      .def_prop_ro(
+          "v_indices", [](const Robot& r) { return Eigen::VectorXi(r.vIndices()); },
+          "Indices in v of the actuated joints' velocities (model order).")
       .def_prop_ro("lower_limits", &Robot::lowerLimits,
                    "Lower position limits of the actuated joints, over q[q_indices] (m, rad).")
       .def_prop_ro("upper_limits", &Robot::upperLimits,
@@ -74,42 +79,49 @@ void init_robot(nb::module_& m) {
                    "Velocity limits of the actuated joints, over v[v_indices] (m/s, rad/s).")
       .def_prop_ro("effort_limits", &Robot::effortLimits,
                    "Effort limits of the actuated joints, over v[v_indices] (N, N.m).")
-      .def_prop_ro("frame_names",
-                   [](const Robot& r) {
-                     std::vector<std::string> out;
-                     for (const auto& f : r.model().frames) out.push_back(f.name);
-                     return out;
-                   },
-                   "Every frame of the model, by id.")
-      .def("joint_id", [](const Robot& r, const std::string& n) { return Index(r.jointId(n)); },
-           "name"_a, "The Pinocchio joint id of a joint (UnknownNameError with close matches).")
-      .def("joint_q_index",
-           [](const Robot& r, const std::string& n) {
-             return Index(r.model().joints[r.jointId(n)].idx_q());
-           },
-           "name"_a, "Index in q of the first coordinate of a joint.")
-      .def("joint_v_index",
-           [](const Robot& r, const std::string& n) {
-             return Index(r.model().joints[r.jointId(n)].idx_v());
-           },
-           "name"_a, "Index in v of the first velocity of a joint.")
-      .def("joint_nq",
-           [](const Robot& r, const std::string& n) {
-             return Index(r.model().joints[r.jointId(n)].nq());
-           },
-           "name"_a, "Number of configuration coordinates of a joint.")
-      .def("_frame_id", [](const Robot& r, const std::string& n) { return Index(r.frameId(n)); },
-           "name"_a)
+      .def_prop_ro(
+          "frame_names",
+          [](const Robot& r) {
+            std::vector<std::string> out;
+            for (const auto& f : r.model().frames) out.push_back(f.name);
+            return out;
+          },
+          "Every frame of the model, by id.")
+      .def(
+          "joint_id", [](const Robot& r, const std::string& n) { return Index(r.jointId(n)); },
+          "name"_a, "The Pinocchio joint id of a joint (UnknownNameError with close matches).")
+      .def(
+          "joint_q_index",
+          [](const Robot& r, const std::string& n) {
+            return Index(r.model().joints[r.jointId(n)].idx_q());
+          },
+          "name"_a, "Index in q of the first coordinate of a joint.")
+      .def(
+          "joint_v_index",
+          [](const Robot& r, const std::string& n) {
+            return Index(r.model().joints[r.jointId(n)].idx_v());
+          },
+          "name"_a, "Index in v of the first velocity of a joint.")
+      .def(
+          "joint_nq",
+          [](const Robot& r, const std::string& n) {
+            return Index(r.model().joints[r.jointId(n)].nq());
+          },
+          "name"_a, "Number of configuration coordinates of a joint.")
+      .def(
+          "_frame_id", [](const Robot& r, const std::string& n) { return Index(r.frameId(n)); },
+          "name"_a)
       .def("_check_frame_id", &Robot::checkFrameId, "id"_a)
-      .def("validate_configuration",
-           [](const Robot& r, const VectorXd& q, const std::string& what) {
-             r.validateConfiguration(q, what.c_str());
-             VectorXd out = q;
-             pinocchio::normalize(r.model(), out);
-             return out;
-           },
-           "q"_a, "what"_a = "q",
-           "A normalized copy of q after checking it (shape, finite, unit quaternions).")
+      .def(
+          "validate_configuration",
+          [](const Robot& r, const VectorXd& q, const std::string& what) {
+            r.validateConfiguration(q, what.c_str());
+            VectorXd out = q;
+            pinocchio::normalize(r.model(), out);
+            return out;
+          },
+          "q"_a, "what"_a = "q",
+          "A normalized copy of q after checking it (shape, finite, unit quaternions).")
       .def("update", &Robot::update, "q"_a, nb::call_guard<nb::gil_scoped_release>(),
            "Computes the kinematics at q once for every task (joint placements and Jacobians, "
            "frame placements; the CoM on request). A bit-identical q is skipped. Raises "
@@ -123,28 +135,33 @@ void init_robot(nb::module_& m) {
                    "Whether update() has been called (the kinematic queries are valid).")
       .def_prop_ro("revision", &Robot::revision,
                    "Counts the kinematic recomputations; changes whenever the data changes.")
-      .def_prop_ro("q",
-                   [](const Robot& r) -> nb::object {
-                     if (!r.isUpdated()) return nb::none();
-                     return nb::cast(VectorXd(r.q()));
-                   },
-                   "The configuration of the last update (normalized copy), or None.")
-      .def("_frame_placement",
-           [](const Robot& r, Index id) {
-             r.checkFrameId(id);
-             return Matrix4d(r.framePlacement(pinocchio::FrameIndex(id)).toHomogeneousMatrix());
-           },
-           "id"_a)
-      .def("_frame_jacobian",
-           [](const Robot& r, Index id, const std::string& rf) {
-             r.checkFrameId(id);
-             MatrixXd J(6, r.nv());
-             r.frameJacobian(pinocchio::FrameIndex(id), referenceFrame(rf), J);
-             return J;
-           },
-           "id"_a, "reference"_a)
-      .def("com", [](const Robot& r) { return Eigen::Vector3d(r.com()); },
-           "The centre of mass in the world (3,) (m), computed once per update.")
-      .def("com_jacobian", [](const Robot& r) { return MatrixXd(r.comJacobian()); },
-           "The CoM Jacobian in the world (3, nv).");
+      .def_prop_ro(
+          "q",
+          [](const Robot& r) -> nb::object {
+            if (!r.isUpdated()) return nb::none();
+            return nb::cast(VectorXd(r.q()));
+          },
+          "The configuration of the last update (normalized copy), or None.")
+      .def(
+          "_frame_placement",
+          [](const Robot& r, Index id) {
+            r.checkFrameId(id);
+            return Matrix4d(r.framePlacement(pinocchio::FrameIndex(id)).toHomogeneousMatrix());
+          },
+          "id"_a)
+      .def(
+          "_frame_jacobian",
+          [](const Robot& r, Index id, const std::string& rf) {
+            r.checkFrameId(id);
+            MatrixXd J(6, r.nv());
+            r.frameJacobian(pinocchio::FrameIndex(id), referenceFrame(rf), J);
+            return J;
+          },
+          "id"_a, "reference"_a)
+      .def(
+          "com", [](const Robot& r) { return Eigen::Vector3d(r.com()); },
+          "The centre of mass in the world (3,) (m), computed once per update.")
+      .def(
+          "com_jacobian", [](const Robot& r) { return MatrixXd(r.comJacobian()); },
+          "The CoM Jacobian in the world (3, nv).");
 }

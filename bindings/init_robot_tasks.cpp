@@ -28,7 +28,8 @@ pinocchio::SE3 toSE3(const Matrix4d& M, const std::string& what) {
   if ((M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9) {
     throw InvalidInput(what + ": the last row of a homogeneous matrix is [0, 0, 0, 1]");
   }
-  pinocchio::SE3 T(Eigen::Matrix3d(M.topLeftCorner<3, 3>()), Eigen::Vector3d(M.topRightCorner<3, 1>()));
+  pinocchio::SE3 T(Eigen::Matrix3d(M.topLeftCorner<3, 3>()),
+                   Eigen::Vector3d(M.topRightCorner<3, 1>()));
   validatePlacement(T, what);
   return T;
 }
@@ -55,17 +56,28 @@ class PyRobotTask : public RobotTask {
   void computeError(Eigen::Ref<VectorXd> error) override {
     constexpr uint64_t hash = nb::detail::str_hash("compute_error");
     nb::detail::ticket t(nb_trampoline, "compute_error", hash, true);
-    copyChecked(nb_trampoline.base().attr(t.key)(), error, "compute_error");
+    call(t, error, "compute_error");
   }
   void computeJacobian(Eigen::Ref<MatrixXd> J) override {
     constexpr uint64_t hash = nb::detail::str_hash("compute_jacobian");
     nb::detail::ticket t(nb_trampoline, "compute_jacobian", hash, true);
-    copyChecked(nb_trampoline.base().attr(t.key)(), J, "compute_jacobian");
+    call(t, J, "compute_jacobian");
   }
 
  private:
+  // The Python call, its result checked and copied. An exception raised by the Python code
+  // becomes an InvalidInput naming the task (the step then fails with nothing changed).
   template <typename Out>
-  void copyChecked(nb::handle result, Out& out, const char* what) {
+  void call(const nb::detail::ticket& t, Out& out, const char* what) {
+    nb::object result;
+    try {
+      result = nb_trampoline.base().attr(t.key)();
+    } catch (nb::python_error& e) {
+      // "ZeroDivisionError: boom" (the traceback stays with Python's own error reporting).
+      const std::string kind = nb::cast<std::string>(e.type().attr("__name__"));
+      const std::string message = nb::cast<std::string>(nb::str(e.value()));
+      throw InvalidInput("task '" + name() + "': " + what + "() raised " + kind + ": " + message);
+    }
     using Plain = typename Out::PlainObject;
     Plain value;
     if (!nb::try_cast(result, value)) {
@@ -94,23 +106,40 @@ void init_robot_tasks(nb::module_& m) {
       .def_prop_rw("gain", &RobotTask::gain, &RobotTask::setGain,
                    "lambda >= 0 (1/s) in e_dot* = -lambda e + e_dot_ff.")
       .def_prop_rw("_feedforward", &RobotTask::feedforward, &RobotTask::setFeedforward)
-      .def_prop_ro("last_error", [](const RobotTask& t) { return VectorXd(t.error()); },
-                   "The error e at the last update (the stack's step, or update()).")
-      .def("update", [](RobotTask& t) { t.update(0.0); },
-           "Recomputes e, J and e_dot* at the robot's last update (NotUpdatedError before).")
-      .def("compute_error", [](RobotTask& t) { t.update(0.0); return VectorXd(t.error()); },
-           "e(q), shape (dim,), at the robot's last update.")
-      .def("compute_jacobian", [](RobotTask& t) { t.update(0.0); return MatrixXd(t.jacobian()); },
-           "J = de/dq in the tangent space, shape (dim, nv).")
-      .def("compute_reference",
-           [](RobotTask& t) { t.update(0.0); return VectorXd(t.reference()); },
-           "e_dot* = -gain e + feedforward, shape (dim,).")
-      .def("compute",
-           [](RobotTask& t) {
-             t.update(0.0);
-             return std::make_pair(MatrixXd(t.jacobian()), VectorXd(t.reference()));
-           },
-           "(J, e_dot*) together: what the stack reads at each step.");
+      .def_prop_ro(
+          "last_error", [](const RobotTask& t) { return VectorXd(t.error()); },
+          "The error e at the last update (the stack's step, or update()).")
+      .def(
+          "update", [](RobotTask& t) { t.update(0.0); },
+          "Recomputes e, J and e_dot* at the robot's last update (NotUpdatedError before).")
+      .def(
+          "compute_error",
+          [](RobotTask& t) {
+            t.update(0.0);
+            return VectorXd(t.error());
+          },
+          "e(q), shape (dim,), at the robot's last update.")
+      .def(
+          "compute_jacobian",
+          [](RobotTask& t) {
+            t.update(0.0);
+            return MatrixXd(t.jacobian());
+          },
+          "J = de/dq in the tangent space, shape (dim, nv).")
+      .def(
+          "compute_reference",
+          [](RobotTask& t) {
+            t.update(0.0);
+            return VectorXd(t.reference());
+          },
+          "e_dot* = -gain e + feedforward, shape (dim,).")
+      .def(
+          "compute",
+          [](RobotTask& t) {
+            t.update(0.0);
+            return std::make_pair(MatrixXd(t.jacobian()), VectorXd(t.reference()));
+          },
+          "(J, e_dot*) together: what the stack reads at each step.");
 
   nb::class_<FrameTask, RobotTask>(m, "FrameTask",
                                    "The placement of a frame driven to a target placement.")
@@ -125,18 +154,22 @@ void init_robot_tasks(nb::module_& m) {
           "name"_a, "robot"_a, "frame"_a, "target"_a = nb::none(), "error"_a = "log6",
           "mask"_a = std::vector<bool>(6, true), "gain"_a = 1.0)
       .def_prop_ro("frame", &FrameTask::frame, "The frame's name.")
-      .def_prop_ro("frame_id", [](const FrameTask& t) { return Index(t.frameId()); },
-                   "The frame's Pinocchio id.")
-      .def_prop_ro("error",
-                   [](const FrameTask& t) {
-                     return t.errorType() == PoseError::Log6 ? "log6" : "decoupled";
-                   },
-                   "The error convention, 'log6' or 'decoupled'.")
+      .def_prop_ro(
+          "frame_id", [](const FrameTask& t) { return Index(t.frameId()); },
+          "The frame's Pinocchio id.")
+      .def_prop_ro(
+          "error",
+          [](const FrameTask& t) {
+            return t.errorType() == PoseError::Log6 ? "log6" : "decoupled";
+          },
+          "The error convention, 'log6' or 'decoupled'.")
       .def_prop_ro("_mask", &FrameTask::mask)
       .def("_target", [](const FrameTask& t) { return homogeneous(t.target()); })
-      .def("_set_target", [](FrameTask& t, const Matrix4d& M) { t.setTarget(toSE3(M, "target")); },
-           "target"_a)
-      .def("_current_placement", [](const FrameTask& t) { return homogeneous(t.currentPlacement()); });
+      .def(
+          "_set_target", [](FrameTask& t, const Matrix4d& M) { t.setTarget(toSE3(M, "target")); },
+          "target"_a)
+      .def("_current_placement",
+           [](const FrameTask& t) { return homogeneous(t.currentPlacement()); });
 
   nb::class_<RelativeFrameTask, RobotTask>(m, "RelativeFrameTask",
                                            "The pose of a frame A in a frame B driven to a target.")
@@ -154,22 +187,26 @@ void init_robot_tasks(nb::module_& m) {
       .def_prop_ro("reference_frame", &RelativeFrameTask::referenceFrame, "Frame B's name.")
       .def_prop_ro("_mask", &RelativeFrameTask::mask)
       .def("_target", [](const RelativeFrameTask& t) { return homogeneous(t.target()); })
-      .def("_set_target",
-           [](RelativeFrameTask& t, const Matrix4d& M) { t.setTarget(toSE3(M, "target")); },
-           "target"_a)
+      .def(
+          "_set_target",
+          [](RelativeFrameTask& t, const Matrix4d& M) { t.setTarget(toSE3(M, "target")); },
+          "target"_a)
       .def("_current_relative",
            [](const RelativeFrameTask& t) { return homogeneous(t.currentRelative()); });
 
   nb::class_<JointSpaceTask, RobotTask>(m, "JointSpaceTask",
                                         "Joints driven to target values (JointTask, PostureTask).")
       .def_prop_ro("joints", &JointSpaceTask::joints, "The task's joints, in row order.")
-      .def_prop_ro("q_indices", [](const JointSpaceTask& t) { return Eigen::VectorXi(t.qIndices()); },
-                   "Indices in q of the joints' coordinates (target order).")
-      .def_prop_ro("v_indices", [](const JointSpaceTask& t) { return Eigen::VectorXi(t.vIndices()); },
-                   "Indices in v of the task's rows.")
-      .def_prop_ro("target_configuration",
-                   [](const JointSpaceTask& t) { return VectorXd(t.targetConfiguration()); },
-                   "The target as a full configuration (nq); only the task's joints matter.")
+      .def_prop_ro(
+          "q_indices", [](const JointSpaceTask& t) { return Eigen::VectorXi(t.qIndices()); },
+          "Indices in q of the joints' coordinates (target order).")
+      .def_prop_ro(
+          "v_indices", [](const JointSpaceTask& t) { return Eigen::VectorXi(t.vIndices()); },
+          "Indices in v of the task's rows.")
+      .def_prop_ro(
+          "target_configuration",
+          [](const JointSpaceTask& t) { return VectorXd(t.targetConfiguration()); },
+          "The target as a full configuration (nq); only the task's joints matter.")
       .def("_set_target_configuration", &JointSpaceTask::setTargetConfiguration, "q"_a)
       .def("_joint_values", &JointSpaceTask::jointValues)
       .def("_set_joint_values", &JointSpaceTask::setJointValues, "values"_a)
@@ -189,8 +226,8 @@ void init_robot_tasks(nb::module_& m) {
   nb::class_<ComTask, RobotTask>(m, "ComTask", "The centre of mass driven to a target.")
       .def(nb::init<std::string, std::shared_ptr<Robot>, std::optional<Eigen::Vector3d>,
                     const AxisMask&, double>(),
-           "name"_a, "robot"_a, "target"_a = nb::none(),
-           "mask"_a = std::vector<bool>(3, true), "gain"_a = 1.0)
+           "name"_a, "robot"_a, "target"_a = nb::none(), "mask"_a = std::vector<bool>(3, true),
+           "gain"_a = 1.0)
       .def_prop_ro("_mask", &ComTask::mask)
       .def("_target", [](const ComTask& t) { return Eigen::Vector3d(t.target()); })
       .def("_set_target", &ComTask::setTarget, "target"_a)

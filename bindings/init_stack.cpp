@@ -94,17 +94,47 @@ void init_stack(nb::module_& m) {
           "dt"_a, "q"_a, Release(),
           "The whole control cycle: the tasks' robots updated at q once each, every task "
           "once, the cascade; returns qdot.")
-      .def_prop_ro("order", [](const Stack& s) { nb::gil_scoped_release r; return s.order(); })
-      .def_prop_ro("busy", [](const Stack& s) { nb::gil_scoped_release r; return s.busy(); })
-      .def_prop_ro("time", [](const Stack& s) { nb::gil_scoped_release r; return s.time(); })
-      .def_prop_ro("active", [](const Stack& s) { nb::gil_scoped_release r; return s.active(); })
+      .def_prop_ro("order",
+                   [](const Stack& s) {
+                     nb::gil_scoped_release r;
+                     return s.order();
+                   })
+      .def_prop_ro("busy",
+                   [](const Stack& s) {
+                     nb::gil_scoped_release r;
+                     return s.busy();
+                   })
+      .def_prop_ro("time",
+                   [](const Stack& s) {
+                     nb::gil_scoped_release r;
+                     return s.time();
+                   })
+      .def_prop_ro("active",
+                   [](const Stack& s) {
+                     nb::gil_scoped_release r;
+                     return s.active();
+                   })
       .def_prop_ro("transitions",
-                   [](const Stack& s) { nb::gil_scoped_release r; return s.transitions(); })
-      .def_prop_ro("events", [](const Stack& s) { nb::gil_scoped_release r; return s.events(); })
+                   [](const Stack& s) {
+                     nb::gil_scoped_release r;
+                     return s.transitions();
+                   })
+      .def_prop_ro("events",
+                   [](const Stack& s) {
+                     nb::gil_scoped_release r;
+                     return s.events();
+                   })
       .def("clear_events", &Stack::clearEvents, Release())
       .def_prop_ro("diagnostics",
-                   [](const Stack& s) { nb::gil_scoped_release r; return s.diagnostics(); })
-      .def_prop_ro("qdot", [](const Stack& s) { nb::gil_scoped_release r; return s.qdot(); })
+                   [](const Stack& s) {
+                     nb::gil_scoped_release r;
+                     return s.diagnostics();
+                   })
+      .def_prop_ro("qdot",
+                   [](const Stack& s) {
+                     nb::gil_scoped_release r;
+                     return s.qdot();
+                   })
       .def_prop_ro("nv", &Stack::nv)
       .def("task", &Stack::task, "name"_a, Release())
       .def("task_names", &Stack::taskNames, Release())

@@ -48,30 +48,4 @@ void init_tasks(nb::module_& m) {
         return "LinearTask('" + t.name() + "', dim=" + std::to_string(t.rows()) +
                ", nv=" + std::to_string(t.cols()) + ")";
       });
-
-  m.def(
-      "set_linear_tasks",
-      [](const std::vector<LinearTask*>& tasks, const std::vector<MatrixXd>& Js,
-         const std::vector<VectorXd>& refs) {
-        // All or nothing: every pair is checked before any task changes.
-        if (tasks.size() != Js.size() || tasks.size() != refs.size()) {
-          throw smoothstack::InvalidInput("set_linear_tasks: as many J and ref as tasks");
-        }
-        for (std::size_t i = 0; i < tasks.size(); ++i) {
-          const LinearTask& t = *tasks[i];
-          if (Js[i].rows() != t.rows() || Js[i].cols() != t.cols() || refs[i].size() != t.rows()) {
-            throw smoothstack::InvalidInput(
-                "task '" + t.name() + "': J is " + std::to_string(Js[i].rows()) + " x " +
-                std::to_string(Js[i].cols()) + " and ref has " + std::to_string(refs[i].size()) +
-                " entries, expected " + std::to_string(t.rows()) + " x " +
-                std::to_string(t.cols()));
-          }
-          if (!Js[i].allFinite() || !refs[i].allFinite()) {
-            throw smoothstack::InvalidInput("task '" + t.name() + "': NaN or Inf in J or ref");
-          }
-        }
-        for (std::size_t i = 0; i < tasks.size(); ++i) tasks[i]->set(Js[i], refs[i]);
-      },
-      "tasks"_a, "Js"_a, "refs"_a,
-      "Sets several LinearTasks at once; checks them all first (on error none changes).");
 }

@@ -21,7 +21,8 @@ namespace smoothstack {
 namespace {
 
 bool looksLikeXml(const std::string& s) {
-  const auto it = std::find_if(s.begin(), s.end(), [](unsigned char c) { return !std::isspace(c); });
+  const auto it =
+      std::find_if(s.begin(), s.end(), [](unsigned char c) { return !std::isspace(c); });
   return it != s.end() && *it == '<';
 }
 
@@ -182,7 +183,10 @@ void Robot::initialise(const std::string& reference) {
   q_ = q0_;
   vdt_.resize(model_.nv);
   last_input_.resize(model_.nq);
+  prev_input_.resize(model_.nq);
   updated_ = false;
+  prev_updated_ = false;
+  can_revert_ = false;
   com_valid_ = false;
 }
 
@@ -243,11 +247,32 @@ void Robot::validateConfiguration(const Eigen::Ref<const VectorXd>& q, const cha
   }
 }
 
-void Robot::update(const Eigen::Ref<const VectorXd>& q) {
+bool Robot::update(const Eigen::Ref<const VectorXd>& q) {
   validateConfiguration(q);
-  if (updated_ && (last_input_.array() == q.array()).all()) return;
+  if (updated_ && (last_input_.array() == q.array()).all()) return false;
+  prev_input_.swap(last_input_);
+  prev_updated_ = updated_;
   last_input_ = q;
-  q_ = q;
+  compute();
+  can_revert_ = true;
+  return true;
+}
+
+void Robot::revert() {
+  if (!can_revert_) return;
+  can_revert_ = false;
+  last_input_.swap(prev_input_);
+  if (prev_updated_) {
+    compute();
+  } else {
+    updated_ = false;
+    com_valid_ = false;
+    ++revision_;
+  }
+}
+
+void Robot::compute() {
+  q_ = last_input_;
   if (model_.nq != model_.nv) pinocchio::normalize(model_, q_);
   pinocchio::computeJointJacobians(model_, data_, q_);  // includes the forward kinematics
   pinocchio::updateFramePlacements(model_, data_);

@@ -224,14 +224,16 @@ const VectorXd& Stack::stepImpl(double dt, const Eigen::Ref<const VectorXd>* q) 
   // The kinematics every task reads, once per step: a robot shared by several tasks skips
   // the repeated update (its update() returns at once for the q it already has).
   auto updateKinematics = [&](const Task& t) {
-    if (Kinematics* k = t.kinematics()) {
-      if (q->size() != k->nq()) {
-        throw InvalidInput("q has " + std::to_string(q->size()) + " entries, the robot of task '" +
-                           t.name() + "' has nq = " + std::to_string(k->nq()));
-      }
-      k->update(*q);
+    Kinematics* k = t.kinematics();
+    if (!k) return false;
+    if (q->size() != k->nq()) {
+      throw InvalidInput("q has " + std::to_string(q->size()) + " entries, the robot of task '" +
+                         t.name() + "' has nq = " + std::to_string(k->nq()));
     }
+    return k->update(*q);
   };
+  for (auto& r : registry_) r.moved_kinematics = false;
+  for (auto& r : processing_) r.moved_kinematics = false;
   // Validate every task the step may read before anything changes.
   auto check = [&](Task& t) {
     t.update(time_);
@@ -249,9 +251,9 @@ const VectorXd& Stack::stepImpl(double dt, const Eigen::Ref<const VectorXd>* q) 
   };
   try {
     if (q) {
-      for (auto& r : registry_) updateKinematics(*r.task);
+      for (auto& r : registry_) r.moved_kinematics = updateKinematics(*r.task);
       for (auto& r : processing_) {
-        if (r.task) updateKinematics(*r.task);
+        if (r.task) r.moved_kinematics = updateKinematics(*r.task);
       }
     }
     for (auto& r : registry_) check(*r.task);
@@ -259,6 +261,13 @@ const VectorXd& Stack::stepImpl(double dt, const Eigen::Ref<const VectorXd>* q) 
       if (r.task && !registered(r.task.get())) check(*r.task);  // updated once per step
     }
   } catch (...) {
+    // Nothing may change when a step fails: the robots go back to their last kinematics too.
+    for (auto& r : registry_) {
+      if (r.moved_kinematics) r.task->kinematics()->revert();
+    }
+    for (auto& r : processing_) {
+      if (r.moved_kinematics) r.task->kinematics()->revert();
+    }
     std::lock_guard<std::mutex> lock(mutex_);
     pending_.insert(pending_.begin(), processing_.begin(), processing_.end());
     processing_.clear();

@@ -8,6 +8,7 @@
 
 #include "robots.hpp"
 #include "smoothstack/errors.hpp"
+#include "smoothstack/stack.hpp"
 
 using namespace smoothstack;
 using smoothstack::test::talos;
@@ -129,4 +130,52 @@ TEST(Robot, LockedJointsAreRemovedAtTheirReferenceValue) {
   Robot r(d);
   EXPECT_EQ(r.nv(), 36);
   EXPECT_THROW(r.jointId("arm_left_7_joint"), UnknownName);
+}
+
+TEST(Robot, RevertUndoesTheLastUpdateOnce) {
+  auto r = ur5();
+  const VectorXd q1 = randomConfiguration(*r, 1), q2 = randomConfiguration(*r, 2);
+  r->update(q1);
+  const pinocchio::SE3 at_q1 = r->framePlacement(r->frameId("tool0"));
+  r->update(q2);
+  r->revert();
+  EXPECT_TRUE(r->q().isApprox(q1));
+  EXPECT_TRUE(r->framePlacement(r->frameId("tool0")).isApprox(at_q1));
+  r->revert();  // a second revert does nothing
+  EXPECT_TRUE(r->q().isApprox(q1));
+  EXPECT_THROW(r->update(VectorXd::Zero(3)), InvalidInput);
+  EXPECT_TRUE(r->q().isApprox(q1));
+  EXPECT_TRUE(r->update(q2));
+  EXPECT_FALSE(r->update(q2));  // already there: nothing changed
+}
+
+namespace {
+// A task that reads the robot and fails beyond q[0] = 1.
+struct Picky : smoothstack::LinearTask {
+  Picky(const std::string& name, std::shared_ptr<Robot> r)
+      : LinearTask(name, MatrixXd::Identity(1, r->nv()), VectorXd::Ones(1)), robot(r) {}
+  std::shared_ptr<Robot> robot;
+  Kinematics* kinematics() const override { return robot.get(); }
+  void update(double) override {
+    if (robot->q()[0] > 1.0) throw InvalidInput("q[0] > 1");
+  }
+};
+}  // namespace
+
+TEST(Robot, AFailedStackStepPutsTheRobotBack) {
+  auto r = ur5();
+  smoothstack::Stack stack(r->nv());
+  // Two tasks on one robot: the second finds it already at q (no update) and must not make
+  // the step forget that the first one moved it.
+  stack.push(std::make_shared<Picky>("a", r), 0.0);
+  stack.push(std::make_shared<Picky>("b", r), 0.0);
+  VectorXd q1 = VectorXd::Zero(6), q2 = VectorXd::Zero(6);
+  q1[0] = 0.5;
+  q2[0] = 1.5;
+  stack.step(0.01, q1);
+  const auto revision = r->revision();
+  EXPECT_THROW(stack.step(0.01, q2), InvalidInput);
+  EXPECT_TRUE(r->q().isApprox(q1));
+  EXPECT_GT(r->revision(), revision);  // recomputed at q1, not just relabelled
+  EXPECT_DOUBLE_EQ(stack.time(), 0.01);
 }

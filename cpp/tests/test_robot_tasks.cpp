@@ -49,8 +49,8 @@ void expectJacobianMatchesFiniteDifferences(RobotTask& task, Robot& robot, const
   }
   const double scale = std::max(1.0, J.cwiseAbs().maxCoeff());
   EXPECT_LT((J - Jfd).cwiseAbs().maxCoeff(), 1e-6 * scale) << what << "\nJ =\n"
-                                                            << J << "\nJfd =\n"
-                                                            << Jfd;
+                                                           << J << "\nJfd =\n"
+                                                           << Jfd;
   // The reference follows the error: ref = -gain e + feedforward.
   robot.update(q);
   task.update(0.0);
@@ -78,8 +78,8 @@ std::vector<std::pair<std::string, Factory>> factories() {
     const std::string name = err == PoseError::Log6 ? "frame/log6" : "frame/decoupled";
     out.emplace_back(name, [err](std::shared_ptr<Robot> r) {
       const std::string f = frameAt(*r, 0.99);
-      return std::make_shared<FrameTask>("t", r, f, placementAt(*r, f, 11), err,
-                                         AxisMask(6, true), 2.0);
+      return std::make_shared<FrameTask>("t", r, f, placementAt(*r, f, 11), err, AxisMask(6, true),
+                                         2.0);
     });
     out.emplace_back(name + "/mask", [err](std::shared_ptr<Robot> r) {
       const std::string f = frameAt(*r, 0.6);

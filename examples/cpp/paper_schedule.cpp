@@ -38,16 +38,24 @@ double run(const RobotDescription& description, Mode mode) {
   waist->setGain(2.0);
   const std::vector<Goal> goals = {
       {"head", "rgbd_link", {0.1220, -0.0178, 1.6155}, {0.1693, 0.2925, 0.5350}, 0.5, 2.0},
-      {"right_hand", "gripper_right_base_link", {0.5113, -0.3177, 0.7203},
-       {0.4259, 0.1897, 3.1294}, 1.0, 3.0},
-      {"left_hand", "gripper_left_base_link", {0.5113, 0.3177, 0.7203},
-       {0.4259, -0.1897, 0.0122}, 1.5, 3.5},
+      {"right_hand",
+       "gripper_right_base_link",
+       {0.5113, -0.3177, 0.7203},
+       {0.4259, 0.1897, 3.1294},
+       1.0,
+       3.0},
+      {"left_hand",
+       "gripper_left_base_link",
+       {0.5113, 0.3177, 0.7203},
+       {0.4259, -0.1897, 0.0122},
+       1.5,
+       3.5},
   };
   std::vector<std::shared_ptr<FrameTask>> tasks;
   for (const Goal& g : goals) {
     const pinocchio::SE3 target(pinocchio::rpy::rpyToMatrix(g.rpy), g.position);
-    tasks.push_back(std::make_shared<FrameTask>(g.name, robot, g.frame, target,
-                                                PoseError::Log6, AxisMask(6, true), 2.0));
+    tasks.push_back(std::make_shared<FrameTask>(g.name, robot, g.frame, target, PoseError::Log6,
+                                                AxisMask(6, true), 2.0));
   }
   stack.push(waist, 0.0);
 

@@ -3,7 +3,7 @@ smoothstack C++ core: hierarchical solver and continuous task scheduling
 """
 
 from collections.abc import Sequence
-from typing import Annotated
+from typing import Annotated, overload
 
 import numpy
 from numpy.typing import NDArray
@@ -102,11 +102,6 @@ class LinearTask(Task):
 
     def __repr__(self) -> str: ...
 
-def set_linear_tasks(tasks: Sequence[LinearTask], Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]]) -> None:
-    """
-    Sets several LinearTasks at once; checks them all first (on error none changes).
-    """
-
 class Event:
     """Something that happened in the stack."""
 
@@ -196,7 +191,14 @@ class Stack:
 
     def clear(self, duration: float | None = None) -> None: ...
 
+    @overload
     def step(self, dt: float) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]: ...
+
+    @overload
+    def step(self, dt: float, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        The whole control cycle: the tasks' robots updated at q once each, every task once, the cascade; returns qdot.
+        """
 
     @property
     def order(self) -> list[str]: ...
@@ -254,3 +256,247 @@ def profile_value(profile: str, s: float) -> float:
 
 def profile_max_slope(profile: str) -> float:
     """max |d alpha/ds| of a profile."""
+
+class Robot:
+    """
+    A robot model on Pinocchio's C++ library, updated once per control step for every task that reads it.
+    """
+
+    def __init__(self, urdf: str, srdf: str = '', free_flyer: bool = False, reference: str = 'half_sitting', locked_joints: Sequence[str] = [], name: str = '') -> None:
+        """
+        Builds the model from a URDF (a path, or the XML text), an optional SRDF (path or XML) for the reference configurations, an optional free-flyer root; locked_joints are removed at their value in q0.
+        """
+
+    @property
+    def nq(self) -> int:
+        """Dimension of the configuration q."""
+
+    @property
+    def nv(self) -> int:
+        """Dimension of the tangent space (velocities)."""
+
+    @property
+    def name(self) -> str:
+        """The robot's name."""
+
+    @property
+    def free_flyer(self) -> bool:
+        """Whether the root joint is a free flyer."""
+
+    @property
+    def q0(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        The default configuration (reference configuration or neutral), a copy.
+        """
+
+    @property
+    def configurations(self) -> dict[str, Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]]:
+        """The SRDF reference configurations, name -> q (copies)."""
+
+    @property
+    def quaternion_tolerance(self) -> float:
+        """
+        Largest accepted | ||quat|| - 1 | of the quaternions of a configuration.
+        """
+
+    @quaternion_tolerance.setter
+    def quaternion_tolerance(self, arg: float, /) -> None: ...
+
+    @property
+    def joint_names(self) -> list[str]:
+        """The actuated joints, in model order (no universe, no free-flyer root)."""
+
+    @property
+    def q_indices(self) -> Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C')]:
+        """Indices in q of the actuated joints' coordinates (model order)."""
+
+    @property
+    def v_indices(self) -> Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C')]:
+        """Indices in v of the actuated joints' velocities (model order)."""
+
+    @property
+    def lower_limits(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        Lower position limits of the actuated joints, over q[q_indices] (m, rad).
+        """
+
+    @property
+    def upper_limits(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        Upper position limits of the actuated joints, over q[q_indices] (m, rad).
+        """
+
+    @property
+    def velocity_limits(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        Velocity limits of the actuated joints, over v[v_indices] (m/s, rad/s).
+        """
+
+    @property
+    def effort_limits(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """Effort limits of the actuated joints, over v[v_indices] (N, N.m)."""
+
+    @property
+    def frame_names(self) -> list[str]:
+        """Every frame of the model, by id."""
+
+    def joint_id(self, name: str) -> int:
+        """
+        The Pinocchio joint id of a joint (UnknownNameError with close matches).
+        """
+
+    def joint_q_index(self, name: str) -> int:
+        """Index in q of the first coordinate of a joint."""
+
+    def joint_v_index(self, name: str) -> int:
+        """Index in v of the first velocity of a joint."""
+
+    def joint_nq(self, name: str) -> int:
+        """Number of configuration coordinates of a joint."""
+
+    def validate_configuration(self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], what: str = 'q') -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        A normalized copy of q after checking it (shape, finite, unit quaternions).
+        """
+
+    def update(self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> bool:
+        """
+        Computes the kinematics at q once for every task (joint placements and Jacobians, frame placements; the CoM on request). A bit-identical q is skipped. Raises InvalidInputError on a bad q, the robot unchanged.
+        """
+
+    def integrate(self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], v: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], dt: float = 1.0) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """q (+) v dt: a new configuration (pin.integrate)."""
+
+    def difference(self, q0: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], q1: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """The tangent vector v with integrate(q0, v, 1) = q1."""
+
+    def neutral(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """The neutral configuration."""
+
+    @property
+    def is_updated(self) -> bool:
+        """Whether update() has been called (the kinematic queries are valid)."""
+
+    @property
+    def revision(self) -> int:
+        """
+        Counts the kinematic recomputations; changes whenever the data changes.
+        """
+
+    @property
+    def q(self) -> object:
+        """The configuration of the last update (normalized copy), or None."""
+
+    def com(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """The centre of mass in the world (3,) (m), computed once per update."""
+
+    def com_jacobian(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:
+        """The CoM Jacobian in the world (3, nv)."""
+
+class RobotTask(Task):
+    """
+    Base of the tasks on a Robot: e(q), J = de/dq and e_dot* = -gain e + feedforward. Subclass it in Python with compute_error() and compute_jacobian() for a custom task.
+    """
+
+    def __init__(self, name: str, robot: Robot, dim: int, gain: float = 1.0) -> None: ...
+
+    @property
+    def robot(self) -> Robot:
+        """The robot the task reads."""
+
+    @property
+    def gain(self) -> float:
+        """lambda >= 0 (1/s) in e_dot* = -lambda e + e_dot_ff."""
+
+    @gain.setter
+    def gain(self, arg: float, /) -> None: ...
+
+    @property
+    def last_error(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """The error e at the last update (the stack's step, or update())."""
+
+    def update(self) -> None:
+        """
+        Recomputes e, J and e_dot* at the robot's last update (NotUpdatedError before).
+        """
+
+    def compute_error(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """e(q), shape (dim,), at the robot's last update."""
+
+    def compute_jacobian(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:
+        """J = de/dq in the tangent space, shape (dim, nv)."""
+
+    def compute_reference(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """e_dot* = -gain e + feedforward, shape (dim,)."""
+
+    def compute(self) -> tuple[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]]:
+        """(J, e_dot*) together: what the stack reads at each step."""
+
+class FrameTask(RobotTask):
+    """The placement of a frame driven to a target placement."""
+
+    def __init__(self, name: str, robot: Robot, frame: str, target: Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order='F')] | None = None, error: str = 'log6', mask: Sequence[bool] = [True, True, True, True, True, True], gain: float = 1.0) -> None: ...
+
+    @property
+    def frame(self) -> str:
+        """The frame's name."""
+
+    @property
+    def frame_id(self) -> int:
+        """The frame's Pinocchio id."""
+
+    @property
+    def error(self) -> str:
+        """The error convention, 'log6' or 'decoupled'."""
+
+class RelativeFrameTask(RobotTask):
+    """The pose of a frame A in a frame B driven to a target."""
+
+    def __init__(self, name: str, robot: Robot, frame: str, reference_frame: str, target: Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order='F')] | None = None, mask: Sequence[bool] = [True, True, True, True, True, True], gain: float = 1.0) -> None: ...
+
+    @property
+    def frame(self) -> str:
+        """Frame A's name."""
+
+    @property
+    def reference_frame(self) -> str:
+        """Frame B's name."""
+
+class JointSpaceTask(RobotTask):
+    """Joints driven to target values (JointTask, PostureTask)."""
+
+    @property
+    def joints(self) -> list[str]:
+        """The task's joints, in row order."""
+
+    @property
+    def q_indices(self) -> Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C')]:
+        """Indices in q of the joints' coordinates (target order)."""
+
+    @property
+    def v_indices(self) -> Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C')]:
+        """Indices in v of the task's rows."""
+
+    @property
+    def target_configuration(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        The target as a full configuration (nq); only the task's joints matter.
+        """
+
+    def set_target_from_current(self) -> None:
+        """Sets the target to the joints' current values (robot.q, or q0)."""
+
+class JointTask(JointSpaceTask):
+    """A subset of joints driven to targets."""
+
+    def __init__(self, name: str, robot: Robot, joints: Sequence[str], values: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')] | None = None, gain: float = 1.0) -> None: ...
+
+class PostureTask(JointSpaceTask):
+    """Every actuated joint driven to a configuration."""
+
+    def __init__(self, name: str, robot: Robot, target: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')] | None = None, gain: float = 1.0) -> None: ...
+
+class ComTask(RobotTask):
+    """The centre of mass driven to a target."""
+
+    def __init__(self, name: str, robot: Robot, target: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')] | None = None, mask: Sequence[bool] = [True, True, True], gain: float = 1.0) -> None: ...

@@ -233,7 +233,9 @@ class Robot(_core.Robot):
         """
         if not isinstance(path, (str, os.PathLike)) or not os.path.isfile(path):
             raise InvalidInputError(f"URDF file not found: {path!r}")
-        if srdf is not None and (not isinstance(srdf, (str, os.PathLike)) or not os.path.isfile(srdf)):
+        if srdf is not None and (
+            not isinstance(srdf, (str, os.PathLike)) or not os.path.isfile(srdf)
+        ):
             raise InvalidInputError(f"SRDF file not found: {srdf!r}")
         return cls(
             path,
@@ -265,7 +267,9 @@ class Robot(_core.Robot):
                     pin.loadReferenceConfigurationsFromXML(model, self._srdf, False)
             if self._locked:
                 ids = [model.getJointId(j) for j in self._locked]
-                unlocked = _core.Robot(self._urdf, self._srdf or "", self.free_flyer, self._reference, [], "")
+                unlocked = _core.Robot(
+                    self._urdf, self._srdf or "", self.free_flyer, self._reference, [], ""
+                )
                 model = pin.buildReducedModel(model, ids, np.asarray(unlocked.q0))
             model.name = self.name
             self._pin_model = model

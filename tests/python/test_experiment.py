@@ -6,6 +6,9 @@ at the real rate (per-step changes scale with the control period).
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -115,3 +118,15 @@ def test_motion_stays_inside_joint_limits(runs):
     for run in runs.values():
         margin = run.meta["joint_limit_margin"]["margin"]
         assert margin > 0.05
+
+
+def test_trajectories_unchanged_since_the_python_tasks(runs):
+    # The control cycle moved from Python tasks (pinocchio's Python bindings) to C++ tasks
+    # (its C++ library): the same q and q̇, to round-off, as the 0.1.0 implementation gave.
+    data = json.loads((Path(__file__).parent / "data" / "paper_trajectory_0.1.0.json").read_text())
+    for mode, run in runs.items():
+        steps = [k for k in data["steps"] if k < len(run.t)]
+        ref_q = np.array(data[mode]["q"])[: len(steps)]
+        ref_qdot = np.array(data[mode]["qdot"])[: len(steps)]
+        np.testing.assert_allclose(run.q[steps], ref_q, rtol=0, atol=1e-10, err_msg=mode)
+        np.testing.assert_allclose(run.qdot[steps], ref_qdot, rtol=0, atol=1e-9, err_msg=mode)

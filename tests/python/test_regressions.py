@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from point_robot import PyCoordinateTask, point_robot
 
 import smoothstack as ss
 from smoothstack.exceptions import (
@@ -19,86 +20,45 @@ from smoothstack.exceptions import (
 I3 = np.eye(3)
 
 
-class _Robot:
-    """A stand-in robot: update(q) stores q (checked), the tasks read it."""
-
-    nv = 2
-
-    def __init__(self):
-        self.q = None
-
-    def update(self, q):
-        q = np.asarray(q, dtype=float)
-        if q.shape != (2,) or not np.all(np.isfinite(q)):
-            raise InvalidInputError(f"bad q {q!r}")
-        self.q = q
-
-
-class _PyTask:
-    """A Python task on one coordinate: e = q[row] - target, J = e_row, ref = -e."""
-
-    def __init__(self, name, row, robot, target=0.0):
-        self.name, self.dim, self.robot = name, 1, robot
-        self.row, self.target = row, target
-        self.bad = False
-
-    def compute_jacobian(self, robot):
-        J = np.zeros((1, 2))
-        J[0, self.row] = 1.0
-        return J
-
-    def compute_reference(self, robot):
-        if self.bad:
-            return np.array([np.nan])
-        return np.array([self.target - robot.q[self.row]])
-
-
 # ----------------------------------------------------------------------------- confirmed bugs
 
 
-# Regression (state changed before an exception, in stack.py): step(dt, q)
-# refreshes the mirrors one by one with mirror.set(); when a later task fails (NaN), the earlier
-# mirrors already hold their values at the new q. The step raises, but the next step() without q
-# solves a mix of tasks at the old and the new configuration -- the docstring promises "the stack,
-# its clock and its transitions are unchanged". Fix: evaluate every task first, validate all the
-# arrays (shape + finite), and only then set() the mirrors.
-def test_failed_step_with_q_leaves_the_mirrors_half_updated():
-    robot = _Robot()
-    a = _PyTask("a", 0, robot, target=1.0)
-    b = _PyTask("b", 1, robot, target=1.0)
-    stack = ss.Stack(2, duration=0.0)
+# Regression (state changed before an exception): step(dt, q) once refreshed the Python tasks'
+# mirrors one by one, so that a failing task left the earlier ones at the new q. Now the step
+# updates the robot and every task in C++ and, when one fails, puts the robot back: the next
+# step() without q solves at the last successful configuration.
+def test_failed_step_with_q_leaves_robot_and_tasks_unchanged():
+    robot = point_robot()
+    a = PyCoordinateTask("a", robot, 0, target=1.0)
+    b = PyCoordinateTask("b", robot, 1, target=1.0)
+    stack = ss.Stack(3, duration=0.0)
     stack.push(a)
     stack.push(b)
-    q_old = np.zeros(2)
-    before = stack.step(0.01, q_old).copy()  # [1, 1]
+    q_old = np.zeros(3)
+    before = stack.step(0.01, q_old).copy()  # [1, 1, 0]
+    np.testing.assert_allclose(before, [1.0, 1.0, 0.0])
     b.bad = True
     with pytest.raises(InvalidInputError):
-        stack.step(0.01, np.array([5.0, 5.0]))
+        stack.step(0.01, np.array([5.0, 5.0, 5.0]))
+    np.testing.assert_array_equal(robot.q, q_old)  # the robot is back at the last good q
     b.bad = False
-    # Without q, the tasks keep their last values: those of the last *successful* step.
     np.testing.assert_allclose(stack.step(0.01), before)
 
 
-# Regression (stale mirror resurrected by name, in stack.py): the
-# wrapper forgets a mirror only when its *name* is no longer in the core. If a Python task leaves
-# the core and a LinearTask of the same name is pushed before the next step, the old mirror stays
-# in _mirrors for good: every step(q) still updates its robot and evaluates the removed task, and
-# fails if that task cannot be evaluated any more. Fix: in _register() of a core task pop any
-# mirror of that name; clean mirrors by identity (core.task(name) is mirror), not by name.
 def test_removed_python_task_still_evaluated_after_its_name_is_reused():
-    robot = _Robot()
-    p = _PyTask("x", 0, robot, target=1.0)
-    stack = ss.Stack(2, duration=0.0)
-    q = np.zeros(2)
+    robot = point_robot()
+    p = PyCoordinateTask("x", robot, 0, target=1.0)
+    stack = ss.Stack(3, duration=0.0)
+    q = np.zeros(3)
     stack.push(p)
     stack.step(0.01, q)
     stack.remove("x")
     stack.step(0.01, q)  # p is out of the core
     assert stack.order == [] and stack.active == []
-    stack.push(ss.LinearTask("x", np.array([[0.0, 1.0]]), np.ones(1)))
+    stack.push(ss.LinearTask("x", np.array([[0.0, 1.0, 0.0]]), np.ones(1)))
     p.bad = True  # p is not in the stack: nothing should evaluate it
     # Not evaluated (it would raise): the new task alone, at once (duration 0).
-    np.testing.assert_allclose(stack.step(0.01, q), [0.0, 1.0])
+    np.testing.assert_allclose(stack.step(0.01, q), [0.0, 1.0, 0.0])
 
 
 # Regression (non-smoothstack exceptions at the boundary): exceptions.py promises "Every error
@@ -240,16 +200,16 @@ def test_random_sequences_with_extreme_durations_and_zero_dt_always_settle(case)
 
 
 def test_python_task_repushed_while_being_removed_same_object_reverses_new_object_refused():
-    robot = _Robot()
-    p = _PyTask("p", 0, robot, target=1.0)
-    stack = ss.Stack(2, duration=0.2, profile="linear")
-    q = np.zeros(2)
+    robot = point_robot()
+    p = PyCoordinateTask("p", robot, 0, target=1.0)
+    stack = ss.Stack(3, duration=0.2, profile="linear")
+    q = np.zeros(3)
     stack.push(p, duration=0.0)
     stack.step(0.01, q)
     stack.remove("p")
     out = [stack.step(0.01, q) for _ in range(5)]
     with pytest.raises(DuplicateTaskError):  # another object with the name of a leaving task
-        stack.push(_PyTask("p", 1, robot))
+        stack.push(PyCoordinateTask("p", robot, 1))
     stack.push(p)  # the same object: the deactivation reverses from where it is
     out += [stack.step(0.01, q) for _ in range(30)]
     kinds = [e.kind for e in stack.events]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 import smoothstack
@@ -15,12 +14,12 @@ from smoothstack.tasks import FrameTask, PostureTask
 
 @pytest.fixture(scope="module")
 def arm():
-    model = pin.buildSampleModelManipulator()
-    return Robot(model, q0=np.full(model.nq, 0.3), name="sample")
+    ur5 = Robot.from_example("ur5")
+    return Robot(ur5.urdf_path, q0=np.full(ur5.nq, 0.3), name="sample")
 
 
 def _tasks(robot):
-    tip = FrameTask("tip", robot, "effector_body", target=None, mask="xyz", gain=3.0)
+    tip = FrameTask("tip", robot, "tool0", target=None, mask="xyz", gain=3.0)
     tip.set_target_from_current(np.array([0.05, -0.05, 0.05]), reference="world")
     posture = PostureTask("posture", robot, target=np.zeros(robot.nq), gain=1.0)
     return {"tip": tip, "posture": posture}

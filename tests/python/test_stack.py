@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from point_robot import PyLinearTask, point_robot
 
 import smoothstack as ss
 from smoothstack.exceptions import (
@@ -328,30 +329,8 @@ def test_bad_settings(kwargs):
         ss.Stack(0)
 
 
-class _PyTask:
-    """A minimal Python task (the task contract), with a switch to produce NaN."""
-
-    def __init__(self, name, J, ref):
-        self.name, self.dim, self.robot = name, J.shape[0], _NoRobot()
-        self.J, self.ref, self.bad = J, ref, False
-
-    def compute_jacobian(self, robot):
-        return self.J
-
-    def compute_reference(self, robot):
-        return np.full_like(self.ref, np.nan) if self.bad else self.ref
-
-
-class _NoRobot:
-    nv = 3
-    q = None
-
-    def update(self, q):
-        self.q = q
-
-
 def test_python_task_producing_nan_raises_before_any_state_change():
-    t = _PyTask("p", I3[[0]], np.array([1.0]))
+    t = PyLinearTask("p", point_robot(), I3[[0]], np.array([1.0]))
     stack = ss.Stack(3, duration=0.05)
     stack.push(t)
     q = np.zeros(3)
@@ -578,10 +557,11 @@ def test_levels_above_a_transition_keep_their_exact_solution(seed, level):
 
 
 def test_clear_during_a_direct_blend_with_python_tasks():
-    # Regression: the blend's target tasks were released (and their mirrors deleted) by a
-    # clear() under way, and the core then evaluated a freed task.
-    a = _PyTask("a", I3[[0]], np.array([1.0]))
-    b = _PyTask("b", I3[[1]], np.array([2.0]))
+    # Regression: the blend's target tasks were released by a clear() under way, and the core
+    # then evaluated a freed task (here Python tasks, called back from C++).
+    robot = point_robot()
+    a = PyLinearTask("a", robot, I3[[0]], np.array([1.0]))
+    b = PyLinearTask("b", robot, I3[[1]], np.array([2.0]))
     stack = ss.Stack(3, strategy="direct", duration=0.3)
     q = np.zeros(3)
     schedule = {

@@ -498,5 +498,3 @@ def test_evaluation_before_update_raises():
     fresh.update(fresh.q0)
     for task in tasks:  # targets were taken at q0, so every error is zero there
         np.testing.assert_allclose(task.compute_error(), 0.0, atol=1e-12)
-
-

@@ -14,9 +14,13 @@ class Kinematics {
   virtual Eigen::Index nq() const = 0;
   /// Dimension of the tangent space (the tasks' Jacobian columns).
   virtual Eigen::Index nv() const = 0;
-  /// Computes, at q, what the tasks read. Throws InvalidInput before any change on a bad q.
-  /// Called once per step by Stack::step(dt, q); must not allocate once sized.
-  virtual void update(const Eigen::Ref<const Eigen::VectorXd>& q) = 0;
+  /// Computes, at q, what the tasks read; returns whether anything changed (false: already at
+  /// q). Throws InvalidInput before any change on a bad q. Called by Stack::step(dt, q) for
+  /// each task that reads it; must not allocate once sized.
+  virtual bool update(const Eigen::Ref<const Eigen::VectorXd>& q) = 0;
+  /// Undoes the last update() that changed something (a step that failed after it must leave
+  /// no change behind); a second call does nothing.
+  virtual void revert() {}
 };
 
 }  // namespace smoothstack

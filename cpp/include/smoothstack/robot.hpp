@@ -24,8 +24,8 @@ using Eigen::VectorXd;
 /// Where a robot comes from: a URDF (a path, or the XML text itself), an optional SRDF (its
 /// reference configurations, e.g. TALOS's half_sitting), an optional free-flyer root.
 struct RobotDescription {
-  std::string urdf;        ///< path to a .urdf file, or the XML (a string starting with '<')
-  std::string srdf;        ///< path or XML; empty: none
+  std::string urdf;         ///< path to a .urdf file, or the XML (a string starting with '<')
+  std::string srdf;         ///< path or XML; empty: none
   bool free_flyer = false;  ///< add a free-flyer root joint (a floating base)
   /// Reference configuration used as q0 when the SRDF has it; otherwise the neutral
   /// configuration if the name is "half_sitting" (the default) or empty, an error else.
@@ -54,7 +54,9 @@ class Robot : public Kinematics {
   /// Validates q (size, finite, unit quaternions within quaternionTolerance(); they are
   /// renormalised), then computes the kinematics. A q bit-identical to the last one is skipped.
   /// Throws InvalidInput, the robot unchanged. Does not allocate.
-  void update(const Eigen::Ref<const VectorXd>& q) override;
+  bool update(const Eigen::Ref<const VectorXd>& q) override;
+  /// Back to the kinematics before the last update (see Kinematics::revert). No allocation.
+  void revert() override;
 
   // --- description -------------------------------------------------------------------
   const pinocchio::Model& model() const { return model_; }
@@ -73,8 +75,8 @@ class Robot : public Kinematics {
   /// Indices in q (resp. v) of the actuated joints' coordinates (velocities), model order.
   const Eigen::VectorXi& qIndices() const { return q_indices_; }
   const Eigen::VectorXi& vIndices() const { return v_indices_; }
-  VectorXd lowerLimits() const;    ///< over q[qIndices()] (m or rad)
-  VectorXd upperLimits() const;    ///< over q[qIndices()]
+  VectorXd lowerLimits() const;     ///< over q[qIndices()] (m or rad)
+  VectorXd upperLimits() const;     ///< over q[qIndices()]
   VectorXd velocityLimits() const;  ///< over v[vIndices()] (m/s or rad/s)
   VectorXd effortLimits() const;    ///< over v[vIndices()] (N or N.m)
 
@@ -119,6 +121,7 @@ class Robot : public Kinematics {
  private:
   void initialise(const std::string& reference);
   void ensureCom() const;
+  void compute();
 
   pinocchio::Model model_;
   mutable pinocchio::Data data_;
@@ -132,9 +135,12 @@ class Robot : public Kinematics {
   Eigen::VectorXi q_indices_;
   Eigen::VectorXi v_indices_;
   mutable VectorXd vdt_;  // integrateInto's workspace
-  VectorXd q_;          // normalised configuration of the last update
-  VectorXd last_input_;  // the q given to it, for the bit-identical skip
+  VectorXd q_;            // normalised configuration of the last update
+  VectorXd last_input_;   // the q given to it, for the bit-identical skip
+  VectorXd prev_input_;   // the one before, for revert()
   bool updated_ = false;
+  bool prev_updated_ = false;
+  bool can_revert_ = false;
   mutable bool com_valid_ = false;
   std::uint64_t revision_ = 0;
 };

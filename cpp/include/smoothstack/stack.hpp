@@ -143,6 +143,7 @@ class Stack {
     std::string other;
     Index level = 0;
     double duration = 0.0;
+    bool moved_kinematics = false;  // this step updated the task's robot (undone on failure)
   };
   struct Transition {
     explicit Transition(Kind k) : kind(k) {}
@@ -161,8 +162,9 @@ class Stack {
   };
   struct Registered {
     TaskPtr task;
-    double duration;    // duration of the last operation naming it
-    std::uint64_t seq;  // order of that operation
+    double duration;                // duration of the last operation naming it
+    std::uint64_t seq;              // order of that operation
+    bool moved_kinematics = false;  // this step updated the task's robot (undone on failure)
   };
 
   // request side (mutex_)

@@ -44,9 +44,8 @@ void JointSpaceTask::setTargetConfiguration(const Eigen::Ref<const VectorXd>& q)
 
 void JointSpaceTask::setJointValues(const Eigen::Ref<const VectorXd>& values) {
   if (values.size() != q_cols_.size()) {
-    throw InvalidInput("task '" + name() + "': target must have " +
-                       std::to_string(q_cols_.size()) + " entries, got " +
-                       std::to_string(values.size()));
+    throw InvalidInput("task '" + name() + "': target must have " + std::to_string(q_cols_.size()) +
+                       " entries, got " + std::to_string(values.size()));
   }
   VectorXd t = q_target_;
   t(q_cols_) = values;

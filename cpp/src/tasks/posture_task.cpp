@@ -20,9 +20,9 @@ PostureTask::PostureTask(std::string name, std::shared_ptr<Robot> robot,
   if (target) {
     // The free-flyer part of the given configuration is ignored: it is not in the task.
     if (target->size() != robot_->nq()) {
-      throw InvalidInput("task '" + this->name() + "': target must have nq = " +
-                         std::to_string(robot_->nq()) + " entries, got " +
-                         std::to_string(target->size()));
+      throw InvalidInput("task '" + this->name() +
+                         "': target must have nq = " + std::to_string(robot_->nq()) +
+                         " entries, got " + std::to_string(target->size()));
     }
     setJointValues((*target)(qIndices()));
   }

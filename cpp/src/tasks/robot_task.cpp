@@ -32,9 +32,8 @@ void RobotTask::setGain(double gain) {
 void RobotTask::setFeedforward(std::optional<VectorXd> feedforward) {
   if (feedforward) {
     if (feedforward->size() != rows()) {
-      throw InvalidInput("task '" + name() + "': feedforward must have " +
-                         std::to_string(rows()) + " entries, got " +
-                         std::to_string(feedforward->size()));
+      throw InvalidInput("task '" + name() + "': feedforward must have " + std::to_string(rows()) +
+                         " entries, got " + std::to_string(feedforward->size()));
     }
     if (!feedforward->allFinite()) {
       throw InvalidInput("task '" + name() + "': feedforward must be finite (got NaN or Inf)");

@@ -237,7 +237,9 @@ class TaskArguments:
     def __repr__(self) -> str:
         extra = self._repr_fields()
         extra = f", {extra}" if extra else ""
-        return f"{type(self).__name__}(name={self.name!r}{extra}, dim={self.dim}, gain={self.gain:g})"
+        return (
+            f"{type(self).__name__}(name={self.name!r}{extra}, dim={self.dim}, gain={self.gain:g})"
+        )
 
 
 class Task(TaskArguments, _core.RobotTask):

@@ -9,8 +9,15 @@ import pinocchio as pin
 
 from .. import _core
 from ..exceptions import InvalidInputError
-from .base import TaskArguments, as_se3, check_gain, check_name, check_robot, offset_placement
-from .base import parse_mask
+from .base import (
+    TaskArguments,
+    as_se3,
+    check_gain,
+    check_name,
+    check_robot,
+    offset_placement,
+    parse_mask,
+)
 
 __all__ = ["FrameTask", "offset_placement"]
 

@@ -8,8 +8,15 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _core
-from .base import TaskArguments, as_se3, check_gain, check_name, check_robot, offset_placement
-from .base import parse_mask
+from .base import (
+    TaskArguments,
+    as_se3,
+    check_gain,
+    check_name,
+    check_robot,
+    offset_placement,
+    parse_mask,
+)
 
 __all__ = ["RelativeFrameTask"]
 

@@ -23,9 +23,8 @@ class FrameTask : public RobotTask {
   /// target: in the world; defaults to the frame's placement at the robot's current q (or q0
   /// before the first update). Throws UnknownName, InvalidInput.
   FrameTask(std::string name, std::shared_ptr<Robot> robot, const std::string& frame,
-            std::optional<pinocchio::SE3> target = std::nullopt,
-            PoseError error = PoseError::Log6, const AxisMask& mask = AxisMask(6, true),
-            double gain = 1.0);
+            std::optional<pinocchio::SE3> target = std::nullopt, PoseError error = PoseError::Log6,
+            const AxisMask& mask = AxisMask(6, true), double gain = 1.0);
 
   pinocchio::FrameIndex frameId() const { return frame_id_; }
   const std::string& frame() const { return robot_->frameName(frame_id_); }

@@ -39,7 +39,7 @@ class RelativeFrameTask : public RobotTask {
   AxisMask mask_;
   Eigen::VectorXi rows_;
   pinocchio::SE3 target_;
-  pinocchio::SE3 rel_;       // T_BA of the last computeError()
+  pinocchio::SE3 rel_;        // T_BA of the last computeError()
   pinocchio::SE3 error_se3_;  // T*^-1 T_BA
   MatrixXd ja_, jb_, jrel_, j6_;
   Eigen::Matrix<double, 6, 6> jlog_;
