@@ -11,6 +11,9 @@ namespace smoothstack {
 
 namespace {
 constexpr double kEnd = 1e-9;  // progress this close to 0 or 1 ends a transition
+// Levels being (de)activated above others, at most: each doubles the cost of the levels below
+// it (blend method); past this bound, an activation waits at the bottom.
+constexpr std::size_t kMaxForks = 3;
 
 const char* kindName(int k) {
   static const char* names[] = {"activation", "deactivation", "swap", "direct"};
@@ -59,6 +62,10 @@ Stack::Stack(Index nv, StackOptions options) : nv_(nv), options_(options) {
   pairJ_.resize(12, nv);
   pairRef_.resize(12);
   qdot_.setZero(nv);
+  undamped_ab_.setZero(nv);
+  undamped_ba_.setZero(nv);
+  pair_above_.setZero(nv);
+  saved_.assign(1, VectorXd::Zero(nv));
   transitions_.reserve(16);
   pending_.reserve(16);
   processing_.reserve(16);
@@ -254,13 +261,23 @@ const VectorXd& Stack::step(double dt) {
     // stack is then planned and evaluated again in the same step.
     bool skipped = false;
     for (std::size_t i = 0; i < transitions_.size();) {
-      if (transitions_[i].skip) {
-        Transition& tr = transitions_[i];
-        log("swap_skipped", tr.a, tr.b, entryIndex(tr.a), 0.0);
-        const Index ia = entryIndex(tr.a);
-        const Index ib = entryIndex(tr.b);
-        std::swap(entries_[ia], entries_[ib]);
+      Transition& tr = transitions_[i];
+      if (tr.skip || tr.in_place) {
+        Task* a = tr.a;
+        Task* b = tr.b;
+        const bool in_place = tr.in_place;
+        log("swap_skipped", a, b, entryIndex(a), 0.0);
         transitions_.erase(transitions_.begin() + static_cast<std::ptrdiff_t>(i));
+        if (in_place) {
+          // Damped compatible tasks: the task being removed leaves from where it is; at
+          // alpha = 0 the law is the one just computed (no jump).
+          Transition d{Kind::Deactivate};
+          d.a = a;
+          d.duration = durationFor(a);
+          startTransition(std::move(d), entryIndex(a));
+        } else {
+          std::swap(entries_[entryIndex(a)], entries_[entryIndex(b)]);
+        }
         skipped = true;
       } else {
         ++i;
@@ -358,7 +375,7 @@ void Stack::applyRequest(const Request& r) {
       target_.clear();
       break;
   }
-  events_.push_back(std::move(ev));
+  record(std::move(ev));
   // Tasks neither requested nor present any more (e.g. pushed then removed before a step).
   for (std::size_t i = 0; i < registry_.size();) {
     Task* t = registry_[i].task.get();
@@ -529,13 +546,18 @@ void Stack::reconcile() {
       }
     }
     // 2c. Activation at the bottom of requested tasks not yet in the stack; not below a
-    //     level being removed (its null space would jump when that level goes). Below one
-    //     being added is fine: it is there already, with a weight still growing.
+    //     level being removed. Below one being added, the evaluation blends the new level
+    //     (and everything below the one being added) between the stacks with and without
+    //     that one (evaluateFrom); a bounded number of such levels, then it waits.
     for (Task* t : target_) {
       if (entryIndex(t) >= 0) continue;
       if (!entries_.empty()) {
         const Transition* tr = transitionOf(entries_.back());
         if (tr && tr->kind == Kind::Deactivate) break;
+        if (tr && tr->kind == Kind::Activate && options_.method == Method::Blend &&
+            forkCount() >= kMaxForks) {
+          break;
+        }
       }
       Transition tr{Kind::Activate};
       tr.a = t;
@@ -545,11 +567,12 @@ void Stack::reconcile() {
     }
     if (!changed) break;
   }
+  sizeForks();
 }
 
-void Stack::addTask(Cascade& c, Task* t, double weight) {
-  const double damping = t->damping().value_or(options_.damping);
-  c.addLevel(t->jacobian(), t->reference(), damping, options_.rank_threshold, weight);
+Index Stack::addTask(Cascade& c, Task* t, double weight, bool damped) {
+  const double damping = damped ? t->damping().value_or(options_.damping) : 0.0;
+  return c.addLevel(t->jacobian(), t->reference(), damping, options_.rank_threshold, weight);
 }
 
 void Stack::addActivationPair(Cascade& c, Task* upper, Task* lower, double alpha) {
@@ -566,6 +589,26 @@ void Stack::addActivationPair(Cascade& c, Task* upper, Task* lower, double alpha
   c.addLevel(pairJ_.topRows(mu + ml), pairRef_.head(mu + ml), damping, options_.rank_threshold);
 }
 
+std::size_t Stack::forkCount() const {
+  // Levels being (de)activated with levels below them: each one doubles the evaluation of the
+  // stack below it (blend method).
+  std::size_t n = 0;
+  for (std::size_t i = 0; i + 1 < entries_.size(); ++i) {
+    const Transition* tr = transitionOf(entries_[i]);
+    if (tr && (tr->kind == Kind::Activate || tr->kind == Kind::Deactivate)) ++n;
+  }
+  return n;
+}
+
+void Stack::sizeForks() {
+  // Allocates only when the stack's structure needs deeper branches than ever before.
+  const std::size_t need = options_.method == Method::Blend ? forkCount() : 0;
+  const Index rows = cascade_.maxRows();
+  while (forks_.size() < need) forks_.emplace_back(nv_, rows);
+  while (saved_.size() < need + 1) saved_.emplace_back(VectorXd::Zero(nv_));
+  for (Cascade& c : forks_) c.reserveRows(rows);
+}
+
 void Stack::evaluate() {
   for (Transition& tr : transitions_) tr.s_used = tr.s;
   for (const Transition& tr : transitions_) {
@@ -575,57 +618,59 @@ void Stack::evaluate() {
     }
   }
   if (diagnostics_.size() != entries_.size()) diagnostics_.resize(entries_.size());
+  // A swap's compatibility must hold in every branch it is evaluated in: start from the most
+  // permissive verdict and keep the weakest.
+  for (Transition& tr : transitions_) {
+    if (tr.check_compat) tr.verdict = Verdict::Skip;
+  }
   cascade_.reset();
-  const bool activation = options_.method == Method::Activation;
+  evaluateFrom(0, 0);
+  for (Transition& tr : transitions_) {
+    if (!tr.check_compat) continue;
+    tr.check_compat = false;
+    tr.skip = tr.verdict == Verdict::Skip;
+    tr.in_place = tr.verdict == Verdict::DeactivateInPlace;
+  }
+  const VectorXd& q = cascade_.qdot();
   for (std::size_t i = 0; i < entries_.size(); ++i) {
+    diagnostics_[i].residual = residualNorm(entries_[i]->jacobian(), entries_[i]->reference(), q);
+  }
+}
+
+void Stack::evaluateFrom(std::size_t begin, std::size_t depth) {
+  // Levels entries_[begin..] into cascadeAt(depth), which holds the levels above. The
+  // diagnostics are those of the branch where every level is present: it is evaluated last.
+  Cascade& c = cascadeAt(depth);
+  const bool activation = options_.method == Method::Activation;
+  for (std::size_t i = begin; i < entries_.size(); ++i) {
     Task* t = entries_[i];
     Transition* tr = transitionOf(t);
     if (tr && tr->kind == Kind::Swap && tr->a == t && i + 1 < entries_.size()) {
-      Task* low = entries_[i + 1];
-      const double alpha = profileValue(options_.profile, tr->s);
-      const bool need_branch = tr->check_compat || !activation;
-      if (need_branch) {
-        // Eq. 18: both orders from the same state; the levels below are affine in the qdot
-        // they receive and see the same null space, so blending here blends the whole law.
-        branch_.copyStateFrom(cascade_);
-        addTask(branch_, low, 1.0);
-        addTask(branch_, t, 1.0);
-      }
-      const Index r0 = cascade_.nullspaceDim();
-      if (activation && alpha > 0.0 && alpha < 1.0) {
-        addActivationPair(cascade_, t, low, alpha);
-        diagnostics_[i] = {r0 - cascade_.nullspaceDim(), 0.0, cascade_.nullspaceDim()};
-        diagnostics_[i + 1] = {0, 0.0, cascade_.nullspaceDim()};
-      } else {
-        // The strict law of one order: the current one, or (activation method, alpha
-        // rounded to 1 before the end) the swapped one, its limit.
-        const bool swapped = activation && alpha >= 1.0;
-        Task* first = swapped ? low : t;
-        Task* second = swapped ? t : low;
-        const Index k1 =
-            cascade_.addLevel(first->jacobian(), first->reference(),
-                              first->damping().value_or(options_.damping), options_.rank_threshold);
-        const Index k2 = cascade_.addLevel(second->jacobian(), second->reference(),
-                                           second->damping().value_or(options_.damping),
-                                           options_.rank_threshold);
-        diagnostics_[i] = {swapped ? k2 : k1, 0.0, swapped ? r0 - k1 - k2 : r0 - k1};
-        diagnostics_[i + 1] = {swapped ? k1 : k2, 0.0, swapped ? r0 - k1 : r0 - k1 - k2};
-      }
-      if (tr->check_compat) {
-        tr->check_compat = false;
-        const double diff = (cascade_.qdot() - branch_.qdot()).lpNorm<Eigen::Infinity>();
-        if (diff <= options_.compatibility_tolerance) tr->skip = true;
-      }
-      if (!activation) {
-        cascade_.qdot() = (1.0 - alpha) * cascade_.qdot() + alpha * branch_.qdot();
-      }
+      evaluatePair(c, i, *tr);
       ++i;
       continue;
     }
     double weight = 1.0;
     if (tr && tr->kind == Kind::Activate) weight = profileValue(options_.profile, tr->s);
     if (tr && tr->kind == Kind::Deactivate) weight = 1.0 - profileValue(options_.profile, tr->s);
-    const Index r0 = cascade_.nullspaceDim();
+    const Index r0 = c.nullspaceDim();
+    if (!activation && weight < 1.0 && i + 1 < entries_.size()) {
+      // A level being (de)activated above others: the levels below would see its whole null
+      // space while its contribution is only weight * (eq. 19), which leaves the strict laws
+      // (issue 10, section 1). Blend the whole stack below instead:
+      //   qdot = weight * qdot[with it] + (1 - weight) * qdot[without it],
+      // two strict laws (or, recursively, convex combinations of them). At the bottom this is
+      // eq. 19 exactly.
+      Cascade& without = cascadeAt(depth + 1);
+      without.copyStateFrom(c);
+      evaluateFrom(i + 1, depth + 1);
+      saved_[depth] = without.qdot();
+      const Index k = addTask(c, t, 1.0);
+      diagnostics_[i] = {k, 0.0, r0 - k};
+      evaluateFrom(i + 1, depth);
+      c.qdot() = weight * c.qdot() + (1.0 - weight) * saved_[depth];
+      return;
+    }
     Index k = 0;
     if (activation && weight < 1.0) {
       // Eq. 15 with one task: (a J P)^+ (a e) -- a jump at a = 0+ when undamped.
@@ -633,20 +678,98 @@ void Stack::evaluate() {
         const Index m = t->rows();
         pairJ_.topRows(m) = weight * t->jacobian();
         pairRef_.head(m) = weight * t->reference();
-        k = cascade_.addLevel(pairJ_.topRows(m), pairRef_.head(m),
-                              t->damping().value_or(options_.damping), options_.rank_threshold);
+        k = c.addLevel(pairJ_.topRows(m), pairRef_.head(m), t->damping().value_or(options_.damping),
+                       options_.rank_threshold);
       }
     } else {
-      const double damping = t->damping().value_or(options_.damping);
-      k = cascade_.addLevel(t->jacobian(), t->reference(), damping, options_.rank_threshold,
-                            weight);
+      k = addTask(c, t, weight);
     }
     diagnostics_[i] = {k, 0.0, r0 - k};
   }
-  const VectorXd& q = cascade_.qdot();
-  for (std::size_t i = 0; i < entries_.size(); ++i) {
-    diagnostics_[i].residual = residualNorm(entries_[i]->jacobian(), entries_[i]->reference(), q);
+}
+
+void Stack::evaluatePair(Cascade& c, std::size_t i, Transition& tr) {
+  Task* t = entries_[i];
+  Task* low = entries_[i + 1];
+  const bool activation = options_.method == Method::Activation;
+  const double alpha = profileValue(options_.profile, tr.s);
+  const bool damped = t->damping().value_or(options_.damping) > 0.0 ||
+                      low->damping().value_or(options_.damping) > 0.0;
+  if (tr.check_compat && damped && !activation) {
+    // The undamped laws of both orders, from the same state (the compatibility test).
+    branch_.copyStateFrom(c);
+    addTask(branch_, t, 1.0, false);
+    addTask(branch_, low, 1.0, false);
+    undamped_ab_ = branch_.qdot();
+    branch_.copyStateFrom(c);
+    addTask(branch_, low, 1.0, false);
+    addTask(branch_, t, 1.0, false);
+    undamped_ba_ = branch_.qdot();
+    // The pair's contribution is measured from the qdot of the levels above.
+    pair_above_ = c.qdot();
   }
+  const bool need_branch = tr.check_compat || !activation;
+  if (need_branch) {
+    // Eq. 18: both orders from the same state; the levels below are affine in the qdot
+    // they receive and see the same null space, so blending here blends the whole law.
+    branch_.copyStateFrom(c);
+    addTask(branch_, low, 1.0);
+    addTask(branch_, t, 1.0);
+  }
+  const Index r0 = c.nullspaceDim();
+  if (activation && alpha > 0.0 && alpha < 1.0) {
+    addActivationPair(c, t, low, alpha);
+    diagnostics_[i] = {r0 - c.nullspaceDim(), 0.0, c.nullspaceDim()};
+    diagnostics_[i + 1] = {0, 0.0, c.nullspaceDim()};
+  } else {
+    // The strict law of one order: the current one, or (activation method, alpha
+    // rounded to 1 before the end) the swapped one, its limit.
+    const bool swapped = activation && alpha >= 1.0;
+    Task* first = swapped ? low : t;
+    Task* second = swapped ? t : low;
+    const Index k1 = addTask(c, first, 1.0);
+    const Index k2 = addTask(c, second, 1.0);
+    diagnostics_[i] = {swapped ? k2 : k1, 0.0, swapped ? r0 - k1 - k2 : r0 - k1};
+    diagnostics_[i + 1] = {swapped ? k1 : k2, 0.0, swapped ? r0 - k1 : r0 - k1 - k2};
+  }
+  if (tr.check_compat) {
+    Verdict v = Verdict::Swap;
+    const double diff = (c.qdot() - branch_.qdot()).lpNorm<Eigen::Infinity>();
+    if (diff <= options_.compatibility_tolerance) {
+      v = Verdict::Skip;
+    } else if (damped && !activation) {
+      v = compatibility(i, tr, c.qdot(), branch_.qdot());
+    }
+    tr.verdict = std::min(tr.verdict, v);
+  }
+  if (!activation) c.qdot() = (1.0 - alpha) * c.qdot() + alpha * branch_.qdot();
+}
+
+Stack::Verdict Stack::compatibility(std::size_t i, const Transition& tr, const VectorXd& damped_ab,
+                                    const VectorXd& damped_ba) {
+  // Damped tasks (issue 10, section 8). With damping, qdot[i|j] and qdot[j|i] of compatible
+  // tasks differ by O(delta), so the two applied laws never agree to the tolerance, and
+  // swapping at once would jump by that much. Compatibility is a property of the exact
+  // problem: the undamped laws of both orders agree. It says something about the applied
+  // (damped) laws only where damping is a perturbation of the exact ones: it must change the
+  // pair's contribution by less than that contribution itself (otherwise the exact laws are
+  // driven by near-singular directions that damping removes, and the orders do differ).
+  // Even then the damped laws differ, so the swap is not done at once: a swap that only
+  // brings a task being removed to the bottom is replaced by its deactivation in place, a
+  // continuous blend between the stacks with and without it (see evaluateFrom).
+  const Task* up = tr.a;
+  const bool removal = !inTarget(up) && i + 2 == entries_.size();
+  if (!removal || forkCount() >= kMaxForks) return Verdict::Swap;
+  const double tol = options_.compatibility_tolerance;
+  if ((undamped_ab_ - undamped_ba_).lpNorm<Eigen::Infinity>() > tol) return Verdict::Swap;
+  const VectorXd& above = pair_above_;
+  auto perturbation = [&](const VectorXd& d, const VectorXd& u) {
+    return (d - u).lpNorm<Eigen::Infinity>() <= (d - above).lpNorm<Eigen::Infinity>();
+  };
+  if (!perturbation(damped_ab, undamped_ab_) || !perturbation(damped_ba, undamped_ba_)) {
+    return Verdict::Swap;
+  }
+  return Verdict::DeactivateInPlace;
 }
 
 void Stack::evaluateDirect(const Transition& tr) {
@@ -758,12 +881,17 @@ void Stack::releaseIfGone(Task* t) {
 }
 
 void Stack::log(const char* kind, const Task* t, const Task* other, Index level, double duration) {
+  record({time_, kind, t ? t->name() : "", other ? other->name() : "", level, duration});
+}
+
+void Stack::record(Event ev) {
   // A bounded log: past max_events, the oldest half goes (rare, at a structural change).
+  // Every event goes through here, the requests' too (issue 10, section 2).
   if (options_.max_events > 0 && events_.size() >= options_.max_events) {
     events_.erase(events_.begin(),
-                  events_.begin() + static_cast<std::ptrdiff_t>(events_.size() / 2));
+                  events_.begin() + static_cast<std::ptrdiff_t>((events_.size() + 1) / 2));
   }
-  events_.push_back({time_, kind, t ? t->name() : "", other ? other->name() : "", level, duration});
+  events_.push_back(std::move(ev));
 }
 
 void Stack::syncPresent() {

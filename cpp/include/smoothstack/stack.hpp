@@ -13,6 +13,9 @@
 // downward then a deactivation, a distant swap successive adjacent swaps (bubble order).
 // Transitions on disjoint levels run concurrently; a transition whose levels are busy waits.
 // A request that undoes a transition under way reverses it from its current alpha.
+// A level being (de)activated above other levels blends the whole stack below it between
+// "with" and "without" that level (docs/architecture.md, "Levels below a level being
+// (de)activated"), so that qdot always stays a convex combination of strict laws.
 #pragma once
 
 #include <cstdint>
@@ -50,11 +53,13 @@ struct StackOptions {
   Mode mode = Mode::Smooth;
   Strategy strategy = Strategy::Sequential;
   Method method = Method::Blend;
-  double damping = 0.0;                   ///< delta of eq. 7-8 for tasks without their own
-  double rank_threshold = 1e-10;          ///< see HierarchicalSolver
-  bool skip_compatible = true;            ///< swap compatible tasks at once (Section IV-C)
-  double compatibility_tolerance = 1e-6;  ///< ||qdot[i|j] - qdot[j|i]||_inf [rad/s] to skip
-  std::size_t max_events = 100000;        ///< event log bound (0: unbounded); the oldest half goes
+  double damping = 0.0;           ///< delta of eq. 7-8 for tasks without their own
+  double rank_threshold = 1e-10;  ///< see HierarchicalSolver
+  bool skip_compatible = true;    ///< swap compatible tasks at once (Section IV-C)
+  /// ||qdot[i|j] - qdot[j|i]||_inf [rad/s] under which a swap is skipped; with damping, the
+  /// undamped laws are compared (docs/architecture.md, "Compatible swaps and damping").
+  double compatibility_tolerance = 1e-6;
+  std::size_t max_events = 100000;  ///< event log bound (0: unbounded); the oldest half goes
 };
 
 /// Something that happened in the stack, for logs and charts.
@@ -132,6 +137,8 @@ class Stack {
  private:
   enum class Op { Push, Insert, Remove, Swap, Move, Clear };
   enum class Kind { Activate, Deactivate, Swap, Direct };
+  // What the compatibility test of a swap decided (the weakest over the evaluation's branches).
+  enum class Verdict { Swap, DeactivateInPlace, Skip };
   struct Request {
     Op op;
     TaskPtr task;
@@ -152,8 +159,10 @@ class Stack {
     double start_time = 0.0;
     bool reversed = false;
     bool check_compat = false;
-    bool skip = false;
-    std::vector<Task*> from, to;  // direct blend
+    Verdict verdict = Verdict::Swap;  // valid once check_compat has been consumed
+    bool skip = false;                // swap at once (compatible, identical laws)
+    bool in_place = false;            // deactivate the upper task where it is instead
+    std::vector<Task*> from, to;      // direct blend
   };
   struct Registered {
     TaskPtr task;
@@ -173,8 +182,15 @@ class Stack {
   void finishDue();
   void reconcile();
   void evaluate();
+  void evaluateFrom(std::size_t begin, std::size_t depth);
+  void evaluatePair(Cascade& c, std::size_t i, Transition& tr);
+  Verdict compatibility(std::size_t i, const Transition& tr, const VectorXd& damped_ab,
+                        const VectorXd& damped_ba);
+  Cascade& cascadeAt(std::size_t depth) { return depth == 0 ? cascade_ : forks_[depth - 1]; }
+  std::size_t forkCount() const;
+  void sizeForks();
   void evaluateDirect(const Transition& tr);
-  void addTask(Cascade& c, Task* t, double weight);
+  Index addTask(Cascade& c, Task* t, double weight, bool damped = true);
   void addActivationPair(Cascade& c, Task* upper, Task* lower, double alpha);
   bool startTransition(Transition tr, Index level);
   void finish(std::size_t index, bool forward);
@@ -188,12 +204,15 @@ class Stack {
   bool inUse(const Task* t) const;  // requested, in the stack, or used by a transition
   void releaseIfGone(Task* t);
   void log(const char* kind, const Task* t, const Task* other, Index level, double duration);
+  void record(Event ev);  // every event goes through here: the log's bound
   void syncPresent();
 
   Index nv_;
   StackOptions options_;
 
   mutable std::mutex mutex_;  // requests
+  // Requests since the last step: emptied by every step (so bounded by what callers ask between
+  // two steps; a step applies them all, and their events go through the bounded log).
   std::vector<Request> pending_;
   std::vector<TaskPtr> requested_;    // requested order
   std::vector<std::string> present_;  // names physically in the stack (for validation)
@@ -213,6 +232,9 @@ class Stack {
   bool dirty_ = false;
   Cascade cascade_;
   Cascade branch_;
+  std::vector<Cascade> forks_;   // the "without" branches of levels being (de)activated
+  std::vector<VectorXd> saved_;  // their qdot, per depth
+  VectorXd undamped_ab_, undamped_ba_, pair_above_;  // compatibility test
   MatrixXd pairJ_;
   VectorXd pairRef_;
   VectorXd qdot_;
