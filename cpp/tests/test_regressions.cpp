@@ -274,3 +274,185 @@ TEST(RegressionStack, InsertAtTopWhileBottomIsRemoved) {
   EXPECT_EQ(s.order(), (std::vector<std::string>{"c", "a"}));
   EXPECT_LT(jump, 0.5);
 }
+
+// ---- issue 10 -----------------------------------------------------------------------------
+
+namespace {
+
+VectorXd strictLaw(const std::vector<std::shared_ptr<LinearTask>>& order, double damping = 0.0) {
+  HierarchicalSolver solver(order.empty() ? 1 : order.front()->cols(), {damping, 1e-10});
+  std::vector<LevelRef> levels;
+  for (const auto& t : order) levels.push_back({t->jacobian(), t->reference()});
+  return solver.solve(levels);
+}
+
+double alphaOf(const Stack& s, const std::string& name) {
+  for (const auto& tr : s.transitions()) {
+    if (!tr.tasks.empty() && tr.tasks.front() == name) return tr.alpha;
+  }
+  return 1.0;
+}
+
+}  // namespace
+
+// Regression (issue 10, section 1): a level activated below one still being activated was solved
+// in that level's whole null space while the level above only contributed alpha times its
+// correction: qdot = [3e-6, 999.997] where every strict law of the two tasks has |qdot| <= 1.
+// Now the lower stack is blended between "with" and "without" the level being added.
+TEST(RegressionIssue10, ActivationBelowAnActivatingLevelStaysBetweenTheStrictLaws) {
+  for (const double low_duration : {0.0, 0.05}) {
+    Stack s(2, StackOptions{1.0});
+    auto up = task1("up", 1.0, 0.0, 1.0);
+    auto low = task1("low", 1.0, 1e-3, 1.0);
+    s.push(up);
+    s.step(0.001);
+    s.push(low, low_duration);
+    const VectorXd with = strictLaw({up, low});
+    const VectorXd without = strictLaw({low});
+    VectorXd prev = s.qdot();
+    double jump = 0.0;
+    for (int k = 0; k < 1200; ++k) {
+      const VectorXd q = s.step(0.001);
+      // Every strict law of these tasks (any order or subset) has |qdot|_inf <= 1.
+      ASSERT_LE(q.lpNorm<Eigen::Infinity>(), 1.0 + 1e-9) << "step " << k;
+      if (low_duration == 0.0) {
+        // Exactly the blend of the two strict laws, by the weight of the level above.
+        const double a = alphaOf(s, "up");
+        ASSERT_LT((q - (a * with + (1.0 - a) * without)).lpNorm<Eigen::Infinity>(), 1e-9);
+      }
+      jump = std::max(jump, (q - prev).lpNorm<Eigen::Infinity>());
+      prev = q;
+    }
+    // Over 50 steps, low's activation moves between laws |with - without| <= 1 apart with
+    // smoothstep's slope <= 1.5 (and up's weight barely moves). With duration 0 the step at
+    // the request jumps, as asked: to the blend above.
+    if (low_duration > 0.0) EXPECT_LT(jump, 1.05 * 1.5 / 50);
+    EXPECT_FALSE(s.busy());
+    EXPECT_LT((s.qdot() - with).lpNorm<Eigen::Infinity>(), 1e-12);
+  }
+}
+
+// Issue 10, section 1: with duration 0 and nothing else under way, the first step is the classic
+// law (for every operation: the stack is at rest before each).
+TEST(RegressionIssue10, DurationZeroGivesTheClassicLawAtTheFirstStep) {
+  auto a = task1("a", 1.0, 0.0, 1.0);
+  auto b = task1("b", 1.0, 1e-3, 1.0);
+  StackOptions o;
+  o.skip_compatible = false;
+  Stack smooth(2, o);
+  o.mode = Mode::Classic;
+  Stack classic(2, o);
+  for (Stack* s : {&smooth, &classic}) {
+    s->push(a, 0.0);
+    s->step(0.01);
+    s->insert(b, 0, 0.0);
+  }
+  EXPECT_LT((smooth.step(0.01) - classic.step(0.01)).lpNorm<Eigen::Infinity>(), 1e-15);
+  for (Stack* s : {&smooth, &classic}) s->swap("a", "b", 0.0);
+  EXPECT_LT((smooth.step(0.01) - classic.step(0.01)).lpNorm<Eigen::Infinity>(), 1e-15);
+  EXPECT_LT((smooth.qdot() - strictLaw({a, b})).lpNorm<Eigen::Infinity>(), 1e-12);
+  for (Stack* s : {&smooth, &classic}) s->remove("a", 0.0);
+  EXPECT_LT((smooth.step(0.01) - classic.step(0.01)).lpNorm<Eigen::Infinity>(), 1e-15);
+}
+
+// Regression (issue 10, section 2): "requested" events were appended without the bound: 5553
+// events kept with max_events = 10.
+TEST(RegressionIssue10, RequestedEventsAreBoundedByMaxEvents) {
+  StackOptions o;
+  o.max_events = 10;
+  Stack s(3, o);
+  MatrixXd J = MatrixXd::Identity(3, 3);
+  s.push(std::make_shared<LinearTask>("a", J.topRows(1), VectorXd::Ones(1)), 0.0);
+  s.push(std::make_shared<LinearTask>("b", J.middleRows(1, 1), VectorXd::Ones(1)), 0.0);
+  for (int k = 0; k < 3000; ++k) {
+    s.swap("a", "b");
+    s.swap("a", "b");
+    s.step(0.001);
+    ASSERT_LE(s.events().size(), 10u);
+  }
+  EXPECT_EQ(s.events().back().kind, "requested");  // the newest are kept
+}
+
+namespace {
+
+// Removes the upper of two damped tasks; returns the events and the largest per-step change.
+std::pair<std::vector<Event>, double> removeUpper(std::shared_ptr<LinearTask> up,
+                                                  std::shared_ptr<LinearTask> low, double damping) {
+  StackOptions o;
+  o.duration = 0.2;
+  o.damping = damping;
+  Stack s(up->cols(), o);
+  s.push(up, 0.0);
+  s.push(low, 0.0);
+  VectorXd prev = s.step(0.01);
+  s.clearEvents();
+  s.remove(up->name());
+  double jump = 0.0;
+  for (int k = 0; k < 100 && s.busy(); ++k) {
+    const VectorXd q = s.step(0.01);
+    jump = std::max(jump, (q - prev).lpNorm<Eigen::Infinity>());
+    prev = q;
+  }
+  EXPECT_FALSE(s.busy());
+  EXPECT_LT((s.qdot() - strictLaw({low}, damping)).lpNorm<Eigen::Infinity>(), 1e-12);
+  return {s.events(), jump};
+}
+
+bool hasEvent(const std::vector<Event>& events, const std::string& kind) {
+  for (const auto& e : events) {
+    if (e.kind == kind) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+// Regression (issue 10, section 8): with damping, the two orders of compatible tasks differ by
+// O(delta), so the absolute test never passed and the removal swapped them first. Compatible
+// damped tasks are now recognised on the undamped problem, and the removed task is deactivated
+// where it is (no jump).
+TEST(RegressionIssue10, DampedCompatibleRemovalSkipsTheSwap) {
+  MatrixXd Ja(1, 3), Jb(1, 3);
+  Ja << 1.0, 0.5, 0.0;
+  Jb << 0.0, 0.5, 1.0;
+  auto a = std::make_shared<LinearTask>("a", Ja, VectorXd::Constant(1, 1.0));
+  auto b = std::make_shared<LinearTask>("b", Jb, VectorXd::Constant(1, 1.0));
+  const double delta = 1e-2;
+  // The premise: damped, the orders differ by more than the tolerance; undamped they do not.
+  ASSERT_GT((strictLaw({a, b}, delta) - strictLaw({b, a}, delta)).lpNorm<Eigen::Infinity>(), 1e-4);
+  ASSERT_LT((strictLaw({a, b}) - strictLaw({b, a})).lpNorm<Eigen::Infinity>(), 1e-12);
+  const auto [events, jump] = removeUpper(a, b, delta);
+  EXPECT_TRUE(hasEvent(events, "swap_skipped"));
+  EXPECT_FALSE(hasEvent(events, "swap_finished"));
+  EXPECT_TRUE(hasEvent(events, "deactivation_finished"));
+  // Continuous: |qdot| <= 1 here, smoothstep slope 1.5, 20 steps.
+  EXPECT_LT(jump, 1.5 / 20);
+  // Undamped, the existing test: an instant swap (the laws are equal), then the deactivation.
+  const auto [undamped, jump0] = removeUpper(a, b, 0.0);
+  EXPECT_TRUE(hasEvent(undamped, "swap_skipped"));
+  EXPECT_LT(jump0, 1.5 / 20);
+}
+
+TEST(RegressionIssue10, DampedIncompatibleRemovalIsStillSwappedSmoothly) {
+  // Conflicting: both act on q0 only, with different references.
+  auto a = task1("a", 1.0, 0.0, 1.0);
+  auto b = task1("b", 1.0, 0.0, 2.0);
+  const auto [events, jump] = removeUpper(a, b, 1e-2);
+  EXPECT_FALSE(hasEvent(events, "swap_skipped"));
+  EXPECT_TRUE(hasEvent(events, "swap_finished"));
+  const double diameter =
+      (strictLaw({a, b}, 1e-2) - strictLaw({b, a}, 1e-2)).lpNorm<Eigen::Infinity>();
+  EXPECT_GT(diameter, 0.1);
+  EXPECT_LT(jump, 1.5 * 2.0 / 20);  // the laws are at most 2 apart
+}
+
+TEST(RegressionIssue10, CompatibleOnlyThroughNearSingularDirectionsIsSwapped) {
+  // Undamped, both tasks are satisfied by qdot = [1, 1000] in either order; damping removes the
+  // near-singular direction that this needs, and the damped orders differ by about 1 rad/s.
+  auto a = task1("a", 1.0, 0.0, 1.0);
+  auto b = task1("b", 1.0, 1e-3, 2.0);
+  ASSERT_LT((strictLaw({a, b}) - strictLaw({b, a})).lpNorm<Eigen::Infinity>(), 1e-6);
+  const auto [events, jump] = removeUpper(a, b, 1e-2);
+  EXPECT_FALSE(hasEvent(events, "swap_skipped"));
+  EXPECT_TRUE(hasEvent(events, "swap_finished"));
+}

@@ -115,3 +115,18 @@ def test_motion_stays_inside_joint_limits(runs):
     for run in runs.values():
         margin = run.meta["joint_limit_margin"]["margin"]
         assert margin > 0.05
+
+
+def test_damped_compatible_hands_are_not_swapped_at_removal(runs):
+    # Issue 10, section 8 (Section VI-A): once the head is gone, removing the right hand needs
+    # no swap with the left one; with damping 1e-2 their two orders differ by O(delta), which
+    # the absolute test never accepted. The head's swaps with the hands are real ones.
+    ev = [(e["kind"], e["task"], e["other"]) for e in runs["smooth"].events]
+    assert ("swap_finished", "head", "right_hand") in ev
+    assert ("swap_finished", "head", "left_hand") in ev
+    assert not any(k == "swap_skipped" and "head" in (t, o) for k, t, o in ev)
+    i = ev.index(("swap_skipped", "right_hand", "left_hand"))
+    assert ev[i + 1] == ("deactivation_started", "right_hand", "")
+    assert ("swap_finished", "right_hand", "left_hand") not in ev
+    t_skip = next(e["time"] for e in runs["smooth"].events if e["kind"] == "swap_skipped")
+    assert abs(t_skip - 3.0) < 1e-6

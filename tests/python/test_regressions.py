@@ -3,6 +3,9 @@ cover risky paths that no other test exercised."""
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -15,6 +18,9 @@ from smoothstack.exceptions import (
     SmoothstackError,
     UnknownTaskError,
 )
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import reference as R  # noqa: E402
 
 I3 = np.eye(3)
 
@@ -291,3 +297,77 @@ def test_same_linear_task_in_two_stacks():
     t.set(I3[[1]], 2 * np.ones(1))  # s2 still has it and sees the new values
     np.testing.assert_allclose(s2.step(0.01), [0, 2, 0])
     np.testing.assert_allclose(s1.step(0.01), 0)
+
+
+# ----------------------------------------------------------------------------- issue 10
+
+
+def _alpha(stack, name):
+    return next((tr.alpha for tr in stack.transitions if tr.tasks[:1] == [name]), 1.0)
+
+
+@pytest.mark.parametrize("low_duration", [0.0, 0.05])
+def test_activation_below_an_activating_level_stays_between_the_strict_laws(low_duration):
+    # Regression (issue 10, section 1): the lower level was solved in the whole null space of
+    # the level above while that one contributed only alpha times its correction: the first
+    # step gave [3e-6, 999.997] (and 992 rad/s with duration 0.05), although every strict law
+    # of these tasks has |q̇| <= 1.
+    up = ss.LinearTask("up", np.array([[1.0, 0.0]]), np.array([1.0]))
+    low = ss.LinearTask("low", np.array([[1.0, 1e-3]]), np.array([1.0]))
+    laws = [
+        R.hierarchy([(t.J, t.ref) for t in order], 2)
+        for order in ([up], [low], [up, low], [low, up])
+    ]
+    bound = max(np.abs(q).max() for q in laws)
+    assert bound <= 1.0 + 1e-12
+    st_ = ss.Stack(2, duration=1.0)
+    st_.push(up)
+    st_.step(0.001)
+    st_.push(low, duration=low_duration)
+    out = []
+    for _ in range(1200):
+        q = st_.step(0.001)
+        assert np.abs(q).max() <= bound * (1 + 1e-9)
+        if low_duration == 0.0:
+            a = _alpha(st_, "up")  # q̇ = a q̇[up, low] + (1 - a) q̇[low]
+            np.testing.assert_allclose(q, a * laws[2] + (1 - a) * laws[1], atol=1e-9)
+        out.append(q)
+    if low_duration > 0.0:
+        # continuous: smoothstep slope 1.5 over 50 steps, laws at most 1 apart
+        assert np.abs(np.diff(np.array(out), axis=0)).max() <= 1.05 * 1.5 / 50
+    assert not st_.busy
+    np.testing.assert_allclose(out[-1], laws[2], atol=1e-12)
+
+
+def test_duration_zero_first_step_is_the_classic_law():
+    # Issue 10, section 1: an operation with duration 0 on a stack at rest gives, at its first
+    # step, the law of the classic (discontinuous) stack.
+    a = ss.LinearTask("a", np.array([[1.0, 0.0]]), np.array([1.0]))
+    b = ss.LinearTask("b", np.array([[1.0, 1e-3]]), np.array([1.0]))
+    smooth, classic = ss.Stack(2, skip_compatible=False), ss.Stack(2, mode="classic")
+    ops = [
+        lambda s: s.push(a, 0.0),
+        lambda s: s.insert(b, 0, 0.0),
+        lambda s: s.swap("a", "b", 0.0),
+        lambda s: s.move("a", 1, 0.0),
+        lambda s: s.remove("b", 0.0),
+        lambda s: s.clear(0.0),
+    ]
+    for op in ops:
+        op(smooth)
+        op(classic)
+        np.testing.assert_array_equal(smooth.step(0.01), classic.step(0.01))
+        assert not smooth.busy
+
+
+def test_requested_events_are_bounded_by_max_events():
+    # Regression (issue 10, section 2): "requested" events bypassed the bound (5553 kept).
+    st_ = ss.Stack(3, max_events=10)
+    st_.push(ss.LinearTask("a", np.eye(3)[:1], np.ones(1)), duration=0)
+    st_.push(ss.LinearTask("b", np.eye(3)[1:2], np.ones(1)), duration=0)
+    for _ in range(3000):
+        st_.swap("a", "b")
+        st_.swap("a", "b")
+        st_.step(0.001)
+        assert len(st_.events) <= 10
+    assert st_.events[-1].kind == "requested"
