@@ -456,3 +456,28 @@ TEST(RegressionIssue10, CompatibleOnlyThroughNearSingularDirectionsIsSwapped) {
   EXPECT_FALSE(hasEvent(events, "swap_skipped"));
   EXPECT_TRUE(hasEvent(events, "swap_finished"));
 }
+
+// Issue 10, section 1: the blend of the stacks with and without a level being activated (and a
+// damped swap's compatibility test) reuse preallocated cascades: steps in the middle of such
+// transitions do not allocate.
+TEST(RegressionIssue10, BlendBelowAnActivatingLevelDoesNotAllocate) {
+  const Index nv = 20;
+  StackOptions o;
+  o.duration = 0.1;
+  o.damping = 1e-3;
+  Stack s(nv, o);
+  std::srand(4);
+  for (int i = 0; i < 4; ++i) {
+    s.push(std::make_shared<LinearTask>("t" + std::to_string(i), MatrixXd::Random(4, nv),
+                                        VectorXd::Random(4)));
+  }
+  s.step(0.01);  // four activations at once: three levels with levels below them
+  s.step(0.01);
+  ASSERT_EQ(s.transitions().size(), 4u);
+  g_mallocs = 0;
+  g_counting = true;
+  s.step(0.01);
+  s.step(0.01);
+  g_counting = false;
+  EXPECT_EQ(g_mallocs.load(), 0);
+}

@@ -34,7 +34,8 @@ class Stack:
     :math:`\alpha(t)`) followed by swaps upward; a removal swaps the task downward then
     deactivates it; a swap of adjacent levels blends the control laws of both orders
     (eq. 18). Swaps of compatible tasks (:math:`\|\dot q_{[i|j]} - \dot q_{[j|i]}\|_\infty
-    \le` ``compatibility_tolerance``) are done at once.
+    \le` ``compatibility_tolerance``) are done at once; with damping the undamped laws are
+    compared (docs/architecture.md, "Compatible swaps and damping").
 
     Requests may come from any thread; they are checked at once (an error leaves the stack
     untouched) and applied at the start of the next :meth:`step`.
