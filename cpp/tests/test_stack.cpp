@@ -1,6 +1,7 @@
 // The scheduler: eq. 18-19 on the paper's example, continuity, reversal, bad input, threads.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <random>
 #include <thread>
@@ -205,4 +206,74 @@ TEST(Stack, ClearDuringADirectBlendKeepsTheBlendedTasksAlive) {
   EXPECT_FALSE(s.busy());
   EXPECT_TRUE(s.qdot().isZero());
   EXPECT_TRUE(watch.expired());  // released once no blend uses it
+}
+
+// Issue 10: concurrent activations (levels below levels being activated), removals of damped
+// compatible tasks (deactivated in place), reversals of both, then a clear: every step stays
+// within the componentwise bounds of the strict laws of these tasks, and the stack settles in
+// the requested order. Also the sanitizers' run over the branches of the evaluation.
+TEST(Stack, BranchesBelowLevelsBeingActivatedAndInPlaceRemovals) {
+  const Index nv = 6;
+  StackOptions o;
+  o.duration = 0.1;
+  o.damping = 1e-2;
+  Stack s(nv, o);
+  std::mt19937 gen(5);
+  std::normal_distribution<double> n01;
+  std::vector<std::shared_ptr<LinearTask>> tasks;
+  for (int i = 0; i < 5; ++i) {
+    MatrixXd J(1, nv);
+    for (Index c = 0; c < nv; ++c) J(0, c) = n01(gen);
+    tasks.push_back(
+        std::make_shared<LinearTask>("t" + std::to_string(i), J, VectorXd::Constant(1, n01(gen))));
+  }
+  // Bounds of every strict law (all orders of all subsets, 5 tasks: 325 laws).
+  VectorXd lo = VectorXd::Zero(nv), hi = VectorXd::Zero(nv);
+  HierarchicalSolver solver(nv, {1e-2, 1e-10});
+  std::vector<int> idx(5);
+  for (int mask = 1; mask < 32; ++mask) {
+    std::vector<int> sub;
+    for (int i = 0; i < 5; ++i) {
+      if (mask & (1 << i)) sub.push_back(i);
+    }
+    do {
+      std::vector<LevelRef> levels;
+      for (int i : sub) levels.push_back({tasks[i]->jacobian(), tasks[i]->reference()});
+      const VectorXd& q = solver.solve(levels);
+      lo = lo.cwiseMin(q);
+      hi = hi.cwiseMax(q);
+    } while (std::next_permutation(sub.begin(), sub.end()));
+  }
+  const double slack = 1e-9 * (1.0 + std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff()));
+  std::size_t most_transitions = 0;
+  bool in_place = false;
+  auto step = [&] {
+    const VectorXd q = s.step(0.01);
+    ASSERT_TRUE(((q.array() >= lo.array() - slack) && (q.array() <= hi.array() + slack)).all());
+    const auto trs = s.transitions();
+    most_transitions = std::max(most_transitions, trs.size());
+    for (const auto& tr : trs) {
+      in_place |= tr.kind == "deactivation" && tr.level + 1 < static_cast<Index>(s.active().size());
+    }
+  };
+  for (const auto& t : tasks) s.push(t, 0.05 + 0.01 * static_cast<double>(t->name()[1] - '0'));
+  for (int k = 0; k < 3; ++k) step();
+  s.remove("t1");  // still activating above others: finishes, then leaves
+  for (int k = 0; k < 15; ++k) step();
+  s.remove("t0");  // at rest above t2: swapped down, or deactivated in place
+  for (int k = 0; k < 3; ++k) step();
+  s.push(tasks[0]);  // reverses that removal
+  s.insert(tasks[1], 0, 0.0);
+  for (int k = 0; k < 60 && s.busy(); ++k) step();
+  EXPECT_FALSE(s.busy());
+  EXPECT_EQ(s.order(), (std::vector<std::string>{"t1", "t2", "t3", "t4", "t0"}));
+  s.remove("t4");  // above the lowest level, t0: compatible (one row each, nv = 6)
+  for (int k = 0; k < 4; ++k) step();
+  s.clear();
+  for (int k = 0; k < 100 && s.busy(); ++k) step();
+  EXPECT_FALSE(s.busy());
+  EXPECT_TRUE(s.active().empty());
+  EXPECT_EQ(s.qdot().lpNorm<Eigen::Infinity>(), 0.0);
+  EXPECT_EQ(most_transitions, 4u);  // t0..t3 at once; t4 waited (3 levels above others)
+  EXPECT_TRUE(in_place);
 }
