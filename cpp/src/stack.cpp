@@ -482,9 +482,12 @@ void Stack::reconcile() {
       bool want_forward = true;
       switch (tr.kind) {
         case Kind::Activate:
-          // Undo an activation only at the bottom: a level above others cannot vanish
-          // without giving their null space a jump; it is removed the normal way instead.
-          want_forward = inTarget(tr.a) || entryIndex(tr.a) + 1 != Index(entries_.size());
+          // Undone from where it is. Above other levels, the blend method blends them between
+          // the stacks with and without it (evaluateFrom), so the level can vanish without a
+          // jump; the activation method would give their null space one: there the level
+          // finishes its activation and is removed the normal way.
+          want_forward = inTarget(tr.a) || (options_.method == Method::Activation &&
+                                            entryIndex(tr.a) + 1 != Index(entries_.size()));
           break;
         case Kind::Deactivate:
           want_forward = !inTarget(tr.a);

@@ -277,3 +277,41 @@ TEST(Stack, BranchesBelowLevelsBeingActivatedAndInPlaceRemovals) {
   EXPECT_EQ(most_transitions, 4u);  // t0..t3 at once; t4 waited (3 levels above others)
   EXPECT_TRUE(in_place);
 }
+
+// An activation undone above other levels reverses from its alpha (blend method): the levels
+// below are blended between the stacks with and without it, so it can vanish without a jump;
+// it used to finish its activation, then be swapped down and deactivated.
+TEST(Stack, ActivationAboveOthersIsReversedWhereItIs) {
+  Stack s(3, linearOptions(0.1));
+  auto a = rowsOfIdentity("a", {0}, VectorXd::Constant(1, 1.0));
+  MatrixXd J(1, 3);
+  J << 1.0, 1.0, 0.0;
+  auto b = std::make_shared<LinearTask>("b", J, VectorXd::Constant(1, 1.0));
+  s.push(a);
+  s.push(b, 0.0);  // below a, whose activation is under way
+  VectorXd prev = s.step(0.01);
+  for (int k = 0; k < 4; ++k) prev = s.step(0.01);  // alpha(a) = 0.4
+  s.remove("a");
+  double jump = 0.0;
+  for (int k = 0; k < 20 && s.busy(); ++k) {
+    const VectorXd q = s.step(0.01);
+    jump = std::max(jump, (q - prev).lpNorm<Eigen::Infinity>());
+    prev = q;
+  }
+  EXPECT_FALSE(s.busy());
+  EXPECT_EQ(s.order(), (std::vector<std::string>{"b"}));
+  // The blend moves between q[a, b] = [1, 0, 0] and q[b] = [0.5, 0.5, 0], linearly over 0.1 s.
+  EXPECT_LE(jump, 0.5 * 0.01 / 0.1 + 1e-9);
+  EXPECT_LT((s.qdot() - Eigen::Vector3d(0.5, 0.5, 0.0)).lpNorm<Eigen::Infinity>(), 1e-12);
+  bool reversed = false, cancelled = false, swapped = false;
+  for (const Event& e : s.events()) {
+    reversed |= e.kind == "reversed" && e.task == "a";
+    cancelled |= e.kind == "cancelled" && e.task == "a";
+    swapped |= e.kind == "swap_started";
+  }
+  EXPECT_TRUE(reversed);
+  EXPECT_TRUE(cancelled);
+  EXPECT_FALSE(swapped);
+  // Removed after 0.4 of its activation: reversed over 0.04 s, 4 steps (plus the last one).
+  EXPECT_LE(s.time(), 0.05 + 0.06 + 1e-9);
+}
