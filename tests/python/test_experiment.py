@@ -123,10 +123,28 @@ def test_motion_stays_inside_joint_limits(runs):
 def test_trajectories_unchanged_since_the_python_tasks(runs):
     # The control cycle moved from Python tasks (pinocchio's Python bindings) to C++ tasks
     # (its C++ library): the same q and q̇, to round-off, as the 0.1.0 implementation gave.
+    # Smooth mode is compared until 3 s, where 0.1.0 swapped the two compatible damped hands
+    # before removing the right one, and now skips that swap (issue 10, section 8).
     data = json.loads((Path(__file__).parent / "data" / "paper_trajectory_0.1.0.json").read_text())
     for mode, run in runs.items():
-        steps = [k for k in data["steps"] if k < len(run.t)]
+        end = len(run.t) if mode == "classic" else int(round(3.0 * 500))
+        steps = [k for k in data["steps"] if k < min(end, len(run.t))]
         ref_q = np.array(data[mode]["q"])[: len(steps)]
         ref_qdot = np.array(data[mode]["qdot"])[: len(steps)]
         np.testing.assert_allclose(run.q[steps], ref_q, rtol=0, atol=1e-10, err_msg=mode)
         np.testing.assert_allclose(run.qdot[steps], ref_qdot, rtol=0, atol=1e-9, err_msg=mode)
+
+
+def test_damped_compatible_hands_are_not_swapped_at_removal(runs):
+    # Issue 10, section 8 (Section VI-A): once the head is gone, removing the right hand needs
+    # no swap with the left one; with damping 1e-2 their two orders differ by O(delta), which
+    # the absolute test never accepted. The head's swaps with the hands are real ones.
+    ev = [(e["kind"], e["task"], e["other"]) for e in runs["smooth"].events]
+    assert ("swap_finished", "head", "right_hand") in ev
+    assert ("swap_finished", "head", "left_hand") in ev
+    assert not any(k == "swap_skipped" and "head" in (t, o) for k, t, o in ev)
+    i = ev.index(("swap_skipped", "right_hand", "left_hand"))
+    assert ev[i + 1] == ("deactivation_started", "right_hand", "")
+    assert ("swap_finished", "right_hand", "left_hand") not in ev
+    t_skip = next(e["time"] for e in runs["smooth"].events if e["kind"] == "swap_skipped")
+    assert abs(t_skip - 3.0) < 1e-6
