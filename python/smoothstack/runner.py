@@ -139,6 +139,10 @@ class Run:
         q_indices: Indices in ``q`` of the actuated joints' coordinates.
         lower_limits: Lower position limits over ``q[q_indices]``.
         upper_limits: Upper position limits over ``q[q_indices]``.
+        joint_nq: Number of coordinates of each actuated joint in ``q[q_indices]`` (2 for
+            a continuous joint stored as cos, sin); empty means one each.
+        joint_nv: Number of velocities of each actuated joint in ``qdot[v_indices]``;
+            empty means one each.
         meta: Free-form JSON-serialisable description (mode, robot, parameters...).
     """
 
@@ -161,6 +165,8 @@ class Run:
     q_indices: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     lower_limits: np.ndarray = field(default_factory=lambda: np.zeros(0))
     upper_limits: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    joint_nq: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    joint_nv: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     meta: dict[str, Any] = field(default_factory=dict)
 
     # ------------------------------------------------------------------ derived
@@ -190,36 +196,76 @@ class Run:
 
     @property
     def joint_qdot(self) -> np.ndarray:
-        """Velocities of the actuated joints only, shape ``(N, len(joint_names))``."""
+        """Velocities of the actuated joints only, shape ``(N, len(v_indices))``."""
         if self.v_indices.size == 0:
             return self.qdot
         return self.qdot[:, self.v_indices]
 
     @property
     def joint_q(self) -> np.ndarray:
-        """Positions of the actuated joints only, shape ``(N, len(joint_names))``."""
+        """Coordinates of the actuated joints only, shape ``(N, len(q_indices))``."""
         if self.q_indices.size == 0:
             return self.q
         return self.q[:, self.q_indices]
 
+    def _sizes(self, sizes: np.ndarray, total: int) -> np.ndarray:
+        """Per-joint sizes, one each when not recorded (runs saved before they were)."""
+        if sizes.size == len(self.joint_names):
+            return np.asarray(sizes, dtype=np.intp)
+        if total == len(self.joint_names):
+            return np.ones(len(self.joint_names), dtype=np.intp)
+        raise InvalidInputError(
+            f"the run has {len(self.joint_names)} joints over {total} coordinates but no "
+            "per-joint sizes (joint_nq, joint_nv)"
+        )
+
+    @property
+    def velocity_names(self) -> list[str]:
+        """The name of each column of ``qdot``: the joint's, else ``v<i>`` (e.g. the base)."""
+        names = [f"v{i}" for i in range(self.qdot.shape[1])]
+        if not self.joint_names:
+            return names
+        nv = self._sizes(self.joint_nv, self.v_indices.size)
+        owners = np.repeat(np.arange(len(self.joint_names)), nv)
+        for col, j in zip(self.v_indices, owners, strict=True):
+            names[int(col)] = self.joint_names[int(j)]
+        return names
+
+    def joint_velocity_column(self, joint: str) -> int:
+        """The column of ``qdot`` of a 1-dof actuated joint."""
+        names = self.velocity_names
+        if names.count(joint) != 1:
+            raise InvalidInputError(f"{joint!r} is not a 1-dof actuated joint of the run")
+        return names.index(joint)
+
     def joint_limit_margin(self, moving_only: bool = True) -> dict[str, float]:
         """Smallest distance to a position limit over the run, per actuated joint (rad, m).
 
-        Negative values are violations. Joints without finite limits are left out.
+        Negative values are violations. Joints without finite limits are left out, and so
+        are joints whose coordinates are not positions (a continuous joint's cos, sin).
 
         Args:
             moving_only: Leave out the joints that do not move (e.g. a gripper resting on
                 its limit in the initial configuration).
         """
-        if self.lower_limits.size == 0:
+        if self.lower_limits.size == 0 or not self.joint_names:
             return {}
+        nq = self._sizes(self.joint_nq, self.q_indices.size)
+        nv = self._sizes(self.joint_nv, self.v_indices.size)
         q = self.joint_q
         margin = np.minimum(q - self.lower_limits, self.upper_limits - q).min(axis=0)
         keep = np.isfinite(self.lower_limits) & np.isfinite(self.upper_limits)
         keep &= self.upper_limits - self.lower_limits < 1e6
         if moving_only:
             keep &= np.ptp(q, axis=0) > 1e-9
-        return {n: float(m) for n, m, f in zip(self.joint_names, margin, keep, strict=True) if f}
+        out: dict[str, float] = {}
+        start = 0
+        for name, n_q, n_v in zip(self.joint_names, nq, nv, strict=True):
+            coords = slice(start, start + int(n_q))
+            start += int(n_q)
+            if n_q == n_v and np.all(keep[coords]):
+                out[name] = float(margin[coords].min())
+        return out
 
     # ------------------------------------------------------------------ files
     def save_npz(self, path: str | Path) -> Path:
@@ -248,6 +294,8 @@ class Run:
             "q_indices": np.asarray(self.q_indices, dtype=np.int64),
             "lower_limits": self.lower_limits,
             "upper_limits": self.upper_limits,
+            "joint_nq": np.asarray(self.joint_nq, dtype=np.int64),
+            "joint_nv": np.asarray(self.joint_nv, dtype=np.int64),
             "task_names": np.array(json.dumps(self.task_names)),
             "joint_names": np.array(json.dumps(self.joint_names)),
             "events": np.array(json.dumps(self.events)),
@@ -287,9 +335,28 @@ class Run:
                 q_indices=f["q_indices"].astype(np.intp),
                 lower_limits=f["lower_limits"],
                 upper_limits=f["upper_limits"],
+                joint_nq=_int_array(f, "joint_nq"),
+                joint_nv=_int_array(f, "joint_nv"),
                 meta=json.loads(str(f["meta"])),
                 **groups,
             )
+
+
+def _int_array(f: Any, key: str) -> np.ndarray:
+    return f[key].astype(np.intp) if key in f.files else np.zeros(0, dtype=np.intp)
+
+
+def _joint_sizes(robot: Any, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Coordinates and velocities of each named joint (one each without a model)."""
+    model = getattr(robot, "model", None)
+    if model is None:
+        ones = np.ones(len(names), dtype=np.intp)
+        return ones, ones.copy()
+    joints = [model.joints[model.getJointId(n)] for n in names]
+    return (
+        np.array([j.nq for j in joints], dtype=np.intp),
+        np.array([j.nv for j in joints], dtype=np.intp),
+    )
 
 
 def _json_default(obj: Any) -> Any:
@@ -507,6 +574,8 @@ def run_schedule(
             progress(k, n)
 
     events = [_event_dict(ev) for ev in stack.events]
+    joint_names = list(getattr(robot, "joint_names", []))
+    joint_nq, joint_nv = _joint_sizes(robot, joint_names)
     return Run(
         t=np.arange(n) * dt,
         q=q_log,
@@ -522,10 +591,12 @@ def run_schedule(
         stack_time=stack_time,
         operations=[op.as_dict() for op in ops],
         rate=rate,
-        joint_names=list(getattr(robot, "joint_names", [])),
+        joint_names=joint_names,
         v_indices=np.asarray(getattr(robot, "v_indices", np.zeros(0)), dtype=np.intp),
         q_indices=np.asarray(getattr(robot, "q_indices", np.zeros(0)), dtype=np.intp),
         lower_limits=np.asarray(getattr(robot, "lower_limits", np.zeros(0)), dtype=np.float64),
         upper_limits=np.asarray(getattr(robot, "upper_limits", np.zeros(0)), dtype=np.float64),
+        joint_nq=joint_nq,
+        joint_nv=joint_nv,
         meta=dict(meta or {}),
     )

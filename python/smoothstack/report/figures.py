@@ -234,7 +234,7 @@ def fig_chest(
     ax = axes[0, 0]
     a, b = start + window[0], start + window[1]
     for label, run in runs.items():
-        col = run.v_indices[run.joint_names.index(joint)]
+        col = run.joint_velocity_column(joint)
         sel = (run.t >= a) & (run.t <= b)
         ax.plot(run.t[sel], run.qdot[sel, col], lw=1.2, label=label, drawstyle="steps-post")
     ax.axvline(start, color="k", lw=0.6, ls=":")

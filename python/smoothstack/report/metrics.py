@@ -83,10 +83,7 @@ def jump_metrics(run: Run) -> dict[str, Any]:
 
 
 def _velocity_names(run: Run) -> list[str]:
-    names = [f"v{i}" for i in range(run.qdot.shape[1])]
-    for name, i in zip(run.joint_names, run.v_indices, strict=True):
-        names[int(i)] = name
-    return names
+    return run.velocity_names
 
 
 def operation_jumps(run: Run, steps: int = 1) -> list[dict[str, Any]]:
@@ -183,8 +180,8 @@ def chest_joint(run: Run) -> str:
     k = min(int(round(first_insertion(run) * run.rate)), run.n_steps - 1)
     jump = np.abs(run.qdot[k] - run.qdot[max(k - 1, 0)])
     cols = np.asarray(run.v_indices) if run.v_indices.size else np.arange(run.qdot.shape[1])
-    best = int(np.argmax(jump[cols]))
-    return run.joint_names[best] if run.joint_names else str(best)
+    best = int(cols[int(np.argmax(jump[cols]))])
+    return run.velocity_names[best]
 
 
 def tracking_metrics(
