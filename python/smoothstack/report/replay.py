@@ -22,7 +22,7 @@ import numpy as np
 
 from ..runner import Run
 
-__all__ = ["write_replay", "DEFAULT_MAX_BYTES"]
+__all__ = ["write_replay", "decompose", "DEFAULT_MAX_BYTES"]
 
 #: Above this size the visual meshes are replaced by the (lighter) collision meshes.
 DEFAULT_MAX_BYTES = 40_000_000
@@ -142,7 +142,8 @@ def write_replay(
                     shift = offsets[label]
                     if free_flyer:
                         q[1] += shift  # move the floating base; else the root node is shifted
-                    viz.viewer = frame  # record the placements into the animation
+                    # Record the placements into the animation, decomposed as the page does.
+                    viz.viewer = _AnimationRecorder(frame)
                     viz.display(q)
         for viz in visualizers:
             viz.viewer = viewer
@@ -168,6 +169,52 @@ def write_replay(
         "labels": labels,
         "offsets": offsets,
     }
+
+
+def decompose(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Split ``T = [R·diag(s), p]`` into position, quaternion ``[x, y, z, w]`` and scale.
+
+    The split is three.js's (``Matrix4.decompose``, what the page does with a static
+    transform): the scales are the column norms, the first one negated when ``det < 0``
+    (a mirrored mesh, e.g. TALOS's right leg drawn with meshScale ``[1, -1, 1]``), so that
+    what is left is a proper rotation.
+    """
+    import pinocchio as pin
+
+    m = np.asarray(matrix, dtype=np.float64)
+    a = m[:3, :3]
+    scale = np.linalg.norm(a, axis=0)
+    if np.linalg.det(a) < 0.0:
+        scale[0] = -scale[0]
+    rotation = a / scale
+    quat = pin.Quaternion(rotation).normalized().coeffs()  # x, y, z, w
+    return m[:3, 3].copy(), np.array(quat), scale
+
+
+class _AnimationRecorder:
+    """Stands for meshcat's animation frame where pinocchio's visualizer sets transforms.
+
+    meshcat's own frame keeps only position and quaternion, and takes the quaternion of
+    the whole matrix: with a mesh scale (a mirror, ``[1, -1, 1]``, or mm meshes) that is
+    not the mesh's rotation, and the page drew such links turned over, detached from the
+    robot. Here each transform is decomposed as the page decomposes a static one, scale
+    included.
+    """
+
+    def __init__(self, frame: Any) -> None:
+        self._frame = frame
+
+    def __getitem__(self, path: str) -> _AnimationRecorder:
+        return _AnimationRecorder(self._frame[path])
+
+    def set_transform(self, matrix: np.ndarray) -> None:
+        position, quat, scale = decompose(matrix)
+        self._frame.set_property("position", "vector3", [float(v) for v in position])
+        self._frame.set_property("quaternion", "quaternion", [float(v) for v in quat])
+        self._frame.set_property("scale", "vector3", [float(v) for v in scale])
+
+    def set_property(self, prop: str, jstype: str, value: Any) -> None:
+        self._frame.set_property(prop, jstype, value)
 
 
 def _translation(x: float, y: float, z: float) -> np.ndarray:
