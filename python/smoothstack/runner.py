@@ -33,7 +33,9 @@ __all__ = [
     "STATES",
     "Operation",
     "Run",
+    "MAX_RECORD_BYTES",
     "annotate_outcome",
+    "record_bytes",
     "run_schedule",
     "print_progress",
 ]
@@ -43,6 +45,9 @@ OPERATIONS = ("push", "insert", "remove", "swap", "move", "clear")
 
 #: Codes of the per-step level states stored in :attr:`Run.state` (index = code).
 STATES = ("absent", "active", "activating", "deactivating", "swapping", "direct")
+
+#: Largest record a run may allocate (bytes): beyond it a run is refused before it starts.
+MAX_RECORD_BYTES = 4_000_000_000
 
 # Times within this many seconds of a control instant count as due at that instant,
 # so that e.g. 0.5 s at 500 Hz lands on step 250 despite rounding.
@@ -446,6 +451,17 @@ def _apply(stack: Any, op: Operation, tasks: Mapping[str, Any]) -> None:
         stack.clear(**kw)
 
 
+def record_bytes(n_steps: int, nq: int, nv: int, task_dims: Iterable[int]) -> int:
+    """Memory the arrays of a :class:`Run` of ``n_steps`` steps take (bytes).
+
+    Per step: ``q`` and ``q̇``, the step and stack times (float64), and per task its
+    error and velocity (float64 each), level (int16), state (int8) and alpha (float64).
+    """
+    dims = list(task_dims)
+    per_step = 8 * (nq + nv + 2) + sum(8 * 2 * d + 2 + 1 + 8 for d in dims)
+    return int(n_steps) * per_step
+
+
 def annotate_outcome(run: Run, stack: Any) -> Run:
     """Record in ``run.meta`` what a report shows of a run's outcome.
 
@@ -500,6 +516,11 @@ def run_schedule(
         raise InvalidInputError(f"rate must be > 0 Hz, got {rate}")
     if not np.isfinite(duration) or duration <= 0.0:
         raise InvalidInputError(f"duration must be > 0 s, got {duration}")
+    if duration * rate > MAX_RECORD_BYTES:  # before int(): inf or 1e300 steps
+        raise InvalidInputError(
+            f"duration {duration:g} s at {rate:g} Hz is {duration * rate:.3g} control steps: "
+            "too many to record; lower the rate or the duration"
+        )
     dt = 1.0 / rate
     n = max(1, int(round(duration * rate)))
     q = np.array(robot.q0 if q0 is None else q0, dtype=np.float64, copy=True)
@@ -518,6 +539,13 @@ def run_schedule(
     names = list(tasks)
     dims = {name: int(getattr(task, "dim", 0)) for name, task in tasks.items()}
 
+    size = record_bytes(n, robot.nq, robot.nv, dims.values())
+    if size > MAX_RECORD_BYTES:
+        raise InvalidInputError(
+            f"{n} control steps (duration {duration:g} s at {rate:g} Hz) would record "
+            f"{size / 1e9:.1f} GB; at most {MAX_RECORD_BYTES / 1e9:g} GB: lower the rate or "
+            "the duration"
+        )
     q_log = np.empty((n, robot.nq))
     qdot_log = np.empty((n, robot.nv))
     step_time = np.empty(n)

@@ -118,6 +118,9 @@ _OP_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "clear": ((), ("duration",)),
 }
 
+#: Most control steps (rate × duration) of one run; see also runner.MAX_RECORD_BYTES.
+MAX_STEPS = 10_000_000
+
 # Times closer than this count as equal (same control instant).
 _TIME_TOLERANCE = 1e-9
 
@@ -269,7 +272,8 @@ class _Checker:
             self.add(path, f"expected {expected}, got {_describe(value)}")
             return None
         if not math.isfinite(out):
-            self.add(path, f"expected a finite {expected}, got {value!r}")
+            noun = what.split(" ", 1)[1] if what.startswith(("a ", "an ")) else what
+            self.add(path, f"expected a finite {noun}{bound}{units}, got {value!r}")
             return None
         if positive and out <= 0.0 or minimum is not None and out < minimum:
             self.add(path, f"expected {expected}, got {value!r}")
@@ -335,25 +339,107 @@ class _Checker:
 # ---------------------------------------------------------------------- YAML with lines
 
 
-def _read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
-    """Parse ``path`` into plain data and the 1-based line of every key and item."""
+#: Bounds on what a scenario file may make the parser do (far above any real scenario).
+MAX_FILE_BYTES = 10_000_000
+MAX_NESTING = 64
+MAX_ALIAS_VALUES = 10_000
+
+
+class _LimitError(Exception):
+    """A bound of the YAML reader was exceeded at ``line``."""
+
+    def __init__(self, line: int | None, message: str) -> None:
+        super().__init__(message)
+        self.line = line
+        self.message = message
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """pyyaml's safe loader with the nesting depth bounded (its composer is recursive)."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        self._depth += 1
+        try:
+            if self._depth > MAX_NESTING:
+                mark = self.peek_event().start_mark
+                raise _LimitError(
+                    mark.line + 1,
+                    f"nested more than {MAX_NESTING} levels deep (lists or mappings inside "
+                    "each other); a scenario needs a few",
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+def _decode(raw: bytes, label: str) -> str:
+    """The text of a scenario file: UTF-8 (with or without BOM) or UTF-16 with a BOM."""
+
+    def refuse(message: str, line: int | None = None) -> ScenarioError:
+        return _scenario_error([Problem(label, line, "", message)])
+
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        try:
+            return raw.decode("utf-16")
+        except UnicodeDecodeError:
+            raise refuse("not valid UTF-16 text (it starts with a UTF-16 byte-order mark)") from None
+    if b"\x00" in raw:
+        raise refuse(
+            "this is not a text file (it contains NUL bytes): expected a YAML scenario, "
+            "in UTF-8 or UTF-16 with a byte-order mark"
+        )
     try:
-        text = path.read_text(encoding="utf-8")
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise refuse(
+            f"not UTF-8 text (byte 0x{raw[exc.start]:02x} cannot be decoded): save the file "
+            "as UTF-8 (or UTF-16 with a byte-order mark)",
+            line,
+        ) from None
+
+
+def _read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
+    """Parse ``path`` into plain data and the 1-based line of every key and item.
+
+    The reader is bounded, so that no file can hang or crash it: at most
+    :data:`MAX_FILE_BYTES`, :data:`MAX_NESTING` levels of nesting, and
+    :data:`MAX_ALIAS_VALUES` values repeated through YAML aliases (``*name``), which
+    would otherwise let a few hundred bytes expand to billions of values.
+    """
+    try:
+        if path.is_file() and path.stat().st_size > MAX_FILE_BYTES:
+            size = path.stat().st_size / 1e6
+            message = f"the file is {size:.0f} MB; a scenario file is at most "
+            message += f"{MAX_FILE_BYTES / 1e6:.0f} MB"
+            raise _scenario_error([Problem(label, None, "", message)])
+        raw = path.read_bytes()
     except FileNotFoundError:
         raise _scenario_error([Problem(label, None, "", "file not found")]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise _scenario_error([Problem(label, None, "", f"cannot read the file: {exc}")]) from None
-    loader = yaml.SafeLoader(text)
+    except IsADirectoryError:
+        raise _scenario_error([Problem(label, None, "", "is a folder, not a file")]) from None
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise _scenario_error([Problem(label, None, "", f"cannot read the file: {reason}")]) from None
+    text = _decode(raw, label)
+    loader = _BoundedLoader(text)
     marks: dict[Path_, int] = {}
     try:
         node = loader.get_single_node()
         if node is None:
             raise _scenario_error([Problem(label, 1, "", "the file is empty")])
         problems: list[Problem] = []
-        data = _to_data(loader, node, (), marks, problems, label)
+        walk = _Walk(loader, marks, problems, label)
+        data = walk.data(node, ())
         if problems:
             raise _scenario_error(problems)
         return data, marks
+    except _LimitError as exc:
+        raise _scenario_error([Problem(label, exc.line, "", exc.message)]) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
@@ -361,20 +447,56 @@ def _read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
         raise _scenario_error([Problem(label, line, "", f"YAML syntax error: {what}")]) from None
     except yaml.YAMLError as exc:
         raise _scenario_error([Problem(label, None, "", f"YAML error: {exc}")]) from None
+    except RecursionError:  # a last resort: the bounds above should make it unreachable
+        message = "too deeply nested to be read"
+        raise _scenario_error([Problem(label, None, "", message)]) from None
     finally:
         loader.dispose()
 
 
-def _to_data(
-    loader: yaml.SafeLoader,
-    node: yaml.Node,
-    path: Path_,
-    marks: dict[Path_, int],
-    problems: list[Problem],
-    label: str,
-) -> Any:
-    marks.setdefault(path, node.start_mark.line + 1)
-    if isinstance(node, yaml.MappingNode):
+class _Walk:
+    """Converts composed YAML nodes to plain data, recording lines, with aliases bounded.
+
+    An alias is a reference to an earlier node: the node graph stays small, but its
+    expansion into data can be exponential ("billion laughs"). Every node met a second
+    time is counted, and a node that contains itself (``&a [*a]``) is refused.
+    """
+
+    def __init__(self, loader: Any, marks: dict[Path_, int], problems: list, label: str) -> None:
+        self.loader = loader
+        self.marks = marks
+        self.problems = problems
+        self.label = label
+        self.seen: set[int] = set()
+        self.repeated = 0
+        self.ancestors: set[int] = set()
+
+    def data(self, node: yaml.Node, path: Path_) -> Any:
+        self.marks.setdefault(path, node.start_mark.line + 1)
+        if id(node) in self.ancestors:
+            raise _LimitError(self.marks.get(path), "a YAML alias refers to a value that contains it")
+        if id(node) in self.seen:
+            self.repeated += 1
+            if self.repeated > MAX_ALIAS_VALUES:
+                # An alias has no line of its own: the top-level key it is under.
+                raise _LimitError(
+                    self.marks.get(path[:1]),
+                    f"YAML aliases (*name) repeat more than {MAX_ALIAS_VALUES} values: "
+                    "refused (aliases that repeat each other can expand without end)",
+                )
+        self.seen.add(id(node))
+        if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
+            self.ancestors.add(id(node))
+            try:
+                if isinstance(node, yaml.MappingNode):
+                    return self._mapping(node, path)
+                return [self.data(item, path + (i,)) for i, item in enumerate(node.value)]
+            finally:
+                self.ancestors.discard(id(node))
+        return self.loader.construct_object(node, deep=True)
+
+    def _mapping(self, node: yaml.MappingNode, path: Path_) -> dict[str, Any]:
+        loader, label = self.loader, self.label
         own = {id(k) for k, _ in node.value}
         loader.flatten_mapping(node)  # resolves "<<: *anchor" merges
         out: dict[str, Any] = {}
@@ -382,7 +504,7 @@ def _to_data(
         for key_node, value_node in node.value:
             line = key_node.start_mark.line + 1
             if not isinstance(key_node, yaml.ScalarNode):
-                problems.append(Problem(label, line, _field(path), "a key must be a plain name"))
+                self.problems.append(Problem(label, line, _field(path), "a key must be a plain name"))
                 continue
             key = str(loader.construct_object(key_node))
             if id(key_node) not in own:
@@ -391,19 +513,13 @@ def _to_data(
                 merged.discard(key)
                 out.pop(key)
             if key in out:
-                problems.append(
+                self.problems.append(
                     Problem(label, line, _field(path + (key,)), "duplicate key (given twice)")
                 )
                 continue
-            marks[path + (key,)] = line
-            out[key] = _to_data(loader, value_node, path + (key,), marks, problems, label)
+            self.marks[path + (key,)] = line
+            out[key] = self.data(value_node, path + (key,))
         return out
-    if isinstance(node, yaml.SequenceNode):
-        return [
-            _to_data(loader, item, path + (i,), marks, problems, label)
-            for i, item in enumerate(node.value)
-        ]
-    return loader.construct_object(node, deep=True)
 
 
 # ---------------------------------------------------------------------- specs
@@ -495,12 +611,36 @@ def _rotation(ck: _Checker, spec: Mapping[str, Any], path: Path_) -> np.ndarray 
     return mat
 
 
+_POSE_FORMS = (
+    "a target is either {relative: {translation, rpy_deg, frame}} alone, or "
+    "{position, rpy_deg} (or rpy_rad, quaternion, matrix) in the world frame"
+)
+_COM_FORMS = (
+    "a CoM target is either {relative: {translation}} alone, or {position} in the world frame"
+)
+
+
+def _alone(ck: _Checker, value: Mapping[str, Any], path: Path_, absolute: Any, forms: str) -> None:
+    """Refuse keys beside ``relative`` (a target is relative or absolute, not both)."""
+    for key in value:
+        if key == "relative":
+            continue
+        if key in absolute:
+            ck.add(path + (key,), f"'{key}' cannot be combined with 'relative': {forms}")
+        else:
+            ck.add(
+                path + (key,),
+                f"unknown key next to 'relative'{_suggest(key, ('relative', *absolute))}; "
+                + forms,
+            )
+
+
 def _pose_target(ck: _Checker, value: Any, path: Path_) -> tuple | None:
     """A frame target: ('absolute', position, rotation) or ('relative', t, R, frame)."""
     if not ck.mapping(value, path, "a target"):
         return None
     if "relative" in value:
-        ck.keys(value, path, ("relative",), (), "next to 'relative'")
+        _alone(ck, value, path, ("position", *_ROTATION_KEYS), _POSE_FORMS)
         rel, rpath = value["relative"], path + ("relative",)
         if not ck.mapping(rel, rpath, "a relative target {translation, rpy_deg, frame}"):
             return None
@@ -526,7 +666,7 @@ def _com_target(ck: _Checker, value: Any, path: Path_) -> tuple | None:
     if not ck.mapping(value, path, "a target"):
         return None
     if "relative" in value:
-        ck.keys(value, path, ("relative",), (), "next to 'relative'")
+        _alone(ck, value, path, ("position",), _COM_FORMS)
         rel, rpath = value["relative"], path + ("relative",)
         if not ck.mapping(rel, rpath, "a relative target {translation}"):
             return None
@@ -922,6 +1062,7 @@ class Scenario:
     warnings: list[Problem] = field(default_factory=list)
     _marks: dict[Path_, int] = field(default_factory=dict, repr=False)
     _label: str = ""
+    _record_width: tuple[int, int, tuple[int, ...]] = (0, 0, ())
 
     # -------------------------------------------------------------- settings
     def settings(self, mode: str | None = None, **overrides: Any) -> dict[str, Any]:
@@ -955,7 +1096,8 @@ class Scenario:
         """``(rate [Hz], duration [s])`` with the overrides applied (checked).
 
         Raises:
-            ScenarioError: A rate or duration that is not > 0.
+            ScenarioError: A rate or duration that is not > 0, or too many steps
+                (:data:`MAX_STEPS`, or records above ``runner.MAX_RECORD_BYTES``).
         """
         ck = _Checker("command line", {})
         r = (
@@ -968,6 +1110,8 @@ class Scenario:
             if duration is None
             else ck.number(duration, ("duration",), positive=True, unit="s", what="a duration")
         )
+        if not ck.problems:
+            _check_steps(ck, float(r), float(d), self._record_width, ("duration",))
         if ck.problems:
             raise _scenario_error(ck.problems)
         return float(r), float(d)
@@ -1045,6 +1189,35 @@ class Scenario:
             f"{self.title}: {who}, {len(self.tasks)} tasks, {len(self.timeline)} operations "
             f"over {self.duration:g} s at {self.rate:g} Hz, {s['mode']} stack "
             f"(transition {s['transition']:g} s, {s['profile']}, damping {s['damping']:g})"
+        )
+
+
+def _check_steps(
+    ck: _Checker,
+    rate: float,
+    duration: float,
+    width: tuple[int, int, tuple[int, ...]],
+    path: Path_,
+) -> None:
+    """Refuse runs of more than :data:`MAX_STEPS` steps or too large a record."""
+    from .runner import MAX_RECORD_BYTES, record_bytes
+
+    steps = rate * duration
+    if steps > MAX_STEPS:
+        ck.add(
+            path,
+            f"duration {duration:g} s at rate {rate:g} Hz is {steps:.3g} control steps; at "
+            f"most {MAX_STEPS:,} per run: lower the rate or the duration",
+        )
+        return
+    nq, nv, dims = width
+    size = record_bytes(max(1, round(steps)), nq, nv, dims)
+    if size > MAX_RECORD_BYTES:
+        ck.add(
+            path,
+            f"{round(steps):,} control steps of {nq + nv} variables and {len(dims)} tasks "
+            f"would record {size / 1e9:.1f} GB; at most {MAX_RECORD_BYTES / 1e9:g} GB: lower "
+            "the rate or the duration",
         )
 
 
@@ -1477,7 +1650,13 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     tasks: dict[str, TaskSpec] = {}
     if "tasks" in data:
         raw_tasks = data["tasks"]
-        if ck.mapping(raw_tasks, ("tasks",), "the tasks {name: {type: ..., ...}}"):
+        if isinstance(raw_tasks, list):
+            ck.add(
+                ("tasks",),
+                "expected a mapping of tasks by name, got a list: write "
+                "'tasks:' then one 'NAME: {type: ..., ...}' per line, without '- '",
+            )
+        elif ck.mapping(raw_tasks, ("tasks",), "the tasks {name: {type: ..., ...}}"):
             if not raw_tasks:
                 ck.add(("tasks",), "expected at least one task")
             for name, spec in raw_tasks.items():
@@ -1499,7 +1678,8 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
         if isinstance(data["timeline"], list) and not data["timeline"]:
             ck.add(("timeline",), "expected at least one operation")
         names = list(data["tasks"]) if isinstance(data.get("tasks"), Mapping) else list(tasks)
-        _simulate_order(ck, timeline, names)
+        if isinstance(data.get("tasks"), Mapping):  # else the names are unknown, not wrong
+            _simulate_order(ck, timeline, names)
         used = {e.task for e in timeline} | {e.other for e in timeline}
         for name in tasks:
             if name not in used:
@@ -1562,6 +1742,10 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     built = _build_tasks(ck, sc, q0)
     if not ck.problems:
         _check_with_stack(ck, sc, built)
+    if not ck.problems:
+        nq = robot.nq if robot is not None else sc.nv
+        sc._record_width = (nq, sc.nv, tuple(int(t.dim) for t in built.values()))
+        _check_steps(ck, sc.rate, sc.duration, sc._record_width, ("duration",))
     if ck.problems:
         raise _scenario_error(ck.problems)
     return sc
