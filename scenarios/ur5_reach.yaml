@@ -6,7 +6,7 @@ initial:                      # a usual home pose (the zero pose is singular)
   joints: {shoulder_lift_joint: -90, elbow_joint: 90, wrist_1_joint: -90, wrist_2_joint: -90}
 
 rate: 250        # Hz
-duration: 4.0    # s
+duration: 4.5    # s: the removal at 3 s takes 1.2 s (two swaps down, then the deactivation)
 
 stack:
   transition: 0.4     # s

@@ -303,12 +303,37 @@ def _label(changes: Mapping[str, Any]) -> str:
 # ---------------------------------------------------------------------- commands
 
 
+def _warn(scenario: Any, running: bool = False) -> None:
+    """Print the scenario's warnings; a run checks its own end instead of the estimate.
+
+    The estimate of transitions that cannot finish (a ``timeline`` warning) is made with
+    the file's settings; ``run`` and ``compare`` replace it by what each run did, with the
+    command line's settings (:func:`_warn_unfinished`).
+    """
+    for warning in scenario.warnings:
+        if running and warning.field.startswith("timeline"):
+            continue
+        sys.stderr.write(f"warning: {warning}\n")
+
+
+def _warn_unfinished(label: str, run: Any) -> None:
+    """A run that ended with transitions under way did not reach the stack asked for."""
+    unfinished = run.meta.get("unfinished")
+    if not unfinished:
+        return
+    what = ", ".join(f"{u['task']} {u['state']}" for u in unfinished)
+    final = ", ".join(run.meta.get("final_stack") or []) or "empty"
+    sys.stderr.write(
+        f"warning: run {label!r}: transitions were still under way when it ended at "
+        f"t = {run.n_steps * run.dt:g} s ({what}); final stack, top first: [{final}]\n"
+    )
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
-    for warning in scenario.warnings:
-        sys.stderr.write(f"warning: {warning}\n")
+    _warn(scenario)
     print(f"OK {scenario.summary()}")
     return EXIT_OK
 
@@ -317,6 +342,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .scenario import load_scenario, run_scenario
 
     scenario = load_scenario(args.scenario)
+    _warn(scenario, running=True)
     overrides = dict(args.sets)
     settings = scenario.settings(args.mode, **overrides)  # checked before anything runs
     scenario.run_length(args.rate, args.duration)
@@ -333,6 +359,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             duration=args.duration,
             **overrides,
         )
+        _warn_unfinished(mode, run)
         runs = {mode: run}
         tracks = _track(runs, scenario, args.quiet) if args.tracking else None
         return _write_outputs(
@@ -350,6 +377,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from .scenario import load_scenario, run_scenario
 
     scenario = load_scenario(args.scenario)
+    _warn(scenario, running=True)
     if args.a or args.b:
         changes = [dict(args.a), dict(args.b)]
         labels = [_label(c) or "file" for c in changes]
@@ -378,6 +406,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                 label=label,
                 **change,
             )
+            _warn_unfinished(label, runs[label])
         tracks = _track(runs, scenario, args.quiet) if args.tracking else None
         table = _metrics_table(runs)
         index = _write_outputs(

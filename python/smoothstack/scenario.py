@@ -1746,9 +1746,96 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
         nq = robot.nq if robot is not None else sc.nv
         sc._record_width = (nq, sc.nv, tuple(int(t.dim) for t in built.values()))
         _check_steps(ck, sc.rate, sc.duration, sc._record_width, ("duration",))
+    if not ck.problems:
+        unfinished = unfinished_transitions(sc)
+        if unfinished is not None:
+            ck.warn(("timeline", unfinished[0]), unfinished[1])
     if ck.problems:
         raise _scenario_error(ck.problems)
     return sc
+
+
+# The completion check steps a stand-in stack at most this many times.
+_COMPLETION_STEPS = 5000
+
+
+def unfinished_transitions(
+    sc: Scenario,
+    rate: float | None = None,
+    duration: float | None = None,
+    settings: Mapping[str, Any] | None = None,
+) -> tuple[int, str] | None:
+    """Whether the stack may still be changing when the run ends.
+
+    The timeline is replayed on a stand-in stack (one variable, 1-row tasks, the file's
+    mode, profile, strategy and method) stepped over the run, with compatible swaps *not*
+    skipped: the elementary transitions are those of the worst case, so a run that
+    passes this check finishes its transitions. The stand-in's step is ``1 / rate`` up to
+    :data:`_COMPLETION_STEPS` steps (coarser for longer runs).
+
+    Returns:
+        ``None`` if every transition ends before the run does; else the index of the
+        timeline operation whose transitions are still under way, and a message.
+    """
+    from . import _core
+
+    cfg = dict(sc.stack if settings is None else settings)
+    rate = sc.rate if rate is None else float(rate)
+    length = sc.duration if duration is None else float(duration)
+    if cfg["mode"] == "classic" or not sc.timeline:
+        return None
+    stack = _core.Stack(
+        1,
+        duration=cfg["transition"],
+        profile=cfg["profile"],
+        mode=cfg["mode"],
+        strategy=cfg["strategy"],
+        method=cfg["method"],
+        skip_compatible=False,
+        max_events=16,
+    )
+    dummies = {n: _core.LinearTask(n, np.ones((1, 1)), np.ones(1)) for n in sc.tasks}
+    dt = max(1.0 / rate, length / _COMPLETION_STEPS)
+    entries = [e for e in sc.timeline if e.t < length - _TIME_TOLERANCE]
+    i = 0
+    culprit = None  # the first operation applied since the stack was last at rest
+    n = max(1, int(math.ceil(length / dt - 1e-9)))
+    for k in range(n):
+        t = k * dt
+        if not stack.busy:
+            culprit = None
+        while i < len(entries) and entries[i].t <= t + _TIME_TOLERANCE:
+            e = entries[i]
+            kw = {} if e.duration is None else {"duration": e.duration}
+            try:
+                if e.op == "push":
+                    stack.push(dummies[e.task], **kw)
+                elif e.op == "insert":
+                    stack.insert(dummies[e.task], e.level, **kw)
+                elif e.op == "remove":
+                    stack.remove(e.task, **kw)
+                elif e.op == "swap":
+                    stack.swap(e.task, e.other, **kw)
+                elif e.op == "move":
+                    stack.move(e.task, e.level, **kw)
+                else:
+                    stack.clear(**kw)
+            except (InvalidInputError, KeyError):
+                return None  # reported by the checks
+            if culprit is None:
+                culprit = e
+            i += 1
+        stack.step(min(dt, length - t))
+    if not stack.busy or culprit is None:
+        return None
+    states = ", ".join(f"{a.name} {a.state}" for a in stack.active if a.state != "active")
+    message = (
+        f"the transitions requested from t = {culprit.t:g} s may not finish before the run "
+        f"ends at t = {length:g} s (still under way then: {states}); the final stack may "
+        "differ from the one asked: leave more time after the operation, or shorten the "
+        "transitions ('duration' of the operation, or stack.transition)"
+    )
+    return culprit.index, message
 
 
 def _check_with_stack(ck: _Checker, sc: Scenario, tasks: Mapping[str, Any]) -> None:
@@ -1864,4 +1951,11 @@ def run_scenario(
         progress=progress,
         meta=meta,
     )
-    return annotate_outcome(run, stack)
+    run = annotate_outcome(run, stack)
+    if stack.busy:
+        run.meta["unfinished"] = [
+            {"task": str(e.name), "state": str(e.state)}
+            for e in stack.active
+            if str(e.state) != "active"
+        ]
+    return run
