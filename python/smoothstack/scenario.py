@@ -1933,6 +1933,12 @@ def run_scenario(
         "settings": settings,
         "skipped_operations": skipped,
     }
+    if robot is None:
+        meta["velocity_unit"] = "units of q per s"
+    else:
+        kinds = [robot.model.joints[robot.joint_id(n)].shortname() for n in robot.joint_names]
+        prismatic = any(k.startswith("JointModelP") for k in kinds)
+        meta["velocity_unit"] = "rad/s, m/s" if prismatic else "rad/s"
     if scenario.robot_spec is not None and scenario.robot_spec.example:
         meta["robot"] = scenario.robot_spec.example
     elif scenario.robot_spec is not None:

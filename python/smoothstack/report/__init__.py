@@ -8,23 +8,28 @@
     tracking_<label>.npz  each servoed tracking (if given)
     control.png         q̇ and the stack content (Figs. 2 and 4)
     task_velocity.png   J q̇ of one task (Figs. 3 and 5)
-    chest.png           a joint's reference velocity and tracking error (Figs. 7 and 8)
+    joint_<name>.png    a joint's reference velocity and tracking error; chest.png for
+                        TALOS's torso, the paper's Figs. 7 and 8
     errors.png          task errors
     replay.html         the meshcat 3D replay (optional)
+
+A part that fails (a figure, the replay) does not stop the others: the page says what is
+missing and why, and :func:`write_report` lists it in ``failures`` when given a list.
 """
 
 from __future__ import annotations
 
 import json
 import re
-from collections.abc import Mapping
+import warnings
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from ..runner import Run
-from .metrics import chest_joint, compute_metrics, first_insertion
+from .metrics import chest_joint, compute_metrics, first_insertion, velocity_unit
 
-__all__ = ["write_report", "compute_metrics"]
+__all__ = ["write_report", "compute_metrics", "is_paper_joint"]
 
 
 def _slug(label: str) -> str:
@@ -40,6 +45,39 @@ def _velocity_task(runs: Mapping[str, Run]) -> str | None:
     return pushed[-1] if pushed else (first.task_names[-1] if first.task_names else None)
 
 
+def is_paper_joint(run: Run, joint: str) -> bool:
+    """Whether ``joint`` is the paper's chest joint (Figs. 7 and 8: a TALOS torso joint)."""
+    return str(run.meta.get("robot", "")).startswith("talos") and joint.startswith("torso")
+
+
+def _attempt(failures: list[str], what: str, make: Callable[[], Any]) -> Any:
+    """Run one part of the report; a failure is recorded in words, the rest goes on."""
+    try:
+        return make()
+    except Exception as exc:  # noqa: BLE001 - reported on the page and to the caller
+        failures.append(f"{what} not written: {type(exc).__name__}: {exc}")
+        return None
+
+
+def _tracking_note(run: Run, cfg: Mapping[str, Any]) -> str:
+    free_flyer = run.q.shape[1] > run.q_indices.size and run.q_indices.size > 0
+    robot = str(run.meta.get("robot", ""))
+    if robot.startswith("talos"):
+        base = "floating base (the waist) fixed"
+    elif free_flyer:
+        base = "floating base fixed"
+    else:
+        base = "fixed base"
+    joints = f"elastic joints ({cfg['spring_frequency']:g} Hz)" if cfg["elastic"] else "rigid joints"
+    return (
+        f"Tracking (Section VI-B): {base}, PD servos at "
+        f"{cfg.get('rate') or run.rate:g} Hz (bandwidth {cfg['pd_frequency']:g} Hz, "
+        f"ζ = {cfg['pd_damping']:g}), no velocity feedforward, no integral term, "
+        f"gravity {'on' if cfg['gravity'] else 'off'}, torques clipped to the effort "
+        f"limits, {joints}."
+    )
+
+
 def write_report(
     outdir: str | Path,
     runs: Mapping[str, Run],
@@ -51,6 +89,7 @@ def write_report(
     replay_fps: float = 25.0,
     replay_geometry: str = "auto",
     robot: Any = None,
+    failures: list[str] | None = None,
 ) -> Path:
     """Write the report of some runs (e.g. ``{"classic": ..., "smooth": ...}``).
 
@@ -69,6 +108,10 @@ def write_report(
         replay_geometry: ``"visual"``, ``"collision"`` or ``"auto"``.
         robot: The :class:`~smoothstack.Robot` of the runs, for the replay; by default it is
             loaded by its example-robot-data name (``run.meta["robot"]``).
+        failures: If given, the parts of the report that could not be written (a figure,
+            the replay, meshes the replay could not load) are appended to it, one
+            sentence each; if ``None`` each is emitted as a :class:`UserWarning`. Either
+            way the page says what is missing.
 
     Returns:
         The path of ``index.html``.
@@ -97,59 +140,78 @@ def write_report(
         data_files.append(name)
 
     labels = " | ".join(runs)
-    figs = [
-        (
-            "control.png",
-            f"Joint velocities q̇ and stack content ({labels}), as Figs. 2 and 4. "
-            "Bars: tasks by priority level (0 = highest, at the bottom); shading: insertion "
-            "(yellow), removal (red), swap (green); red crosses: swaps.",
-        )
-    ]
-    figures.fig_control(runs, outdir / "control.png")
-    if velocity_task and velocity_task in first.task_velocity:
-        figures.fig_task_velocity(runs, velocity_task, outdir / "task_velocity.png")
-        figs.append(
-            ("task_velocity.png", f"Task-space velocity J q̇ of {velocity_task}, as Figs. 3 and 5.")
-        )
-    if joint in first.joint_names:
-        figures.fig_chest(runs, tracking, joint, start, outdir / "chest.png")
+    problems: list[str] = []
+    figs = []
+    if _attempt(problems, "control.png", lambda: figures.fig_control(runs, outdir / "control.png")):
         figs.append(
             (
-                "chest.png",
-                f"{joint}: reference velocity around the first insertion "
-                f"(t = {start:g} s, Fig. 7)"
-                + ("; tracking error under PD servos (Fig. 8)." if tracking else "."),
+                "control.png",
+                f"Velocities q̇ and stack content ({labels}), as Figs. 2 and 4 of the paper. "
+                "Bars: tasks by priority level (0 = highest, at the bottom); shading: "
+                "insertion (yellow), removal (red), swap (green); red crosses: swaps.",
             )
         )
-    figures.fig_errors(runs, outdir / "errors.png")
-    figs.append(("errors.png", "Task error norms while each task is in the stack."))
+    if velocity_task and velocity_task in first.task_velocity:
+        name = "task_velocity.png"
+        made = _attempt(
+            problems, name, lambda: figures.fig_task_velocity(runs, velocity_task, outdir / name)
+        )
+        if made:
+            figs.append((name, f"Task-space velocity J q̇ of {velocity_task}, as Figs. 3 and 5."))
+    if joint in first.velocity_names:
+        paper = is_paper_joint(first, joint)
+        name = "chest.png" if paper else f"joint_{_slug(joint)}.png"
+        made = _attempt(
+            problems,
+            name,
+            lambda: figures.fig_chest(runs, tracking, joint, start, outdir / name, paper=paper),
+        )
+        if made:
+            what = "the chest joint " if paper else ""
+            figs.append(
+                (
+                    name,
+                    f"{what}{joint}: reference velocity around the first insertion "
+                    f"(t = {start:g} s{', Fig. 7' if paper else ''})"
+                    + (
+                        f"; tracking error under PD servos{' (Fig. 8)' if paper else ''}."
+                        if tracking
+                        else "."
+                    ),
+                )
+            )
+    if _attempt(problems, "errors.png", lambda: figures.fig_errors(runs, outdir / "errors.png")):
+        figs.append(("errors.png", "Task error norms while each task is in the stack."))
 
     replay_info = None
     notes = []
     if replay:
         from .replay import write_replay
 
-        try:
-            replay_info = write_replay(
+        replay_info = _attempt(
+            problems,
+            "3D replay",
+            lambda: write_replay(
                 outdir / "replay.html", runs, robot=robot, fps=replay_fps, geometry=replay_geometry
-            )
-        except Exception as exc:  # noqa: BLE001 - the rest of the report stays useful
-            notes.append(f"3D replay not written: {type(exc).__name__}: {exc}")
+            ),
+        )
     if replay_info:
         metrics["replay"] = {k: replay_info[k] for k in ("bytes", "frames", "fps", "geometry")}
+        problems += [f"3D replay: {p}" for p in replay_info.get("problems", [])]
     if tracking:
         cfg = next(iter(tracking.values())).config
         metrics["servo"] = cfg
-        joints = (
-            f"elastic joints ({cfg['spring_frequency']:g} Hz)" if cfg["elastic"] else "rigid joints"
-        )
-        notes.append(
-            "Tracking (Section VI-B): waist fixed, PD servos at "
-            f"{cfg.get('rate') or first.rate:g} Hz (bandwidth {cfg['pd_frequency']:g} Hz, "
-            f"ζ = {cfg['pd_damping']:g}), no velocity feedforward, no integral term, "
-            f"gravity {'on' if cfg['gravity'] else 'off'}, torques clipped to the effort "
-            f"limits, {joints}."
-        )
+        notes.append(_tracking_note(first, cfg))
+    unit = velocity_unit(first)
+    if unit != "rad/s":
+        notes.append(f"Velocities are in {unit}.")
+    notes = [f"Not in this report: {p}" for p in problems] + notes
+    metrics["failures"] = list(problems)
+    if failures is not None:
+        failures.extend(problems)
+    else:
+        for p in problems:
+            warnings.warn(f"report {outdir}: {p}", UserWarning, stacklevel=2)
     (outdir / "metrics.json").write_text(
         json.dumps(metrics, indent=2, default=str), encoding="utf-8"
     )

@@ -25,6 +25,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from ..runner import STATES, Run  # noqa: E402
+from .metrics import velocity_unit  # noqa: E402
 
 __all__ = [
     "ZONE_COLORS",
@@ -49,6 +50,19 @@ _ZONE_LABELS = {
     "direct": "direct blend",
 }
 _DPI = 110
+# How many joints the q̇ legend names (those with the largest peak |q̇|).
+_LEGEND_JOINTS = 8
+
+
+def _peak(values: np.ndarray) -> float:
+    """Largest finite ``|value|`` (0 if none)."""
+    finite = np.abs(values[np.isfinite(values)])
+    return float(finite.max()) if finite.size else 0.0
+
+
+def _limit(peak: float) -> float:
+    """A symmetric axis limit around ``peak`` (1 when everything is zero)."""
+    return peak * 1.05 if peak > 0.0 else 1.0
 
 
 def _runs_of_state(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -63,6 +77,43 @@ def _runs_of_state(mask: np.ndarray) -> list[tuple[int, int]]:
 def _task_colors(names: list[str]) -> dict[str, Any]:
     cmap = plt.get_cmap("tab10")
     return {n: cmap(i % 10) for i, n in enumerate(names)}
+
+
+def swap_marks(run: Run) -> list[tuple[float, float]]:
+    """Where the swap crosses go: ``(time, level)`` at the middle of each swap.
+
+    One per swap of the stack's event log (``swap_started`` to the matching
+    ``swap_finished``), between the two swapped levels; a task in back-to-back swaps
+    gets one cross per swap, and a skipped swap (compatible tasks) none. A run without events (an old file) falls back on the
+    intervals where two tasks are swapping together.
+    """
+    started = {}
+    marks = []
+    for ev in run.events:
+        key = (ev["task"], ev["other"])
+        if ev["kind"] == "swap_started":
+            started[key] = ev
+        elif ev["kind"] == "swap_skipped":  # compatible tasks, exchanged at once
+            started.pop(key, None)
+        elif ev["kind"] == "swap_finished" and key in started:
+            begin = started.pop(key)
+            marks.append(((begin["time"] + ev["time"]) / 2.0, begin["level"] + 0.5))
+    for begin in started.values():  # still under way at the end of the run
+        end = min(begin["time"] + begin["duration"], float(run.t[-1] + run.dt))
+        marks.append(((begin["time"] + end) / 2.0, begin["level"] + 0.5))
+    if marks or any(e["kind"].startswith("swap") for e in run.events):
+        return sorted(marks)
+    swap_code = STATES.index("swapping")
+    names = [n for n in run.task_names if np.any(run.level[n] >= 0)]
+    mask = np.zeros(run.t.size, dtype=bool)
+    for n in names:
+        mask |= run.state[n] == swap_code
+    for a, b in _runs_of_state(mask):
+        mid = (a + b - 1) // 2
+        levels = [run.level[m][mid] for m in names if run.state[m][mid] == swap_code]
+        if levels:
+            marks.append((float(run.t[mid]), float(np.mean(levels))))
+    return marks
 
 
 def stack_chart(ax: Any, run: Run, colors: Mapping[str, Any] | None = None) -> None:
@@ -115,18 +166,8 @@ def stack_chart(ax: Any, run: Run, colors: Mapping[str, Any] | None = None) -> N
         first = int(np.argmax(present))
         ax.text(t[first] + 0.02, lv[first], n, va="center", ha="left", fontsize=7, zorder=3)
 
-    # Swaps: a cross in the middle of each swapping interval, between the two levels.
-    swap_code = STATES.index("swapping")
-    done: set[tuple[int, int]] = set()
-    for n in names:
-        for a, b in _runs_of_state(run.state[n] == swap_code):
-            if (a, b) in done:
-                continue
-            done.add((a, b))
-            mid = (a + b - 1) // 2
-            levels = [run.level[m][mid] for m in names if run.state[m][mid] == swap_code]
-            y = float(np.mean(levels)) if levels else float(run.level[n][mid])
-            ax.plot(t[mid], y, marker="x", color="red", ms=7, mew=2, zorder=4)
+    for time, y in swap_marks(run):
+        ax.plot(time, y, marker="x", color="red", ms=7, mew=2, zorder=4)
 
     ax.set_ylim(-0.6, max(nlev, 1) - 0.4)
     ax.set_yticks(range(max(nlev, 1)))
@@ -166,13 +207,28 @@ def fig_control(runs: Mapping[str, Run], path: str | Path) -> Path:
     fig, axes = _columns(runs, 2, 7.0, [2.2, 1.0])
     names = list(dict.fromkeys(n for r in runs.values() for n in r.task_names))
     colors = _task_colors(names)  # the same color for a task in every column
-    ymax = max(float(np.max(np.abs(r.joint_qdot))) for r in runs.values()) * 1.05 or 1.0
+    ymax = _limit(max(_peak(r.joint_qdot) for r in runs.values()))
     for col, (label, run) in enumerate(runs.items()):
         ax = axes[0, col]
-        ax.plot(run.t, run.joint_qdot, lw=0.8)
+        qd = run.joint_qdot
+        names_v = [run.velocity_names[int(c)] for c in run.v_indices] or run.velocity_names
+        # The joints that move most are named in the legend; the others are thin grey.
+        peaks = np.nan_to_num(np.max(np.abs(qd), axis=0)) if qd.size else np.zeros(0)
+        order = np.argsort(-peaks)
+        named = [int(j) for j in order[:_LEGEND_JOINTS] if peaks[j] > 0.05 * peaks.max()]
+        for j in range(qd.shape[1]):
+            if j not in named:
+                ax.plot(run.t, qd[:, j], lw=0.5, color="0.65")
+        cmap = plt.get_cmap("tab10")
+        for i, j in enumerate(named):
+            ax.plot(run.t, qd[:, j], lw=1.0, color=cmap(i % 10), label=names_v[j])
+        if named:
+            rest = qd.shape[1] - len(named)
+            title = f"largest {len(named)}" + (f" (grey: the other {rest})" if rest else "")
+            ax.legend(fontsize=7, loc="upper right", title=title, title_fontsize=7)
         ax.set_ylim(-ymax, ymax)
-        ax.set_title(f"{label}: joint velocities q̇", fontsize=10)
-        ax.set_ylabel("q̇ (rad/s)")
+        ax.set_title(f"{label}: velocities q̇", fontsize=10)
+        ax.set_ylabel(f"q̇ ({velocity_unit(run)})")
         ax.grid(alpha=0.3)
         stack_chart(axes[1, col], run, colors)
     fig.tight_layout()
@@ -190,10 +246,7 @@ def fig_task_velocity(runs: Mapping[str, Run], task: str, path: str | Path) -> P
     fig, axes = _columns(runs, 1, 3.4)
     rows = ["x", "y", "z", "rx", "ry", "rz"]
     vals = [r.task_velocity[task] for r in runs.values() if task in r.task_velocity]
-    ymax = (
-        max((float(np.nanmax(np.abs(v))) for v in vals if np.any(np.isfinite(v))), default=1.0)
-        * 1.05
-    )
+    ymax = _limit(max((_peak(v) for v in vals), default=0.0))
     for col, (label, run) in enumerate(runs.items()):
         ax = axes[0, col]
         v = run.task_velocity.get(task)
@@ -203,9 +256,11 @@ def fig_task_velocity(runs: Mapping[str, Run], task: str, path: str | Path) -> P
         ax.set_ylim(-ymax, ymax)
         ax.set_title(f"{label}: task-space velocity of {task} (J q̇)", fontsize=10)
         ax.set_xlabel("time (s)")
-        ax.set_ylabel("m/s, rad/s")
+        robot_free = velocity_unit(run) == "units of q per s"
+        ax.set_ylabel("units of ė*" if robot_free else "m/s, rad/s")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, ncol=6, loc="upper right")
+        if v is not None and v.shape[1]:
+            ax.legend(fontsize=7, ncol=6, loc="upper right")
     fig.tight_layout()
     return _save(fig, path)
 
@@ -217,6 +272,7 @@ def fig_chest(
     start: float,
     path: str | Path,
     window: tuple[float, float] = (-0.2, 1.0),
+    paper: bool = False,
 ) -> Path:
     """Figs. 7 and 8: one joint's reference velocity and its tracking error.
 
@@ -228,6 +284,7 @@ def fig_chest(
         start: The first insertion (s); the zoom is ``start + window``.
         path: The PNG to write.
         window: The zoom around ``start`` (s).
+        paper: Whether this is the paper's chest joint (the titles cite Figs. 7 and 8).
     """
     panels = 3 if tracking else 1
     fig, axes = plt.subplots(panels, 1, figsize=(9, 2.8 * panels), squeeze=False)
@@ -238,8 +295,10 @@ def fig_chest(
         sel = (run.t >= a) & (run.t <= b)
         ax.plot(run.t[sel], run.qdot[sel, col], lw=1.2, label=label, drawstyle="steps-post")
     ax.axvline(start, color="k", lw=0.6, ls=":")
-    ax.set_title(f"reference velocity of {joint} around the first insertion (Fig. 7)", fontsize=10)
-    ax.set_ylabel("q̇* (rad/s)")
+    fig7, fig8 = (" (Fig. 7)", " (Fig. 8)") if paper else ("", "")
+    first = next(iter(runs.values()))
+    ax.set_title(f"reference velocity of {joint} around the first insertion{fig7}", fontsize=10)
+    ax.set_ylabel(f"q̇* ({velocity_unit(first)})")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     if tracking:
@@ -250,7 +309,7 @@ def fig_chest(
             axes[1, 0].plot(tr.t[sel], e[sel], lw=1.0, label=label)
             axes[2, 0].plot(tr.t, e, lw=0.8, label=label)
         axes[1, 0].axvline(start, color="k", lw=0.6, ls=":")
-        axes[1, 0].set_title(f"tracking error q* − q of {joint} (Fig. 8)", fontsize=10)
+        axes[1, 0].set_title(f"tracking error q* − q of {joint}{fig8}", fontsize=10)
         axes[2, 0].set_title("tracking error over the whole run", fontsize=10)
         for ax in axes[1:, 0]:
             ax.set_ylabel("q* − q (mrad)")

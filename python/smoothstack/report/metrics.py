@@ -27,10 +27,20 @@ __all__ = [
     "chest_joint",
     "tracking_metrics",
     "compute_metrics",
+    "velocity_unit",
 ]
 
 # |q̇| below this counts as "not moving" when the typical per-step change is measured.
 _MOVING = 1e-9
+
+
+def velocity_unit(run: Run) -> str:
+    """The unit of the run's joint velocities: ``run.meta["velocity_unit"]``, else rad/s.
+
+    The scenario runner records it: ``rad/s``, ``rad/s, m/s`` with prismatic joints, and
+    ``units of q per s`` for a robot-free scenario, whose variables have no unit.
+    """
+    return str(run.meta.get("velocity_unit") or "rad/s")
 
 
 def _f(x: Any) -> float | None:
