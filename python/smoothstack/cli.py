@@ -8,17 +8,21 @@
     smoothstack compare scenarios/ur5_reach.yaml --a damping=0 --b damping=1e-2
 
 Exit codes: 0 success, 2 a usage or scenario error (the message is on stderr, nothing is
-written), 1 a failure while running. See ``docs/scenarios.md`` for the file format.
+written), 1 a failure while running, or a part of the report (a figure, the 3D replay)
+that could not be written (each on stderr; the rest of the report is written). See
+``docs/scenarios.md`` for the file format.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import shutil
 import sys
 import time
 import traceback
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -197,6 +201,67 @@ def _default_outdir(scenario: Any, suffix: str) -> Path:
 def _check_options(scenario: Any, args: argparse.Namespace) -> None:
     if args.tracking and scenario.robot is None:
         raise _UsageError("--tracking needs a robot; this scenario has none")
+    if args.tracking and scenario.robot.nq - scenario.robot.nv > int(scenario.robot.free_flyer):
+        raise _UsageError(
+            "--tracking supports robots whose joints have one coordinate each; this one has "
+            "continuous joints (cos, sin)"
+        )
+
+
+#: The list of the files the last run wrote in its report folder (the next run removes
+#: them, and only them, before writing its own).
+MANIFEST = ".smoothstack-report.json"
+
+
+def _prepare_outdir(outdir: Path) -> bool:
+    """Create the report folder and check it is writable, before anything is simulated.
+
+    Returns:
+        Whether the folder was created (a failed run removes it again if still empty).
+    """
+    if outdir.exists() and not outdir.is_dir():
+        raise _UsageError(f"cannot write the report to {outdir}: it is a file, not a folder")
+    created = not outdir.exists()
+    try:
+        outdir.mkdir(parents=True, exist_ok=True)
+        probe = outdir / ".smoothstack-write-test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise _UsageError(f"cannot write the report to {outdir}: {reason}") from None
+    return created
+
+
+def _discard_outdir(outdir: Path, created: bool) -> None:
+    """After a failed run: remove the folder made for it if nothing was written there."""
+    if created:
+        with contextlib.suppress(OSError):
+            outdir.rmdir()  # only succeeds if empty
+
+
+def _previous_outputs(outdir: Path) -> list[Path]:
+    """The files that the previous run recorded in the folder's manifest.
+
+    Only plain file names listed there (no folders, no paths) are returned, so that a
+    damaged or edited manifest cannot point outside the folder.
+    """
+    manifest = outdir / MANIFEST
+    try:
+        names = json.loads(manifest.read_text(encoding="utf-8")).get("files", [])
+    except (OSError, ValueError, AttributeError):
+        return []
+    out = []
+    for name in names:
+        if isinstance(name, str) and name and Path(name).name == name and name != MANIFEST:
+            path = outdir / name
+            if path.is_file() and not path.is_symlink():
+                out.append(path)
+    return out
+
+
+def _snapshot(outdir: Path) -> dict[str, int]:
+    return {p.name: p.stat().st_mtime_ns for p in outdir.iterdir() if p.is_file()}
 
 
 def _track(runs: Mapping[str, Any], scenario: Any, quiet: bool) -> dict[str, Any]:
@@ -218,12 +283,49 @@ def _write_outputs(
     tracking: Mapping[str, Any] | None,
     replay: bool,
     title: str,
+    failures: list[str],
+) -> Path:
+    """Write the report and the CLI's own files; list what failed in ``failures``."""
+    # The previous run's files go first, so that none is left beside the new ones; files
+    # this command did not write (the user's) are never touched.
+    for old in _previous_outputs(outdir):
+        old.unlink()
+    (outdir / MANIFEST).unlink(missing_ok=True)
+    before = _snapshot(outdir)
+    try:
+        index = _write_report_files(outdir, scenario, runs, tracking, replay, title, failures)
+    finally:
+        after = _snapshot(outdir)
+        mine = sorted(n for n, m in after.items() if before.get(n) != m and n != MANIFEST)
+        (outdir / MANIFEST).write_text(
+            json.dumps({"written_by": "smoothstack", "files": mine}, indent=1) + "\n",
+            encoding="utf-8",
+        )
+    return index
+
+
+def _write_report_files(
+    outdir: Path,
+    scenario: Any,
+    runs: Mapping[str, Any],
+    tracking: Mapping[str, Any] | None,
+    replay: bool,
+    title: str,
+    failures: list[str],
 ) -> Path:
     from .report import write_report
 
     # A robot-free scenario has nothing to show in 3D.
     replay = replay and scenario.robot is not None
-    index = write_report(outdir, runs, tracking, title=title, replay=replay, robot=scenario.robot)
+    index = write_report(
+        outdir,
+        runs,
+        tracking,
+        title=title,
+        replay=replay,
+        robot=scenario.robot,
+        failures=failures,
+    )
     events = {
         "scenario": str(scenario.path),
         "summary": scenario.summary(),
@@ -237,6 +339,7 @@ def _write_outputs(
                 "skipped_operations": run.meta.get("skipped_operations", []),
                 "events": run.events,
                 "final_stack": run.meta.get("final_stack"),
+                "unfinished": run.meta.get("unfinished", []),
             }
             for label, run in runs.items()
         },
@@ -349,6 +452,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     _check_options(scenario, args)
     mode = settings["mode"]
     outdir = Path(args.outdir) if args.outdir else _default_outdir(scenario, mode)
+    created = _prepare_outdir(outdir)
+    failures: list[str] = []
+    done: dict[str, Any] = {}  # the runs, as they are made (for the warnings)
 
     def work() -> Path:
         run = run_scenario(
@@ -361,16 +467,24 @@ def _cmd_run(args: argparse.Namespace) -> int:
         )
         _warn_unfinished(mode, run)
         runs = {mode: run}
+        done.update(runs)
         tracks = _track(runs, scenario, args.quiet) if args.tracking else None
         return _write_outputs(
-            outdir, scenario, runs, tracks, not args.no_replay, title=f"{scenario.title} ({mode})"
+            outdir,
+            scenario,
+            runs,
+            tracks,
+            not args.no_replay,
+            title=f"{scenario.title} ({mode})",
+            failures=failures,
         )
 
-    index = _running(args, work)
+    index = _running(args, work, done)
     if isinstance(index, int):
+        _discard_outdir(outdir, created)
         return index
     print(index.resolve())
-    return EXIT_OK
+    return _report_failures(failures, outdir)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -391,9 +505,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     scenario.run_length(args.rate, args.duration)
     _check_options(scenario, args)
     outdir = Path(args.outdir) if args.outdir else _default_outdir(scenario, "compare")
+    created = _prepare_outdir(outdir)
+    failures: list[str] = []
+    done: dict[str, Any] = {}  # the runs, as they are made (for the warnings)
 
     def work() -> tuple[Path, str]:
-        runs = {}
+        runs = done
         for label, change in zip(labels, changes, strict=True):
             change = dict(change)
             mode = change.pop("mode", None)
@@ -416,32 +533,95 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             tracks,
             not args.no_replay,
             title=f"{scenario.title}: {labels[0]} vs {labels[1]}",
+            failures=failures,
         )
         return index, table
 
-    result = _running(args, work)
+    result = _running(args, work, done)
     if isinstance(result, int):
+        _discard_outdir(outdir, created)
         return result
     index, table = result
     print(table)
     print(index.resolve())
-    return EXIT_OK
+    return _report_failures(failures, outdir)
 
 
-def _running(args: argparse.Namespace, work: Any) -> Any:
-    """Call ``work()``; a failure there is a run failure (exit 1), reported in one line."""
-    try:
-        return work()
-    except (KeyboardInterrupt, ScenarioError):
-        raise
-    except Exception as exc:  # noqa: BLE001 - reported to the user, with --debug for details
-        if args.debug:
-            traceback.print_exc()
-        hint = "" if args.debug else " (run with --debug for the traceback)"
+def _report_failures(failures: Sequence[str], outdir: Path) -> int:
+    """Parts of the report that could not be written: on stderr, and exit code 1.
+
+    The rest of the report is written (its path is printed on stdout); the page says
+    what is missing too.
+    """
+    if not failures:
+        return EXIT_OK
+    for failure in failures:
+        sys.stderr.write(f"smoothstack: part of the report failed: {failure}\n")
+    hint = " (--no-replay skips the 3D replay)" if any("replay" in f for f in failures) else ""
+    sys.stderr.write(f"smoothstack: the rest of the report is in {outdir}{hint}\n")
+    return EXIT_FAILURE
+
+
+def _running(args: argparse.Namespace, work: Any, runs: Mapping[str, Any]) -> Any:
+    """Call ``work()``; a failure there is a run failure (exit 1), reported in one line.
+
+    numpy's and matplotlib's floating-point warnings are not let through as such: they
+    come from values beyond the float range (extreme references, gains or damping), which
+    the report shows as missing metrics and clipped figures; one sentence says so, with
+    the largest velocity of each run. Other warnings are printed once each.
+    """
+    import numpy as np
+
+    with warnings.catch_warnings(record=True) as caught, np.errstate(all="ignore"):
+        warnings.simplefilter("always")
+        try:
+            return work()
+        except (KeyboardInterrupt, ScenarioError):
+            raise
+        except Exception as exc:  # noqa: BLE001 - reported to the user, with --debug for details
+            if args.debug:
+                traceback.print_exc()
+            hint = "" if args.debug else " (run with --debug for the traceback)"
+            sys.stderr.write(
+                f"smoothstack: error while running {args.scenario}: "
+                f"{type(exc).__name__}: {exc}{hint}\n"
+            )
+            return EXIT_FAILURE
+        finally:
+            _explain_warnings(caught, runs)
+
+
+#: Beyond this |q̇| a run is reported as extreme (figures are clipped at 1e100).
+_EXTREME = 1e100
+
+
+def _explain_warnings(caught: Sequence[warnings.WarningMessage], runs: Mapping[str, Any]) -> None:
+    import numpy as np
+
+    extreme = []
+    for label, run in runs.items():
+        qd = np.abs(np.asarray(run.qdot))
+        finite = qd[np.isfinite(qd)]
+        peak = float(finite.max()) if finite.size else 0.0
+        if finite.size < qd.size or peak > _EXTREME:
+            what = "non-finite values" if finite.size < qd.size else f"|q̇| up to {peak:.3g}"
+            extreme.append(f"{label}: {what}")
+    numeric = [w for w in caught if issubclass(w.category, RuntimeWarning)]
+    if extreme or numeric:
+        where = f" ({'; '.join(extreme)})" if extreme else ""
         sys.stderr.write(
-            f"smoothstack: error while running {args.scenario}: {type(exc).__name__}: {exc}{hint}\n"
+            f"warning: the run reached extreme values{where}: some numbers exceeded the "
+            "floating-point range while running or writing the report. Metrics that "
+            "overflowed are shown as missing and the figures are clipped at ±1e100; look "
+            "for extreme task references, gains or damping.\n"
         )
-        return EXIT_FAILURE
+    others = dict.fromkeys(
+        f"{w.category.__name__}: {' '.join(str(w.message).split())}"
+        for w in caught
+        if not issubclass(w.category, (RuntimeWarning, DeprecationWarning))
+    )
+    for text in others:
+        sys.stderr.write(f"warning: {text}\n")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -386,7 +386,9 @@ def _decode(raw: bytes, label: str) -> str:
         try:
             return raw.decode("utf-16")
         except UnicodeDecodeError:
-            raise refuse("not valid UTF-16 text (it starts with a UTF-16 byte-order mark)") from None
+            raise refuse(
+                "not valid UTF-16 text (it starts with a UTF-16 byte-order mark)"
+            ) from None
     if b"\x00" in raw:
         raise refuse(
             "this is not a text file (it contains NUL bytes): expected a YAML scenario, "
@@ -424,7 +426,9 @@ def _read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
         raise _scenario_error([Problem(label, None, "", "is a folder, not a file")]) from None
     except OSError as exc:
         reason = exc.strerror or str(exc)
-        raise _scenario_error([Problem(label, None, "", f"cannot read the file: {reason}")]) from None
+        raise _scenario_error(
+            [Problem(label, None, "", f"cannot read the file: {reason}")]
+        ) from None
     text = _decode(raw, label)
     loader = _BoundedLoader(text)
     marks: dict[Path_, int] = {}
@@ -474,7 +478,9 @@ class _Walk:
     def data(self, node: yaml.Node, path: Path_) -> Any:
         self.marks.setdefault(path, node.start_mark.line + 1)
         if id(node) in self.ancestors:
-            raise _LimitError(self.marks.get(path), "a YAML alias refers to a value that contains it")
+            raise _LimitError(
+                self.marks.get(path), "a YAML alias refers to a value that contains it"
+            )
         if id(node) in self.seen:
             self.repeated += 1
             if self.repeated > MAX_ALIAS_VALUES:
@@ -504,7 +510,9 @@ class _Walk:
         for key_node, value_node in node.value:
             line = key_node.start_mark.line + 1
             if not isinstance(key_node, yaml.ScalarNode):
-                self.problems.append(Problem(label, line, _field(path), "a key must be a plain name"))
+                self.problems.append(
+                    Problem(label, line, _field(path), "a key must be a plain name")
+                )
                 continue
             key = str(loader.construct_object(key_node))
             if id(key_node) not in own:
@@ -630,8 +638,7 @@ def _alone(ck: _Checker, value: Mapping[str, Any], path: Path_, absolute: Any, f
         else:
             ck.add(
                 path + (key,),
-                f"unknown key next to 'relative'{_suggest(key, ('relative', *absolute))}; "
-                + forms,
+                f"unknown key next to 'relative'{_suggest(key, ('relative', *absolute))}; " + forms,
             )
 
 

@@ -55,7 +55,9 @@ def page_poses(html: str) -> tuple[dict[str, np.ndarray], dict[str, dict[int, np
             path = a["path"]
             # A property without a track keeps what three.js decomposed of the static pose.
             p0, q0, s0 = decompose(static[path])
-            tracks = {t["name"]: {k["time"]: k["value"] for k in t["keys"]} for t in a["clip"]["tracks"]}
+            tracks = {
+                t["name"]: {k["time"]: k["value"] for k in t["keys"]} for t in a["clip"]["tracks"]
+            }
             frames = sorted(set().union(*(set(v) for v in tracks.values())))
             animated[path] = {
                 f: _compose(

@@ -68,7 +68,9 @@ def _tracking_note(run: Run, cfg: Mapping[str, Any]) -> str:
         base = "floating base fixed"
     else:
         base = "fixed base"
-    joints = f"elastic joints ({cfg['spring_frequency']:g} Hz)" if cfg["elastic"] else "rigid joints"
+    joints = (
+        f"elastic joints ({cfg['spring_frequency']:g} Hz)" if cfg["elastic"] else "rigid joints"
+    )
     return (
         f"Tracking (Section VI-B): {base}, PD servos at "
         f"{cfg.get('rate') or run.rate:g} Hz (bandwidth {cfg['pd_frequency']:g} Hz, "

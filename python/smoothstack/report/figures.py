@@ -60,9 +60,19 @@ def _peak(values: np.ndarray) -> float:
     return float(finite.max()) if finite.size else 0.0
 
 
+# Axes go no further (matplotlib's tick and transform arithmetic overflows near 1e308);
+# larger values are drawn clipped to it, and the report says so in words.
+MAX_AXIS = 1e100
+
+
 def _limit(peak: float) -> float:
-    """A symmetric axis limit around ``peak`` (1 when everything is zero)."""
-    return peak * 1.05 if peak > 0.0 else 1.0
+    """A symmetric axis limit around ``peak`` (1 when everything is zero), at most MAX_AXIS."""
+    return min(peak * 1.05, MAX_AXIS) if peak > 0.0 else 1.0
+
+
+def _clip(values: np.ndarray, limit: float) -> np.ndarray:
+    """Values clipped to ``±1.5·limit`` for drawing (NaN stays NaN: a gap)."""
+    return np.clip(values, -1.5 * limit, 1.5 * limit)
 
 
 def _runs_of_state(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -84,8 +94,8 @@ def swap_marks(run: Run) -> list[tuple[float, float]]:
 
     One per swap of the stack's event log (``swap_started`` to the matching
     ``swap_finished``), between the two swapped levels; a task in back-to-back swaps
-    gets one cross per swap, and a skipped swap (compatible tasks) none. A run without events (an old file) falls back on the
-    intervals where two tasks are swapping together.
+    gets one cross per swap, and a skipped swap (compatible tasks) none. A run without
+    events (an old file) falls back on the intervals where tasks are swapping.
     """
     started = {}
     marks = []
@@ -210,7 +220,7 @@ def fig_control(runs: Mapping[str, Run], path: str | Path) -> Path:
     ymax = _limit(max(_peak(r.joint_qdot) for r in runs.values()))
     for col, (label, run) in enumerate(runs.items()):
         ax = axes[0, col]
-        qd = run.joint_qdot
+        qd = _clip(run.joint_qdot, ymax)
         names_v = [run.velocity_names[int(c)] for c in run.v_indices] or run.velocity_names
         # The joints that move most are named in the legend; the others are thin grey.
         peaks = np.nan_to_num(np.max(np.abs(qd), axis=0)) if qd.size else np.zeros(0)
@@ -251,6 +261,7 @@ def fig_task_velocity(runs: Mapping[str, Run], task: str, path: str | Path) -> P
         ax = axes[0, col]
         v = run.task_velocity.get(task)
         if v is not None:
+            v = _clip(v, ymax)
             for i in range(v.shape[1]):
                 ax.plot(run.t, v[:, i], lw=0.9, label=rows[i] if v.shape[1] == 6 else str(i))
         ax.set_ylim(-ymax, ymax)
@@ -293,7 +304,13 @@ def fig_chest(
     for label, run in runs.items():
         col = run.joint_velocity_column(joint)
         sel = (run.t >= a) & (run.t <= b)
-        ax.plot(run.t[sel], run.qdot[sel, col], lw=1.2, label=label, drawstyle="steps-post")
+        ax.plot(
+            run.t[sel],
+            _clip(run.qdot[sel, col], MAX_AXIS),
+            lw=1.2,
+            label=label,
+            drawstyle="steps-post",
+        )
     ax.axvline(start, color="k", lw=0.6, ls=":")
     fig7, fig8 = (" (Fig. 7)", " (Fig. 8)") if paper else ("", "")
     first = next(iter(runs.values()))
@@ -304,7 +321,7 @@ def fig_chest(
     if tracking:
         for label, tr in tracking.items():
             j = tr.index(joint)
-            e = tr.error[:, j] * 1e3
+            e = _clip(tr.error[:, j] * 1e3, MAX_AXIS)
             sel = (tr.t >= a) & (tr.t <= b)
             axes[1, 0].plot(tr.t[sel], e[sel], lw=1.0, label=label)
             axes[2, 0].plot(tr.t, e, lw=0.8, label=label)
@@ -327,7 +344,7 @@ def fig_errors(runs: Mapping[str, Run], path: str | Path) -> Path:
         ax = axes[0, col]
         for n, e in run.error_norm.items():
             if np.any(np.isfinite(e)):
-                ax.semilogy(run.t, np.maximum(e, 1e-16), lw=1.0, label=n)
+                ax.semilogy(run.t, np.clip(e, 1e-16, MAX_AXIS), lw=1.0, label=n)
         ax.set_title(f"{label}: task errors ‖e‖ (while in the stack)", fontsize=10)
         ax.set_xlabel("time (s)")
         ax.set_ylabel("‖e‖ (m, rad)")

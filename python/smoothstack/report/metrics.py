@@ -77,18 +77,19 @@ def jump_metrics(run: Run) -> dict[str, Any]:
     d = step_changes(run)
     if d.size == 0:
         return {"max_dqdot": 0.0, "peak_acceleration": 0.0}
+    d = np.nan_to_num(d, nan=np.inf)  # a NaN step is the largest change there is
     k = int(np.argmax(d))
     joint_col = int(np.argmax(np.abs(run.qdot[k + 1] - run.qdot[k])))
     names = _velocity_names(run)
     typ = typical_change(run)
     return {
-        "max_dqdot": float(d[k]),
+        "max_dqdot": _f(d[k]),
         "max_dqdot_time": float(run.t[k + 1]),
         "max_dqdot_joint": names[joint_col] if joint_col < len(names) else str(joint_col),
-        "peak_acceleration": float(d[k] * run.rate),
+        "peak_acceleration": _f(d[k] * run.rate),
         "typical_dqdot": typ,
         "max_over_typical": _f(d[k] / typ) if typ > 0 else None,
-        "max_qdot": float(np.max(np.abs(run.qdot))),
+        "max_qdot": _f(np.max(np.abs(run.qdot))),
     }
 
 

@@ -87,7 +87,8 @@ def write_replay(
 
     Returns:
         A summary: ``path``, ``bytes``, ``frames``, ``fps``, ``geometry`` (a note),
-        ``labels`` and ``offsets`` (m).
+        ``labels``, ``offsets`` (m) and ``problems`` (the meshes that could not be
+        loaded, in words; the page is written without them).
     """
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)  # meshcat's old zmq imports
@@ -104,20 +105,31 @@ def write_replay(
 
         robot = Robot.from_example(str(first.meta.get("robot", "talos")))
     geom, note = _geometry(robot, geometry, max_bytes)
+    if geom is None:
+        raise ValueError("the robot has no visual or collision model to draw")
 
     # meshcat prints the server's URL; keep the report's output clean.
     with contextlib.redirect_stdout(io.StringIO()):
         viewer = meshcat.Visualizer()
     server = getattr(viewer.window, "server_proc", None)
+    problems: dict[str, None] = {}  # in order, without repeats (one per robot otherwise)
     try:
         visualizers = []
         for label in labels:
             viz = MeshcatVisualizer(robot.model, None, geom)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
+            # pinocchio warns, and goes on, about each mesh it cannot load: collected.
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
                 viz.initViewer(viewer=viewer)
                 viz.loadViewerModel(rootNodeName=f"robot_{label}")
+            for w in caught:
+                if issubclass(w.category, UserWarning) and not issubclass(
+                    w.category, DeprecationWarning
+                ):
+                    problems[" ".join(str(w.message).split())] = None
             visualizers.append(viz)
+        if geom is None or geom.ngeoms == 0:
+            problems["the robot has no geometry to draw"] = None
 
         free_flyer = bool(getattr(robot, "free_flyer", False))
         offsets = {label: float(i * spacing) for i, label in enumerate(labels)}
@@ -168,6 +180,7 @@ def write_replay(
         "geometry": note,
         "labels": labels,
         "offsets": offsets,
+        "problems": list(problems),
     }
 
 
