@@ -66,8 +66,15 @@ test-sanitize: $(CPP_BUILD)/build.ninja
 	cmake --build build/cpp-tsan -j $(JOBS) --target smoothstack_tests
 	TSAN_OPTIONS=halt_on_error=1 ./build/cpp-tsan/smoothstack_tests --gtest_brief=1 --gtest_filter='*Thread*'
 
+# The replay's browser smoke test needs Chromium (Debian's package, software WebGL): it is
+# installed if missing where we can (root with apt-get, as in CI); elsewhere the test is
+# skipped and -rs prints why.
 test-python: install
-	$(PY) -m pytest -q
+	@if ! command -v chromium >/dev/null 2>&1 && [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	  echo "Chromium not found: installing it for the 3D replay's browser test"; \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) >/dev/null 2>&1 \
+	    || echo "  could not install Chromium: the browser test will be skipped"; fi
+	$(PY) -m pytest -q -rs
 
 test: lint test-cpp test-sanitize test-python
 

@@ -60,7 +60,8 @@ def test_every_robot_runs(tmp_path, robot):
     assert "final stack" in _metrics_table({"a": run, "b": run})
 
 
-CONTINUOUS = ["double_pendulum_continuous", "kinova", "tiago_no_hand"]
+# Small robots with continuous joints (the others load for seconds each).
+CONTINUOUS = ["double_pendulum_continuous", "bravo7_no_ee"]
 
 
 @pytest.mark.parametrize("robot", CONTINUOUS)
