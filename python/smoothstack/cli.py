@@ -370,14 +370,18 @@ def _metrics_table(runs: Mapping[str, Any]) -> str:
     def row(name: str, get: Any) -> None:
         rows.append((name, [_fmt(get(metrics["runs"][lbl])) for lbl in labels]))
 
-    row("max |Δq̇| per step [rad/s]", lambda m: m["jumps"].get("max_dqdot"))
+    u = metrics["units"]
+    row(f"max |Δq̇| per step [{u['velocity']}]", lambda m: m["jumps"].get("max_dqdot"))
     row("  at t [s]", lambda m: m["jumps"].get("max_dqdot_time"))
     row("  joint", lambda m: m["jumps"].get("max_dqdot_joint"))
-    row("peak acceleration [rad/s²]", lambda m: m["jumps"].get("peak_acceleration"))
+    row(f"peak acceleration [{u['acceleration']}]", lambda m: m["jumps"].get("peak_acceleration"))
     row("max / typical per-step change", lambda m: m["jumps"].get("max_over_typical"))
-    row("max |q̇| [rad/s]", lambda m: m["jumps"].get("max_qdot"))
+    row(f"max |q̇| [{u['velocity']}]", lambda m: m["jumps"].get("max_qdot"))
     row("median step time [ms]", lambda m: m["step_time"]["median_ms"])
-    row("joint-limit margin [rad]", lambda m: (m["joint_limit_margin"] or {}).get("margin"))
+    row(
+        f"joint-limit margin [{u['position']}]",
+        lambda m: (m["joint_limit_margin"] or {}).get("margin"),
+    )
     row("final stack", lambda m: ", ".join(m["final_stack"] or []) or "(empty)")
     first = runs[labels[0]]
     final = {lbl: metrics["runs"][lbl]["phase_errors"][-1]["errors"] for lbl in labels}

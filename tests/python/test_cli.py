@@ -396,7 +396,8 @@ def test_compare_classic_vs_smooth(capsys, tmp_path, monkeypatch):
     assert out.strip().splitlines()[-1] == str((outdir / "index.html").resolve())
     header = out.splitlines()[0].split()
     assert header == ["classic", "smooth"]
-    assert "max |Δq̇| per step [rad/s]" in out and "ratio classic / smooth" in out
+    # A robot-free scenario: its variables have no unit, the table says so.
+    assert "max |Δq̇| per step [units of q per s]" in out and "ratio classic / smooth" in out
     with np.load(outdir / "run_classic.npz") as f:
         np.testing.assert_array_equal(f["qdot"], _direct_qdot("classic"))
     with np.load(outdir / "run_smooth.npz") as f:

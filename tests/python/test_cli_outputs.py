@@ -310,7 +310,7 @@ def test_robot_free_report_has_no_paper_leftovers(capsys, tmp_path, monkeypatch)
     page = (outdir / "index.html").read_text()
     assert not (outdir / "chest.png").exists() and "chest" not in page
     assert "Fig. 7" not in page and "Fig. 8" not in page
-    assert "units of q per s" in page
+    assert "units of q per s" in page and "rad/s" not in page
     assert "rad/s" not in saved["control.png:text"]
     assert "units of q per s" in saved["control.png:text"]
     (joint_fig,) = outdir.glob("joint_*.png")

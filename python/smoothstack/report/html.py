@@ -64,30 +64,32 @@ def _summary_table(metrics: Mapping[str, Any]) -> str:
     labels = metrics["labels"]
     runs = metrics["runs"]
     tr = metrics.get("tracking", {})
+    u = metrics.get("units") or {"velocity": "rad/s", "acceleration": "rad/s²", "position": "rad"}
+    v, acc, pos = u["velocity"], u["acceleration"], u["position"]
     rows = [
         (
-            "largest per-step |Δq̇| (rad/s, ∞-norm)",
+            f"largest per-step |Δq̇| ({v}, ∞-norm)",
             [runs[lb]["jumps"]["max_dqdot"] for lb in labels],
         ),
         ("  at t (s)", [runs[lb]["jumps"].get("max_dqdot_time") for lb in labels]),
         ("  joint", [runs[lb]["jumps"].get("max_dqdot_joint") for lb in labels]),
         (
-            "peak joint acceleration Δq̇/dt (rad/s²)",
+            f"peak acceleration Δq̇/dt ({acc})",
             [runs[lb]["jumps"]["peak_acceleration"] for lb in labels],
         ),
         (
-            "typical per-step |Δq̇| while moving (rad/s)",
+            f"typical per-step |Δq̇| while moving ({v})",
             [runs[lb]["jumps"].get("typical_dqdot") for lb in labels],
         ),
         ("largest / typical", [runs[lb]["jumps"].get("max_over_typical") for lb in labels]),
-        ("largest |q̇| (rad/s)", [runs[lb]["jumps"].get("max_qdot") for lb in labels]),
+        (f"largest |q̇| ({v})", [runs[lb]["jumps"].get("max_qdot") for lb in labels]),
         (
             "time per control step, median (ms)",
             [runs[lb]["step_time"]["median_ms"] for lb in labels],
         ),
         ("time per control step, p99 (ms)", [runs[lb]["step_time"]["p99_ms"] for lb in labels]),
         (
-            "joint-limit margin (rad)",
+            f"joint-limit margin ({pos})",
             [(runs[lb]["joint_limit_margin"] or {}).get("margin") for lb in labels],
         ),
         (
@@ -130,6 +132,7 @@ def _ratio_table(metrics: Mapping[str, Any]) -> str:
 
 def _operation_table(metrics: Mapping[str, Any]) -> str:
     labels = metrics["labels"]
+    v = (metrics.get("units") or {}).get("velocity", "rad/s")
     ops = metrics["runs"][labels[0]]["operation_jumps"]
     rows = []
     for i, op in enumerate(ops):
@@ -140,7 +143,7 @@ def _operation_table(metrics: Mapping[str, Any]) -> str:
         rows.append(row)
     header = ["operation", "t (s)"]
     for lb in labels:
-        header += [f"{lb} |Δq̇| (rad/s)", f"{lb} / typical"]
+        header += [f"{lb} |Δq̇| ({v})", f"{lb} / typical"]
     return _table(header, rows)
 
 

@@ -28,6 +28,7 @@ __all__ = [
     "tracking_metrics",
     "compute_metrics",
     "velocity_unit",
+    "units",
 ]
 
 # |q̇| below this counts as "not moving" when the typical per-step change is measured.
@@ -41,6 +42,16 @@ def velocity_unit(run: Run) -> str:
     ``units of q per s`` for a robot-free scenario, whose variables have no unit.
     """
     return str(run.meta.get("velocity_unit") or "rad/s")
+
+
+def units(run: Run) -> dict[str, str]:
+    """The units of a run's tables: ``velocity``, ``acceleration`` and ``position``."""
+    v = velocity_unit(run)
+    if v == "units of q per s":
+        return {"velocity": v, "acceleration": "units of q per s²", "position": "units of q"}
+    if "m/s" in v:
+        return {"velocity": v, "acceleration": "rad/s², m/s²", "position": "rad, m"}
+    return {"velocity": "rad/s", "acceleration": "rad/s²", "position": "rad"}
 
 
 def _f(x: Any) -> float | None:
@@ -266,7 +277,13 @@ def compute_metrics(
     first = runs[labels[0]]
     joint = joint or chest_joint(first)
     start = first_insertion(first)
-    out: dict[str, Any] = {"labels": labels, "joint": joint, "first_insertion": start, "runs": {}}
+    out: dict[str, Any] = {
+        "labels": labels,
+        "joint": joint,
+        "first_insertion": start,
+        "units": units(first),
+        "runs": {},
+    }
     for label, run in runs.items():
         margins = run.joint_limit_margin()
         worst = min(margins, key=margins.get) if margins else None
