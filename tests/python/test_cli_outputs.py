@@ -368,3 +368,12 @@ def test_one_swap_cross_per_swap(tmp_path):
     for (t, level), ev in zip(marks, swaps, strict=True):
         assert ev["time"] - 0.2 - 1e-9 <= t <= ev["time"]
         assert level == pytest.approx(ev["level"] + 0.5)
+
+
+def test_no_swap_cross_in_classic_mode(tmp_path):
+    # Classic mode reorders at once: no blend, no cross (its event log still lists swaps).
+    from smoothstack.report.figures import swap_marks
+    from smoothstack.scenario import load_scenario, run_scenario
+
+    run = run_scenario(load_scenario(write(tmp_path, BACK_TO_BACK)), "classic")
+    assert swap_marks(run) == []

@@ -94,7 +94,8 @@ def swap_marks(run: Run) -> list[tuple[float, float]]:
 
     One per swap of the stack's event log (``swap_started`` to the matching
     ``swap_finished``), between the two swapped levels; a task in back-to-back swaps
-    gets one cross per swap, and a skipped swap (compatible tasks) none. A run without
+    gets one cross per swap, and a skipped swap (compatible tasks) or an instant one
+    (classic mode) none. A run without
     events (an old file) falls back on the intervals where tasks are swapping.
     """
     started = {}
@@ -107,8 +108,11 @@ def swap_marks(run: Run) -> list[tuple[float, float]]:
             started.pop(key, None)
         elif ev["kind"] == "swap_finished" and key in started:
             begin = started.pop(key)
-            marks.append(((begin["time"] + ev["time"]) / 2.0, begin["level"] + 0.5))
+            if ev["time"] > begin["time"]:  # a blend; not the instant reorder of classic mode
+                marks.append(((begin["time"] + ev["time"]) / 2.0, begin["level"] + 0.5))
     for begin in started.values():  # still under way at the end of the run
+        if begin["duration"] <= 0.0:
+            continue
         end = min(begin["time"] + begin["duration"], float(run.t[-1] + run.dt))
         marks.append(((begin["time"] + end) / 2.0, begin["level"] + 0.5))
     if marks or any(e["kind"].startswith("swap") for e in run.events):
