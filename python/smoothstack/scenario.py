@@ -474,6 +474,7 @@ class _Walk:
         self.seen: set[int] = set()
         self.repeated = 0
         self.ancestors: set[int] = set()
+        self.own: dict[int, set[int]] = {}
 
     def data(self, node: yaml.Node, path: Path_) -> Any:
         self.marks.setdefault(path, node.start_mark.line + 1)
@@ -503,7 +504,9 @@ class _Walk:
 
     def _mapping(self, node: yaml.MappingNode, path: Path_) -> dict[str, Any]:
         loader, label = self.loader, self.label
-        own = {id(k) for k, _ in node.value}
+        # A mapping's own keys, before its merges are flattened into it (kept: an aliased
+        # mapping is met again, already flattened).
+        own = self.own.setdefault(id(node), {id(k) for k, _ in node.value})
         loader.flatten_mapping(node)  # resolves "<<: *anchor" merges
         out: dict[str, Any] = {}
         merged: set[str] = set()  # keys from a merge, which the mapping's own keys override

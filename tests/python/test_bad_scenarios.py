@@ -159,3 +159,20 @@ def test_laughs_fail_fast(tmp_path):
     exc, elapsed = _load(path)
     assert isinstance(exc, ScenarioError)
     assert elapsed < 2.0  # 9**9 values if expanded; refused after MAX_ALIAS_VALUES
+
+
+def test_aliased_mapping_with_a_merge_read_twice(tmp_path):
+    # e1 merges e0 and overrides ref; e2 is e1 again. Met the second time, e1's mapping is
+    # already flattened: its own key must still override the merged one (it was reported
+    # as a duplicate key).
+    text = (
+        HEAD
+        + "tasks:\n  e0: &a {type: linear, J: [[1, 0]], ref: [1]}\n"
+        + "  e1: &b {<<: *a, ref: [3]}\n  e2: *b\n"
+        + "timeline:\n  - {t: 0.0, op: push, task: e0}\n  - {t: 0.0, op: push, task: e1}\n"
+        + "  - {t: 0.0, op: push, task: e2}\n"
+    )
+    path = tmp_path / "merge.yaml"
+    path.write_text(text, encoding="utf-8")
+    sc = load_scenario(path)
+    assert [sc.tasks[n].params["ref"].tolist() for n in ("e0", "e1", "e2")] == [[1], [3], [3]]
