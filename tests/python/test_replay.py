@@ -156,7 +156,7 @@ def test_browser_shows_the_robots(replay, tmp_path):
         "--use-gl=swiftshader",
         "--enable-unsafe-swiftshader",
         "--window-size=800,600",
-        "--virtual-time-budget=10000",
+        "--virtual-time-budget=5000",
         f"--screenshot={shot}",
         path.as_uri(),
     ]
