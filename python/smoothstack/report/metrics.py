@@ -27,10 +27,31 @@ __all__ = [
     "chest_joint",
     "tracking_metrics",
     "compute_metrics",
+    "velocity_unit",
+    "units",
 ]
 
 # |q̇| below this counts as "not moving" when the typical per-step change is measured.
 _MOVING = 1e-9
+
+
+def velocity_unit(run: Run) -> str:
+    """The unit of the run's joint velocities: ``run.meta["velocity_unit"]``, else rad/s.
+
+    The scenario runner records it: ``rad/s``, ``rad/s, m/s`` with prismatic joints, and
+    ``units of q per s`` for a robot-free scenario, whose variables have no unit.
+    """
+    return str(run.meta.get("velocity_unit") or "rad/s")
+
+
+def units(run: Run) -> dict[str, str]:
+    """The units of a run's tables: ``velocity``, ``acceleration`` and ``position``."""
+    v = velocity_unit(run)
+    if v == "units of q per s":
+        return {"velocity": v, "acceleration": "units of q per s²", "position": "units of q"}
+    if "m/s" in v:
+        return {"velocity": v, "acceleration": "rad/s², m/s²", "position": "rad, m"}
+    return {"velocity": "rad/s", "acceleration": "rad/s²", "position": "rad"}
 
 
 def _f(x: Any) -> float | None:
@@ -67,26 +88,24 @@ def jump_metrics(run: Run) -> dict[str, Any]:
     d = step_changes(run)
     if d.size == 0:
         return {"max_dqdot": 0.0, "peak_acceleration": 0.0}
+    d = np.nan_to_num(d, nan=np.inf)  # a NaN step is the largest change there is
     k = int(np.argmax(d))
     joint_col = int(np.argmax(np.abs(run.qdot[k + 1] - run.qdot[k])))
     names = _velocity_names(run)
     typ = typical_change(run)
     return {
-        "max_dqdot": float(d[k]),
+        "max_dqdot": _f(d[k]),
         "max_dqdot_time": float(run.t[k + 1]),
         "max_dqdot_joint": names[joint_col] if joint_col < len(names) else str(joint_col),
-        "peak_acceleration": float(d[k] * run.rate),
+        "peak_acceleration": _f(d[k] * run.rate),
         "typical_dqdot": typ,
         "max_over_typical": _f(d[k] / typ) if typ > 0 else None,
-        "max_qdot": float(np.max(np.abs(run.qdot))),
+        "max_qdot": _f(np.max(np.abs(run.qdot))),
     }
 
 
 def _velocity_names(run: Run) -> list[str]:
-    names = [f"v{i}" for i in range(run.qdot.shape[1])]
-    for name, i in zip(run.joint_names, run.v_indices, strict=True):
-        names[int(i)] = name
-    return names
+    return run.velocity_names
 
 
 def operation_jumps(run: Run, steps: int = 1) -> list[dict[str, Any]]:
@@ -183,8 +202,8 @@ def chest_joint(run: Run) -> str:
     k = min(int(round(first_insertion(run) * run.rate)), run.n_steps - 1)
     jump = np.abs(run.qdot[k] - run.qdot[max(k - 1, 0)])
     cols = np.asarray(run.v_indices) if run.v_indices.size else np.arange(run.qdot.shape[1])
-    best = int(np.argmax(jump[cols]))
-    return run.joint_names[best] if run.joint_names else str(best)
+    best = int(cols[int(np.argmax(jump[cols]))])
+    return run.velocity_names[best]
 
 
 def tracking_metrics(
@@ -258,7 +277,13 @@ def compute_metrics(
     first = runs[labels[0]]
     joint = joint or chest_joint(first)
     start = first_insertion(first)
-    out: dict[str, Any] = {"labels": labels, "joint": joint, "first_insertion": start, "runs": {}}
+    out: dict[str, Any] = {
+        "labels": labels,
+        "joint": joint,
+        "first_insertion": start,
+        "units": units(first),
+        "runs": {},
+    }
     for label, run in runs.items():
         margins = run.joint_limit_margin()
         worst = min(margins, key=margins.get) if margins else None
