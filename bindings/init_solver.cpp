@@ -34,6 +34,9 @@ void init_solver(nb::module_& m) {
   using smoothstack::HierarchicalSolver;
   using smoothstack::LevelDiagnostics;
 
+  m.attr("MAX_VARIABLES") = smoothstack::kMaxVariables;
+  m.attr("MAX_TASK_ROWS") = smoothstack::kMaxTaskRows;
+
   nb::class_<LevelDiagnostics>(m, "LevelDiagnostics", "Per-level result of a solve.")
       .def_ro("rank", &LevelDiagnostics::rank, "Rank of the projected Jacobian J_i P_{i-1}.")
       .def_ro("residual", &LevelDiagnostics::residual, "||J_i qdot - ref_i|| for the final qdot.")

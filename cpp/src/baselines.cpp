@@ -11,7 +11,7 @@ namespace smoothstack {
 
 namespace {
 Index validateAll(const std::vector<LevelRef>& levels, Index nv) {
-  if (nv <= 0) throw InvalidInput("nv must be positive");
+  checkVariables(nv);
   Index rows = 0;
   for (std::size_t i = 0; i < levels.size(); ++i) {
     validateLevel(levels[i].J, levels[i].ref, nv, "level", static_cast<Index>(i));

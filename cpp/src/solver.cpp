@@ -127,9 +127,20 @@ Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<co
   }
   auto W = W_.block(explicit_ ? 0 : K, 0, r, m);
 
+  // The QR below squares column norms: for |J| ~ 1e-160 or less they underflow to 0 (the
+  // level would be dropped as rank 0), for ~1e160 or more they overflow. So it works on
+  // (J Z)^T / s and b / s, s = 2^e ~ max |J_ij|: a power of 2 scales every floating-point
+  // operation exactly, so y is unchanged (bit for bit when nothing under/overflows) and the
+  // rank decision below is the same for J and c J at any scale c.
+  const double jmax = J.cwiseAbs().maxCoeff();
+  if (!(jmax > 0.0)) return 0;
+  const double inv_scale = std::ldexp(1.0, -std::clamp(std::ilogb(jmax), -1021, 1021));
+  W *= inv_scale;
+  b *= inv_scale;
+
   // Rank threshold from the unprojected Jacobian: when the levels above consumed all the
   // directions this level needs, (J Z) has round-off singular values that must count as 0.
-  const double tol = rank_threshold * J.stableNorm() * metric_scale_;
+  const double tol = rank_threshold * (J.stableNorm() * inv_scale) * metric_scale_;
 
   // Column-pivoted Householder QR of W: W P = Q R, stopped at the numerical rank.
   for (Index j = 0; j < m; ++j) perm_(j) = static_cast<int>(j);
@@ -183,7 +194,8 @@ Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<co
     for (Index c = 0; c < m; ++c) rhs(c) = b(perm_(c));
     if (damping > 0.0) {
       M.bottomRows(k).setZero();
-      M.bottomRows(k).diagonal().setConstant(std::sqrt(damping));
+      // delta has the units of J^2: scaled with it.
+      M.bottomRows(k).diagonal().setConstant(std::sqrt(damping) * inv_scale);
       rhs.tail(k).setZero();
     }
     for (Index i = 0; i < k; ++i) {
@@ -263,6 +275,24 @@ double residualNorm(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const 
   return std::sqrt(sq);
 }
 
+void checkVariables(Index nv, const char* what) {
+  if (nv <= 0)
+    throw InvalidInput(std::string(what) + " must be positive, got " + std::to_string(nv));
+  if (nv > kMaxVariables) {
+    throw InvalidInput(std::string(what) + " = " + std::to_string(nv) + " is above the limit of " +
+                       std::to_string(kMaxVariables) +
+                       " variables (the workspaces grow as nv^2: smoothstack::kMaxVariables)");
+  }
+}
+
+void checkRows(Index rows, const std::string& where) {
+  if (rows < 0) throw InvalidInput(where + "negative number of rows " + std::to_string(rows));
+  if (rows > kMaxTaskRows) {
+    throw InvalidInput(where + std::to_string(rows) + " rows are above the limit of " +
+                       std::to_string(kMaxTaskRows) + " rows per task (smoothstack::kMaxTaskRows)");
+  }
+}
+
 void validateLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
                    Index nv, const char* what, Index index) {
   const std::string where = std::string(what) + " " + std::to_string(index) + ": ";
@@ -270,6 +300,7 @@ void validateLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const V
     throw InvalidInput(where + "J has " + std::to_string(J.cols()) + " columns, expected " +
                        std::to_string(nv) + " (nv)");
   }
+  checkRows(J.rows(), where);
   if (J.rows() != ref.size()) {
     throw InvalidInput(where + "J has " + std::to_string(J.rows()) + " rows but ref has " +
                        std::to_string(ref.size()) + " entries");
@@ -292,7 +323,7 @@ void validateOptions(const SolverOptions& o) {
 
 HierarchicalSolver::HierarchicalSolver(Index nv, SolverOptions options)
     : nv_(nv), options_(options) {
-  if (nv <= 0) throw InvalidInput("nv must be positive, got " + std::to_string(nv));
+  checkVariables(nv);
   validateOptions(options);
   cascade_.resize(nv, 6);
 }

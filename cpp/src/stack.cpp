@@ -40,7 +40,7 @@ const char* toString(Strategy s) noexcept {
 const char* toString(Method m) noexcept { return m == Method::Blend ? "blend" : "activation"; }
 
 Stack::Stack(Index nv, StackOptions options) : nv_(nv), options_(options) {
-  if (nv <= 0) throw InvalidInput("nv must be positive, got " + std::to_string(nv));
+  checkVariables(nv);
   if (!std::isfinite(options.duration) || options.duration < 0.0) {
     throw InvalidInput("duration must be finite and >= 0, got " + std::to_string(options.duration));
   }

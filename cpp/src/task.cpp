@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "smoothstack/errors.hpp"
+#include "smoothstack/solver.hpp"
 
 namespace smoothstack {
 
@@ -16,6 +17,8 @@ Task::Task(std::string name, Index rows, Index cols)
   if (rows < 0 || cols <= 0) {
     throw InvalidInput("task '" + name_ + "': invalid size " + shape(rows, cols));
   }
+  checkRows(rows, "task '" + name_ + "': ");
+  checkVariables(cols, ("task '" + name_ + "': nv").c_str());
 }
 
 void Task::setDamping(std::optional<double> damping) {

@@ -4,11 +4,13 @@
 #include <Eigen/LU>
 #include <Eigen/QR>
 #include <Eigen/SVD>
+#include <cmath>
 #include <random>
 
 #include "smoothstack/baselines.hpp"
 #include "smoothstack/errors.hpp"
 #include "smoothstack/solver.hpp"
+#include "smoothstack/stack.hpp"
 
 using namespace smoothstack;
 
@@ -203,4 +205,63 @@ TEST(HierarchicalSolver, ImplicitAndExplicitBasisAgreeWithReference) {
     s.setWeight(MatrixXd::Identity(nv, nv));
     EXPECT_LE((s.solve(p.levels()) - expected).norm(), 1e-9 * std::max(1.0, expected.norm()));
   }
+}
+
+// The rank decision is relative to ||J_i||: J and s J give the same hierarchy at any scale s
+// whose entries are normal numbers (before the QR worked on unscaled data, squared column
+// norms underflowed for s = 1e-300 and the level was dropped as rank 0).
+TEST(HierarchicalSolver, ScaleInvariantFrom1em300To1e300) {
+  std::mt19937 gen(19);
+  const Index nv = 7;
+  for (int trial = 0; trial < 6; ++trial) {
+    const Problem p = randomProblem(gen, nv, 3, trial % 2 == 0);
+    const double damping = trial % 3 == 0 ? 1e-2 : 0.0;
+    HierarchicalSolver base(nv, {damping, 1e-10});
+    const VectorXd q1 = base.solve(p.levels());
+    const auto ranks = base.diagnostics();
+    for (double s : {1e-300, 1e-200, 1e-150, 1e-100, 1e100, 1e150, 1e200, 1e300}) {
+      // J -> s J, ref -> s ref, delta -> s^2 delta (units of J^2): the same solution.
+      Problem ps = p;
+      for (auto& J : ps.J) J *= s;
+      for (auto& r : ps.ref) r *= s;
+      const double ds = damping * s * s;
+      if (damping > 0.0 && !(std::isfinite(ds) && ds > 1e-300)) continue;
+      HierarchicalSolver scaled(nv, {ds, 1e-10});
+      const VectorXd qs = scaled.solve(ps.levels());
+      ASSERT_TRUE(qs.allFinite()) << "s = " << s;
+      EXPECT_LE((qs - q1).norm(), 1e-9 * std::max(1.0, q1.norm())) << "s = " << s;
+      for (std::size_t i = 0; i < ranks.size(); ++i) {
+        EXPECT_EQ(scaled.diagnostics()[i].rank, ranks[i].rank) << "s = " << s << ", level " << i;
+      }
+    }
+  }
+  // J = s I with ref = 1: q = 1 / s, rank 3, for s from 1e-300 to 1e300.
+  for (int e = -300; e <= 300; e += 50) {
+    const double s = std::pow(10.0, e);
+    HierarchicalSolver solver(3);
+    const MatrixXd J = s * MatrixXd::Identity(3, 3);
+    const VectorXd q = solver.solve({{J, VectorXd::Ones(3)}});
+    EXPECT_EQ(solver.diagnostics()[0].rank, 3) << "s = " << s;
+    EXPECT_LE((q * s - VectorXd::Ones(3)).norm(), 1e-14) << "s = " << s;
+  }
+}
+
+// Sizes above the documented bounds are refused with InvalidInput before any allocation.
+TEST(Limits, SizesAboveTheBoundsAreInvalidInput) {
+  EXPECT_THROW(HierarchicalSolver(kMaxVariables + 1), InvalidInput);
+  EXPECT_THROW(HierarchicalSolver(Index{1} << 40), InvalidInput);
+  EXPECT_THROW(Stack(kMaxVariables + 1), InvalidInput);
+  EXPECT_THROW(Stack(Index{1000000000000}), InvalidInput);
+  EXPECT_THROW(solveWeighted({}, kMaxVariables + 1, 0.1), InvalidInput);
+  EXPECT_THROW(LinearTask("wide", MatrixXd::Zero(1, kMaxVariables + 1), VectorXd::Zero(1)),
+               InvalidInput);
+  EXPECT_THROW(
+      LinearTask("tall", MatrixXd::Zero(kMaxTaskRows + 1, 2), VectorXd::Zero(kMaxTaskRows + 1)),
+      InvalidInput);
+  HierarchicalSolver s(2);
+  const MatrixXd tall = MatrixXd::Zero(kMaxTaskRows + 1, 2);
+  EXPECT_THROW(s.solve({{tall, VectorXd::Zero(kMaxTaskRows + 1)}}), InvalidInput);
+  // At the bounds themselves: accepted.
+  EXPECT_NO_THROW(Stack{kMaxVariables});
+  EXPECT_NO_THROW(LinearTask("max", MatrixXd::Zero(kMaxTaskRows, 2), VectorXd::Zero(kMaxTaskRows)));
 }

@@ -13,6 +13,10 @@ from smoothstack.exceptions import (
 )
 
 
+MAX_VARIABLES: int = 2048
+
+MAX_TASK_ROWS: int = 1024
+
 class LevelDiagnostics:
     """Per-level result of a solve."""
 

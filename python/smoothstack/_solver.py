@@ -28,7 +28,7 @@ __all__ = [
 
 def _as_levels(levels: Sequence[Any], nv: int | None = None) -> tuple[list, list, int]:
     """Converts ``[(J, ref), ...]`` to float64 arrays, checking shapes level by level."""
-    if isinstance(levels, np.ndarray) or not isinstance(levels, Sequence):
+    if isinstance(levels, (np.ndarray, str, bytes)) or not isinstance(levels, Sequence):
         raise InvalidInputError("levels must be a sequence of (J, ref) pairs")
     Js, refs = [], []
     for i, level in enumerate(levels):
@@ -50,15 +50,16 @@ def _as_levels(levels: Sequence[Any], nv: int | None = None) -> tuple[list, list
 def _dampings(damping: float | Sequence[float] | None, n: int) -> list[float]:
     if damping is None:
         damping = 0.0
-    try:
-        if np.ndim(damping) == 0:
-            values = [float(damping)] * n
-        else:
-            values = [float(d) for d in damping]
-    except (TypeError, ValueError):
-        raise InvalidInputError(
-            f"damping must be a number or one number per level, got {damping!r}"
-        ) from None
+    scalar = isinstance(damping, (str, bytes)) or not isinstance(damping, (Sequence, np.ndarray))
+    if scalar or np.ndim(damping) == 0:
+        values = [real(damping, "damping")] * n
+    else:
+        try:
+            values = [real(d, f"damping {i}") for i, d in enumerate(damping)]
+        except TypeError:
+            raise InvalidInputError(
+                f"damping must be a number or one number per level, got {damping!r}"
+            ) from None
     if len(values) != n:
         raise InvalidInputError(f"damping has {len(values)} entries for {n} levels")
     for i, d in enumerate(values):

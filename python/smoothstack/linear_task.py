@@ -7,7 +7,8 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._convert import real_array
+from ._convert import name as _name
+from ._convert import optional_real, real_array
 
 __all__ = ["LinearTask"]
 
@@ -20,13 +21,30 @@ class LinearTask(_core.LinearTask):
     changes).
 
     Args:
-        name: Unique name in a stack.
-        J: Jacobian, shape (dim, nv).
+        name: Unique name in a stack, a non-empty str.
+        J: Jacobian, shape (dim, nv), dim <= ``_core.MAX_TASK_ROWS`` (1024) and
+            nv <= ``_core.MAX_VARIABLES`` (2048).
         ref: Reference velocity ė* of the task, shape (dim,).
+
+    Raises:
+        InvalidInputError: a name that is not a non-empty str, J or ref not numeric arrays
+            (strings refused), of the wrong shapes or sizes, or with NaN/Inf.
     """
 
     def __init__(self, name: str, J: Any, ref: Any) -> None:
-        super().__init__(str(name), real_array(J, "J", 2), real_array(ref, "ref", 1))
+        super().__init__(
+            _name(name, "a task name"), real_array(J, "J", 2), real_array(ref, "ref", 1)
+        )
+
+    @property
+    def damping(self) -> float | None:
+        """Damping δ >= 0 of this task's level (units of J²); None: the stack's."""
+        return _core.Task.damping.__get__(self)
+
+    @damping.setter
+    def damping(self, value: float | None) -> None:
+        # The core checks finite and >= 0; the type is checked here (no "0.1", no True).
+        _core.Task.damping.__set__(self, optional_real(value, "damping"))
 
     @property
     def J(self) -> np.ndarray:

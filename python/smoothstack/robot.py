@@ -19,12 +19,13 @@ from __future__ import annotations
 import difflib
 import os
 from collections.abc import Iterable, Mapping
-from numbers import Integral, Real
+from numbers import Integral
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from ._convert import real, real_array
 from .exceptions import InvalidInputError, NotUpdatedError, UnknownNameError
 
 __all__ = ["Robot", "NotUpdatedError", "close_matches_message"]
@@ -58,10 +59,7 @@ def _as_vector(value: Any, size: int, what: str) -> np.ndarray:
     """Convert ``value`` to a finite float64 vector of shape ``(size,)`` (a new array)."""
     if isinstance(value, (str, bytes)) or value is None:
         raise InvalidInputError(f"{what} must be an array of shape ({size},), got {value!r}")
-    try:
-        arr = np.array(value, dtype=np.float64, copy=True)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{what} must be an array of floats: {exc}") from None
+    arr = np.array(real_array(value, what), copy=True)  # no strings, bools or objects
     if arr.shape != (size,):
         raise InvalidInputError(f"{what} must have shape ({size},), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -71,9 +69,7 @@ def _as_vector(value: Any, size: int, what: str) -> np.ndarray:
 
 def _as_real(value: Any, what: str) -> float:
     """Convert ``value`` to a finite float (bools are refused)."""
-    if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
-        raise InvalidInputError(f"{what} must be a real number, got {value!r}")
-    out = float(value)
+    out = real(value, what)
     if not np.isfinite(out):
         raise InvalidInputError(f"{what} must be finite, got {out}")
     return out

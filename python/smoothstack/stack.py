@@ -16,7 +16,8 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._convert import integer, optional_real, real, real_array
+from ._convert import boolean, integer, optional_real, real, real_array
+from ._convert import name as _name
 from .exceptions import InvalidInputError
 
 __all__ = ["Stack"]
@@ -85,7 +86,7 @@ class Stack:
             damping=real(damping, "damping"),
             strategy=strategy,
             method=method,
-            skip_compatible=bool(skip_compatible),
+            skip_compatible=boolean(skip_compatible, "skip_compatible"),
             compatibility_tolerance=real(compatibility_tolerance, "compatibility_tolerance"),
             rank_threshold=real(rank_threshold, "rank_threshold"),
             max_events=integer(max_events, "max_events"),
@@ -106,7 +107,7 @@ class Stack:
                     f"{type(task).__name__} is not a task: it has no '{attr}' (see "
                     "smoothstack.tasks.Task or use smoothstack.LinearTask)"
                 )
-        name = str(task.name)
+        name = _name(task.name, "a task name")
         known = self._mirrors.get(name)
         if known is not None and known[0] is task:
             return known[1]  # the same task coming back: reuse its mirror (reversal)
@@ -116,7 +117,7 @@ class Stack:
             raise InvalidInputError(
                 f"task '{name}': its robot has nv = {robot.nv}, the stack has nv = {nv}"
             )
-        dim = integer(task.dim, f"task '{name}': dim")
+        dim = integer(task.dim, f"task '{name}': dim", 0, _core.MAX_TASK_ROWS)
         J, ref = np.zeros((dim, nv)), np.zeros(dim)
         if robot is not None and getattr(robot, "q", None) is not None:
             J, ref = self._evaluate(task)
@@ -161,17 +162,19 @@ class Stack:
     def remove(self, name: str, duration: float | None = None) -> None:
         """Removes a task: swaps downward, then deactivation at the bottom."""
         with self._lock:
-            self._core.remove(str(name), optional_real(duration, "duration"))
+            self._core.remove(_name(name, "name"), optional_real(duration, "duration"))
 
     def swap(self, a: str, b: str, duration: float | None = None) -> None:
         """Exchanges the priorities of two tasks (successive adjacent swaps)."""
         with self._lock:
-            self._core.swap(str(a), str(b), optional_real(duration, "duration"))
+            self._core.swap(_name(a, "a"), _name(b, "b"), optional_real(duration, "duration"))
 
     def move(self, name: str, level: int, duration: float | None = None) -> None:
         """Moves a task to ``level`` (successive adjacent swaps)."""
         with self._lock:
-            self._core.move(str(name), integer(level, "level"), optional_real(duration, "duration"))
+            self._core.move(
+                _name(name, "name"), integer(level, "level"), optional_real(duration, "duration")
+            )
 
     def clear(self, duration: float | None = None) -> None:
         """Removes every task."""

@@ -601,3 +601,52 @@ def test_hypothesis_agreement(ss, data):
     assert_close(q, q_ref)
     assert [d.rank for d in solver.diagnostics] == [d.rank for d in diags]
     assert [d.nullspace_dim for d in solver.diagnostics] == [d.nullspace_dim for d in diags]
+
+
+# ----------------------------------------------------------------------------- scale
+
+
+SCALES = [10.0**e for e in range(-300, 301, 25)]
+
+
+@pytest.mark.parametrize("s", SCALES, ids=lambda s: f"{s:.0e}")
+def test_identity_times_s_keeps_full_rank(ss, s):
+    # J = s I, ref = 1: q = 1/s and rank 3 at every scale (it was 0, rank 0, at 1e-300:
+    # the squared column norms of the QR underflowed).
+    solver = ss.HierarchicalSolver(3)
+    q = solver.solve([(s * np.eye(3), np.ones(3))])
+    assert solver.diagnostics[0].rank == 3
+    assert_close(q * s, np.ones(3), 1e-14, f"s = {s:g}")
+
+
+@pytest.mark.parametrize("s", SCALES, ids=lambda s: f"{s:.0e}")
+@pytest.mark.parametrize("kind", R.KINDS)
+def test_scaled_jacobians_against_reference(ss, kind, s):
+    """J_i -> s J_i (refs kept), s from 1e-300 to 1e300: the reference on the scaled problem.
+
+    The hierarchy is then q / s with the same ranks (the rank threshold is relative to
+    ||J_i||). numpy's SVD rescales internally, so the reference holds at every such scale
+    (checked too: its answer times s is its unscaled answer).
+    """
+    for seed in range(3):
+        levels, n = problem(kind, seed)
+        scaled = [(s * J, ref) for J, ref in levels]
+        q1, diag1 = R.hierarchy_diag(levels, n)
+        q_ref, diag = R.hierarchy_diag(scaled, n)
+        what = f"{kind} seed {seed} s = {s:g}"
+        assert_close(q_ref * s, q1, 1e-9, f"reference, {what}")
+        solver = ss.HierarchicalSolver(n)
+        q = solver.solve(scaled)
+        assert [d.rank for d in solver.diagnostics] == [d.rank for d in diag]
+        # Relative to |q| (~ 1/s): compare q s, not q, or tiny q would always pass.
+        assert_close(q * s, q_ref * s, 1e-9, what)
+
+
+@pytest.mark.parametrize("s", [1e-150, 1e-100, 1e-50, 1e50, 1e100, 1e150])
+def test_damping_scales_with_the_jacobian(ss, s):
+    # delta has the units of J^2: (s J, s ref, s^2 delta) is the same problem as (J, ref, delta).
+    levels, n = problem("conflicting", 1)
+    q1 = ss.solve(levels, damping=1e-2)
+    q = ss.solve([(s * J, s * r) for J, r in levels], damping=1e-2 * s * s)
+    assert_close(q, q1, 1e-9)
+    assert_close(q1, R.hierarchy(levels, n, damping=1e-2), 1e-9)

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 namespace smoothstack {
@@ -20,6 +21,19 @@ namespace smoothstack {
 using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
+
+/// Largest number of variables (nv) of a solver, a stack or a task. Their workspaces hold a
+/// few nv x nv matrices (a Stack six: 200 MB at this bound), so a larger nv is refused with
+/// InvalidInput rather than left to fail in the allocator.
+constexpr Index kMaxVariables = 2048;
+/// Largest number of rows of one task or level (workspaces of a few rows x rows and
+/// nv x rows matrices).
+constexpr Index kMaxTaskRows = 1024;
+
+/// Throws InvalidInput unless 0 < nv <= kMaxVariables. `what` names the owner ("nv", ...).
+void checkVariables(Index nv, const char* what = "nv");
+/// Throws InvalidInput unless 0 <= rows <= kMaxTaskRows. `where` prefixes the message.
+void checkRows(Index rows, const std::string& where);
 
 /// Per-level result of a solve.
 struct LevelDiagnostics {
