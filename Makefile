@@ -1,6 +1,7 @@
 # smoothstack -- the two commands of the README:
 #   make demo   the paper's experiment (Section VI), writes its report
 #   make test   the linters, then every test: C++ (GoogleTest) and Python (pytest)
+#   make soak   10 minutes of random operations at 1 kHz: memory and logs stay bounded
 # Both create or refresh the virtual environment .venv and install smoothstack (editable).
 
 PYTHON  ?= python3
@@ -13,7 +14,7 @@ CPP_BUILD := build/cpp
 JOBS    ?= 2
 SOURCES := $(shell find cpp bindings -name '*.cpp' -o -name '*.hpp' -o -name 'CMakeLists.txt' 2>/dev/null) CMakeLists.txt pyproject.toml
 
-.PHONY: demo test test-cpp test-sanitize test-python install bench lint format stubs clean
+.PHONY: demo test test-cpp test-sanitize test-python install bench soak lint format stubs clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -80,6 +81,12 @@ $(BENCH_DEPS): $(DEPS)
 bench: install $(BENCH_DEPS) $(CPP_BUILD)/build.ninja
 	cmake --build $(CPP_BUILD) -j $(JOBS)
 	$(PY) benchmarks/run.py
+
+# Random operations on robot-free stacks at 1 kHz simulated time for SOAK_MINUTES of wall
+# clock (one core): RSS and every log must stay bounded (docs/performance.md, "Soak").
+SOAK_MINUTES ?= 10
+soak: install
+	$(PY) benchmarks/soak.py --minutes $(SOAK_MINUTES)
 
 CXX_SOURCES = $(shell find cpp bindings examples/cpp benchmarks -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
 

@@ -19,6 +19,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .._convert import integer
+from .._core import MAX_TASK_ROWS
 from ..exceptions import InvalidInputError
 from ..robot import Robot, _as_real, _as_vector
 
@@ -168,7 +170,7 @@ class Task:
             raise InvalidInputError(f"a task name must be a non-empty string, got {name!r}")
         self._robot = self._check_robot(robot)
         self._name = name
-        self._dim = int(dim)
+        self._dim = integer(dim, "dim", 0, MAX_TASK_ROWS)
         self._gain = self._check_gain(gain)
         self._feedforward = self._check_feedforward(feedforward)
         self._damping = self._check_damping(damping)
