@@ -42,11 +42,11 @@ def real(value: Any, what: str) -> float:
     """``value`` as a float: int, float or numpy real scalar (bool, str, complex refused)."""
     value = _scalar(value)
     if _is_bool(value) or not isinstance(value, (numbers.Real, np.integer, np.floating)):
-        raise InvalidInputError(f"{what} must be a real number, got {value!r}")
+        raise InvalidInputError(f"{what} must be a real number, got {_short(value)}")
     try:
         return float(value)
     except OverflowError:  # an int beyond the float range
-        raise InvalidInputError(f"{what} is too large: {value!r}") from None
+        raise InvalidInputError(f"{what} is too large: {_short(value)}") from None
 
 
 def optional_real(value: Any, what: str) -> float | None:
@@ -62,16 +62,18 @@ def integer(value: Any, what: str, minimum: int | None = None, maximum: int | No
     """
     value = _scalar(value)
     if _is_bool(value) or not isinstance(value, (numbers.Real, np.integer, np.floating)):
-        raise InvalidInputError(f"{what} must be an integer, got {value!r}")
+        raise InvalidInputError(f"{what} must be an integer, got {_short(value)}")
     if isinstance(value, (numbers.Integral, np.integer)):
         as_int = int(value)
     else:
         as_float = float(value)
         if not np.isfinite(as_float) or not as_float.is_integer():
-            raise InvalidInputError(f"{what} must be an integer, got {value!r}")
+            raise InvalidInputError(f"{what} must be an integer, got {_short(value)}")
         as_int = int(as_float)
     if not _INT64_MIN <= as_int <= _INT64_MAX:
-        raise InvalidInputError(f"{what} = {as_int} is out of the range of a 64-bit integer")
+        raise InvalidInputError(
+            f"{what} = {_short(as_int)} is out of the range of a 64-bit integer"
+        )
     if minimum is not None and as_int < minimum:
         raise InvalidInputError(f"{what} must be >= {minimum}, got {as_int}")
     if maximum is not None and as_int > maximum:
@@ -82,14 +84,14 @@ def integer(value: Any, what: str, minimum: int | None = None, maximum: int | No
 def boolean(value: Any, what: str) -> bool:
     """``value`` as a bool: True/False or a numpy bool only (1, "yes"... refused)."""
     if not _is_bool(value):
-        raise InvalidInputError(f"{what} must be True or False, got {value!r}")
+        raise InvalidInputError(f"{what} must be True or False, got {_short(value)}")
     return bool(value)
 
 
 def name(value: Any, what: str) -> str:
     """``value`` as a non-empty str (None, numbers and bytes refused, not stringified)."""
     if not isinstance(value, str) or not value:
-        raise InvalidInputError(f"{what} must be a non-empty string, got {value!r}")
+        raise InvalidInputError(f"{what} must be a non-empty string, got {_short(value)}")
     return str(value)
 
 
@@ -103,7 +105,7 @@ def real_array(value: Any, what: str, ndim: int | None = None) -> np.ndarray:
         array = value
     else:
         if isinstance(value, (str, bytes)) or value is None:
-            raise InvalidInputError(f"{what} must be a numeric array, got {value!r}")
+            raise InvalidInputError(f"{what} must be a numeric array, got {_short(value)}")
         try:
             raw = np.asarray(value)
         except Exception as err:  # noqa: BLE001 - numpy raises many kinds here

@@ -76,12 +76,15 @@ class HierarchicalSolver:
     so a lower level never changes the residual of a higher one.
 
     Args:
-        nv: Number of velocity variables (columns of every J).
+        nv: Number of velocity variables (columns of every J), 1 to
+            ``smoothstack._core.MAX_VARIABLES`` (2048); a level has at most
+            ``smoothstack._core.MAX_TASK_ROWS`` (1024) rows.
         damping: Default :math:`\delta \ge 0` of eq. 7 (units of J², e.g. m²/rad²).
         weight: Optional SPD matrix W (nv, nv): minimum :math:`\dot q^T W \dot q` instead of
             the Euclidean norm (the damping term then uses the same norm).
         rank_threshold: Singular values of the projected Jacobian below
-            ``rank_threshold * ||J_i||_F`` (the *unprojected* Jacobian) count as zero.
+            ``rank_threshold * ||J_i||_F`` (the *unprojected* Jacobian) count as zero, at
+            any scale of J_i from about 1e-300 to 1e300 (J and s·J have the same ranks).
 
     The workspaces are kept between calls: once the problem's shape is fixed, a solve does
     not allocate in C++.

@@ -395,8 +395,8 @@ for desc, q in BAD_Q.items():
     row(f"Robot.integrate(v {desc})", lambda env, v=q: env.robot.integrate(env.robot.q0, v), R)
     row(f"Robot.difference(q0 {desc})", lambda env, v=q: env.robot.difference(v, env.robot.q0), R)
     row(f"Robot.difference(q1 {desc})", lambda env, v=q: env.robot.difference(env.robot.q0, v), R)
-for value in (NAN, INF, "0.1", None, True, [0.1]):
-    row(f"Robot.integrate(dt={value!r})",
+for value in (NAN, INF, "0.1", None, True, [0.1], 2**2000):
+    row(f"Robot.integrate(dt={value!r:.12})",
         lambda env, v=value: env.robot.integrate(env.robot.q0, np.zeros(6), v), R)  # fmt: skip
 
 # Robot tasks.
@@ -439,6 +439,8 @@ row("ComTask(target wrong shape)", lambda env: ComTask("t", env.robot, np.ones(2
 row("ComTask(mask='w')", lambda env: ComTask("t", env.robot, mask="w"), NONE)
 row("JointTask(unknown joint)", lambda env: JointTask("t", env.robot, "elbow"), NONE,
     UnknownNameError)  # fmt: skip
+for value in (3, None, b"elbow_joint", {"elbow_joint": 1}, []):
+    row(f"JointTask(joints={value!r})", lambda env, v=value: JointTask("t", env.robot, v), NONE)
 row("JointTask(duplicate joints)",
     lambda env: JointTask("t", env.robot, ["elbow_joint", "elbow_joint"]), NONE)  # fmt: skip
 row("JointTask(target wrong shape)",

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -150,7 +150,12 @@ class JointTask(JointSpaceTask):
         damping: float | None = None,
     ) -> None:
         robot = self._check_robot(robot)
-        names = [joints] if isinstance(joints, str) else list(joints)
+        if isinstance(joints, str):
+            names = [joints]
+        elif isinstance(joints, Iterable) and not isinstance(joints, (bytes, Mapping)):
+            names = list(joints)
+        else:
+            raise InvalidInputError(f"joints must be a name or a sequence of names, got {joints!r}")
         if not names:
             raise InvalidInputError("a JointTask needs at least one joint")
         ids = [robot.joint_id(n) for n in names]
