@@ -16,6 +16,7 @@ typed error, so that C++ users get the same checks.
 
 from __future__ import annotations
 
+import math
 import numbers
 from typing import Any
 
@@ -40,9 +41,20 @@ def _is_bool(value: Any) -> bool:
 
 def real(value: Any, what: str) -> float:
     """``value`` as a float: int, float or numpy real scalar (bool, str, complex refused)."""
+    if isinstance(value, float):  # the common cases (dt at every step; np.float64), fast
+        return float(value)
+    if type(value) is int:
+        return _int_as_float(value, what)
     value = _scalar(value)
     if _is_bool(value) or not isinstance(value, (numbers.Real, np.integer, np.floating)):
         raise InvalidInputError(f"{what} must be a real number, got {_short(value)}")
+    try:
+        return float(value)
+    except OverflowError:  # an int beyond the float range
+        raise InvalidInputError(f"{what} is too large: {_short(value)}") from None
+
+
+def _int_as_float(value: int, what: str) -> float:
     try:
         return float(value)
     except OverflowError:  # an int beyond the float range
@@ -60,16 +72,10 @@ def integer(value: Any, what: str, minimum: int | None = None, maximum: int | No
     Refused: bool, str, NaN, Inf, floats with a fractional part, |value| >= 2**63, and
     values outside [``minimum``, ``maximum``] when given.
     """
-    value = _scalar(value)
-    if _is_bool(value) or not isinstance(value, (numbers.Real, np.integer, np.floating)):
-        raise InvalidInputError(f"{what} must be an integer, got {_short(value)}")
-    if isinstance(value, (numbers.Integral, np.integer)):
-        as_int = int(value)
+    if type(value) is int:  # the common case, fast
+        as_int = value
     else:
-        as_float = float(value)
-        if not np.isfinite(as_float) or not as_float.is_integer():
-            raise InvalidInputError(f"{what} must be an integer, got {_short(value)}")
-        as_int = int(as_float)
+        as_int = _as_int(value, what)
     if not _INT64_MIN <= as_int <= _INT64_MAX:
         raise InvalidInputError(
             f"{what} = {_short(as_int)} is out of the range of a 64-bit integer"
@@ -79,6 +85,18 @@ def integer(value: Any, what: str, minimum: int | None = None, maximum: int | No
     if maximum is not None and as_int > maximum:
         raise InvalidInputError(f"{what} must be <= {maximum}, got {as_int}")
     return as_int
+
+
+def _as_int(value: Any, what: str) -> int:
+    value = _scalar(value)
+    if _is_bool(value) or not isinstance(value, (numbers.Real, np.integer, np.floating)):
+        raise InvalidInputError(f"{what} must be an integer, got {_short(value)}")
+    if isinstance(value, (numbers.Integral, np.integer)):
+        return int(value)
+    as_float = float(value)
+    if not math.isfinite(as_float) or not as_float.is_integer():
+        raise InvalidInputError(f"{what} must be an integer, got {_short(value)}")
+    return int(as_float)
 
 
 def boolean(value: Any, what: str) -> bool:
