@@ -53,13 +53,8 @@ def _dampings(damping: float | Sequence[float] | None, n: int) -> list[float]:
     scalar = isinstance(damping, (str, bytes)) or not isinstance(damping, (Sequence, np.ndarray))
     if scalar or np.ndim(damping) == 0:
         values = [real(damping, "damping")] * n
-    else:
-        try:
-            values = [real(d, f"damping {i}") for i, d in enumerate(damping)]
-        except TypeError:
-            raise InvalidInputError(
-                f"damping must be a number or one number per level, got {damping!r}"
-            ) from None
+    else:  # one number per level
+        values = [real(d, f"damping {i}") for i, d in enumerate(damping)]
     if len(values) != n:
         raise InvalidInputError(f"damping has {len(values)} entries for {n} levels")
     for i, d in enumerate(values):
