@@ -157,10 +157,6 @@ def R(env: Env) -> tuple:
     return (None if r.q is None else r.q.tolist(), r.revision)
 
 
-def T(env: Env) -> tuple:
-    return [task_state(t) for t in env.tasks.values()] + [task_state(env.free)]
-
-
 def H(env: Env) -> tuple:
     d = env.solver.diagnostics
     return env.solver.nv, [(x.rank, x.residual, x.nullspace_dim) for x in d]
