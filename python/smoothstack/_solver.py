@@ -28,7 +28,7 @@ __all__ = [
 
 def _as_levels(levels: Sequence[Any], nv: int | None = None) -> tuple[list, list, int]:
     """Converts ``[(J, ref), ...]`` to float64 arrays, checking shapes level by level."""
-    if isinstance(levels, np.ndarray) or not isinstance(levels, Sequence):
+    if isinstance(levels, (np.ndarray, str, bytes)) or not isinstance(levels, Sequence):
         raise InvalidInputError("levels must be a sequence of (J, ref) pairs")
     Js, refs = [], []
     for i, level in enumerate(levels):
@@ -50,15 +50,11 @@ def _as_levels(levels: Sequence[Any], nv: int | None = None) -> tuple[list, list
 def _dampings(damping: float | Sequence[float] | None, n: int) -> list[float]:
     if damping is None:
         damping = 0.0
-    try:
-        if np.ndim(damping) == 0:
-            values = [float(damping)] * n
-        else:
-            values = [float(d) for d in damping]
-    except (TypeError, ValueError):
-        raise InvalidInputError(
-            f"damping must be a number or one number per level, got {damping!r}"
-        ) from None
+    scalar = isinstance(damping, (str, bytes)) or not isinstance(damping, (Sequence, np.ndarray))
+    if scalar or np.ndim(damping) == 0:
+        values = [real(damping, "damping")] * n
+    else:  # one number per level
+        values = [real(d, f"damping {i}") for i, d in enumerate(damping)]
     if len(values) != n:
         raise InvalidInputError(f"damping has {len(values)} entries for {n} levels")
     for i, d in enumerate(values):
@@ -75,12 +71,15 @@ class HierarchicalSolver:
     so a lower level never changes the residual of a higher one.
 
     Args:
-        nv: Number of velocity variables (columns of every J).
+        nv: Number of velocity variables (columns of every J), 1 to
+            ``smoothstack._core.MAX_VARIABLES`` (2048); a level has at most
+            ``smoothstack._core.MAX_TASK_ROWS`` (1024) rows.
         damping: Default :math:`\delta \ge 0` of eq. 7 (units of J², e.g. m²/rad²).
         weight: Optional SPD matrix W (nv, nv): minimum :math:`\dot q^T W \dot q` instead of
             the Euclidean norm (the damping term then uses the same norm).
         rank_threshold: Singular values of the projected Jacobian below
-            ``rank_threshold * ||J_i||_F`` (the *unprojected* Jacobian) count as zero.
+            ``rank_threshold * ||J_i||_F`` (the *unprojected* Jacobian) count as zero, at
+            any scale of J_i from about 1e-300 to 1e300 (J and s·J have the same ranks).
 
     The workspaces are kept between calls: once the problem's shape is fixed, a solve does
     not allocate in C++.

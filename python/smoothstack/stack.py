@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._convert import integer, optional_real, real, real_array
+from ._convert import boolean, integer, optional_real, real, real_array
+from ._convert import name as _name
 from .exceptions import InvalidInputError
 
 __all__ = ["Stack"]
@@ -80,7 +81,7 @@ class Stack:
             damping=real(damping, "damping"),
             strategy=strategy,
             method=method,
-            skip_compatible=bool(skip_compatible),
+            skip_compatible=boolean(skip_compatible, "skip_compatible"),
             compatibility_tolerance=real(compatibility_tolerance, "compatibility_tolerance"),
             rank_threshold=real(rank_threshold, "rank_threshold"),
             max_events=integer(max_events, "max_events"),
@@ -108,15 +109,17 @@ class Stack:
 
     def remove(self, name: str, duration: float | None = None) -> None:
         """Removes a task: swaps downward, then deactivation at the bottom."""
-        self._core.remove(str(name), optional_real(duration, "duration"))
+        self._core.remove(_name(name, "name"), optional_real(duration, "duration"))
 
     def swap(self, a: str, b: str, duration: float | None = None) -> None:
         """Exchanges the priorities of two tasks (successive adjacent swaps)."""
-        self._core.swap(str(a), str(b), optional_real(duration, "duration"))
+        self._core.swap(_name(a, "a"), _name(b, "b"), optional_real(duration, "duration"))
 
     def move(self, name: str, level: int, duration: float | None = None) -> None:
         """Moves a task to ``level`` (successive adjacent swaps)."""
-        self._core.move(str(name), integer(level, "level"), optional_real(duration, "duration"))
+        self._core.move(
+            _name(name, "name"), integer(level, "level"), optional_real(duration, "duration")
+        )
 
     def clear(self, duration: float | None = None) -> None:
         """Removes every task."""

@@ -26,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _core
+from .._convert import integer
 from ..exceptions import InvalidInputError
 from ..robot import _as_real, _as_vector
 
@@ -270,9 +271,8 @@ class Task(TaskArguments, _core.RobotTask):
         feedforward: Any = None,
         damping: float | None = None,
     ) -> None:
-        if isinstance(dim, bool) or not isinstance(dim, (int, np.integer)) or dim < 0:
-            raise InvalidInputError(f"dim must be an integer >= 0, got {dim!r}")
-        super().__init__(check_name(name), check_robot(robot), int(dim), check_gain(gain))
+        dim = integer(dim, "dim", 0, _core.MAX_TASK_ROWS)
+        super().__init__(check_name(name), check_robot(robot), dim, check_gain(gain))
         self._init_common(feedforward, damping)
 
     def compute_error(self) -> np.ndarray:

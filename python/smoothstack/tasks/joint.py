@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -55,7 +55,12 @@ class JointTask(TaskArguments, _core.JointTask):
         damping: float | None = None,
     ) -> None:
         robot = check_robot(robot)
-        names = [joints] if isinstance(joints, str) else list(joints)
+        if isinstance(joints, str):
+            names = [joints]
+        elif isinstance(joints, Iterable) and not isinstance(joints, (bytes, Mapping)):
+            names = list(joints)
+        else:
+            raise InvalidInputError(f"joints must be a name or a sequence of names, got {joints!r}")
         for n in names:
             if not isinstance(n, str):
                 raise InvalidInputError(f"joint names must be strings, got {n!r}")
