@@ -263,7 +263,18 @@ const VectorXd& Stack::stepImpl(double dt, const Eigen::Ref<const VectorXd>* q) 
         if (r.task) r.moved_kinematics = updateKinematics(*r.task);
       }
     }
-    for (auto& r : registry_) check(*r.task);
+    for (auto& r : registry_) {
+      r.failed = false;
+      try {
+        check(*r.task);
+      } catch (const std::exception&) {
+        // A task that can no longer be evaluated must not jam the stack once its removal is
+        // requested: it leaves at this step (see dropFailed). Any other task's failure fails
+        // the step, with nothing changed.
+        if (requested(r.task.get())) throw;
+        r.failed = true;
+      }
+    }
     for (auto& r : processing_) {
       if (r.task && !registered(r.task.get())) check(*r.task);  // updated once per step
     }
@@ -287,6 +298,13 @@ const VectorXd& Stack::stepImpl(double dt, const Eigen::Ref<const VectorXd>* q) 
   for (const Request& r : processing_) applyRequest(r);
   if (!processing_.empty()) dirty_ = true;
   processing_.clear();
+  for (std::size_t i = 0; i < registry_.size();) {
+    if (registry_[i].failed && !inTarget(registry_[i].task.get())) {
+      dropFailed(registry_[i].task.get());  // may erase registry_[i]
+    } else {
+      ++i;
+    }
+  }
   for (int guard = 0; guard < 4096; ++guard) {
     if (dirty_) reconcile();
     evaluate();
@@ -904,6 +922,34 @@ bool Stack::inUse(const Task* t) const {
     if (std::find(tr.to.begin(), tr.to.end(), t) != tr.to.end()) return true;
   }
   return false;
+}
+
+bool Stack::requested(const Task* t) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const auto& r : requested_) {
+    if (r.get() == t) return true;
+  }
+  return false;
+}
+
+void Stack::dropFailed(Task* t) {
+  // Its evaluation failed and its removal is requested: without its J and ref there is no
+  // continuous law to leave by, so it leaves at once (logged "dropped"); the transitions it
+  // takes part in are cancelled, a direct blend goes on without it.
+  const Index level = entryIndex(t);
+  for (std::size_t i = transitions_.size(); i-- > 0;) {
+    Transition& tr = transitions_[i];
+    if (tr.kind == Kind::Direct) {
+      tr.from.erase(std::remove(tr.from.begin(), tr.from.end(), t), tr.from.end());
+      tr.to.erase(std::remove(tr.to.begin(), tr.to.end(), t), tr.to.end());
+    } else if (tr.a == t || tr.b == t) {
+      transitions_.erase(transitions_.begin() + static_cast<std::ptrdiff_t>(i));
+    }
+  }
+  if (level >= 0) entries_.erase(entries_.begin() + level);
+  log("dropped", t, nullptr, level, 0.0);
+  dirty_ = true;
+  releaseIfGone(t);
 }
 
 void Stack::releaseIfGone(Task* t) {

@@ -481,3 +481,47 @@ TEST(RegressionIssue10, BlendBelowAnActivatingLevelDoesNotAllocate) {
   g_counting = false;
   EXPECT_EQ(g_mallocs.load(), 0);
 }
+
+// Issue 10, section 3: a task whose evaluation fails jams nothing once its removal is asked
+// for -- the failing step changes nothing, a remove() then lets the next step drop it.
+namespace {
+struct Breakable : LinearTask {
+  using LinearTask::LinearTask;
+  bool broken = false;
+  void update(double) override {
+    if (broken) throw InvalidInput("task '" + name() + "' cannot be evaluated");
+  }
+};
+}  // namespace
+
+TEST(RegressionIssue10, AFailingTaskCanStillBeRemoved) {
+  for (const double duration : {0.0, 0.2}) {
+    StackOptions o;
+    o.duration = 0.2;
+    Stack s(3, o);
+    auto a =
+        std::make_shared<LinearTask>("a", MatrixXd::Identity(3, 3).topRows(1), VectorXd::Ones(1));
+    auto b = std::make_shared<Breakable>("b", MatrixXd::Identity(3, 3).middleRows(1, 1),
+                                         VectorXd::Ones(1));
+    auto c = std::make_shared<LinearTask>("c", MatrixXd::Identity(3, 3).bottomRows(1),
+                                          VectorXd::Ones(1));
+    s.push(a, 0.0);
+    s.push(b, 0.0);
+    s.push(c, 0.0);
+    s.step(0.01);
+    b->broken = true;
+    const double t = s.time();
+    EXPECT_THROW(s.step(0.01), InvalidInput);
+    EXPECT_DOUBLE_EQ(s.time(), t);  // nothing changed
+    s.remove("b", duration);
+    const VectorXd qdot = s.step(0.01);
+    EXPECT_TRUE(qdot.allFinite());
+    EXPECT_TRUE(qdot.isApprox(Eigen::Vector3d(1.0, 0.0, 1.0)));  // a and c, b gone at once
+    for (int k = 0; k < 50; ++k) s.step(0.01);
+    EXPECT_EQ(s.order(), (std::vector<std::string>{"a", "c"}));
+    EXPECT_FALSE(s.busy());
+    bool dropped = false;
+    for (const Event& e : s.events()) dropped = dropped || (e.kind == "dropped" && e.task == "b");
+    EXPECT_TRUE(dropped);
+  }
+}

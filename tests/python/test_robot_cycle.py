@@ -192,3 +192,25 @@ def test_requests_from_threads_while_python_tasks_step():
     for _ in range(200):
         stack.step(0.001, q)
     assert stack.order == ["x"] and not stack.busy
+
+
+def test_a_python_task_that_keeps_failing_can_be_removed():
+    # Issue 10, section 3: the failing step changes nothing; once its removal is requested the
+    # task leaves at the next step (logged "dropped"), and the schedule goes on.
+    robot = point_robot()
+    stack = ss.Stack(3, duration=0.1)
+    good = PyCoordinateTask("good", robot, 0, target=1.0)
+    flaky = PyCoordinateTask("flaky", robot, 1, target=1.0)
+    stack.push(good, duration=0.0)
+    stack.push(flaky, duration=0.0)
+    q = np.zeros(3)
+    stack.step(0.01, q)
+    flaky.bad = True
+    for _ in range(3):
+        with pytest.raises(InvalidInputError):
+            stack.step(0.01, q)
+    stack.remove("flaky")
+    qdot = stack.step(0.01, q)
+    np.testing.assert_allclose(qdot, [1.0, 0.0, 0.0])
+    assert stack.order == ["good"]
+    assert [e.task for e in stack.events if e.kind == "dropped"] == ["flaky"]

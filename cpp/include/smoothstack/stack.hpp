@@ -174,6 +174,7 @@ class Stack {
     double duration;                // duration of the last operation naming it
     std::uint64_t seq;              // order of that operation
     bool moved_kinematics = false;  // this step updated the task's robot (undone on failure)
+    bool failed = false;            // its evaluation failed at this step (it is leaving)
   };
 
   // request side (mutex_)
@@ -210,6 +211,8 @@ class Stack {
   double durationFor(const Task* a, const Task* b = nullptr);
   bool inUse(const Task* t) const;  // requested, in the stack, or used by a transition
   void releaseIfGone(Task* t);
+  bool requested(const Task* t) const;  // in the requested order (takes mutex_)
+  void dropFailed(Task* t);
   void log(const char* kind, const Task* t, const Task* other, Index level, double duration);
   void record(Event ev);  // every event goes through here: the log's bound
   void syncPresent();
