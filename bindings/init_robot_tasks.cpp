@@ -168,8 +168,7 @@ void init_robot_tasks(nb::module_& m) {
       .def(
           "_set_target", [](FrameTask& t, const Matrix4d& M) { t.setTarget(toSE3(M, "target")); },
           "target"_a)
-      .def("_current_placement",
-           [](const FrameTask& t) { return homogeneous(t.currentPlacement()); });
+      .def("_current", [](const FrameTask& t) { return homogeneous(t.currentPlacement()); });
 
   nb::class_<RelativeFrameTask, RobotTask>(m, "RelativeFrameTask",
                                            "The pose of a frame A in a frame B driven to a target.")
@@ -191,8 +190,7 @@ void init_robot_tasks(nb::module_& m) {
           "_set_target",
           [](RelativeFrameTask& t, const Matrix4d& M) { t.setTarget(toSE3(M, "target")); },
           "target"_a)
-      .def("_current_relative",
-           [](const RelativeFrameTask& t) { return homogeneous(t.currentRelative()); });
+      .def("_current", [](const RelativeFrameTask& t) { return homogeneous(t.currentRelative()); });
 
   nb::class_<JointSpaceTask, RobotTask>(m, "JointSpaceTask",
                                         "Joints driven to target values (JointTask, PostureTask).")

@@ -1816,20 +1816,8 @@ def unfinished_transitions(
             culprit = None
         while i < len(entries) and entries[i].t <= t + _TIME_TOLERANCE:
             e = entries[i]
-            kw = {} if e.duration is None else {"duration": e.duration}
             try:
-                if e.op == "push":
-                    stack.push(dummies[e.task], **kw)
-                elif e.op == "insert":
-                    stack.insert(dummies[e.task], e.level, **kw)
-                elif e.op == "remove":
-                    stack.remove(e.task, **kw)
-                elif e.op == "swap":
-                    stack.swap(e.task, e.other, **kw)
-                elif e.op == "move":
-                    stack.move(e.task, e.level, **kw)
-                else:
-                    stack.clear(**kw)
+                _apply_entry(stack, e, dummies)
             except (InvalidInputError, KeyError):
                 return None  # reported by the checks
             if culprit is None:
@@ -1848,6 +1836,23 @@ def unfinished_transitions(
     return culprit.index, message
 
 
+def _apply_entry(stack: Any, e: Any, tasks: Mapping[str, Any]) -> None:
+    """Apply one timeline entry to a stack (tasks by name for push and insert)."""
+    kw = {} if e.duration is None else {"duration": e.duration}
+    if e.op == "push":
+        stack.push(tasks[e.task], **kw)
+    elif e.op == "insert":
+        stack.insert(tasks[e.task], e.level, **kw)
+    elif e.op == "remove":
+        stack.remove(e.task, **kw)
+    elif e.op == "swap":
+        stack.swap(e.task, e.other, **kw)
+    elif e.op == "move":
+        stack.move(e.task, e.level, **kw)
+    else:
+        stack.clear(**kw)
+
+
 def _check_with_stack(ck: _Checker, sc: Scenario, tasks: Mapping[str, Any]) -> None:
     """Replay the timeline on a real (empty, never stepped) stack: the core's own checks."""
     from . import _core
@@ -1857,20 +1862,8 @@ def _check_with_stack(ck: _Checker, sc: Scenario, tasks: Mapping[str, Any]) -> N
         n: _core.LinearTask(n, np.zeros((t.dim, sc.nv)), np.zeros(t.dim)) for n, t in tasks.items()
     }
     for e in sc.timeline:
-        kw = {} if e.duration is None else {"duration": e.duration}
         try:
-            if e.op == "push":
-                stack.push(dummies[e.task], **kw)
-            elif e.op == "insert":
-                stack.insert(dummies[e.task], e.level, **kw)
-            elif e.op == "remove":
-                stack.remove(e.task, **kw)
-            elif e.op == "swap":
-                stack.swap(e.task, e.other, **kw)
-            elif e.op == "move":
-                stack.move(e.task, e.level, **kw)
-            else:
-                stack.clear(**kw)
+            _apply_entry(stack, e, dummies)
         except (InvalidInputError, KeyError) as exc:
             ck.add(("timeline", e.index), f"the stack refuses this operation: {exc}")
             return

@@ -30,7 +30,7 @@ from .._convert import integer
 from ..exceptions import InvalidInputError
 from ..robot import _as_real, _as_vector
 
-__all__ = ["Task", "TaskArguments", "parse_mask", "as_se3", "offset_placement"]
+__all__ = ["PoseTarget", "Task", "TaskArguments", "parse_mask", "as_se3", "offset_placement"]
 
 _POSE_AXES = "xyzrpy"
 _MASK_ALIASES = {
@@ -241,6 +241,50 @@ class TaskArguments:
         return (
             f"{type(self).__name__}(name={self.name!r}{extra}, dim={self.dim}, gain={self.gain:g})"
         )
+
+
+class PoseTarget:
+    """The target, mask and offsets shared by the pose tasks (frame and relative frame).
+
+    Mixed in before the C++ base, which provides ``_mask``, ``_target()``, ``_set_target()``
+    and ``_current()`` (the pose now: at ``robot.q``, or ``robot.q0`` before an update).
+    """
+
+    @property
+    def mask(self) -> np.ndarray:
+        """The 6 selected axes ``[x, y, z, roll, pitch, yaw]`` (read-only)."""
+        out = np.array(self._mask, dtype=bool)
+        out.flags.writeable = False
+        return out
+
+    @property
+    def target(self) -> pin.SE3:
+        """The target pose (a copy)."""
+        return pin.SE3(self._target())
+
+    @target.setter
+    def target(self, value: Any) -> None:
+        self._set_target(as_se3(value).homogeneous)
+
+    def set_target(self, target: Any) -> None:
+        """Set the target pose (``pin.SE3`` or ``(4, 4)`` matrix)."""
+        self.target = target
+
+    def set_target_from_current(self, offset: Any = None, reference: str = "local") -> pin.SE3:
+        """Set the target to the current pose, optionally offset.
+
+        Args:
+            offset: ``None``, a ``pin.SE3``, a ``(4, 4)`` matrix or a translation ``(3,)``.
+            reference: ``"local"``: ``T* = T·offset`` (offset in the moving frame's axes);
+                ``"world"``: translation added in the axes the pose is measured in (the world
+                for a frame, frame B for a relative pose), rotation applied about them at the
+                frame origin, ``T* = (R_o R, p + p_o)``.
+
+        Returns:
+            The new target (a copy).
+        """
+        self.target = offset_placement(pin.SE3(self._current()), offset, reference)
+        return self.target
 
 
 class Task(TaskArguments, _core.RobotTask):

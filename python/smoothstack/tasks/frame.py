@@ -4,12 +4,10 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-import pinocchio as pin
-
 from .. import _core
 from ..exceptions import InvalidInputError
 from .base import (
+    PoseTarget,
     TaskArguments,
     as_se3,
     check_gain,
@@ -24,7 +22,7 @@ __all__ = ["FrameTask", "offset_placement"]
 _ERRORS = ("log6", "decoupled")
 
 
-class FrameTask(TaskArguments, _core.FrameTask):
+class FrameTask(PoseTarget, TaskArguments, _core.FrameTask):
     """Drive the placement ``T(q) = (R, p)`` of a frame to a target ``T* = (R*, p*)``.
 
     Computed in C++ (``smoothstack::FrameTask``). Two error conventions (``error=``):
@@ -85,42 +83,6 @@ class FrameTask(TaskArguments, _core.FrameTask):
             check_gain(gain),
         )
         self._init_common(feedforward, damping)
-
-    @property
-    def mask(self) -> np.ndarray:
-        """The 6 selected axes ``[x, y, z, roll, pitch, yaw]`` (read-only)."""
-        out = np.array(self._mask, dtype=bool)
-        out.flags.writeable = False
-        return out
-
-    @property
-    def target(self) -> pin.SE3:
-        """The target placement in the world (a copy)."""
-        return pin.SE3(self._target())
-
-    @target.setter
-    def target(self, value: Any) -> None:
-        self._set_target(as_se3(value).homogeneous)
-
-    def set_target(self, target: Any) -> None:
-        """Set the target placement (``pin.SE3`` or ``(4, 4)`` matrix, world frame)."""
-        self.target = target
-
-    def set_target_from_current(self, offset: Any = None, reference: str = "local") -> pin.SE3:
-        """Set the target to the current placement, optionally offset.
-
-        Args:
-            offset: ``None``, a ``pin.SE3``, a ``(4, 4)`` matrix or a translation ``(3,)``.
-            reference: ``"local"``: ``T* = T·offset`` (offset in the frame's axes);
-                ``"world"``: translation added in world axes and rotation applied about
-                world axes at the frame origin, ``T* = (R_o R, p + p_o)``.
-
-        Returns:
-            The new target (a copy).
-        """
-        current = pin.SE3(self._current_placement())
-        self.target = offset_placement(current, offset, reference)
-        return self.target
 
     def _repr_fields(self) -> str:
         return f"frame={self.frame!r}, error={self.error!r}"

@@ -4,24 +4,21 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-import pinocchio as pin
-
 from .. import _core
 from .base import (
+    PoseTarget,
     TaskArguments,
     as_se3,
     check_gain,
     check_name,
     check_robot,
-    offset_placement,
     parse_mask,
 )
 
 __all__ = ["RelativeFrameTask"]
 
 
-class RelativeFrameTask(TaskArguments, _core.RelativeFrameTask):
+class RelativeFrameTask(PoseTarget, TaskArguments, _core.RelativeFrameTask):
     """Drive the pose of frame A relative to frame B, ``T_BA = T_B⁻¹ T_A``, to ``T*``.
 
     Computed in C++. The error is ``e = log6(T*⁻¹ T_BA)`` (rows ``[v; ω]``, in the target's
@@ -74,41 +71,6 @@ class RelativeFrameTask(TaskArguments, _core.RelativeFrameTask):
             check_gain(gain),
         )
         self._init_common(feedforward, damping)
-
-    @property
-    def mask(self) -> np.ndarray:
-        """The 6 selected axes (read-only)."""
-        out = np.array(self._mask, dtype=bool)
-        out.flags.writeable = False
-        return out
-
-    @property
-    def target(self) -> pin.SE3:
-        """The desired ``T_BA`` (a copy)."""
-        return pin.SE3(self._target())
-
-    @target.setter
-    def target(self, value: Any) -> None:
-        self._set_target(as_se3(value).homogeneous)
-
-    def set_target(self, target: Any) -> None:
-        """Set the desired ``T_BA`` (``pin.SE3`` or ``(4, 4)`` matrix)."""
-        self.target = target
-
-    def set_target_from_current(self, offset: Any = None, reference: str = "local") -> pin.SE3:
-        """Set the target to the current ``T_BA``, optionally offset.
-
-        Args:
-            offset: ``None``, a ``pin.SE3``, a ``(4, 4)`` matrix or a translation ``(3,)``.
-            reference: ``"local"``: ``T* = T_BA·offset`` (in A's axes); ``"world"``: here
-                the axes of B, ``T* = (R_o R_BA, p_BA + p_o)``.
-
-        Returns:
-            The new target (a copy).
-        """
-        current = pin.SE3(self._current_relative())
-        self.target = offset_placement(current, offset, reference)
-        return self.target
 
     def _repr_fields(self) -> str:
         return f"frame={self.frame!r}, reference_frame={self.reference_frame!r}"
