@@ -82,9 +82,13 @@ $(BENCH_DEPS): $(DEPS)
 	$(PIP) install --quiet "pin-pink>=3" "mink>=0.0.5"
 	touch $@
 
+# The C++ peers (TSID, PlaCo) pin other Pinocchio versions: run.py runs each in its own
+# virtual environment, build/bench/venv-<peer>, created from PyPI on first use and reused
+# after (BENCH_ARGS=--no-peers skips them).
+BENCH_ARGS ?=
 bench: install $(BENCH_DEPS) $(CPP_BUILD)/build.ninja
 	cmake --build $(CPP_BUILD) -j $(JOBS)
-	$(PY) benchmarks/run.py
+	$(PY) benchmarks/run.py $(BENCH_ARGS)
 
 CXX_SOURCES = $(shell find cpp bindings examples/cpp benchmarks -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
 

@@ -9,8 +9,11 @@ case alike and the ratios of one run stay meaningful):
   hands as ``FrameTask``s): kinematics, task errors and Jacobians, solve, integration (for
   smoothstack one ``Stack.step(dt, q)``, all in C++, plus ``Robot.integrate``);
   against a numpy strict cascade (pinv + projectors), pink and mink with the same tasks
-  (weights 1e4 / 1e2 / 1: they cannot express strict levels) and Pinocchio's kinematics
-  alone as the floor.
+  (weights 1e4 / 1e2 / 1: they cannot express strict levels), Pinocchio's kinematics
+  alone as the floor, and ``peer_baseline``: the baseline of ``bench_peers.py`` (through
+  which the C++ peers, run in their own environments, are compared).
+* ``cycle_breakdown``: the parts of smoothstack's cycle, each called alone from Python
+  (named as in ``cpp/bench_robot.cpp``, whose C++ figures run.py prints beside them).
 
 Usage: ``python benchmarks/bench_python.py [--quick] [--out PATH]`` (JSON on stdout by
 default). Peers that are not installed are reported as skipped.
@@ -266,6 +269,33 @@ def cycle_cases(quick: bool) -> tuple[dict[str, Callable[[], object]], Callable[
 
     cases["numpy_cascade"] = numpy_cycle
 
+    # The baseline that bench_peers.py runs in every peer's environment (numpy cascade on
+    # Pinocchio's Python bindings), here in the main one: the C++ peers' ratios go through it.
+    problem = {
+        "urdf": robot.urdf_path,
+        "q0": q0.tolist(),
+        "tasks": {
+            name: {
+                "frame": frames[name],
+                "target": targets[name].homogeneous.tolist(),
+                "gain": gains[name],
+                "weight": WEIGHTS[name],
+            }
+            for name in WEIGHTS
+        },
+        "dt": DT,
+        "damping": DAMPING,
+    }
+    info["problem"] = problem
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        import bench_peers
+    finally:
+        sys.path.pop(0)
+    base_run, base_reset, _ = bench_peers.baseline_cycle(bench_peers.Problem(problem))
+    cases["peer_baseline"] = base_run
+    resets.append(base_reset)
+
     # Pinocchio alone: the kinematics four frame tasks need (the floor of a cycle).
     model = robot.model
     data = model.createData()
@@ -403,12 +433,13 @@ def breakdown_cases() -> dict[str, Callable[[], object]]:
         flip[0] ^= 1
         stack.step(DT, qs[flip[0]])
 
+    # The names of bench_robot.cpp's breakdown, so that run.py can put them side by side.
     return {
-        "Robot.update (C++ kinematics, from Python)": update,
-        "4 tasks: update (C++, from Python)": evaluate,
-        "_core.Stack.step without q (tasks + solve)": lambda: stack._core.step(DT),
-        "Stack.step(dt, q) (one C++ call: kinematics + tasks + solve)": step_q,
-        "Robot.integrate": lambda: robot.integrate(q0, v, DT),
+        "robot_update": update,
+        "tasks_update": evaluate,
+        "stack_step_without_q": lambda: stack._core.step(DT),
+        "stack_step_q": step_q,
+        "integrate": lambda: robot.integrate(q0, v, DT),
     }
 
 

@@ -5,15 +5,23 @@
    sweeps (DOF 10..200, levels 1..20).
 2. Instruction counts of the same cases under ``valgrind --tool=callgrind`` (noise-free;
    skipped with ``--no-callgrind`` or when valgrind is missing).
-3. Python (``bench_python.py``, its own process): the API on the same problem, and the full
-   TALOS control cycle against a numpy cascade, pink and mink.
+3. C++ (``smoothstack_bench_robot``): the whole control cycle on TALOS (``Stack::step(dt, q)``
+   + integration) against its two floors (Pinocchio's kinematics for the four frames, one
+   Householder QR of the stacked Jacobian), interleaved; and its parts.
+4. Python (``bench_python.py``, its own process): the API on the same problem, and the full
+   TALOS control cycle against a numpy cascade, pink and mink; the parts of the cycle.
+5. The C++ peers, TSID and PlaCo (``bench_peers.py``), each in its own virtual environment
+   ``build/bench/venv-<peer>`` (created from PyPI on first use, then reused), with a common
+   baseline (a numpy cascade) run in every environment and in the main one: their ratios to
+   smoothstack go through it. Skipped with ``--quick`` or ``--no-peers`` (then only the
+   baseline runs, in this interpreter), or reported as skipped with the reason.
 
 Then the growth fits, the targets (reported with their ratio, never asserted) and the plot
 ``build/bench/scaling.png``.
 
-Usage: ``python benchmarks/run.py [--quick] [--out PATH] [--build-dir DIR]``. The C++
-benchmark is taken from ``build/cpp`` (``make bench`` builds it there) or else built in
-``build/bench``.
+Usage: ``python benchmarks/run.py [--quick] [--out PATH] [--build-dir DIR] [--no-peers]``.
+The C++ benchmarks are taken from ``build/cpp`` (``make bench`` builds them there) or else
+built in ``build/bench``.
 """
 
 from __future__ import annotations
@@ -38,6 +46,13 @@ import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 EXE = "benchmarks/smoothstack_bench_core"
+ROBOT_EXE = "benchmarks/smoothstack_bench_robot"
+# The C++ peers' environments: exact versions (they pin their own Pinocchio). TSID 1.7.1 needs
+# pin 3.4 with these urdfdom and tinyxml2 builds; PlaCo 0.10.2 brings its own pin.
+PEER_REQUIREMENTS = {
+    "tsid": ["tsid==1.7.1", "pin==3.4.0", "cmeel-urdfdom==4.0.1", "cmeel-tinyxml2==10.0.0"],
+    "placo": ["placo==0.10.2"],
+}
 CALLGRIND_CASES = (
     "qr_floor",
     "qr_floor_transposed",
@@ -85,7 +100,32 @@ def find_or_build(build_dir: Path | None) -> Path:
         check=True,
         stdout=subprocess.DEVNULL,
     )
+    # The robot benchmark exists only where smoothstack::robot (Pinocchio) is built.
+    subprocess.run(
+        ["cmake", "--build", str(d), "--target", "smoothstack_bench_robot", "-j", "2"],
+        check=False,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     return d / EXE
+
+
+def talos_files() -> tuple[Path, Path]:
+    """example-robot-data's TALOS URDF and SRDF (installed with the main environment)."""
+    prefix = subprocess.run(
+        [sys.executable, "-m", "cmeel", "cmake"], check=True, capture_output=True, text=True
+    ).stdout.strip()
+    data = Path(prefix) / "share" / "example-robot-data" / "robots" / "talos_data"
+    return data / "robots" / "talos_reduced.urdf", data / "srdf" / "talos.srdf"
+
+
+def run_robot(exe: Path, quick: bool) -> dict:
+    urdf, srdf = talos_files()
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "robot.json"
+        cmd = [str(exe), "--urdf", str(urdf), "--srdf", str(srdf), "--out", str(out)]
+        subprocess.run(cmd + (["--quick"] if quick else []), check=True)
+        return json.loads(out.read_text())
 
 
 def run_cpp(exe: Path, quick: bool) -> dict:
@@ -132,6 +172,70 @@ def run_python(quick: bool, skip_cycle: bool) -> dict:
         return json.loads(out.read_text())
 
 
+def peer_venv(peer: str) -> tuple[Path | None, str]:
+    """The peer's environment (created and cached under build/bench), or None and why not."""
+    venv = ROOT / "build" / "bench" / f"venv-{peer}"
+    python = venv / "bin" / "python"
+    marker = venv / ".installed"
+    wanted = " ".join(PEER_REQUIREMENTS[peer] + ["numpy"])
+    if python.is_file() and marker.is_file() and marker.read_text().strip() == wanted:
+        return python, "cached"
+    print(f"creating {venv} ({wanted}) ...", file=sys.stderr)
+    base = getattr(sys, "_base_executable", None) or sys.executable
+    steps = [
+        [base, "-m", "venv", "--clear", str(venv)],
+        [str(python), "-m", "pip", "install", "--quiet", *wanted.split()],
+    ]
+    for cmd in steps:
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            tail = " ".join((proc.stderr or proc.stdout).strip().splitlines()[-3:])
+            return None, f"`{' '.join(cmd[2:5])} ...` failed: {tail}"
+    marker.write_text(wanted + "\n")
+    return python, "created"
+
+
+def run_peer_script(python: str, peer: str, problem: Path, quick: bool) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / f"{peer}.json"
+        cmd = [python, str(ROOT / "benchmarks" / "bench_peers.py"), "--peer", peer]
+        cmd += ["--problem", str(problem), "--out", str(out)] + (["--quick"] if quick else [])
+        # The peers' environments must not see the main one's packages.
+        env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+        proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
+        if proc.returncode != 0:
+            tail = " ".join(proc.stderr.strip().splitlines()[-3:])
+            raise RuntimeError(tail or f"exit code {proc.returncode}")
+        return json.loads(out.read_text())
+
+
+def run_peers(py: dict, quick: bool, no_peers: bool) -> dict:
+    """TSID and PlaCo, each in its venv with the baseline; or why each was skipped."""
+    problem = py.get("cycle_info", {}).get("problem")
+    if problem is None:
+        return {}
+    out: dict = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "problem.json"
+        path.write_text(json.dumps(problem))
+        if quick or no_peers:
+            # The script itself still runs (baseline only, this interpreter): it cannot rot.
+            out["main_baseline"] = run_peer_script(sys.executable, "none", path, quick)
+            why = "--quick" if quick else "--no-peers"
+            return out | {p: {"skipped": f"{why}: no peer environment"} for p in PEER_REQUIREMENTS}
+        for peer in PEER_REQUIREMENTS:
+            python, how = peer_venv(peer)
+            if python is None:
+                out[peer] = {"skipped": f"cannot install: {how}"}
+                continue
+            try:
+                out[peer] = run_peer_script(str(python), peer, path, quick)
+                out[peer]["venv"] = str(python.parent.parent.relative_to(ROOT))
+            except (RuntimeError, json.JSONDecodeError, OSError) as err:
+                out[peer] = {"skipped": f"failed in its environment: {err}"}
+    return out
+
+
 # ----------------------------------------------------------------------------- analysis
 
 
@@ -165,7 +269,29 @@ def fits(core: dict) -> dict:
     return out
 
 
-def targets(core: dict, py: dict | None, fit: dict) -> list[dict]:
+def peer_speedups(py: dict | None, peers: dict) -> dict[str, dict]:
+    """smoothstack's speed-up over each C++ peer, through the common baseline.
+
+    Each peer's time over the baseline of its own environment, divided by smoothstack's time
+    over the same baseline in the main environment (measured interleaved with it).
+    """
+    cyc = (py or {}).get("cycle", {})
+    if "smoothstack" not in cyc or "peer_baseline" not in cyc:
+        return {}
+    ours = med(cyc["smoothstack"]) / med(cyc["peer_baseline"])
+    out = {}
+    for peer, res in peers.items():
+        if peer not in PEER_REQUIREMENTS or "cycle" not in res:
+            continue
+        theirs = med(res["cycle"][peer]) / med(res["cycle"]["baseline"])
+        out[peer] = {"peer_over_baseline": theirs, "ours_over_baseline": ours}
+        out[peer]["speedup"] = theirs / ours
+    return out
+
+
+def targets(
+    core: dict, py: dict | None, fit: dict, robot: dict | None = None, peers: dict | None = None
+) -> list[dict]:
     c = core["paper"]["cases"]
     floor = med(c["qr_floor"])
     rows = [
@@ -188,19 +314,75 @@ def targets(core: dict, py: dict | None, fit: dict) -> list[dict]:
             "better": "higher",
         },
     ]
+    if robot:
+        rc = robot["cases"]
+        floors = med(rc["pinocchio_floor"]) + med(rc["qr_floor"])
+        rows.append(
+            {
+                "target": "C++ cycle <= 1.5x (Pinocchio kinematics + stacked QR)",
+                "ratio": med(rc["cycle"]) / floors,
+                "limit": 1.5,
+                "better": "lower",
+                "numbers": f"{med(rc['cycle']):.1f} us vs {med(rc['pinocchio_floor']):.1f} + "
+                f"{med(rc['qr_floor']):.1f} us",
+            }
+        )
     cyc = (py or {}).get("cycle", {})
+    pyb = (py or {}).get("cycle_breakdown", {})
+    if robot and "stack_step_q" in pyb and "stack_step_q" in robot["breakdown"]:
+        cpp = med(robot["breakdown"]["stack_step_q"])
+        rows.append(
+            {
+                "target": "stack.step(dt, q) from Python <= 1.3x the C++ one",
+                "ratio": med(pyb["stack_step_q"]) / cpp,
+                "limit": 1.3,
+                "better": "lower",
+                "numbers": f"{med(pyb['stack_step_q']):.1f} us vs {cpp:.1f} us",
+            }
+        )
+    if robot and "smoothstack" in cyc:
+        # Not a target of its own: what a Python loop pays, with Robot.integrate's checks.
+        cpp = med(robot["cases"]["cycle"])
+        rows.append(
+            {
+                "target": "Python step + integrate vs C++ step + integrateInto",
+                "ratio": med(cyc["smoothstack"]) / cpp,
+                "limit": 1.3,
+                "better": "lower",
+                "numbers": f"{med(cyc['smoothstack']):.1f} us vs {cpp:.1f} us",
+                "info": True,
+            }
+        )
     if "smoothstack" in cyc:
         ours = med(cyc["smoothstack"])
         for peer, limit in (("mink", 4.0), ("pink", 6.0)):
             if peer in cyc:
                 rows.append(
                     {
-                        "target": f"Python cycle >= {limit:g}x faster than {peer}",
+                        "target": f"full cycle >= {limit:g}x faster than {peer}",
                         "ratio": med(cyc[peer]) / ours,
                         "limit": limit,
                         "better": "higher",
+                        "numbers": f"{med(cyc[peer]):.1f} us vs {ours:.1f} us",
                     }
                 )
+    speedups = peer_speedups(py, peers or {})
+    for peer in PEER_REQUIREMENTS:
+        name = f"full cycle faster than {peer.upper() if peer == 'tsid' else 'PlaCo'}"
+        if peer in speedups:
+            sp = speedups[peer]
+            rows.append(
+                {
+                    "target": name + " (through the baseline)",
+                    "ratio": sp["speedup"],
+                    "limit": 1.0,
+                    "better": "higher",
+                    "numbers": f"{peer} {sp['peer_over_baseline']:.3f}x, smoothstack "
+                    f"{sp['ours_over_baseline']:.3f}x the baseline",
+                }
+            )
+        elif peer in (peers or {}):
+            rows.append({"target": name, "skipped": peers[peer].get("skipped", "not measured")})
     if "levels_r2" in fit:
         rows.append(
             {
@@ -211,6 +393,9 @@ def targets(core: dict, py: dict | None, fit: dict) -> list[dict]:
             }
         )
     for r in rows:
+        if "skipped" in r:
+            r["met"] = None
+            continue
         r["met"] = r["ratio"] <= r["limit"] if r["better"] == "lower" else r["ratio"] >= r["limit"]
     return rows
 
@@ -271,11 +456,16 @@ def print_report(result: dict) -> None:
                 "mink": "mink, weights 1e4/1e2/1 (not strict)",
                 "mink_default_limits": "mink + its default limits (not strict)",
                 "pinocchio_floor": "floor: Pinocchio kinematics, 4 frames",
+                "peer_baseline": "C++ peers' baseline: numpy cascade, pin Python",
             }
             for key, case in cyc.items():
                 print(fmt_case(notes.get(key, key), case, ref))
             for peer, why in py.get("cycle_info", {}).get("skipped", {}).items():
                 print(f"  {peer}: skipped ({why})")
+    if result.get("robot"):
+        print_robot(result["robot"], py)
+    if result.get("peers"):
+        print_peers(result["peers"], py, result.get("peer_speedups", {}))
     f = result["fits"]
     print("\nScaling (C++ medians)")
     print(
@@ -297,11 +487,98 @@ def print_report(result: dict) -> None:
         )
     print("\nTargets (reported, not asserted)")
     for t in result["targets"]:
+        if t["met"] is None:
+            print(f"  [SKIP] {t['target']:58s} ({t['skipped']})")
+            continue
         op = "<=" if t["better"] == "lower" else ">="
+        numbers = f"  [{t['numbers']}]" if "numbers" in t else ""
+        mark = "info" if t.get("info") else ("PASS" if t["met"] else "MISS")
+        print(f"  [{mark}] {t['target']:58s} {t['ratio']:6.2f} ({op} {t['limit']:g}){numbers}")
+
+
+ROBOT_LABELS = {
+    "cycle": "Stack::step(dt, q) + Robot::integrateInto",
+    "pinocchio_floor": "floor: Pinocchio kinematics, 4 frame Jacobians",
+    "qr_floor": "floor: HouseholderQR of stacked J (24x38)",
+}
+PART_LABELS = {
+    "robot_update": "kinematics: Robot::update(q)",
+    "tasks_update": "4 FrameTask::update (log6, Jlog6 J)",
+    "solve": "solve: HierarchicalSolver, damping 1e-2",
+    "stack_step_without_q": "Stack::step(dt) (tasks + solve + stack)",
+    "stack_step_q": "Stack::step(dt, q) (the whole step)",
+    "integrate": "Robot::integrateInto / Robot.integrate",
+}
+
+
+def print_robot(robot: dict, py: dict | None) -> None:
+    head = f"  {'case':44s} {'median':>9s} {'p99':>9s}  {'/ref':>8s}"
+    rc = robot["cases"]
+    floors = med(rc["pinocchio_floor"]) + med(rc["qr_floor"])
+    print(
+        f"\nC++ control cycle on TALOS (nv={robot['nv']}, frames {', '.join(robot['frames'])}; "
+        f"ranks {robot['ranks']}; Pinocchio {robot['pinocchio']}), us; ratio to the sum of "
+        f"the two floors ({floors:.2f} us)"
+    )
+    print(head)
+    for key, label in ROBOT_LABELS.items():
+        print(fmt_case(label, rc[key], floors))
+    # The parts, C++ beside Python (each called alone); the crossing is what Python adds.
+    bd = robot["breakdown"]
+    pyb = (py or {}).get("cycle_breakdown", {})
+    print("\nBreakdown of the cycle, medians in us (each part called alone)")
+    print(f"  {'part':44s} {'C++':>9s} {'Python':>9s} {'Py-C++':>9s}")
+    for key, label in PART_LABELS.items():
+        c = f"{med(bd[key]):9.2f}" if key in bd else " " * 9
+        p = f"{med(pyb[key]):9.2f}" if key in pyb else " " * 9
+        d = f"{med(pyb[key]) - med(bd[key]):9.2f}" if key in bd and key in pyb else ""
+        print(f"  {label:44s} {c} {p} {d}")
+    if "stack_step_without_q" in bd and "solve" in bd:
+        stack_only = med(bd["stack_step_without_q"]) - med(bd["tasks_update"]) - med(bd["solve"])
+        print(f"  {'  the stack around the solve (C++)':44s} {stack_only:9.2f}")
+    cyc = (py or {}).get("cycle", {})
+    if "smoothstack" in cyc:
+        cpp, pyc = med(rc["cycle"]), med(cyc["smoothstack"])
         print(
-            f"  [{'met ' if t['met'] else 'MISS'}] {t['target']:58s} "
-            f"{t['ratio']:6.2f} ({op} {t['limit']:g})"
+            f"  {'whole cycle (step + integrate)':44s} {cpp:9.2f} {pyc:9.2f} {pyc - cpp:9.2f}"
+            f"   (Python / C++ = {pyc / cpp:.2f}x)"
         )
+    if "stack_step_q" in bd and "stack_step_q" in pyb:
+        cross = med(pyb["stack_step_q"]) - med(bd["stack_step_q"])
+        print(
+            f"  crossing into C++ of stack.step(dt, q) (Python - C++): {cross:.2f} us; of "
+            f"Robot.integrate: {med(pyb['integrate']) - med(bd['integrate']):.2f} us"
+        )
+
+
+def print_peers(peers: dict, py: dict | None, speedups: dict) -> None:
+    cyc = (py or {}).get("cycle", {})
+    print(
+        "\nC++ peers on the same problem, each in its own environment, through the common "
+        "baseline (numpy cascade on Pinocchio's Python bindings, bench_peers.py)"
+    )
+    print(f"  {'environment / case':44s} {'median':>9s} {'p99':>9s}  {'/base':>8s}")
+    if "smoothstack" in cyc and "peer_baseline" in cyc:
+        base = med(cyc["peer_baseline"])
+        print(fmt_case("main: baseline", cyc["peer_baseline"], base))
+        print(fmt_case("main: smoothstack Stack.step + integrate", cyc["smoothstack"], base))
+    for peer, res in peers.items():
+        if peer == "main_baseline":
+            base = med(res["cycle"]["baseline"])
+            print(fmt_case("main: bench_peers.py baseline (alone)", res["cycle"]["baseline"], base))
+            continue
+        if "skipped" in res:
+            print(f"  {peer}: skipped ({res['skipped']})")
+            continue
+        base = med(res["cycle"]["baseline"])
+        pin_v = res["info"].get("pinocchio", "?")
+        print(fmt_case(f"{peer} env (pin {pin_v}): baseline", res["cycle"]["baseline"], base))
+        print(fmt_case(f"{peer} {res['info'].get(peer, '')}", res["cycle"][peer], base))
+        print(f"    measured: {res['info'].get('measured', '')}")
+        if peer in speedups:
+            print(
+                f"    smoothstack is {speedups[peer]['speedup']:.2f}x faster (through the baseline)"
+            )
 
 
 def plot(result: dict, path: Path) -> None:
@@ -374,6 +651,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-callgrind", action="store_true")
     parser.add_argument("--skip-python", action="store_true")
     parser.add_argument("--skip-cycle", action="store_true", help="no TALOS cycle")
+    parser.add_argument(
+        "--no-peers", action="store_true", help="no TSID / PlaCo environments (baseline only)"
+    )
     args = parser.parse_args(argv)
 
     exe = find_or_build(args.build_dir)
@@ -389,10 +669,21 @@ def main(argv: list[str] | None = None) -> int:
     result["cpp"] = run_cpp(exe, args.quick)
     if not args.no_callgrind and not args.quick and shutil.which("valgrind"):
         result["callgrind"] = run_callgrind(exe, 1000)
+    robot_exe = exe.parent / Path(ROBOT_EXE).name
+    if robot_exe.is_file():
+        result["robot"] = run_robot(robot_exe, args.quick)
     if not args.skip_python:
         result["python"] = run_python(args.quick, args.skip_cycle)
+        result["peers"] = run_peers(result["python"], args.quick, args.no_peers)
+        result["peer_speedups"] = peer_speedups(result["python"], result["peers"])
     result["fits"] = fits(result["cpp"])
-    result["targets"] = targets(result["cpp"], result.get("python"), result["fits"])
+    result["targets"] = targets(
+        result["cpp"],
+        result.get("python"),
+        result["fits"],
+        result.get("robot"),
+        result.get("peers"),
+    )
 
     print_report(result)
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -1,13 +1,22 @@
-# C++ micro-benchmarks of the core (std::chrono, no framework). Built when
-# SMOOTHSTACK_BUILD_BENCHMARKS is ON; run by benchmarks/run.py.
+# C++ micro-benchmarks (std::chrono, no framework). Built when SMOOTHSTACK_BUILD_BENCHMARKS
+# is ON; run by benchmarks/run.py.
+set(SMOOTHSTACK_BENCHMARKS smoothstack_bench_core)
 add_executable(smoothstack_bench_core bench_core.cpp)
 target_link_libraries(smoothstack_bench_core PRIVATE smoothstack::core)
-target_compile_features(smoothstack_bench_core PRIVATE cxx_std_17)
+# The robot cycle on Pinocchio, when smoothstack::robot is built.
+if(TARGET smoothstack::robot)
+  add_executable(smoothstack_bench_robot bench_robot.cpp)
+  target_link_libraries(smoothstack_bench_robot PRIVATE smoothstack::robot)
+  list(APPEND SMOOTHSTACK_BENCHMARKS smoothstack_bench_robot)
+endif()
+foreach(target ${SMOOTHSTACK_BENCHMARKS})
+  target_compile_features(${target} PRIVATE cxx_std_17)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${target} PRIVATE -Wall -Wextra)
+  endif()
+endforeach()
 # callgrind.h (valgrind's client requests) scopes the instruction counts to the measured
 # loop; it is optional.
 if(EXISTS /usr/include/valgrind/callgrind.h)
   target_compile_definitions(smoothstack_bench_core PRIVATE SMOOTHSTACK_HAVE_CALLGRIND=1)
-endif()
-if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(smoothstack_bench_core PRIVATE -Wall -Wextra)
 endif()

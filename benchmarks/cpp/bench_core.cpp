@@ -5,9 +5,7 @@
 //   smoothstack_bench_core --callgrind CASE --iters N    runs one case N times with callgrind
 //                                                         collection on around the loop only
 //
-// Timing: each call is timed alone with steady_clock (its overhead, ~20 ns, is < 2% of the
-// smallest case). The cases of a group run interleaved in rounds (A B C ... A B C ...), so
-// that the noise of a shared machine hits every case alike and their ratios stay stable.
+// Timing: see bench_util.hpp (each call timed alone, the cases of a group interleaved).
 #include <Eigen/Core>
 #include <Eigen/QR>
 #include <Eigen/SVD>
@@ -24,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_util.hpp"
 #include "smoothstack/solver.hpp"
 #include "smoothstack/stack.hpp"
 #include "smoothstack/task.hpp"
@@ -36,6 +35,7 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 using smoothstack::LevelRef;
+using namespace bench;
 
 namespace {
 
@@ -188,111 +188,9 @@ StackBench makeStack(const Problem& p, StackState state, double damping = 0.0) {
   return b;
 }
 
-// ------------------------------------------------------------------ timing
-
-using Clock = std::chrono::steady_clock;
-
-struct Stats {
-  std::size_t n = 0;
-  double median = 0, p99 = 0, mean = 0, min = 0;  // microseconds
-};
-
-Stats stats(std::vector<double> s) {
-  Stats out;
-  out.n = s.size();
-  if (s.empty()) return out;
-  std::sort(s.begin(), s.end());
-  auto q = [&](double f) { return s[static_cast<std::size_t>(f * (s.size() - 1) + 0.5)]; };
-  out.median = q(0.5);
-  out.p99 = q(0.99);
-  out.min = s.front();
-  double sum = 0;
-  for (double v : s) sum += v;
-  out.mean = sum / s.size();
-  return out;
-}
-
-struct Case {
-  std::string name;
-  std::function<void()> fn;
-  std::vector<double> samples;  // microseconds
-};
-
-struct Budget {
-  int warmup;
-  int rounds;
-  int chunk;
-};
-
-// Warm-up, then `rounds` rounds of `chunk` timed calls per case, interleaved.
-void runInterleaved(std::vector<Case>& cases, const Budget& b) {
-  for (auto& c : cases) {
-    for (int i = 0; i < b.warmup; ++i) c.fn();
-    c.samples.reserve(static_cast<std::size_t>(b.rounds) * b.chunk);
-  }
-  for (int r = 0; r < b.rounds; ++r) {
-    for (auto& c : cases) {
-      for (int i = 0; i < b.chunk; ++i) {
-        const auto t0 = Clock::now();
-        c.fn();
-        const auto t1 = Clock::now();
-        c.samples.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
-      }
-    }
-  }
-}
-
-// Samples so that one case of a sweep takes about `seconds` (between lo and hi calls).
-int samplesFor(const std::function<void()>& fn, double seconds, int lo, int hi) {
-  for (int i = 0; i < 3; ++i) fn();
-  const auto t0 = Clock::now();
-  fn();
-  const double t = std::chrono::duration<double>(Clock::now() - t0).count();
-  return std::clamp(static_cast<int>(seconds / std::max(t, 1e-9)), lo, hi);
-}
-
-// Keeps a result alive so that the optimiser cannot drop the call.
-volatile double g_sink = 0.0;
-void sink(const VectorXd& v) { g_sink = g_sink + v(0); }
-
-// ------------------------------------------------------------------ JSON output
-
-struct Json {
-  std::string s;
-  void raw(const std::string& t) { s += t; }
-  void str(const std::string& t) { s += '"' + t + '"'; }
-  void num(double v) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.6g", v);
-    s += buf;
-  }
-};
-
-void writeStats(Json& j, const Stats& st) {
-  j.raw("{\"n\": " + std::to_string(st.n) + ", \"median_us\": ");
-  j.num(st.median);
-  j.raw(", \"p99_us\": ");
-  j.num(st.p99);
-  j.raw(", \"mean_us\": ");
-  j.num(st.mean);
-  j.raw(", \"min_us\": ");
-  j.num(st.min);
-  j.raw("}");
-}
-
 // ------------------------------------------------------------------ the cases
 
 // The paper-size cases, by name (also the names accepted by --callgrind).
-// ", name: {stats}" for each case of a sweep point.
-void writeCases(Json& j, const std::vector<Case>& cases) {
-  for (const auto& c : cases) {
-    j.raw(", ");
-    j.str(c.name);
-    j.raw(": ");
-    writeStats(j, stats(c.samples));
-  }
-}
-
 std::vector<Case> paperCases(const Problem& p) {
   std::vector<Case> cases;
   auto qr = std::make_shared<Eigen::HouseholderQR<MatrixXd>>(p.rows(), p.nv);
@@ -378,18 +276,7 @@ int main(int argc, char** argv) {
   Json j;
   j.raw("{\"schema\": 1, \"quick\": ");
   j.raw(quick ? "true" : "false");
-  j.raw(", \"eigen\": ");
-  j.str(std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) + "." +
-        std::to_string(EIGEN_MINOR_VERSION));
-#ifdef __VERSION__
-  j.raw(", \"compiler\": ");
-  j.str(__VERSION__);
-#endif
-#ifdef __AVX2__
-  j.raw(", \"simd\": \"avx2\"");
-#elif defined(__SSE2__)
-  j.raw(", \"simd\": \"sse2\"");
-#endif
+  writeBuildInfo(j);
 
   // 1-3. The paper's size: the core, the floor and the textbook baseline, interleaved.
   {
@@ -403,12 +290,7 @@ int main(int argc, char** argv) {
       ranks += (ranks.empty() ? "" : ", ") + std::to_string(d.rank);
     j.raw(", \"paper\": {\"nv\": " + std::to_string(p.nv) +
           ", \"levels\": 4, \"rows\": 24, \"ranks\": [" + ranks + "], \"cases\": {");
-    for (std::size_t i = 0; i < cases.size(); ++i) {
-      if (i) j.raw(", ");
-      j.str(cases[i].name);
-      j.raw(": ");
-      writeStats(j, stats(cases[i].samples));
-    }
+    writeCases(j, cases, false);
     j.raw("}}");
   }
 
@@ -436,7 +318,7 @@ int main(int argc, char** argv) {
       }
       if (k) j.raw(", ");
       j.raw("{\"nv\": " + std::to_string(p.nv));
-      writeCases(j, cases);
+      writeCases(j, cases, true);
       j.raw("}");
     }
     j.raw("]}");
@@ -468,23 +350,12 @@ int main(int argc, char** argv) {
       if (k) j.raw(", ");
       j.raw("{\"levels\": " + std::to_string(counts[k]) +
             ", \"rows\": " + std::to_string(p.rows()));
-      writeCases(j, cases);
+      writeCases(j, cases, true);
       j.raw("}");
     }
     j.raw("]}");
   }
   j.raw("}\n");
 
-  if (out_path.empty()) {
-    std::fputs(j.s.c_str(), stdout);
-  } else {
-    std::FILE* f = std::fopen(out_path.c_str(), "w");
-    if (!f) {
-      std::fprintf(stderr, "cannot write %s\n", out_path.c_str());
-      return 1;
-    }
-    std::fputs(j.s.c_str(), f);
-    std::fclose(f);
-  }
-  return 0;
+  return writeOut(j, out_path);
 }

@@ -44,10 +44,13 @@ def test_bench_python_quick(tmp_path: Path) -> None:
     assert data["quick"] is True
     for name in ("solve", "HierarchicalSolver.solve", "Stack.step swap"):
         _check_stats(data["core"][name])
-    for name in ("smoothstack", "numpy_cascade", "pinocchio_floor"):
+    for name in ("smoothstack", "numpy_cascade", "pinocchio_floor", "peer_baseline"):
         _check_stats(data["cycle"][name])
     for stats in data["cycle_breakdown"].values():
         _check_stats(stats)
+    # The problem handed to the peers' environments: TALOS's q0 and the four frame tasks.
+    problem = data["cycle_info"]["problem"]
+    assert len(problem["q0"]) == 39 and len(problem["tasks"]) == 4
     # Peers are optional: either measured or reported as skipped.
     for peer in ("pink", "mink"):
         assert peer in data["cycle"] or peer in data["cycle_info"]["skipped"]
@@ -90,5 +93,19 @@ def test_run_quick(tmp_path: Path) -> None:
     for point in data["cpp"]["scaling_dof"]["points"] + data["cpp"]["scaling_levels"]["points"]:
         _check_stats(point["solver"])
     assert "python" in data and "cycle" in data["python"]
-    assert data["targets"] and all(isinstance(t["met"], bool) for t in data["targets"])
+    # The robot cycle in C++, when smoothstack::robot was built with the benchmarks.
+    if (build / "benchmarks" / "smoothstack_bench_robot").is_file():
+        robot = data["robot"]
+        assert robot["nv"] == 38 and robot["rows"] == 24 and len(robot["frames"]) == 4
+        for stats in (*robot["cases"].values(), *robot["breakdown"].values()):
+            _check_stats(stats)
+        assert {"cycle", "pinocchio_floor", "qr_floor"} <= set(robot["cases"])
+    # --quick creates no peer environment: the peers are skipped, the baseline script runs.
+    peers = data["peers"]
+    _check_stats(peers["main_baseline"]["cycle"]["baseline"])
+    for peer in ("tsid", "placo"):
+        assert "--quick" in peers[peer]["skipped"]
+    assert data["targets"]
+    for t in data["targets"]:
+        assert isinstance(t["met"], bool) or (t["met"] is None and t["skipped"])
     assert plot.stat().st_size > 0

@@ -1,0 +1,344 @@
+"""The C++ peers (TSID, PlaCo) on the benchmark's TALOS problem, each in its own environment.
+
+TSID and PlaCo pin other Pinocchio versions than smoothstack's, so ``run.py`` runs this
+script in one virtual environment per peer (``build/bench/venv-<peer>``). It must not import
+smoothstack: the only thing shared with the main environment is the problem (a JSON file
+written by ``bench_python.py``: URDF, q0, frames, targets, gains, weights, dt, damping) and a
+common baseline run in every environment, interleaved with the peer:
+
+* ``baseline``: a numpy strict cascade (pinv + projectors, damped, as in
+  ``tests/python/reference.py``) on the same four frame tasks (log6 errors, their Jacobians
+  from Pinocchio's Python bindings), then ``pinocchio.integrate``. Its cost is dominated by
+  numpy's SVDs, so it weighs about the same in every environment, and a peer's time divided
+  by it can be compared with smoothstack's divided by the same baseline in the main one.
+* ``tsid``: TSID's ``InverseDynamicsFormulationAccForce`` with the four ``TaskSE3Equality``
+  (weights 1e4 / 1e2 / 1 / 1 in one cost level, Kp = gain^2, Kd = 2 gain: the acceleration
+  analogue of the velocity tasks), no contact, solved by ``SolverHQuadProgFast``; per cycle
+  ``computeProblemData`` (kinematics and dynamics), the solve, ``getAccelerations`` and the
+  integration of (q, v). TSID has no velocity-level formulation: this is the closest problem
+  it can express, and it carries more (the mass matrix, the 6 free-flyer dynamics rows).
+* ``placo``: PlaCo's ``KinematicsSolver`` with four frame tasks (soft, the same weights), a
+  regularisation task of weight ``damping``, its joint and velocity limits off; per cycle
+  ``update_kinematics`` and one ``solve(True)`` (which integrates). Its tasks have no gain:
+  each solve corrects the whole error (a gain of 1/dt).
+
+Usage: ``python bench_peers.py --peer {none,tsid,placo} --problem P.json [--quick] [--out O]``.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import re  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
+from importlib.metadata import version  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+TOL = 1e-10  # rank threshold of the cascade, relative to ||J||
+
+
+# ----------------------------------------------------------------------------- timing
+# (the same method as bench_python.py; duplicated because this script runs in environments
+# where the benchmark package's siblings may not import)
+
+
+def stats(samples_ns: list[int]) -> dict:
+    """Median, p99, mean and min in microseconds."""
+    s = np.sort(np.asarray(samples_ns, dtype=np.float64)) * 1e-3
+    if s.size == 0:
+        return {"n": 0}
+    return {
+        "n": int(s.size),
+        "median_us": float(np.median(s)),
+        "p99_us": float(s[int(round(0.99 * (s.size - 1)))]),
+        "mean_us": float(s.mean()),
+        "min_us": float(s[0]),
+    }
+
+
+def measure(
+    cases: dict[str, Callable[[], object]],
+    warmup: int,
+    rounds: int,
+    chunk: int,
+    before_round: Callable[[], None] | None = None,
+) -> dict[str, dict]:
+    """Times every call of every case, interleaved in ``rounds`` rounds of ``chunk`` calls."""
+    clock = time.perf_counter_ns
+    samples: dict[str, list[int]] = {name: [] for name in cases}
+    for fn in cases.values():
+        for _ in range(warmup):
+            fn()
+    for _ in range(rounds):
+        if before_round is not None:
+            before_round()
+        for name, fn in cases.items():
+            out = samples[name]
+            for _ in range(chunk):
+                t0 = clock()
+                fn()
+                out.append(clock() - t0)
+    return {name: stats(s) for name, s in samples.items()}
+
+
+# ----------------------------------------------------------------------------- the problem
+
+
+def kinematic_urdf(urdf_path: str) -> str:
+    """The URDF without visual and collision elements (no mesh is needed), in a temp file."""
+    text = Path(urdf_path).read_text()
+    text = re.sub(r"<(visual|collision)\b.*?</\1>", "", text, flags=re.S)
+    with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as f:
+        f.write(text)
+        return f.name
+
+
+class Problem:
+    """The problem file: TALOS with a free flyer, four frame tasks, dt, damping."""
+
+    def __init__(self, source: Path | dict):
+        p = source if isinstance(source, dict) else json.loads(Path(source).read_text())
+        self.urdf = p["urdf"]
+        self.q0 = np.array(p["q0"], dtype=np.float64)
+        self.names = list(p["tasks"])
+        self.frames = [p["tasks"][n]["frame"] for n in self.names]
+        self.targets = [np.array(p["tasks"][n]["target"]) for n in self.names]  # 4 x 4
+        self.gains = [float(p["tasks"][n]["gain"]) for n in self.names]
+        self.weights = [float(p["tasks"][n]["weight"]) for n in self.names]
+        self.dt = float(p["dt"])
+        self.damping = float(p["damping"])
+
+
+# ----------------------------------------------------------------------------- baseline
+# The strict damped cascade of tests/python/reference.py (eq. 5 / eq. 8), its few lines.
+
+
+def _pinv(M: np.ndarray, scale: float, damping: float = 0.0) -> np.ndarray:
+    U, s, Vt = np.linalg.svd(M, full_matrices=False)
+    keep = s > TOL * scale
+    if not np.any(keep):
+        return np.zeros((M.shape[1], M.shape[0]))
+    s_k = s[keep]
+    inv = s_k / (s_k**2 + damping) if damping > 0.0 else 1.0 / s_k
+    return (Vt[keep].T * inv) @ U[:, keep].T
+
+
+def cascade(levels: list[tuple[np.ndarray, np.ndarray]], n: int, damping: float) -> np.ndarray:
+    """qdot of the strict hierarchy, each level damped by ``damping``: pinv + projectors."""
+    v = np.zeros(n)
+    P = np.eye(n)
+    for i, (J, e) in enumerate(levels):
+        scale = float(np.linalg.svd(J, compute_uv=False)[0])
+        v = v + _pinv(J @ P, scale, damping) @ (e - J @ v)
+        Jbar = np.vstack([Jk for Jk, _ in levels[: i + 1]])
+        P = np.eye(n) - _pinv(Jbar, float(np.linalg.svd(Jbar, compute_uv=False)[0])) @ Jbar
+    return v
+
+
+def baseline_cycle(problem: Problem) -> tuple[Callable[[], None], Callable[[], None], dict]:
+    """The numpy cascade's cycle on Pinocchio's Python bindings, and its reset."""
+    import pinocchio as pin
+
+    path = kinematic_urdf(problem.urdf)
+    try:
+        model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+    finally:
+        os.unlink(path)
+    data = model.createData()
+    fids = [model.getFrameId(f) for f in problem.frames]
+    targets = [pin.SE3(T[:3, :3], T[:3, 3]) for T in problem.targets]
+    state = {"q": problem.q0.copy()}
+
+    def run() -> None:
+        q = state["q"]
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        levels = []
+        for fid, target, gain in zip(fids, targets, problem.gains, strict=True):
+            rel = target.actInv(data.oMf[fid])
+            J = pin.Jlog6(rel) @ pin.getFrameJacobian(model, data, fid, pin.LOCAL)
+            levels.append((J, -gain * pin.log6(rel).vector))
+        v = cascade(levels, model.nv, problem.damping)
+        state["q"] = pin.integrate(model, q, v * problem.dt)
+
+    def reset() -> None:
+        state["q"] = problem.q0.copy()
+
+    return run, reset, {"pinocchio": pin.__version__, "numpy": np.__version__}
+
+
+# ----------------------------------------------------------------------------- peers
+
+
+def tsid_cycle(problem: Problem) -> tuple[Callable[[], None], Callable[[], None], dict]:
+    """TSID: the acceleration-level problem closest to the four velocity tasks."""
+    import pinocchio as pin
+    import tsid
+
+    if not hasattr(tsid, "RobotWrapper"):  # the 1.7.1 wheel nests its package one level down
+        from tsid import tsid_pywrap as tsid
+
+    path = kinematic_urdf(problem.urdf)
+    try:
+        robot = tsid.RobotWrapper(path, [], pin.JointModelFreeFlyer(), False)
+    finally:
+        os.unlink(path)
+    # No contact and no gravity: the velocity-level problem has neither; with gravity the
+    # floating robot falls and the waist task fights it.
+    robot.setGravity(pin.Motion.Zero())
+    model = robot.model()
+    formulation = tsid.InverseDynamicsFormulationAccForce("tsid", robot, False)
+    v0 = np.zeros(model.nv)
+    formulation.computeProblemData(0.0, problem.q0, v0)
+    # TSID's objects hold C++ references to each other (the formulation to the robot, to
+    # the tasks): all must outlive the cycle.
+    keep: list = [robot]
+    for name, frame, T, gain, weight in zip(
+        problem.names,
+        problem.frames,
+        problem.targets,
+        problem.gains,
+        problem.weights,
+        strict=True,
+    ):
+        task = tsid.TaskSE3Equality(name, robot, frame)
+        task.setKp(gain**2 * np.ones(6))
+        task.setKd(2.0 * gain * np.ones(6))
+        formulation.addMotionTask(task, weight, 1, 0.0)
+        traj = tsid.TrajectorySE3Constant(name, pin.SE3(T[:3, :3], T[:3, 3]))
+        task.setReference(traj.computeNext())
+        keep += [task, traj]
+    # A joint-space regulariser, the analogue of the damping: TaskJointPosture with Kp = 0
+    # (no posture is tracked) damps the joint accelerations. Without it the QP is regularised
+    # only by TSID's 1e-8 on the Hessian and the cycle diverged to NaN here.
+    na = model.nv - 6
+    posture = tsid.TaskJointPosture("regularisation", robot)
+    posture.setKp(np.zeros(na))
+    posture.setKd(2.0 * max(problem.gains) * np.ones(na))
+    formulation.addMotionTask(posture, problem.damping, 1, 0.0)
+    posture_ref = tsid.TrajectoryEuclidianConstant("regularisation", problem.q0[7:])
+    posture.setReference(posture_ref.computeNext())
+    keep += [posture, posture_ref]
+    solver = tsid.SolverHQuadProgFast("qp")
+    solver.resize(formulation.nVar, formulation.nEq, formulation.nIn)
+    dt = problem.dt
+    state = {"t": 0.0, "q": problem.q0.copy(), "v": v0.copy()}
+
+    def run(_keep: list = keep) -> None:
+        hqp = formulation.computeProblemData(state["t"], state["q"], state["v"])
+        sol = solver.solve(hqp)
+        if sol.status != 0:
+            raise RuntimeError(f"TSID's QP failed (status {sol.status})")
+        state["v"] = state["v"] + dt * formulation.getAccelerations(sol)
+        state["q"] = pin.integrate(model, state["q"], dt * state["v"])
+        state["t"] += dt
+
+    def reset() -> None:
+        state.update(t=0.0, q=problem.q0.copy(), v=v0.copy())
+
+    run()  # fails here, not in the timing, if TSID cannot solve the problem
+    reset()
+    info = {
+        "tsid": version("tsid"),
+        "measured": "InverseDynamicsFormulationAccForce + 4 TaskSE3Equality (weights "
+        + "/".join(f"{w:g}" for w in problem.weights)
+        + f", Kp = gain^2, Kd = 2 gain) + TaskJointPosture regulariser (weight "
+        f"{problem.damping:g}, Kp = 0), no contact, SolverHQuadProgFast; per cycle "
+        "computeProblemData + solve + getAccelerations + integrate (q, v)",
+        "variables": int(formulation.nVar),
+        "equalities": int(formulation.nEq),
+    }
+    return run, reset, info
+
+
+def placo_cycle(problem: Problem) -> tuple[Callable[[], None], Callable[[], None], dict]:
+    """PlaCo: its KinematicsSolver with four soft frame tasks, one solve per cycle."""
+    import placo
+
+    path = kinematic_urdf(problem.urdf)
+    try:
+        robot = placo.RobotWrapper(path, placo.Flags.ignore_collisions)
+    finally:
+        os.unlink(path)
+    solver = placo.KinematicsSolver(robot)
+    solver.dt = problem.dt
+    solver.enable_joint_limits(False)
+    solver.enable_velocity_limits(False)
+    for name, frame, T, weight in zip(
+        problem.names, problem.frames, problem.targets, problem.weights, strict=True
+    ):
+        task = solver.add_frame_task(frame, np.array(T))
+        task.configure(name, "soft", weight, weight)
+    # PlaCo's tasks have no gain: each solve corrects the whole error. Without limits that
+    # diverges on these (unreachable) targets; the regularisation delta ||dq||^2 (its
+    # analogue of the damping) keeps it bounded.
+    solver.add_regularization_task(problem.damping)
+
+    def reset() -> None:
+        robot.state.q = problem.q0.copy()
+        robot.update_kinematics()
+
+    def run() -> None:
+        robot.update_kinematics()
+        solver.solve(True)
+
+    reset()
+    info = {
+        "placo": version("placo"),
+        "measured": "KinematicsSolver + 4 frame tasks (soft, weights "
+        + "/".join(f"{w:g}" for w in problem.weights)
+        + f"), regularisation {problem.damping:g}, joint and velocity limits off; per cycle "
+        "update_kinematics + solve(True)",
+    }
+    return run, reset, info
+
+
+PEERS = {"tsid": tsid_cycle, "placo": placo_cycle}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--peer", choices=["none", *PEERS], default="none")
+    parser.add_argument("--problem", type=Path, required=True)
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--out", type=Path, help="JSON here (default: stdout)")
+    args = parser.parse_args(argv)
+
+    problem = Problem(args.problem)
+    base_run, base_reset, info = baseline_cycle(problem)
+    cases = {"baseline": base_run}
+    resets = [base_reset]
+    if args.peer != "none":
+        run, reset, peer_info = PEERS[args.peer](problem)
+        cases[args.peer] = run
+        resets.append(reset)
+        info.update(peer_info)
+    budget = (2, 2, 3) if args.quick else (50, 10, 200)
+    result = {
+        "schema": 1,
+        "quick": args.quick,
+        "python": sys.version.split()[0],
+        "peer": args.peer,
+        "info": info,
+        "cycle": measure(cases, *budget, before_round=lambda: [r() for r in resets]),
+    }
+    text = json.dumps(result, indent=1)
+    if args.out:
+        args.out.write_text(text + "\n")
+    else:
+        print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
