@@ -20,7 +20,8 @@ common baseline run in every environment, interleaved with the peer:
 * ``placo``: PlaCo's ``KinematicsSolver`` with four frame tasks (soft, the same weights), a
   regularisation task of weight ``damping``, its joint and velocity limits off; per cycle
   ``update_kinematics`` and one ``solve(True)`` (which integrates). Its tasks have no gain:
-  each solve corrects the whole error (a gain of 1/dt).
+  each solve corrects the whole error (a gain of 1/dt). Also ``placo_default_limits``: the
+  same with PlaCo's default limits (its joint limits as inequalities).
 
 Usage: ``python bench_peers.py --peer {none,tsid,placo} --problem P.json [--quick] [--out O]``.
 """
@@ -180,7 +181,7 @@ def baseline_cycle(problem: Problem) -> tuple[Callable[[], None], Callable[[], N
 # ----------------------------------------------------------------------------- peers
 
 
-def tsid_cycle(problem: Problem) -> tuple[Callable[[], None], Callable[[], None], dict]:
+def tsid_cycle(problem: Problem) -> tuple[dict[str, Callable[[], None]], Callable[[], None], dict]:
     """TSID: the acceleration-level problem closest to the four velocity tasks."""
     import pinocchio as pin
     import tsid
@@ -258,49 +259,63 @@ def tsid_cycle(problem: Problem) -> tuple[Callable[[], None], Callable[[], None]
         "variables": int(formulation.nVar),
         "equalities": int(formulation.nEq),
     }
-    return run, reset, info
+    return {"tsid": run}, reset, info
 
 
-def placo_cycle(problem: Problem) -> tuple[Callable[[], None], Callable[[], None], dict]:
-    """PlaCo: its KinematicsSolver with four soft frame tasks, one solve per cycle."""
+def placo_cycle(problem: Problem) -> tuple[dict[str, Callable[[], None]], Callable[[], None], dict]:
+    """PlaCo: its KinematicsSolver with four soft frame tasks, one solve per cycle.
+
+    Two cases: ``placo`` (joint and velocity limits off: the same problem as the others) and
+    ``placo_default_limits`` (PlaCo's defaults, its joint limits as inequalities).
+    """
     import placo
 
-    path = kinematic_urdf(problem.urdf)
-    try:
-        robot = placo.RobotWrapper(path, placo.Flags.ignore_collisions)
-    finally:
-        os.unlink(path)
-    solver = placo.KinematicsSolver(robot)
-    solver.dt = problem.dt
-    solver.enable_joint_limits(False)
-    solver.enable_velocity_limits(False)
-    for name, frame, T, weight in zip(
-        problem.names, problem.frames, problem.targets, problem.weights, strict=True
-    ):
-        task = solver.add_frame_task(frame, np.array(T))
-        task.configure(name, "soft", weight, weight)
-    # PlaCo's tasks have no gain: each solve corrects the whole error. Without limits that
-    # diverges on these (unreachable) targets; the regularisation delta ||dq||^2 (its
-    # analogue of the damping) keeps it bounded.
-    solver.add_regularization_task(problem.damping)
+    def make(limits_off: bool) -> tuple[Callable[[], None], Callable[[], None]]:
+        path = kinematic_urdf(problem.urdf)
+        try:
+            robot = placo.RobotWrapper(path, placo.Flags.ignore_collisions)
+        finally:
+            os.unlink(path)
+        solver = placo.KinematicsSolver(robot)
+        solver.dt = problem.dt
+        if limits_off:
+            solver.enable_joint_limits(False)
+            solver.enable_velocity_limits(False)
+        for name, frame, T, weight in zip(
+            problem.names, problem.frames, problem.targets, problem.weights, strict=True
+        ):
+            task = solver.add_frame_task(frame, np.array(T))
+            task.configure(name, "soft", weight, weight)
+        # PlaCo's tasks have no gain: each solve corrects the whole error. Without limits
+        # that diverges on these (unreachable) targets; the regularisation delta ||dq||^2
+        # (its analogue of the damping) keeps it bounded.
+        solver.add_regularization_task(problem.damping)
 
-    def reset() -> None:
-        robot.state.q = problem.q0.copy()
-        robot.update_kinematics()
+        def reset() -> None:
+            robot.state.q = problem.q0.copy()
+            robot.update_kinematics()
 
-    def run() -> None:
-        robot.update_kinematics()
-        solver.solve(True)
+        def run(_keep: tuple = (robot, solver)) -> None:
+            robot.update_kinematics()
+            solver.solve(True)
 
-    reset()
+        reset()
+        return run, reset
+
+    run, reset = make(True)
+    run_limits, reset_limits = make(False)
     info = {
         "placo": version("placo"),
         "measured": "KinematicsSolver + 4 frame tasks (soft, weights "
         + "/".join(f"{w:g}" for w in problem.weights)
-        + f"), regularisation {problem.damping:g}, joint and velocity limits off; per cycle "
-        "update_kinematics + solve(True)",
+        + f"), regularisation task {problem.damping:g}, joint and velocity limits off; per "
+        "cycle update_kinematics + solve(True) (solve and integrate)",
     }
-    return run, reset, info
+    return (
+        {"placo": run, "placo_default_limits": run_limits},
+        lambda: (reset(), reset_limits()),
+        info,
+    )
 
 
 PEERS = {"tsid": tsid_cycle, "placo": placo_cycle}
@@ -319,8 +334,8 @@ def main(argv: list[str] | None = None) -> int:
     cases = {"baseline": base_run}
     resets = [base_reset]
     if args.peer != "none":
-        run, reset, peer_info = PEERS[args.peer](problem)
-        cases[args.peer] = run
+        peer_cases, reset, peer_info = PEERS[args.peer](problem)
+        cases.update(peer_cases)
         resets.append(reset)
         info.update(peer_info)
     budget = (2, 2, 3) if args.quick else (50, 10, 200)

@@ -407,6 +407,7 @@ def cycle_cases(quick: bool) -> tuple[dict[str, Callable[[], object]], Callable[
 def breakdown_cases() -> dict[str, Callable[[], object]]:
     """The parts of smoothstack's cycle, each alone (where the time of a cycle goes)."""
     import smoothstack
+    from smoothstack import _core
     from smoothstack.experiments.paper import PaperConfig, build_tasks, initial_configuration
 
     config = PaperConfig()
@@ -440,6 +441,8 @@ def breakdown_cases() -> dict[str, Callable[[], object]]:
         "stack_step_without_q": lambda: stack._core.step(DT),
         "stack_step_q": step_q,
         "integrate": lambda: robot.integrate(q0, v, DT),
+        # The bound C++ method without the Python wrapper's argument checks.
+        "integrate_bound": lambda: _core.Robot.integrate(robot, q0, v, DT),
     }
 
 

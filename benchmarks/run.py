@@ -19,7 +19,8 @@
 Then the growth fits, the targets (reported with their ratio, never asserted) and the plot
 ``build/bench/scaling.png``.
 
-Usage: ``python benchmarks/run.py [--quick] [--out PATH] [--build-dir DIR] [--no-peers]``.
+Usage: ``python benchmarks/run.py [--quick] [--out PATH] [--build-dir DIR] [--no-peers]``;
+``--report JSON`` prints the report of a saved run again (no timing).
 The C++ benchmarks are taken from ``build/cpp`` (``make bench`` builds them there) or else
 built in ``build/bench``.
 """
@@ -269,16 +270,19 @@ def fits(core: dict) -> dict:
     return out
 
 
-def peer_speedups(py: dict | None, peers: dict) -> dict[str, dict]:
+def peer_speedups(py: dict | None, peers: dict, robot: dict | None = None) -> dict[str, dict]:
     """smoothstack's speed-up over each C++ peer, through the common baseline.
 
-    Each peer's time over the baseline of its own environment, divided by smoothstack's time
-    over the same baseline in the main environment (measured interleaved with it).
+    Each peer's time over the baseline of its own environment, divided by smoothstack's
+    Python cycle over the same baseline in the main environment (measured interleaved with
+    it). ``cpp_speedup``: the same for the C++ cycle of bench_robot (its own process, so
+    not interleaved with the baseline: indicative).
     """
     cyc = (py or {}).get("cycle", {})
     if "smoothstack" not in cyc or "peer_baseline" not in cyc:
         return {}
-    ours = med(cyc["smoothstack"]) / med(cyc["peer_baseline"])
+    base = med(cyc["peer_baseline"])
+    ours = med(cyc["smoothstack"]) / base
     out = {}
     for peer, res in peers.items():
         if peer not in PEER_REQUIREMENTS or "cycle" not in res:
@@ -286,6 +290,8 @@ def peer_speedups(py: dict | None, peers: dict) -> dict[str, dict]:
         theirs = med(res["cycle"][peer]) / med(res["cycle"]["baseline"])
         out[peer] = {"peer_over_baseline": theirs, "ours_over_baseline": ours}
         out[peer]["speedup"] = theirs / ours
+        if robot:
+            out[peer]["cpp_speedup"] = theirs / (med(robot["cases"]["cycle"]) / base)
     return out
 
 
@@ -366,7 +372,7 @@ def targets(
                         "numbers": f"{med(cyc[peer]):.1f} us vs {ours:.1f} us",
                     }
                 )
-    speedups = peer_speedups(py, peers or {})
+    speedups = peer_speedups(py, peers or {}, robot)
     for peer in PEER_REQUIREMENTS:
         name = f"full cycle faster than {peer.upper() if peer == 'tsid' else 'PlaCo'}"
         if peer in speedups:
@@ -508,6 +514,7 @@ PART_LABELS = {
     "stack_step_without_q": "Stack::step(dt) (tasks + solve + stack)",
     "stack_step_q": "Stack::step(dt, q) (the whole step)",
     "integrate": "Robot::integrateInto / Robot.integrate",
+    "integrate_bound": "  Robot.integrate without the Python checks",
 }
 
 
@@ -535,7 +542,7 @@ def print_robot(robot: dict, py: dict | None) -> None:
         print(f"  {label:44s} {c} {p} {d}")
     if "stack_step_without_q" in bd and "solve" in bd:
         stack_only = med(bd["stack_step_without_q"]) - med(bd["tasks_update"]) - med(bd["solve"])
-        print(f"  {'  the stack around the solve (C++)':44s} {stack_only:9.2f}")
+        print(f"  {'  step(dt) - tasks - solve: the stack (C++)':44s} {stack_only:9.2f}")
     cyc = (py or {}).get("cycle", {})
     if "smoothstack" in cyc:
         cpp, pyc = med(rc["cycle"]), med(cyc["smoothstack"])
@@ -573,12 +580,18 @@ def print_peers(peers: dict, py: dict | None, speedups: dict) -> None:
         base = med(res["cycle"]["baseline"])
         pin_v = res["info"].get("pinocchio", "?")
         print(fmt_case(f"{peer} env (pin {pin_v}): baseline", res["cycle"]["baseline"], base))
-        print(fmt_case(f"{peer} {res['info'].get(peer, '')}", res["cycle"][peer], base))
+        for key, case in res["cycle"].items():
+            if key != "baseline":
+                print(fmt_case(f"{key} {res['info'].get(peer, '')}", case, base))
         print(f"    measured: {res['info'].get('measured', '')}")
         if peer in speedups:
-            print(
-                f"    smoothstack is {speedups[peer]['speedup']:.2f}x faster (through the baseline)"
+            sp = speedups[peer]
+            cpp = (
+                f"; C++ cycle (bench_robot's, over the main baseline) {sp['cpp_speedup']:.2f}"
+                if "cpp_speedup" in sp
+                else ""
             )
+            print(f"    {peer}'s time / smoothstack's: Python cycle {sp['speedup']:.2f}{cpp}")
 
 
 def plot(result: dict, path: Path) -> None:
@@ -640,6 +653,22 @@ def machine() -> str:
     return f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}"
 
 
+def analyse(result: dict) -> None:
+    """The derived figures of a run: peer speed-ups, growth fits, targets."""
+    if "python" in result:
+        result["peer_speedups"] = peer_speedups(
+            result["python"], result.get("peers", {}), result.get("robot")
+        )
+    result["fits"] = fits(result["cpp"])
+    result["targets"] = targets(
+        result["cpp"],
+        result.get("python"),
+        result["fits"],
+        result.get("robot"),
+        result.get("peers"),
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="tiny budgets (smoke test)")
@@ -654,7 +683,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--no-peers", action="store_true", help="no TSID / PlaCo environments (baseline only)"
     )
+    parser.add_argument(
+        "--report", type=Path, metavar="JSON", help="print the report of a saved run (no timing)"
+    )
     args = parser.parse_args(argv)
+    if args.report:
+        saved = json.loads(args.report.read_text())
+        analyse(saved)
+        print_report(saved)
+        return 0
 
     exe = find_or_build(args.build_dir)
     result: dict = {
@@ -675,15 +712,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.skip_python:
         result["python"] = run_python(args.quick, args.skip_cycle)
         result["peers"] = run_peers(result["python"], args.quick, args.no_peers)
-        result["peer_speedups"] = peer_speedups(result["python"], result["peers"])
-    result["fits"] = fits(result["cpp"])
-    result["targets"] = targets(
-        result["cpp"],
-        result.get("python"),
-        result["fits"],
-        result.get("robot"),
-        result.get("peers"),
-    )
+    analyse(result)
 
     print_report(result)
     args.out.parent.mkdir(parents=True, exist_ok=True)
