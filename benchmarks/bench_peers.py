@@ -49,8 +49,8 @@ TOL = 1e-10  # rank threshold of the cascade, relative to ||J||
 
 
 # ----------------------------------------------------------------------------- timing
-# (the same method as bench_python.py; duplicated because this script runs in environments
-# where the benchmark package's siblings may not import)
+# The method of every Python benchmark here (bench_python.py imports it from this file,
+# which must run alone, with numpy only, in the peers' environments).
 
 
 def stats(samples_ns: list[int]) -> dict:
@@ -309,7 +309,8 @@ def placo_cycle(problem: Problem) -> tuple[dict[str, Callable[[], None]], Callab
         "measured": "KinematicsSolver + 4 frame tasks (soft, weights "
         + "/".join(f"{w:g}" for w in problem.weights)
         + f"), regularisation task {problem.damping:g}, joint and velocity limits off; per "
-        "cycle update_kinematics + solve(True) (solve and integrate)",
+        "cycle update_kinematics + solve(True) (solve and integrate); placo_default_limits: "
+        "the same with PlaCo's default limits",
     }
     return (
         {"placo": run, "placo_default_limits": run_limits},

@@ -34,12 +34,15 @@ import json  # noqa: E402
 import re  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
-import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
 from importlib.metadata import version  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+
+# The timing method and the baseline of the C++ peers live in bench_peers.py (which must run
+# alone in the peers' environments); this script's directory is on sys.path when run.
+from bench_peers import measure  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 NV = 38
@@ -47,48 +50,6 @@ DT = 1.0 / 500.0  # the paper's control rate
 DAMPING = 1e-2  # the paper experiment's damping (every level)
 # Peer weights per task (the waist above the head above the hands).
 WEIGHTS = {"waist": 1e4, "head": 1e2, "right_hand": 1.0, "left_hand": 1.0}
-
-
-# ----------------------------------------------------------------------------- timing
-
-
-def stats(samples_ns: list[int]) -> dict:
-    """Median, p99, mean and min in microseconds."""
-    s = np.sort(np.asarray(samples_ns, dtype=np.float64)) * 1e-3
-    if s.size == 0:
-        return {"n": 0}
-    return {
-        "n": int(s.size),
-        "median_us": float(np.median(s)),
-        "p99_us": float(s[int(round(0.99 * (s.size - 1)))]),
-        "mean_us": float(s.mean()),
-        "min_us": float(s[0]),
-    }
-
-
-def measure(
-    cases: dict[str, Callable[[], object]],
-    warmup: int,
-    rounds: int,
-    chunk: int,
-    before_round: Callable[[], None] | None = None,
-) -> dict[str, dict]:
-    """Times every call of every case, interleaved in ``rounds`` rounds of ``chunk`` calls."""
-    clock = time.perf_counter_ns
-    samples: dict[str, list[int]] = {name: [] for name in cases}
-    for fn in cases.values():
-        for _ in range(warmup):
-            fn()
-    for _ in range(rounds):
-        if before_round is not None:
-            before_round()
-        for name, fn in cases.items():
-            out = samples[name]
-            for _ in range(chunk):
-                t0 = clock()
-                fn()
-                out.append(clock() - t0)
-    return {name: stats(s) for name, s in samples.items()}
 
 
 # ----------------------------------------------------------------------------- core
@@ -287,11 +248,8 @@ def cycle_cases(quick: bool) -> tuple[dict[str, Callable[[], object]], Callable[
         "damping": DAMPING,
     }
     info["problem"] = problem
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        import bench_peers
-    finally:
-        sys.path.pop(0)
+    import bench_peers
+
     base_run, base_reset, _ = bench_peers.baseline_cycle(bench_peers.Problem(problem))
     cases["peer_baseline"] = base_run
     resets.append(base_reset)
