@@ -4,7 +4,8 @@
    stacked-QR floor and the JacobiSVD cascade, interleaved in one process; the scaling
    sweeps (DOF 10..200, levels 1..20).
 2. Instruction counts of the same cases under ``valgrind --tool=callgrind`` (noise-free;
-   skipped with ``--no-callgrind`` or when valgrind is missing).
+   skipped with ``--no-callgrind`` or when valgrind is missing); also of the robot cycle,
+   its floors and its parts.
 3. C++ (``smoothstack_bench_robot``): the whole control cycle on TALOS (``Stack::step(dt, q)``
    + integration) against its two floors (Pinocchio's kinematics for the four frames, one
    Householder QR of the stacked Jacobian), interleaved; and its parts.
@@ -54,6 +55,15 @@ PEER_REQUIREMENTS = {
     "tsid": ["tsid==1.7.1", "pin==3.4.0", "cmeel-urdfdom==4.0.1", "cmeel-tinyxml2==10.0.0"],
     "placo": ["placo==0.10.2"],
 }
+ROBOT_CALLGRIND_CASES = (
+    "cycle",
+    "pinocchio_floor",
+    "qr_floor",
+    "robot_update",
+    "tasks_update",
+    "solve",
+    "stack_step_q",
+)
 CALLGRIND_CASES = (
     "qr_floor",
     "qr_floor_transposed",
@@ -136,11 +146,13 @@ def run_cpp(exe: Path, quick: bool) -> dict:
         return json.loads(out.read_text())
 
 
-def run_callgrind(exe: Path, iters: int) -> dict[str, float]:
+def run_callgrind(
+    exe: Path, iters: int, cases: tuple[str, ...] = CALLGRIND_CASES, args: tuple[str, ...] = ()
+) -> dict[str, float]:
     """Instructions per call of each case (collection on around the timed loop only)."""
     counts: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for case in CALLGRIND_CASES:
+        for case in cases:
             out = Path(tmp) / f"{case}.out"
             subprocess.run(
                 [
@@ -149,6 +161,7 @@ def run_callgrind(exe: Path, iters: int) -> dict[str, float]:
                     "--collect-atstart=no",
                     f"--callgrind-out-file={out}",
                     str(exe),
+                    *args,
                     "--callgrind",
                     case,
                     "--iters",
@@ -296,7 +309,12 @@ def peer_speedups(py: dict | None, peers: dict, robot: dict | None = None) -> di
 
 
 def targets(
-    core: dict, py: dict | None, fit: dict, robot: dict | None = None, peers: dict | None = None
+    core: dict,
+    py: dict | None,
+    fit: dict,
+    robot: dict | None = None,
+    peers: dict | None = None,
+    robot_ir: dict | None = None,
 ) -> list[dict]:
     c = core["paper"]["cases"]
     floor = med(c["qr_floor"])
@@ -333,6 +351,20 @@ def targets(
                 f"{med(rc['qr_floor']):.1f} us",
             }
         )
+        ir = robot_ir or {}
+        if {"cycle", "pinocchio_floor", "qr_floor"} <= set(ir):
+            # The same ratio in instructions (callgrind): free of the machine's noise.
+            rows.append(
+                {
+                    "target": "C++ cycle vs the two floors, in instructions",
+                    "ratio": ir["cycle"] / (ir["pinocchio_floor"] + ir["qr_floor"]),
+                    "limit": 1.5,
+                    "better": "lower",
+                    "numbers": f"{ir['cycle'] / 1e3:.1f}k vs {ir['pinocchio_floor'] / 1e3:.1f}k + "
+                    f"{ir['qr_floor'] / 1e3:.1f}k",
+                    "info": True,
+                }
+            )
     cyc = (py or {}).get("cycle", {})
     pyb = (py or {}).get("cycle_breakdown", {})
     if robot and "stack_step_q" in pyb and "stack_step_q" in robot["breakdown"]:
@@ -469,7 +501,7 @@ def print_report(result: dict) -> None:
             for peer, why in py.get("cycle_info", {}).get("skipped", {}).items():
                 print(f"  {peer}: skipped ({why})")
     if result.get("robot"):
-        print_robot(result["robot"], py)
+        print_robot(result["robot"], py, result.get("robot_callgrind", {}))
     if result.get("peers"):
         print_peers(result["peers"], py, result.get("peer_speedups", {}))
     f = result["fits"]
@@ -518,8 +550,8 @@ PART_LABELS = {
 }
 
 
-def print_robot(robot: dict, py: dict | None) -> None:
-    head = f"  {'case':44s} {'median':>9s} {'p99':>9s}  {'/ref':>8s}"
+def print_robot(robot: dict, py: dict | None, ir: dict) -> None:
+    head = f"  {'case':44s} {'median':>9s} {'p99':>9s}  {'/ref':>8s} {'instr':>10s}"
     rc = robot["cases"]
     floors = med(rc["pinocchio_floor"]) + med(rc["qr_floor"])
     print(
@@ -529,17 +561,18 @@ def print_robot(robot: dict, py: dict | None) -> None:
     )
     print(head)
     for key, label in ROBOT_LABELS.items():
-        print(fmt_case(label, rc[key], floors))
+        print(fmt_case(label, rc[key], floors, ir.get(key)))
     # The parts, C++ beside Python (each called alone); the crossing is what Python adds.
     bd = robot["breakdown"]
     pyb = (py or {}).get("cycle_breakdown", {})
     print("\nBreakdown of the cycle, medians in us (each part called alone)")
-    print(f"  {'part':44s} {'C++':>9s} {'Python':>9s} {'Py-C++':>9s}")
+    print(f"  {'part':44s} {'C++':>9s} {'Python':>9s} {'Py-C++':>9s} {'C++ instr':>10s}")
     for key, label in PART_LABELS.items():
         c = f"{med(bd[key]):9.2f}" if key in bd else " " * 9
         p = f"{med(pyb[key]):9.2f}" if key in pyb else " " * 9
-        d = f"{med(pyb[key]) - med(bd[key]):9.2f}" if key in bd and key in pyb else ""
-        print(f"  {label:44s} {c} {p} {d}")
+        d = f"{med(pyb[key]) - med(bd[key]):9.2f}" if key in bd and key in pyb else " " * 9
+        i = f"{ir[key] / 1e3:9.1f}k" if key in ir else ""
+        print(f"  {label:44s} {c} {p} {d} {i}".rstrip())
     if "stack_step_without_q" in bd and "solve" in bd:
         stack_only = med(bd["stack_step_without_q"]) - med(bd["tasks_update"]) - med(bd["solve"])
         print(f"  {'  step(dt) - tasks - solve: the stack (C++)':44s} {stack_only:9.2f}")
@@ -666,6 +699,7 @@ def analyse(result: dict) -> None:
         result["fits"],
         result.get("robot"),
         result.get("peers"),
+        result.get("robot_callgrind"),
     )
 
 
@@ -709,6 +743,14 @@ def main(argv: list[str] | None = None) -> int:
     robot_exe = exe.parent / Path(ROBOT_EXE).name
     if robot_exe.is_file():
         result["robot"] = run_robot(robot_exe, args.quick)
+        if not args.no_callgrind and not args.quick and shutil.which("valgrind"):
+            urdf, srdf = talos_files()
+            result["robot_callgrind"] = run_callgrind(
+                robot_exe,
+                1000,
+                ROBOT_CALLGRIND_CASES,
+                ("--urdf", str(urdf), "--srdf", str(srdf)),
+            )
     if not args.skip_python:
         result["python"] = run_python(args.quick, args.skip_cycle)
         result["peers"] = run_peers(result["python"], args.quick, args.no_peers)

@@ -18,5 +18,7 @@ endforeach()
 # callgrind.h (valgrind's client requests) scopes the instruction counts to the measured
 # loop; it is optional.
 if(EXISTS /usr/include/valgrind/callgrind.h)
-  target_compile_definitions(smoothstack_bench_core PRIVATE SMOOTHSTACK_HAVE_CALLGRIND=1)
+  foreach(target ${SMOOTHSTACK_BENCHMARKS})
+    target_compile_definitions(${target} PRIVATE SMOOTHSTACK_HAVE_CALLGRIND=1)
+  endforeach()
 endif()

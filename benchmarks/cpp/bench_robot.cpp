@@ -2,6 +2,8 @@
 // the same process (every comparison is a ratio from one run).
 //
 //   smoothstack_bench_robot --urdf talos_reduced.urdf --srdf talos.srdf [--quick] [--out PATH]
+//   ... --callgrind CASE --iters N   runs one case N times, callgrind collection on around the
+//                                    loop only (instruction counts: noise-free)
 //
 // The problem: TALOS with a free flyer at half_sitting, four FrameTasks (log6 error, gain 2/s)
 // on base_link (held where it is), rgbd_link, gripper_right_base_link and
@@ -27,6 +29,10 @@
 #include <vector>
 
 #include "bench_util.hpp"
+
+#ifdef SMOOTHSTACK_HAVE_CALLGRIND
+#include <valgrind/callgrind.h>
+#endif
 #include "smoothstack/robot.hpp"
 #include "smoothstack/solver.hpp"
 #include "smoothstack/stack.hpp"
@@ -105,6 +111,8 @@ struct Trajectory {
 int main(int argc, char** argv) {
   bool quick = false;
   std::string out_path;
+  std::string callgrind_case;
+  int iters = 1000;
   RobotDescription description;
   description.free_flyer = true;
   for (int i = 1; i < argc; ++i) {
@@ -117,8 +125,15 @@ int main(int argc, char** argv) {
       description.urdf = argv[++i];
     } else if (a == "--srdf" && i + 1 < argc) {
       description.srdf = argv[++i];
+    } else if (a == "--callgrind" && i + 1 < argc) {
+      callgrind_case = argv[++i];
+    } else if (a == "--iters" && i + 1 < argc) {
+      iters = std::atoi(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: %s --urdf PATH --srdf PATH [--quick] [--out PATH]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s --urdf PATH --srdf PATH [--quick] [--out PATH] "
+                   "[--callgrind CASE --iters N]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -208,6 +223,26 @@ int main(int argc, char** argv) {
   parts.push_back({"stack_step_without_q", stack_step, {}});
   parts.push_back({"stack_step_q", stack_step_q, {}});
   parts.push_back({"integrate", integrate, {}});
+
+  if (!callgrind_case.empty()) {
+    for (auto* group : {&main_cases, &parts}) {
+      for (auto& c : *group) {
+        if (c.name != callgrind_case) continue;
+        for (int i = 0; i < 100; ++i) c.fn();  // warm-up, outside the collection
+        traj.reset(cyc.q0);
+#ifdef SMOOTHSTACK_HAVE_CALLGRIND
+        CALLGRIND_TOGGLE_COLLECT;
+#endif
+        for (int i = 0; i < iters; ++i) c.fn();
+#ifdef SMOOTHSTACK_HAVE_CALLGRIND
+        CALLGRIND_TOGGLE_COLLECT;
+#endif
+        return 0;
+      }
+    }
+    std::fprintf(stderr, "unknown case '%s'\n", callgrind_case.c_str());
+    return 2;
+  }
 
   const Budget budget = quick ? Budget{20, 2, 25} : Budget{1000, 20, 500};
   runInterleaved(main_cases, budget, [&] { traj.reset(cyc.q0); });
