@@ -13,7 +13,9 @@ common baseline run in every environment, interleaved with the peer:
   by it can be compared with smoothstack's divided by the same baseline in the main one.
 * ``tsid``: TSID's ``InverseDynamicsFormulationAccForce`` with the four ``TaskSE3Equality``
   (weights 1e4 / 1e2 / 1 / 1 in one cost level, Kp = gain^2, Kd = 2 gain: the acceleration
-  analogue of the velocity tasks), no contact, solved by ``SolverHQuadProgFast``; per cycle
+  analogue of the velocity tasks), no contact and no gravity (the velocity problem has
+  neither), a ``TaskJointPosture`` with Kp = 0 and weight ``damping`` as a regulariser of the
+  joint accelerations (without it the cycle diverged), solved by ``SolverHQuadProgFast``; per cycle
   ``computeProblemData`` (kinematics and dynamics), the solve, ``getAccelerations`` and the
   integration of (q, v). TSID has no velocity-level formulation: this is the closest problem
   it can express, and it carries more (the mass matrix, the 6 free-flyer dynamics rows).
