@@ -9,8 +9,11 @@ case alike and the ratios of one run stay meaningful):
   hands as ``FrameTask``s): kinematics, task errors and Jacobians, solve, integration (for
   smoothstack one ``Stack.step(dt, q)``, all in C++, plus ``Robot.integrate``);
   against a numpy strict cascade (pinv + projectors), pink and mink with the same tasks
-  (weights 1e4 / 1e2 / 1: they cannot express strict levels) and Pinocchio's kinematics
-  alone as the floor.
+  (weights 1e4 / 1e2 / 1: they cannot express strict levels), Pinocchio's kinematics
+  alone as the floor, and ``peer_baseline``: the baseline of ``bench_peers.py`` (through
+  which the C++ peers, run in their own environments, are compared).
+* ``cycle_breakdown``: the parts of smoothstack's cycle, each called alone from Python
+  (named as in ``cpp/bench_robot.cpp``, whose C++ figures run.py prints beside them).
 
 Usage: ``python benchmarks/bench_python.py [--quick] [--out PATH]`` (JSON on stdout by
 default). Peers that are not installed are reported as skipped.
@@ -31,12 +34,15 @@ import json  # noqa: E402
 import re  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
-import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
 from importlib.metadata import version  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+
+# The timing method and the baseline of the C++ peers live in bench_peers.py (which must run
+# alone in the peers' environments); this script's directory is on sys.path when run.
+from bench_peers import measure  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 NV = 38
@@ -44,48 +50,6 @@ DT = 1.0 / 500.0  # the paper's control rate
 DAMPING = 1e-2  # the paper experiment's damping (every level)
 # Peer weights per task (the waist above the head above the hands).
 WEIGHTS = {"waist": 1e4, "head": 1e2, "right_hand": 1.0, "left_hand": 1.0}
-
-
-# ----------------------------------------------------------------------------- timing
-
-
-def stats(samples_ns: list[int]) -> dict:
-    """Median, p99, mean and min in microseconds."""
-    s = np.sort(np.asarray(samples_ns, dtype=np.float64)) * 1e-3
-    if s.size == 0:
-        return {"n": 0}
-    return {
-        "n": int(s.size),
-        "median_us": float(np.median(s)),
-        "p99_us": float(s[int(round(0.99 * (s.size - 1)))]),
-        "mean_us": float(s.mean()),
-        "min_us": float(s[0]),
-    }
-
-
-def measure(
-    cases: dict[str, Callable[[], object]],
-    warmup: int,
-    rounds: int,
-    chunk: int,
-    before_round: Callable[[], None] | None = None,
-) -> dict[str, dict]:
-    """Times every call of every case, interleaved in ``rounds`` rounds of ``chunk`` calls."""
-    clock = time.perf_counter_ns
-    samples: dict[str, list[int]] = {name: [] for name in cases}
-    for fn in cases.values():
-        for _ in range(warmup):
-            fn()
-    for _ in range(rounds):
-        if before_round is not None:
-            before_round()
-        for name, fn in cases.items():
-            out = samples[name]
-            for _ in range(chunk):
-                t0 = clock()
-                fn()
-                out.append(clock() - t0)
-    return {name: stats(s) for name, s in samples.items()}
 
 
 # ----------------------------------------------------------------------------- core
@@ -266,6 +230,30 @@ def cycle_cases(quick: bool) -> tuple[dict[str, Callable[[], object]], Callable[
 
     cases["numpy_cascade"] = numpy_cycle
 
+    # The baseline that bench_peers.py runs in every peer's environment (numpy cascade on
+    # Pinocchio's Python bindings), here in the main one: the C++ peers' ratios go through it.
+    problem = {
+        "urdf": robot.urdf_path,
+        "q0": q0.tolist(),
+        "tasks": {
+            name: {
+                "frame": frames[name],
+                "target": targets[name].homogeneous.tolist(),
+                "gain": gains[name],
+                "weight": WEIGHTS[name],
+            }
+            for name in WEIGHTS
+        },
+        "dt": DT,
+        "damping": DAMPING,
+    }
+    info["problem"] = problem
+    import bench_peers
+
+    base_run, base_reset, _ = bench_peers.baseline_cycle(bench_peers.Problem(problem))
+    cases["peer_baseline"] = base_run
+    resets.append(base_reset)
+
     # Pinocchio alone: the kinematics four frame tasks need (the floor of a cycle).
     model = robot.model
     data = model.createData()
@@ -377,6 +365,7 @@ def cycle_cases(quick: bool) -> tuple[dict[str, Callable[[], object]], Callable[
 def breakdown_cases() -> dict[str, Callable[[], object]]:
     """The parts of smoothstack's cycle, each alone (where the time of a cycle goes)."""
     import smoothstack
+    from smoothstack import _core
     from smoothstack.experiments.paper import PaperConfig, build_tasks, initial_configuration
 
     config = PaperConfig()
@@ -403,12 +392,15 @@ def breakdown_cases() -> dict[str, Callable[[], object]]:
         flip[0] ^= 1
         stack.step(DT, qs[flip[0]])
 
+    # The names of bench_robot.cpp's breakdown, so that run.py can put them side by side.
     return {
-        "Robot.update (C++ kinematics, from Python)": update,
-        "4 tasks: update (C++, from Python)": evaluate,
-        "_core.Stack.step without q (tasks + solve)": lambda: stack._core.step(DT),
-        "Stack.step(dt, q) (one C++ call: kinematics + tasks + solve)": step_q,
-        "Robot.integrate": lambda: robot.integrate(q0, v, DT),
+        "robot_update": update,
+        "tasks_update": evaluate,
+        "stack_step_without_q": lambda: stack._core.step(DT),
+        "stack_step_q": step_q,
+        "integrate": lambda: robot.integrate(q0, v, DT),
+        # The bound C++ method without the Python wrapper's argument checks.
+        "integrate_bound": lambda: _core.Robot.integrate(robot, q0, v, DT),
     }
 
 
