@@ -79,6 +79,17 @@ def _as_real(value: Any, what: str) -> float:
     return out
 
 
+def _vector(value: Any, size: int, what: str) -> np.ndarray:
+    """``value`` for a C++ call that checks its values itself (finite, unit quaternions).
+
+    The control loop's case — a float64 vector of the right size — is passed as it is; any
+    other input is converted and checked here.
+    """
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
+        return value
+    return _as_vector(value, size, what)
+
+
 def _readonly(arr: Any, dtype: Any = np.float64) -> np.ndarray:
     out = np.array(arr, dtype=dtype)
     out.flags.writeable = False
@@ -359,17 +370,17 @@ class Robot(_core.Robot):
         Raises:
             InvalidInputError: ``q`` is invalid; the robot is then left unchanged.
         """
-        super().update(_as_vector(q, self.nq, "q"))
+        super().update(_vector(q, self.nq, "q"))
 
     def integrate(self, q: Any, v: Any, dt: float = 1.0) -> np.ndarray:
         """Return ``q ⊕ v·dt`` (``pin.integrate``), a new configuration."""
-        return super().integrate(
-            _as_vector(q, self.nq, "q"), _as_vector(v, self.nv, "v"), _as_real(dt, "dt")
-        )
+        # dt: a float goes to C++ as it is (checked there); anything else is converted here.
+        h = dt if type(dt) is float else _as_real(dt, "dt")
+        return super().integrate(_vector(q, self.nq, "q"), _vector(v, self.nv, "v"), h)
 
     def difference(self, q0: Any, q1: Any) -> np.ndarray:
         """Return the tangent vector ``v`` with ``integrate(q0, v, 1) = q1``, shape ``(nv,)``."""
-        return super().difference(_as_vector(q0, self.nq, "q0"), _as_vector(q1, self.nq, "q1"))
+        return super().difference(_vector(q0, self.nq, "q0"), _vector(q1, self.nq, "q1"))
 
     # ------------------------------------------------------------------ kinematic queries
     def frame_placement(self, frame: str | int) -> pin.SE3:
