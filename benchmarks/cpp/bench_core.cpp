@@ -27,10 +27,6 @@
 #include "smoothstack/stack.hpp"
 #include "smoothstack/task.hpp"
 
-#ifdef SMOOTHSTACK_HAVE_CALLGRIND
-#include <valgrind/callgrind.h>
-#endif
-
 using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
@@ -229,14 +225,7 @@ int runCallgrind(const std::string& name, int iters) {
   auto cases = paperCases(p);
   for (auto& c : cases) {
     if (c.name != name) continue;
-    for (int i = 0; i < 100; ++i) c.fn();  // warm-up, outside the collection
-#ifdef SMOOTHSTACK_HAVE_CALLGRIND
-    CALLGRIND_TOGGLE_COLLECT;
-#endif
-    for (int i = 0; i < iters; ++i) c.fn();
-#ifdef SMOOTHSTACK_HAVE_CALLGRIND
-    CALLGRIND_TOGGLE_COLLECT;
-#endif
+    collectInstructions(c.fn, iters);
     return 0;
   }
   std::fprintf(stderr, "unknown case '%s'\n", name.c_str());

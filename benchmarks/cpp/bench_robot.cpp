@@ -30,9 +30,6 @@
 
 #include "bench_util.hpp"
 
-#ifdef SMOOTHSTACK_HAVE_CALLGRIND
-#include <valgrind/callgrind.h>
-#endif
 #include "smoothstack/robot.hpp"
 #include "smoothstack/solver.hpp"
 #include "smoothstack/stack.hpp"
@@ -228,15 +225,7 @@ int main(int argc, char** argv) {
     for (auto* group : {&main_cases, &parts}) {
       for (auto& c : *group) {
         if (c.name != callgrind_case) continue;
-        for (int i = 0; i < 100; ++i) c.fn();  // warm-up, outside the collection
-        traj.reset(cyc.q0);
-#ifdef SMOOTHSTACK_HAVE_CALLGRIND
-        CALLGRIND_TOGGLE_COLLECT;
-#endif
-        for (int i = 0; i < iters; ++i) c.fn();
-#ifdef SMOOTHSTACK_HAVE_CALLGRIND
-        CALLGRIND_TOGGLE_COLLECT;
-#endif
+        collectInstructions(c.fn, iters, [&] { traj.reset(cyc.q0); });
         return 0;
       }
     }

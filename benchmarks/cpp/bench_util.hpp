@@ -13,6 +13,10 @@
 #include <string>
 #include <vector>
 
+#ifdef SMOOTHSTACK_HAVE_CALLGRIND
+#include <valgrind/callgrind.h>
+#endif
+
 namespace bench {
 
 using Clock = std::chrono::steady_clock;
@@ -42,6 +46,21 @@ struct Case {
   std::function<void()> fn;
   std::vector<double> samples;  // microseconds
 };
+
+/// Runs `fn` `iters` times inside callgrind's collection (valgrind --tool=callgrind
+/// --collect-atstart=no), after 100 warm-up calls outside it; `before` runs untimed first.
+inline void collectInstructions(const std::function<void()>& fn, int iters,
+                                const std::function<void()>& before = {}) {
+  for (int i = 0; i < 100; ++i) fn();
+  if (before) before();
+#ifdef SMOOTHSTACK_HAVE_CALLGRIND
+  CALLGRIND_TOGGLE_COLLECT;
+#endif
+  for (int i = 0; i < iters; ++i) fn();
+#ifdef SMOOTHSTACK_HAVE_CALLGRIND
+  CALLGRIND_TOGGLE_COLLECT;
+#endif
+}
 
 struct Budget {
   int warmup;

@@ -16,7 +16,9 @@ import smoothstack
 
 ROOT = Path(sys.argv[1])
 site = Path(smoothstack.__file__).resolve().parent
-assert ROOT not in site.parents, f"smoothstack imported from the source tree: {site}"
+assert "site-packages" in site.parts and site != ROOT / "python" / "smoothstack", (
+    f"smoothstack imported from the source tree: {site}"
+)
 assert "LD_LIBRARY_PATH" not in os.environ or not os.environ["LD_LIBRARY_PATH"]
 files = [str(f) for f in metadata.files("smoothstack") or []]
 vendored = [f for f in files if "pinocchio" in f.lower() and f.endswith(".so")]

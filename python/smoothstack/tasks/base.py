@@ -161,6 +161,13 @@ def offset_placement(current: pin.SE3, offset: Any, reference: str) -> pin.SE3:
     return pin.SE3(off.rotation @ current.rotation, current.translation + off.translation)
 
 
+def readonly_mask(values: Any) -> np.ndarray:
+    """A task's axis selection as a read-only boolean array."""
+    out = np.array(values, dtype=bool)
+    out.flags.writeable = False
+    return out
+
+
 def check_name(name: Any) -> str:
     """A task name: a non-empty string."""
     if not isinstance(name, str) or not name:
@@ -253,9 +260,7 @@ class PoseTarget:
     @property
     def mask(self) -> np.ndarray:
         """The 6 selected axes ``[x, y, z, roll, pitch, yaw]`` (read-only)."""
-        out = np.array(self._mask, dtype=bool)
-        out.flags.writeable = False
-        return out
+        return readonly_mask(self._mask)
 
     @property
     def target(self) -> pin.SE3:

@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import _core
 from ..robot import _as_vector
-from .base import TaskArguments, check_gain, check_name, check_robot, parse_mask
+from .base import TaskArguments, check_gain, check_name, check_robot, parse_mask, readonly_mask
 
 __all__ = ["ComTask"]
 
@@ -58,9 +58,7 @@ class ComTask(TaskArguments, _core.ComTask):
     @property
     def mask(self) -> np.ndarray:
         """The selected axes ``[x, y, z]`` (read-only)."""
-        out = np.array(self._mask, dtype=bool)
-        out.flags.writeable = False
-        return out
+        return readonly_mask(self._mask)
 
     @property
     def target(self) -> np.ndarray:
