@@ -69,6 +69,10 @@ void FrameTask::computeJacobian(Eigen::Ref<MatrixXd> J) {
   robot_->frameJacobian(frame_id_, pinocchio::LOCAL, jframe_);
   if (error_type_ == PoseError::Log6) {
     pinocchio::Jlog6(relative_, jlog_);
+    if (rows_.size() == 6) {  // every axis: straight into J, no row selection
+      J.noalias() = jlog_ * jframe_;
+      return;
+    }
     j6_.noalias() = jlog_ * jframe_;
   } else {
     const Eigen::Matrix3d& R = robot_->framePlacement(frame_id_).rotation();

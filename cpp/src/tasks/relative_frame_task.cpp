@@ -60,6 +60,10 @@ void RelativeFrameTask::computeJacobian(Eigen::Ref<MatrixXd> J) {
   jrel_ = ja_;
   jrel_.noalias() -= ad * jb_;
   pinocchio::Jlog6(error_se3_, jlog_);
+  if (rows_.size() == 6) {  // every axis: straight into J, no row selection
+    J.noalias() = jlog_ * jrel_;
+    return;
+  }
   j6_.noalias() = jlog_ * jrel_;
   for (Index i = 0; i < rows_.size(); ++i) J.row(i) = j6_.row(rows_[i]);
 }
