@@ -14,11 +14,6 @@ constexpr double kEnd = 1e-9;  // progress this close to 0 or 1 ends a transitio
 // Levels being (de)activated above others, at most: each doubles the cost of the levels below
 // it (blend method); past this bound, an activation waits at the bottom.
 constexpr std::size_t kMaxForks = 3;
-
-const char* kindName(int k) {
-  static const char* names[] = {"activation", "deactivation", "swap", "direct"};
-  return names[k];
-}
 }  // namespace
 
 Mode modeFromString(const std::string& name) {
@@ -41,6 +36,34 @@ const char* toString(Strategy s) noexcept {
   return s == Strategy::Sequential ? "sequential" : "direct";
 }
 const char* toString(Method m) noexcept { return m == Method::Blend ? "blend" : "activation"; }
+const char* toString(EntryState s) noexcept {
+  static const char* names[] = {"active", "activating", "deactivating", "swapping", "direct"};
+  return names[static_cast<int>(s)];
+}
+const char* toString(TransitionKind k) noexcept {
+  static const char* names[] = {"activation", "deactivation", "swap", "direct"};
+  return names[static_cast<int>(k)];
+}
+const char* toString(Operation op) noexcept {
+  static const char* names[] = {"push", "insert", "remove", "swap", "move", "clear"};
+  return names[static_cast<int>(op)];
+}
+const char* toString(EventKind k) noexcept {
+  static const char* names[] = {"requested",
+                                "activation_started",
+                                "activation_finished",
+                                "deactivation_started",
+                                "deactivation_finished",
+                                "swap_started",
+                                "swap_finished",
+                                "swap_skipped",
+                                "direct_started",
+                                "direct_finished",
+                                "cancelled",
+                                "reversed",
+                                "dropped"};
+  return names[static_cast<int>(k)];
+}
 
 Stack::Stack(Index nv, StackOptions options) : nv_(nv), options_(options) {
   checkVariables(nv);
@@ -317,12 +340,12 @@ const VectorXd& Stack::stepImpl(double dt, const Eigen::Ref<const VectorXd>* q) 
         Task* a = tr.a;
         Task* b = tr.b;
         const bool in_place = tr.in_place;
-        log("swap_skipped", a, b, entryIndex(a), 0.0);
+        log(EventKind::SwapSkipped, a, b, entryIndex(a), 0.0);
         transitions_.erase(transitions_.begin() + static_cast<std::ptrdiff_t>(i));
         if (in_place) {
           // Damped compatible tasks: the task being removed leaves from where it is; at
           // alpha = 0 the law is the one just computed (no jump).
-          Transition d{Kind::Deactivate};
+          Transition d{TransitionKind::Deactivation};
           d.a = a;
           d.duration = durationFor(a);
           startTransition(std::move(d), entryIndex(a));
@@ -361,9 +384,7 @@ void Stack::applyRequest(const Request& r) {
     }
     return nullptr;
   };
-  static const char* op_names[] = {"push", "insert", "remove", "swap", "move", "clear"};
-  const char* op = op_names[static_cast<int>(r.op)];
-  Event ev{time_, "requested", r.name, op, -1, r.duration};
+  Event ev{time_, EventKind::Requested, r.name, toString(r.op), -1, r.duration};
   last_duration_ = r.duration;
   switch (r.op) {
     case Op::Push:
@@ -464,42 +485,42 @@ void Stack::finish(std::size_t index, bool forward) {
   dirty_ = true;
   const double elapsed = time_ - tr.start_time;
   switch (tr.kind) {
-    case Kind::Activate:
+    case TransitionKind::Activation:
       if (forward) {
-        log("activation_finished", tr.a, nullptr, entryIndex(tr.a), elapsed);
+        log(EventKind::ActivationFinished, tr.a, nullptr, entryIndex(tr.a), elapsed);
       } else {
-        log("cancelled", tr.a, nullptr, entryIndex(tr.a), elapsed);
+        log(EventKind::Cancelled, tr.a, nullptr, entryIndex(tr.a), elapsed);
         entries_.erase(entries_.begin() + entryIndex(tr.a));
         releaseIfGone(tr.a);
       }
       break;
-    case Kind::Deactivate:
+    case TransitionKind::Deactivation:
       if (forward) {
-        log("deactivation_finished", tr.a, nullptr, entryIndex(tr.a), elapsed);
+        log(EventKind::DeactivationFinished, tr.a, nullptr, entryIndex(tr.a), elapsed);
         entries_.erase(entries_.begin() + entryIndex(tr.a));
         releaseIfGone(tr.a);
       } else {
-        log("cancelled", tr.a, nullptr, entryIndex(tr.a), elapsed);
+        log(EventKind::Cancelled, tr.a, nullptr, entryIndex(tr.a), elapsed);
       }
       break;
-    case Kind::Swap:
+    case TransitionKind::Swap:
       if (forward) {
         const Index ia = entryIndex(tr.a);
         const Index ib = entryIndex(tr.b);
         std::swap(entries_[ia], entries_[ib]);
-        log("swap_finished", tr.a, tr.b, std::min(ia, ib), elapsed);
+        log(EventKind::SwapFinished, tr.a, tr.b, std::min(ia, ib), elapsed);
       } else {
-        log("cancelled", tr.a, tr.b, entryIndex(tr.a), elapsed);
+        log(EventKind::Cancelled, tr.a, tr.b, entryIndex(tr.a), elapsed);
       }
       break;
-    case Kind::Direct:
+    case TransitionKind::Direct:
       if (forward) {
         entries_ = tr.to;
-        log("direct_finished", nullptr, nullptr, -1, elapsed);
+        log(EventKind::DirectFinished, nullptr, nullptr, -1, elapsed);
         for (Task* t : tr.from) releaseIfGone(t);
       } else {
         entries_ = tr.from;
-        log("cancelled", nullptr, nullptr, -1, elapsed);
+        log(EventKind::Cancelled, nullptr, nullptr, -1, elapsed);
         for (Task* t : tr.to) releaseIfGone(t);
       }
       break;
@@ -509,10 +530,10 @@ void Stack::finish(std::size_t index, bool forward) {
 bool Stack::startTransition(Transition tr, Index level) {
   tr.start_time = time_;
   const bool instant = options_.mode == Mode::Classic || tr.duration <= 0.0;
-  static const char* started[] = {"activation_started", "deactivation_started", "swap_started",
-                                  "direct_started"};
+  static const EventKind started[] = {EventKind::ActivationStarted, EventKind::DeactivationStarted,
+                                      EventKind::SwapStarted, EventKind::DirectStarted};
   log(started[static_cast<int>(tr.kind)], tr.a, tr.b, level, instant ? 0.0 : tr.duration);
-  if (tr.kind == Kind::Activate) entries_.push_back(tr.a);
+  if (tr.kind == TransitionKind::Activation) entries_.push_back(tr.a);
   if (instant) {
     tr.s = 1.0;
     transitions_.push_back(std::move(tr));
@@ -532,7 +553,7 @@ void Stack::reconcile() {
     for (Transition& tr : transitions_) {
       bool want_forward = true;
       switch (tr.kind) {
-        case Kind::Activate:
+        case TransitionKind::Activation:
           // Undone from where it is. Above other levels, the blend method blends them between
           // the stacks with and without it (evaluateFrom), so the level can vanish without a
           // jump; the activation method would give their null space one: there the level
@@ -540,13 +561,13 @@ void Stack::reconcile() {
           want_forward = inTarget(tr.a) || (options_.method == Method::Activation &&
                                             entryIndex(tr.a) + 1 != Index(entries_.size()));
           break;
-        case Kind::Deactivate:
+        case TransitionKind::Deactivation:
           want_forward = !inTarget(tr.a);
           break;
-        case Kind::Swap:
+        case TransitionKind::Swap:
           want_forward = desiredRank(tr.b) < desiredRank(tr.a);
           break;
-        case Kind::Direct:
+        case TransitionKind::Direct:
           want_forward = !(target_ == tr.from);
           break;
       }
@@ -554,12 +575,12 @@ void Stack::reconcile() {
       if (dir != tr.dir) {
         tr.dir = dir;
         tr.reversed = dir < 0;
-        log("reversed", tr.a, tr.b, tr.a ? entryIndex(tr.a) : -1, tr.duration);
+        log(EventKind::Reversed, tr.a, tr.b, tr.a ? entryIndex(tr.a) : -1, tr.duration);
       }
     }
     if (options_.strategy == Strategy::Direct && options_.mode == Mode::Smooth) {
       if (transitions_.empty() && entries_ != target_) {
-        Transition tr{Kind::Direct};
+        Transition tr{TransitionKind::Direct};
         tr.from = entries_;
         tr.to = target_;
         tr.duration = last_duration_;
@@ -574,7 +595,7 @@ void Stack::reconcile() {
     if (!entries_.empty()) {
       Task* last = entries_.back();
       if (idle(last) && !inTarget(last)) {
-        Transition tr{Kind::Deactivate};
+        Transition tr{TransitionKind::Deactivation};
         tr.a = last;
         tr.duration = durationFor(last);
         startTransition(std::move(tr), static_cast<Index>(entries_.size()) - 1);
@@ -587,7 +608,7 @@ void Stack::reconcile() {
       Task* up = entries_[i];
       Task* low = entries_[i + 1];
       if (idle(up) && idle(low) && desiredRank(low) < desiredRank(up)) {
-        Transition tr{Kind::Swap};
+        Transition tr{TransitionKind::Swap};
         tr.a = up;
         tr.b = low;
         tr.duration = durationFor(up, low);
@@ -607,13 +628,13 @@ void Stack::reconcile() {
       if (entryIndex(t) >= 0) continue;
       if (!entries_.empty()) {
         const Transition* tr = transitionOf(entries_.back());
-        if (tr && tr->kind == Kind::Deactivate) break;
-        if (tr && tr->kind == Kind::Activate && options_.method == Method::Blend &&
+        if (tr && tr->kind == TransitionKind::Deactivation) break;
+        if (tr && tr->kind == TransitionKind::Activation && options_.method == Method::Blend &&
             forkCount() >= kMaxForks) {
           break;
         }
       }
-      Transition tr{Kind::Activate};
+      Transition tr{TransitionKind::Activation};
       tr.a = t;
       tr.duration = durationFor(t);
       startTransition(std::move(tr), static_cast<Index>(entries_.size()));
@@ -649,7 +670,8 @@ std::size_t Stack::forkCount() const {
   std::size_t n = 0;
   for (std::size_t i = 0; i + 1 < entries_.size(); ++i) {
     const Transition* tr = transitionOf(entries_[i]);
-    if (tr && (tr->kind == Kind::Activate || tr->kind == Kind::Deactivate)) ++n;
+    if (tr && (tr->kind == TransitionKind::Activation || tr->kind == TransitionKind::Deactivation))
+      ++n;
   }
   return n;
 }
@@ -666,7 +688,7 @@ void Stack::sizeForks() {
 void Stack::evaluate() {
   for (Transition& tr : transitions_) tr.s_used = tr.s;
   for (const Transition& tr : transitions_) {
-    if (tr.kind == Kind::Direct) {
+    if (tr.kind == TransitionKind::Direct) {
       evaluateDirect(tr);
       return;
     }
@@ -699,14 +721,16 @@ void Stack::evaluateFrom(std::size_t begin, std::size_t depth) {
   for (std::size_t i = begin; i < entries_.size(); ++i) {
     Task* t = entries_[i];
     Transition* tr = transitionOf(t);
-    if (tr && tr->kind == Kind::Swap && tr->a == t && i + 1 < entries_.size()) {
+    if (tr && tr->kind == TransitionKind::Swap && tr->a == t && i + 1 < entries_.size()) {
       evaluatePair(c, i, *tr);
       ++i;
       continue;
     }
     double weight = 1.0;
-    if (tr && tr->kind == Kind::Activate) weight = profileValue(options_.profile, tr->s);
-    if (tr && tr->kind == Kind::Deactivate) weight = 1.0 - profileValue(options_.profile, tr->s);
+    if (tr && tr->kind == TransitionKind::Activation)
+      weight = profileValue(options_.profile, tr->s);
+    if (tr && tr->kind == TransitionKind::Deactivation)
+      weight = 1.0 - profileValue(options_.profile, tr->s);
     const Index r0 = c.nullspaceDim();
     if (!activation && weight < 1.0 && i + 1 < entries_.size()) {
       // A level being (de)activated above others: the levels below would see its whole null
@@ -869,7 +893,7 @@ Stack::Transition* Stack::transitionOf(const Task* t) {
 
 const Stack::Transition* Stack::transitionOf(const Task* t) const {
   for (const Transition& tr : transitions_) {
-    if (tr.a == t || tr.b == t || tr.kind == Kind::Direct) return &tr;
+    if (tr.a == t || tr.b == t || tr.kind == TransitionKind::Direct) return &tr;
   }
   return nullptr;
 }
@@ -939,7 +963,7 @@ void Stack::dropFailed(Task* t) {
   const Index level = entryIndex(t);
   for (std::size_t i = transitions_.size(); i-- > 0;) {
     Transition& tr = transitions_[i];
-    if (tr.kind == Kind::Direct) {
+    if (tr.kind == TransitionKind::Direct) {
       tr.from.erase(std::remove(tr.from.begin(), tr.from.end(), t), tr.from.end());
       tr.to.erase(std::remove(tr.to.begin(), tr.to.end(), t), tr.to.end());
     } else if (tr.a == t || tr.b == t) {
@@ -947,7 +971,7 @@ void Stack::dropFailed(Task* t) {
     }
   }
   if (level >= 0) entries_.erase(entries_.begin() + level);
-  log("dropped", t, nullptr, level, 0.0);
+  log(EventKind::Dropped, t, nullptr, level, 0.0);
   dirty_ = true;
   releaseIfGone(t);
 }
@@ -962,7 +986,7 @@ void Stack::releaseIfGone(Task* t) {
   }
 }
 
-void Stack::log(const char* kind, const Task* t, const Task* other, Index level, double duration) {
+void Stack::log(EventKind kind, const Task* t, const Task* other, Index level, double duration) {
   record({time_, kind, t ? t->name() : "", other ? other->name() : "", level, duration});
 }
 
@@ -1013,38 +1037,39 @@ std::vector<ActiveEntry> Stack::active() const {
   std::lock_guard<std::mutex> lock(state_mutex_);
   std::vector<ActiveEntry> out;
   for (const Transition& tr : transitions_) {
-    if (tr.kind != Kind::Direct) continue;
+    if (tr.kind != TransitionKind::Direct) continue;
     const double alpha = profileValue(options_.profile, tr.s_used);
     for (std::size_t i = 0; i < tr.to.size(); ++i) {
       const bool kept = std::find(tr.from.begin(), tr.from.end(), tr.to[i]) != tr.from.end();
-      out.push_back({tr.to[i]->name(), static_cast<Index>(i), "direct", kept ? 1.0 : alpha});
+      out.push_back(
+          {tr.to[i]->name(), static_cast<Index>(i), EntryState::Direct, kept ? 1.0 : alpha});
     }
     for (std::size_t i = 0; i < tr.from.size(); ++i) {
       if (std::find(tr.to.begin(), tr.to.end(), tr.from[i]) != tr.to.end()) continue;
-      out.push_back({tr.from[i]->name(), static_cast<Index>(i), "direct", 1.0 - alpha});
+      out.push_back({tr.from[i]->name(), static_cast<Index>(i), EntryState::Direct, 1.0 - alpha});
     }
     return out;
   }
   for (std::size_t i = 0; i < entries_.size(); ++i) {
     const Task* t = entries_[i];
     const Transition* tr = transitionOf(t);
-    ActiveEntry e{t->name(), static_cast<Index>(i), "active", 1.0};
+    ActiveEntry e{t->name(), static_cast<Index>(i), EntryState::Active, 1.0};
     if (tr) {
       const double alpha = profileValue(options_.profile, tr->s_used);
       switch (tr->kind) {
-        case Kind::Activate:
-          e.state = "activating";
+        case TransitionKind::Activation:
+          e.state = EntryState::Activating;
           e.weight = alpha;
           break;
-        case Kind::Deactivate:
-          e.state = "deactivating";
+        case TransitionKind::Deactivation:
+          e.state = EntryState::Deactivating;
           e.weight = 1.0 - alpha;
           break;
-        case Kind::Swap:
-          e.state = "swapping";
+        case TransitionKind::Swap:
+          e.state = EntryState::Swapping;
           break;
-        case Kind::Direct:
-          e.state = "direct";
+        case TransitionKind::Direct:
+          e.state = EntryState::Direct;
           break;
       }
     }
@@ -1058,10 +1083,10 @@ std::vector<TransitionInfo> Stack::transitions() const {
   std::vector<TransitionInfo> out;
   for (const Transition& tr : transitions_) {
     TransitionInfo info;
-    info.kind = kindName(static_cast<int>(tr.kind));
+    info.kind = tr.kind;
     if (tr.a) info.tasks.push_back(tr.a->name());
     if (tr.b) info.tasks.push_back(tr.b->name());
-    if (tr.kind == Kind::Direct) {
+    if (tr.kind == TransitionKind::Direct) {
       for (const Task* t : tr.to) info.tasks.push_back(t->name());
     }
     info.level = tr.a ? entryIndex(tr.a) : 0;

@@ -370,7 +370,7 @@ TEST(RegressionIssue10, RequestedEventsAreBoundedByMaxEvents) {
     s.step(0.001);
     ASSERT_LE(s.events().size(), 10u);
   }
-  EXPECT_EQ(s.events().back().kind, "requested");  // the newest are kept
+  EXPECT_EQ(s.events().back().kind, EventKind::Requested);  // the newest are kept
 }
 
 namespace {
@@ -398,7 +398,7 @@ std::pair<std::vector<Event>, double> removeUpper(std::shared_ptr<LinearTask> up
   return {s.events(), jump};
 }
 
-bool hasEvent(const std::vector<Event>& events, const std::string& kind) {
+bool hasEvent(const std::vector<Event>& events, EventKind kind) {
   for (const auto& e : events) {
     if (e.kind == kind) return true;
   }
@@ -422,14 +422,14 @@ TEST(RegressionIssue10, DampedCompatibleRemovalSkipsTheSwap) {
   ASSERT_GT((strictLaw({a, b}, delta) - strictLaw({b, a}, delta)).lpNorm<Eigen::Infinity>(), 1e-4);
   ASSERT_LT((strictLaw({a, b}) - strictLaw({b, a})).lpNorm<Eigen::Infinity>(), 1e-12);
   const auto [events, jump] = removeUpper(a, b, delta);
-  EXPECT_TRUE(hasEvent(events, "swap_skipped"));
-  EXPECT_FALSE(hasEvent(events, "swap_finished"));
-  EXPECT_TRUE(hasEvent(events, "deactivation_finished"));
+  EXPECT_TRUE(hasEvent(events, EventKind::SwapSkipped));
+  EXPECT_FALSE(hasEvent(events, EventKind::SwapFinished));
+  EXPECT_TRUE(hasEvent(events, EventKind::DeactivationFinished));
   // Continuous: |qdot| <= 1 here, smoothstep slope 1.5, 20 steps.
   EXPECT_LT(jump, 1.5 / 20);
   // Undamped, the existing test: an instant swap (the laws are equal), then the deactivation.
   const auto [undamped, jump0] = removeUpper(a, b, 0.0);
-  EXPECT_TRUE(hasEvent(undamped, "swap_skipped"));
+  EXPECT_TRUE(hasEvent(undamped, EventKind::SwapSkipped));
   EXPECT_LT(jump0, 1.5 / 20);
 }
 
@@ -438,8 +438,8 @@ TEST(RegressionIssue10, DampedIncompatibleRemovalIsStillSwappedSmoothly) {
   auto a = task1("a", 1.0, 0.0, 1.0);
   auto b = task1("b", 1.0, 0.0, 2.0);
   const auto [events, jump] = removeUpper(a, b, 1e-2);
-  EXPECT_FALSE(hasEvent(events, "swap_skipped"));
-  EXPECT_TRUE(hasEvent(events, "swap_finished"));
+  EXPECT_FALSE(hasEvent(events, EventKind::SwapSkipped));
+  EXPECT_TRUE(hasEvent(events, EventKind::SwapFinished));
   const double diameter =
       (strictLaw({a, b}, 1e-2) - strictLaw({b, a}, 1e-2)).lpNorm<Eigen::Infinity>();
   EXPECT_GT(diameter, 0.1);
@@ -453,8 +453,8 @@ TEST(RegressionIssue10, CompatibleOnlyThroughNearSingularDirectionsIsSwapped) {
   auto b = task1("b", 1.0, 1e-3, 2.0);
   ASSERT_LT((strictLaw({a, b}) - strictLaw({b, a})).lpNorm<Eigen::Infinity>(), 1e-6);
   const auto [events, jump] = removeUpper(a, b, 1e-2);
-  EXPECT_FALSE(hasEvent(events, "swap_skipped"));
-  EXPECT_TRUE(hasEvent(events, "swap_finished"));
+  EXPECT_FALSE(hasEvent(events, EventKind::SwapSkipped));
+  EXPECT_TRUE(hasEvent(events, EventKind::SwapFinished));
 }
 
 // Issue 10, section 1: the blend of the stacks with and without a level being activated (and a
@@ -521,7 +521,8 @@ TEST(RegressionIssue10, AFailingTaskCanStillBeRemoved) {
     EXPECT_EQ(s.order(), (std::vector<std::string>{"a", "c"}));
     EXPECT_FALSE(s.busy());
     bool dropped = false;
-    for (const Event& e : s.events()) dropped = dropped || (e.kind == "dropped" && e.task == "b");
+    for (const Event& e : s.events())
+      dropped = dropped || (e.kind == EventKind::Dropped && e.task == "b");
     EXPECT_TRUE(dropped);
   }
 }

@@ -88,7 +88,7 @@ TEST(Stack, RemovalWhileInsertingReversesWithoutJump) {
   EXPECT_TRUE(prev.isZero());
   EXPECT_FALSE(s.busy());
   bool reversed = false;
-  for (const Event& e : s.events()) reversed |= e.kind == "reversed";
+  for (const Event& e : s.events()) reversed |= e.kind == EventKind::Reversed;
   EXPECT_TRUE(reversed);
 }
 
@@ -100,7 +100,7 @@ TEST(Stack, CompatibleSwapIsSkipped) {
   s.swap("a", "b");
   s.step(0.01);
   EXPECT_FALSE(s.busy());
-  EXPECT_EQ(s.events().back().kind, "swap_skipped");
+  EXPECT_EQ(s.events().back().kind, EventKind::SwapSkipped);
 }
 
 TEST(Stack, BadRequestsThrowAndChangeNothing) {
@@ -253,7 +253,8 @@ TEST(Stack, BranchesBelowLevelsBeingActivatedAndInPlaceRemovals) {
     const auto trs = s.transitions();
     most_transitions = std::max(most_transitions, trs.size());
     for (const auto& tr : trs) {
-      in_place |= tr.kind == "deactivation" && tr.level + 1 < static_cast<Index>(s.active().size());
+      in_place |= tr.kind == TransitionKind::Deactivation &&
+                  tr.level + 1 < static_cast<Index>(s.active().size());
     }
   };
   for (const auto& t : tasks) s.push(t, 0.05 + 0.01 * static_cast<double>(t->name()[1] - '0'));
@@ -305,9 +306,9 @@ TEST(Stack, ActivationAboveOthersIsReversedWhereItIs) {
   EXPECT_LT((s.qdot() - Eigen::Vector3d(0.5, 0.5, 0.0)).lpNorm<Eigen::Infinity>(), 1e-12);
   bool reversed = false, cancelled = false, swapped = false;
   for (const Event& e : s.events()) {
-    reversed |= e.kind == "reversed" && e.task == "a";
-    cancelled |= e.kind == "cancelled" && e.task == "a";
-    swapped |= e.kind == "swap_started";
+    reversed |= e.kind == EventKind::Reversed && e.task == "a";
+    cancelled |= e.kind == EventKind::Cancelled && e.task == "a";
+    swapped |= e.kind == EventKind::SwapStarted;
   }
   EXPECT_TRUE(reversed);
   EXPECT_TRUE(cancelled);

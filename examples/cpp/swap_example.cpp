@@ -31,7 +31,7 @@ int main() {
   std::cout << "final qdot: " << previous.transpose() << "\n"
             << "largest per-step change: " << largest_change << "\n";
   for (const Event& e : stack.events()) {
-    std::cout << e.time << " s  " << e.kind << " " << e.task << " " << e.other << "\n";
+    std::cout << e.time << " s  " << toString(e.kind) << " " << e.task << " " << e.other << "\n";
   }
   const bool ok = (previous - Eigen::Vector3d(2, 1, 2)).norm() < 1e-9 &&
                   largest_change <= 0.02 + 1e-12;  // 2 * max alpha' * dt / T

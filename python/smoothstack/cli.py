@@ -40,37 +40,6 @@ class _UsageError(Exception):
     """A command-line problem that argparse cannot see (exit code 2)."""
 
 
-class _Progress:
-    """A progress bar on stderr: redrawn in place on a terminal, one final line otherwise."""
-
-    def __init__(self, label: str, enabled: bool = True, width: int = 28) -> None:
-        self.label = label
-        self.enabled = enabled
-        self.width = width
-        self.start = time.perf_counter()
-        self.last = -1.0
-
-    def __call__(self, k: int, n: int) -> None:
-        if not self.enabled:
-            return
-        stream = sys.stderr
-        done = k + 1 == n
-        tty = getattr(stream, "isatty", lambda: False)()
-        now = time.perf_counter()
-        if not done and (not tty or now - self.last < 0.1):
-            return
-        self.last = now
-        frac = (k + 1) / n
-        fill = int(round(frac * self.width))
-        bar = "#" * fill + "." * (self.width - fill)
-        line = (
-            f"  {self.label:>10s} [{bar}] {100 * frac:5.1f}% {k + 1}/{n} steps "
-            f"{now - self.start:5.1f} s"
-        )
-        stream.write(("\r" if tty else "") + line + ("\n" if done else ""))
-        stream.flush()
-
-
 def _override(text: str) -> tuple[str, Any]:
     from .scenario import parse_override
 
@@ -446,6 +415,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from .runner import Progress
     from .scenario import load_scenario, run_scenario
 
     scenario = load_scenario(args.scenario)
@@ -464,7 +434,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         run = run_scenario(
             scenario,
             args.mode,
-            _Progress(mode, not args.quiet),
+            Progress(mode, not args.quiet),
             rate=args.rate,
             duration=args.duration,
             **overrides,
@@ -492,6 +462,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    from .runner import Progress
     from .scenario import load_scenario, run_scenario
 
     scenario = load_scenario(args.scenario)
@@ -521,7 +492,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             runs[label] = run_scenario(
                 scenario,
                 mode,
-                _Progress(label[:10], not args.quiet),
+                Progress(label[:10], not args.quiet),
                 rate=args.rate,
                 duration=args.duration,
                 label=label,

@@ -18,6 +18,7 @@ The resulting :class:`Run` holds plain numpy arrays and can be saved with
 from __future__ import annotations
 
 import json
+import sys
 import time as _time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
@@ -28,24 +29,23 @@ import numpy as np
 
 from . import _core
 from .exceptions import InvalidInputError, UnknownTaskError
+from .stack import OPERATIONS
 
 __all__ = [
     "OPERATIONS",
     "STATES",
     "Operation",
+    "Progress",
     "Run",
     "MAX_RECORD_BYTES",
     "annotate_outcome",
     "record_bytes",
     "run_schedule",
-    "print_progress",
 ]
 
-#: The operations a schedule may contain (the stack's request methods).
-OPERATIONS = ("push", "insert", "remove", "swap", "move", "clear")
-
-#: Codes of the per-step level states stored in :attr:`Run.state` (index = code).
-STATES = ("absent", "active", "activating", "deactivating", "swapping", "direct")
+#: Codes of the per-step level states stored in :attr:`Run.state` (index = code): "absent",
+#: then the names of :class:`smoothstack._core.EntryState` in their order (saved runs keep them).
+STATES = ("absent", *(s.value for s in _core.EntryState))
 
 #: Largest record a run may allocate (bytes): beyond it a run is refused before it starts.
 MAX_RECORD_BYTES = 4_000_000_000
@@ -61,7 +61,7 @@ class Operation:
 
     Args:
         time: When the request is made (s, schedule time ``k / rate``).
-        op: One of :data:`OPERATIONS`.
+        op: One of :data:`OPERATIONS` (the stack's request methods).
         task: For ``push``/``insert``: the task object or its key in the ``tasks``
             mapping given to :func:`run_schedule`. For the other operations, a task
             (or name) may be given instead of ``name``.
@@ -373,60 +373,41 @@ def _json_default(obj: Any) -> Any:
     return str(obj)
 
 
-def print_progress(label: str, every: float = 0.25) -> Callable[[int, int], None]:
-    """Return a progress callback that prints one line ``label: 100.0% (2500/2500 steps, 1.2 s)``.
-
-    On a terminal the line is rewritten as the run goes; in a log it is printed once, at
-    the end of the run.
+class Progress:
+    """A progress callback ``(k, n)``: a bar on stderr, redrawn on a terminal, else one line.
 
     Args:
-        label: Printed before the percentage.
-        every: Rewrite the line at most once per this fraction of the run (in (0, 1]).
+        label: Printed before the bar (right-aligned on 10 characters).
+        enabled: ``False`` prints nothing (``--quiet``).
+        width: Characters of the bar.
     """
-    import sys
 
-    state = {"next": every, "start": _time.perf_counter()}
-    tty = sys.stdout.isatty()
+    def __init__(self, label: str, enabled: bool = True, width: int = 28) -> None:
+        self.label = label
+        self.enabled = enabled
+        self.width = width
+        self.start = _time.perf_counter()
+        self.last = -1.0
 
-    def callback(k: int, n: int) -> None:
+    def __call__(self, k: int, n: int) -> None:
+        if not self.enabled:
+            return
+        stream = sys.stderr
+        done = k + 1 == n
+        tty = getattr(stream, "isatty", lambda: False)()
+        now = _time.perf_counter()
+        if not done and (not tty or now - self.last < 0.1):
+            return
+        self.last = now
         frac = (k + 1) / n
-        elapsed = _time.perf_counter() - state["start"]
-        line = f"  {label}: {100 * frac:5.1f}% ({k + 1}/{n} steps, {elapsed:.1f} s)"
-        if k + 1 == n:
-            print(("\r" if tty else "") + line, flush=True)  # one line per run in logs
-        elif tty and frac + 1e-12 >= state["next"]:
-            state["next"] = frac + every
-            print("\r" + line, end="", flush=True)
-
-    return callback
-
-
-def _event_dict(ev: Any) -> dict[str, Any]:
-    if isinstance(ev, Mapping):
-        src = ev
-        get = src.get
-    else:
-
-        def get(key: str, default: Any = None) -> Any:
-            return getattr(ev, key, default)
-
-    level = get("level", -1)
-    return {
-        "time": float(get("time", 0.0)),
-        "kind": str(get("kind", "")),
-        "task": str(get("task", "") or ""),
-        "other": str(get("other", "") or ""),
-        "level": int(level) if level is not None else -1,
-        "duration": float(get("duration", 0.0) or 0.0),
-    }
-
-
-def _entry_fields(entry: Any) -> tuple[str, int, str, float]:
-    """(name, level, state, alpha) of an ActiveEntry (``alpha`` or the C++ ``weight``)."""
-    alpha = getattr(entry, "alpha", None)
-    if alpha is None:
-        alpha = getattr(entry, "weight", 1.0)
-    return str(entry.name), int(entry.level), str(entry.state), float(alpha)
+        fill = int(round(frac * self.width))
+        bar = "#" * fill + "." * (self.width - fill)
+        line = (
+            f"  {self.label:>10s} [{bar}] {100 * frac:5.1f}% {k + 1}/{n} steps "
+            f"{now - self.start:5.1f} s"
+        )
+        stream.write(("\r" if tty else "") + line + ("\n" if done else ""))
+        stream.flush()
 
 
 def _apply(stack: Any, op: Operation, tasks: Mapping[str, Any]) -> None:
@@ -556,7 +537,7 @@ def run_schedule(
     level = {name: np.full(n, -1, dtype=np.int16) for name in names}
     state = {name: np.zeros(n, dtype=np.int8) for name in names}
     alpha = {name: np.zeros(n) for name in names}
-    state_code = {s: i for i, s in enumerate(STATES)}
+    state_code = {s: i for i, s in enumerate(STATES)}  # EntryState members are these str
 
     i_op = 0
     for k in range(n):
@@ -575,7 +556,7 @@ def run_schedule(
         robot.update(q)
         present = set()
         for entry in stack.active:
-            name, lv, st, a = _entry_fields(entry)
+            name = entry.name
             if name not in level:  # a task pushed outside the mapping (e.g. by a hook)
                 names.append(name)
                 dims[name] = 0
@@ -584,9 +565,9 @@ def run_schedule(
                 level[name] = np.full(n, -1, dtype=np.int16)
                 state[name] = np.zeros(n, dtype=np.int8)
                 alpha[name] = np.zeros(n)
-            level[name][k] = lv
-            state[name][k] = state_code.get(st, 0)
-            alpha[name][k] = a
+            level[name][k] = entry.level
+            state[name][k] = state_code[entry.state]
+            alpha[name][k] = entry.weight
             present.add(name)
         for name in names:
             task = tasks.get(name)
@@ -609,7 +590,18 @@ def run_schedule(
         if progress is not None:
             progress(k, n)
 
-    events = [_event_dict(ev) for ev in stack.events]
+    # Plain str, int and float: the events go into the run's JSON.
+    events = [
+        {
+            "time": e.time,
+            "kind": e.kind.value,
+            "task": e.task,
+            "other": e.other,
+            "level": e.level,
+            "duration": e.duration,
+        }
+        for e in stack.events
+    ]
     joint_names = list(getattr(robot, "joint_names", []))
     joint_nq, joint_nv = _joint_sizes(robot, joint_names)
     return Run(

@@ -37,7 +37,17 @@ from typing import Any
 import numpy as np
 import yaml
 
+from . import _core
 from .exceptions import InvalidInputError, ScenarioError
+from .runner import (
+    _TIME_TOLERANCE,
+    MAX_RECORD_BYTES,
+    Operation,
+    annotate_outcome,
+    record_bytes,
+    run_schedule,
+)
+from .stack import DEFAULTS, MODES, OPERATIONS
 
 __all__ = [
     "MODES",
@@ -51,27 +61,26 @@ __all__ = [
     "run_scenario",
 ]
 
-MODES = ("smooth", "classic")
-OPERATIONS = ("push", "insert", "remove", "swap", "move", "clear")
 TASK_TYPES = ("frame", "relative_frame", "posture", "joint", "com", "linear")
 
-#: Settings of the ``stack:`` section and their defaults (those of :class:`smoothstack.Stack`).
+#: Settings of the ``stack:`` section and their defaults: those of :class:`smoothstack.Stack`
+#: (the C++ ``StackOptions``), as plain data; the file's ``transition`` is the ``duration``.
 STACK_DEFAULTS: dict[str, Any] = {
-    "mode": "smooth",
-    "transition": 0.3,
-    "profile": "smoothstep",
-    "damping": 0.0,
-    "strategy": "sequential",
-    "method": "blend",
-    "skip_compatible": True,
-    "compatibility_tolerance": 1e-6,
-    "rank_threshold": 1e-10,
+    "mode": DEFAULTS.mode.value,
+    "transition": DEFAULTS.duration,
+    "profile": DEFAULTS.profile.value,
+    "damping": DEFAULTS.damping,
+    "strategy": DEFAULTS.strategy.value,
+    "method": DEFAULTS.method.value,
+    "skip_compatible": DEFAULTS.skip_compatible,
+    "compatibility_tolerance": DEFAULTS.compatibility_tolerance,
+    "rank_threshold": DEFAULTS.rank_threshold,
 }
 _STACK_CHOICES = {
     "mode": MODES,
-    "profile": ("linear", "smoothstep", "quintic"),
-    "strategy": ("sequential", "direct"),
-    "method": ("blend", "activation"),
+    "profile": tuple(p.value for p in _core.Profile),
+    "strategy": tuple(s.value for s in _core.Strategy),
+    "method": tuple(m.value for m in _core.Method),
 }
 _STACK_UNITS = {
     "transition": "s",
@@ -120,9 +129,6 @@ _OP_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 
 #: Most control steps (rate × duration) of one run; see also runner.MAX_RECORD_BYTES.
 MAX_STEPS = 10_000_000
-
-# Times closer than this count as equal (same control instant).
-_TIME_TOLERANCE = 1e-9
 
 Path_ = tuple[Any, ...]
 
@@ -1154,7 +1160,6 @@ class Scenario:
         Raises:
             ScenarioError: An invalid mode or override.
         """
-        from .runner import Operation
         from .stack import Stack
 
         cfg = self.settings(mode, **overrides)
@@ -1210,7 +1215,6 @@ def _check_steps(
     path: Path_,
 ) -> None:
     """Refuse runs of more than :data:`MAX_STEPS` steps or too large a record."""
-    from .runner import MAX_RECORD_BYTES, record_bytes
 
     steps = rate * duration
     if steps > MAX_STEPS:
@@ -1787,7 +1791,6 @@ def unfinished_transitions(
         ``None`` if every transition ends before the run does; else the index of the
         timeline operation whose transitions are still under way, and a message.
     """
-    from . import _core
 
     cfg = dict(sc.stack if settings is None else settings)
     rate = sc.rate if rate is None else float(rate)
@@ -1826,7 +1829,9 @@ def unfinished_transitions(
         stack.step(min(dt, length - t))
     if not stack.busy or culprit is None:
         return None
-    states = ", ".join(f"{a.name} {a.state}" for a in stack.active if a.state != "active")
+    states = ", ".join(
+        f"{a.name} {a.state.value}" for a in stack.active if a.state != _core.EntryState.ACTIVE
+    )
     message = (
         f"the transitions requested from t = {culprit.t:g} s may not finish before the run "
         f"ends at t = {length:g} s (still under way then: {states}); the final stack may "
@@ -1855,7 +1860,6 @@ def _apply_entry(stack: Any, e: Any, tasks: Mapping[str, Any]) -> None:
 
 def _check_with_stack(ck: _Checker, sc: Scenario, tasks: Mapping[str, Any]) -> None:
     """Replay the timeline on a real (empty, never stepped) stack: the core's own checks."""
-    from . import _core
 
     stack = _core.Stack(sc.nv, duration=sc.stack["transition"])
     dummies = {
@@ -1906,8 +1910,6 @@ def run_scenario(
     Raises:
         ScenarioError: Invalid overrides.
     """
-    from . import _core
-    from .runner import Operation, annotate_outcome, run_schedule
 
     rate_hz, length = scenario.run_length(rate, duration)
     robot, stack, tasks, ops, q0 = scenario.build(mode, **overrides)
@@ -1963,8 +1965,8 @@ def run_scenario(
     run = annotate_outcome(run, stack)
     if stack.busy:
         run.meta["unfinished"] = [
-            {"task": str(e.name), "state": str(e.state)}
+            {"task": e.name, "state": e.state.value}
             for e in stack.active
-            if str(e.state) != "active"
+            if e.state != _core.EntryState.ACTIVE
         ]
     return run

@@ -18,7 +18,14 @@ from ._convert import boolean, integer, optional_real, real, real_array
 from ._convert import name as _name
 from .exceptions import InvalidInputError
 
-__all__ = ["Stack"]
+__all__ = ["DEFAULTS", "MODES", "OPERATIONS", "Stack"]
+
+#: The default settings of a stack: the C++ ``StackOptions``, the one place they are written.
+DEFAULTS = _core.StackOptions()
+#: The stack's modes (:class:`smoothstack._core.Mode`), as the names files and callers use.
+MODES = tuple(m.value for m in _core.Mode)
+#: The stack's request methods (:class:`smoothstack._core.Operation`), by name.
+OPERATIONS = tuple(op.value for op in _core.Operation)
 
 
 class Stack:
@@ -34,6 +41,11 @@ class Stack:
 
     Requests may come from any thread; they are checked at once (an error leaves the stack
     untouched) and applied at the start of the next :meth:`step`.
+
+    The defaults are those of the C++ ``StackOptions`` (:data:`DEFAULTS`). The enum
+    settings may be given as their enum (:class:`smoothstack._core.Mode`...) or by name; the
+    properties ``mode``, ``profile``, ``strategy`` and ``method`` return the enum, a string
+    enum that compares equal to its name (``stack.mode == "smooth"``).
 
     Args:
         nv: Number of velocity variables (tangent space of the configuration).
@@ -55,22 +67,25 @@ class Stack:
     def __init__(
         self,
         nv: int,
-        duration: float = 0.3,
-        profile: str = "smoothstep",
-        mode: str = "smooth",
-        damping: float = 0.0,
-        strategy: str = "sequential",
-        method: str = "blend",
-        skip_compatible: bool = True,
-        compatibility_tolerance: float = 1e-6,
-        rank_threshold: float = 1e-10,
-        max_events: int = 100000,
+        duration: float = DEFAULTS.duration,
+        profile: str = DEFAULTS.profile,
+        mode: str = DEFAULTS.mode,
+        damping: float = DEFAULTS.damping,
+        strategy: str = DEFAULTS.strategy,
+        method: str = DEFAULTS.method,
+        skip_compatible: bool = DEFAULTS.skip_compatible,
+        compatibility_tolerance: float = DEFAULTS.compatibility_tolerance,
+        rank_threshold: float = DEFAULTS.rank_threshold,
+        max_events: int = DEFAULTS.max_events,
     ) -> None:
-        for name, value in (("profile", profile), ("mode", mode), ("strategy", strategy)):
-            if not isinstance(value, str):
+        for name, value in (
+            ("profile", profile),
+            ("mode", mode),
+            ("strategy", strategy),
+            ("method", method),
+        ):
+            if not isinstance(value, str):  # the enums are str too
                 raise InvalidInputError(f"{name} must be a string, got {value!r}")
-        if not isinstance(method, str):
-            raise InvalidInputError(f"method must be a string, got {method!r}")
         if integer(max_events, "max_events") < 0:
             raise InvalidInputError(f"max_events must be >= 0, got {max_events}")
         self._core = _core.Stack(
@@ -177,17 +192,21 @@ class Stack:
 
     @property
     def active(self) -> list[_core.ActiveEntry]:
-        """The stack as computed at the last step: ``name``, ``level``, ``state``, ``weight``."""
+        """The stack as computed at the last step: ``name``, ``level``, ``state``, ``weight``.
+
+        ``state`` is a :class:`smoothstack._core.EntryState`, ``weight`` the weight of the
+        level's contribution in [0, 1].
+        """
         return list(self._core.active)
 
     @property
     def transitions(self) -> list[_core.TransitionInfo]:
-        """Transitions under way: ``kind``, ``tasks``, ``alpha``, ``progress``, ..."""
+        """Transitions under way: ``kind`` (a ``TransitionKind``), ``tasks``, ``alpha``, ..."""
         return list(self._core.transitions)
 
     @property
     def events(self) -> list[_core.Event]:
-        """What happened and when (``time``, ``kind``, ``task``, ``other``, ``level``)."""
+        """What happened and when: ``time``, ``kind`` (an ``EventKind``), ``task``, ``other``..."""
         return list(self._core.events)
 
     def clear_events(self) -> None:
@@ -226,4 +245,5 @@ class Stack:
         return len(self.order)
 
     def __repr__(self) -> str:
-        return f"Stack(nv={self.nv}, order={self.order}, mode='{self.mode}', busy={self.busy})"
+        mode = self.mode.value
+        return f"Stack(nv={self.nv}, order={self.order}, mode='{mode}', busy={self.busy})"

@@ -384,7 +384,7 @@ class TestDirectStrategy:
 
 class TestReportedWeights:
     def test_active_alpha_is_the_weight_used_in_the_step(self, ss):
-        # contract: stack.active is "the stack as computed now": ActiveEntry(..., alpha)
+        # contract: stack.active is "the stack as computed now": ActiveEntry(..., weight)
         tasks = chain_tasks(90, count=2)
         stack = make_stack(ss, tasks, 6)
         rng = np.random.default_rng(90)
@@ -396,5 +396,5 @@ class TestReportedWeights:
             alpha = k * DT / D
             assert_close(q, R.activation_bottom(levels, alpha, 6), what=f"step {k}")
             entry = {e.name: e for e in stack.active}["new"]
-            assert entry.alpha == pytest.approx(alpha, abs=1e-12), f"step {k}"
-            assert {e.name: e for e in stack.active}["t0"].alpha == pytest.approx(1.0)
+            assert entry.weight == pytest.approx(alpha, abs=1e-12), f"step {k}"
+            assert {e.name: e for e in stack.active}["t0"].weight == pytest.approx(1.0)

@@ -47,6 +47,39 @@ enum class Method {
   Activation,  ///< eq. 15/16: one weighted minimisation with an activation matrix (baseline)
 };
 
+/// How a level is being computed (ActiveEntry::state).
+enum class EntryState {
+  Active,        ///< fully in the stack
+  Activating,    ///< entering at the bottom (eq. 19, weight rising to 1)
+  Deactivating,  ///< leaving at the bottom (weight going to 0)
+  Swapping,      ///< exchanging its priority with an adjacent level (eq. 18)
+  Direct,        ///< part of a direct blend between two whole stacks
+};
+
+/// An elementary transition (TransitionInfo::kind).
+enum class TransitionKind { Activation, Deactivation, Swap, Direct };
+
+/// A request to the stack (the `other` field of a `requested` event names it).
+enum class Operation { Push, Insert, Remove, Swap, Move, Clear };
+
+/// What an Event records.
+enum class EventKind {
+  Requested,  ///< a request was applied (`other`: the operation)
+  ActivationStarted,
+  ActivationFinished,
+  DeactivationStarted,
+  DeactivationFinished,
+  SwapStarted,
+  SwapFinished,
+  SwapSkipped,  ///< compatible tasks swapped at once (Section IV-C)
+  DirectStarted,
+  DirectFinished,
+  Cancelled,  ///< a reversed transition came back to its start
+  Reversed,   ///< a transition started running backwards (undoing itself)
+  Dropped,    ///< a failing task left at once (no continuous law to leave by)
+};
+
+/// The settings of a Stack; their defaults are the library's (Python reads them from here).
 struct StackOptions {
   double duration = 0.3;  ///< default transition duration [s]
   Profile profile = Profile::Smoothstep;
@@ -65,7 +98,7 @@ struct StackOptions {
 /// Something that happened in the stack, for logs and charts.
 struct Event {
   double time = 0.0;  ///< stack time [s]
-  std::string kind;   ///< requested, activation_started, activation_finished, ...
+  EventKind kind = EventKind::Requested;
   std::string task;
   std::string other;  ///< the other task of a swap, or the operation of a request
   Index level = -1;
@@ -76,13 +109,13 @@ struct Event {
 struct ActiveEntry {
   std::string name;
   Index level = 0;
-  std::string state;    ///< active, activating, deactivating, swapping, direct
+  EntryState state = EntryState::Active;
   double weight = 1.0;  ///< weight of the level's contribution at the last step (eq. 19)
 };
 
 /// A transition under way.
 struct TransitionInfo {
-  std::string kind;  ///< activation, deactivation, swap, direct
+  TransitionKind kind = TransitionKind::Activation;
   std::vector<std::string> tasks;
   Index level = 0;
   double alpha = 0.0;     ///< profile(progress), as used by the last step
@@ -139,8 +172,7 @@ class Stack {
   const StackOptions& options() const { return options_; }
 
  private:
-  enum class Op { Push, Insert, Remove, Swap, Move, Clear };
-  enum class Kind { Activate, Deactivate, Swap, Direct };
+  using Op = Operation;
   // What the compatibility test of a swap decided (the weakest over the evaluation's branches).
   enum class Verdict { Swap, DeactivateInPlace, Skip };
   struct Request {
@@ -153,8 +185,8 @@ class Stack {
     bool moved_kinematics = false;  // this step updated the task's robot (undone on failure)
   };
   struct Transition {
-    explicit Transition(Kind k) : kind(k) {}
-    Kind kind;
+    explicit Transition(TransitionKind k) : kind(k) {}
+    TransitionKind kind;
     Task* a = nullptr;    // the task; for a swap, the upper one at the start
     Task* b = nullptr;    // for a swap, the lower one at the start
     double s = 0.0;       // progress in [0, 1]
@@ -213,7 +245,7 @@ class Stack {
   void releaseIfGone(Task* t);
   bool requested(const Task* t) const;  // in the requested order (takes mutex_)
   void dropFailed(Task* t);
-  void log(const char* kind, const Task* t, const Task* other, Index level, double duration);
+  void log(EventKind kind, const Task* t, const Task* other, Index level, double duration);
   void record(Event ev);  // every event goes through here: the log's bound
   void syncPresent();
 
@@ -256,5 +288,10 @@ Method methodFromString(const std::string& name);
 const char* toString(Mode m) noexcept;
 const char* toString(Strategy s) noexcept;
 const char* toString(Method m) noexcept;
+// The names of the enums above as written in logs, files and Python (e.g. "swap_started").
+const char* toString(EntryState s) noexcept;
+const char* toString(TransitionKind k) noexcept;
+const char* toString(Operation op) noexcept;
+const char* toString(EventKind k) noexcept;
 
 }  // namespace smoothstack

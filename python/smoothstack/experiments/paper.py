@@ -42,7 +42,9 @@ from typing import Any
 
 import numpy as np
 
-from ..runner import Operation, Run, annotate_outcome, print_progress, run_schedule
+from .._core import Mode
+from ..runner import Operation, Progress, Run, annotate_outcome, run_schedule
+from ..stack import DEFAULTS, MODES
 
 __all__ = [
     "FrameGoal",
@@ -55,7 +57,8 @@ __all__ = [
     "main",
 ]
 
-MODES = ("classic", "smooth")
+# The order of the runs: the classic reference first.
+_RUN_ORDER = (Mode.CLASSIC.value, Mode.SMOOTH.value)
 
 
 @dataclass(frozen=True)
@@ -139,14 +142,14 @@ class PaperConfig:
     configuration: str = "half_sitting"
     rate: float = 500.0
     duration: float = 5.0
-    transition: float = 0.3
-    profile: str = "smoothstep"
+    transition: float = DEFAULTS.duration
+    profile: str = DEFAULTS.profile.value
     damping: float = 1e-2
     error: str = "log6"
     waist: FrameGoal = field(default_factory=lambda: FrameGoal("waist", "base_link", gain=2.0))
     tasks: tuple[FrameGoal, ...] = field(default_factory=_default_tasks)
     chest_joint: str = "torso_1_joint"
-    strategy: str = "sequential"
+    strategy: str = DEFAULTS.strategy.value
 
     def replace(self, **changes: Any) -> PaperConfig:
         """Return a copy with some fields changed (``None`` values are ignored)."""
@@ -256,7 +259,7 @@ def run(
     mode: str,
     rate: float = 500.0,
     duration: float = 5.0,
-    transition: float = 0.3,
+    transition: float = DEFAULTS.duration,
     config: PaperConfig | None = None,
     robot: Any = None,
     progress: bool = True,
@@ -286,7 +289,7 @@ def run(
     q0 = initial_configuration(robot, config)
     tasks = build_tasks(robot, config, q0)
     stack = make_stack(robot, mode, config)
-    callback = print_progress(f"{mode:>7s} run") if progress else None
+    callback = Progress(f"{mode} run") if progress else None
     result = run_schedule(
         robot,
         stack,
@@ -308,7 +311,7 @@ def run(
 
 
 def run_modes(
-    config: PaperConfig | None = None, modes: Sequence[str] = MODES, progress: bool = True
+    config: PaperConfig | None = None, modes: Sequence[str] = _RUN_ORDER, progress: bool = True
 ) -> dict[str, Run]:
     """Run the experiment in each mode on one robot; returns mode -> run."""
     config = config or PaperConfig()
