@@ -57,7 +57,9 @@ void init_robot(nb::module_& m) {
       .def_prop_ro(
           "q0", [](const Robot& r) { return VectorXd(r.q0()); },
           "The default configuration (reference configuration or neutral), a copy.")
-      .def("_set_q0", &Robot::setQ0, "q0"_a)
+      .def("_set_q0", &Robot::setQ0, "q0"_a,
+           "Replaces the default configuration (nq,).\n\n"
+           "Raises:\n    InvalidInputError: a bad configuration.")
       .def_prop_ro("configurations", &Robot::configurations,
                    "The SRDF reference configurations, name -> q (copies).")
       .def_prop_rw("quaternion_tolerance", &Robot::quaternionTolerance,
@@ -110,8 +112,11 @@ void init_robot(nb::module_& m) {
           "name"_a, "Number of configuration coordinates of a joint.")
       .def(
           "_frame_id", [](const Robot& r, const std::string& n) { return Index(r.frameId(n)); },
-          "name"_a)
-      .def("_check_frame_id", &Robot::checkFrameId, "id"_a)
+          "name"_a,
+          "The Pinocchio id of a frame.\n\n"
+          "Raises:\n    UnknownNameError: no such frame (with close matches).")
+      .def("_check_frame_id", &Robot::checkFrameId, "id"_a,
+           "Checks a frame id.\n\nRaises:\n    InvalidInputError: out of range.")
       .def(
           "validate_configuration",
           [](const Robot& r, const VectorXd& q, const std::string& what) {
@@ -148,7 +153,9 @@ void init_robot(nb::module_& m) {
             r.checkFrameId(id);
             return Matrix4d(r.framePlacement(pinocchio::FrameIndex(id)).toHomogeneousMatrix());
           },
-          "id"_a)
+          "id"_a,
+          "The placement of frame id in the world at the last update (4 x 4 homogeneous, m).\n\n"
+          "Raises:\n    InvalidInputError: a bad id.\n    NotUpdatedError: before update().")
       .def(
           "_frame_jacobian",
           [](const Robot& r, Index id, const std::string& rf) {
@@ -157,7 +164,11 @@ void init_robot(nb::module_& m) {
             r.frameJacobian(pinocchio::FrameIndex(id), referenceFrame(rf), J);
             return J;
           },
-          "id"_a, "reference"_a)
+          "id"_a, "reference"_a,
+          "The Jacobian (6, nv) of frame id at the last update, in reference 'local', 'world' "
+          "or 'local_world_aligned' (linear rows first).\n\n"
+          "Raises:\n    InvalidInputError: a bad id or reference.\n"
+          "    NotUpdatedError: before update().")
       .def(
           "com", [](const Robot& r) { return Eigen::Vector3d(r.com()); },
           "The centre of mass in the world (3,) (m), computed once per update.")

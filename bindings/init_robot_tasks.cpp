@@ -101,11 +101,16 @@ void init_robot_tasks(nb::module_& m) {
       "Base of the tasks on a Robot: e(q), J = de/dq and e_dot* = -gain e + feedforward. "
       "Subclass it in Python with compute_error() and compute_jacobian() for a custom task.")
       .def(nb::init<std::string, std::shared_ptr<Robot>, Index, double>(), "name"_a, "robot"_a,
-           "dim"_a, "gain"_a = 1.0)
+           "dim"_a, "gain"_a = 1.0,
+           "A task of dim rows on robot, gain lambda >= 0 [1/s].\n\n"
+           "Raises:\n    InvalidInputError: an empty name, a bad dim, no robot, a gain < 0 or not "
+           "finite.")
       .def_prop_ro("robot", &RobotTask::robotPtr, "The robot the task reads.")
       .def_prop_rw("gain", &RobotTask::gain, &RobotTask::setGain,
                    "lambda >= 0 (1/s) in e_dot* = -lambda e + e_dot_ff.")
-      .def_prop_rw("_feedforward", &RobotTask::feedforward, &RobotTask::setFeedforward)
+      .def_prop_rw("_feedforward", &RobotTask::feedforward, &RobotTask::setFeedforward,
+                   "e_dot_ff (dim,) added to the reference (smoothstack.tasks sets it; "
+                   "InvalidInputError on a bad size or a non-finite value).")
       .def_prop_ro(
           "last_error", [](const RobotTask& t) { return VectorXd(t.error()); },
           "The error e at the last update (the stack's step, or update()).")
@@ -152,7 +157,12 @@ void init_robot_tasks(nb::module_& m) {
                                  poseError(error), mask, gain);
           },
           "name"_a, "robot"_a, "frame"_a, "target"_a = nb::none(), "error"_a = "log6",
-          "mask"_a = std::vector<bool>(6, true), "gain"_a = 1.0)
+          "mask"_a = std::vector<bool>(6, true), "gain"_a = 1.0,
+          "The frame's placement driven to target (4 x 4 homogeneous, world; None: the "
+          "placement at the robot's q0), error 'log6' or 'decoupled', mask of the 6 rows "
+          "(x, y, z, rx, ry, rz) kept.\n\n"
+          "Raises:\n    UnknownNameError: no such frame.\n"
+          "    InvalidInputError: a bad target, error, mask or gain.")
       .def_prop_ro("frame", &FrameTask::frame, "The frame's name.")
       .def_prop_ro(
           "frame_id", [](const FrameTask& t) { return Index(t.frameId()); },
@@ -163,12 +173,18 @@ void init_robot_tasks(nb::module_& m) {
             return t.errorType() == PoseError::Log6 ? "log6" : "decoupled";
           },
           "The error convention, 'log6' or 'decoupled'.")
-      .def_prop_ro("_mask", &FrameTask::mask)
-      .def("_target", [](const FrameTask& t) { return homogeneous(t.target()); })
+      .def_prop_ro("_mask", &FrameTask::mask, "The rows kept, over (x, y, z, rx, ry, rz).")
+      .def(
+          "_target", [](const FrameTask& t) { return homogeneous(t.target()); },
+          "The target placement (4 x 4 homogeneous, world frame; m).")
       .def(
           "_set_target", [](FrameTask& t, const Matrix4d& M) { t.setTarget(toSE3(M, "target")); },
-          "target"_a)
-      .def("_current", [](const FrameTask& t) { return homogeneous(t.currentPlacement()); });
+          "target"_a,
+          "Sets the target placement (4 x 4 homogeneous).\n\n"
+          "Raises:\n    InvalidInputError: not finite, not a rigid transform.")
+      .def(
+          "_current", [](const FrameTask& t) { return homogeneous(t.currentPlacement()); },
+          "The frame's placement at the robot's last update (4 x 4 homogeneous).");
 
   nb::class_<RelativeFrameTask, RobotTask>(m, "RelativeFrameTask",
                                            "The pose of a frame A in a frame B driven to a target.")
@@ -181,16 +197,26 @@ void init_robot_tasks(nb::module_& m) {
                                          optionalSE3(target), mask, gain);
           },
           "name"_a, "robot"_a, "frame"_a, "reference_frame"_a, "target"_a = nb::none(),
-          "mask"_a = std::vector<bool>(6, true), "gain"_a = 1.0)
+          "mask"_a = std::vector<bool>(6, true), "gain"_a = 1.0,
+          "The pose of frame in reference_frame driven to target (4 x 4 homogeneous; None: "
+          "the relative pose at q0), mask of the 6 rows kept.\n\n"
+          "Raises:\n    UnknownNameError: no such frame.\n"
+          "    InvalidInputError: a bad target, mask or gain.")
       .def_prop_ro("frame", &RelativeFrameTask::frame, "Frame A's name.")
       .def_prop_ro("reference_frame", &RelativeFrameTask::referenceFrame, "Frame B's name.")
-      .def_prop_ro("_mask", &RelativeFrameTask::mask)
-      .def("_target", [](const RelativeFrameTask& t) { return homogeneous(t.target()); })
+      .def_prop_ro("_mask", &RelativeFrameTask::mask, "The rows kept, over (x, y, z, rx, ry, rz).")
+      .def(
+          "_target", [](const RelativeFrameTask& t) { return homogeneous(t.target()); },
+          "The target pose of A in B (4 x 4 homogeneous; m).")
       .def(
           "_set_target",
           [](RelativeFrameTask& t, const Matrix4d& M) { t.setTarget(toSE3(M, "target")); },
-          "target"_a)
-      .def("_current", [](const RelativeFrameTask& t) { return homogeneous(t.currentRelative()); });
+          "target"_a,
+          "Sets the target pose of A in B (4 x 4 homogeneous).\n\n"
+          "Raises:\n    InvalidInputError: not finite, not a rigid transform.")
+      .def(
+          "_current", [](const RelativeFrameTask& t) { return homogeneous(t.currentRelative()); },
+          "The pose of A in B at the robot's last update (4 x 4 homogeneous).");
 
   nb::class_<JointSpaceTask, RobotTask>(m, "JointSpaceTask",
                                         "Joints driven to target values (JointTask, PostureTask).")
@@ -205,29 +231,45 @@ void init_robot_tasks(nb::module_& m) {
           "target_configuration",
           [](const JointSpaceTask& t) { return VectorXd(t.targetConfiguration()); },
           "The target as a full configuration (nq); only the task's joints matter.")
-      .def("_set_target_configuration", &JointSpaceTask::setTargetConfiguration, "q"_a)
-      .def("_joint_values", &JointSpaceTask::jointValues)
-      .def("_set_joint_values", &JointSpaceTask::setJointValues, "values"_a)
+      .def("_set_target_configuration", &JointSpaceTask::setTargetConfiguration, "q"_a,
+           "Sets the target from a full configuration (nq,).\n\n"
+           "Raises:\n    InvalidInputError: a bad size or value.")
+      .def("_joint_values", &JointSpaceTask::jointValues,
+           "The target values of the task's joints (their coordinates, in row order; rad, m).")
+      .def("_set_joint_values", &JointSpaceTask::setJointValues, "values"_a,
+           "Sets the target values of the task's joints (coordinates, in row order).\n\n"
+           "Raises:\n    InvalidInputError: a bad size or value.")
       .def("set_target_from_current", &JointSpaceTask::setTargetFromCurrent,
            "Sets the target to the joints' current values (robot.q, or q0).");
 
   nb::class_<JointTask, JointSpaceTask>(m, "JointTask", "A subset of joints driven to targets.")
       .def(nb::init<std::string, std::shared_ptr<Robot>, const std::vector<std::string>&,
                     std::optional<VectorXd>, double>(),
-           "name"_a, "robot"_a, "joints"_a, "values"_a = nb::none(), "gain"_a = 1.0);
+           "name"_a, "robot"_a, "joints"_a, "values"_a = nb::none(), "gain"_a = 1.0,
+           "The named joints driven to values (their coordinates, in order; None: q0).\n\n"
+           "Raises:\n    UnknownNameError: no such joint.\n"
+           "    InvalidInputError: no joints, a repeated joint, bad values or gain.");
 
   nb::class_<PostureTask, JointSpaceTask>(m, "PostureTask",
                                           "Every actuated joint driven to a configuration.")
       .def(nb::init<std::string, std::shared_ptr<Robot>, std::optional<VectorXd>, double>(),
-           "name"_a, "robot"_a, "target"_a = nb::none(), "gain"_a = 1.0);
+           "name"_a, "robot"_a, "target"_a = nb::none(), "gain"_a = 1.0,
+           "Every actuated joint driven to target (a configuration (nq,); None: q0).\n\n"
+           "Raises:\n    InvalidInputError: a bad target or gain.");
 
   nb::class_<ComTask, RobotTask>(m, "ComTask", "The centre of mass driven to a target.")
       .def(nb::init<std::string, std::shared_ptr<Robot>, std::optional<Eigen::Vector3d>,
                     const AxisMask&, double>(),
            "name"_a, "robot"_a, "target"_a = nb::none(), "mask"_a = std::vector<bool>(3, true),
-           "gain"_a = 1.0)
-      .def_prop_ro("_mask", &ComTask::mask)
-      .def("_target", [](const ComTask& t) { return Eigen::Vector3d(t.target()); })
-      .def("_set_target", &ComTask::setTarget, "target"_a)
-      .def("_current_com", &ComTask::currentCom);
+           "gain"_a = 1.0,
+           "The centre of mass driven to target (3,) in the world [m] (None: the CoM at q0), "
+           "mask of the x, y, z rows kept.\n\n"
+           "Raises:\n    InvalidInputError: a bad target, mask or gain.")
+      .def_prop_ro("_mask", &ComTask::mask, "The rows kept, over (x, y, z).")
+      .def(
+          "_target", [](const ComTask& t) { return Eigen::Vector3d(t.target()); },
+          "The target CoM (3,) in the world [m].")
+      .def("_set_target", &ComTask::setTarget, "target"_a,
+           "Sets the target CoM (3,) [m].\n\nRaises:\n    InvalidInputError: not finite.")
+      .def("_current_com", &ComTask::currentCom, "The CoM (3,) at the robot's last update [m].");
 }

@@ -42,30 +42,44 @@ void init_solver(nb::module_& m) {
       .def_ro("residual", &LevelDiagnostics::residual, "||J_i qdot - ref_i|| for the final qdot.")
       .def_ro("nullspace_dim", &LevelDiagnostics::nullspace_dim,
               "Dimension of the null space left after the level.")
-      .def("__repr__", [](const LevelDiagnostics& d) {
-        return "LevelDiagnostics(rank=" + std::to_string(d.rank) +
-               ", residual=" + std::to_string(d.residual) +
-               ", nullspace_dim=" + std::to_string(d.nullspace_dim) + ")";
-      });
+      .def(
+          "__repr__",
+          [](const LevelDiagnostics& d) {
+            return "LevelDiagnostics(rank=" + std::to_string(d.rank) +
+                   ", residual=" + std::to_string(d.residual) +
+                   ", nullspace_dim=" + std::to_string(d.nullspace_dim) + ")";
+          },
+          "LevelDiagnostics(rank=..., residual=..., nullspace_dim=...).");
 
-  nb::class_<HierarchicalSolver>(m, "HierarchicalSolver")
+  nb::class_<HierarchicalSolver>(m, "HierarchicalSolver",
+                                 "The strict hierarchy solved by successive null-space "
+                                 "projections (eq. 4-8), damped or not; reusable buffers.")
       .def(
           "__init__",
           [](HierarchicalSolver* self, Index nv, double damping, double rank_threshold) {
             new (self) HierarchicalSolver(nv, {damping, rank_threshold});
           },
-          "nv"_a, "damping"_a = 0.0, "rank_threshold"_a = 1e-10)
-      .def("set_weight", &HierarchicalSolver::setWeight, "W"_a)
-      .def("clear_weight", &HierarchicalSolver::clearWeight)
-      .def_prop_ro("nv", &HierarchicalSolver::nv)
+          "nv"_a, "damping"_a = 0.0, "rank_threshold"_a = 1e-10,
+          "A solver for nv variables: damping delta >= 0 of eq. 7-8 for levels without their "
+          "own; singular values below rank_threshold * ||J_i||_F count as zero.\n\n"
+          "Raises:\n    InvalidInputError: a bad nv, damping or threshold.")
+      .def("set_weight", &HierarchicalSolver::setWeight, "W"_a,
+           "Sets a positive definite weight W (nv, nv) of the variables' metric.\n\n"
+           "Raises:\n    InvalidInputError: a bad shape, or W not symmetric positive definite.")
+      .def("clear_weight", &HierarchicalSolver::clearWeight, "Back to the Euclidean metric.")
+      .def_prop_ro("nv", &HierarchicalSolver::nv, "Number of variables.")
       .def(
           "solve",
           [](HierarchicalSolver& s, const std::vector<MatrixXd>& Js,
              const std::vector<VectorXd>& refs, const std::vector<double>& dampings) {
             return VectorXd(s.solve(makeLevels(Js, refs, dampings)));
           },
-          "Js"_a, "refs"_a, "dampings"_a = std::vector<double>{})
-      .def_prop_ro("diagnostics", &HierarchicalSolver::diagnostics);
+          "Js"_a, "refs"_a, "dampings"_a = std::vector<double>{},
+          "qdot (nv,) of the strict hierarchy Js[0] qdot = refs[0] > Js[1] qdot = refs[1] > "
+          "...; dampings[i] per level if given (< 0: the solver's damping).\n\n"
+          "Raises:\n    InvalidInputError: sizes that differ, values not finite.")
+      .def_prop_ro("diagnostics", &HierarchicalSolver::diagnostics,
+                   "Per level of the last solve: rank, residual, nullspace_dim.");
 
   m.def(
       "solve_weighted",
@@ -73,12 +87,19 @@ void init_solver(nb::module_& m) {
          double epsilon) {
         return smoothstack::solveWeighted(makeLevels(Js, refs, {}), nv, epsilon);
       },
-      "Js"_a, "refs"_a, "nv"_a, "epsilon"_a);
+      "Js"_a, "refs"_a, "nv"_a, "epsilon"_a,
+      "The weighted baseline (eq. 12): min sum_i epsilon^i ||J_i qdot - ref_i||^2 + "
+      "epsilon^n ||qdot||^2, epsilon > 0 (the hierarchy as epsilon -> 0). Returns qdot (nv,).\n\n"
+      "Raises:\n    InvalidInputError: bad sizes or values.");
   m.def(
       "solve_activation",
       [](const std::vector<MatrixXd>& Js, const std::vector<VectorXd>& refs, Index nv,
          const std::vector<double>& activation, double damping) {
         return smoothstack::solveActivation(makeLevels(Js, refs, {}), nv, activation, damping);
       },
-      "Js"_a, "refs"_a, "nv"_a, "activation"_a, "damping"_a = 0.0);
+      "Js"_a, "refs"_a, "nv"_a, "activation"_a, "damping"_a = 0.0,
+      "The activation-matrix baseline (eq. 15/16): one minimisation qdot = (H J)^+ (H ref), "
+      "H = blockdiag(activation[i] I), activation[i] >= 0, damped by damping >= 0. Returns "
+      "qdot (nv,).\n\n"
+      "Raises:\n    InvalidInputError: bad sizes or values.");
 }

@@ -142,6 +142,26 @@ def real_array(value: Any, what: str, ndim: int | None = None) -> np.ndarray:
     return array
 
 
+def finite_real(value: Any, what: str) -> float:
+    """``value`` as a finite float (see :func:`real`; NaN and Inf refused as well)."""
+    out = real(value, what)
+    if not math.isfinite(out):
+        raise InvalidInputError(f"{what} must be finite, got {out}")
+    return out
+
+
+def vector(value: Any, size: int, what: str) -> np.ndarray:
+    """``value`` as a new finite float64 vector of shape ``(size,)`` (see :func:`real_array`)."""
+    if isinstance(value, (str, bytes)) or value is None:
+        raise InvalidInputError(f"{what} must be an array of shape ({size},), got {value!r}")
+    arr = np.array(real_array(value, what), copy=True)
+    if arr.shape != (size,):
+        raise InvalidInputError(f"{what} must have shape ({size},), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"{what} must be finite (got NaN or Inf)")
+    return arr
+
+
 def _short(value: Any) -> str:
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."

@@ -3,6 +3,7 @@ smoothstack C++ core: hierarchical solver and continuous task scheduling
 """
 
 from collections.abc import Sequence
+import enum
 from typing import Annotated, overload
 
 import numpy
@@ -32,32 +33,71 @@ class LevelDiagnostics:
     def nullspace_dim(self) -> int:
         """Dimension of the null space left after the level."""
 
-    def __repr__(self) -> str: ...
+    def __repr__(self) -> str:
+        """LevelDiagnostics(rank=..., residual=..., nullspace_dim=...)."""
 
 class HierarchicalSolver:
-    def __init__(self, nv: int, damping: float = 0.0, rank_threshold: float = 1e-10) -> None: ...
+    """
+    The strict hierarchy solved by successive null-space projections (eq. 4-8), damped or not; reusable buffers.
+    """
 
-    def set_weight(self, W: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]) -> None: ...
+    def __init__(self, nv: int, damping: float = 0.0, rank_threshold: float = 1e-10) -> None:
+        """
+        A solver for nv variables: damping delta >= 0 of eq. 7-8 for levels without their own; singular values below rank_threshold * ||J_i||_F count as zero.
 
-    def clear_weight(self) -> None: ...
+        Raises:
+            InvalidInputError: a bad nv, damping or threshold.
+        """
+
+    def set_weight(self, W: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]) -> None:
+        """
+        Sets a positive definite weight W (nv, nv) of the variables' metric.
+
+        Raises:
+            InvalidInputError: a bad shape, or W not symmetric positive definite.
+        """
+
+    def clear_weight(self) -> None:
+        """Back to the Euclidean metric."""
 
     @property
-    def nv(self) -> int: ...
+    def nv(self) -> int:
+        """Number of variables."""
 
-    def solve(self, Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]], dampings: Sequence[float] = []) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]: ...
+    def solve(self, Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]], dampings: Sequence[float] = []) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        qdot (nv,) of the strict hierarchy Js[0] qdot = refs[0] > Js[1] qdot = refs[1] > ...; dampings[i] per level if given (< 0: the solver's damping).
+
+        Raises:
+            InvalidInputError: sizes that differ, values not finite.
+        """
 
     @property
-    def diagnostics(self) -> list[LevelDiagnostics]: ...
+    def diagnostics(self) -> list[LevelDiagnostics]:
+        """Per level of the last solve: rank, residual, nullspace_dim."""
 
-def solve_weighted(Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]], nv: int, epsilon: float) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]: ...
+def solve_weighted(Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]], nv: int, epsilon: float) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+    """
+    The weighted baseline (eq. 12): min sum_i epsilon^i ||J_i qdot - ref_i||^2 + epsilon^n ||qdot||^2, epsilon > 0 (the hierarchy as epsilon -> 0). Returns qdot (nv,).
 
-def solve_activation(Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]], nv: int, activation: Sequence[float], damping: float = 0.0) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]: ...
+    Raises:
+        InvalidInputError: bad sizes or values.
+    """
+
+def solve_activation(Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]], nv: int, activation: Sequence[float], damping: float = 0.0) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+    """
+    The activation-matrix baseline (eq. 15/16): one minimisation qdot = (H J)^+ (H ref), H = blockdiag(activation[i] I), activation[i] >= 0, damped by damping >= 0. Returns qdot (nv,).
+
+    Raises:
+        InvalidInputError: bad sizes or values.
+    """
 
 class Task:
     """A named (J, ref) pair as the stack sees it."""
 
     @property
-    def name(self) -> str: ...
+    def name(self) -> str:
+        """The task's name (unique in a stack)."""
 
     @property
     def dim(self) -> int:
@@ -87,16 +127,28 @@ class LinearTask(Task):
     A task with a constant Jacobian J (dim x nv) and reference ref, settable at any time.
     """
 
-    def __init__(self, name: str, J: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], ref: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]) -> None: ...
+    def __init__(self, name: str, J: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], ref: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]) -> None:
+        """
+        A task with Jacobian J (dim, nv) and reference ref (dim,).
+
+        Raises:
+            InvalidInputError: an empty name, sizes that differ, a value not finite.
+        """
 
     @property
-    def J(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]: ...
+    def J(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:
+        """
+        The Jacobian (dim, nv), a copy; set: same shape, finite (else InvalidInputError).
+        """
 
     @J.setter
     def J(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], /) -> None: ...
 
     @property
-    def ref(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]: ...
+    def ref(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        The reference (dim,), a copy; set: same size, finite (else InvalidInputError).
+        """
 
     @ref.setter
     def ref(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], /) -> None: ...
@@ -104,162 +156,495 @@ class LinearTask(Task):
     def set(self, J: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], ref: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]) -> None:
         """Sets J and ref together (validated first: on error nothing changes)."""
 
-    def __repr__(self) -> str: ...
+    def __repr__(self) -> str:
+        """LinearTask('name', dim=..., nv=...)."""
+
+class Profile(enum.StrEnum):
+    """Time profile alpha(s) of a transition, s in [0, 1]."""
+
+    def __str__(self, /):
+        """Return str(self)."""
+
+    LINEAR = 'linear'
+    """alpha = s (C0)."""
+
+    SMOOTHSTEP = 'smoothstep'
+    """alpha = 3s^2 - 2s^3 (C1: alpha' = 0 at both ends)."""
+
+    QUINTIC = 'quintic'
+    """alpha = 10s^3 - 15s^4 + 6s^5 (C2)."""
+
+class Mode(enum.StrEnum):
+    """How the stack applies its operations."""
+
+    def __str__(self, /):
+        """Return str(self)."""
+
+    SMOOTH = 'smooth'
+    """Continuous transitions (the paper's method)."""
+
+    CLASSIC = 'classic'
+    """Every operation at once: the discontinuous reference."""
+
+class Strategy(enum.StrEnum):
+    """How a change of order is decomposed."""
+
+    def __str__(self, /):
+        """Return str(self)."""
+
+    SEQUENTIAL = 'sequential'
+    """Adjacent swaps and bottom (de)activations (Section IV)."""
+
+    DIRECT = 'direct'
+    """
+    One blend between the old and new stacks' laws (disturbs the levels in between during the blend).
+    """
+
+class Method(enum.StrEnum):
+    """How two orders are blended."""
+
+    def __str__(self, /):
+        """Return str(self)."""
+
+    BLEND = 'blend'
+    """Interpolate the control laws of both orders (eq. 18)."""
+
+    ACTIVATION = 'activation'
+    """One weighted minimisation (eq. 15/16, a baseline)."""
+
+class EntryState(enum.StrEnum):
+    """How a level of the stack is computed (ActiveEntry.state)."""
+
+    def __str__(self, /):
+        """Return str(self)."""
+
+    ACTIVE = 'active'
+    """Fully in the stack (weight 1)."""
+
+    ACTIVATING = 'activating'
+    """Entering at the bottom (eq. 19)."""
+
+    DEACTIVATING = 'deactivating'
+    """Leaving at the bottom."""
+
+    SWAPPING = 'swapping'
+    """Exchanging priority with a neighbour (eq. 18)."""
+
+    DIRECT = 'direct'
+    """Part of a direct blend of two stacks."""
+
+class TransitionKind(enum.StrEnum):
+    """An elementary transition (TransitionInfo.kind)."""
+
+    def __str__(self, /):
+        """Return str(self)."""
+
+    ACTIVATION = 'activation'
+    """A task entering at the bottom."""
+
+    DEACTIVATION = 'deactivation'
+    """A task leaving at the bottom."""
+
+    SWAP = 'swap'
+    """Two adjacent levels exchanging priority."""
+
+    DIRECT = 'direct'
+    """A blend between two whole stacks."""
+
+class Operation(enum.StrEnum):
+    """A request to the stack (the 'other' of a 'requested' event)."""
+
+    def __str__(self, /):
+        """Return str(self)."""
+
+    PUSH = 'push'
+    """Stack.push."""
+
+    INSERT = 'insert'
+    """Stack.insert."""
+
+    REMOVE = 'remove'
+    """Stack.remove."""
+
+    SWAP = 'swap'
+    """Stack.swap."""
+
+    MOVE = 'move'
+    """Stack.move."""
+
+    CLEAR = 'clear'
+    """Stack.clear."""
+
+class EventKind(enum.StrEnum):
+    """What an Event records."""
+
+    def __str__(self, /):
+        """Return str(self)."""
+
+    REQUESTED = 'requested'
+    """A request applied at a step ('other': the operation)."""
+
+    ACTIVATION_STARTED = 'activation_started'
+    """An activation began."""
+
+    ACTIVATION_FINISHED = 'activation_finished'
+    """An activation ended."""
+
+    DEACTIVATION_STARTED = 'deactivation_started'
+    """A deactivation began."""
+
+    DEACTIVATION_FINISHED = 'deactivation_finished'
+    """A deactivation ended (the task left)."""
+
+    SWAP_STARTED = 'swap_started'
+    """A swap began."""
+
+    SWAP_FINISHED = 'swap_finished'
+    """A swap ended."""
+
+    SWAP_SKIPPED = 'swap_skipped'
+    """Compatible tasks swapped at once (Section IV-C)."""
+
+    DIRECT_STARTED = 'direct_started'
+    """A direct blend began."""
+
+    DIRECT_FINISHED = 'direct_finished'
+    """A direct blend ended."""
+
+    CANCELLED = 'cancelled'
+    """A reversed transition came back to its start."""
+
+    REVERSED = 'reversed'
+    """A transition started running backwards (undoing itself)."""
+
+    DROPPED = 'dropped'
+    """A failing task left at once (no continuous law to leave by)."""
+
+class StackOptions:
+    """
+    The settings of a Stack and their defaults: the one definition of the library's defaults (Python's Stack and the scenario files read them from here).
+    """
+
+    def __init__(self) -> None:
+        """The default settings."""
+
+    @property
+    def duration(self) -> float:
+        """Default transition duration [s]."""
+
+    @property
+    def profile(self) -> Profile:
+        """Time profile of the transitions."""
+
+    @property
+    def mode(self) -> Mode:
+        """Smooth or classic."""
+
+    @property
+    def strategy(self) -> Strategy:
+        """Sequential or direct."""
+
+    @property
+    def method(self) -> Method:
+        """Blend (eq. 18) or activation (eq. 15/16)."""
+
+    @property
+    def damping(self) -> float:
+        """delta of eq. 7-8 for tasks without their own [units of J^2]."""
+
+    @property
+    def rank_threshold(self) -> float:
+        """
+        Relative singular-value threshold of the solver (see HierarchicalSolver).
+        """
+
+    @property
+    def skip_compatible(self) -> bool:
+        """Whether compatible tasks are swapped at once (Section IV-C)."""
+
+    @property
+    def compatibility_tolerance(self) -> float:
+        """
+        ||qdot[i|j] - qdot[j|i]||_inf under which a swap is skipped [rad/s or m/s].
+        """
+
+    @property
+    def max_events(self) -> int:
+        """Bound of the event log (0: unbounded); past it the oldest half goes."""
 
 class Event:
     """Something that happened in the stack."""
 
     @property
-    def time(self) -> float: ...
+    def time(self) -> float:
+        """Stack time of the event [s]."""
 
     @property
-    def kind(self) -> str: ...
+    def kind(self) -> EventKind:
+        """What happened (an EventKind)."""
 
     @property
-    def task(self) -> str: ...
+    def task(self) -> str:
+        """The task concerned ('' for a clear or a direct blend)."""
 
     @property
-    def other(self) -> str: ...
+    def other(self) -> str:
+        """
+        The other task of a swap, or the operation of a request ('' otherwise).
+        """
 
     @property
-    def level(self) -> int: ...
+    def level(self) -> int:
+        """The level concerned (-1: none)."""
 
     @property
-    def duration(self) -> float: ...
+    def duration(self) -> float:
+        """The transition's duration, or the time it took when it ends [s]."""
 
-    def __repr__(self) -> str: ...
+    def __repr__(self) -> str:
+        """Event(time=..., kind='...', task='...', other='...', level=...)."""
 
 class ActiveEntry:
-    """One level of the stack as computed now."""
+    """One level of the stack as computed at the last step."""
 
     @property
-    def name(self) -> str: ...
+    def name(self) -> str:
+        """The task's name."""
 
     @property
-    def level(self) -> int: ...
+    def level(self) -> int:
+        """Its level (0: highest priority)."""
 
     @property
-    def state(self) -> str: ...
-
-    @property
-    def alpha(self) -> float:
-        """Weight of the level's contribution at the last step (alpha of eq. 19)."""
+    def state(self) -> EntryState:
+        """How it is computed (an EntryState)."""
 
     @property
     def weight(self) -> float:
-        """Same as alpha."""
+        """
+        Weight of the level's contribution at the last step, in [0, 1] (alpha of eq. 19 while activating, 1 - alpha while deactivating, 1 otherwise).
+        """
 
-    def __repr__(self) -> str: ...
+    def __repr__(self) -> str:
+        """ActiveEntry('name', level=..., state='...', weight=...)."""
 
 class TransitionInfo:
     """A transition under way."""
 
     @property
-    def kind(self) -> str: ...
+    def kind(self) -> TransitionKind:
+        """Its kind (a TransitionKind)."""
 
     @property
-    def tasks(self) -> list[str]: ...
+    def tasks(self) -> list[str]:
+        """The tasks it moves (a swap: the upper one at the start first)."""
 
     @property
-    def level(self) -> int: ...
+    def level(self) -> int:
+        """The (upper) level it concerns."""
 
     @property
-    def alpha(self) -> float: ...
+    def alpha(self) -> float:
+        """profile(progress) as used by the last step, in [0, 1]."""
 
     @property
-    def progress(self) -> float: ...
+    def progress(self) -> float:
+        """Normalised time s in [0, 1] as used by the last step."""
 
     @property
-    def start_time(self) -> float: ...
+    def start_time(self) -> float:
+        """Stack time it started at [s]."""
 
     @property
-    def duration(self) -> float: ...
+    def duration(self) -> float:
+        """Its duration [s]."""
 
     @property
-    def reversed(self) -> bool: ...
+    def reversed(self) -> bool:
+        """Whether it runs backwards (undoing itself)."""
 
-    def __repr__(self) -> str: ...
+    def __repr__(self) -> str:
+        """TransitionInfo(kind='...', tasks=[...], alpha=...)."""
 
 class Stack:
-    def __init__(self, nv: int, duration: float = 0.3, profile: str = 'smoothstep', mode: str = 'smooth', damping: float = 0.0, strategy: str = 'sequential', method: str = 'blend', skip_compatible: bool = True, compatibility_tolerance: float = 1e-06, rank_threshold: float = 1e-10, max_events: int = 100000) -> None: ...
+    """
+    The continuous scheduler: a strict priority order of tasks that changes while the robot moves (smoothstack.Stack is the documented wrapper).
+    """
 
-    def push(self, task: Task, duration: float | None = None) -> None: ...
+    def __init__(self, nv: int, duration: float = 0.3, profile: Profile | str = Profile.SMOOTHSTEP, mode: Mode | str = Mode.SMOOTH, damping: float = 0.0, strategy: Strategy | str = Strategy.SEQUENTIAL, method: Method | str = Method.BLEND, skip_compatible: bool = True, compatibility_tolerance: float = 1e-06, rank_threshold: float = 1e-10, max_events: int = 100000) -> None:
+        """
+        A stack for nv velocity variables. The settings are those of StackOptions (the enums may be given by name, e.g. mode='smooth').
 
-    def insert(self, task: Task, level: int, duration: float | None = None) -> None: ...
+        Raises:
+            InvalidInputError: a negative or non-finite number, an unknown name.
+        """
 
-    def remove(self, name: str, duration: float | None = None) -> None: ...
+    def push(self, task: Task, duration: float | None = None) -> None:
+        """
+        Requests task at the lowest priority (activation at the bottom, eq. 19); duration [s], None: the default.
 
-    def swap(self, a: str, b: str, duration: float | None = None) -> None: ...
+        Raises:
+            InvalidInputError: a bad duration or task size.
+            DuplicateTaskError: a task of that name is in the stack.
+        """
 
-    def move(self, name: str, level: int, duration: float | None = None) -> None: ...
+    def insert(self, task: Task, level: int, duration: float | None = None) -> None:
+        """
+        Requests task at level (0: highest): activation at the bottom, then swaps upward.
 
-    def clear(self, duration: float | None = None) -> None: ...
+        Raises:
+            InvalidInputError: a bad level, duration or task size.
+            DuplicateTaskError: a task of that name is in the stack.
+        """
+
+    def remove(self, name: str, duration: float | None = None) -> None:
+        """
+        Requests the removal of a task: swaps downward, then deactivation at the bottom.
+
+        Raises:
+            UnknownTaskError: no such task in the requested order.
+            InvalidInputError: a bad duration.
+        """
+
+    def swap(self, a: str, b: str, duration: float | None = None) -> None:
+        """
+        Requests the exchange of two tasks' priorities (successive adjacent swaps).
+
+        Raises:
+            UnknownTaskError: a or b not in the requested order.
+            InvalidInputError: a == b, or a bad duration.
+        """
+
+    def move(self, name: str, level: int, duration: float | None = None) -> None:
+        """
+        Requests a task at another level (successive adjacent swaps).
+
+        Raises:
+            UnknownTaskError: no such task.
+            InvalidInputError: a bad level or duration.
+        """
+
+    def clear(self, duration: float | None = None) -> None:
+        """
+        Requests the removal of every task.
+
+        Raises:
+            InvalidInputError: a bad duration.
+        """
 
     @overload
-    def step(self, dt: float) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]: ...
+    def step(self, dt: float) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        Applies the pending requests, returns qdot (nv,) for the tasks' current J and ref, then advances the clock by dt [s].
+
+        Raises:
+            InvalidInputError: a bad dt, or a task's J/ref of the wrong size or not finite; nothing changes.
+        """
 
     @overload
     def step(self, dt: float, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """
-        The whole control cycle: the tasks' robots updated at q once each, every task once, the cascade; returns qdot.
+        The whole control cycle: the tasks' robots updated at q (nq,) once each, every task once, the cascade; returns qdot (nv,) and advances the clock by dt [s].
+
+        Raises:
+            InvalidInputError: a bad dt or q, or a bad task output; nothing changes.
         """
 
     @property
-    def order(self) -> list[str]: ...
+    def order(self) -> list[str]:
+        """The requested priority order (names, level 0 first)."""
 
     @property
-    def busy(self) -> bool: ...
+    def busy(self) -> bool:
+        """Whether requests are pending or transitions are under way."""
 
     @property
-    def time(self) -> float: ...
+    def time(self) -> float:
+        """The stack's clock [s]."""
 
     @property
-    def active(self) -> list[ActiveEntry]: ...
+    def active(self) -> list[ActiveEntry]:
+        """The levels as computed at the last step (list of ActiveEntry)."""
 
     @property
-    def transitions(self) -> list[TransitionInfo]: ...
+    def transitions(self) -> list[TransitionInfo]:
+        """The transitions under way (list of TransitionInfo)."""
 
     @property
-    def events(self) -> list[Event]: ...
+    def events(self) -> list[Event]:
+        """The event log (list of Event)."""
 
-    def clear_events(self) -> None: ...
-
-    @property
-    def diagnostics(self) -> list[LevelDiagnostics]: ...
-
-    @property
-    def qdot(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]: ...
+    def clear_events(self) -> None:
+        """Empties the event log."""
 
     @property
-    def nv(self) -> int: ...
-
-    def task(self, name: str) -> Task: ...
-
-    def task_names(self) -> list[str]: ...
+    def diagnostics(self) -> list[LevelDiagnostics]:
+        """Per level of the last step: rank, residual, nullspace_dim."""
 
     @property
-    def duration(self) -> float: ...
+    def qdot(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """The last step's output (nv,)."""
 
     @property
-    def damping(self) -> float: ...
+    def nv(self) -> int:
+        """Number of velocity variables."""
+
+    def task(self, name: str) -> Task:
+        """
+        The task named name, requested or still in the stack.
+
+        Raises:
+            UnknownTaskError: no such task.
+        """
+
+    def task_names(self) -> list[str]:
+        """
+        Names of the tasks the next step may read: requested, or still in the stack.
+        """
 
     @property
-    def profile(self) -> str: ...
+    def options(self) -> StackOptions:
+        """The stack's settings (a copy)."""
 
     @property
-    def mode(self) -> str: ...
+    def duration(self) -> float:
+        """Default transition duration [s]."""
 
     @property
-    def strategy(self) -> str: ...
+    def damping(self) -> float:
+        """Damping of the tasks without their own."""
 
     @property
-    def method(self) -> str: ...
+    def profile(self) -> Profile:
+        """Transition profile."""
 
-def profile_value(profile: str, s: float) -> float:
-    """alpha(s) of a transition profile."""
+    @property
+    def mode(self) -> Mode:
+        """Smooth or classic."""
 
-def profile_max_slope(profile: str) -> float:
-    """max |d alpha/ds| of a profile."""
+    @property
+    def strategy(self) -> Strategy:
+        """Sequential or direct."""
+
+    @property
+    def method(self) -> Method:
+        """Blend or activation."""
+
+def profile_value(profile: Profile | str, s: float) -> float:
+    """
+    alpha(s) of a transition profile, s the normalised time (clamped to [0, 1]).
+
+    Raises:
+        InvalidInputError: an unknown profile name.
+    """
+
+def profile_max_slope(profile: Profile | str) -> float:
+    """
+    max |d alpha/ds| of a profile over [0, 1] (1, 3/2, 15/8).
+
+    Raises:
+        InvalidInputError: an unknown profile name.
+    """
 
 class Robot:
     """
@@ -402,7 +787,13 @@ class RobotTask(Task):
     Base of the tasks on a Robot: e(q), J = de/dq and e_dot* = -gain e + feedforward. Subclass it in Python with compute_error() and compute_jacobian() for a custom task.
     """
 
-    def __init__(self, name: str, robot: Robot, dim: int, gain: float = 1.0) -> None: ...
+    def __init__(self, name: str, robot: Robot, dim: int, gain: float = 1.0) -> None:
+        """
+        A task of dim rows on robot, gain lambda >= 0 [1/s].
+
+        Raises:
+            InvalidInputError: an empty name, a bad dim, no robot, a gain < 0 or not finite.
+        """
 
     @property
     def robot(self) -> Robot:
@@ -439,7 +830,14 @@ class RobotTask(Task):
 class FrameTask(RobotTask):
     """The placement of a frame driven to a target placement."""
 
-    def __init__(self, name: str, robot: Robot, frame: str, target: Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order='F')] | None = None, error: str = 'log6', mask: Sequence[bool] = [True, True, True, True, True, True], gain: float = 1.0) -> None: ...
+    def __init__(self, name: str, robot: Robot, frame: str, target: Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order='F')] | None = None, error: str = 'log6', mask: Sequence[bool] = [True, True, True, True, True, True], gain: float = 1.0) -> None:
+        """
+        The frame's placement driven to target (4 x 4 homogeneous, world; None: the placement at the robot's q0), error 'log6' or 'decoupled', mask of the 6 rows (x, y, z, rx, ry, rz) kept.
+
+        Raises:
+            UnknownNameError: no such frame.
+            InvalidInputError: a bad target, error, mask or gain.
+        """
 
     @property
     def frame(self) -> str:
@@ -456,7 +854,14 @@ class FrameTask(RobotTask):
 class RelativeFrameTask(RobotTask):
     """The pose of a frame A in a frame B driven to a target."""
 
-    def __init__(self, name: str, robot: Robot, frame: str, reference_frame: str, target: Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order='F')] | None = None, mask: Sequence[bool] = [True, True, True, True, True, True], gain: float = 1.0) -> None: ...
+    def __init__(self, name: str, robot: Robot, frame: str, reference_frame: str, target: Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order='F')] | None = None, mask: Sequence[bool] = [True, True, True, True, True, True], gain: float = 1.0) -> None:
+        """
+        The pose of frame in reference_frame driven to target (4 x 4 homogeneous; None: the relative pose at q0), mask of the 6 rows kept.
+
+        Raises:
+            UnknownNameError: no such frame.
+            InvalidInputError: a bad target, mask or gain.
+        """
 
     @property
     def frame(self) -> str:
@@ -493,14 +898,33 @@ class JointSpaceTask(RobotTask):
 class JointTask(JointSpaceTask):
     """A subset of joints driven to targets."""
 
-    def __init__(self, name: str, robot: Robot, joints: Sequence[str], values: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')] | None = None, gain: float = 1.0) -> None: ...
+    def __init__(self, name: str, robot: Robot, joints: Sequence[str], values: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')] | None = None, gain: float = 1.0) -> None:
+        """
+        The named joints driven to values (their coordinates, in order; None: q0).
+
+        Raises:
+            UnknownNameError: no such joint.
+            InvalidInputError: no joints, a repeated joint, bad values or gain.
+        """
 
 class PostureTask(JointSpaceTask):
     """Every actuated joint driven to a configuration."""
 
-    def __init__(self, name: str, robot: Robot, target: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')] | None = None, gain: float = 1.0) -> None: ...
+    def __init__(self, name: str, robot: Robot, target: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')] | None = None, gain: float = 1.0) -> None:
+        """
+        Every actuated joint driven to target (a configuration (nq,); None: q0).
+
+        Raises:
+            InvalidInputError: a bad target or gain.
+        """
 
 class ComTask(RobotTask):
     """The centre of mass driven to a target."""
 
-    def __init__(self, name: str, robot: Robot, target: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')] | None = None, mask: Sequence[bool] = [True, True, True], gain: float = 1.0) -> None: ...
+    def __init__(self, name: str, robot: Robot, target: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')] | None = None, mask: Sequence[bool] = [True, True, True], gain: float = 1.0) -> None:
+        """
+        The centre of mass driven to target (3,) in the world [m] (None: the CoM at q0), mask of the x, y, z rows kept.
+
+        Raises:
+            InvalidInputError: a bad target, mask or gain.
+        """

@@ -29,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import _core
-from ._convert import real, real_array
+from ._convert import finite_real, vector
 from .exceptions import InvalidInputError, NotUpdatedError, UnknownNameError
 
 __all__ = ["Robot", "NotUpdatedError", "close_matches_message"]
@@ -57,26 +57,6 @@ def close_matches_message(kind: str, name: object, candidates: Iterable[str]) ->
         hint = ", ".join(repr(m) for m in matches)
         return f"unknown {kind} {name!r} (closest matches: {hint})"
     return f"unknown {kind} {name!r} ({len(names)} {kind}s available, no close match)"
-
-
-def _as_vector(value: Any, size: int, what: str) -> np.ndarray:
-    """Convert ``value`` to a finite float64 vector of shape ``(size,)`` (a new array)."""
-    if isinstance(value, (str, bytes)) or value is None:
-        raise InvalidInputError(f"{what} must be an array of shape ({size},), got {value!r}")
-    arr = np.array(real_array(value, what), copy=True)  # no strings, bools or objects
-    if arr.shape != (size,):
-        raise InvalidInputError(f"{what} must have shape ({size},), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidInputError(f"{what} must be finite (got NaN or Inf)")
-    return arr
-
-
-def _as_real(value: Any, what: str) -> float:
-    """Convert ``value`` to a finite float (bools are refused)."""
-    out = real(value, what)
-    if not np.isfinite(out):
-        raise InvalidInputError(f"{what} must be finite, got {out}")
-    return out
 
 
 def _readonly(arr: Any, dtype: Any = np.float64) -> np.ndarray:
@@ -157,7 +137,7 @@ class Robot(_core.Robot):
         else:
             self.package_dirs = [str(p) for p in package_dirs]
         if q0 is not None:
-            self._set_q0(_as_vector(q0, self.nq, "q0"))
+            self._set_q0(vector(q0, self.nq, "q0"))
         self._pin_model: pin.Model | None = None
         self._visual_model: Any = None
 
@@ -351,7 +331,7 @@ class Robot(_core.Robot):
             InvalidInputError: Not of shape ``(nq,)``, not finite, or a quaternion (unit
                 complex) off the unit sphere by more than :attr:`quaternion_tolerance`.
         """
-        return super().validate_configuration(_as_vector(q, self.nq, what), what)
+        return super().validate_configuration(vector(q, self.nq, what), what)
 
     def update(self, q: Any) -> None:
         """Compute the kinematics at ``q`` once for every task (see the C++ ``update``).
@@ -359,17 +339,17 @@ class Robot(_core.Robot):
         Raises:
             InvalidInputError: ``q`` is invalid; the robot is then left unchanged.
         """
-        super().update(_as_vector(q, self.nq, "q"))
+        super().update(vector(q, self.nq, "q"))
 
     def integrate(self, q: Any, v: Any, dt: float = 1.0) -> np.ndarray:
         """Return ``q ⊕ v·dt`` (``pin.integrate``), a new configuration."""
         return super().integrate(
-            _as_vector(q, self.nq, "q"), _as_vector(v, self.nv, "v"), _as_real(dt, "dt")
+            vector(q, self.nq, "q"), vector(v, self.nv, "v"), finite_real(dt, "dt")
         )
 
     def difference(self, q0: Any, q1: Any) -> np.ndarray:
         """Return the tangent vector ``v`` with ``integrate(q0, v, 1) = q1``, shape ``(nv,)``."""
-        return super().difference(_as_vector(q0, self.nq, "q0"), _as_vector(q1, self.nq, "q1"))
+        return super().difference(vector(q0, self.nq, "q0"), vector(q1, self.nq, "q1"))
 
     # ------------------------------------------------------------------ kinematic queries
     def frame_placement(self, frame: str | int) -> pin.SE3:
@@ -409,9 +389,7 @@ class Robot(_core.Robot):
         out = self.q0 if q is None else self.validate_configuration(q)
         for jname, value in values.items():
             start, nq = self.joint_q_index(jname), self.joint_nq(jname)
-            out[start : start + nq] = _as_vector(
-                np.atleast_1d(value), nq, f"value of joint {jname!r}"
-            )
+            out[start : start + nq] = vector(np.atleast_1d(value), nq, f"value of joint {jname!r}")
         return out
 
     def __repr__(self) -> str:

@@ -390,6 +390,7 @@ class Progress:
         self.last = -1.0
 
     def __call__(self, k: int, n: int) -> None:
+        """Report that step ``k`` of ``n`` is done (redrawn at most every 0.1 s)."""
         if not self.enabled:
             return
         stream = sys.stderr

@@ -26,6 +26,7 @@ file, the line, the field (e.g. ``tasks.left_hand.gain``) and what was expected.
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import math
 import os
@@ -37,7 +38,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from . import _core
+from . import _convert, _core
 from .exceptions import InvalidInputError, ScenarioError
 from .runner import (
     _TIME_TOLERANCE,
@@ -263,18 +264,14 @@ class _Checker:
         units = f" [{unit}]" if unit else ""
         bound = " > 0" if positive else (f" >= {minimum:g}" if minimum is not None else "")
         expected = f"{what}{bound}{units}"
-        out: float | None = None
-        if isinstance(value, bool) or value is None:
-            pass
-        elif isinstance(value, (int, float)):
-            out = float(value)
-        elif isinstance(value, str):
+        number = value
+        if isinstance(value, str):
             # YAML 1.1 reads 1e-6 (no dot) as a string; accept it as the number it means.
-            try:
-                out = float(value)
-            except ValueError:
-                out = None
-        if out is None:
+            with contextlib.suppress(ValueError):
+                number = float(value)
+        try:
+            out = _convert.real(number, "")
+        except InvalidInputError:
             self.add(path, f"expected {expected}, got {_describe(value)}")
             return None
         if not math.isfinite(out):
@@ -287,13 +284,17 @@ class _Checker:
         return out
 
     def integer(self, value: Any, path: Path_, minimum: int = 0, what: str = "an integer") -> int:
-        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-            self.add(path, f"expected {what} >= {minimum}, got {_describe(value)}")
-            return -1
-        return int(value)
+        # A file's 1.0 is not an integer (the shared converter would take it).
+        if isinstance(value, int):
+            with contextlib.suppress(InvalidInputError):
+                return _convert.integer(value, what, minimum=minimum)
+        self.add(path, f"expected {what} >= {minimum}, got {_describe(value)}")
+        return -1
 
     def string(self, value: Any, path: Path_, choices: Any = None, what: str = "a name") -> Any:
-        if not isinstance(value, str) or not value:
+        try:
+            value = _convert.name(value, what)
+        except InvalidInputError:
             expected = f"one of {', '.join(choices)}" if choices else what
             self.add(path, f"expected {expected}, got {_describe(value)}")
             return None
@@ -307,10 +308,11 @@ class _Checker:
         return value
 
     def boolean(self, value: Any, path: Path_) -> bool | None:
-        if not isinstance(value, bool):
+        try:
+            return _convert.boolean(value, "")
+        except InvalidInputError:
             self.add(path, f"expected true or false, got {_describe(value)}")
             return None
-        return value
 
     def vector(
         self, value: Any, path: Path_, size: int | None, unit: str = "", what: str = "numbers"
@@ -1215,7 +1217,6 @@ def _check_steps(
     path: Path_,
 ) -> None:
     """Refuse runs of more than :data:`MAX_STEPS` steps or too large a record."""
-
     steps = rate * duration
     if steps > MAX_STEPS:
         ck.add(
@@ -1791,7 +1792,6 @@ def unfinished_transitions(
         ``None`` if every transition ends before the run does; else the index of the
         timeline operation whose transitions are still under way, and a message.
     """
-
     cfg = dict(sc.stack if settings is None else settings)
     rate = sc.rate if rate is None else float(rate)
     length = sc.duration if duration is None else float(duration)
@@ -1860,7 +1860,6 @@ def _apply_entry(stack: Any, e: Any, tasks: Mapping[str, Any]) -> None:
 
 def _check_with_stack(ck: _Checker, sc: Scenario, tasks: Mapping[str, Any]) -> None:
     """Replay the timeline on a real (empty, never stepped) stack: the core's own checks."""
-
     stack = _core.Stack(sc.nv, duration=sc.stack["transition"])
     dummies = {
         n: _core.LinearTask(n, np.zeros((t.dim, sc.nv)), np.zeros(t.dim)) for n, t in tasks.items()
@@ -1910,7 +1909,6 @@ def run_scenario(
     Raises:
         ScenarioError: Invalid overrides.
     """
-
     rate_hz, length = scenario.run_length(rate, duration)
     robot, stack, tasks, ops, q0 = scenario.build(mode, **overrides)
     settings = scenario.settings(mode, **overrides)

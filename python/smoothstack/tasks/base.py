@@ -26,9 +26,8 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _core
-from .._convert import integer
+from .._convert import finite_real, integer, vector
 from ..exceptions import InvalidInputError
-from ..robot import _as_real, _as_vector
 
 __all__ = ["PoseTarget", "Task", "TaskArguments", "parse_mask", "as_se3", "offset_placement"]
 
@@ -179,7 +178,7 @@ def check_robot(robot: Any) -> _core.Robot:
 
 def check_gain(gain: Any) -> float:
     """``λ ≥ 0`` (1/s)."""
-    g = _as_real(gain, "gain")
+    g = finite_real(gain, "gain")
     if g < 0.0:
         raise InvalidInputError(f"gain must be >= 0, got {g}")
     return g
@@ -216,7 +215,7 @@ class TaskArguments:
     @feedforward.setter
     def feedforward(self, value: Any) -> None:
         self._feedforward = (
-            None if value is None else _as_vector(value, self.dim, f"feedforward of {self.name!r}")
+            None if value is None else vector(value, self.dim, f"feedforward of {self.name!r}")
         )
 
     @property
@@ -227,7 +226,7 @@ class TaskArguments:
     @damping.setter
     def damping(self, value: float | None) -> None:
         if value is not None:
-            value = _as_real(value, "damping")
+            value = finite_real(value, "damping")
             if value < 0.0:
                 raise InvalidInputError(f"damping must be >= 0, got {value}")
         _core.Task.damping.__set__(self, value)

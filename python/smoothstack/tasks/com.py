@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from .. import _core
-from ..robot import _as_vector
+from .._convert import vector
 from .base import TaskArguments, check_gain, check_name, check_robot, parse_mask
 
 __all__ = ["ComTask"]
@@ -49,7 +49,7 @@ class ComTask(TaskArguments, _core.ComTask):
         super().__init__(
             check_name(name),
             robot,
-            None if target is None else _as_vector(target, 3, f"target of task {name!r}"),
+            None if target is None else vector(target, 3, f"target of task {name!r}"),
             parse_mask(mask, "xyz").tolist(),
             check_gain(gain),
         )
@@ -69,7 +69,7 @@ class ComTask(TaskArguments, _core.ComTask):
 
     @target.setter
     def target(self, value: Any) -> None:
-        self._set_target(_as_vector(value, 3, f"target of task {self.name!r}"))
+        self._set_target(vector(value, 3, f"target of task {self.name!r}"))
 
     def set_target(self, target: Any) -> None:
         """Set the target CoM ``(3,)`` (m, world frame)."""
@@ -83,7 +83,7 @@ class ComTask(TaskArguments, _core.ComTask):
         """
         com = self._current_com()
         if offset is not None:
-            com = com + _as_vector(offset, 3, "offset")
+            com = com + vector(offset, 3, "offset")
         self.target = com
         return self.target
 

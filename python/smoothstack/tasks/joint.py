@@ -8,8 +8,8 @@ from typing import Any
 import numpy as np
 
 from .. import _core
+from .._convert import vector
 from ..exceptions import InvalidInputError
-from ..robot import _as_vector
 from .base import TaskArguments, check_gain, check_name, check_robot
 
 __all__ = ["JointTask", "JointSpaceTask"]
@@ -93,7 +93,7 @@ class JointTask(TaskArguments, _core.JointTask):
                     self.robot.joint_id(key)  # raises UnknownNameError for unknown joints
                     raise InvalidInputError(f"joint {key!r} is not a joint of task {self.name!r}")
                 start, nq = slots[key]
-                values[start : start + nq] = _as_vector(
+                values[start : start + nq] = vector(
                     np.atleast_1d(value) if np.ndim(value) == 0 else value,
                     nq,
                     f"target of joint {key!r}",
@@ -101,7 +101,7 @@ class JointTask(TaskArguments, _core.JointTask):
         else:
             if np.ndim(target) == 0 and size == 1 and not isinstance(target, (str, bytes)):
                 target = [target]
-            values = _as_vector(target, size, f"target of task {self.name!r}")
+            values = vector(target, size, f"target of task {self.name!r}")
         self._set_joint_values(values)
 
     def _repr_fields(self) -> str:

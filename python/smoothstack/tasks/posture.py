@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from .. import _core
-from ..robot import _as_vector
+from .._convert import vector
 from .base import TaskArguments, check_gain, check_name, check_robot
 
 __all__ = ["PostureTask"]
@@ -65,9 +65,9 @@ class PostureTask(TaskArguments, _core.PostureTask):
         robot = self.robot
         shape = np.shape(target) if not isinstance(target, (str, bytes)) else None
         if shape == (robot.nq,):
-            values = _as_vector(target, robot.nq, f"target of task {self.name!r}")[self.q_indices]
+            values = vector(target, robot.nq, f"target of task {self.name!r}")[self.q_indices]
         else:
-            values = _as_vector(target, len(self.q_indices), f"target of task {self.name!r}")
+            values = vector(target, len(self.q_indices), f"target of task {self.name!r}")
         self._set_joint_values(values)
 
     def _repr_fields(self) -> str:
