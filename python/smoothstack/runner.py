@@ -451,7 +451,7 @@ def annotate_outcome(run: Run, stack: Any) -> Run:
     ``final_stack``: the stack's levels at the end (names, level 0 first);
     ``joint_limit_margin``: the joint closest to a limit over the run, and by how much.
     """
-    run.meta["final_stack"] = [str(e.name) for e in stack.active]
+    run.meta["final_stack"] = [e.name for e in stack.active]
     margins = run.joint_limit_margin()
     if margins:
         worst = min(margins, key=margins.get)
