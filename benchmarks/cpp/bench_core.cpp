@@ -181,7 +181,7 @@ StackBench makeStack(const Problem& p, StackState state, double damping = 0.0) {
   const std::size_t expected = state == StackState::Steady ? 0 : 1;
   if (b.stack->transitions().size() != expected) {
     for (const auto& e : b.stack->events())
-      std::fprintf(stderr, "%g %s %s %s\n", e.time, e.kind.c_str(), e.task.c_str(),
+      std::fprintf(stderr, "%g %s %s %s\n", e.time, smoothstack::toString(e.kind), e.task.c_str(),
                    e.other.c_str());
     throw std::runtime_error("stack benchmark: unexpected number of transitions");
   }
