@@ -52,6 +52,7 @@ def _override(text: str) -> tuple[str, Any]:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``smoothstack`` (subcommands ``run``, ``compare``, ``validate``)."""
     from . import __version__
+    from .stack import MODES
 
     parser = argparse.ArgumentParser(
         prog="smoothstack",
@@ -108,7 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_run.add_argument(
         "--mode",
-        choices=("classic", "smooth"),
+        choices=MODES,
         default=None,
         help="stack mode (default: the file's stack.mode)",
     )

@@ -1795,7 +1795,7 @@ def unfinished_transitions(
     cfg = dict(sc.stack if settings is None else settings)
     rate = sc.rate if rate is None else float(rate)
     length = sc.duration if duration is None else float(duration)
-    if cfg["mode"] == "classic" or not sc.timeline:
+    if cfg["mode"] == _core.Mode.CLASSIC or not sc.timeline:
         return None
     stack = _core.Stack(
         1,
