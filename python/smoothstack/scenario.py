@@ -26,6 +26,7 @@ file, the line, the field (e.g. ``tasks.left_hand.gain``) and what was expected.
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import math
 import os
@@ -37,7 +38,17 @@ from typing import Any
 import numpy as np
 import yaml
 
+from . import _convert, _core
 from .exceptions import InvalidInputError, ScenarioError
+from .runner import (
+    _TIME_TOLERANCE,
+    MAX_RECORD_BYTES,
+    Operation,
+    annotate_outcome,
+    record_bytes,
+    run_schedule,
+)
+from .stack import DEFAULTS, MODES, OPERATIONS
 
 __all__ = [
     "MODES",
@@ -51,27 +62,26 @@ __all__ = [
     "run_scenario",
 ]
 
-MODES = ("smooth", "classic")
-OPERATIONS = ("push", "insert", "remove", "swap", "move", "clear")
 TASK_TYPES = ("frame", "relative_frame", "posture", "joint", "com", "linear")
 
-#: Settings of the ``stack:`` section and their defaults (those of :class:`smoothstack.Stack`).
+#: Settings of the ``stack:`` section and their defaults: those of :class:`smoothstack.Stack`
+#: (the C++ ``StackOptions``), as plain data; the file's ``transition`` is the ``duration``.
 STACK_DEFAULTS: dict[str, Any] = {
-    "mode": "smooth",
-    "transition": 0.3,
-    "profile": "smoothstep",
-    "damping": 0.0,
-    "strategy": "sequential",
-    "method": "blend",
-    "skip_compatible": True,
-    "compatibility_tolerance": 1e-6,
-    "rank_threshold": 1e-10,
+    "mode": DEFAULTS.mode.value,
+    "transition": DEFAULTS.duration,
+    "profile": DEFAULTS.profile.value,
+    "damping": DEFAULTS.damping,
+    "strategy": DEFAULTS.strategy.value,
+    "method": DEFAULTS.method.value,
+    "skip_compatible": DEFAULTS.skip_compatible,
+    "compatibility_tolerance": DEFAULTS.compatibility_tolerance,
+    "rank_threshold": DEFAULTS.rank_threshold,
 }
 _STACK_CHOICES = {
     "mode": MODES,
-    "profile": ("linear", "smoothstep", "quintic"),
-    "strategy": ("sequential", "direct"),
-    "method": ("blend", "activation"),
+    "profile": tuple(p.value for p in _core.Profile),
+    "strategy": tuple(s.value for s in _core.Strategy),
+    "method": tuple(m.value for m in _core.Method),
 }
 _STACK_UNITS = {
     "transition": "s",
@@ -120,9 +130,6 @@ _OP_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 
 #: Most control steps (rate × duration) of one run; see also runner.MAX_RECORD_BYTES.
 MAX_STEPS = 10_000_000
-
-# Times closer than this count as equal (same control instant).
-_TIME_TOLERANCE = 1e-9
 
 Path_ = tuple[Any, ...]
 
@@ -257,18 +264,14 @@ class _Checker:
         units = f" [{unit}]" if unit else ""
         bound = " > 0" if positive else (f" >= {minimum:g}" if minimum is not None else "")
         expected = f"{what}{bound}{units}"
-        out: float | None = None
-        if isinstance(value, bool) or value is None:
-            pass
-        elif isinstance(value, (int, float)):
-            out = float(value)
-        elif isinstance(value, str):
+        number = value
+        if isinstance(value, str):
             # YAML 1.1 reads 1e-6 (no dot) as a string; accept it as the number it means.
-            try:
-                out = float(value)
-            except ValueError:
-                out = None
-        if out is None:
+            with contextlib.suppress(ValueError):
+                number = float(value)
+        try:
+            out = _convert.real(number, "")
+        except InvalidInputError:
             self.add(path, f"expected {expected}, got {_describe(value)}")
             return None
         if not math.isfinite(out):
@@ -281,13 +284,17 @@ class _Checker:
         return out
 
     def integer(self, value: Any, path: Path_, minimum: int = 0, what: str = "an integer") -> int:
-        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-            self.add(path, f"expected {what} >= {minimum}, got {_describe(value)}")
-            return -1
-        return int(value)
+        # A file's 1.0 is not an integer (the shared converter would take it).
+        if isinstance(value, int):
+            with contextlib.suppress(InvalidInputError):
+                return _convert.integer(value, what, minimum=minimum)
+        self.add(path, f"expected {what} >= {minimum}, got {_describe(value)}")
+        return -1
 
     def string(self, value: Any, path: Path_, choices: Any = None, what: str = "a name") -> Any:
-        if not isinstance(value, str) or not value:
+        try:
+            value = _convert.name(value, what)
+        except InvalidInputError:
             expected = f"one of {', '.join(choices)}" if choices else what
             self.add(path, f"expected {expected}, got {_describe(value)}")
             return None
@@ -301,10 +308,11 @@ class _Checker:
         return value
 
     def boolean(self, value: Any, path: Path_) -> bool | None:
-        if not isinstance(value, bool):
+        try:
+            return _convert.boolean(value, "")
+        except InvalidInputError:
             self.add(path, f"expected true or false, got {_describe(value)}")
             return None
-        return value
 
     def vector(
         self, value: Any, path: Path_, size: int | None, unit: str = "", what: str = "numbers"
@@ -1154,7 +1162,6 @@ class Scenario:
         Raises:
             ScenarioError: An invalid mode or override.
         """
-        from .runner import Operation
         from .stack import Stack
 
         cfg = self.settings(mode, **overrides)
@@ -1210,8 +1217,6 @@ def _check_steps(
     path: Path_,
 ) -> None:
     """Refuse runs of more than :data:`MAX_STEPS` steps or too large a record."""
-    from .runner import MAX_RECORD_BYTES, record_bytes
-
     steps = rate * duration
     if steps > MAX_STEPS:
         ck.add(
@@ -1787,12 +1792,10 @@ def unfinished_transitions(
         ``None`` if every transition ends before the run does; else the index of the
         timeline operation whose transitions are still under way, and a message.
     """
-    from . import _core
-
     cfg = dict(sc.stack if settings is None else settings)
     rate = sc.rate if rate is None else float(rate)
     length = sc.duration if duration is None else float(duration)
-    if cfg["mode"] == "classic" or not sc.timeline:
+    if cfg["mode"] == _core.Mode.CLASSIC or not sc.timeline:
         return None
     stack = _core.Stack(
         1,
@@ -1826,7 +1829,9 @@ def unfinished_transitions(
         stack.step(min(dt, length - t))
     if not stack.busy or culprit is None:
         return None
-    states = ", ".join(f"{a.name} {a.state}" for a in stack.active if a.state != "active")
+    states = ", ".join(
+        f"{a.name} {a.state.value}" for a in stack.active if a.state != _core.EntryState.ACTIVE
+    )
     message = (
         f"the transitions requested from t = {culprit.t:g} s may not finish before the run "
         f"ends at t = {length:g} s (still under way then: {states}); the final stack may "
@@ -1855,8 +1860,6 @@ def _apply_entry(stack: Any, e: Any, tasks: Mapping[str, Any]) -> None:
 
 def _check_with_stack(ck: _Checker, sc: Scenario, tasks: Mapping[str, Any]) -> None:
     """Replay the timeline on a real (empty, never stepped) stack: the core's own checks."""
-    from . import _core
-
     stack = _core.Stack(sc.nv, duration=sc.stack["transition"])
     dummies = {
         n: _core.LinearTask(n, np.zeros((t.dim, sc.nv)), np.zeros(t.dim)) for n, t in tasks.items()
@@ -1906,9 +1909,6 @@ def run_scenario(
     Raises:
         ScenarioError: Invalid overrides.
     """
-    from . import _core
-    from .runner import Operation, annotate_outcome, run_schedule
-
     rate_hz, length = scenario.run_length(rate, duration)
     robot, stack, tasks, ops, q0 = scenario.build(mode, **overrides)
     settings = scenario.settings(mode, **overrides)
@@ -1963,8 +1963,8 @@ def run_scenario(
     run = annotate_outcome(run, stack)
     if stack.busy:
         run.meta["unfinished"] = [
-            {"task": str(e.name), "state": str(e.state)}
+            {"task": e.name, "state": e.state.value}
             for e in stack.active
-            if str(e.state) != "active"
+            if e.state != _core.EntryState.ACTIVE
         ]
     return run
