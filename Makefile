@@ -61,13 +61,15 @@ test-cpp: $(CPP_BUILD)/build.ninja
 	./build/cpp-example/swap_example
 	./build/cpp-example/paper_schedule $(TALOS_FILES)
 
-# The C++ suite again under AddressSanitizer + UBSan, and the thread tests under TSan.
+# The C++ suite (core and robot) again under AddressSanitizer + UBSan, and the thread tests
+# under TSan.
 SAN_FLAGS = -G Ninja -DCMAKE_BUILD_TYPE=Debug -DSMOOTHSTACK_BUILD_TESTS=ON \
   -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake)" $(ROBOTS_DIR)
 test-sanitize: $(CPP_BUILD)/build.ninja
 	cmake -S cpp -B build/cpp-asan $(SAN_FLAGS) -DSMOOTHSTACK_SANITIZE=address,undefined >/dev/null
-	cmake --build build/cpp-asan -j $(JOBS) --target smoothstack_tests
+	cmake --build build/cpp-asan -j $(JOBS) --target smoothstack_tests smoothstack_robot_tests
 	UBSAN_OPTIONS=halt_on_error=1 ./build/cpp-asan/smoothstack_tests --gtest_brief=1
+	UBSAN_OPTIONS=halt_on_error=1 ./build/cpp-asan/smoothstack_robot_tests --gtest_brief=1
 	cmake -S cpp -B build/cpp-tsan $(SAN_FLAGS) -DSMOOTHSTACK_SANITIZE=thread >/dev/null
 	cmake --build build/cpp-tsan -j $(JOBS) --target smoothstack_tests
 	TSAN_OPTIONS=halt_on_error=1 ./build/cpp-tsan/smoothstack_tests --gtest_brief=1 --gtest_filter='*Thread*'

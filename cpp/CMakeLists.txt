@@ -8,6 +8,11 @@ set(SMOOTHSTACK_SANITIZE "" CACHE STRING "Sanitizers for the library and tests, 
 if(SMOOTHSTACK_SANITIZE)
   add_compile_options(-fsanitize=${SMOOTHSTACK_SANITIZE} -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=${SMOOTHSTACK_SANITIZE})
+  if(SMOOTHSTACK_SANITIZE MATCHES "address")
+    # Under ASan, Eigen switches from malloc to its own aligned allocator, whose blocks the
+    # uninstrumented Pinocchio libraries cannot free (and the reverse): keep Eigen's ABI.
+    add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+  endif()
 endif()
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)

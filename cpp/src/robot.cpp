@@ -150,7 +150,9 @@ Robot::Robot(pinocchio::Model model, const std::string& reference, const std::st
 }
 
 void Robot::initialise(const std::string& reference) {
-  data_ = pinocchio::Data(model_);
+  // Built in place: copying a pinocchio::Data reads members its constructor leaves
+  // uninitialised (an Eigen::LLT's status), which UBSan reports.
+  data_ = std::make_unique<pinocchio::Data>(model_);
   free_flyer_ = model_.njoints > 1 && model_.joints[1].shortname() == "JointModelFreeFlyer";
   joint_ids_.clear();
   joint_names_.clear();
@@ -274,8 +276,8 @@ void Robot::revert() {
 void Robot::compute() {
   q_ = last_input_;
   if (model_.nq != model_.nv) pinocchio::normalize(model_, q_);
-  pinocchio::computeJointJacobians(model_, data_, q_);  // includes the forward kinematics
-  pinocchio::updateFramePlacements(model_, data_);
+  pinocchio::computeJointJacobians(model_, *data_, q_);  // includes the forward kinematics
+  pinocchio::updateFramePlacements(model_, *data_);
   updated_ = true;
   com_valid_ = false;
   ++revision_;
@@ -331,33 +333,33 @@ const VectorXd& Robot::q() const {
 
 const pinocchio::SE3& Robot::framePlacement(pinocchio::FrameIndex id) const {
   requireUpdated("frame placement");
-  return data_.oMf[id];
+  return data_->oMf[id];
 }
 
 void Robot::frameJacobian(pinocchio::FrameIndex id, pinocchio::ReferenceFrame rf,
                           Eigen::Ref<MatrixXd> J) const {
   requireUpdated("frame Jacobian");
   J.setZero();  // getFrameJacobian writes the columns of the frame's support only
-  pinocchio::getFrameJacobian(model_, data_, id, rf, J);
+  pinocchio::getFrameJacobian(model_, *data_, id, rf, J);
 }
 
 void Robot::ensureCom() const {
   requireUpdated("the centre of mass");
   if (!com_valid_) {
     // Reuses the joint Jacobians of update(); also fills data.com[0].
-    pinocchio::jacobianCenterOfMass(model_, data_, false);
+    pinocchio::jacobianCenterOfMass(model_, *data_, false);
     com_valid_ = true;
   }
 }
 
 const Eigen::Vector3d& Robot::com() const {
   ensureCom();
-  return data_.com[0];
+  return data_->com[0];
 }
 
 const pinocchio::Data::Matrix3x& Robot::comJacobian() const {
   ensureCom();
-  return data_.Jcom;
+  return data_->Jcom;
 }
 
 }  // namespace smoothstack

@@ -60,7 +60,7 @@ class Robot : public Kinematics {
 
   // --- description -------------------------------------------------------------------
   const pinocchio::Model& model() const { return model_; }
-  const pinocchio::Data& data() const { return data_; }
+  const pinocchio::Data& data() const { return *data_; }
   const std::string& name() const { return name_; }
   bool freeFlyer() const { return free_flyer_; }
   const VectorXd& q0() const { return q0_; }
@@ -124,7 +124,7 @@ class Robot : public Kinematics {
   void compute();
 
   pinocchio::Model model_;
-  mutable pinocchio::Data data_;
+  std::unique_ptr<pinocchio::Data> data_;  // the CoM is filled in lazily, from const queries
   std::string name_;
   bool free_flyer_ = false;
   double quaternion_tolerance_ = 1e-6;
