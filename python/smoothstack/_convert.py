@@ -165,3 +165,10 @@ def vector(value: Any, size: int, what: str) -> np.ndarray:
 def _short(value: Any) -> str:
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+def readonly(values: Any, dtype: Any = np.float64) -> np.ndarray:
+    """A read-only copy of ``values`` as an array of ``dtype`` (what the package hands out)."""
+    out = np.array(values, dtype=dtype)
+    out.flags.writeable = False
+    return out

@@ -29,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import _core
-from ._convert import finite_real, vector
+from ._convert import finite_real, readonly, vector
 from .exceptions import InvalidInputError, NotUpdatedError, UnknownNameError
 
 __all__ = ["Robot", "NotUpdatedError", "close_matches_message"]
@@ -68,12 +68,6 @@ def _vector(value: Any, size: int, what: str) -> np.ndarray:
     if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
         return value
     return vector(value, size, what)
-
-
-def _readonly(arr: Any, dtype: Any = np.float64) -> np.ndarray:
-    out = np.array(arr, dtype=dtype)
-    out.flags.writeable = False
-    return out
 
 
 _REFERENCE_FRAMES = {
@@ -278,32 +272,32 @@ class Robot(_core.Robot):
     @property
     def q_indices(self) -> np.ndarray:
         """Indices in ``q`` of the actuated joints' coordinates (read-only, model order)."""
-        return _readonly(_core.Robot.q_indices.__get__(self), np.intp)
+        return readonly(_core.Robot.q_indices.__get__(self), np.intp)
 
     @property
     def v_indices(self) -> np.ndarray:
         """Indices in ``v`` of the actuated joints' velocities (read-only, model order)."""
-        return _readonly(_core.Robot.v_indices.__get__(self), np.intp)
+        return readonly(_core.Robot.v_indices.__get__(self), np.intp)
 
     @property
     def lower_limits(self) -> np.ndarray:
         """Lower position limits of the actuated joints, over ``q[q_indices]`` (m or rad)."""
-        return _readonly(_core.Robot.lower_limits.__get__(self))
+        return readonly(_core.Robot.lower_limits.__get__(self))
 
     @property
     def upper_limits(self) -> np.ndarray:
         """Upper position limits of the actuated joints, over ``q[q_indices]`` (m or rad)."""
-        return _readonly(_core.Robot.upper_limits.__get__(self))
+        return readonly(_core.Robot.upper_limits.__get__(self))
 
     @property
     def velocity_limits(self) -> np.ndarray:
         """Velocity limits of the actuated joints, over ``v[v_indices]`` (m/s or rad/s)."""
-        return _readonly(_core.Robot.velocity_limits.__get__(self))
+        return readonly(_core.Robot.velocity_limits.__get__(self))
 
     @property
     def effort_limits(self) -> np.ndarray:
         """Effort limits of the actuated joints, over ``v[v_indices]`` (N or N·m)."""
-        return _readonly(_core.Robot.effort_limits.__get__(self))
+        return readonly(_core.Robot.effort_limits.__get__(self))
 
     # ------------------------------------------------------------------ names
     def joint_id(self, name: str) -> int:

@@ -26,7 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _core
-from .._convert import finite_real, integer, vector
+from .._convert import finite_real, integer, readonly, vector
 from ..exceptions import InvalidInputError
 
 __all__ = ["PoseTarget", "Task", "TaskArguments", "parse_mask", "as_se3", "offset_placement"]
@@ -160,13 +160,6 @@ def offset_placement(current: pin.SE3, offset: Any, reference: str) -> pin.SE3:
     return pin.SE3(off.rotation @ current.rotation, current.translation + off.translation)
 
 
-def readonly_mask(values: Any) -> np.ndarray:
-    """A task's axis selection as a read-only boolean array."""
-    out = np.array(values, dtype=bool)
-    out.flags.writeable = False
-    return out
-
-
 def check_name(name: Any) -> str:
     """A task name: a non-empty string."""
     if not isinstance(name, str) or not name:
@@ -259,7 +252,7 @@ class PoseTarget:
     @property
     def mask(self) -> np.ndarray:
         """The 6 selected axes ``[x, y, z, roll, pitch, yaw]`` (read-only)."""
-        return readonly_mask(self._mask)
+        return readonly(self._mask, bool)
 
     @property
     def target(self) -> pin.SE3:

@@ -7,8 +7,8 @@ from typing import Any
 import numpy as np
 
 from .. import _core
-from .._convert import vector
-from .base import TaskArguments, check_gain, check_name, check_robot, parse_mask, readonly_mask
+from .._convert import readonly, vector
+from .base import TaskArguments, check_gain, check_name, check_robot, parse_mask
 
 __all__ = ["ComTask"]
 
@@ -58,7 +58,7 @@ class ComTask(TaskArguments, _core.ComTask):
     @property
     def mask(self) -> np.ndarray:
         """The selected axes ``[x, y, z]`` (read-only)."""
-        return readonly_mask(self._mask)
+        return readonly(self._mask, bool)
 
     @property
     def target(self) -> np.ndarray:
