@@ -81,6 +81,23 @@ void init_robot(nb::module_& m) {
                    "Velocity limits of the actuated joints, over v[v_indices] (m/s, rad/s).")
       .def_prop_ro("effort_limits", &Robot::effortLimits,
                    "Effort limits of the actuated joints, over v[v_indices] (N, N.m).")
+      .def(
+          "velocity_bounds",
+          [](const Robot& r, const nb::DRef<const VectorXd>& q, double dt, double margin,
+             double gain, double acceleration) {
+            VectorXd lo(r.nv()), hi(r.nv());
+            r.velocityBounds(q, dt, {margin, gain, acceleration}, lo, hi);
+            return nb::make_tuple(lo, hi);
+          },
+          "q"_a, "dt"_a, "margin"_a = smoothstack::LimitOptions{}.margin,
+          "gain"_a = smoothstack::LimitOptions{}.gain,
+          "acceleration"_a = smoothstack::LimitOptions{}.acceleration,
+          "(lower, upper) (nv each): the bounds on qdot a Stack enforces at q for a period dt "
+          "[s]. Towards a position limit at distance d (less the margin): min(v_max, gain d / "
+          "dt, sqrt(2 acceleration d)); beyond it, back at most at v_max, gain |d| / dt; "
+          "free-flyer and continuous joints: the velocity limit only.\n\n"
+          "Raises:\n    InvalidInputError: a bad q, dt <= 0, margin < 0, gain outside (0, 1], "
+          "acceleration <= 0.")
       .def_prop_ro(
           "frame_names",
           [](const Robot& r) {

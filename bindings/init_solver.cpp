@@ -78,8 +78,29 @@ void init_solver(nb::module_& m) {
           "qdot (nv,) of the strict hierarchy Js[0] qdot = refs[0] > Js[1] qdot = refs[1] > "
           "...; dampings[i] per level if given (< 0: the solver's damping).\n\n"
           "Raises:\n    InvalidInputError: sizes that differ, values not finite.")
+      .def(
+          "solve",
+          [](HierarchicalSolver& s, const std::vector<MatrixXd>& Js,
+             const std::vector<VectorXd>& refs, const std::vector<double>& dampings,
+             const nb::DRef<const VectorXd>& lower, const nb::DRef<const VectorXd>& upper) {
+            return VectorXd(s.solve(makeLevels(Js, refs, dampings), lower, upper));
+          },
+          "Js"_a, "refs"_a, "dampings"_a, "lower"_a, "upper"_a,
+          "The same under the box lower <= qdot <= upper (nv each, +-inf: none) as level 0, "
+          "strict, above every level; the active set starts from the last bounded solve's.\n\n"
+          "Raises:\n    InvalidInputError: bad levels, or bounds of the wrong size, NaN, or "
+          "lower > upper.")
       .def_prop_ro("diagnostics", &HierarchicalSolver::diagnostics,
-                   "Per level of the last solve: rank, residual, nullspace_dim.");
+                   "Per level of the last solve: rank, residual, nullspace_dim.")
+      .def_prop_ro("saturation", &HierarchicalSolver::saturation,
+                   "The variables held at a bound by the last solve (list of Saturation).")
+      .def_prop_ro(
+          "active_set_changes", [](const HierarchicalSolver& s) { return s.activeSet().changes(); },
+          "Active-set changes (bounds added or released) of the last bounded solve.")
+      .def_prop_ro(
+          "converged", [](const HierarchicalSolver& s) { return s.activeSet().converged(); },
+          "False if the last bounded solve stopped at its anti-cycling cap (qdot is then inside "
+          "the box, the lexicographic optimum not guaranteed).");
 
   m.def(
       "solve_weighted",

@@ -19,23 +19,6 @@ using namespace nb::literals;
 namespace {
 using namespace smoothstack;
 
-// The Python enums are string enums (enum.StrEnum): a member is the string written in logs and
-// files (toString, the one list of names), so it compares equal to it; its name is that string in
-// capitals (EventKind.SWAP_STARTED == "swap_started").
-template <class E>
-void bindEnum(nb::module_& m, const char* name, const char* doc,
-              std::initializer_list<std::pair<E, const char*>> values) {
-  nb::enum_<E> e(m, name, nb::is_str(), doc);
-  for (const auto& [value, value_doc] : values) {
-    std::string upper = toString(value);
-    for (char& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-    e.str_value(upper.c_str(), value, toString(value), value_doc);
-  }
-  // As enum.StrEnum: str() is the name in files ("swap_started"); nanobind installs
-  // Enum.__str__ ("EventKind.SWAP_STARTED"), which numpy and f-strings would then write.
-  e.attr("__str__") = nb::handle(reinterpret_cast<PyObject*>(&PyUnicode_Type)).attr("__str__");
-}
-
 // A setting given as its enum or as its name: a bad name raises InvalidInputError (from the
 // C++ parser) rather than nanobind's TypeError.
 template <class E>
@@ -127,7 +110,16 @@ void init_stack(nb::module_& m) {
       .def_ro("compatibility_tolerance", &StackOptions::compatibility_tolerance,
               "||qdot[i|j] - qdot[j|i]||_inf under which a swap is skipped [rad/s or m/s].")
       .def_ro("max_events", &StackOptions::max_events,
-              "Bound of the event log (0: unbounded); past it the oldest half goes.");
+              "Bound of the event log (0: unbounded); past it the oldest half goes.")
+      .def_ro("joint_limits", &StackOptions::joint_limits,
+              "Whether step(dt, q) enforces the joint limits of the tasks' robot (bounds on "
+              "qdot at level 0, above every task).")
+      .def_ro("limit_margin", &StackOptions::limit_margin,
+              "Distance kept from the position limits [rad or m].")
+      .def_ro("limit_gain", &StackOptions::limit_gain,
+              "Fraction of the distance to a position limit one step may cover, in (0, 1].")
+      .def_ro("limit_acceleration", &StackOptions::limit_acceleration,
+              "Braking deceleration towards a position limit [rad/s^2 or m/s^2]; inf: none.");
 
   nb::class_<Event>(m, "Event", "Something that happened in the stack.")
       .def_ro("time", &Event::time, "Stack time of the event [s].")
@@ -191,7 +183,8 @@ void init_stack(nb::module_& m) {
           [](Stack* self, Index nv, double duration, const OrName<Profile>& profile,
              const OrName<Mode>& mode, double damping, const OrName<Strategy>& strategy,
              const OrName<Method>& method, bool skip_compatible, double compatibility_tolerance,
-             double rank_threshold, std::size_t max_events) {
+             double rank_threshold, std::size_t max_events, bool joint_limits, double limit_margin,
+             double limit_gain, double limit_acceleration) {
             StackOptions o;
             o.duration = duration;
             o.profile = parse(profile, profileFromString);
@@ -203,6 +196,10 @@ void init_stack(nb::module_& m) {
             o.compatibility_tolerance = compatibility_tolerance;
             o.rank_threshold = rank_threshold;
             o.max_events = max_events;
+            o.joint_limits = joint_limits;
+            o.limit_margin = limit_margin;
+            o.limit_gain = limit_gain;
+            o.limit_acceleration = limit_acceleration;
             new (self) Stack(nv, o);
           },
           "nv"_a, "duration"_a = defaults.duration, "profile"_a = defaults.profile,
@@ -211,6 +208,9 @@ void init_stack(nb::module_& m) {
           "skip_compatible"_a = defaults.skip_compatible,
           "compatibility_tolerance"_a = defaults.compatibility_tolerance,
           "rank_threshold"_a = defaults.rank_threshold, "max_events"_a = defaults.max_events,
+          "joint_limits"_a = defaults.joint_limits, "limit_margin"_a = defaults.limit_margin,
+          "limit_gain"_a = defaults.limit_gain,
+          "limit_acceleration"_a = defaults.limit_acceleration,
           "A stack for nv velocity variables. The settings are those of StackOptions (the enums "
           "may be given by name, e.g. mode='smooth').\n\n"
           "Raises:\n    InvalidInputError: a negative or non-finite number, an unknown name.")
@@ -256,6 +256,31 @@ void init_stack(nb::module_& m) {
           "The whole control cycle: the tasks' robots updated at q (nq,) once each, every task "
           "once, the cascade; returns qdot (nv,) and advances the clock by dt [s].\n\n"
           "Raises:\n    InvalidInputError: a bad dt or q, or a bad task output; nothing changes.")
+      .def("set_bounds", &Stack::setBounds, "lower"_a, "upper"_a, Release(),
+           "Bounds on qdot (nv each, +-inf: none) from the next step on, at level 0 above every "
+           "task; intersected with the robot's joint limits where both apply.\n\n"
+           "Raises:\n    InvalidInputError: a wrong size, NaN, or lower > upper; nothing "
+           "changes.")
+      .def("clear_bounds", &Stack::clearBounds, Release(),
+           "Removes the bounds of set_bounds at the next step (the robot's limits stay).")
+      .def_prop_ro(
+          "bounds",
+          [](const Stack& s) -> nb::object {
+            VectorXd lo, hi;
+            bool bounded;
+            {
+              nb::gil_scoped_release r;
+              bounded = s.bounds(&lo, &hi);
+            }
+            if (!bounded) return nb::none();
+            return nb::make_tuple(lo, hi);
+          },
+          "(lower, upper) used by the last step, or None if it was not bounded.")
+      .def_prop_ro("saturation", released(&Stack::saturation),
+                   "The variables held at a bound at the last step (list of Saturation; during "
+                   "a blend, those of its heaviest law).")
+      .def_prop_ro("active_set_changes", released(&Stack::activeSetChanges),
+                   "Active-set changes of the last step, summed over the laws it blends.")
       .def_prop_ro("order", released(&Stack::order),
                    "The requested priority order (names, level 0 first).")
       .def_prop_ro("busy", released(&Stack::busy),

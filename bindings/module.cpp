@@ -7,6 +7,7 @@ NB_MODULE(_core, m) {
   nb::set_leak_warnings(false);
   m.doc() = "smoothstack C++ core: hierarchical solver and continuous task scheduling";
   init_errors(m);
+  init_limits(m);
   init_solver(m);
   init_tasks(m);
   init_stack(m);

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include <pinocchio/algorithm/center-of-mass.hpp>
@@ -168,6 +169,30 @@ void Robot::initialise(const std::string& reference) {
   }
   q_indices_ = Eigen::Map<Eigen::VectorXi>(qi.data(), static_cast<Index>(qi.size()));
   v_indices_ = Eigen::Map<Eigen::VectorXi>(vi.data(), static_cast<Index>(vi.size()));
+  // Limits per velocity coordinate; "no limit" in a URDF reads as 0 or a huge value.
+  const double inf = std::numeric_limits<double>::infinity();
+  auto finite = [](double x) { return std::isfinite(x) && std::abs(x) < 1e10; };
+  limits_.position_index.setConstant(model_.nv, -1);
+  limits_.position_lower.setConstant(model_.nv, -inf);
+  limits_.position_upper.setConstant(model_.nv, inf);
+  limits_.velocity.setConstant(model_.nv, inf);
+  for (pinocchio::JointIndex j : joint_ids_) {
+    const auto& jm = model_.joints[j];
+    for (int k = 0; k < jm.nv(); ++k) {
+      const int iv = jm.idx_v() + k;
+      const double v = model_.velocityLimit(iv);
+      if (finite(v) && v > 0.0) limits_.velocity(iv) = v;
+    }
+    if (jm.nq() == 1 && jm.nv() == 1) {
+      const int iq = jm.idx_q();
+      const int iv = jm.idx_v();
+      const double lo = model_.lowerPositionLimit(iq);
+      const double hi = model_.upperPositionLimit(iq);
+      if (finite(lo) || finite(hi)) limits_.position_index(iv) = iq;
+      if (finite(lo)) limits_.position_lower(iv) = lo;
+      if (finite(hi)) limits_.position_upper(iv) = hi;
+    }
+  }
   configurations_.clear();
   for (const auto& [key, value] : model_.referenceConfigurations) configurations_[key] = value;
   const auto it = configurations_.find(reference);
@@ -203,6 +228,20 @@ void Robot::setQuaternionTolerance(double tolerance) {
     throw InvalidInput("quaternion_tolerance must be finite and > 0");
   }
   quaternion_tolerance_ = tolerance;
+}
+
+void Robot::velocityBounds(const Eigen::Ref<const VectorXd>& q, double dt,
+                           const LimitOptions& options, Eigen::Ref<VectorXd> lower,
+                           Eigen::Ref<VectorXd> upper) const {
+  validateConfiguration(q);
+  if (!std::isfinite(dt) || !(dt > 0.0)) {
+    throw InvalidInput("dt must be finite and > 0, got " + std::to_string(dt));
+  }
+  validateLimitOptions(options);
+  if (lower.size() != model_.nv || upper.size() != model_.nv) {
+    throw InvalidInput("lower and upper must have nv = " + std::to_string(model_.nv) + " entries");
+  }
+  smoothstack::velocityBounds(limits_, options, q, dt, lower, upper);
 }
 
 VectorXd Robot::lowerLimits() const { return model_.lowerPositionLimit(q_indices_); }

@@ -42,6 +42,7 @@ void Cascade::reserveRows(Index max_rows) {
   M_.resize(2 * max_rows, max_rows);
   rhs_.resize(2 * max_rows);
   y_.resize(max_rows);
+  mtau_.resize(max_rows);
   if (work_.size() < nv_ + 2 * max_rows) work_.resize(nv_ + 2 * max_rows);
 }
 
@@ -51,6 +52,7 @@ void Cascade::setMetric(const MatrixXd& W) {
   Z0_ = MatrixXd::Identity(nv_, nv_);
   llt.matrixU().solveInPlace(Z0_);  // U = L^T, so Z0 = U^{-1} = L^{-T}
   metric_scale_ = Z0_.colwise().norm().maxCoeff();
+  metric_ = W;
   has_metric_ = true;
   reset();
 }
@@ -67,6 +69,8 @@ void Cascade::reset() {
   explicit_ = false;
   off_ = 0;
   r_ = nv_;
+  nfix_ = 0;
+  level_count_ = 0;
   qdot_.setZero();
 }
 
@@ -81,6 +85,68 @@ void Cascade::copyStateFrom(const Cascade& other) {
     H_.leftCols(off_) = other.H_.leftCols(off_);
     hcoeffs_.head(off_) = other.hcoeffs_.head(off_);
   }
+  nfix_ = other.nfix_;
+  level_count_ = other.level_count_;
+  if (nfix_ > 0) {
+    D_.leftCols(nfix_) = other.D_.leftCols(nfix_);
+    mlevel_.head(nfix_) = other.mlevel_.head(nfix_);
+    mvalue_.head(nfix_) = other.mvalue_.head(nfix_);
+  }
+}
+
+void Cascade::fixVariables(const Eigen::Ref<const Eigen::VectorXi>& idx,
+                           const Eigen::Ref<const VectorXd>& values) {
+  nfix_ = 0;
+  const Index s = idx.size();
+  if (s == 0) return;
+  if (D_.cols() < nv_) {
+    // First use: sized for nv fixed variables, never again.
+    sel_.setZero(nv_, nv_);
+    D_.resize(nv_, nv_);
+    B_.resize(std::max(nv_, max_rows_), nv_);
+    Y_.resize(nv_, nv_);
+    V_.resize(nv_, nv_);
+    Rs_.resize(2 * std::max(nv_, max_rows_), nv_);
+    mlevel_.resize(nv_);
+    mvalue_.resize(nv_);
+    grad_.resize(nv_);
+    gtol_.resize(nv_);
+  }
+  reserveRows(nv_);
+  auto E = sel_.topRows(s);
+  E.setZero();
+  for (Index i = 0; i < s; ++i) E(i, idx(i)) = 1.0;
+  D_.leftCols(s).setZero();
+  mlevel_.head(s).setConstant(-1);
+  mvalue_.head(s).setZero();
+  nfix_ = s;
+  // The sensitivity of this level to its own values is the identity.
+  B_.topLeftCorner(s, s).setIdentity();
+  addLevelImpl(E, values, 0.0, 1e-12, 1.0, true);
+}
+
+void Cascade::recordMultipliers(const VectorXd& gradient, const VectorXd& tolerance) {
+  for (Index j = 0; j < nfix_; ++j) {
+    if (mlevel_(j) < 0 && std::abs(gradient(j)) > tolerance(j)) {
+      mlevel_(j) = static_cast<int>(level_count_);
+      mvalue_(j) = gradient(j);
+    }
+  }
+}
+
+void Cascade::finishLevels() {
+  if (nfix_ == 0) return;
+  // The implicit last level, min 1/2 ||qdot||_W^2: derivative qdot^T W D.
+  auto g = grad_.head(nfix_);
+  if (has_metric_) {
+    v_.noalias() = metric_ * qdot_;
+  } else {
+    v_ = qdot_;
+  }
+  g.noalias() = D_.leftCols(nfix_).transpose() * v_;
+  const double scale = v_.norm();
+  for (Index j = 0; j < nfix_; ++j) gtol_(j) = 1e-9 * scale * D_.col(j).norm() + 1e-300;
+  recordMultipliers(grad_, gtol_);
 }
 
 void Cascade::materialize() {
@@ -98,8 +164,45 @@ void Cascade::materialize() {
 
 Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
                         double damping, double rank_threshold, double weight) {
+  if (nfix_ == 0 || J.rows() == 0) {
+    const Index k = addLevelImpl(J, ref, damping, rank_threshold, weight, false);
+    ++level_count_;
+    return k;
+  }
+  // With fixed variables: B = -J D, the sensitivity right-hand sides, and, by the envelope
+  // theorem, the multipliers d(1/2 ||J qdot - ref||^2)/d(values) = (J D)^T (J qdot - ref)
+  // with D taken before this level's contribution and qdot after it.
+  const Index m = J.rows();
+  const Index s = nfix_;
+  reserveRows(m);
+  if (B_.rows() < m) B_.resize(std::max(m, nv_), nv_);
+  auto B = B_.topLeftCorner(m, s);
+  B.noalias() = -J * D_.leftCols(s);
+  // A derivative below round-off of J D counts as zero: J D of a level implied by the levels
+  // above is round-off, not a preference of that level.
+  const double jnorm = J.norm();
+  for (Index j = 0; j < s; ++j) gtol_(j) = jnorm * D_.col(j).norm();
+  const Index k = addLevelImpl(J, ref, damping, rank_threshold, weight, true);
+  // b_ is free again: the level's residual J qdot - ref.
+  auto w = b_.head(m);
+  w.noalias() = J * qdot_;
+  w -= ref;
+  // B was scaled inside addLevelImpl: recompute -J D_before from D_after - contribution is
+  // not possible, so the gradient uses the column norms taken above and J D_before = -B / s.
+  grad_.head(s).noalias() = -(B.transpose() * w) * last_scale_;
+  const double scale = jnorm * qdot_.norm() + ref.norm();
+  for (Index j = 0; j < s; ++j) gtol_(j) = 1e-9 * gtol_(j) * scale + 1e-300;
+  recordMultipliers(grad_, gtol_);
+  ++level_count_;
+  return k;
+}
+
+Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
+                            const Eigen::Ref<const VectorXd>& ref, double damping,
+                            double rank_threshold, double weight, bool track) {
   const Index m = J.rows();
   const Index r = r_;
+  last_scale_ = 1.0;
   if (m == 0 || r == 0) return 0;
   reserveRows(m);
 
@@ -137,6 +240,10 @@ Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<co
   const double inv_scale = std::ldexp(1.0, -std::clamp(std::ilogb(jmax), -1021, 1021));
   W *= inv_scale;
   b *= inv_scale;
+  if (track) {
+    B_.topLeftCorner(m, nfix_) *= inv_scale;
+    last_scale_ = 1.0 / inv_scale;
+  }
 
   // Rank threshold from the unprojected Jacobian: when the levels above consumed all the
   // directions this level needs, (J Z) has round-off singular values that must count as 0.
@@ -202,6 +309,7 @@ Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<co
       double tau = 0.0;
       double beta = 0.0;
       M.col(i).segment(i, rows - i).makeHouseholderInPlace(tau, beta);
+      mtau_(i) = tau;
       M(i, i) = beta;
       auto essential = M.col(i).segment(i + 1, rows - i - 1);
       if (i + 1 < k) {
@@ -241,6 +349,7 @@ Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<co
     v_.noalias() = Zbuf_.middleCols(off_, r) * u;
   }
   if (!v_.allFinite()) return 0;
+  if (track) sensitivity(m, k, r, damping, inv_scale, weight);
 
   // Commit. Z <- Z Q_level: its first k columns span the level's row space, the others the
   // null space left to the levels below.
@@ -263,6 +372,55 @@ Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<co
   // the levels above hold about twice the directions left (keeps the cost linear in levels).
   if (!explicit_ && r_ > 0 && off_ > 2 * r_) materialize();
   return k;
+}
+
+void Cascade::sensitivity(Index m, Index k, Index r, double damping, double inv_scale,
+                          double weight) {
+  // The level's solution map applied to the sensitivity right-hand sides B (m x s): the same
+  // factorisation as for b, then the same way back to qdot coordinates. D += weight Z Q [Y; 0].
+  const Index s = nfix_;
+  auto W = W_.block(explicit_ ? 0 : off_, 0, r, m);
+  auto Y = Y_.topLeftCorner(r, s);
+  Y.setZero();
+  if (damping <= 0.0 && k == m) {
+    for (Index c = 0; c < m; ++c) Y.row(c) = B_.row(perm_(c)).head(s);
+    M_.topLeftCorner(k, k).triangularView<Eigen::Lower>().solveInPlace(Y.topRows(k));
+  } else {
+    const Index rows = damping > 0.0 ? m + k : m;
+    auto M = M_.topLeftCorner(rows, k);
+    if (Rs_.rows() < rows) Rs_.resize(rows, nv_);  // only for a level larger than any before
+    auto R = Rs_.topLeftCorner(rows, s);           // [P^T B; 0]
+    for (Index c = 0; c < m; ++c) R.row(c) = B_.row(perm_(c)).head(s);
+    if (rows > m) R.bottomRows(rows - m).setZero();
+    for (Index i = 0; i < k; ++i) {
+      R.bottomRows(rows - i).applyHouseholderOnTheLeft(M.col(i).segment(i + 1, rows - i - 1),
+                                                       mtau_(i), work_.data());
+    }
+    Y.topRows(k) = R.topRows(k);
+    M.topLeftCorner(k, k).triangularView<Eigen::Upper>().solveInPlace(Y.topRows(k));
+  }
+  (void)inv_scale;
+  for (Index i = k - 1; i >= 0; --i) {
+    Y.bottomRows(r - i).applyHouseholderOnTheLeft(W.col(i).segment(i + 1, r - i - 1), tau_(i),
+                                                  work_.data());
+  }
+  auto V = V_.topLeftCorner(nv_, s);
+  if (!explicit_) {
+    const Index K = off_;
+    V.topRows(K).setZero();
+    V.bottomRows(r) = Y;
+    for (Index j = K - 1; j >= 0; --j) {
+      V.bottomRows(nv_ - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, nv_ - j - 1),
+                                                      hcoeffs_(j), work_.data());
+    }
+    if (has_metric_) {
+      Y_.topLeftCorner(nv_, s).noalias() = Z0_ * V;
+      V = Y_.topLeftCorner(nv_, s);
+    }
+  } else {
+    V.noalias() = Zbuf_.middleCols(off_, r) * Y;
+  }
+  D_.leftCols(s).noalias() += weight * V;
 }
 
 double residualNorm(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
@@ -357,7 +515,7 @@ void HierarchicalSolver::setWeight(const MatrixXd& W) {
 
 void HierarchicalSolver::clearWeight() { cascade_.clearMetric(); }
 
-const VectorXd& HierarchicalSolver::solve(const std::vector<LevelRef>& levels) {
+void HierarchicalSolver::validate(const std::vector<LevelRef>& levels) {
   Index max_rows = 0;
   for (std::size_t i = 0; i < levels.size(); ++i) {
     const LevelRef& lv = levels[i];
@@ -369,18 +527,48 @@ const VectorXd& HierarchicalSolver::solve(const std::vector<LevelRef>& levels) {
   }
   cascade_.reserveRows(max_rows);
   if (diagnostics_.size() != levels.size()) diagnostics_.resize(levels.size());
-  cascade_.reset();
+}
+
+void HierarchicalSolver::addLevels(Cascade& c, const std::vector<LevelRef>& levels) {
   for (std::size_t i = 0; i < levels.size(); ++i) {
     const LevelRef& lv = levels[i];
     const double damping = lv.damping >= 0.0 ? lv.damping : options_.damping;
-    diagnostics_[i].rank = cascade_.addLevel(lv.J, lv.ref, damping, options_.rank_threshold);
-    diagnostics_[i].nullspace_dim = cascade_.nullspaceDim();
+    diagnostics_[i].rank = c.addLevel(lv.J, lv.ref, damping, options_.rank_threshold);
+    diagnostics_[i].nullspace_dim = c.nullspaceDim();
   }
+}
+
+void HierarchicalSolver::finish(const std::vector<LevelRef>& levels) {
   const VectorXd& qdot = cascade_.qdot();
   for (std::size_t i = 0; i < levels.size(); ++i) {
     diagnostics_[i].residual = residualNorm(levels[i].J, levels[i].ref, qdot);
   }
-  return qdot;
+}
+
+const VectorXd& HierarchicalSolver::solve(const std::vector<LevelRef>& levels) {
+  validate(levels);
+  bounded_ = false;
+  cascade_.reset();
+  addLevels(cascade_, levels);
+  finish(levels);
+  return cascade_.qdot();
+}
+
+const VectorXd& HierarchicalSolver::solve(const std::vector<LevelRef>& levels,
+                                          const Eigen::Ref<const VectorXd>& lower,
+                                          const Eigen::Ref<const VectorXd>& upper) {
+  validate(levels);
+  validateBounds(lower, upper, nv_);
+  if (active_set_.nv() != nv_) active_set_.resize(nv_);
+  bounded_ = true;
+  active_set_.solve(cascade_, lower, upper, [&](Cascade& c) { addLevels(c, levels); });
+  finish(levels);
+  return cascade_.qdot();
+}
+
+const std::vector<Saturation>& HierarchicalSolver::saturation() const {
+  static const std::vector<Saturation> none;
+  return bounded_ ? active_set_.saturation() : none;
 }
 
 }  // namespace smoothstack

@@ -79,7 +79,16 @@ Stack::Stack(Index nv, StackOptions options) : nv_(nv), options_(options) {
   if (!std::isfinite(options.compatibility_tolerance) || options.compatibility_tolerance < 0.0) {
     throw InvalidInput("compatibility_tolerance must be finite and >= 0");
   }
+  validateLimitOptions(options.limitOptions());
   last_duration_ = options.duration;
+  lower_.setZero(nv);
+  upper_.setZero(nv);
+  robot_lower_.setZero(nv);
+  robot_upper_.setZero(nv);
+  user_lower_.setZero(nv);
+  user_upper_.setZero(nv);
+  pending_lower_.setZero(nv);
+  pending_upper_.setZero(nv);
   cascade_.resize(nv, 6);
   branch_.resize(nv, 6);
   pairJ_.resize(12, nv);
@@ -134,6 +143,22 @@ void Stack::checkNewTask(const TaskPtr& task) const {
 }
 
 void Stack::enqueue(Request r) { pending_.push_back(std::move(r)); }
+
+void Stack::setBounds(const Eigen::Ref<const VectorXd>& lower,
+                      const Eigen::Ref<const VectorXd>& upper) {
+  validateBounds(lower, upper, nv_);
+  std::lock_guard<std::mutex> lock(mutex_);
+  pending_lower_ = lower;
+  pending_upper_ = upper;
+  pending_bounds_ = true;
+  pending_has_ = true;
+}
+
+void Stack::clearBounds() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  pending_bounds_ = true;
+  pending_has_ = false;
+}
 
 void Stack::push(TaskPtr task, std::optional<double> duration) {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -317,6 +342,18 @@ const VectorXd& Stack::stepImpl(double dt, const Eigen::Ref<const VectorXd>* q) 
 
   // The step computes qdot at time_ (the requests are applied, and logged, at that time),
   // then the clock and the transitions advance by dt for the next step.
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (pending_bounds_) {
+      user_bounds_ = pending_has_;
+      if (pending_has_) {
+        user_lower_ = pending_lower_;
+        user_upper_ = pending_upper_;
+      }
+      pending_bounds_ = false;
+    }
+  }
+  computeBounds(dt, q);
   finishDue();
   for (const Request& r : processing_) applyRequest(r);
   if (!processing_.empty()) dirty_ = true;
@@ -685,31 +722,93 @@ void Stack::sizeForks() {
   for (Cascade& c : forks_) c.reserveRows(rows);
 }
 
-void Stack::evaluate() {
-  for (Transition& tr : transitions_) tr.s_used = tr.s;
-  for (const Transition& tr : transitions_) {
-    if (tr.kind == TransitionKind::Direct) {
-      evaluateDirect(tr);
-      return;
+void Stack::computeBounds(double dt, const Eigen::Ref<const VectorXd>* q) {
+  // The robot's limits: those of the first task's kinematics that has them.
+  const JointLimits* limits = nullptr;
+  if (q && options_.joint_limits) {
+    for (const auto& r : registry_) {
+      const Kinematics* k = r.task->kinematics();
+      if (k && k->jointLimits() && k->jointLimits()->nv() == nv_) {
+        limits = k->jointLimits();
+        break;
+      }
     }
   }
-  if (diagnostics_.size() != entries_.size()) diagnostics_.resize(entries_.size());
+  bounded_ = user_bounds_ || limits;
+  if (!bounded_) return;
+  if (limits) {
+    velocityBounds(*limits, options_.limitOptions(), *q, dt, robot_lower_, robot_upper_);
+    if (!user_bounds_) {
+      lower_ = robot_lower_;
+      upper_ = robot_upper_;
+      return;
+    }
+    for (Index j = 0; j < nv_; ++j) {
+      lower_(j) = std::max(robot_lower_(j), user_lower_(j));
+      upper_(j) = std::min(robot_upper_(j), user_upper_(j));
+      if (lower_(j) > upper_(j)) {  // disjoint: the robot's limits win
+        lower_(j) = robot_lower_(j);
+        upper_(j) = robot_upper_(j);
+      }
+    }
+    return;
+  }
+  lower_ = user_lower_;
+  upper_ = user_upper_;
+}
+
+void Stack::evaluate() {
+  for (Transition& tr : transitions_) tr.s_used = tr.s;
+  const bool direct =
+      std::any_of(transitions_.begin(), transitions_.end(),
+                  [](const Transition& t) { return t.kind == TransitionKind::Direct; });
   // A swap's compatibility must hold in every branch it is evaluated in: start from the most
   // permissive verdict and keep the weakest.
+  bool checking = false;
   for (Transition& tr : transitions_) {
-    if (tr.check_compat) tr.verdict = Verdict::Skip;
+    if (tr.check_compat) {
+      tr.verdict = Verdict::Skip;
+      checking = true;
+    }
   }
-  cascade_.reset();
-  evaluateFrom(0, 0);
+  if (bounded_) {
+    // The verdict of the unbounded laws decides where no bound holds (the laws are then the
+    // same); where one holds, the bounded laws of both orders must agree.
+    if (checking && !direct) {
+      if (diagnostics_.size() != entries_.size()) diagnostics_.resize(entries_.size());
+      cascade_.reset();
+      evaluateFrom(0, 0);
+      for (Transition& tr : transitions_) {
+        tr.free_verdict = tr.verdict;
+        if (tr.check_compat) tr.verdict = Verdict::Skip;
+      }
+    }
+    evaluateBounded();
+    if (checking && !direct && !any_saturated_) {
+      for (Transition& tr : transitions_) tr.verdict = tr.free_verdict;
+    }
+  } else {
+    changes_ = 0;
+    saturation_.clear();
+    if (direct) {
+      for (const Transition& tr : transitions_) {
+        if (tr.kind == TransitionKind::Direct) evaluateDirect(tr);
+      }
+      return;
+    }
+    if (diagnostics_.size() != entries_.size()) diagnostics_.resize(entries_.size());
+    cascade_.reset();
+    evaluateFrom(0, 0);
+    const VectorXd& q = cascade_.qdot();
+    for (std::size_t i = 0; i < entries_.size(); ++i) {
+      diagnostics_[i].residual = residualNorm(entries_[i]->jacobian(), entries_[i]->reference(), q);
+    }
+  }
   for (Transition& tr : transitions_) {
     if (!tr.check_compat) continue;
     tr.check_compat = false;
     tr.skip = tr.verdict == Verdict::Skip;
     tr.in_place = tr.verdict == Verdict::DeactivateInPlace;
-  }
-  const VectorXd& q = cascade_.qdot();
-  for (std::size_t i = 0; i < entries_.size(); ++i) {
-    diagnostics_[i].residual = residualNorm(entries_[i]->jacobian(), entries_[i]->reference(), q);
   }
 }
 
@@ -739,14 +838,23 @@ void Stack::evaluateFrom(std::size_t begin, std::size_t depth) {
       //   qdot = weight * qdot[with it] + (1 - weight) * qdot[without it],
       // two strict laws (or, recursively, convex combinations of them). At the bottom this is
       // eq. 19 exactly.
+      // The "without" result is kept in a slot of this entry's own (the forks above it
+      // count them): the "with" branch below forks again at the same depth, and would
+      // overwrite a slot indexed by depth.
+      std::size_t slot = 0;
+      for (std::size_t j = 0; j < i; ++j) {
+        const Transition* up = transitionOf(entries_[j]);
+        slot += up && (up->kind == TransitionKind::Activation ||
+                       up->kind == TransitionKind::Deactivation);
+      }
       Cascade& without = cascadeAt(depth + 1);
       without.copyStateFrom(c);
       evaluateFrom(i + 1, depth + 1);
-      saved_[depth] = without.qdot();
+      saved_[slot] = without.qdot();
       const Index k = addTask(c, t, 1.0);
       diagnostics_[i] = {k, 0.0, r0 - k};
       evaluateFrom(i + 1, depth);
-      c.qdot() = weight * c.qdot() + (1.0 - weight) * saved_[depth];
+      c.qdot() = weight * c.qdot() + (1.0 - weight) * saved_[slot];
       return;
     }
     Index k = 0;
@@ -883,6 +991,237 @@ void Stack::evaluateDirect(const Transition& tr) {
   for (const Task* t : tr.from) {
     if (std::find(tr.to.begin(), tr.to.end(), t) == tr.to.end()) residual(t);
   }
+}
+
+// ---------------------------------------------------------------- bounded evaluation
+//
+// With bounds, the blends of eq. 18/19 are taken between whole strict laws, each solved
+// under the bounds with its own active set: the law of a hierarchy under a box is not affine
+// in the qdot its lower levels receive (the active set depends on every level), so the
+// local blends of evaluatePair/evaluateFrom would leave the box. A convex combination of
+// laws inside the box stays inside it, and each law is continuous in the bounds and tasks.
+// A step with T transitions under way blends up to 2^T laws.
+
+namespace {
+bool inList(const std::vector<Task*>& list, const Task* t) {
+  return std::find(list.begin(), list.end(), t) != list.end();
+}
+}  // namespace
+
+void Stack::splitLaws(double weight_other) {
+  // Every law so far is doubled: its copy (index + law_count_) takes the other branch.
+  const std::size_t n = law_count_;
+  if (laws_.size() < 2 * n) laws_.resize(2 * n);
+  for (std::size_t l = 0; l < n; ++l) {
+    Law& copy = laws_[l + n];
+    copy.levels.assign(laws_[l].levels.begin(), laws_[l].levels.end());
+    copy.weight = laws_[l].weight * weight_other;
+    laws_[l].weight *= 1.0 - weight_other;
+  }
+  law_count_ = 2 * n;
+}
+
+void Stack::buildLaws() {
+  splits_.clear();
+  if (laws_.empty()) laws_.resize(1);
+  laws_[0].weight = 1.0;
+  laws_[0].levels.clear();
+  law_count_ = 1;
+  auto append = [&](std::size_t first, std::size_t count, const LevelSpec& spec) {
+    for (std::size_t l = first; l < first + count; ++l) laws_[l].levels.push_back(spec);
+  };
+  for (const Transition& tr : transitions_) {
+    if (tr.kind != TransitionKind::Direct) continue;
+    const double alpha = profileValue(options_.profile, tr.s);
+    for (std::size_t i = 0; i < tr.from.size(); ++i)
+      append(0, 1, {tr.from[i], 1.0, nullptr, 0.0, i});
+    splitLaws(alpha);
+    laws_[1].levels.clear();
+    for (std::size_t i = 0; i < tr.to.size(); ++i) append(1, 1, {tr.to[i], 1.0, nullptr, 0.0, i});
+    return;
+  }
+  const bool activation = options_.method == Method::Activation;
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    Task* t = entries_[i];
+    Transition* tr = transitionOf(t);
+    const std::size_t n = law_count_;
+    if (tr && tr->kind == TransitionKind::Swap && tr->a == t && i + 1 < entries_.size()) {
+      Task* low = entries_[i + 1];
+      const double alpha = profileValue(options_.profile, tr->s);
+      if (activation) {
+        if (alpha > 0.0 && alpha < 1.0) {
+          append(0, n, {t, 1.0 - alpha, low, alpha, i});
+        } else if (alpha >= 1.0) {
+          append(0, n, {low, 1.0, nullptr, 0.0, i + 1});
+          append(0, n, {t, 1.0, nullptr, 0.0, i});
+        } else {
+          append(0, n, {t, 1.0, nullptr, 0.0, i});
+          append(0, n, {low, 1.0, nullptr, 0.0, i + 1});
+        }
+      } else if ((alpha > 0.0 && alpha < 1.0) || tr->check_compat) {
+        splitLaws(alpha);
+        if (tr->check_compat) splits_.push_back({tr, n});
+        append(0, n, {t, 1.0, nullptr, 0.0, i});
+        append(0, n, {low, 1.0, nullptr, 0.0, i + 1});
+        append(n, n, {low, 1.0, nullptr, 0.0, i + 1});
+        append(n, n, {t, 1.0, nullptr, 0.0, i});
+      } else if (alpha >= 1.0) {
+        append(0, n, {low, 1.0, nullptr, 0.0, i + 1});
+        append(0, n, {t, 1.0, nullptr, 0.0, i});
+      } else {
+        append(0, n, {t, 1.0, nullptr, 0.0, i});
+        append(0, n, {low, 1.0, nullptr, 0.0, i + 1});
+      }
+      ++i;
+      continue;
+    }
+    double weight = 1.0;
+    if (tr && tr->kind == TransitionKind::Activation)
+      weight = profileValue(options_.profile, tr->s);
+    if (tr && tr->kind == TransitionKind::Deactivation)
+      weight = 1.0 - profileValue(options_.profile, tr->s);
+    if (weight >= 1.0) {
+      append(0, n, {t, 1.0, nullptr, 0.0, i});
+    } else if (weight <= 0.0) {
+      continue;  // not in any law yet (or any more)
+    } else if (activation) {
+      append(0, n, {t, weight, nullptr, 0.0, i});  // eq. 15 with one task
+    } else {
+      // Eq. 19 (and its extension above other levels): with it, weight; without, 1 - weight.
+      splitLaws(1.0 - weight);
+      append(0, n, {t, 1.0, nullptr, 0.0, i});
+    }
+  }
+}
+
+void Stack::addSpec(Cascade& c, LevelSpec& spec) {
+  const Index r0 = c.nullspaceDim();
+  if (!spec.b && spec.sa == 1.0) {
+    spec.rank = addTask(c, spec.a, 1.0);
+  } else if (!spec.b) {
+    const Index m = spec.a->rows();
+    pairJ_.topRows(m) = spec.sa * spec.a->jacobian();
+    pairRef_.head(m) = spec.sa * spec.a->reference();
+    spec.rank = c.addLevel(pairJ_.topRows(m), pairRef_.head(m),
+                           spec.a->damping().value_or(options_.damping), options_.rank_threshold);
+  } else {
+    addActivationPair(c, spec.a, spec.b, spec.sb);
+    spec.rank = r0 - c.nullspaceDim();
+  }
+  spec.nullspace = c.nullspaceDim();
+}
+
+void Stack::evaluateBounded() {
+  // Warm starts: each law starts from the active set of the last step's law with the same
+  // levels, else from the last step's heaviest law. (With damping, a bounded law may have
+  // more than one consistent active set: following the same law's keeps it continuous.)
+  const std::size_t prev_count = law_count_;
+  if (prev_states_.size() < prev_count) prev_states_.resize(prev_count);
+  if (prev_signatures_.size() < prev_count) prev_signatures_.resize(prev_count);
+  for (std::size_t l = 0; l < prev_count && l < law_sets_.size(); ++l) {
+    prev_states_[l] = law_sets_[l].state();
+    prev_signatures_[l] = laws_[l].signature;
+  }
+  const std::size_t prev_heaviest = heaviest_;
+  const bool have_prev = prev_count > 0 && !law_sets_.empty();
+  buildLaws();
+  if (law_sets_.size() < law_count_) law_sets_.resize(law_count_);
+  for (std::size_t l = 0; l < law_count_; ++l) {
+    Law& law = laws_[l];
+    law.signature.clear();
+    for (const LevelSpec& spec : law.levels) {
+      law.signature.push_back(spec.a);
+      law.signature.push_back(spec.b);
+    }
+    if (law_sets_[l].nv() != nv_) law_sets_[l].resize(nv_);
+    if (!have_prev) continue;
+    std::size_t from = prev_heaviest < prev_count ? prev_heaviest : 0;
+    for (std::size_t p = 0; p < prev_count; ++p) {
+      if (prev_signatures_[p] == law.signature) {
+        from = p;
+        break;
+      }
+    }
+    law_sets_[l].setState(prev_states_[from]);
+  }
+  if (law_cascade_.nv() != nv_) law_cascade_.resize(nv_, cascade_.maxRows());
+  law_cascade_.reserveRows(cascade_.maxRows());
+  for (std::size_t l = 0; l < law_count_; ++l) {
+    if (laws_[l].qdot.size() != nv_) laws_[l].qdot.setZero(nv_);
+  }
+  VectorXd& out = cascade_.qdot();
+  out.setZero();
+  changes_ = 0;
+  heaviest_ = 0;
+  for (std::size_t l = 0; l < law_count_; ++l) {
+    Law& law = laws_[l];
+    const bool compared = !splits_.empty();
+    if (law.weight <= 0.0 && !compared) continue;
+    ActiveSet& set = law_sets_[l];
+    set.solve(law_cascade_, lower_, upper_, [&](Cascade& c) {
+      for (LevelSpec& spec : law.levels) addSpec(c, spec);
+    });
+    law.qdot = law_cascade_.qdot();
+    out.noalias() += law.weight * law.qdot;
+    changes_ += set.changes();
+    if (law.weight > laws_[heaviest_].weight) heaviest_ = l;
+  }
+  // Round-off of the blend must not leave the box.
+  out = out.cwiseMax(lower_).cwiseMin(upper_);
+  saturation_ = law_sets_[heaviest_].saturation();
+  any_saturated_ = false;
+  for (std::size_t l = 0; l < law_count_; ++l) {
+    if (laws_[l].weight > 0.0 || !splits_.empty())
+      any_saturated_ = any_saturated_ || !law_sets_[l].saturation().empty();
+  }
+  // Compatibility of the swaps under test: the bounded laws of both orders must agree.
+  for (const Split& sp : splits_) {
+    double diff = 0.0;
+    for (std::size_t l = 0; l < law_count_; ++l) {
+      if ((l / sp.bit) % 2 == 0) {
+        diff = std::max(diff, (laws_[l].qdot - laws_[l + sp.bit].qdot).lpNorm<Eigen::Infinity>());
+      }
+    }
+    const Verdict v = diff <= options_.compatibility_tolerance ? Verdict::Skip : Verdict::Swap;
+    sp.tr->verdict = std::min(sp.tr->verdict, v);
+  }
+  // Diagnostics per entry, from the heaviest law that holds it; for a direct blend, as
+  // evaluateDirect: the new stack's tasks, then those only in the old one.
+  const Transition* direct = nullptr;
+  for (const Transition& tr : transitions_) {
+    if (tr.kind == TransitionKind::Direct) direct = &tr;
+  }
+  const VectorXd& q = out;
+  auto residual = [&](const Task* t) { return residualNorm(t->jacobian(), t->reference(), q); };
+  if (direct) {
+    std::size_t n = direct->to.size();
+    for (Task* t : direct->from) n += !inList(direct->to, t);
+    if (diagnostics_.size() != n) diagnostics_.resize(n);
+    for (std::size_t i = 0; i < direct->to.size(); ++i) {
+      const LevelSpec& spec = laws_[1].levels[i];
+      diagnostics_[i] = {spec.rank, residual(spec.a), spec.nullspace};
+    }
+    std::size_t o = direct->to.size();
+    for (std::size_t i = 0; i < direct->from.size(); ++i) {
+      if (inList(direct->to, direct->from[i])) continue;
+      const LevelSpec& spec = laws_[0].levels[i];
+      diagnostics_[o++] = {spec.rank, residual(spec.a), spec.nullspace};
+    }
+    return;
+  }
+  if (diagnostics_.size() != entries_.size()) diagnostics_.resize(entries_.size());
+  for (LevelDiagnostics& d : diagnostics_) d = {0, 0.0, 0};
+  for (std::size_t pass = 0; pass < 2; ++pass) {
+    for (std::size_t l = 0; l < law_count_; ++l) {
+      if ((pass == 0) == (l == heaviest_)) continue;  // the heaviest law last
+      for (const LevelSpec& spec : laws_[l].levels) {
+        diagnostics_[spec.entry] = {spec.rank, 0.0, spec.nullspace};
+        if (spec.b) diagnostics_[spec.entry + 1] = {0, 0.0, spec.nullspace};
+      }
+    }
+  }
+  for (std::size_t i = 0; i < entries_.size(); ++i)
+    diagnostics_[i].residual = residual(entries_[i]);
 }
 
 // ---------------------------------------------------------------- helpers
@@ -1118,6 +1457,25 @@ std::vector<LevelDiagnostics> Stack::diagnostics() const {
 VectorXd Stack::qdot() const {
   std::lock_guard<std::mutex> lock(state_mutex_);
   return qdot_;
+}
+
+bool Stack::bounds(VectorXd* lower, VectorXd* upper) const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  if (bounded_) {
+    if (lower) *lower = lower_;
+    if (upper) *upper = upper_;
+  }
+  return bounded_;
+}
+
+std::vector<Saturation> Stack::saturation() const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  return saturation_;
+}
+
+Index Stack::activeSetChanges() const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  return changes_;
 }
 
 }  // namespace smoothstack

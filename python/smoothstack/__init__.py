@@ -30,6 +30,7 @@ _LAZY = {
     "solve_activation": "._solver",
     "HierarchicalSolver": "._solver",
     "LevelDiagnostics": "._solver",
+    "Saturation": "._solver",
     "LinearTask": ".linear_task",
     "Stack": ".stack",
     "Robot": ".robot",

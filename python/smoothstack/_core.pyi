@@ -14,6 +14,50 @@ from smoothstack.exceptions import (
 )
 
 
+class BoundSide(enum.StrEnum):
+    """Which bound of a variable holds it."""
+
+    def __str__(self, /):
+        """Return str(self)."""
+
+    LOWER = 'lower'
+    """Held at its lower bound."""
+
+    UPPER = 'upper'
+    """Held at its upper bound."""
+
+class Saturation:
+    """A variable held at a bound by the last solve or step."""
+
+    @property
+    def joint(self) -> int:
+        """Its index in qdot (the tangent space)."""
+
+    @property
+    def side(self) -> BoundSide:
+        """Which bound holds it (a BoundSide)."""
+
+    @property
+    def value(self) -> float:
+        """The bound, = qdot[joint] [rad/s or m/s]."""
+
+    @property
+    def level(self) -> int:
+        """
+        First level whose objective depends on the bound's value (0: the first task level; the number of levels: the implicit minimum-norm level; -1: none).
+        """
+
+    @property
+    def multiplier(self) -> float:
+        """
+        Lexicographic multiplier at that level, >= 0 when the bound rightly holds: the rate at which that level's objective 1/2 ||J qdot - ref||^2 would improve per unit the bound moved outward.
+        """
+
+    def __repr__(self) -> str:
+        """
+        Saturation(joint=..., side='...', value=..., level=..., multiplier=...).
+        """
+
 MAX_VARIABLES: int = 2048
 
 MAX_TASK_ROWS: int = 1024
@@ -64,6 +108,7 @@ class HierarchicalSolver:
     def nv(self) -> int:
         """Number of variables."""
 
+    @overload
     def solve(self, Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]], dampings: Sequence[float] = []) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """
         qdot (nv,) of the strict hierarchy Js[0] qdot = refs[0] > Js[1] qdot = refs[1] > ...; dampings[i] per level if given (< 0: the solver's damping).
@@ -72,9 +117,34 @@ class HierarchicalSolver:
             InvalidInputError: sizes that differ, values not finite.
         """
 
+    @overload
+    def solve(self, Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]], dampings: Sequence[float], lower: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], upper: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        The same under the box lower <= qdot <= upper (nv each, +-inf: none) as level 0, strict, above every level; the active set starts from the last bounded solve's.
+
+        Raises:
+            InvalidInputError: bad levels, or bounds of the wrong size, NaN, or lower > upper.
+        """
+
     @property
     def diagnostics(self) -> list[LevelDiagnostics]:
         """Per level of the last solve: rank, residual, nullspace_dim."""
+
+    @property
+    def saturation(self) -> list[Saturation]:
+        """The variables held at a bound by the last solve (list of Saturation)."""
+
+    @property
+    def active_set_changes(self) -> int:
+        """
+        Active-set changes (bounds added or released) of the last bounded solve.
+        """
+
+    @property
+    def converged(self) -> bool:
+        """
+        False if the last bounded solve stopped at its anti-cycling cap (qdot is then inside the box, the lexicographic optimum not guaranteed).
+        """
 
 def solve_weighted(Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]], nv: int, epsilon: float) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
     """
@@ -372,6 +442,28 @@ class StackOptions:
     def max_events(self) -> int:
         """Bound of the event log (0: unbounded); past it the oldest half goes."""
 
+    @property
+    def joint_limits(self) -> bool:
+        """
+        Whether step(dt, q) enforces the joint limits of the tasks' robot (bounds on qdot at level 0, above every task).
+        """
+
+    @property
+    def limit_margin(self) -> float:
+        """Distance kept from the position limits [rad or m]."""
+
+    @property
+    def limit_gain(self) -> float:
+        """
+        Fraction of the distance to a position limit one step may cover, in (0, 1].
+        """
+
+    @property
+    def limit_acceleration(self) -> float:
+        """
+        Braking deceleration towards a position limit [rad/s^2 or m/s^2]; inf: none.
+        """
+
 class Event:
     """Something that happened in the stack."""
 
@@ -471,7 +563,7 @@ class Stack:
     The continuous scheduler: a strict priority order of tasks that changes while the robot moves (smoothstack.Stack is the documented wrapper).
     """
 
-    def __init__(self, nv: int, duration: float = 0.3, profile: Profile | str = Profile.SMOOTHSTEP, mode: Mode | str = Mode.SMOOTH, damping: float = 0.0, strategy: Strategy | str = Strategy.SEQUENTIAL, method: Method | str = Method.BLEND, skip_compatible: bool = True, compatibility_tolerance: float = 1e-06, rank_threshold: float = 1e-10, max_events: int = 100000) -> None:
+    def __init__(self, nv: int, duration: float = 0.3, profile: Profile | str = Profile.SMOOTHSTEP, mode: Mode | str = Mode.SMOOTH, damping: float = 0.0, strategy: Strategy | str = Strategy.SEQUENTIAL, method: Method | str = Method.BLEND, skip_compatible: bool = True, compatibility_tolerance: float = 1e-06, rank_threshold: float = 1e-10, max_events: int = 100000, joint_limits: bool = True, limit_margin: float = 0.0, limit_gain: float = 0.5, limit_acceleration: float = 10.0) -> None:
         """
         A stack for nv velocity variables. The settings are those of StackOptions (the enums may be given by name, e.g. mode='smooth').
 
@@ -549,6 +641,33 @@ class Stack:
         Raises:
             InvalidInputError: a bad dt or q, or a bad task output; nothing changes.
         """
+
+    def set_bounds(self, lower: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], upper: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> None:
+        """
+        Bounds on qdot (nv each, +-inf: none) from the next step on, at level 0 above every task; intersected with the robot's joint limits where both apply.
+
+        Raises:
+            InvalidInputError: a wrong size, NaN, or lower > upper; nothing changes.
+        """
+
+    def clear_bounds(self) -> None:
+        """
+        Removes the bounds of set_bounds at the next step (the robot's limits stay).
+        """
+
+    @property
+    def bounds(self) -> object:
+        """(lower, upper) used by the last step, or None if it was not bounded."""
+
+    @property
+    def saturation(self) -> list[Saturation]:
+        """
+        The variables held at a bound at the last step (list of Saturation; during a blend, those of its heaviest law).
+        """
+
+    @property
+    def active_set_changes(self) -> int:
+        """Active-set changes of the last step, summed over the laws it blends."""
 
     @property
     def order(self) -> list[str]:
@@ -724,6 +843,14 @@ class Robot:
     @property
     def effort_limits(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """Effort limits of the actuated joints, over v[v_indices] (N, N.m)."""
+
+    def velocity_bounds(self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], dt: float, margin: float = 0.0, gain: float = 0.5, acceleration: float = 10.0) -> tuple:
+        """
+        (lower, upper) (nv each): the bounds on qdot a Stack enforces at q for a period dt [s]. Towards a position limit at distance d (less the margin): min(v_max, gain d / dt, sqrt(2 acceleration d)); beyond it, back at most at v_max, gain |d| / dt; free-flyer and continuous joints: the velocity limit only.
+
+        Raises:
+            InvalidInputError: a bad q, dt <= 0, margin < 0, gain outside (0, 1], acceleration <= 0.
+        """
 
     @property
     def frame_names(self) -> list[str]:

@@ -16,10 +16,12 @@ from ._convert import integer, real, real_array
 from .exceptions import InvalidInputError
 
 LevelDiagnostics = _core.LevelDiagnostics
+Saturation = _core.Saturation
 
 __all__ = [
     "HierarchicalSolver",
     "LevelDiagnostics",
+    "Saturation",
     "solve",
     "solve_activation",
     "solve_weighted",
@@ -105,29 +107,64 @@ class HierarchicalSolver:
         return self._core.nv
 
     def solve(
-        self, levels: Sequence[Any], damping: float | Sequence[float] | None = None
+        self,
+        levels: Sequence[Any],
+        damping: float | Sequence[float] | None = None,
+        lower: np.ndarray | None = None,
+        upper: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Solves the hierarchy; ``levels[0]`` has the highest priority.
+        r"""Solves the hierarchy; ``levels[0]`` has the highest priority.
+
+        With bounds, the box :math:`l \le \dot q \le u` is level 0, strict, above every
+        level: the lexicographic least squares whose first level is the box, solved with an
+        active set over the saturated variables (warm-started from the last bounded solve).
+        A saturated variable leaves every level, its value on the right-hand side; see
+        :attr:`saturation` for which, and their multipliers.
 
         Args:
             levels: Sequence of ``(J, ref)`` with J of shape (m_i, nv), ref (m_i,).
             damping: Overrides the solver's damping, globally or one value per level.
+            lower: Lower bounds (nv,) on q̇ [rad/s or m/s], ``-inf`` for none; None: none.
+            upper: Upper bounds (nv,), ``inf`` for none; None: none.
 
         Returns:
             q̇ of shape (nv,).
 
         Raises:
             InvalidInputError: a shape mismatch, NaN/Inf, or a negative damping, naming the
-                level; nothing is computed.
+                level; bounds of the wrong size, NaN, or ``lower > upper``; nothing is
+                computed.
         """
         Js, refs, _ = _as_levels(levels, self.nv)
         dampings = [self._damping] * len(Js) if damping is None else _dampings(damping, len(Js))
-        return self._core.solve(Js, refs, dampings)
+        if lower is None and upper is None:
+            return self._core.solve(Js, refs, dampings)
+        inf = np.full(self.nv, np.inf)
+        lo = -inf if lower is None else real_array(lower, "lower", 1)
+        hi = inf if upper is None else real_array(upper, "upper", 1)
+        return self._core.solve(Js, refs, dampings, lo, hi)
 
     @property
     def diagnostics(self) -> list[LevelDiagnostics]:
         """Per level of the last solve: ``rank``, ``residual``, ``nullspace_dim``."""
         return list(self._core.diagnostics)
+
+    @property
+    def saturation(self) -> list[Saturation]:
+        """Variables held at a bound by the last solve (empty after an unbounded one).
+
+        Each :class:`smoothstack.Saturation` has ``joint``, ``side`` (``"lower"`` or
+        ``"upper"``), ``value`` (the bound), ``level`` (the first level whose objective
+        depends on the bound: ``len(levels)`` is the implicit minimum-norm level, -1 none)
+        and ``multiplier`` (>= 0: the rate at which that level would improve per unit the
+        bound moved outward).
+        """
+        return list(self._core.saturation)
+
+    @property
+    def active_set_changes(self) -> int:
+        """Bounds added or released by the last bounded solve."""
+        return self._core.active_set_changes
 
 
 def solve(
@@ -136,8 +173,13 @@ def solve(
     weight: np.ndarray | None = None,
     rank_threshold: float = 1e-10,
     nv: int | None = None,
+    lower: np.ndarray | None = None,
+    upper: np.ndarray | None = None,
 ) -> np.ndarray:
     """Solves a strict hierarchy once (see :class:`HierarchicalSolver`).
+
+    ``lower``/``upper`` bound q̇ at level 0, above every level (see
+    :meth:`HierarchicalSolver.solve`).
 
     ``nv`` is taken from the Jacobians; give it for an empty list of levels (the result is
     then zeros(nv)) or to check the Jacobians' width.
@@ -150,7 +192,7 @@ def solve(
     """
     Js, refs, nv = _as_levels(levels, None if nv is None else integer(nv, "nv"))
     solver = HierarchicalSolver(nv, 0.0, weight, rank_threshold)
-    return solver.solve(list(zip(Js, refs, strict=True)), _dampings(damping, len(Js)))
+    return solver.solve(list(zip(Js, refs, strict=True)), _dampings(damping, len(Js)), lower, upper)
 
 
 def solve_weighted(levels: Sequence[Any], epsilon: float) -> np.ndarray:

@@ -29,8 +29,11 @@ import numpy as np
 import pinocchio as pin
 
 from . import _core
-from ._convert import finite_real, readonly, vector
+from ._convert import finite_real, readonly, real, vector
 from .exceptions import InvalidInputError, NotUpdatedError, UnknownNameError
+
+# The defaults of the limit settings: the C++ StackOptions'.
+_LIMITS = _core.StackOptions()
 
 __all__ = ["Robot", "NotUpdatedError", "close_matches_message"]
 
@@ -298,6 +301,48 @@ class Robot(_core.Robot):
     def effort_limits(self) -> np.ndarray:
         """Effort limits of the actuated joints, over ``v[v_indices]`` (N or N·m)."""
         return readonly(_core.Robot.effort_limits.__get__(self))
+
+    def velocity_bounds(
+        self,
+        q: Any,
+        dt: float,
+        margin: float = _LIMITS.limit_margin,
+        gain: float = _LIMITS.limit_gain,
+        acceleration: float = _LIMITS.limit_acceleration,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        r"""The bounds on q̇ that a :class:`~smoothstack.Stack` enforces at ``q``.
+
+        For a joint with position limits :math:`[q^-, q^+]` (revolute or prismatic), at the
+        distance :math:`d = q^+ - m - q` to its upper limit (``margin`` m):
+
+        .. math:: u = \min(v^{max},\; g\,d / \Delta t,\; \sqrt{2 a d})
+            \quad (d \ge 0), \qquad u = \max(-v^{max},\; g\,d / \Delta t) \quad (d < 0)
+
+        and the mirror for the lower bound: with :math:`q + \Delta t\,\dot q`, a joint
+        inside its range never leaves it and one outside comes back at bounded speed;
+        continuous in q, never infeasible (lower <= upper). Free-flyer and continuous
+        joints: ``±velocity limit`` (``±inf`` where the model has none).
+
+        Args:
+            q: Configuration (nq,).
+            dt: Control period [s], > 0.
+            margin: Distance kept from the position limits [rad or m], >= 0.
+            gain: :math:`g \in (0, 1]`.
+            acceleration: Braking deceleration :math:`a` [rad/s²], > 0 (``inf``: none).
+
+        Returns:
+            ``(lower, upper)``, each (nv,) [rad/s or m/s].
+
+        Raises:
+            InvalidInputError: a bad ``q`` or setting.
+        """
+        return super().velocity_bounds(
+            _vector(q, self.nq, "q"),
+            real(dt, "dt"),
+            real(margin, "margin"),
+            real(gain, "gain"),
+            real(acceleration, "acceleration"),
+        )
 
     # ------------------------------------------------------------------ names
     def joint_id(self, name: str) -> int:

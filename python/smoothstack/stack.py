@@ -62,6 +62,19 @@ class Stack:
         compatibility_tolerance: Threshold of that test [rad/s or m/s, as q̇].
         rank_threshold: See :class:`smoothstack.HierarchicalSolver`.
         max_events: Bound of the event log (0: unbounded); past it the oldest half goes.
+        joint_limits: In ``step(dt, q)``, enforce the joint limits of the tasks' robot:
+            bounds on q̇ at level 0, strict, above every task (see
+            :meth:`smoothstack.Robot.velocity_bounds`). A joint already past a limit is
+            brought back at bounded speed; the free flyer is never bounded.
+        limit_margin: Distance kept from the position limits [rad or m], >= 0.
+        limit_gain: Fraction of the distance to a position limit one step may cover, in
+            (0, 1]: the bound ``gain * (q_max - q) / dt``.
+        limit_acceleration: Braking deceleration [rad/s² or m/s²], > 0: the bound
+            ``sqrt(2 a (q_max - q))`` lets a joint stop before its limit (``inf``: none).
+
+    With bounds (the robot's limits, or :meth:`set_bounds`), each law that a transition
+    blends (eq. 18/19) is solved under them with its own active set, and the blend of
+    these feasible laws stays inside the box.
     """
 
     def __init__(
@@ -77,6 +90,10 @@ class Stack:
         compatibility_tolerance: float = DEFAULTS.compatibility_tolerance,
         rank_threshold: float = DEFAULTS.rank_threshold,
         max_events: int = DEFAULTS.max_events,
+        joint_limits: bool = DEFAULTS.joint_limits,
+        limit_margin: float = DEFAULTS.limit_margin,
+        limit_gain: float = DEFAULTS.limit_gain,
+        limit_acceleration: float = DEFAULTS.limit_acceleration,
     ) -> None:
         for name, value in (
             ("profile", profile),
@@ -100,6 +117,10 @@ class Stack:
             compatibility_tolerance=real(compatibility_tolerance, "compatibility_tolerance"),
             rank_threshold=real(rank_threshold, "rank_threshold"),
             max_events=integer(max_events, "max_events"),
+            joint_limits=boolean(joint_limits, "joint_limits"),
+            limit_margin=real(limit_margin, "limit_margin"),
+            limit_gain=real(limit_gain, "limit_gain"),
+            limit_acceleration=real(limit_acceleration, "limit_acceleration"),
         )
 
     # ------------------------------------------------------------------ requests
@@ -139,6 +160,48 @@ class Stack:
     def clear(self, duration: float | None = None) -> None:
         """Removes every task."""
         self._core.clear(optional_real(duration, "duration"))
+
+    # ------------------------------------------------------------------ bounds
+
+    def set_bounds(self, lower: np.ndarray, upper: np.ndarray) -> None:
+        """Bounds ``lower <= q̇ <= upper`` from the next step on, above every task.
+
+        For a stack without a robot, or bounds of one's own (e.g. a velocity budget); with a
+        robot and ``joint_limits``, they are intersected with its limits (a joint where the
+        two do not overlap keeps the robot's).
+
+        Args:
+            lower: (nv,) [rad/s or m/s]; ``-inf`` for none.
+            upper: (nv,); ``inf`` for none.
+
+        Raises:
+            InvalidInputError: a wrong size, NaN, ``lower > upper``; nothing changes.
+        """
+        self._core.set_bounds(real_array(lower, "lower", 1), real_array(upper, "upper", 1))
+
+    def clear_bounds(self) -> None:
+        """Removes the bounds of :meth:`set_bounds` at the next step."""
+        self._core.clear_bounds()
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(lower, upper)`` used by the last step, or None if it was not bounded."""
+        return self._core.bounds
+
+    @property
+    def saturation(self) -> list[_core.Saturation]:
+        """The joints held at a bound by the last step (:class:`smoothstack.Saturation`).
+
+        Each has ``joint`` (index in q̇), ``side`` (``"lower"``/``"upper"``), ``value``,
+        ``level`` (the first level whose objective the bound holds back; ``len(levels)``
+        for the minimum-norm level) and ``multiplier`` (>= 0).
+        """
+        return list(self._core.saturation)
+
+    @property
+    def active_set_changes(self) -> int:
+        """Bounds added or released by the last step's active sets."""
+        return self._core.active_set_changes
 
     # ------------------------------------------------------------------ control loop
 

@@ -7,6 +7,8 @@
 
 namespace smoothstack {
 
+struct JointLimits;
+
 class Kinematics {
  public:
   virtual ~Kinematics() = default;
@@ -21,6 +23,8 @@ class Kinematics {
   /// Undoes the last update() that changed something (a step that failed after it must leave
   /// no change behind); a second call does nothing.
   virtual void revert() {}
+  /// The limits a Stack enforces by default when it steps this kinematics (nullptr: none).
+  virtual const JointLimits* jointLimits() const { return nullptr; }
 };
 
 }  // namespace smoothstack

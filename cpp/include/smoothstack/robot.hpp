@@ -14,6 +14,7 @@
 #include <pinocchio/multibody/model.hpp>
 
 #include "smoothstack/kinematics.hpp"
+#include "smoothstack/limits.hpp"
 
 namespace smoothstack {
 
@@ -79,6 +80,14 @@ class Robot : public Kinematics {
   VectorXd upperLimits() const;     ///< over q[qIndices()]
   VectorXd velocityLimits() const;  ///< over v[vIndices()] (m/s or rad/s)
   VectorXd effortLimits() const;    ///< over v[vIndices()] (N or N.m)
+  /// The limits per velocity coordinate that a Stack enforces by default: position limits on
+  /// the coordinates of one-dimensional joints (revolute, prismatic; not continuous ones),
+  /// velocity limits where the model has them (> 0 and < 1e10), none on a free flyer.
+  const JointLimits* jointLimits() const override { return &limits_; }
+  /// The bounds on qdot at q for a period dt (velocityBounds). Throws InvalidInput on bad q,
+  /// dt <= 0 or bad options.
+  void velocityBounds(const Eigen::Ref<const VectorXd>& q, double dt, const LimitOptions& options,
+                      Eigen::Ref<VectorXd> lower, Eigen::Ref<VectorXd> upper) const;
 
   /// Throws UnknownName (with the closest names) for an unknown joint or the universe.
   pinocchio::JointIndex jointId(const std::string& name) const;
@@ -132,6 +141,7 @@ class Robot : public Kinematics {
   VectorXd q0_;
   std::vector<pinocchio::JointIndex> joint_ids_;
   std::vector<std::string> joint_names_;
+  JointLimits limits_;
   Eigen::VectorXi q_indices_;
   Eigen::VectorXi v_indices_;
   mutable VectorXd vdt_;  // integrateInto's workspace

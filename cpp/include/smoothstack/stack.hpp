@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "smoothstack/limits.hpp"
 #include "smoothstack/profile.hpp"
 #include "smoothstack/solver.hpp"
 #include "smoothstack/task.hpp"
@@ -93,6 +94,13 @@ struct StackOptions {
   /// undamped laws are compared (docs/architecture.md, "Compatible swaps and damping").
   double compatibility_tolerance = 1e-6;
   std::size_t max_events = 100000;  ///< event log bound (0: unbounded); the oldest half goes
+  /// Enforce the joint limits of the robot the tasks read, in step(dt, q): bounds on qdot at
+  /// level 0, above every task (velocityBounds, limits.hpp).
+  bool joint_limits = true;
+  double limit_margin = 0.0;         ///< distance kept from the position limits [rad or m]
+  double limit_gain = 0.5;           ///< fraction of the distance to a limit one step may cover
+  double limit_acceleration = 10.0;  ///< braking deceleration [rad/s^2]; inf: none
+  LimitOptions limitOptions() const { return {limit_margin, limit_gain, limit_acceleration}; }
 };
 
 /// Something that happened in the stack, for logs and charts.
@@ -143,6 +151,14 @@ class Stack {
   void move(const std::string& name, Index level, std::optional<double> duration = std::nullopt);
   void clear(std::optional<double> duration = std::nullopt);
 
+  // --- bounds on qdot (level 0, above every task) ------------------------------------------
+  /// Bounds for the steps to come (nv each, +-inf: none), applied at the next step; validated
+  /// now (validateBounds). They are intersected with the robot's limits where both exist (a
+  /// joint where they do not overlap keeps the robot's).
+  void setBounds(const Eigen::Ref<const VectorXd>& lower, const Eigen::Ref<const VectorXd>& upper);
+  /// Removes them at the next step (the robot's limits stay, if enabled).
+  void clearBounds();
+
   // --- control loop ----------------------------------------------------------------------
   /// Applies queued requests at the current time, returns qdot for the tasks' current
   /// Jacobians and references, then advances the clock and the transitions by dt [s]. Throws
@@ -165,7 +181,13 @@ class Stack {
   void clearEvents();
   std::vector<LevelDiagnostics> diagnostics() const;  ///< per active entry, last step
   VectorXd qdot() const;                              ///< last step's output
-  TaskPtr task(const std::string& name) const;        ///< requested or still present
+  /// Whether the last step was bounded, and its bounds (lower, upper).
+  bool bounds(VectorXd* lower, VectorXd* upper) const;
+  /// The variables held at a bound at the last step (of its heaviest law during a blend).
+  std::vector<Saturation> saturation() const;
+  /// Active-set changes of the last step, summed over the laws it blends.
+  Index activeSetChanges() const;
+  TaskPtr task(const std::string& name) const;  ///< requested or still present
   /// Names of the tasks the next step may read: requested, or still in the stack.
   std::vector<std::string> taskNames() const;
   Index nv() const { return nv_; }
@@ -196,10 +218,11 @@ class Stack {
     double start_time = 0.0;
     bool reversed = false;
     bool check_compat = false;
-    Verdict verdict = Verdict::Swap;  // valid once check_compat has been consumed
-    bool skip = false;                // swap at once (compatible, identical laws)
-    bool in_place = false;            // deactivate the upper task where it is instead
-    std::vector<Task*> from, to;      // direct blend
+    Verdict verdict = Verdict::Swap;       // valid once check_compat has been consumed
+    Verdict free_verdict = Verdict::Swap;  // that of the unbounded laws (bounded steps)
+    bool skip = false;                     // swap at once (compatible, identical laws)
+    bool in_place = false;                 // deactivate the upper task where it is instead
+    std::vector<Task*> from, to;           // direct blend
   };
   struct Registered {
     TaskPtr task;
@@ -245,6 +268,32 @@ class Stack {
   void releaseIfGone(Task* t);
   bool requested(const Task* t) const;  // in the requested order (takes mutex_)
   void dropFailed(Task* t);
+  // bounded evaluation: every law the step blends, each solved under the bounds
+  struct LevelSpec {
+    Task* a = nullptr;
+    double sa = 1.0;    // scale of a's rows (activation method)
+    Task* b = nullptr;  // the second task of an activation-method pair level
+    double sb = 0.0;
+    std::size_t entry = 0;  // entries_ index of a (diagnostics)
+    Index rank = 0;
+    Index nullspace = 0;
+  };
+  struct Law {
+    double weight = 1.0;
+    std::vector<LevelSpec> levels;
+    std::vector<const Task*> signature;  // its tasks, in order: the same law from step to step
+    VectorXd qdot;
+  };
+  struct Split {
+    Transition* tr;  // a swap whose compatibility is tested: laws l and l + bit differ by it
+    std::size_t bit;
+  };
+  void computeBounds(double dt, const Eigen::Ref<const VectorXd>* q);
+  void evaluateBounded();
+  void buildLaws();
+  void splitLaws(double weight_other);
+  void addSpec(Cascade& c, LevelSpec& spec);
+
   void log(EventKind kind, const Task* t, const Task* other, Index level, double duration);
   void record(Event ev);  // every event goes through here: the log's bound
   void syncPresent();
@@ -280,6 +329,26 @@ class Stack {
   MatrixXd pairJ_;
   VectorXd pairRef_;
   VectorXd qdot_;
+
+  // bounds (mutex_ for the pending ones)
+  bool pending_bounds_ = false;  // a setBounds/clearBounds to apply at the next step
+  bool pending_has_ = false;
+  VectorXd pending_lower_, pending_upper_;
+  bool user_bounds_ = false;
+  VectorXd user_lower_, user_upper_;
+  bool bounded_ = false;  // this step
+  VectorXd lower_, upper_, robot_lower_, robot_upper_;
+  std::vector<Law> laws_;
+  std::size_t law_count_ = 0;
+  std::vector<Split> splits_;
+  std::vector<ActiveSet> law_sets_;  // warm starts, per law index
+  std::vector<std::vector<signed char>> prev_states_;
+  std::vector<std::vector<const Task*>> prev_signatures_;
+  Cascade law_cascade_;
+  std::size_t heaviest_ = 0;
+  bool any_saturated_ = false;
+  Index changes_ = 0;
+  std::vector<Saturation> saturation_;
 };
 
 Mode modeFromString(const std::string& name);
