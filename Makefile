@@ -16,7 +16,8 @@ JOBS    ?= 2
 ROBOTS_DIR = -DSMOOTHSTACK_ROBOTS_DIR="$$($(PY) -m cmeel cmake)/share/example-robot-data/robots"
 TALOS_FILES = "$$($(PY) -m cmeel cmake)/share/example-robot-data/robots/talos_data/robots/talos_reduced.urdf" \
   "$$($(PY) -m cmeel cmake)/share/example-robot-data/robots/talos_data/srdf/talos.srdf"
-SOURCES := $(shell find cpp bindings -name '*.cpp' -o -name '*.hpp' -o -name 'CMakeLists.txt' 2>/dev/null) CMakeLists.txt pyproject.toml
+SOURCES := $(shell find cpp bindings -name '*.cpp' -o -name '*.hpp' -o -name 'CMakeLists.txt' 2>/dev/null) CMakeLists.txt pyproject.toml \
+  $(shell find python -type d -not -name __pycache__ 2>/dev/null)
 
 .PHONY: demo test test-cpp test-sanitize test-python test-package install bench soak lint format stubs clean
 
@@ -31,7 +32,9 @@ $(DEPS): pyproject.toml | $(PY)
 	  "meshcat>=0.3.2" "pyyaml>=6.0" "pytest>=7" "hypothesis>=6.100" "ruff==0.17.7" "clang-format==23.1.5"
 	touch $@
 
-# Editable install; the build directory is kept, so a rebuild is incremental.
+# Editable install; the build directory is kept, so a rebuild is incremental. The package's
+# folders are prerequisites: the editable install lists the modules, so a file added or
+# removed under python/ (a folder's time changes) reinstalls it.
 $(BUILT): $(DEPS) $(SOURCES)
 	$(PIP) install --quiet --no-build-isolation --no-deps -e .
 	touch $@

@@ -167,7 +167,7 @@ BAD_LINEAR = [
         "  - {t: 0.8, op: move, task: e1, level: 0}",
         "op: move",
         "timeline[4].task",
-        ["not in the stack at t = 0.8 s"],
+        ["no task 'e1' in the stack at t = 0.8 s"],
     ),
     (
         "{t: 0.3, op: swap",

@@ -252,9 +252,9 @@ def test_runner_refuses_a_record_too_large():
     from smoothstack import Stack
     from smoothstack.exceptions import InvalidInputError
     from smoothstack.runner import run_schedule
-    from smoothstack.scenario import _PointRobot
+    from smoothstack.scenario import PointRobot
 
-    robot = _PointRobot(3, ["x", "y", "z"], np.zeros(3))
+    robot = PointRobot(3, ["x", "y", "z"], np.zeros(3))
     for rate, duration in ((1e12, 1.0), (1e300, 1e10), (2e8, 10.0)):
         with pytest.raises(InvalidInputError, match="lower the rate or the duration"):
             run_schedule(robot, Stack(3), {}, [], rate=rate, duration=duration)

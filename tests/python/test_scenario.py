@@ -413,7 +413,7 @@ def test_single_problem(tmp_path, old, new, needle, field, words):
             "  - {t: 0.2, op: remove, task: e1}\n  - {t: 0.4, op: swap, task: e1, other: e2}\n",
             4,
             "timeline[3].task",
-            ["not in the stack at t = 0.4 s", "left the stack at t = 0.2 s"],
+            ["no task 'e1' in the stack at t = 0.4 s", "left the stack at t = 0.2 s"],
         ),
         (
             "  - {t: 0.0, op: push, task: e1}\n  - {t: 0.1, op: push, task: e1}\n",
@@ -425,20 +425,20 @@ def test_single_problem(tmp_path, old, new, needle, field, words):
             "  - {t: 0.0, op: push, task: e1}\n  - {t: 0.1, op: insert, task: e2, level: 2}\n",
             2,
             "timeline[1].level",
-            ["level 2 out of range", "0 to 1"],
+            ["level 2 out of range [0, 1]", "at t = 0.1 s"],
         ),
         (
             "  - {t: 0.0, op: push, task: e1}\n  - {t: 0.1, op: move, task: e1, level: 1}\n",
             2,
             "timeline[1].level",
-            ["0 to 0"],
+            ["level 1 out of range [0, 0]"],
         ),
         (
             "  - {t: 0.0, op: push, task: e1}\n  - {t: 0.1, op: clear}\n"
             "  - {t: 0.2, op: remove, task: e1}\n",
             3,
             "timeline[2].task",
-            ["not in the stack"],
+            ["no task 'e1' in the stack", "left the stack at t = 0.1 s"],
         ),
         (
             "  - {t: 0.0, op: push, task: e1}\n  - {t: 0.0, op: push, task: e2}\n"

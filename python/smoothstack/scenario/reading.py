@@ -1,0 +1,209 @@
+"""Reading a scenario file: YAML to plain data, with the line of every key and item.
+
+The reader is bounded, so that no file can hang or crash it (size, nesting, aliases), and
+it refuses what YAML would silently accept but a scenario cannot mean: duplicate keys,
+keys that are not plain names, text that is not UTF-8 or UTF-16 with a byte-order mark.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ..exceptions import ScenarioError
+from .problems import Path_, Problem, field_name, scenario_error
+
+#: Bounds on what a scenario file may make the parser do (far above any real scenario).
+MAX_FILE_BYTES = 10_000_000
+MAX_NESTING = 64
+MAX_ALIAS_VALUES = 10_000
+
+
+class _LimitError(Exception):
+    """A bound of the YAML reader was exceeded at ``line``."""
+
+    def __init__(self, line: int | None, message: str) -> None:
+        super().__init__(message)
+        self.line = line
+        self.message = message
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """pyyaml's safe loader with the nesting depth bounded (its composer is recursive)."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        self._depth += 1
+        try:
+            if self._depth > MAX_NESTING:
+                mark = self.peek_event().start_mark
+                raise _LimitError(
+                    mark.line + 1,
+                    f"nested more than {MAX_NESTING} levels deep (lists or mappings inside "
+                    "each other); a scenario needs a few",
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+def _decode(raw: bytes, label: str) -> str:
+    """The text of a scenario file: UTF-8 (with or without BOM) or UTF-16 with a BOM."""
+
+    def refuse(message: str, line: int | None = None) -> ScenarioError:
+        return scenario_error([Problem(label, line, "", message)])
+
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        try:
+            return raw.decode("utf-16")
+        except UnicodeDecodeError:
+            raise refuse(
+                "not valid UTF-16 text (it starts with a UTF-16 byte-order mark)"
+            ) from None
+    if b"\x00" in raw:
+        raise refuse(
+            "this is not a text file (it contains NUL bytes): expected a YAML scenario, "
+            "in UTF-8 or UTF-16 with a byte-order mark"
+        )
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise refuse(
+            f"not UTF-8 text (byte 0x{raw[exc.start]:02x} cannot be decoded): save the file "
+            "as UTF-8 (or UTF-16 with a byte-order mark)",
+            line,
+        ) from None
+
+
+def read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
+    """Parse ``path`` into plain data and the 1-based line of every key and item.
+
+    The reader is bounded, so that no file can hang or crash it: at most
+    :data:`MAX_FILE_BYTES`, :data:`MAX_NESTING` levels of nesting, and
+    :data:`MAX_ALIAS_VALUES` values repeated through YAML aliases (``*name``), which
+    would otherwise let a few hundred bytes expand to billions of values.
+    """
+    try:
+        if path.is_file() and path.stat().st_size > MAX_FILE_BYTES:
+            size = path.stat().st_size / 1e6
+            message = f"the file is {size:.0f} MB; a scenario file is at most "
+            message += f"{MAX_FILE_BYTES / 1e6:.0f} MB"
+            raise scenario_error([Problem(label, None, "", message)])
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise scenario_error([Problem(label, None, "", "file not found")]) from None
+    except IsADirectoryError:
+        raise scenario_error([Problem(label, None, "", "is a folder, not a file")]) from None
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise scenario_error(
+            [Problem(label, None, "", f"cannot read the file: {reason}")]
+        ) from None
+    text = _decode(raw, label)
+    loader = _BoundedLoader(text)
+    marks: dict[Path_, int] = {}
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            raise scenario_error([Problem(label, 1, "", "the file is empty")])
+        problems: list[Problem] = []
+        walk = _Walk(loader, marks, problems, label)
+        data = walk.data(node, ())
+        if problems:
+            raise scenario_error(problems)
+        return data, marks
+    except _LimitError as exc:
+        raise scenario_error([Problem(label, exc.line, "", exc.message)]) from None
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line = mark.line + 1 if mark is not None else None
+        what = exc.problem or exc.context or "invalid YAML"
+        raise scenario_error([Problem(label, line, "", f"YAML syntax error: {what}")]) from None
+    except yaml.YAMLError as exc:
+        raise scenario_error([Problem(label, None, "", f"YAML error: {exc}")]) from None
+    except RecursionError:  # a last resort: the bounds above should make it unreachable
+        message = "too deeply nested to be read"
+        raise scenario_error([Problem(label, None, "", message)]) from None
+    finally:
+        loader.dispose()
+
+
+class _Walk:
+    """Converts composed YAML nodes to plain data, recording lines, with aliases bounded.
+
+    An alias is a reference to an earlier node: the node graph stays small, but its
+    expansion into data can be exponential ("billion laughs"). Every node met a second
+    time is counted, and a node that contains itself (``&a [*a]``) is refused.
+    """
+
+    def __init__(self, loader: Any, marks: dict[Path_, int], problems: list, label: str) -> None:
+        self.loader = loader
+        self.marks = marks
+        self.problems = problems
+        self.label = label
+        self.seen: set[int] = set()
+        self.repeated = 0
+        self.ancestors: set[int] = set()
+        self.own: dict[int, set[int]] = {}
+
+    def data(self, node: yaml.Node, path: Path_) -> Any:
+        self.marks.setdefault(path, node.start_mark.line + 1)
+        if id(node) in self.ancestors:
+            raise _LimitError(
+                self.marks.get(path), "a YAML alias refers to a value that contains it"
+            )
+        if id(node) in self.seen:
+            self.repeated += 1
+            if self.repeated > MAX_ALIAS_VALUES:
+                # An alias has no line of its own: the top-level key it is under.
+                raise _LimitError(
+                    self.marks.get(path[:1]),
+                    f"YAML aliases (*name) repeat more than {MAX_ALIAS_VALUES} values: "
+                    "refused (aliases that repeat each other can expand without end)",
+                )
+        self.seen.add(id(node))
+        if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
+            self.ancestors.add(id(node))
+            try:
+                if isinstance(node, yaml.MappingNode):
+                    return self._mapping(node, path)
+                return [self.data(item, path + (i,)) for i, item in enumerate(node.value)]
+            finally:
+                self.ancestors.discard(id(node))
+        return self.loader.construct_object(node, deep=True)
+
+    def _mapping(self, node: yaml.MappingNode, path: Path_) -> dict[str, Any]:
+        loader, label = self.loader, self.label
+        # A mapping's own keys, before its merges are flattened into it (kept: an aliased
+        # mapping is met again, already flattened).
+        own = self.own.setdefault(id(node), {id(k) for k, _ in node.value})
+        loader.flatten_mapping(node)  # resolves "<<: *anchor" merges
+        out: dict[str, Any] = {}
+        merged: set[str] = set()  # keys from a merge, which the mapping's own keys override
+        for key_node, value_node in node.value:
+            line = key_node.start_mark.line + 1
+            if not isinstance(key_node, yaml.ScalarNode):
+                self.problems.append(
+                    Problem(label, line, field_name(path), "a key must be a plain name")
+                )
+                continue
+            key = str(loader.construct_object(key_node))
+            if id(key_node) not in own:
+                merged.add(key)
+            elif key in merged:
+                merged.discard(key)
+                out.pop(key)
+            if key in out:
+                self.problems.append(
+                    Problem(label, line, field_name(path + (key,)), "duplicate key (given twice)")
+                )
+                continue
+            self.marks[path + (key,)] = line
+            out[key] = self.data(value_node, path + (key,))
+        return out

@@ -1,0 +1,160 @@
+"""Running a scenario: :func:`run_scenario`, on the robot or, robot-free, on a stand-in.
+
+A robot-free scenario runs on :class:`PointRobot`, whose configuration is ``q ∈ R^nv``
+integrated as ``q + q̇·dt``; its linear tasks are recorded through :class:`LinearRecord`
+(as error, the residual ``J q̇ − ė*``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .. import _core
+from ..runner import _TIME_TOLERANCE, annotate_outcome, run_schedule
+
+if TYPE_CHECKING:
+    from .loading import Scenario
+
+
+class PointRobot:
+    """A stand-in robot for scenarios without one: ``q`` in R^nv, ``q ⊕ v·dt = q + v·dt``.
+
+    It lets :func:`smoothstack.runner.run_schedule` integrate and record a robot-free
+    scenario exactly as a robot one (the linear tasks do not read ``q``).
+    """
+
+    free_flyer = False
+
+    def __init__(self, nv: int, names: list[str], q0: np.ndarray) -> None:
+        self.nq = self.nv = int(nv)
+        self.name = "linear"
+        self.joint_names = list(names)
+        self.q_indices = self.v_indices = np.arange(nv, dtype=np.intp)
+        self.lower_limits = np.full(nv, -np.inf)
+        self.upper_limits = np.full(nv, np.inf)
+        self.q0 = np.array(q0, dtype=np.float64)
+
+    def update(self, q: Any) -> None:
+        """Nothing to compute."""
+
+    def integrate(self, q: Any, v: Any, dt: float = 1.0) -> np.ndarray:
+        """Return ``q + v·dt``."""
+        return np.asarray(q, dtype=np.float64) + np.asarray(v, dtype=np.float64) * float(dt)
+
+
+class LinearRecord:
+    """Records a linear task: its Jacobian, and as its error the residual ``J q̇ − ė*``.
+
+    A linear task is a velocity target with no position error; its residual says how
+    well the stack's last output realizes it (zero for a task on top of a feasible stack).
+    """
+
+    def __init__(self, task: Any, stack: Any) -> None:
+        self._task = task
+        self._stack = stack
+        self.name = task.name
+        self.dim = int(task.dim)
+
+    def compute_jacobian(self) -> np.ndarray:
+        """Return the constant ``J``, shape ``(dim, nv)``."""
+        return np.array(self._task.J, dtype=np.float64)
+
+    def compute_error(self) -> np.ndarray:
+        """Return ``J q̇ − ė*`` for the stack's last ``q̇``, shape ``(dim,)``."""
+        J = np.asarray(self._task.J)
+        return J @ np.asarray(self._stack.qdot) - np.asarray(self._task.ref)
+
+
+def run_scenario(
+    scenario: Scenario,
+    mode: str | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    *,
+    rate: float | None = None,
+    duration: float | None = None,
+    label: str | None = None,
+    **overrides: Any,
+) -> Any:
+    """Run a scenario with :func:`smoothstack.runner.run_schedule`.
+
+    A robot-free scenario runs on a stand-in robot whose configuration is ``q ∈ R^nv``
+    integrated as ``q + q̇·dt``; its linear tasks record as error the residual
+    ``J q̇ − ė*``.
+
+    Args:
+        scenario: A scenario from :func:`load_scenario`.
+        mode: ``"smooth"`` or ``"classic"``; ``None`` keeps the file's.
+        progress: Called as ``progress(k, N)`` after each step.
+        rate: Control rate [Hz] replacing the file's.
+        duration: Run length [s] replacing the file's; operations at or after it are
+            left out (and listed in ``run.meta["skipped_operations"]``).
+        label: Stored as ``run.meta["label"]``; defaults to the mode.
+        **overrides: Stack settings (see :meth:`Scenario.build`).
+
+    Returns:
+        The :class:`smoothstack.runner.Run`; ``meta`` holds the mode, the settings, the
+        scenario and, for example-robot-data robots, ``robot`` (used by the replay and the
+        tracking simulation).
+
+    Raises:
+        ScenarioError: Invalid overrides.
+    """
+    rate_hz, length = scenario.run_length(rate, duration)
+    robot, stack, tasks, _, q0 = scenario.build(mode, **overrides)
+    settings = scenario.settings(mode, **overrides)
+    # Linear tasks are pushed as the core objects themselves, recorded through LinearRecord.
+    record: dict[str, Any] = dict(tasks)
+    linear = {n: t for n, t in tasks.items() if isinstance(t, _core.LinearTask)}
+    for name, task in linear.items():
+        record[name] = LinearRecord(task, stack)
+    schedule, skipped = [], []
+    for e in scenario.timeline:
+        if e.t >= length - _TIME_TOLERANCE:
+            skipped.append(e.operation().as_dict())
+        else:
+            pushed = linear.get(e.task) if e.op in ("push", "insert") else None
+            schedule.append(e.operation(pushed))
+    runner_robot = robot if robot is not None else PointRobot(scenario.nv, scenario.variables, q0)
+    meta: dict[str, Any] = {
+        "mode": settings["mode"],
+        "label": label or settings["mode"],
+        "scenario": str(scenario.path),
+        "title": scenario.title,
+        "settings": settings,
+        "skipped_operations": skipped,
+    }
+    if robot is None:
+        meta["velocity_unit"] = "units of q per s"
+    else:
+        kinds = [robot.model.joints[robot.joint_id(n)].shortname() for n in robot.joint_names]
+        prismatic = any(k.startswith("JointModelP") for k in kinds)
+        meta["velocity_unit"] = "rad/s, m/s" if prismatic else "rad/s"
+    if scenario.robot_spec is not None and scenario.robot_spec.example:
+        meta["robot"] = scenario.robot_spec.example
+    elif scenario.robot_spec is not None:
+        meta["urdf"] = scenario.robot_spec.urdf
+    for key, meta_key in (("joint", "chest_joint"), ("velocity_task", "velocity_task")):
+        if scenario.report.get(key):
+            meta[meta_key] = scenario.report[key]
+    run = run_schedule(
+        runner_robot,
+        stack,
+        record,
+        schedule,
+        rate=rate_hz,
+        duration=length,
+        q0=q0,
+        progress=progress,
+        meta=meta,
+    )
+    run = annotate_outcome(run, stack)
+    if stack.busy:
+        run.meta["unfinished"] = [
+            {"task": e.name, "state": e.state.value}
+            for e in stack.active
+            if e.state != _core.EntryState.ACTIVE
+        ]
+    return run

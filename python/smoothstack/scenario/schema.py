@@ -1,0 +1,709 @@
+"""The schema of a scenario file: its sections, keys, types and units, checked field by field.
+
+Each ``check_*`` function reads one section of the plain data (from
+:func:`~smoothstack.scenario.reading.read_yaml`), records every problem in a
+:class:`~smoothstack.scenario.problems.Checker` and returns what it could read: specs of
+the tasks, the timeline entries, the stack settings. Nothing here needs the robot; names
+of frames and joints are checked when the tasks are built
+(:mod:`smoothstack.scenario.building`), the timeline's operations by a dry run of the stack
+(:mod:`smoothstack.scenario.validation`).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .. import _core
+from ..runner import _TIME_TOLERANCE, Operation
+from ..stack import DEFAULTS, MODES, OPERATIONS
+from .problems import Checker, Path_, Problem, describe, scenario_error, suggest
+
+TASK_TYPES = ("frame", "relative_frame", "posture", "joint", "com", "linear")
+
+#: Settings of the ``stack:`` section and their defaults: those of :class:`smoothstack.Stack`
+#: (the C++ ``StackOptions``), as plain data; the file's ``transition`` is the ``duration``.
+STACK_DEFAULTS: dict[str, Any] = {
+    "mode": DEFAULTS.mode.value,
+    "transition": DEFAULTS.duration,
+    "profile": DEFAULTS.profile.value,
+    "damping": DEFAULTS.damping,
+    "strategy": DEFAULTS.strategy.value,
+    "method": DEFAULTS.method.value,
+    "skip_compatible": DEFAULTS.skip_compatible,
+    "compatibility_tolerance": DEFAULTS.compatibility_tolerance,
+    "rank_threshold": DEFAULTS.rank_threshold,
+}
+_STACK_CHOICES = {
+    "mode": MODES,
+    "profile": tuple(p.value for p in _core.Profile),
+    "strategy": tuple(s.value for s in _core.Strategy),
+    "method": tuple(m.value for m in _core.Method),
+}
+_STACK_UNITS = {
+    "transition": "s",
+    "damping": "units of J², e.g. m²",
+    "compatibility_tolerance": "rad/s or m/s",
+    "rank_threshold": "",
+}
+
+_TOP_KEYS = (
+    "title",
+    "description",
+    "robot",
+    "nv",
+    "variables",
+    "initial",
+    "rate",
+    "duration",
+    "stack",
+    "tasks",
+    "timeline",
+    "report",
+)
+_ROBOT_KEYS = ("urdf", "package_dirs", "free_flyer", "srdf", "reference")
+_REPORT_KEYS = ("joint", "velocity_task")
+_ROTATION_KEYS = ("rpy_deg", "rpy_rad", "quaternion", "matrix")
+
+# Keys of each task type: (required, optional). ``type`` and ``description`` are common.
+_TASK_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "frame": (("frame",), ("target", "mask", "gain", "error", "damping")),
+    "relative_frame": (("frame", "reference_frame"), ("target", "mask", "gain", "damping")),
+    "posture": ((), ("configuration", "joints", "unit", "gain", "damping")),
+    "joint": (("joints",), ("unit", "gain", "damping")),
+    "com": ((), ("target", "mask", "gain", "damping")),
+    "linear": (("J", "ref"), ("damping",)),
+}
+
+# Keys of each timeline operation besides ``t`` and ``op`` (``name`` is an alias of ``task``).
+_OP_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "push": (("task",), ("duration",)),
+    "insert": (("task", "level"), ("duration",)),
+    "remove": (("task",), ("duration",)),
+    "swap": (("task", "other"), ("duration",)),
+    "move": (("task", "level"), ("duration",)),
+    "clear": ((), ("duration",)),
+}
+
+
+# ---------------------------------------------------------------------- specs
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """A checked task of the ``tasks:`` section (parameters in SI units, angles in rad)."""
+
+    name: str
+    type: str
+    params: dict[str, Any]
+    line: int | None
+
+
+@dataclass(frozen=True)
+class TimelineEntry:
+    """A checked operation of the ``timeline:`` section."""
+
+    index: int
+    t: float
+    op: str
+    task: str | None = None
+    other: str | None = None
+    level: int | None = None
+    duration: float | None = None
+    line: int | None = None
+
+    def operation(self, task: Any = None) -> Operation:
+        """The runner's :class:`~smoothstack.runner.Operation` (``task``: instead of the name)."""
+        return Operation(
+            self.t,
+            self.op,
+            task=self.task if task is None else task,
+            other=self.other,
+            level=self.level,
+            duration=self.duration,
+        )
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """Where the robot comes from: an example-robot-data name or a URDF file."""
+
+    example: str | None = None
+    urdf: str | None = None
+    package_dirs: tuple[str, ...] = ()
+    free_flyer: bool = False
+    srdf: str | None = None
+    reference: str = "half_sitting"
+
+    def describe(self) -> str:
+        """A short name for summaries."""
+        return self.example if self.example else os.path.basename(str(self.urdf))
+
+
+def _rpy_matrix(rpy: np.ndarray) -> np.ndarray:
+    import pinocchio as pin
+
+    return np.array(pin.rpy.rpyToMatrix(*[float(a) for a in rpy]))
+
+
+def _rotation(ck: Checker, spec: Mapping[str, Any], path: Path_) -> np.ndarray | None:
+    """The rotation of a target mapping (one of rpy_deg, rpy_rad, quaternion, matrix)."""
+    given = [k for k in _ROTATION_KEYS if k in spec]
+    if not given:
+        return None
+    if len(given) > 1:
+        ck.add(path + (given[1],), f"give one rotation only, got {', '.join(given)}")
+        return None
+    key = given[0]
+    value, kpath = spec[key], path + (key,)
+    if key in ("rpy_deg", "rpy_rad"):
+        unit = "deg" if key == "rpy_deg" else "rad"
+        rpy = ck.vector(value, kpath, 3, unit, what="angles roll, pitch, yaw")
+        if rpy is None:
+            return None
+        return _rpy_matrix(np.deg2rad(rpy) if key == "rpy_deg" else rpy)
+    if key == "quaternion":
+        quat = ck.vector(value, kpath, 4, what="numbers [x, y, z, w]")
+        if quat is None:
+            return None
+        norm = float(np.linalg.norm(quat))
+        if abs(norm - 1.0) > 1e-3:
+            ck.add(kpath, f"expected a unit quaternion [x, y, z, w], got norm {norm:.6g}")
+            return None
+        x, y, z, w = quat / norm
+        import pinocchio as pin
+
+        return np.array(pin.Quaternion(w, x, y, z).toRotationMatrix())
+    mat = ck.matrix(value, kpath, 3, "a 3x3 rotation matrix")
+    if mat is None:
+        return None
+    if mat.shape != (3, 3):
+        ck.add(kpath, f"expected a 3x3 rotation matrix, got {mat.shape[0]} rows")
+        return None
+    if np.abs(mat.T @ mat - np.eye(3)).max() > 1e-6 or np.linalg.det(mat) < 0.0:
+        ck.add(kpath, "expected a rotation matrix (orthonormal, determinant 1, within 1e-6)")
+        return None
+    return mat
+
+
+_POSE_FORMS = (
+    "a target is either {relative: {translation, rpy_deg, frame}} alone, or "
+    "{position, rpy_deg} (or rpy_rad, quaternion, matrix) in the world frame"
+)
+_COM_FORMS = (
+    "a CoM target is either {relative: {translation}} alone, or {position} in the world frame"
+)
+
+
+def _alone(ck: Checker, value: Mapping[str, Any], path: Path_, absolute: Any, forms: str) -> None:
+    """Refuse keys beside ``relative`` (a target is relative or absolute, not both)."""
+    for key in value:
+        if key == "relative":
+            continue
+        if key in absolute:
+            ck.add(path + (key,), f"'{key}' cannot be combined with 'relative': {forms}")
+        else:
+            ck.add(
+                path + (key,),
+                f"unknown key next to 'relative'{suggest(key, ('relative', *absolute))}; " + forms,
+            )
+
+
+def _pose_target(ck: Checker, value: Any, path: Path_) -> tuple | None:
+    """A frame target: ('absolute', position, rotation) or ('relative', t, R, frame)."""
+    if not ck.mapping(value, path, "a target"):
+        return None
+    if "relative" in value:
+        _alone(ck, value, path, ("position", *_ROTATION_KEYS), _POSE_FORMS)
+        rel, rpath = value["relative"], path + ("relative",)
+        if not ck.mapping(rel, rpath, "a relative target {translation, rpy_deg, frame}"):
+            return None
+        ck.keys(rel, rpath, (), ("translation", *_ROTATION_KEYS, "frame"), "in a relative target")
+        trans = np.zeros(3)
+        if "translation" in rel:
+            trans = ck.vector(rel["translation"], rpath + ("translation",), 3, "m")
+        frame = "world"
+        if "frame" in rel:
+            frame = ck.string(rel["frame"], rpath + ("frame",), ("world", "local"))
+        rot = _rotation(ck, rel, rpath)
+        if trans is None or frame is None:
+            return None
+        return ("relative", trans, rot, frame)
+    ck.keys(value, path, (), ("position", *_ROTATION_KEYS, "relative"), "in a target")
+    pos = None
+    if "position" in value:
+        pos = ck.vector(value["position"], path + ("position",), 3, "m")
+    return ("absolute", pos, _rotation(ck, value, path))
+
+
+def _com_target(ck: Checker, value: Any, path: Path_) -> tuple | None:
+    if not ck.mapping(value, path, "a target"):
+        return None
+    if "relative" in value:
+        _alone(ck, value, path, ("position",), _COM_FORMS)
+        rel, rpath = value["relative"], path + ("relative",)
+        if not ck.mapping(rel, rpath, "a relative target {translation}"):
+            return None
+        ck.keys(rel, rpath, ("translation",), (), "in a CoM relative target")
+        if "translation" not in rel:
+            return None
+        trans = ck.vector(rel["translation"], rpath + ("translation",), 3, "m")
+        return None if trans is None else ("relative", trans)
+    ck.keys(value, path, ("position",), ("relative",), "in a CoM target")
+    if "position" not in value:
+        return None
+    pos = ck.vector(value["position"], path + ("position",), 3, "m")
+    return None if pos is None else ("absolute", pos)
+
+
+def _joint_values(ck: Checker, value: Any, path: Path_, allow_list: bool) -> Any:
+    """``{name: value}`` (numbers) or, if ``allow_list``, a list of joint names."""
+    if allow_list and isinstance(value, list):
+        names = []
+        for i, v in enumerate(value):
+            n = ck.string(v, path + (i,), what="a joint name")
+            if n is not None:
+                names.append(n)
+        if not value:
+            ck.add(path, "expected at least one joint")
+        return names
+    what = "joints {name: value}" + (" or a list of joint names" if allow_list else "")
+    if not ck.mapping(value, path, what):
+        return None
+    if not value:
+        ck.add(path, "expected at least one joint")
+    out = {}
+    for name, v in value.items():
+        num = ck.number(v, path + (name,), what="a joint value", unit="rad/deg per 'unit', or m")
+        if num is not None:
+            out[name] = num
+    return out
+
+
+def check_task(ck: Checker, name: str, value: Any, robot_free: bool) -> TaskSpec | None:
+    """Check the parameters of task ``name``: its spec, or ``None``."""
+    path: Path_ = ("tasks", name)
+    if not ck.mapping(value, path, f"the parameters of task {name!r}"):
+        return None
+    if "type" not in value:
+        ck.add(
+            path + ("type",),
+            "missing field: 'type' is required (one of " + ", ".join(TASK_TYPES) + ")",
+        )
+        return None
+    kind = ck.string(value["type"], path + ("type",), TASK_TYPES)
+    if kind is None:
+        return None
+    required, optional = _TASK_KEYS[kind]
+    ck.keys(
+        value, path, ("type", *required), (*optional, "description"), f"for a task of type '{kind}'"
+    )
+    if robot_free and kind != "linear":
+        ck.add(
+            path + ("type",),
+            f"a '{kind}' task needs a robot: add 'robot:' at the top of "
+            "the file, or use type 'linear' (constant J and ref)",
+        )
+        return None
+    p: dict[str, Any] = {}
+    if "gain" in value:
+        p["gain"] = ck.number(
+            value["gain"], path + ("gain",), minimum=0.0, unit="1/s", what="a gain"
+        )
+    if "damping" in value:
+        p["damping"] = ck.number(
+            value["damping"],
+            path + ("damping",),
+            minimum=0.0,
+            unit="units of J², e.g. m²",
+            what="a damping",
+        )
+    for key in ("frame", "reference_frame"):
+        if key in value:
+            p[key] = ck.string(value[key], path + (key,), what="a frame name")
+    if "mask" in value:
+        mask = value["mask"]
+        ok = isinstance(mask, str) or (
+            isinstance(mask, list) and all(isinstance(m, bool) for m in mask)
+        )
+        if not ok:
+            axes = "xyz" if kind == "com" else "xyzrpy"
+            ck.add(
+                path + ("mask",),
+                f"expected a string of axes in the order {axes!r} "
+                f"(e.g. 'xyz') or a list of {len(axes)} true/false, got {describe(mask)}",
+            )
+        p["mask"] = mask
+    if "error" in value:
+        p["error"] = ck.string(value["error"], path + ("error",), ("log6", "decoupled"))
+    if "unit" in value:
+        p["unit"] = ck.string(value["unit"], path + ("unit",), ("rad", "deg"))
+    if "target" in value:
+        target = value["target"]
+        if kind == "com":
+            p["target"] = _com_target(ck, target, path + ("target",))
+        else:
+            p["target"] = _pose_target(ck, target, path + ("target",))
+    if "joints" in value:
+        p["joints"] = _joint_values(ck, value["joints"], path + ("joints",), kind == "joint")
+    if "configuration" in value:
+        p["configuration"] = ck.string(
+            value["configuration"], path + ("configuration",), what="a reference configuration name"
+        )
+    if kind == "linear" and "J" in value and "ref" in value:
+        p["J"] = ck.matrix(value["J"], path + ("J",), None, "a Jacobian J (m rows of nv)")
+        if p["J"] is not None:
+            p["ref"] = ck.vector(
+                value["ref"], path + ("ref",), p["J"].shape[0], what="numbers (one per row of J)"
+            )
+    return TaskSpec(name, kind, p, ck.line(path))
+
+
+def check_stack(ck: Checker, value: Any, path: Path_) -> dict[str, Any]:
+    """Check the ``stack:`` section: the settings it gives, checked."""
+    out: dict[str, Any] = {}
+    if not ck.mapping(value, path, "the stack settings"):
+        return out
+    ck.keys(value, path, (), tuple(STACK_DEFAULTS), "in 'stack'")
+    for key, v in value.items():
+        if key not in STACK_DEFAULTS:
+            continue
+        parsed = stack_value(ck, key, v, path + (key,))
+        if parsed is not None:
+            out[key] = parsed
+    return out
+
+
+def stack_value(ck: Checker, key: str, value: Any, path: Path_) -> Any:
+    """Check one stack setting (also a command-line override): its value, or ``None``."""
+    if key in _STACK_CHOICES:
+        return ck.string(value, path, _STACK_CHOICES[key])
+    if key == "skip_compatible":
+        return ck.boolean(value, path)
+    if key == "rank_threshold":
+        return ck.number(value, path, positive=True)
+    what = {"transition": "a duration", "damping": "a damping"}.get(key, "a tolerance")
+    return ck.number(value, path, minimum=0.0, unit=_STACK_UNITS[key], what=what)
+
+
+def check_timeline(ck: Checker, value: Any, duration: float | None) -> list[TimelineEntry]:
+    """Check the ``timeline:`` section: its entries, in time order (bad ones left out)."""
+    path: Path_ = ("timeline",)
+    if not isinstance(value, list):
+        ck.add(
+            path,
+            f"expected a list of operations ('- {{t: 0.0, op: push, task: NAME}}'), "
+            f"got {describe(value)}",
+        )
+        return []
+    out = []
+    last = None
+    for i, item in enumerate(value):
+        ipath = path + (i,)
+        if not ck.mapping(item, ipath, "an operation {t, op, ...}"):
+            continue
+        item = dict(item)
+        if "name" in item and "task" not in item:
+            item["task"] = item.pop("name")  # 'name' is an alias of 'task'
+            ck.marks = {**ck.marks, ipath + ("task",): ck.line(ipath + ("name",))}
+        if "op" not in item:
+            ck.add(
+                ipath + ("op",),
+                "missing field: 'op' is required (one of " + ", ".join(OPERATIONS) + ")",
+            )
+            continue
+        op = ck.string(item["op"], ipath + ("op",), OPERATIONS)
+        if op is None:
+            continue
+        required, optional = _OP_KEYS[op]
+        if not ck.keys(item, ipath, ("t", "op", *required), optional, f"for '{op}'"):
+            continue
+        t = ck.number(item["t"], ipath + ("t",), minimum=0.0, unit="s", what="a time")
+        if t is None:
+            continue
+        if last is not None and t < last - _TIME_TOLERANCE:
+            ck.add(
+                ipath + ("t",),
+                f"times out of order: t = {t:g} s comes after t = {last:g} s "
+                "(list the operations in time order)",
+            )
+        elif duration is not None and t >= duration - _TIME_TOLERANCE:
+            ck.add(
+                ipath + ("t",),
+                f"t = {t:g} s is beyond the duration ({duration:g} s): expected 0 <= t < duration",
+            )
+        last = t if last is None else max(last, t)
+        entry: dict[str, Any] = {}
+        for key in ("task", "other"):
+            if key in item:
+                entry[key] = ck.string(item[key], ipath + (key,), what="a task name")
+        if "level" in item:
+            entry["level"] = ck.integer(
+                item["level"], ipath + ("level",), 0, what="a level (0 = highest priority)"
+            )
+        if "duration" in item:
+            entry["duration"] = ck.number(
+                item["duration"], ipath + ("duration",), minimum=0.0, unit="s", what="a duration"
+            )
+        if any(v is None for v in entry.values()):
+            continue
+        out.append(TimelineEntry(i, t, op, line=ck.line(ipath), **entry))
+    return out
+
+
+def check_robot_spec(ck: Checker, value: Any, base: Path) -> RobotSpec | None:
+    """Check ``robot:`` (a name or a URDF mapping; paths relative to ``base``)."""
+    path: Path_ = ("robot",)
+    if isinstance(value, str):
+        from example_robot_data import robots_loader
+
+        if value not in robots_loader.ROBOTS:
+            from ..robot import close_matches_message
+
+            ck.add(
+                path,
+                close_matches_message("robot", value, robots_loader.ROBOTS)
+                + "; expected an example-robot-data name or {urdf: PATH}",
+            )
+            return None
+        return RobotSpec(example=value)
+    if not ck.mapping(value, path, "an example-robot-data name or {urdf: PATH, ...}"):
+        return None
+    if not ck.keys(value, path, ("urdf",), _ROBOT_KEYS, "in 'robot'"):
+        return None
+
+    def file(key: str) -> str | None:
+        name = ck.string(value[key], path + (key,), what="a file path")
+        if name is None:
+            return None
+        full = (base / os.path.expanduser(name)).resolve()
+        if not full.is_file():
+            ck.add(
+                path + (key,),
+                f"file not found: {str(full)!r} (paths are relative to the scenario file)",
+            )
+            return None
+        return str(full)
+
+    urdf = file("urdf")
+    srdf = file("srdf") if "srdf" in value else None
+    dirs: list[str] = []
+    if "package_dirs" in value:
+        raw = value["package_dirs"]
+        raw = [raw] if isinstance(raw, str) else raw
+        if not isinstance(raw, list):
+            ck.add(path + ("package_dirs",), f"expected a list of directories, got {describe(raw)}")
+        else:
+            for i, d in enumerate(raw):
+                name = ck.string(d, path + ("package_dirs", i), what="a directory")
+                if name is not None:
+                    dirs.append(str((base / os.path.expanduser(name)).resolve()))
+    free_flyer = False
+    if "free_flyer" in value:
+        free_flyer = bool(ck.boolean(value["free_flyer"], path + ("free_flyer",)))
+    reference = "half_sitting"
+    if "reference" in value:
+        reference = (
+            ck.string(
+                value["reference"], path + ("reference",), what="a reference configuration name"
+            )
+            or reference
+        )
+    if urdf is None or ("srdf" in value and srdf is None):
+        return None
+    return RobotSpec(
+        urdf=urdf, package_dirs=tuple(dirs), free_flyer=free_flyer, srdf=srdf, reference=reference
+    )
+
+
+def check_initial(ck: Checker, value: Any, robot_free: bool, nv: int | None) -> dict[str, Any]:
+    """Check the ``initial:`` section (robot-free: ``q``)."""
+    path: Path_ = ("initial",)
+    out: dict[str, Any] = {}
+    if not ck.mapping(value, path, "the initial state"):
+        return out
+    if robot_free:
+        ck.keys(value, path, (), ("q",), "in 'initial' of a robot-free scenario")
+        if "q" in value and nv is not None:
+            q = ck.vector(value["q"], path + ("q",), nv, what="numbers (one per variable)")
+            if q is not None:
+                out["q"] = q
+        return out
+    ck.keys(value, path, (), ("configuration", "joints", "unit"), "in 'initial'")
+    if "configuration" in value:
+        out["configuration"] = ck.string(
+            value["configuration"], path + ("configuration",), what="a reference configuration name"
+        )
+    if "unit" in value:
+        out["unit"] = ck.string(value["unit"], path + ("unit",), ("rad", "deg"))
+    if "joints" in value:
+        out["joints"] = _joint_values(ck, value["joints"], path + ("joints",), False)
+    return {k: v for k, v in out.items() if v is not None}
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parse ``key=value`` (the value as YAML, e.g. ``damping=1e-2``, ``mode=classic``).
+
+    Raises:
+        ScenarioError: No ``=`` or no key.
+    """
+    key, sep, raw = str(text).partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise scenario_error(
+            [Problem("command line", None, "", f"expected key=value, got {text!r}")]
+        )
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else ""
+    except yaml.YAMLError:
+        value = raw
+    return key, value
+
+
+def check_sections(ck: Checker, data: Any, file: Path) -> tuple[dict[str, Any], list[str]]:
+    """Check every section of a file that needs no robot.
+
+    Returns:
+        The fields of a :class:`~smoothstack.scenario.loading.Scenario` that could be read
+        (``title``, ``description``, ``robot_spec``, ``nv``, ``variables``, ``rate``,
+        ``duration``, ``stack``, ``tasks``, ``timeline``, ``initial``, ``report``), and the
+        task names of the file (also those whose parameters are wrong; none if ``tasks:``
+        is not a mapping), against which the timeline is replayed.
+    """
+    if not isinstance(data, Mapping):
+        ck.add(
+            (),
+            f"expected a mapping of sections (robot, rate, duration, stack, tasks, "
+            f"timeline) at the top of the file, got {describe(data)}",
+        )
+        raise scenario_error(ck.problems)
+    ck.keys(data, (), ("duration", "tasks", "timeline"), _TOP_KEYS, "at the top level")
+
+    title = file.stem
+    if "title" in data:
+        title = ck.string(data["title"], ("title",), what="a title") or title
+    description = ""
+    if "description" in data:
+        description = ck.string(data["description"], ("description",), what="text") or ""
+
+    robot_free = "robot" not in data
+    robot_spec = None
+    nv: int | None = None
+    if robot_free:
+        if "nv" not in data:
+            ck.add(
+                ("nv",),
+                "missing field: without 'robot', 'nv' (the number of variables) is required",
+            )
+        else:
+            nv = ck.integer(data["nv"], ("nv",), 1, what="a number of variables")
+            nv = None if nv < 1 else nv
+    else:
+        robot_spec = check_robot_spec(ck, data["robot"], file.resolve().parent)
+        if "nv" in data:
+            ck.add(
+                ("nv",),
+                "'nv' is for robot-free scenarios; with 'robot' it is the robot's (remove it)",
+            )
+        if "variables" in data:
+            ck.add(("variables",), "'variables' is for robot-free scenarios (remove it)")
+    variables: list[str] = []
+    if robot_free and nv is not None:
+        if "variables" in data:
+            raw = data["variables"]
+            if (
+                not isinstance(raw, list)
+                or len(raw) != nv
+                or not all(isinstance(v, str) and v for v in raw)
+            ):
+                ck.add(
+                    ("variables",),
+                    f"expected a list of {nv} names (one per variable), got {describe(raw)}",
+                )
+            elif len(set(raw)) != nv:
+                ck.add(("variables",), "expected distinct names")
+            else:
+                variables = list(raw)
+
+    rate = 500.0
+    if "rate" in data:
+        rate = ck.number(data["rate"], ("rate",), positive=True, unit="Hz", what="a rate") or rate
+    duration = None
+    if "duration" in data:
+        duration = ck.number(
+            data["duration"], ("duration",), positive=True, unit="s", what="a duration"
+        )
+    stack = dict(STACK_DEFAULTS)
+    if "stack" in data:
+        stack.update(check_stack(ck, data["stack"], ("stack",)))
+
+    tasks: dict[str, TaskSpec] = {}
+    if "tasks" in data:
+        raw_tasks = data["tasks"]
+        if isinstance(raw_tasks, list):
+            ck.add(
+                ("tasks",),
+                "expected a mapping of tasks by name, got a list: write "
+                "'tasks:' then one 'NAME: {type: ..., ...}' per line, without '- '",
+            )
+        elif ck.mapping(raw_tasks, ("tasks",), "the tasks {name: {type: ..., ...}}"):
+            if not raw_tasks:
+                ck.add(("tasks",), "expected at least one task")
+            for name, spec in raw_tasks.items():
+                checked = check_task(ck, name, spec, robot_free)
+                if checked is not None:
+                    tasks[name] = checked
+    if robot_free and nv is not None:
+        # Checked before anything of size nv is allocated: J bounds nv by the file's content.
+        for spec in tasks.values():
+            J = spec.params.get("J")
+            if J is not None and J.shape[1] != nv:
+                ck.add(
+                    ("tasks", spec.name, "J"),
+                    f"expected rows of nv = {nv} numbers, got {J.shape[1]}",
+                )
+    timeline: list[TimelineEntry] = []
+    if "timeline" in data:
+        timeline = check_timeline(ck, data["timeline"], duration)
+        if isinstance(data["timeline"], list) and not data["timeline"]:
+            ck.add(("timeline",), "expected at least one operation")
+        used = {e.task for e in timeline} | {e.other for e in timeline}
+        for name in tasks:
+            if name not in used:
+                ck.warn(("tasks", name), f"task {name!r} is never pushed or inserted")
+    initial: dict[str, Any] = {}
+    if "initial" in data:
+        initial = check_initial(ck, data["initial"], robot_free, nv)
+    report: dict[str, Any] = {}
+    if "report" in data and ck.mapping(data["report"], ("report",), "the report settings"):
+        ck.keys(data["report"], ("report",), (), _REPORT_KEYS, "in 'report'")
+        for key in _REPORT_KEYS:
+            if key in data["report"]:
+                report[key] = ck.string(data["report"][key], ("report", key), what="a name")
+        task = report.get("velocity_task")
+        if task is not None and isinstance(data.get("tasks"), Mapping) and task not in tasks:
+            ck.add(("report", "velocity_task"), f"unknown task {task!r}{suggest(task, tasks)}")
+    # The file's task names, also those whose parameters are wrong (None if the section is
+    # not a mapping: then the timeline's names are unknown, not wrong).
+    names = list(data["tasks"]) if isinstance(data.get("tasks"), Mapping) else None
+    fields = {
+        "title": title,
+        "description": description,
+        "robot_spec": robot_spec,
+        "nv": nv,
+        "variables": variables,
+        "rate": float(rate),
+        "duration": duration,
+        "stack": stack,
+        "tasks": tasks,
+        "timeline": timeline,
+        "initial": initial,
+        "report": report,
+    }
+    return fields, names
