@@ -9,7 +9,7 @@ rate: 100        # Hz
 duration: 2.0    # s
 
 stack:
-  transition: 0.5    # s
+  duration: 0.5    # s
 
 tasks:
   e1:

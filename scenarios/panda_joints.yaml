@@ -8,7 +8,7 @@ rate: 250        # Hz
 duration: 4.0    # s
 
 stack:
-  transition: 0.3     # s
+  duration: 0.3     # s
   damping: 1.0e-3     # m²
 
 tasks:

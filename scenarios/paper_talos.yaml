@@ -15,7 +15,7 @@ duration: 5.0    # s: long enough for the smooth removals to finish
 
 stack:
   mode: smooth
-  transition: 0.3        # s, each elementary transition (the paper's value)
+  duration: 0.3        # s, each elementary transition (the paper's value)
   profile: smoothstep
   damping: 1.0e-2        # delta of eq. 7-8 on every level; the stretched arms need it
   strategy: sequential

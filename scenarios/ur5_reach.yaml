@@ -9,7 +9,7 @@ rate: 250        # Hz
 duration: 4.5    # s: the removal at 3 s takes 1.2 s (two swaps down, then the deactivation)
 
 stack:
-  transition: 0.4     # s
+  duration: 0.4     # s
   damping: 1.0e-3     # m²
 
 tasks:

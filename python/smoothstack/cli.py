@@ -438,7 +438,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             Progress(mode, not args.quiet),
             rate=args.rate,
             duration=args.duration,
-            **overrides,
+            settings=overrides,
         )
         _warn_unfinished(mode, run)
         runs = {mode: run}
@@ -497,7 +497,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                 rate=args.rate,
                 duration=args.duration,
                 label=label,
-                **change,
+                settings=change,
             )
             _warn_unfinished(label, runs[label])
         tracks = _track(runs, scenario, args.quiet) if args.tracking else None

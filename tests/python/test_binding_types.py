@@ -96,12 +96,12 @@ def test_defaults_come_from_the_cpp_options():
         expected = getattr(options, name)
         assert python[name].default == expected, name
         assert getattr(DEFAULTS, name) == expected and getattr(core, name) == expected, name
-    # The scenario schema: the same values as plain data ("transition" is the duration).
-    file_names = {n: ("transition" if n == "duration" else n) for n in names if n != "max_events"}
-    for name, key in file_names.items():
-        value = STACK_DEFAULTS[key]
-        assert value == getattr(options, name) and type(value) in (str, float, bool), key
-    assert set(STACK_DEFAULTS) == set(file_names.values())
+    # The scenario schema: the same names and values, as plain data.
+    file_names = [n for n in names if n != "max_events"]
+    for name in file_names:
+        value = STACK_DEFAULTS[name]
+        assert value == getattr(options, name) and type(value) in (str, float, bool), name
+    assert set(STACK_DEFAULTS) == set(file_names)
 
 
 def test_names_defined_once():

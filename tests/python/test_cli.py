@@ -22,7 +22,7 @@ nv: 3
 variables: [x, y, z]
 rate: 100
 duration: 1.0
-stack: {transition: 0.2}
+stack: {duration: 0.2}
 tasks:
   e1:
     type: linear
@@ -144,11 +144,11 @@ BAD_LINEAR = [
         ["unknown key"],
     ),
     (
-        "stack: {transition: 0.2}",
-        "stack: {transiton: 0.2}",
-        "transiton",
-        "stack.transiton",
-        ["did you mean 'transition'"],
+        "stack: {duration: 0.2}",
+        "stack: {duraton: 0.2}",
+        "duraton",
+        "stack.duraton",
+        ["did you mean 'duration'"],
     ),
     ("duration: 1.0\n", "", "nv: 3", "duration", ["missing field", "'duration' is required"]),
     ("    J: [[1, 0, 0], [0, 1, 0]]\n", "", "  e1:", "tasks.e1.J", ["missing field"]),
@@ -192,14 +192,14 @@ BAD_LINEAR = [
         [">= 0", "[s]"],
     ),
     (
-        "stack: {transition: 0.2}",
-        "stack: {transition: -1}",
-        "transition",
-        "stack.transition",
+        "stack: {duration: 0.2}",
+        "stack: {duration: -1}",
+        "duration: -1",
+        "stack.duration",
         [">= 0"],
     ),
     (
-        "stack: {transition: 0.2}",
+        "stack: {duration: 0.2}",
         "stack: {mode: smoth}",
         "mode: smoth",
         "stack.mode",
@@ -419,16 +419,16 @@ def test_compare_two_settings(capsys, tmp_path):
         outdir,
         "-q",
         "--a",
-        "transition=0.1",
+        "duration=0.1",
         "--b",
-        "transition=0.3",
+        "duration=0.3",
         "--duration",
         "0.6",
     )
     assert code == 0, err
-    assert out.splitlines()[0].split() == ["transition=0.1", "transition=0.3"]
+    assert out.splitlines()[0].split() == ["duration=0.1", "duration=0.3"]
     events = json.loads((outdir / "events.json").read_text())
-    assert [r["settings"]["transition"] for r in events["runs"].values()] == [0.1, 0.3]
+    assert [r["settings"]["duration"] for r in events["runs"].values()] == [0.1, 0.3]
     # The removal at 0.7 s is beyond the shortened run: left out, and logged as such.
     first = next(iter(events["runs"].values()))
     assert [op["op"] for op in first["skipped_operations"]] == ["remove"]

@@ -22,7 +22,7 @@ LINEAR = """\
 nv: 3
 rate: 100
 duration: 1.0
-stack: {transition: 0.2}
+stack: {duration: 0.2}
 tasks:
   e1: {type: linear, J: [[1, 0, 0], [0, 1, 0]], ref: [1, 1]}
   e2: {type: linear, J: [[1, 0, 0], [0, 0, 1]], ref: [2, 2]}
@@ -38,7 +38,7 @@ BACK_TO_BACK = """\
 nv: 3
 rate: 100
 duration: 1.2
-stack: {transition: 0.2}
+stack: {duration: 0.2}
 tasks:
   a: {type: linear, J: [[1, 0, 0]], ref: [1]}
   b: {type: linear, J: [[0, 1, 0]], ref: [1]}

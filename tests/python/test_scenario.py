@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 import textwrap
 from pathlib import Path
 
@@ -22,7 +23,7 @@ initial:
   joints: {shoulder_lift_joint: -90, elbow_joint: 90, wrist_1_joint: -90, wrist_2_joint: -90}
 rate: 100
 duration: 1.0
-stack: {transition: 0.2, damping: 1.0e-3}
+stack: {duration: 0.2, damping: 1.0e-3}
 tasks:
   tool:
     type: frame
@@ -90,7 +91,7 @@ def test_load_ur5(ur5_scenario):
     sc = ur5_scenario
     assert sc.robot.name == "ur5" and sc.nv == 6
     assert sc.rate == 100.0 and sc.duration == 1.0
-    assert sc.stack["transition"] == 0.2 and sc.stack["damping"] == 1e-3
+    assert sc.stack["duration"] == 0.2 and sc.stack["damping"] == 1e-3
     assert sc.stack["profile"] == STACK_DEFAULTS["profile"]
     assert list(sc.tasks) == ["tool", "posture"]
     assert [e.op for e in sc.timeline] == ["push", "push"]
@@ -130,6 +131,49 @@ def test_build_overrides_are_checked(ur5_scenario):
     with pytest.raises(ScenarioError, match="rate"):
         ur5_scenario.run_length(rate=0.0)
     assert isinstance(ScenarioError("x"), InvalidInputError)
+
+
+def _other_value(key):
+    """A valid value of setting ``key`` other than its default, of its type."""
+    default = getattr(smoothstack.stack.DEFAULTS, key)
+    if isinstance(default, enum.Enum):
+        return next(m.value for m in type(default) if m != default)
+    if isinstance(default, bool):
+        return not default
+    return float(default) + 0.125
+
+
+@pytest.mark.parametrize("key", sorted(STACK_DEFAULTS))
+def test_every_stack_option_is_a_setting(tmp_path, key):
+    # Each field of the C++ StackOptions but max_events is a key of 'stack:' and an override,
+    # of its default's type, and reaches the stack that build() makes.
+    assert key in {n for n in dir(smoothstack._core.StackOptions) if not n.startswith("_")}
+    value = _other_value(key)
+    path = write(tmp_path, LINEAR.replace("rate: 100\n", f"rate: 100\nstack: {{{key}: {value}}}\n"))
+    sc = load_scenario(path)
+    assert sc.stack[key] == value and not sc.warnings
+    options = sc.build()[1]._core.options
+    assert getattr(options, key) == value
+    default = STACK_DEFAULTS[key]
+    assert getattr(sc.build(**{key: default})[1]._core.options, key) == default
+    with pytest.raises(ScenarioError, match=rf"stack\.{key}: expected"):
+        sc.settings(**{key: [1]})
+
+
+def test_old_name_of_duration_is_read_with_a_warning(tmp_path):
+    path = write(tmp_path, LINEAR.replace("rate: 100\n", "rate: 100\nstack: {transition: 0.25}\n"))
+    sc = load_scenario(path)
+    assert sc.stack["duration"] == 0.25 and "transition" not in sc.stack
+    [warning] = sc.warnings
+    assert warning.field == "stack.transition" and warning.line == line_of(path, "transition")
+    assert "old name of 'duration'" in warning.message
+    with pytest.warns(FutureWarning, match="old name of 'duration'"):
+        assert sc.settings(transition=0.5)["duration"] == 0.5
+    both = write(
+        tmp_path, LINEAR.replace("rate: 100\n", "rate: 100\nstack: {transition: 1, duration: 2}\n")
+    )
+    p = one_problem(both)
+    assert p.field == "stack.transition" and "give 'duration' only" in p.message
 
 
 def test_run_ur5_shortened(ur5_scenario):
@@ -365,8 +409,8 @@ def test_all_problems_listed(tmp_path):
             "tasks.tool.target.relative.rpy",
             ["rpy_deg"],
         ),
-        ("transition: 0.2", "transition: -0.2", "transition", "stack.transition", [">= 0", "s"]),
-        ("transition: 0.2", "profile: cubic", "profile", "stack.profile", ["smoothstep"]),
+        ("duration: 0.2", "duration: -0.2", "duration: -0.2", "stack.duration", [">= 0", "s"]),
+        ("duration: 0.2", "profile: cubic", "profile", "stack.profile", ["smoothstep"]),
         ("duration: 1.0", "duration: 0", "duration: 0", "duration", ["> 0"]),
         ("rate: 100", "rate: [100]", "rate:", "rate", ["a rate"]),
         ("task: posture}", "task: postur}", "postur}", "timeline[1].task", ["'posture'"]),
@@ -589,7 +633,7 @@ def test_paper_scenario_is_the_paper_experiment(paper_scenario):
     sc = paper_scenario
     assert sc.robot_spec.example == cfg.robot
     assert sc.rate == cfg.rate and sc.duration == cfg.duration
-    assert sc.stack["transition"] == cfg.transition and sc.stack["profile"] == cfg.profile
+    assert sc.stack["duration"] == cfg.transition and sc.stack["profile"] == cfg.profile
     assert sc.stack["damping"] == cfg.damping and sc.stack["strategy"] == cfg.strategy
     assert sc.report["joint"] == cfg.chest_joint
     robot, stack, tasks, ops, q0 = sc.build()

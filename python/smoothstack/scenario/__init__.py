@@ -6,7 +6,7 @@ format)::
     robot: ur5
     rate: 500            # Hz
     duration: 4.0        # s
-    stack: {transition: 0.3, damping: 1.0e-3}
+    stack: {duration: 0.3, damping: 1.0e-3}
     tasks:
       tool: {type: frame, frame: tool0, mask: xyz,
              target: {relative: {translation: [0.1, 0.0, -0.1]}}}

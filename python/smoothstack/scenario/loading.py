@@ -9,6 +9,7 @@ initial configuration (:mod:`~smoothstack.scenario.building`) and the size of a 
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,12 +20,11 @@ from .building import build_tasks, initial_q, load_robot
 from .problems import Checker, Path_, Problem, suggest
 from .reading import read_yaml
 from .schema import (
-    STACK_DEFAULTS,
     RobotSpec,
     TaskSpec,
     TimelineEntry,
     check_sections,
-    stack_value,
+    check_stack,
 )
 from .validation import check_steps, replay_timeline
 
@@ -80,19 +80,10 @@ class Scenario:
         ck = Checker("command line", {})
         if mode is not None:
             overrides["mode"] = mode
-        out = dict(self.stack)
-        for key, value in overrides.items():
-            if key not in STACK_DEFAULTS:
-                ck.add(
-                    ("stack", key),
-                    f"unknown setting{suggest(key, STACK_DEFAULTS)}; "
-                    "expected one of: " + ", ".join(STACK_DEFAULTS),
-                )
-                continue
-            parsed = stack_value(ck, key, value, ("stack", key))
-            if parsed is not None:
-                out[key] = parsed
+        out = {**self.stack, **check_stack(ck, overrides, ("stack",), command_line=True)}
         ck.raise_problems()
+        for warning in ck.warnings:  # an old name
+            warnings.warn(str(warning), FutureWarning, stacklevel=2)
         return out
 
     def run_length(
@@ -136,7 +127,7 @@ class Scenario:
         Args:
             mode: ``"smooth"`` or ``"classic"``; ``None`` keeps ``stack.mode``.
             **overrides: Stack settings that replace the file's (keys of
-                :data:`STACK_DEFAULTS`, e.g. ``damping=1e-2``, ``transition=0.5``).
+                :data:`STACK_DEFAULTS`, e.g. ``damping=1e-2``, ``duration=0.5``).
 
         Returns:
             ``(robot, stack, tasks, operations, q0)``: the robot (``None`` if robot-free),
@@ -154,18 +145,7 @@ class Scenario:
         ck = Checker(self._label, self._marks)
         tasks = build_tasks(ck, self, q0)
         ck.raise_problems()
-        stack = Stack(
-            self.nv,
-            duration=cfg["transition"],
-            profile=cfg["profile"],
-            mode=cfg["mode"],
-            damping=cfg["damping"],
-            strategy=cfg["strategy"],
-            method=cfg["method"],
-            skip_compatible=cfg["skip_compatible"],
-            compatibility_tolerance=cfg["compatibility_tolerance"],
-            rank_threshold=cfg["rank_threshold"],
-        )
+        stack = Stack(self.nv, **cfg)
         ops = [e.operation() for e in self.timeline]
         return self.robot, stack, tasks, ops, q0
 
@@ -180,7 +160,7 @@ class Scenario:
         return (
             f"{self.title}: {who}, {len(self.tasks)} tasks, {len(self.timeline)} operations "
             f"over {self.duration:g} s at {self.rate:g} Hz, {s['mode']} stack "
-            f"(transition {s['transition']:g} s, {s['profile']}, damping {s['damping']:g})"
+            f"(transition {s['duration']:g} s, {s['profile']}, damping {s['damping']:g})"
         )
 
 

@@ -7,7 +7,7 @@ integrated as ``q + q̇·dt``; its linear tasks are recorded through :class:`Lin
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -76,6 +76,7 @@ def run_scenario(
     rate: float | None = None,
     duration: float | None = None,
     label: str | None = None,
+    settings: Mapping[str, Any] | None = None,
     **overrides: Any,
 ) -> Any:
     """Run a scenario with :func:`smoothstack.runner.run_schedule`.
@@ -92,7 +93,10 @@ def run_scenario(
         duration: Run length [s] replacing the file's; operations at or after it are
             left out (and listed in ``run.meta["skipped_operations"]``).
         label: Stored as ``run.meta["label"]``; defaults to the mode.
-        **overrides: Stack settings (see :meth:`Scenario.build`).
+        settings: Stack settings replacing the file's (see :meth:`Scenario.build`), by
+            name: the transitions' ``duration`` is given here, the keyword ``duration``
+            being the run's length.
+        **overrides: More stack settings, as keywords.
 
     Returns:
         The :class:`smoothstack.runner.Run`; ``meta`` holds the mode, the settings, the
@@ -103,6 +107,7 @@ def run_scenario(
         ScenarioError: Invalid overrides.
     """
     rate_hz, length = scenario.run_length(rate, duration)
+    overrides = {**(settings or {}), **overrides}
     robot, stack, tasks, _, q0 = scenario.build(mode, **overrides)
     settings = scenario.settings(mode, **overrides)
     # Linear tasks are pushed as the core objects themselves, recorded through LinearRecord.

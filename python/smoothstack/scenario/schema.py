@@ -11,6 +11,7 @@ of frames and joints are checked when the tasks are built
 
 from __future__ import annotations
 
+import enum
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -21,36 +22,39 @@ import numpy as np
 import yaml
 
 from .. import _core
+from ..exceptions import InvalidInputError
 from ..runner import _TIME_TOLERANCE, Operation
-from ..stack import DEFAULTS, MODES, OPERATIONS
+from ..stack import DEFAULTS, OPERATIONS
 from .problems import Checker, Path_, Problem, describe, scenario_error, suggest
 
 TASK_TYPES = ("frame", "relative_frame", "posture", "joint", "com", "linear")
 
-#: Settings of the ``stack:`` section and their defaults: those of :class:`smoothstack.Stack`
-#: (the C++ ``StackOptions``), as plain data; the file's ``transition`` is the ``duration``.
+#: Fields of the C++ ``StackOptions`` that are not settings of a file (the event log's bound
+#: is the runner's business).
+_NOT_SETTINGS = ("max_events",)
+
+
+def _plain(value: Any) -> Any:
+    return value.value if isinstance(value, enum.Enum) else value
+
+
+#: Settings of the ``stack:`` section and their defaults: every field of the C++
+#: ``StackOptions`` (read through the binding, :data:`smoothstack.stack.DEFAULTS`) but
+#: ``max_events``, as plain data; a new field of the options is a new setting.
 STACK_DEFAULTS: dict[str, Any] = {
-    "mode": DEFAULTS.mode.value,
-    "transition": DEFAULTS.duration,
-    "profile": DEFAULTS.profile.value,
-    "damping": DEFAULTS.damping,
-    "strategy": DEFAULTS.strategy.value,
-    "method": DEFAULTS.method.value,
-    "skip_compatible": DEFAULTS.skip_compatible,
-    "compatibility_tolerance": DEFAULTS.compatibility_tolerance,
-    "rank_threshold": DEFAULTS.rank_threshold,
+    name: _plain(getattr(DEFAULTS, name))
+    for name, attr in vars(_core.StackOptions).items()
+    if isinstance(attr, property) and name not in _NOT_SETTINGS
 }
-_STACK_CHOICES = {
-    "mode": MODES,
-    "profile": tuple(p.value for p in _core.Profile),
-    "strategy": tuple(s.value for s in _core.Strategy),
-    "method": tuple(m.value for m in _core.Method),
-}
-_STACK_UNITS = {
-    "transition": "s",
-    "damping": "units of J², e.g. m²",
-    "compatibility_tolerance": "rad/s or m/s",
-    "rank_threshold": "",
+#: Old names of settings, still read (with a warning): old name -> name.
+RENAMED_SETTINGS = {"transition": "duration"}
+# How the numeric settings are named in messages: (what, unit, strictly positive). A
+# setting missing here is "a number >= 0"; the C++ options check the value again.
+_SETTING_NUMBERS = {
+    "duration": ("a duration", "s", False),
+    "damping": ("a damping", "units of J², e.g. m²", False),
+    "compatibility_tolerance": ("a tolerance", "rad/s or m/s", False),
+    "rank_threshold": ("a number", "", True),
 }
 
 _TOP_KEYS = (
@@ -365,31 +369,62 @@ def check_task(ck: Checker, name: str, value: Any, robot_free: bool) -> TaskSpec
     return TaskSpec(name, kind, p, ck.line(path))
 
 
-def check_stack(ck: Checker, value: Any, path: Path_) -> dict[str, Any]:
-    """Check the ``stack:`` section: the settings it gives, checked."""
+def check_stack(ck: Checker, value: Any, path: Path_, command_line: bool = False) -> dict[str, Any]:
+    """Check stack settings: the ``stack:`` section, or the command line's overrides.
+
+    Returns:
+        The settings given (name -> plain value), those with a problem left out.
+    """
     out: dict[str, Any] = {}
     if not ck.mapping(value, path, "the stack settings"):
         return out
-    ck.keys(value, path, (), tuple(STACK_DEFAULTS), "in 'stack'")
+    if not command_line:
+        current = {k: v for k, v in value.items() if k not in RENAMED_SETTINGS}
+        ck.keys(current, path, (), tuple(STACK_DEFAULTS), "in 'stack'")
     for key, v in value.items():
-        if key not in STACK_DEFAULTS:
+        name = RENAMED_SETTINGS.get(key, key)
+        if name != key:
+            if name in value:
+                ck.add(path + (key,), f"'{key}' is the old name of '{name}': give '{name}' only")
+                continue
+            ck.warn(
+                path + (key,), f"'{key}' is the old name of '{name}' (still read): write '{name}'"
+            )
+        if name not in STACK_DEFAULTS:
+            if command_line:
+                ck.add(
+                    path + (key,),
+                    f"unknown setting{suggest(key, STACK_DEFAULTS)}; "
+                    "expected one of: " + ", ".join(STACK_DEFAULTS),
+                )
             continue
-        parsed = stack_value(ck, key, v, path + (key,))
+        parsed = _setting(ck, name, v, path + (key,))
         if parsed is not None:
-            out[key] = parsed
+            out[name] = parsed
     return out
 
 
-def stack_value(ck: Checker, key: str, value: Any, path: Path_) -> Any:
-    """Check one stack setting (also a command-line override): its value, or ``None``."""
-    if key in _STACK_CHOICES:
-        return ck.string(value, path, _STACK_CHOICES[key])
-    if key == "skip_compatible":
-        return ck.boolean(value, path)
-    if key == "rank_threshold":
-        return ck.number(value, path, positive=True)
-    what = {"transition": "a duration", "damping": "a damping"}.get(key, "a tolerance")
-    return ck.number(value, path, minimum=0.0, unit=_STACK_UNITS[key], what=what)
+def _setting(ck: Checker, name: str, value: Any, path: Path_) -> Any:
+    """One setting, of the type of its default; then checked by the C++ options too."""
+    default = getattr(DEFAULTS, name)
+    if isinstance(default, enum.Enum):
+        out = ck.string(value, path, tuple(m.value for m in type(default)))
+    elif isinstance(default, bool):
+        out = ck.boolean(value, path)
+    elif isinstance(default, int):
+        out = ck.integer(value, path, 0, what="an integer")
+        out = None if out < 0 else out
+    else:
+        what, unit, positive = _SETTING_NUMBERS.get(name, ("a number", "", False))
+        minimum = None if positive else 0.0
+        out = ck.number(value, path, minimum=minimum, positive=positive, unit=unit, what=what)
+    if out is not None:
+        try:
+            _core.Stack(1, **{name: out})
+        except InvalidInputError as exc:
+            ck.add(path, str(exc))
+            return None
+    return out
 
 
 def check_timeline(ck: Checker, value: Any, duration: float | None) -> list[TimelineEntry]:

@@ -28,7 +28,7 @@ MAX_STEPS = 10_000_000
 _COMPLETION_STEPS = 5000
 
 # The settings that shape the transitions in time (the rest only change q̇).
-_TIMING = ("profile", "mode", "strategy", "method")
+_TIMING = ("duration", "profile", "mode", "strategy", "method")
 
 
 def replay_timeline(
@@ -60,7 +60,6 @@ def replay_timeline(
     """
     stack = _core.Stack(
         1,
-        duration=settings["transition"],
         **{key: settings[key] for key in _TIMING},
         skip_compatible=False,
         max_events=16,
@@ -94,7 +93,7 @@ def replay_timeline(
             f"run ends at t = {length:g} s (still under way then: {', '.join(states)}); the "
             "final stack may differ from the one asked: leave more time after the "
             "operation, or shorten the transitions ('duration' of the operation, or "
-            "stack.transition)",
+            "stack.duration)",
         )
 
 
