@@ -41,8 +41,9 @@ $(BUILT): $(DEPS) $(SOURCES)
 
 install: $(BUILT)
 
+# The paper's experiment is a scenario file; the report is the command line's.
 demo: install
-	$(PY) -m smoothstack.experiments.paper
+	$(PY) -m smoothstack compare scenarios/paper_talos.yaml --tracking -o reports/paper
 
 # GoogleTest comes from Debian (libgtest-dev); installed here if missing (CI runs as root).
 $(CPP_BUILD)/build.ninja: $(DEPS) cpp/CMakeLists.txt

@@ -182,22 +182,26 @@ def pin_to_mujoco_q(robot, mj_model) -> Callable[[np.ndarray], np.ndarray]:
     return convert
 
 
+def paper_tasks() -> tuple[object, dict, np.ndarray]:
+    """TALOS, the paper's four frame tasks (scenarios/paper_talos.yaml) and q0."""
+    from smoothstack.scenario import load_scenario
+
+    robot, _, tasks, _, q0 = load_scenario(ROOT / "scenarios" / "paper_talos.yaml").build()
+    return robot, tasks, q0
+
+
 def cycle_cases(quick: bool) -> tuple[dict[str, Callable[[], object]], Callable[[], None], dict]:
     """The control cycles, each keeping its own configuration, and a reset of them all."""
     import pinocchio as pin
 
     import smoothstack
-    from smoothstack.experiments.paper import PaperConfig, build_tasks, initial_configuration
 
-    config = PaperConfig()
     info: dict = {"tasks": list(WEIGHTS), "dt": DT, "damping": DAMPING, "skipped": {}}
     cases: dict[str, Callable[[], object]] = {}
     resets: list[Callable[[], None]] = []
 
     # smoothstack: the paper's stack, every task active (outside transitions).
-    robot = smoothstack.Robot.from_example(config.robot)
-    q0 = initial_configuration(robot, config)
-    tasks = build_tasks(robot, config, q0)
+    robot, tasks, q0 = paper_tasks()
     targets = {name: t.target for name, t in tasks.items()}
     frames = {name: t.frame for name, t in tasks.items()}
     gains = {name: t.gain for name, t in tasks.items()}
@@ -217,8 +221,7 @@ def cycle_cases(quick: bool) -> tuple[dict[str, Callable[[], object]], Callable[
 
     # The textbook numpy strict cascade on the same tasks and robot model.
     hierarchy = load_reference()
-    robot_np = smoothstack.Robot.from_example(config.robot)
-    tasks_np = build_tasks(robot_np, config, q0)
+    robot_np, tasks_np, _ = paper_tasks()  # a robot of its own
     state["numpy_cascade"] = q0.copy()
 
     def numpy_cycle() -> None:
@@ -366,12 +369,9 @@ def breakdown_cases() -> dict[str, Callable[[], object]]:
     """The parts of smoothstack's cycle, each alone (where the time of a cycle goes)."""
     import smoothstack
     from smoothstack import _core
-    from smoothstack.experiments.paper import PaperConfig, build_tasks, initial_configuration
 
-    config = PaperConfig()
-    robot = smoothstack.Robot.from_example(config.robot)
-    q0 = initial_configuration(robot, config)
-    tasks = list(build_tasks(robot, config, q0).values())
+    robot, by_name, q0 = paper_tasks()
+    tasks = list(by_name.values())
     stack = smoothstack.Stack(robot.nv, damping=DAMPING)
     for t in tasks:
         stack.push(t, duration=0.0)

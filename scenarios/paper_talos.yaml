@@ -1,6 +1,20 @@
-# Section VI of Keith, Wieber, Mansard, Kheddar (IROS 2011), on TALOS.
-# The same robot, tasks, targets, schedule, rate and transitions as
-# smoothstack.experiments.paper.PaperConfig (see that module for why the tasks conflict).
+# Section VI of Keith, Wieber, Mansard, Kheddar (IROS 2011), on TALOS: the paper's
+# experiment. `make demo` runs it in both modes, with the PD-servoed tracking of Section
+# VI-B, and writes the report (smoothstack compare scenarios/paper_talos.yaml --tracking).
+#
+# Why the tasks conflict. The head task has 6 rows but only four joints move the head
+# (torso_1/2 and head_1/2): its target (a pose reached by tilting and turning the head,
+# then shifted 5 cm sideways and 4 cm up) is infeasible, so the head keeps a residual
+# error and uses all four joints, the two torso joints included, for as long as it is in
+# the stack. Each hand target is the pose of a configuration with the torso bent forward
+# (0.49 rad) and turned (+-0.17 rad, opposite for the two hands) and the arm reaching
+# forward: with the torso held, the arm alone cannot reach it (a residual of about 0.2 in
+# log6 units, m and rad, for any torso pose near the initial one), so the hands need the
+# torso that the head also wants, and they want it turned in opposite directions. While
+# the head is in the stack, the arms stretch towards their targets without reaching them
+# (near a singularity of the arm alone); removing the head gives them the torso back (the
+# "double discontinuity" of Fig. 3). The targets (found offline, rounded to 0.1 mm and
+# 1e-4 rad) and the gains keep every joint inside its limits (the report gives the margin).
 title: Keith et al. 2011, Section VI on TALOS
 description: >
   The waist is held at its initial pose by the top task. A head task and two hand

@@ -11,17 +11,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from paper_runs import PAPER, paper_runs
 
-from smoothstack.experiments import paper
 from smoothstack.report.metrics import operation_jumps, step_changes, typical_change
+from smoothstack.scenario import load_scenario
 
 DURATION = 4.5  # the smooth removals end at 3.9 s
 
 
 @pytest.fixture(scope="module")
 def runs():
-    config = paper.PaperConfig(duration=DURATION)
-    return paper.run_modes(config, progress=False)
+    return paper_runs(duration=DURATION)
 
 
 def _scheduled_ops(run):
@@ -30,7 +30,7 @@ def _scheduled_ops(run):
 
 
 def test_schedule_is_the_papers():
-    ops = paper.schedule(paper.PaperConfig())
+    ops = load_scenario(PAPER).build()[3]
     assert [(o.time, o.op, o.target_name) for o in ops] == [
         (0.0, "push", "waist"),
         (0.5, "push", "head"),
@@ -40,12 +40,6 @@ def test_schedule_is_the_papers():
         (3.0, "remove", "right_hand"),
         (3.5, "remove", "left_hand"),
     ]
-
-
-def test_config_roundtrip():
-    config = paper.PaperConfig()
-    assert paper.PaperConfig.from_dict(config.to_dict()) == config
-    assert config.replace(rate=100.0, duration=None).rate == 100.0
 
 
 def test_classic_jumps_at_every_insertion_and_removal(runs):

@@ -19,8 +19,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import umsgpack
+from paper_runs import paper_runs
 
-from smoothstack.experiments import paper
 from smoothstack.report.replay import decompose, write_replay
 from smoothstack.robot import Robot
 
@@ -72,8 +72,7 @@ def page_poses(html: str) -> tuple[dict[str, np.ndarray], dict[str, dict[int, np
 
 @pytest.fixture(scope="module")
 def replay(tmp_path_factory):
-    config = paper.PaperConfig(rate=50.0, duration=1.2)
-    runs = paper.run_modes(config, progress=False)
+    runs = paper_runs(rate=50.0, duration=1.2)
     robot = Robot.from_example("talos")
     path = tmp_path_factory.mktemp("replay") / "replay.html"
     info = write_replay(path, runs, robot=robot, fps=5)

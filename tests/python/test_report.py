@@ -7,8 +7,8 @@ import re
 
 import numpy as np
 import pytest
+from paper_runs import paper_runs
 
-from smoothstack.experiments import paper
 from smoothstack.report import write_report
 from smoothstack.report.metrics import compute_metrics, phases
 from smoothstack.runner import Run
@@ -18,8 +18,7 @@ from smoothstack.simulation import track
 @pytest.fixture(scope="module")
 def runs():
     # A short, low-rate version of the experiment: enough for the files to be checked.
-    config = paper.PaperConfig(rate=100.0, duration=2.2)
-    return paper.run_modes(config, progress=False)
+    return paper_runs(rate=100.0, duration=2.2)
 
 
 @pytest.fixture(scope="module")

@@ -626,44 +626,39 @@ def paper_scenario() -> Scenario:
     return load_scenario(SCENARIOS / "paper_talos.yaml")
 
 
+# Section VI of the paper on TALOS: the frame, target (position [m], world rpy [rad]) and
+# interval in the stack of each task; the waist is held at its initial pose throughout.
+PAPER_TASKS = {
+    "waist": ("base_link", None, None),
+    "head": ("rgbd_link", (0.1220, -0.0178, 1.6155), (0.1693, 0.2925, 0.5350)),
+    "right_hand": ("gripper_right_base_link", (0.5113, -0.3177, 0.7203), (0.4259, 0.1897, 3.1294)),
+    "left_hand": ("gripper_left_base_link", (0.5113, 0.3177, 0.7203), (0.4259, -0.1897, 0.0122)),
+}
+
+
 def test_paper_scenario_is_the_paper_experiment(paper_scenario):
-    from smoothstack.experiments import paper
-
-    cfg = paper.PaperConfig()
     sc = paper_scenario
-    assert sc.robot_spec.example == cfg.robot
-    assert sc.rate == cfg.rate and sc.duration == cfg.duration
-    assert sc.stack["duration"] == cfg.transition and sc.stack["profile"] == cfg.profile
-    assert sc.stack["damping"] == cfg.damping and sc.stack["strategy"] == cfg.strategy
-    assert sc.report["joint"] == cfg.chest_joint
+    assert sc.robot_spec.example == "talos" and sc.initial == {"configuration": "half_sitting"}
+    assert sc.rate == 500.0 and sc.duration == 5.0
+    assert sc.report == {"joint": "torso_1_joint", "velocity_task": "left_hand"}
     robot, stack, tasks, ops, q0 = sc.build()
-    np.testing.assert_array_equal(q0, paper.initial_configuration(robot, cfg))
-    expected = paper.build_tasks(robot, cfg, q0)
-    assert list(tasks) == list(expected)
-    for name, task in expected.items():
-        mine = tasks[name]
-        assert (mine.frame, mine.gain, mine.error, mine.dim) == (
-            task.frame,
-            task.gain,
-            task.error,
-            task.dim,
+    np.testing.assert_array_equal(q0, robot.configurations["half_sitting"])
+    assert (stack.duration, stack.profile, stack.damping) == (0.3, "smoothstep", 1e-2)
+    assert (stack.mode, stack.strategy, stack.method) == ("smooth", "sequential", "blend")
+    assert list(tasks) == list(PAPER_TASKS)
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q0)
+    for name, (frame, position, rpy) in PAPER_TASKS.items():
+        task = tasks[name]
+        assert (task.frame, task.gain, task.error, task.dim) == (frame, 2.0, "log6", 6)
+        start = data.oMf[robot.frame_id(frame)]
+        np.testing.assert_array_equal(
+            task.target.translation, start.translation if position is None else position
         )
-        np.testing.assert_array_equal(mine.target.homogeneous, task.target.homogeneous)
-    assert [o.as_dict() for o in ops] == [o.as_dict() for o in paper.schedule(cfg)]
-    reference = paper.make_stack(robot, "smooth", cfg)
-    for key in ("duration", "damping", "profile", "mode", "strategy", "method"):
-        assert getattr(stack, key) == getattr(reference, key), key
-
-
-def test_paper_scenario_runs_as_the_experiment(paper_scenario):
-    from smoothstack.experiments import paper
-
-    mine = run_scenario(paper_scenario, "classic", rate=100, duration=0.7)
-    theirs = paper.run(
-        "classic", rate=100, duration=0.7, robot=paper_scenario.robot, progress=False
-    )
-    np.testing.assert_array_equal(mine.qdot, theirs.qdot)
-    assert mine.meta["chest_joint"] == "torso_1_joint"
+        rotation = start.rotation if rpy is None else pin.rpy.rpyToMatrix(*rpy)
+        np.testing.assert_allclose(task.target.rotation, rotation, rtol=0, atol=1e-15)
+    run = run_scenario(sc, "classic", rate=100, duration=0.1)
+    assert run.meta["chest_joint"] == "torso_1_joint" and run.meta["robot"] == "talos"
 
 
 @pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.yaml")), ids=lambda p: p.stem)

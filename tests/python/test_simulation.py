@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from paper_runs import paper_runs
 
-from smoothstack.experiments import paper
 from smoothstack.simulation import ServoConfig, fixed_base_model, high_pass, residual, track
 
 JOINT = "torso_1_joint"
@@ -15,7 +15,7 @@ JOINT = "torso_1_joint"
 @pytest.fixture(scope="module")
 def runs():
     # Up to 1.5 s: the first insertion (0.5 s) and its aftermath.
-    return paper.run_modes(paper.PaperConfig(duration=1.5), progress=False)
+    return paper_runs(duration=1.5)
 
 
 @pytest.fixture(scope="module")

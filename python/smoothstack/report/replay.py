@@ -165,6 +165,9 @@ def write_replay(
         viewer.set_animation(anim, play=True, repetitions=1000)
         html = viewer.static_html()
     finally:
+        socket = getattr(viewer.window, "zmq_socket", None)
+        if socket is not None:  # else left to the garbage collector, with a ResourceWarning
+            socket.close(linger=0)
         if server is not None:
             server.terminate()
             try:
