@@ -22,7 +22,7 @@ LINEAR = """\
 nv: 3
 rate: 100
 duration: 1.0
-stack: {transition: 0.2}
+stack: {duration: 0.2}
 tasks:
   e1: {type: linear, J: [[1, 0, 0], [0, 1, 0]], ref: [1, 1]}
   e2: {type: linear, J: [[1, 0, 0], [0, 0, 1]], ref: [2, 2]}
@@ -38,7 +38,7 @@ BACK_TO_BACK = """\
 nv: 3
 rate: 100
 duration: 1.2
-stack: {transition: 0.2}
+stack: {duration: 0.2}
 tasks:
   a: {type: linear, J: [[1, 0, 0]], ref: [1]}
   b: {type: linear, J: [[0, 1, 0]], ref: [1]}
@@ -252,9 +252,9 @@ def test_runner_refuses_a_record_too_large():
     from smoothstack import Stack
     from smoothstack.exceptions import InvalidInputError
     from smoothstack.runner import run_schedule
-    from smoothstack.scenario import _PointRobot
+    from smoothstack.scenario import PointRobot
 
-    robot = _PointRobot(3, ["x", "y", "z"], np.zeros(3))
+    robot = PointRobot(3, ["x", "y", "z"], np.zeros(3))
     for rate, duration in ((1e12, 1.0), (1e300, 1e10), (2e8, 10.0)):
         with pytest.raises(InvalidInputError, match="lower the rate or the duration"):
             run_schedule(robot, Stack(3), {}, [], rate=rate, duration=duration)
