@@ -89,6 +89,10 @@ def test_defaults_come_from_the_cpp_options():
         "compatibility_tolerance",
         "rank_threshold",
         "max_events",
+        "joint_limits",
+        "limit_margin",
+        "limit_gain",
+        "limit_acceleration",
     ]
     python = inspect.signature(ss.Stack).parameters
     core = _core.Stack(3).options
