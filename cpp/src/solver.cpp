@@ -189,7 +189,8 @@ Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<co
   w -= ref;
   // B was scaled inside addLevelImpl: recompute -J D_before from D_after - contribution is
   // not possible, so the gradient uses the column norms taken above and J D_before = -B / s.
-  grad_.head(s).noalias() = -(B.transpose() * w) * last_scale_;
+  grad_.head(s).noalias() = B.transpose() * w;
+  grad_.head(s) *= -last_scale_;
   const double scale = jnorm * qdot_.norm() + ref.norm();
   for (Index j = 0; j < s; ++j) gtol_(j) = 1e-9 * gtol_(j) * scale + 1e-300;
   recordMultipliers(grad_, gtol_);
@@ -384,7 +385,10 @@ void Cascade::sensitivity(Index m, Index k, Index r, double damping, double inv_
   Y.setZero();
   if (damping <= 0.0 && k == m) {
     for (Index c = 0; c < m; ++c) Y.row(c) = B_.row(perm_(c)).head(s);
-    M_.topLeftCorner(k, k).triangularView<Eigen::Lower>().solveInPlace(Y.topRows(k));
+    // Column by column: a matrix right-hand side would allocate Eigen's blocking workspace.
+    for (Index j = 0; j < s; ++j) {
+      M_.topLeftCorner(k, k).triangularView<Eigen::Lower>().solveInPlace(Y.col(j).head(k));
+    }
   } else {
     const Index rows = damping > 0.0 ? m + k : m;
     auto M = M_.topLeftCorner(rows, k);
@@ -397,7 +401,9 @@ void Cascade::sensitivity(Index m, Index k, Index r, double damping, double inv_
                                                        mtau_(i), work_.data());
     }
     Y.topRows(k) = R.topRows(k);
-    M.topLeftCorner(k, k).triangularView<Eigen::Upper>().solveInPlace(Y.topRows(k));
+    for (Index j = 0; j < s; ++j) {
+      M.topLeftCorner(k, k).triangularView<Eigen::Upper>().solveInPlace(Y.col(j).head(k));
+    }
   }
   (void)inv_scale;
   for (Index i = k - 1; i >= 0; --i) {

@@ -353,7 +353,6 @@ const VectorXd& Stack::stepImpl(double dt, const Eigen::Ref<const VectorXd>* q) 
       pending_bounds_ = false;
     }
   }
-  computeBounds(dt, q);
   finishDue();
   for (const Request& r : processing_) applyRequest(r);
   if (!processing_.empty()) dirty_ = true;
@@ -365,6 +364,8 @@ const VectorXd& Stack::stepImpl(double dt, const Eigen::Ref<const VectorXd>* q) 
       ++i;
     }
   }
+  // After the requests: a task pushed at this step brings its robot's limits already.
+  computeBounds(dt, q);
   for (int guard = 0; guard < 4096; ++guard) {
     if (dirty_) reconcile();
     evaluate();
@@ -1143,6 +1144,13 @@ void Stack::evaluateBounded() {
       }
     }
     law_sets_[l].setState(prev_states_[from]);
+  }
+  // Room for the next step's copies, now (a step whose structure changed may allocate).
+  if (prev_states_.size() < law_count_) prev_states_.resize(law_count_);
+  if (prev_signatures_.size() < law_count_) prev_signatures_.resize(law_count_);
+  for (std::size_t l = 0; l < law_count_; ++l) {
+    prev_states_[l].reserve(static_cast<std::size_t>(nv_));
+    prev_signatures_[l].reserve(laws_[l].signature.size());
   }
   if (law_cascade_.nv() != nv_) law_cascade_.resize(nv_, cascade_.maxRows());
   law_cascade_.reserveRows(cascade_.maxRows());

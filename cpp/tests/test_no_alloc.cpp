@@ -109,6 +109,23 @@ TEST(NoAlloc, HierarchicalSolve) {
     news = guard.count();
   }
   EXPECT_EQ(news, 0);
+  // Under bounds that hold, with active-set changes (warm start from a different box).
+  const VectorXd lo = VectorXd::Constant(nv, -0.05), hi = VectorXd::Constant(nv, 0.05);
+  const VectorXd wide = VectorXd::Constant(nv, 10.0), lo2 = 0.5 * lo;
+  s.solve(levels, -wide, wide);
+  s.solve(levels, lo, hi);
+  Index changes = 0;
+  {
+    NoAlloc guard;
+    for (int k = 0; k < 10; ++k) {
+      s.solve(levels, k % 2 ? lo : lo2, hi);
+      changes += s.activeSet().changes();
+    }
+    news = guard.count();
+  }
+  EXPECT_FALSE(s.saturation().empty());
+  EXPECT_GT(changes, 0);
+  EXPECT_EQ(news, 0);
 }
 
 TEST(NoAlloc, StackStepInAndOutOfTransitions) {

@@ -64,3 +64,37 @@ TEST(NoAlloc, PostureAndComTasksStep) {
   }
   EXPECT_EQ(guard.count(), 0);
 }
+
+TEST(NoAlloc, TalosStepWithSaturatedJoints) {
+  auto robot = test::talos();
+  StackOptions o;
+  o.duration = 0.05;
+  Stack stack(robot->nv(), o);
+  // The waist held (the free flyer is never bounded), the hands far out of reach.
+  stack.push(std::make_shared<FrameTask>("waist", robot, "base_link"), 0.0);
+  const char* frames[] = {"gripper_right_base_link", "gripper_left_base_link"};
+  for (const char* f : frames) {
+    auto t = std::make_shared<FrameTask>(std::string("task_") + f, robot, f);
+    t->setGain(50.0);  // beyond the arms' velocity limits, then their position limits
+    pinocchio::SE3 target = t->target();
+    target.translation().z() += 1.5;  // far above the head
+    t->setTarget(target);
+    stack.push(t, 0.0);
+  }
+  stack.push(std::make_shared<PostureTask>("posture", robot), 0.0);
+  const double dt = 0.002;
+  VectorXd q = robot->q0(), qnext(robot->nq());
+  for (int k = 0; k < 400; ++k) {  // until joints saturate and the set settles
+    const VectorXd& qdot = stack.step(dt, q);
+    robot->integrateInto(q, qdot, dt, qnext);
+    q.swap(qnext);
+  }
+  ASSERT_FALSE(stack.saturation().empty());
+  NoAlloc guard;
+  for (int k = 0; k < 50; ++k) {
+    const VectorXd& qdot = stack.step(dt, q);
+    robot->integrateInto(q, qdot, dt, qnext);
+    q.swap(qnext);
+  }
+  EXPECT_EQ(guard.count(), 0);
+}
