@@ -111,6 +111,7 @@ void Cascade::fixVariables(const Eigen::Ref<const Eigen::VectorXi>& idx,
     mvalue_.resize(nv_);
     grad_.resize(nv_);
     gtol_.resize(nv_);
+    fixval_.resize(nv_);
   }
   reserveRows(nv_);
   auto E = sel_.topRows(s);
@@ -120,16 +121,21 @@ void Cascade::fixVariables(const Eigen::Ref<const Eigen::VectorXi>& idx,
   mlevel_.head(s).setConstant(-1);
   mvalue_.head(s).setZero();
   nfix_ = s;
+  fixval_.head(s) = values;
   // The sensitivity of this level to its own values is the identity.
   B_.topLeftCorner(s, s).setIdentity();
   addLevelImpl(E, values, 0.0, 1e-12, 1.0, true);
 }
 
-void Cascade::recordMultipliers(const VectorXd& gradient, const VectorXd& tolerance) {
+void Cascade::recordMultipliers(const VectorXd& gradient, const VectorXd& tolerance,
+                                double damping) {
   for (Index j = 0; j < nfix_; ++j) {
     if (mlevel_(j) < 0 && std::abs(gradient(j)) > tolerance(j)) {
       mlevel_(j) = static_cast<int>(level_count_);
-      mvalue_(j) = gradient(j);
+      // A damped level: released, the variable would be part of this level's step, whose
+      // norm the damping charges (1/2 delta x_j^2); fixed, it is not. The rate of the
+      // released problem at x_j = value adds delta * value.
+      mvalue_(j) = gradient(j) + damping * fixval_(j);
     }
   }
 }
@@ -146,7 +152,7 @@ void Cascade::finishLevels() {
   g.noalias() = D_.leftCols(nfix_).transpose() * v_;
   const double scale = v_.norm();
   for (Index j = 0; j < nfix_; ++j) gtol_(j) = 1e-9 * scale * D_.col(j).norm() + 1e-300;
-  recordMultipliers(grad_, gtol_);
+  recordMultipliers(grad_, gtol_, 0.0);
 }
 
 void Cascade::materialize() {
@@ -193,7 +199,7 @@ Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<co
   grad_.head(s) *= -last_scale_;
   const double scale = jnorm * qdot_.norm() + ref.norm();
   for (Index j = 0; j < s; ++j) gtol_(j) = 1e-9 * gtol_(j) * scale + 1e-300;
-  recordMultipliers(grad_, gtol_);
+  recordMultipliers(grad_, gtol_, damping);
   ++level_count_;
   return k;
 }

@@ -725,12 +725,15 @@ void Stack::sizeForks() {
 
 void Stack::computeBounds(double dt, const Eigen::Ref<const VectorXd>* q) {
   // The robot's limits: those of the first task's kinematics that has them.
+  // Stepped without q, at the configuration the robot was last updated to.
   const JointLimits* limits = nullptr;
-  if (q && options_.joint_limits) {
+  const VectorXd* at = nullptr;
+  if (options_.joint_limits) {
     for (const auto& r : registry_) {
       const Kinematics* k = r.task->kinematics();
-      if (k && k->jointLimits() && k->jointLimits()->nv() == nv_) {
+      if (k && k->jointLimits() && k->jointLimits()->nv() == nv_ && (q || k->configuration())) {
         limits = k->jointLimits();
+        at = k->configuration();
         break;
       }
     }
@@ -738,7 +741,11 @@ void Stack::computeBounds(double dt, const Eigen::Ref<const VectorXd>* q) {
   bounded_ = user_bounds_ || limits;
   if (!bounded_) return;
   if (limits) {
-    velocityBounds(*limits, options_.limitOptions(), *q, dt, robot_lower_, robot_upper_);
+    if (q) {
+      velocityBounds(*limits, options_.limitOptions(), *q, dt, robot_lower_, robot_upper_);
+    } else {
+      velocityBounds(*limits, options_.limitOptions(), *at, dt, robot_lower_, robot_upper_);
+    }
     if (!user_bounds_) {
       lower_ = robot_lower_;
       upper_ = robot_upper_;

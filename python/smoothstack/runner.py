@@ -149,6 +149,9 @@ class Run:
             a continuous joint stored as cos, sin); empty means one each.
         joint_nv: Number of velocities of each actuated joint in ``qdot[v_indices]``;
             empty means one each.
+        saturation: Joints held at a bound of q̇ (the joint limits, or the stack's
+            bounds) at each step, ``(N, nv)`` int8: +1 at the upper bound, -1 at the lower
+            one, 0 free; empty for a run recorded without it.
         meta: Free-form JSON-serialisable description (mode, robot, parameters...).
     """
 
@@ -173,6 +176,7 @@ class Run:
     upper_limits: np.ndarray = field(default_factory=lambda: np.zeros(0))
     joint_nq: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     joint_nv: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    saturation: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int8))
     meta: dict[str, Any] = field(default_factory=dict)
 
     # ------------------------------------------------------------------ derived
@@ -244,6 +248,29 @@ class Run:
             raise InvalidInputError(f"{joint!r} is not a 1-dof actuated joint of the run")
         return names.index(joint)
 
+    def limit_margin_over_time(self) -> np.ndarray:
+        """Smallest distance to a position limit at each step (rad or m), shape ``(N,)``.
+
+        Over the joints with finite limits whose coordinates are positions; negative: a
+        violation; empty without limits.
+        """
+        if self.lower_limits.size == 0 or not self.joint_names:
+            return np.zeros(0)
+        nq = self._sizes(self.joint_nq, self.q_indices.size)
+        nv = self._sizes(self.joint_nv, self.v_indices.size)
+        keep = np.isfinite(self.lower_limits) & np.isfinite(self.upper_limits)
+        keep &= self.upper_limits - self.lower_limits < 1e6
+        # Only coordinates that are positions (not a continuous joint's cos, sin).
+        start = 0
+        for n_q, n_v in zip(nq, nv, strict=True):
+            if n_q != n_v:
+                keep[start : start + int(n_q)] = False
+            start += int(n_q)
+        if not np.any(keep):
+            return np.zeros(0)
+        q = self.joint_q[:, keep]
+        return np.minimum(q - self.lower_limits[keep], self.upper_limits[keep] - q).min(axis=1)
+
     def joint_limit_margin(self, moving_only: bool = True) -> dict[str, float]:
         """Smallest distance to a position limit over the run, per actuated joint (rad, m).
 
@@ -302,6 +329,7 @@ class Run:
             "upper_limits": self.upper_limits,
             "joint_nq": np.asarray(self.joint_nq, dtype=np.int64),
             "joint_nv": np.asarray(self.joint_nv, dtype=np.int64),
+            "saturation": np.asarray(self.saturation, dtype=np.int8),
             "task_names": np.array(json.dumps(self.task_names)),
             "joint_names": np.array(json.dumps(self.joint_names)),
             "events": np.array(json.dumps(self.events)),
@@ -343,6 +371,9 @@ class Run:
                 upper_limits=f["upper_limits"],
                 joint_nq=_int_array(f, "joint_nq"),
                 joint_nv=_int_array(f, "joint_nv"),
+                saturation=(
+                    f["saturation"] if "saturation" in f.files else np.zeros((0, 0), np.int8)
+                ),
                 meta=json.loads(str(f["meta"])),
                 **groups,
             )
@@ -437,11 +468,12 @@ def _apply(stack: Any, op: Operation, tasks: Mapping[str, Any]) -> None:
 def record_bytes(n_steps: int, nq: int, nv: int, task_dims: Iterable[int]) -> int:
     """Memory the arrays of a :class:`Run` of ``n_steps`` steps take (bytes).
 
-    Per step: ``q`` and ``q̇``, the step and stack times (float64), and per task its
-    error and velocity (float64 each), level (int16), state (int8) and alpha (float64).
+    Per step: ``q`` and ``q̇``, the step and stack times (float64), the saturated joints
+    (int8 per velocity), and per task its error and velocity (float64 each), level
+    (int16), state (int8) and alpha (float64).
     """
     dims = list(task_dims)
-    per_step = 8 * (nq + nv + 2) + sum(8 * 2 * d + 2 + 1 + 8 for d in dims)
+    per_step = 8 * (nq + nv + 2) + nv + sum(8 * 2 * d + 2 + 1 + 8 for d in dims)
     return int(n_steps) * per_step
 
 
@@ -533,6 +565,7 @@ def run_schedule(
     qdot_log = np.empty((n, robot.nv))
     step_time = np.empty(n)
     stack_time = np.empty(n)
+    saturation = np.zeros((n, robot.nv), dtype=np.int8)
     error = {name: np.full((n, dims[name]), np.nan) for name in names}
     velocity = {name: np.full((n, dims[name]), np.nan) for name in names}
     level = {name: np.full(n, -1, dtype=np.int16) for name in names}
@@ -552,6 +585,8 @@ def run_schedule(
         step_time[k] = _time.perf_counter() - start
         stack_time[k] = float(stack.time)
 
+        for sat in stack.saturation:
+            saturation[k, sat.joint] = 1 if sat.side == "upper" else -1
         # Recording, outside the timed section. update() is cheap when the stack
         # already evaluated its robot tasks at this q.
         robot.update(q)
@@ -627,5 +662,6 @@ def run_schedule(
         upper_limits=np.asarray(getattr(robot, "upper_limits", np.zeros(0)), dtype=np.float64),
         joint_nq=joint_nq,
         joint_nv=joint_nv,
+        saturation=saturation,
         meta=dict(meta or {}),
     )

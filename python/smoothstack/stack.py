@@ -62,7 +62,8 @@ class Stack:
         compatibility_tolerance: Threshold of that test [rad/s or m/s, as q̇].
         rank_threshold: See :class:`smoothstack.HierarchicalSolver`.
         max_events: Bound of the event log (0: unbounded); past it the oldest half goes.
-        joint_limits: In ``step(dt, q)``, enforce the joint limits of the tasks' robot:
+        joint_limits: Enforce the joint limits of the tasks' robot (at ``q``, or at the
+            robot's last update for ``step(dt)``):
             bounds on q̇ at level 0, strict, above every task (see
             :meth:`smoothstack.Robot.velocity_bounds`). A joint already past a limit is
             brought back at bounded speed; the free flyer is never bounded.

@@ -107,7 +107,7 @@ class Cascade {
   void materialize();
   Index addLevelImpl(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
                      double damping, double rank_threshold, double weight, bool track);
-  void recordMultipliers(const VectorXd& gradient, const VectorXd& tolerance);
+  void recordMultipliers(const VectorXd& gradient, const VectorXd& tolerance, double damping);
   void sensitivity(Index m, Index k, Index r, double damping, double inv_scale, double weight);
   double last_scale_ = 1.0;  // 1 / the power of 2 that scaled the last level
 
@@ -123,6 +123,7 @@ class Cascade {
   Eigen::VectorXi mlevel_;
   VectorXd mvalue_;
   VectorXd grad_, gtol_;  // per fixed variable, one level
+  VectorXd fixval_;       // the fixed values
   VectorXd mtau_;         // Householder coefficients of the damped least squares
   MatrixXd metric_;       // W, for the minimum W-norm level's multipliers
 

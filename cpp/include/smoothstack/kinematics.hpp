@@ -25,6 +25,9 @@ class Kinematics {
   virtual void revert() {}
   /// The limits a Stack enforces by default when it steps this kinematics (nullptr: none).
   virtual const JointLimits* jointLimits() const { return nullptr; }
+  /// The configuration of the last update (nullptr before the first): where a Stack stepped
+  /// without q evaluates those limits.
+  virtual const Eigen::VectorXd* configuration() const { return nullptr; }
 };
 
 }  // namespace smoothstack

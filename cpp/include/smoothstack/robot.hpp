@@ -113,6 +113,7 @@ class Robot : public Kinematics {
 
   // --- kinematic queries (after update) -------------------------------------------------
   bool isUpdated() const { return updated_; }
+  const VectorXd* configuration() const override { return updated_ ? &q_ : nullptr; }
   /// Counts the kinematic recomputations: changes whenever data() changes.
   std::uint64_t revision() const { return revision_; }
   /// The configuration of the last update (normalised). Throws NotUpdated before one.

@@ -94,7 +94,8 @@ struct StackOptions {
   /// undamped laws are compared (docs/architecture.md, "Compatible swaps and damping").
   double compatibility_tolerance = 1e-6;
   std::size_t max_events = 100000;  ///< event log bound (0: unbounded); the oldest half goes
-  /// Enforce the joint limits of the robot the tasks read, in step(dt, q): bounds on qdot at
+  /// Enforce the joint limits of the robot the tasks read (at the q of step(dt, q), or of the
+  /// robot's last update for step(dt)): bounds on qdot at
   /// level 0, above every task (velocityBounds, limits.hpp).
   bool joint_limits = true;
   double limit_margin = 0.0;         ///< distance kept from the position limits [rad or m]

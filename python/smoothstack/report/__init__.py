@@ -184,6 +184,17 @@ def write_report(
             )
     if _attempt(problems, "errors.png", lambda: figures.fig_errors(runs, outdir / "errors.png")):
         figs.append(("errors.png", "Task error norms while each task is in the stack."))
+    has_limits = any(r.saturation.size or r.limit_margin_over_time().size for r in runs.values())
+    if has_limits and _attempt(
+        problems, "limits.png", lambda: figures.fig_limits(runs, outdir / "limits.png")
+    ):
+        figs.append(
+            (
+                "limits.png",
+                "Joint limits: the joints held at a bound of q̇ (level 0, above every task) "
+                "and the smallest distance to a position limit.",
+            )
+        )
 
     replay_info = None
     notes = []

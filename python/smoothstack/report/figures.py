@@ -359,6 +359,44 @@ def fig_errors(runs: Mapping[str, Run], path: str | Path) -> Path:
     return _save(fig, path)
 
 
+def fig_limits(runs: Mapping[str, Run], path: str | Path) -> Path:
+    """The joint limits over time, one column per run.
+
+    Top: the joints held at a bound of q̇; bottom: the smallest distance to a position limit.
+    """
+    fig, axes = _columns(runs, 2, 5.2, [1.3, 1.0])
+    for col, (label, run) in enumerate(runs.items()):
+        ax = axes[0, col]
+        sat = run.saturation
+        names = run.velocity_names
+        held = np.flatnonzero((sat != 0).any(axis=0)) if sat.size else np.zeros(0, int)
+        for row, j in enumerate(held):
+            for sign, color in ((1, "tab:red"), (-1, "tab:blue")):
+                for a, b in _runs_of_state(sat[:, j] == sign):
+                    ax.broken_barh(
+                        [(run.t[a], run.t[b - 1] - run.t[a] + run.dt)], (row, 0.8), color=color
+                    )
+        ax.set_yticks(np.arange(len(held)) + 0.4)
+        ax.set_yticklabels([names[j] if j < len(names) else str(j) for j in held], fontsize=6)
+        ax.set_ylim(0, max(len(held), 1))
+        ax.set_title(
+            f"{label}: joints held at a bound (red: upper, blue: lower)"
+            + ("" if len(held) else ": none"),
+            fontsize=10,
+        )
+        ax = axes[1, col]
+        margin = run.limit_margin_over_time()
+        if margin.size:
+            ax.plot(run.t, margin, lw=1.0)
+            ax.axhline(0.0, color="k", lw=0.6)
+        ax.set_title("smallest distance to a position limit", fontsize=10)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("margin (rad, m)")
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def _save(fig: Any, path: str | Path) -> Path:
     path = Path(path)
     fig.savefig(path, dpi=_DPI)

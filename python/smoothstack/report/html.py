@@ -96,6 +96,17 @@ def _summary_table(metrics: Mapping[str, Any]) -> str:
             "  tightest joint",
             [(runs[lb]["joint_limit_margin"] or {}).get("joint") for lb in labels],
         ),
+        (
+            "steps with a joint held at a bound",
+            [(runs[lb].get("saturation") or {}).get("steps_fraction") for lb in labels],
+        ),
+        (
+            "  joints held",
+            [
+                ", ".join((runs[lb].get("saturation") or {}).get("joints") or {}) or "none"
+                for lb in labels
+            ],
+        ),
         ("final stack", [", ".join(runs[lb].get("final_stack") or []) for lb in labels]),
     ]
     if tr:

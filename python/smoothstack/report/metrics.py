@@ -254,6 +254,29 @@ def _ratio(a: Any, b: Any) -> float | None:
     return _f(a / b)
 
 
+def saturation_metrics(run: Run) -> dict[str, Any] | None:
+    """Which joints the bounds on q̇ held, and for how long (None: not recorded).
+
+    Returns:
+        ``joints`` (velocity names held at some step, with the fraction of steps),
+        ``steps_fraction`` (steps with any joint held), ``max_at_once``.
+    """
+    sat = run.saturation
+    if sat.size == 0 or sat.shape[0] != run.n_steps:
+        return None
+    held = sat != 0
+    names = run.velocity_names
+    joints = {
+        names[j] if j < len(names) else str(j): float(held[:, j].mean())
+        for j in np.flatnonzero(held.any(axis=0))
+    }
+    return {
+        "joints": joints,
+        "steps_fraction": float(held.any(axis=1).mean()),
+        "max_at_once": int(held.sum(axis=1).max()),
+    }
+
+
 def compute_metrics(
     runs: Mapping[str, Run],
     tracking: Mapping[str, Any] | None = None,
@@ -299,6 +322,7 @@ def compute_metrics(
             "joint_limit_margin": (
                 {"joint": worst, "margin": margins[worst]} if worst is not None else None
             ),
+            "saturation": saturation_metrics(run),
             "final_stack": run.meta.get("final_stack"),
             "events": len(run.events),
         }

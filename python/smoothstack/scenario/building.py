@@ -48,7 +48,13 @@ def load_robot(ck: Checker, spec: RobotSpec) -> Any:
 
 
 def joint_coordinates(
-    ck: Checker, robot: Any, name: str, value: float, unit: str, path: Path_
+    ck: Checker,
+    robot: Any,
+    name: str,
+    value: float,
+    unit: str,
+    path: Path_,
+    target: str | None = None,
 ) -> np.ndarray | None:
     """The coordinates of a 1-dof joint for a value (rad or deg for revolute joints, m)."""
     from ..exceptions import UnknownNameError
@@ -79,22 +85,33 @@ def joint_coordinates(
         units = "m" if prismatic else "rad"
         shown = f"{value:g} {unit}" if unit == "deg" and not prismatic else f"{value:g} {units}"
         hint = "" if prismatic or unit == "deg" else " (angles are in rad unless unit: deg)"
-        ck.add(
-            path,
+        message = (
             f"{shown} is outside the limits of joint {name!r}: expected "
-            f"{lo:.4g} to {hi:.4g} {units}{hint}",
+            f"{lo:.4g} to {hi:.4g} {units}{hint}"
         )
-        return None
+        if not target:
+            ck.add(path, message)
+            return None
+        # A task's target may lie beyond the range (the joint limits stop the joint there);
+        # without the limits, the joint would leave its range.
+        if target == "warn":
+            ck.warn(path, message + " (and the stack's joint_limits are off)")
     return np.array([angle])
 
 
 def set_joints(
-    ck: Checker, robot: Any, q: np.ndarray, values: Mapping[str, float], unit: str, path: Path_
+    ck: Checker,
+    robot: Any,
+    q: np.ndarray,
+    values: Mapping[str, float],
+    unit: str,
+    path: Path_,
+    target: str | None = None,
 ) -> np.ndarray:
     """A copy of ``q`` with the 1-dof joints of ``values`` set (problems at ``path``)."""
     q = q.copy()
     for name, value in values.items():
-        coords = joint_coordinates(ck, robot, name, value, unit, path + (name,))
+        coords = joint_coordinates(ck, robot, name, value, unit, path + (name,), target)
         if coords is not None:
             jm = robot.model.joints[robot.joint_id(name)]
             q[jm.idx_q : jm.idx_q + jm.nq] = coords
@@ -139,6 +156,8 @@ def build_tasks(ck: Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
     from ..tasks.frame import offset_placement
 
     robot = sc.robot
+    # Targets beyond a joint's range: what the joint limits are for, else worth a warning.
+    beyond = "allow" if sc.stack.get("joint_limits", True) else "warn"
     data = None
     if robot is not None:
         data = robot.model.createData()
@@ -232,6 +251,7 @@ def build_tasks(ck: Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
                     p.get("joints", {}),
                     p.get("unit", "rad"),
                     path + ("joints",),
+                    target=beyond,
                 )
                 if len(ck.problems) > before:
                     continue
@@ -250,7 +270,7 @@ def build_tasks(ck: Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
                 else:
                     names = list(joints)
                     target_q = set_joints(
-                        ck, robot, q0, joints, p.get("unit", "rad"), path + ("joints",)
+                        ck, robot, q0, joints, p.get("unit", "rad"), path + ("joints",), beyond
                     )
                 if len(ck.problems) > before:
                     continue

@@ -43,7 +43,10 @@ class Scenario:
         variables: Names of the velocity variables (robot-free: ``variables:``).
         rate: Control rate [Hz].
         duration: Length of a run [s].
-        stack: The stack settings, defaults filled in (see :data:`STACK_DEFAULTS`).
+        stack: The stack settings, defaults filled in (see :data:`STACK_DEFAULTS`); the
+            ``limits:`` section's ``enabled``, ``margin``, ``gain``, ``acceleration`` are
+            its ``joint_limits``, ``limit_margin``, ``limit_gain``, ``limit_acceleration``.
+        bounds: ``(lower, upper)`` on q̇ of a robot-free ``limits:`` section, or None.
         tasks: name -> :class:`TaskSpec`, in file order.
         timeline: The operations, in time order.
         initial: The ``initial:`` section, checked.
@@ -65,6 +68,7 @@ class Scenario:
     timeline: list[TimelineEntry]
     initial: dict[str, Any]
     report: dict[str, Any]
+    bounds: tuple[np.ndarray, np.ndarray] | None = None
     warnings: list[Problem] = field(default_factory=list)
     _marks: dict[Path_, int] = field(default_factory=dict, repr=False)
     _label: str = ""
@@ -146,6 +150,8 @@ class Scenario:
         tasks = build_tasks(ck, self, q0)
         ck.raise_problems()
         stack = Stack(self.nv, **cfg)
+        if self.bounds is not None:
+            stack.set_bounds(*self.bounds)
         ops = [e.operation() for e in self.timeline]
         return self.robot, stack, tasks, ops, q0
 

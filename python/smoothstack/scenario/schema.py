@@ -12,6 +12,7 @@ of frames and joints are checked when the tasks are built
 from __future__ import annotations
 
 import enum
+import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -55,6 +56,17 @@ _SETTING_NUMBERS = {
     "damping": ("a damping", "units of J², e.g. m²", False),
     "compatibility_tolerance": ("a tolerance", "rad/s or m/s", False),
     "rank_threshold": ("a number", "", True),
+    "limit_margin": ("a margin", "rad or m", False),
+    "limit_gain": ("a gain in (0, 1]", "", True),
+    "limit_acceleration": ("an acceleration", "rad/s² or m/s²", True),
+}
+#: The ``limits:`` section: key -> the stack setting it gives (``lower``/``upper`` are
+#: bounds on q̇ of a robot-free scenario, given to :meth:`smoothstack.Stack.set_bounds`).
+LIMIT_KEYS = {
+    "enabled": "joint_limits",
+    "margin": "limit_margin",
+    "gain": "limit_gain",
+    "acceleration": "limit_acceleration",
 }
 
 _TOP_KEYS = (
@@ -67,6 +79,7 @@ _TOP_KEYS = (
     "rate",
     "duration",
     "stack",
+    "limits",
     "tasks",
     "timeline",
     "report",
@@ -404,6 +417,65 @@ def check_stack(ck: Checker, value: Any, path: Path_, command_line: bool = False
     return out
 
 
+def check_limits(
+    ck: Checker, value: Any, robot_free: bool, nv: int | None
+) -> tuple[dict[str, Any], tuple[np.ndarray, np.ndarray] | None]:
+    """Check the ``limits:`` section.
+
+    With a robot: ``enabled`` (its joint limits, default true), ``margin`` [rad or m],
+    ``gain`` in (0, 1] and ``acceleration`` [rad/s²] of the bounds made from them. Without:
+    ``lower`` and ``upper``, nv numbers each (``.inf`` for none), bounds on q̇.
+
+    Returns:
+        The stack settings it gives, and the bounds ``(lower, upper)`` or None.
+    """
+    path: Path_ = ("limits",)
+    settings: dict[str, Any] = {}
+    bounds = None
+    if not ck.mapping(value, path, "the limits {enabled, margin, gain, acceleration}"):
+        return settings, bounds
+    allowed = ("lower", "upper") if robot_free else tuple(LIMIT_KEYS)
+    ck.keys(value, path, (), allowed, "in 'limits'")
+    if not robot_free:
+        for key, name in LIMIT_KEYS.items():
+            if key in value:
+                parsed = _setting(ck, name, value[key], path + (key,))
+                if parsed is not None:
+                    settings[name] = parsed
+        return settings, bounds
+    if nv is None or not ("lower" in value or "upper" in value):
+        return settings, bounds
+    sides = []
+    for key, default in (("lower", -np.inf), ("upper", np.inf)):
+        raw = value.get(key)
+        if raw is None:
+            sides.append(np.full(nv, default))
+            continue
+        if not isinstance(raw, list) or len(raw) != nv:
+            ck.add(
+                path + (key,),
+                f"expected a list of {nv} numbers [rad/s or m/s], got {describe(raw)}",
+            )
+            return settings, bounds
+        out = []
+        for i, v in enumerate(raw):
+            if isinstance(v, float) and math.isinf(v):
+                out.append(v)
+            else:
+                out.append(ck.number(v, path + (key, i), unit="rad/s or m/s", what="a bound"))
+        if any(v is None for v in out):
+            return settings, bounds
+        sides.append(np.array(out, dtype=np.float64))
+    lower, upper = sides
+    bad = np.flatnonzero(lower > upper)
+    if bad.size:
+        ck.add(
+            path, f"lower > upper at index {int(bad[0])} ({lower[bad[0]]:g} > {upper[bad[0]]:g})"
+        )
+        return settings, bounds
+    return settings, (lower, upper)
+
+
 def _setting(ck: Checker, name: str, value: Any, path: Path_) -> Any:
     """One setting, of the type of its default; then checked by the C++ options too."""
     default = getattr(DEFAULTS, name)
@@ -677,6 +749,13 @@ def check_sections(ck: Checker, data: Any, file: Path) -> tuple[dict[str, Any], 
     stack = dict(STACK_DEFAULTS)
     if "stack" in data:
         stack.update(check_stack(ck, data["stack"], ("stack",)))
+    bounds = None
+    if "limits" in data:
+        limit_settings, bounds = check_limits(ck, data["limits"], robot_free, nv)
+        for name in limit_settings:
+            if isinstance(data.get("stack"), Mapping) and name in data["stack"]:
+                ck.add(("limits",), f"'{name}' is given in 'stack' too: give it once")
+        stack.update(limit_settings)
 
     tasks: dict[str, TaskSpec] = {}
     if "tasks" in data:
@@ -736,6 +815,7 @@ def check_sections(ck: Checker, data: Any, file: Path) -> tuple[dict[str, Any], 
         "rate": float(rate),
         "duration": duration,
         "stack": stack,
+        "bounds": bounds,
         "tasks": tasks,
         "timeline": timeline,
         "initial": initial,
