@@ -11,7 +11,11 @@
    Householder QR of the stacked Jacobian), interleaved; and its parts.
 4. Python (``bench_python.py``, its own process): the API on the same problem, and the full
    TALOS control cycle against a numpy cascade, pink and mink; the parts of the cycle.
-5. The C++ peers, TSID and PlaCo (``bench_peers.py``), each in its own virtual environment
+5. Joint limits (``bench_limits.py``, its own process): the TALOS problem with targets that
+   drive joints into their limits; smoothstack with limits against the same stack without
+   them (cost, active-set changes per step), pink and mink with their limits (time, largest
+   limit violation, largest per-step |Δqdot| when a limit activates). ``--skip-limits``.
+6. The C++ peers, TSID and PlaCo (``bench_peers.py``), each in its own virtual environment
    ``build/bench/venv-<peer>`` (created from PyPI on first use, then reused), with a common
    baseline (a numpy cascade) run in every environment and in the main one: their ratios to
    smoothstack go through it. Skipped with ``--quick`` or ``--no-peers`` (then only the
@@ -186,6 +190,14 @@ def run_python(quick: bool, skip_cycle: bool) -> dict:
         return json.loads(out.read_text())
 
 
+def run_limits(quick: bool) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "limits.json"
+        cmd = [sys.executable, str(ROOT / "benchmarks" / "bench_limits.py"), "--out", str(out)]
+        subprocess.run(cmd + (["--quick"] if quick else []), check=True)
+        return json.loads(out.read_text())
+
+
 def peer_venv(peer: str) -> tuple[Path | None, str]:
     """The peer's environment (created and cached under build/bench), or None and why not."""
     venv = ROOT / "build" / "bench" / f"venv-{peer}"
@@ -315,6 +327,7 @@ def targets(
     robot: dict | None = None,
     peers: dict | None = None,
     robot_ir: dict | None = None,
+    limits: dict | None = None,
 ) -> list[dict]:
     c = core["paper"]["cases"]
     floor = med(c["qr_floor"])
@@ -421,6 +434,7 @@ def targets(
             )
         elif peer in (peers or {}):
             rows.append({"target": name, "skipped": peers[peer].get("skipped", "not measured")})
+    rows += limits_targets(limits)
     if "levels_r2" in fit:
         rows.append(
             {
@@ -435,6 +449,38 @@ def targets(
             r["met"] = None
             continue
         r["met"] = r["ratio"] <= r["limit"] if r["better"] == "lower" else r["ratio"] >= r["limit"]
+    return rows
+
+
+def limits_targets(limits: dict | None) -> list[dict]:
+    """The joint-limit target (cost with limits <= 1.5x without) and the peers, as info."""
+    cyc = (limits or {}).get("cycle", {})
+    if "smoothstack_limits" not in cyc or "smoothstack_no_limits" not in cyc:
+        return []
+    ours, free = med(cyc["smoothstack_limits"]), med(cyc["smoothstack_no_limits"])
+    changes = limits["quality"]["smoothstack_limits"].get("active_set_changes", {})
+    rows = [
+        {
+            "target": "cycle with joint limits <= 1.5x without (TALOS)",
+            "ratio": ours / free,
+            "limit": 1.5,
+            "better": "lower",
+            "numbers": f"{ours:.1f} us vs {free:.1f} us, "
+            f"{changes.get('mean', 0.0):.2f} active-set changes/step (max {changes.get('max', 0)})",
+        }
+    ]
+    for peer in ("pink_default_limits", "mink_limits"):
+        if peer in cyc:
+            rows.append(
+                {
+                    "target": f"cycle with limits: {peer.split('_')[0]}'s time / smoothstack's",
+                    "ratio": med(cyc[peer]) / ours,
+                    "limit": 1.0,
+                    "better": "higher",
+                    "numbers": f"{med(cyc[peer]):.1f} us vs {ours:.1f} us",
+                    "info": True,
+                }
+            )
     return rows
 
 
@@ -502,6 +548,8 @@ def print_report(result: dict) -> None:
                 print(f"  {peer}: skipped ({why})")
     if result.get("robot"):
         print_robot(result["robot"], py, result.get("robot_callgrind", {}))
+    if result.get("limits"):
+        print_limits(result["limits"])
     if result.get("peers"):
         print_peers(result["peers"], py, result.get("peer_speedups", {}))
     f = result["fits"]
@@ -589,6 +637,46 @@ def print_robot(robot: dict, py: dict | None, ir: dict) -> None:
             f"  crossing into C++ of stack.step(dt, q) (Python - C++): {cross:.2f} us; of "
             f"Robot.integrate: {med(pyb['integrate']) - med(bd['integrate']):.2f} us"
         )
+
+
+LIMIT_LABELS = {
+    "smoothstack_limits": "smoothstack, joint limits (default)",
+    "smoothstack_no_limits": "smoothstack, joint_limits=False",
+    "pink_default_limits": "pink, its default limits",
+    "mink_limits": "mink, Configuration+VelocityLimit",
+}
+
+
+def print_limits(limits: dict) -> None:
+    cyc, qual, info = limits["cycle"], limits["quality"], limits["info"]
+    ref = med(cyc["smoothstack_limits"]) if "smoothstack_limits" in cyc else None
+    print(
+        f"\nJoint limits on TALOS ({len(info['frames'])} frame tasks, targets beyond the range, "
+        f"{1 / info['dt']:.0f} Hz, {info['seconds']:g} s runs): cycle in us, ratio to "
+        "smoothstack with limits; largest violation [rad], largest per-step |dqdot|_inf "
+        "[rad/s] overall and around a limit switch"
+    )
+    print(
+        f"  {'case':38s} {'median':>8s} {'p99':>8s} {'/ref':>7s} {'violation':>10s} "
+        f"{'|dqdot|':>8s} {'@switch':>8s} {'switches':>8s}"
+    )
+    for key, case in cyc.items():
+        q = qual.get(key, {})
+        ratio = f"{med(case) / ref:6.2f}x" if ref else " " * 7
+        print(
+            f"  {LIMIT_LABELS.get(key, key):38s} {med(case):8.1f} {case['p99_us']:8.1f} {ratio} "
+            f"{q.get('max_violation_rad', float('nan')):10.2e} {q.get('max_dqdot', 0.0):8.3f} "
+            f"{q.get('max_dqdot_at_switch', 0.0):8.3f} {q.get('limit_switches', 0):8d}"
+        )
+    changes = qual.get("smoothstack_limits", {}).get("active_set_changes")
+    if changes:
+        hist = ", ".join(f"{n}: {c}" for n, c in changes["histogram"].items())
+        print(
+            f"  smoothstack active-set changes per step: mean {changes['mean']:.3f}, "
+            f"max {changes['max']} (steps by number of changes: {hist})"
+        )
+    for peer, why in info.get("skipped", {}).items():
+        print(f"  {peer}: skipped ({why})")
 
 
 def print_peers(peers: dict, py: dict | None, speedups: dict) -> None:
@@ -700,6 +788,7 @@ def analyse(result: dict) -> None:
         result.get("robot"),
         result.get("peers"),
         result.get("robot_callgrind"),
+        result.get("limits"),
     )
 
 
@@ -714,6 +803,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-callgrind", action="store_true")
     parser.add_argument("--skip-python", action="store_true")
     parser.add_argument("--skip-cycle", action="store_true", help="no TALOS cycle")
+    parser.add_argument("--skip-limits", action="store_true", help="no joint-limit benchmark")
     parser.add_argument(
         "--no-peers", action="store_true", help="no TSID / PlaCo environments (baseline only)"
     )
@@ -754,6 +844,8 @@ def main(argv: list[str] | None = None) -> int:
     if not args.skip_python:
         result["python"] = run_python(args.quick, args.skip_cycle)
         result["peers"] = run_peers(result["python"], args.quick, args.no_peers)
+        if not args.skip_limits:
+            result["limits"] = run_limits(args.quick)
     analyse(result)
 
     print_report(result)
