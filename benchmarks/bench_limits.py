@@ -14,6 +14,8 @@ Two measurements:
   the largest per-step ``|Δqdot|_inf`` over the actuated joints, overall and in the steps
   around a limit activation or release (a joint entering or leaving the 1e-3 rad band at
   its limit), and for smoothstack the active-set changes per step (``stack.saturation``).
+  ``quality_half_dt``: the same at 1 kHz (a continuous law's jumps halve with the period,
+  a discontinuous one keeps its jump).
 * ``cycle``: the time of one control cycle (targets set, solve, integrate), the cases
   interleaved in rounds of ``chunk`` cycles, each case continuing its own trajectory (and
   starting it again from ``half_sitting`` at its end), so that every case is timed over the
@@ -67,13 +69,14 @@ class Problem:
     q0: np.ndarray
     start: dict  # frame name -> initial pin.SE3
     steps: int
+    dt: float = DT
     names: list[str] = field(default_factory=list)  # actuated joints, model order
 
     def targets(self, k: int) -> dict:
         """The three targets (pin.SE3) at step ``k``."""
         import pinocchio as pin
 
-        t = k * DT
+        t = k * self.dt
         out = {"waist": self.start["waist"]}
         for name, side in (("right_hand", -1.0), ("left_hand", 1.0)):
             T = self.start[name]
@@ -83,7 +86,7 @@ class Problem:
         return out
 
 
-def make_problem(seconds: float) -> Problem:
+def make_problem(seconds: float, dt: float = DT) -> Problem:
     import smoothstack
 
     robot = smoothstack.Robot.from_example("talos")
@@ -92,7 +95,7 @@ def make_problem(seconds: float) -> Problem:
     start = {name: robot.frame_placement(frame) for name, frame in FRAMES.items()}
     names = [n for n in robot.joint_names if robot.joint_nq(n) == 1]
     assert len(names) == len(robot.q_indices)
-    return Problem(robot, q0, start, int(round(seconds / DT)), names)
+    return Problem(robot, q0, start, int(round(seconds / dt)), dt, names)
 
 
 # ----------------------------------------------------------------------------- controllers
@@ -127,8 +130,8 @@ def smoothstack_controller(problem: Problem, limits: bool) -> Controller:
             if name != "waist":
                 tasks[name].set_target(T)
         q = state["q"]
-        qdot = stack.step(DT, q)
-        state["q"] = robot.integrate(q, qdot, DT)
+        qdot = stack.step(problem.dt, q)
+        state["q"] = robot.integrate(q, qdot, problem.dt)
         return q[qi], qdot[vi]
 
     def reset() -> None:
@@ -154,7 +157,7 @@ def pink_controller(problem: Problem) -> Controller:
             frame,
             position_cost=WEIGHTS[name],
             orientation_cost=WEIGHTS[name],
-            gain=min(1.0, GAIN * DT),
+            gain=min(1.0, GAIN * problem.dt),
         )
         task.set_target(problem.start[name])
         tasks[name] = task
@@ -167,9 +170,14 @@ def pink_controller(problem: Problem) -> Controller:
                 tasks[name].set_target(T)
         q = conf.q.copy()
         v = pink.solve_ik(
-            conf, list(tasks.values()), DT, solver=solver, damping=DAMPING, safety_break=False
+            conf,
+            list(tasks.values()),
+            problem.dt,
+            solver=solver,
+            damping=DAMPING,
+            safety_break=False,
         )
-        conf.integrate_inplace(v, DT)
+        conf.integrate_inplace(v, problem.dt)
         return q[qi], v[vi]
 
     def reset() -> None:
@@ -197,7 +205,7 @@ def mink_controller(problem: Problem) -> Controller:
             "body",
             position_cost=WEIGHTS[name],
             orientation_cost=WEIGHTS[name],
-            gain=min(1.0, GAIN * DT),
+            gain=min(1.0, GAIN * problem.dt),
         )
         task.set_target(mink.SE3.from_matrix(problem.start[name].homogeneous))
         tasks[name] = task
@@ -217,9 +225,9 @@ def mink_controller(problem: Problem) -> Controller:
                 tasks[name].set_target(mink.SE3.from_matrix(T.homogeneous))
         q = conf.q.copy()
         v = mink.solve_ik(
-            conf, list(tasks.values()), DT, solver=solver, damping=DAMPING, limits=limits
+            conf, list(tasks.values()), problem.dt, solver=solver, damping=DAMPING, limits=limits
         )
-        conf.integrate_inplace(v, DT)
+        conf.integrate_inplace(v, problem.dt)
         return q[qi], v[vi]
 
     def reset() -> None:
@@ -327,6 +335,11 @@ def main(argv: list[str] | None = None) -> int:
         problem = make_problem(seconds)
         ctrls = controllers(problem, info["skipped"])
         result["quality"] = {name: quality(problem, c) for name, c in ctrls.items()}
+        # The same runs at half the period: a continuous law's jumps halve, a jump stays.
+        half = make_problem(seconds, DT / 2)
+        result["quality_half_dt"] = {
+            name: quality(half, c) for name, c in controllers(half, {}).items()
+        }
         cases = {name: cycle_case(problem, c) for name, c in ctrls.items()}
         result["cycle"] = measure(cases, *budget)
     import pinocchio as pin

@@ -649,24 +649,26 @@ LIMIT_LABELS = {
 
 def print_limits(limits: dict) -> None:
     cyc, qual, info = limits["cycle"], limits["quality"], limits["info"]
+    half = limits.get("quality_half_dt", {})
     ref = med(cyc["smoothstack_limits"]) if "smoothstack_limits" in cyc else None
     print(
         f"\nJoint limits on TALOS ({len(info['frames'])} frame tasks, targets beyond the range, "
         f"{1 / info['dt']:.0f} Hz, {info['seconds']:g} s runs): cycle in us, ratio to "
         "smoothstack with limits; largest violation [rad], largest per-step |dqdot|_inf "
-        "[rad/s] overall and around a limit switch"
+        "[rad/s] overall and around a limit switch, the latter also at half the period"
     )
     print(
         f"  {'case':38s} {'median':>8s} {'p99':>8s} {'/ref':>7s} {'violation':>10s} "
-        f"{'|dqdot|':>8s} {'@switch':>8s} {'switches':>8s}"
+        f"{'|dqdot|':>8s} {'@switch':>8s} {'@dt/2':>8s} {'switches':>8s}"
     )
     for key, case in cyc.items():
-        q = qual.get(key, {})
+        q, h = qual.get(key, {}), half.get(key, {})
         ratio = f"{med(case) / ref:6.2f}x" if ref else " " * 7
         print(
             f"  {LIMIT_LABELS.get(key, key):38s} {med(case):8.1f} {case['p99_us']:8.1f} {ratio} "
             f"{q.get('max_violation_rad', float('nan')):10.2e} {q.get('max_dqdot', 0.0):8.3f} "
-            f"{q.get('max_dqdot_at_switch', 0.0):8.3f} {q.get('limit_switches', 0):8d}"
+            f"{q.get('max_dqdot_at_switch', 0.0):8.3f} {h.get('max_dqdot_at_switch', 0.0):8.3f} "
+            f"{q.get('limit_switches', 0):8d}"
         )
     changes = qual.get("smoothstack_limits", {}).get("active_set_changes")
     if changes:
