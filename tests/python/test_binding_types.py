@@ -89,6 +89,10 @@ def test_defaults_come_from_the_cpp_options():
         "compatibility_tolerance",
         "rank_threshold",
         "max_events",
+        "joint_limits",
+        "limit_margin",
+        "limit_gain",
+        "limit_acceleration",
     ]
     python = inspect.signature(ss.Stack).parameters
     core = _core.Stack(3).options
@@ -96,12 +100,12 @@ def test_defaults_come_from_the_cpp_options():
         expected = getattr(options, name)
         assert python[name].default == expected, name
         assert getattr(DEFAULTS, name) == expected and getattr(core, name) == expected, name
-    # The scenario schema: the same values as plain data ("transition" is the duration).
-    file_names = {n: ("transition" if n == "duration" else n) for n in names if n != "max_events"}
-    for name, key in file_names.items():
-        value = STACK_DEFAULTS[key]
-        assert value == getattr(options, name) and type(value) in (str, float, bool), key
-    assert set(STACK_DEFAULTS) == set(file_names.values())
+    # The scenario schema: the same names and values, as plain data.
+    file_names = [n for n in names if n != "max_events"]
+    for name in file_names:
+        value = STACK_DEFAULTS[name]
+        assert value == getattr(options, name) and type(value) in (str, float, bool), name
+    assert set(STACK_DEFAULTS) == set(file_names)
 
 
 def test_names_defined_once():
@@ -111,7 +115,8 @@ def test_names_defined_once():
 
     assert runner.OPERATIONS is OPERATIONS and scenario.OPERATIONS is OPERATIONS
     assert scenario.MODES is MODES
-    assert scenario._TIME_TOLERANCE is runner._TIME_TOLERANCE
+    assert scenario.schema._TIME_TOLERANCE is runner._TIME_TOLERANCE
+    assert scenario.validation._TIME_TOLERANCE is runner._TIME_TOLERANCE
     assert runner.STATES == ("absent", *(s.value for s in _core.EntryState))
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 import textwrap
 from pathlib import Path
 
@@ -22,7 +23,7 @@ initial:
   joints: {shoulder_lift_joint: -90, elbow_joint: 90, wrist_1_joint: -90, wrist_2_joint: -90}
 rate: 100
 duration: 1.0
-stack: {transition: 0.2, damping: 1.0e-3}
+stack: {duration: 0.2, damping: 1.0e-3}
 tasks:
   tool:
     type: frame
@@ -90,7 +91,7 @@ def test_load_ur5(ur5_scenario):
     sc = ur5_scenario
     assert sc.robot.name == "ur5" and sc.nv == 6
     assert sc.rate == 100.0 and sc.duration == 1.0
-    assert sc.stack["transition"] == 0.2 and sc.stack["damping"] == 1e-3
+    assert sc.stack["duration"] == 0.2 and sc.stack["damping"] == 1e-3
     assert sc.stack["profile"] == STACK_DEFAULTS["profile"]
     assert list(sc.tasks) == ["tool", "posture"]
     assert [e.op for e in sc.timeline] == ["push", "push"]
@@ -130,6 +131,49 @@ def test_build_overrides_are_checked(ur5_scenario):
     with pytest.raises(ScenarioError, match="rate"):
         ur5_scenario.run_length(rate=0.0)
     assert isinstance(ScenarioError("x"), InvalidInputError)
+
+
+def _other_value(key):
+    """A valid value of setting ``key`` other than its default, of its type."""
+    default = getattr(smoothstack.stack.DEFAULTS, key)
+    if isinstance(default, enum.Enum):
+        return next(m.value for m in type(default) if m != default)
+    if isinstance(default, bool):
+        return not default
+    return float(default) + 0.125
+
+
+@pytest.mark.parametrize("key", sorted(STACK_DEFAULTS))
+def test_every_stack_option_is_a_setting(tmp_path, key):
+    # Each field of the C++ StackOptions but max_events is a key of 'stack:' and an override,
+    # of its default's type, and reaches the stack that build() makes.
+    assert key in {n for n in dir(smoothstack._core.StackOptions) if not n.startswith("_")}
+    value = _other_value(key)
+    path = write(tmp_path, LINEAR.replace("rate: 100\n", f"rate: 100\nstack: {{{key}: {value}}}\n"))
+    sc = load_scenario(path)
+    assert sc.stack[key] == value and not sc.warnings
+    options = sc.build()[1]._core.options
+    assert getattr(options, key) == value
+    default = STACK_DEFAULTS[key]
+    assert getattr(sc.build(**{key: default})[1]._core.options, key) == default
+    with pytest.raises(ScenarioError, match=rf"stack\.{key}: expected"):
+        sc.settings(**{key: [1]})
+
+
+def test_old_name_of_duration_is_read_with_a_warning(tmp_path):
+    path = write(tmp_path, LINEAR.replace("rate: 100\n", "rate: 100\nstack: {transition: 0.25}\n"))
+    sc = load_scenario(path)
+    assert sc.stack["duration"] == 0.25 and "transition" not in sc.stack
+    [warning] = sc.warnings
+    assert warning.field == "stack.transition" and warning.line == line_of(path, "transition")
+    assert "old name of 'duration'" in warning.message
+    with pytest.warns(FutureWarning, match="old name of 'duration'"):
+        assert sc.settings(transition=0.5)["duration"] == 0.5
+    both = write(
+        tmp_path, LINEAR.replace("rate: 100\n", "rate: 100\nstack: {transition: 1, duration: 2}\n")
+    )
+    p = one_problem(both)
+    assert p.field == "stack.transition" and "give 'duration' only" in p.message
 
 
 def test_run_ur5_shortened(ur5_scenario):
@@ -365,8 +409,8 @@ def test_all_problems_listed(tmp_path):
             "tasks.tool.target.relative.rpy",
             ["rpy_deg"],
         ),
-        ("transition: 0.2", "transition: -0.2", "transition", "stack.transition", [">= 0", "s"]),
-        ("transition: 0.2", "profile: cubic", "profile", "stack.profile", ["smoothstep"]),
+        ("duration: 0.2", "duration: -0.2", "duration: -0.2", "stack.duration", [">= 0", "s"]),
+        ("duration: 0.2", "profile: cubic", "profile", "stack.profile", ["smoothstep"]),
         ("duration: 1.0", "duration: 0", "duration: 0", "duration", ["> 0"]),
         ("rate: 100", "rate: [100]", "rate:", "rate", ["a rate"]),
         ("task: posture}", "task: postur}", "postur}", "timeline[1].task", ["'posture'"]),
@@ -413,7 +457,7 @@ def test_single_problem(tmp_path, old, new, needle, field, words):
             "  - {t: 0.2, op: remove, task: e1}\n  - {t: 0.4, op: swap, task: e1, other: e2}\n",
             4,
             "timeline[3].task",
-            ["not in the stack at t = 0.4 s", "left the stack at t = 0.2 s"],
+            ["no task 'e1' in the stack at t = 0.4 s", "left the stack at t = 0.2 s"],
         ),
         (
             "  - {t: 0.0, op: push, task: e1}\n  - {t: 0.1, op: push, task: e1}\n",
@@ -425,20 +469,20 @@ def test_single_problem(tmp_path, old, new, needle, field, words):
             "  - {t: 0.0, op: push, task: e1}\n  - {t: 0.1, op: insert, task: e2, level: 2}\n",
             2,
             "timeline[1].level",
-            ["level 2 out of range", "0 to 1"],
+            ["level 2 out of range [0, 1]", "at t = 0.1 s"],
         ),
         (
             "  - {t: 0.0, op: push, task: e1}\n  - {t: 0.1, op: move, task: e1, level: 1}\n",
             2,
             "timeline[1].level",
-            ["0 to 0"],
+            ["level 1 out of range [0, 0]"],
         ),
         (
             "  - {t: 0.0, op: push, task: e1}\n  - {t: 0.1, op: clear}\n"
             "  - {t: 0.2, op: remove, task: e1}\n",
             3,
             "timeline[2].task",
-            ["not in the stack"],
+            ["no task 'e1' in the stack", "left the stack at t = 0.1 s"],
         ),
         (
             "  - {t: 0.0, op: push, task: e1}\n  - {t: 0.0, op: push, task: e2}\n"
@@ -582,44 +626,39 @@ def paper_scenario() -> Scenario:
     return load_scenario(SCENARIOS / "paper_talos.yaml")
 
 
+# Section VI of the paper on TALOS: the frame, target (position [m], world rpy [rad]) and
+# interval in the stack of each task; the waist is held at its initial pose throughout.
+PAPER_TASKS = {
+    "waist": ("base_link", None, None),
+    "head": ("rgbd_link", (0.1220, -0.0178, 1.6155), (0.1693, 0.2925, 0.5350)),
+    "right_hand": ("gripper_right_base_link", (0.5113, -0.3177, 0.7203), (0.4259, 0.1897, 3.1294)),
+    "left_hand": ("gripper_left_base_link", (0.5113, 0.3177, 0.7203), (0.4259, -0.1897, 0.0122)),
+}
+
+
 def test_paper_scenario_is_the_paper_experiment(paper_scenario):
-    from smoothstack.experiments import paper
-
-    cfg = paper.PaperConfig()
     sc = paper_scenario
-    assert sc.robot_spec.example == cfg.robot
-    assert sc.rate == cfg.rate and sc.duration == cfg.duration
-    assert sc.stack["transition"] == cfg.transition and sc.stack["profile"] == cfg.profile
-    assert sc.stack["damping"] == cfg.damping and sc.stack["strategy"] == cfg.strategy
-    assert sc.report["joint"] == cfg.chest_joint
+    assert sc.robot_spec.example == "talos" and sc.initial == {"configuration": "half_sitting"}
+    assert sc.rate == 500.0 and sc.duration == 5.0
+    assert sc.report == {"joint": "torso_1_joint", "velocity_task": "left_hand"}
     robot, stack, tasks, ops, q0 = sc.build()
-    np.testing.assert_array_equal(q0, paper.initial_configuration(robot, cfg))
-    expected = paper.build_tasks(robot, cfg, q0)
-    assert list(tasks) == list(expected)
-    for name, task in expected.items():
-        mine = tasks[name]
-        assert (mine.frame, mine.gain, mine.error, mine.dim) == (
-            task.frame,
-            task.gain,
-            task.error,
-            task.dim,
+    np.testing.assert_array_equal(q0, robot.configurations["half_sitting"])
+    assert (stack.duration, stack.profile, stack.damping) == (0.3, "smoothstep", 1e-2)
+    assert (stack.mode, stack.strategy, stack.method) == ("smooth", "sequential", "blend")
+    assert list(tasks) == list(PAPER_TASKS)
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q0)
+    for name, (frame, position, rpy) in PAPER_TASKS.items():
+        task = tasks[name]
+        assert (task.frame, task.gain, task.error, task.dim) == (frame, 2.0, "log6", 6)
+        start = data.oMf[robot.frame_id(frame)]
+        np.testing.assert_array_equal(
+            task.target.translation, start.translation if position is None else position
         )
-        np.testing.assert_array_equal(mine.target.homogeneous, task.target.homogeneous)
-    assert [o.as_dict() for o in ops] == [o.as_dict() for o in paper.schedule(cfg)]
-    reference = paper.make_stack(robot, "smooth", cfg)
-    for key in ("duration", "damping", "profile", "mode", "strategy", "method"):
-        assert getattr(stack, key) == getattr(reference, key), key
-
-
-def test_paper_scenario_runs_as_the_experiment(paper_scenario):
-    from smoothstack.experiments import paper
-
-    mine = run_scenario(paper_scenario, "classic", rate=100, duration=0.7)
-    theirs = paper.run(
-        "classic", rate=100, duration=0.7, robot=paper_scenario.robot, progress=False
-    )
-    np.testing.assert_array_equal(mine.qdot, theirs.qdot)
-    assert mine.meta["chest_joint"] == "torso_1_joint"
+        rotation = start.rotation if rpy is None else pin.rpy.rpyToMatrix(*rpy)
+        np.testing.assert_allclose(task.target.rotation, rotation, rtol=0, atol=1e-15)
+    run = run_scenario(sc, "classic", rate=100, duration=0.1)
+    assert run.meta["chest_joint"] == "torso_1_joint" and run.meta["robot"] == "talos"
 
 
 @pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.yaml")), ids=lambda p: p.stem)
