@@ -425,10 +425,11 @@ def _relaxed_change(levels, nv, lower, upper, joint, side, ref, eps):
     relaxed = reference(levels, nv, lo, up)
     before = np.append(ref.residuals, np.linalg.norm(ref.x))
     after = np.append(relaxed.residuals, np.linalg.norm(relaxed.x))
-    scales = _scales(levels, lower, upper)
     for k in range(len(before)):
-        if abs(after[k] - before[k]) > 1e-9 * scales[k]:
-            return k, 0.5 * (after[k] ** 2 - before[k] ** 2) / eps
+        slope = 0.5 * (after[k] ** 2 - before[k] ** 2) / eps
+        # Round-off in the difference of squares: ~1e-16 * before^2 / eps = 1e-10 before^2.
+        if abs(slope) > 1e-7 * (1.0 + before[k] ** 2):
+            return k, slope
     return -1, 0.0
 
 
@@ -458,7 +459,7 @@ def test_saturation_reports_the_active_bounds_and_their_first_levels():
                     continue
                 eps = 1e-6 * (1.0 + abs(upper[j] if side == "upper" else lower[j]))
                 level, slope = _relaxed_change(levels, nv, lower, upper, j, side, ref, eps)
-                if level < 0 or abs(slope) < 1e-3:
+                if level < 0 or abs(slope) < 1e-5:
                     continue  # a weakly active bound: nothing to check
                 # Relaxing a bound the optimum holds on improves that level at first order.
                 assert slope < 0.0
@@ -473,9 +474,10 @@ def test_saturation_reports_the_active_bounds_and_their_first_levels():
                 signs[side].add(np.sign(s.multiplier))
                 checked["min_norm" if level == len(levels) else side] += 1
     assert checked["upper"] >= 10 and checked["lower"] >= 10 and checked["min_norm"] >= 3
-    # One sign per side, whatever the convention: a bound that pushes outward, never one
-    # whose release would help (that would be a wrong active set).
-    assert len(signs["upper"]) == 1 and len(signs["lower"]) == 1, signs
+    # The documented convention: >= 0 on both sides when the bound rightly holds (the rate
+    # at which its level improves per unit of relaxation) -- a bound that pushes outward;
+    # a negative one would be a bound whose release helps, i.e. a wrong active set.
+    assert signs == {"upper": {1.0}, "lower": {1.0}}, signs
 
 
 def test_saturation_empty_when_the_box_is_not_touched():

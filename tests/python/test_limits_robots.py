@@ -167,8 +167,18 @@ def test_velocity_bounds_law(robots, name):
 # ----------------------------------------------------------------------------- control loops
 
 
+def start(stack, q, dt):
+    """One step at q, not integrated: the stack's requests applied, its robot found.
+
+    The first step after the pushes is checked on its own
+    (test_the_first_step_after_a_push_is_bounded); the loops below start once it is done.
+    """
+    stack.step(dt, q)
+
+
 def run_loop(robot, stack, q, steps, dt, before_step=None, check=None):
-    """The control loop; returns the list of (q, qdot) of every step."""
+    """The control loop (after :func:`start`); returns the (q, qdot) of every step."""
+    start(stack, q, dt)
     out = []
     for k in range(steps):
         if before_step is not None:
@@ -229,6 +239,7 @@ def test_ur5_steps_match_the_exact_reference(robots):
     stack.push(elbow, duration=0.0)
     stack.push(hand, duration=0.0)
     q = q0
+    start(stack, q, dt)
     compared = 0
     for k in range(200):
         qdot = stack.step(dt, q)
@@ -322,7 +333,8 @@ def test_starting_outside_the_limits(robots, name):
         assert np.all(np.abs(qdot[robot.v_indices]) <= robot.velocity_limits + 1e-12)
         history.append(violation(robot, q))
 
-    _, q = run_loop(robot, stack, q, 80, dt, check=check)
+    # 200 steps: a Panda finger 0.2 m out at its 0.2 m/s limit needs 100.
+    _, q = run_loop(robot, stack, q, 200, dt, check=check)
     assert all(b <= a + 1e-15 for a, b in zip(history, history[1:], strict=False)), history
     assert violation(robot, q) <= 1e-6 * start
     # A target inside: the joints come strictly inside and never leave.
@@ -336,6 +348,24 @@ def test_starting_outside_the_limits(robots, name):
 
     _, q = run_loop(robot, stack, q, 600, dt, check=check_inside)
     np.testing.assert_allclose(actuated(robot, q), actuated(robot, inside), atol=0.05)
+
+
+@pytest.mark.parametrize("duration", [0.0, 0.3])
+def test_the_first_step_after_a_push_is_bounded(robots, duration):
+    """The step that applies the push is bounded too: a posture target far beyond the
+    elbow's limit, with a high gain, must not move it past the limit in one step."""
+    robot = robots("panda")
+    dt = 0.01
+    target = np.array(robot.q0)
+    target[PANDA_ELBOW] = 3.0  # upper limit -0.07
+    stack = smoothstack.Stack(robot.nv, damping=0.0)
+    stack.push(PostureTask("posture", robot, target, gain=50.0), duration=duration)
+    q = np.array(robot.q0)
+    qdot = stack.step(dt, q)
+    assert stack.bounds is not None, "the first step of a robot stack is bounded"
+    assert_bounds_equal(robot, stack.bounds, expected_bounds(robot, q, dt))
+    assert_inside(qdot, *expected_bounds(robot, q, dt), "first step")
+    assert violation(robot, robot.integrate(q, qdot, dt)) <= ROUND_OFF
 
 
 def test_joint_limits_off_and_user_bounds(robots):
@@ -389,10 +419,13 @@ def test_stack_limit_options_are_those_of_velocity_bounds(robots):
         assert_inside(qdot, lower, upper, k)
 
     _, q = run_loop(robot, stack, np.array(robot.q0), 400, dt, check=check)
-    # The margin holds: q stays options["margin"] inside every limit.
-    qa = actuated(robot, q)
-    assert np.all(qa <= robot.upper_limits - options["margin"] + ROUND_OFF)
-    assert np.all(qa >= robot.lower_limits + options["margin"] - ROUND_OFF)
+    # The margin holds: q stays options["margin"] inside every limit, on the joints whose
+    # range is wider than two margins (the fingers' 4 cm is not).
+    qa, m = actuated(robot, q), options["margin"]
+    wide = robot.upper_limits - robot.lower_limits > 2 * m
+    assert np.count_nonzero(wide) == 7
+    assert np.all(qa[wide] <= robot.upper_limits[wide] - m + ROUND_OFF)
+    assert np.all(qa[wide] >= robot.lower_limits[wide] + m - ROUND_OFF)
 
 
 # ----------------------------------------------------------------------------- continuity
@@ -473,6 +506,7 @@ def transitions_run(robot, dt):
         1.5: lambda: stack.remove("bend", duration=0.3),
     }
     q = q0
+    start(stack, q, dt)
     qdots, saturated = [], 0
     for k in range(int(round(2.2 / dt))):
         t = k * dt
