@@ -122,6 +122,9 @@ def smoothstack_controller(problem: Problem, limits: bool) -> Controller:
     stack = smoothstack.Stack(robot.nv, damping=DAMPING, joint_limits=limits)
     for t in tasks.values():
         stack.push(t, duration=0.0)
+    # One step at q0, not integrated: the pushes applied (the step that applies them is not
+    # bounded yet, tests/python/test_limits_robots.py::test_the_first_step_after_a_push...).
+    stack.step(problem.dt, problem.q0)
     qi, vi = robot.q_indices, robot.v_indices
     state = {"q": problem.q0.copy()}
 

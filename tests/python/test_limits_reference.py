@@ -411,6 +411,31 @@ def test_bounds_with_damping_are_still_hard():
         )
 
 
+@pytest.mark.parametrize("damping", [0.0, 1e-2])
+def test_solution_continuous_in_the_bounds_at_activation(damping):
+    """A bound moved across the value the unbounded solution gives its variable: qdot is
+    continuous there (the issue's premise for continuity in the control loop: continuous
+    bounds and a unique optimum, by damping or by the minimum-norm level). Moving the bound
+    by 2 eps must move qdot by O(eps), not by a jump."""
+    rng = np.random.default_rng(125)
+    eps = 1e-7
+    worst = 0.0
+    for trial in range(30):
+        levels, nv, _, _ = random_problem(rng, ("generic", "rank_deficient")[trial % 2])
+        free = smoothstack.solve(levels, damping=damping)
+        j = int(rng.integers(nv))
+        qs = []
+        for shift in (eps, -eps):
+            upper = np.full(nv, np.inf)
+            upper[j] = free[j] + shift
+            qs.append(smoothstack.solve(levels, damping=damping, upper=upper))
+        np.testing.assert_allclose(qs[0], free, atol=1e-12)  # not active yet
+        jump = float(np.abs(qs[1] - qs[0]).max())
+        worst = max(worst, jump)
+        assert jump <= 1e3 * eps * (1.0 + np.abs(free).max()), (trial, damping, j, jump)
+    assert worst > 0.0
+
+
 # ----------------------------------------------------------------------------- saturation
 
 
