@@ -12,8 +12,10 @@ Two measurements:
 * ``quality``: one run of ``--seconds`` (3 s, 1500 cycles) per controller, not timed: the
   largest limit violation (actuated joints, radians beyond the model's position limits),
   the largest per-step ``|Δqdot|_inf`` over the actuated joints, overall and in the steps
-  around a limit activation or release (a joint entering or leaving the 1e-3 rad band at
-  its limit), and for smoothstack the active-set changes per step (``stack.saturation``).
+  around a joint entering or leaving the 1e-3 rad band at its limit, and for smoothstack
+  the active-set changes per step (``stack.saturation``) and the largest jump into a step
+  whose active set changed. The unbounded law's own largest jump (``smoothstack_no_limits``)
+  is small: what the others add comes from their limits.
   ``quality_half_dt``: the same at 1 kHz (a continuous law's jumps halve with the period,
   a discontinuous one keeps its jump).
 * ``cycle``: the time of one control cycle (targets set, solve, integrate), the cases
@@ -122,9 +124,6 @@ def smoothstack_controller(problem: Problem, limits: bool) -> Controller:
     stack = smoothstack.Stack(robot.nv, damping=DAMPING, joint_limits=limits)
     for t in tasks.values():
         stack.push(t, duration=0.0)
-    # One step at q0, not integrated: the pushes applied (the step that applies them is not
-    # bounded yet, tests/python/test_limits_robots.py::test_the_first_step_after_a_push...).
-    stack.step(problem.dt, problem.q0)
     qi, vi = robot.q_indices, robot.v_indices
     state = {"q": problem.q0.copy()}
 
@@ -279,6 +278,11 @@ def quality(problem: Problem, ctrl: Controller) -> dict:
     }
     if changes:
         c = np.array(changes)
+        # The jumps into the steps whose active set changed (smoothstack only).
+        changed = c[1:] > 0
+        out["max_dqdot_at_active_set_change"] = (
+            float(jumps[changed].max()) if changed.any() else 0.0
+        )
         out["active_set_changes"] = {
             "mean": float(c.mean()),
             "max": int(c.max()),

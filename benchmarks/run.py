@@ -655,11 +655,12 @@ def print_limits(limits: dict) -> None:
         f"\nJoint limits on TALOS ({len(info['frames'])} frame tasks, targets beyond the range, "
         f"{1 / info['dt']:.0f} Hz, {info['seconds']:g} s runs): cycle in us, ratio to "
         "smoothstack with limits; largest violation [rad], largest per-step |dqdot|_inf "
-        "[rad/s] overall and around a limit switch, the latter also at half the period"
+        "[rad/s] overall and around a joint entering/leaving its limit, each also at half the "
+        "period (1 kHz)"
     )
     print(
         f"  {'case':38s} {'median':>8s} {'p99':>8s} {'/ref':>7s} {'violation':>10s} "
-        f"{'|dqdot|':>8s} {'@switch':>8s} {'@dt/2':>8s} {'switches':>8s}"
+        f"{'|dqdot|':>8s} {'@dt/2':>8s} {'@switch':>8s} {'@dt/2':>8s} {'switches':>8s}"
     )
     for key, case in cyc.items():
         q, h = qual.get(key, {}), half.get(key, {})
@@ -667,6 +668,7 @@ def print_limits(limits: dict) -> None:
         print(
             f"  {LIMIT_LABELS.get(key, key):38s} {med(case):8.1f} {case['p99_us']:8.1f} {ratio} "
             f"{q.get('max_violation_rad', float('nan')):10.2e} {q.get('max_dqdot', 0.0):8.3f} "
+            f"{h.get('max_dqdot', 0.0):8.3f} "
             f"{q.get('max_dqdot_at_switch', 0.0):8.3f} {h.get('max_dqdot_at_switch', 0.0):8.3f} "
             f"{q.get('limit_switches', 0):8d}"
         )
@@ -675,7 +677,11 @@ def print_limits(limits: dict) -> None:
         hist = ", ".join(f"{n}: {c}" for n, c in changes["histogram"].items())
         print(
             f"  smoothstack active-set changes per step: mean {changes['mean']:.3f}, "
-            f"max {changes['max']} (steps by number of changes: {hist})"
+            f"max {changes['max']} (steps by number of changes: {hist}); largest |dqdot| "
+            "into a step whose active set changed: "
+            f"{qual['smoothstack_limits']['max_dqdot_at_active_set_change']:.3f} "
+            f"({half.get('smoothstack_limits', {}).get('max_dqdot_at_active_set_change', 0):.3f}"
+            " at dt/2)"
         )
     for peer, why in info.get("skipped", {}).items():
         print(f"  {peer}: skipped ({why})")

@@ -167,18 +167,9 @@ def test_velocity_bounds_law(robots, name):
 # ----------------------------------------------------------------------------- control loops
 
 
-def start(stack, q, dt):
-    """One step at q, not integrated: the stack's requests applied, its robot found.
-
-    The first step after the pushes is checked on its own
-    (test_the_first_step_after_a_push_is_bounded); the loops below start once it is done.
-    """
-    stack.step(dt, q)
-
-
 def run_loop(robot, stack, q, steps, dt, before_step=None, check=None):
-    """The control loop (after :func:`start`); returns the (q, qdot) of every step."""
-    start(stack, q, dt)
+    """The control loop, from the step that applies the pushes; returns the (q, qdot) of
+    every step."""
     out = []
     for k in range(steps):
         if before_step is not None:
@@ -239,7 +230,6 @@ def test_ur5_steps_match_the_exact_reference(robots):
     stack.push(elbow, duration=0.0)
     stack.push(hand, duration=0.0)
     q = q0
-    start(stack, q, dt)
     compared = 0
     for k in range(200):
         qdot = stack.step(dt, q)
@@ -506,7 +496,6 @@ def transitions_run(robot, dt):
         1.5: lambda: stack.remove("bend", duration=0.3),
     }
     q = q0
-    start(stack, q, dt)
     qdots, saturated = [], 0
     for k in range(int(round(2.2 / dt))):
         t = k * dt
