@@ -41,7 +41,6 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "BLIS
 import argparse  # noqa: E402
 import contextlib  # noqa: E402
 import io  # noqa: E402
-import json  # noqa: E402
 import sys  # noqa: E402
 from collections.abc import Callable  # noqa: E402
 from dataclasses import dataclass, field  # noqa: E402
@@ -49,7 +48,7 @@ from importlib.metadata import version  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-from bench_peers import measure  # noqa: E402
+from bench_peers import measure, write_result  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 DT = 1.0 / 500.0
@@ -356,12 +355,7 @@ def main(argv: list[str] | None = None) -> int:
         with contextlib.suppress(Exception):
             info[dist] = version(dist)
     result["info"] = info
-    text = json.dumps(result, indent=1)
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text + "\n")
-    else:
-        print(text)
+    write_result(result, args.out)
     return 0
 
 

@@ -324,6 +324,16 @@ def placo_cycle(problem: Problem) -> tuple[dict[str, Callable[[], None]], Callab
 PEERS = {"tsid": tsid_cycle, "placo": placo_cycle}
 
 
+def write_result(result: dict, out: Path | None) -> None:
+    """The JSON of a benchmark: to ``out`` (its folder made), else to stdout."""
+    text = json.dumps(result, indent=1)
+    if out:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(text + "\n")
+    else:
+        print(text)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--peer", choices=["none", *PEERS], default="none")
@@ -350,11 +360,7 @@ def main(argv: list[str] | None = None) -> int:
         "info": info,
         "cycle": measure(cases, *budget, before_round=lambda: [r() for r in resets]),
     }
-    text = json.dumps(result, indent=1)
-    if args.out:
-        args.out.write_text(text + "\n")
-    else:
-        print(text)
+    write_result(result, args.out)
     return 0
 
 

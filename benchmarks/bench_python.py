@@ -30,7 +30,6 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "BLIS
 import argparse  # noqa: E402
 import contextlib  # noqa: E402
 import io  # noqa: E402
-import json  # noqa: E402
 import re  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
@@ -42,7 +41,7 @@ import numpy as np  # noqa: E402
 
 # The timing method and the baseline of the C++ peers live in bench_peers.py (which must run
 # alone in the peers' environments); this script's directory is on sys.path when run.
-from bench_peers import measure  # noqa: E402
+from bench_peers import measure, write_result  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 NV = 38
@@ -430,12 +429,7 @@ def main(argv: list[str] | None = None) -> int:
             result["cycle"] = measure(cases, *cycle_budget, before_round=reset)
         result["cycle_info"] = info
         result["cycle_breakdown"] = measure(breakdown_cases(), *core_budget)
-    text = json.dumps(result, indent=1)
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text + "\n")
-    else:
-        print(text)
+    write_result(result, args.out)
     return 0
 
 

@@ -820,6 +820,15 @@ void Stack::evaluate() {
   }
 }
 
+double Stack::contributionWeight(const Transition* tr) const {
+  // The weight of a level's contribution (eq. 19): alpha while activating, 1 - alpha while
+  // deactivating, 1 otherwise.
+  if (tr && tr->kind == TransitionKind::Activation) return profileValue(options_.profile, tr->s);
+  if (tr && tr->kind == TransitionKind::Deactivation)
+    return 1.0 - profileValue(options_.profile, tr->s);
+  return 1.0;
+}
+
 void Stack::evaluateFrom(std::size_t begin, std::size_t depth) {
   // Levels entries_[begin..] into cascadeAt(depth), which holds the levels above. The
   // diagnostics are those of the branch where every level is present: it is evaluated last.
@@ -833,11 +842,7 @@ void Stack::evaluateFrom(std::size_t begin, std::size_t depth) {
       ++i;
       continue;
     }
-    double weight = 1.0;
-    if (tr && tr->kind == TransitionKind::Activation)
-      weight = profileValue(options_.profile, tr->s);
-    if (tr && tr->kind == TransitionKind::Deactivation)
-      weight = 1.0 - profileValue(options_.profile, tr->s);
+    const double weight = contributionWeight(tr);
     const Index r0 = c.nullspaceDim();
     if (!activation && weight < 1.0 && i + 1 < entries_.size()) {
       // A level being (de)activated above others: the levels below would see its whole null
@@ -1083,11 +1088,7 @@ void Stack::buildLaws() {
       ++i;
       continue;
     }
-    double weight = 1.0;
-    if (tr && tr->kind == TransitionKind::Activation)
-      weight = profileValue(options_.profile, tr->s);
-    if (tr && tr->kind == TransitionKind::Deactivation)
-      weight = 1.0 - profileValue(options_.profile, tr->s);
+    const double weight = contributionWeight(tr);
     if (weight >= 1.0) {
       append(0, n, {t, 1.0, nullptr, 0.0, i});
     } else if (weight <= 0.0) {

@@ -247,6 +247,7 @@ class Stack {
   void reconcile();
   void evaluate();
   void evaluateFrom(std::size_t begin, std::size_t depth);
+  double contributionWeight(const Transition* tr) const;
   void evaluatePair(Cascade& c, std::size_t i, Transition& tr);
   Verdict compatibility(std::size_t i, const Transition& tr, const VectorXd& damped_ab,
                         const VectorXd& damped_ba);
