@@ -51,6 +51,17 @@ void init_solver(nb::module_& m) {
           },
           "LevelDiagnostics(rank=..., residual=..., nullspace_dim=...).");
 
+  using smoothstack::SolverOptions;
+  const SolverOptions defaults;
+  nb::class_<SolverOptions>(m, "SolverOptions",
+                            "The settings of a HierarchicalSolver and their defaults (the one "
+                            "definition: Python's HierarchicalSolver and solve read them here).")
+      .def(nb::init<>(), "The default settings.")
+      .def_ro("damping", &SolverOptions::damping,
+              "delta of eq. 7 for every level without its own [units of J^2].")
+      .def_ro("rank_threshold", &SolverOptions::rank_threshold,
+              "Singular values below rank_threshold * ||J_i||_F count as zero.");
+
   nb::class_<HierarchicalSolver>(m, "HierarchicalSolver",
                                  "The strict hierarchy solved by successive null-space "
                                  "projections (eq. 4-8), damped or not; reusable buffers.")
@@ -59,7 +70,7 @@ void init_solver(nb::module_& m) {
           [](HierarchicalSolver* self, Index nv, double damping, double rank_threshold) {
             new (self) HierarchicalSolver(nv, {damping, rank_threshold});
           },
-          "nv"_a, "damping"_a = 0.0, "rank_threshold"_a = 1e-10,
+          "nv"_a, "damping"_a = defaults.damping, "rank_threshold"_a = defaults.rank_threshold,
           "A solver for nv variables: damping delta >= 0 of eq. 7-8 for levels without their "
           "own; singular values below rank_threshold * ||J_i||_F count as zero.\n\n"
           "Raises:\n    InvalidInputError: a bad nv, damping or threshold.")

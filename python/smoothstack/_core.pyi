@@ -80,6 +80,22 @@ class LevelDiagnostics:
     def __repr__(self) -> str:
         """LevelDiagnostics(rank=..., residual=..., nullspace_dim=...)."""
 
+class SolverOptions:
+    """
+    The settings of a HierarchicalSolver and their defaults (the one definition: Python's HierarchicalSolver and solve read them here).
+    """
+
+    def __init__(self) -> None:
+        """The default settings."""
+
+    @property
+    def damping(self) -> float:
+        """delta of eq. 7 for every level without its own [units of J^2]."""
+
+    @property
+    def rank_threshold(self) -> float:
+        """Singular values below rank_threshold * ||J_i||_F count as zero."""
+
 class HierarchicalSolver:
     """
     The strict hierarchy solved by successive null-space projections (eq. 4-8), damped or not; reusable buffers.

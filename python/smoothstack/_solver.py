@@ -16,6 +16,8 @@ from ._convert import integer, real, real_array
 from .exceptions import InvalidInputError
 
 LevelDiagnostics = _core.LevelDiagnostics
+#: The solver's default settings: the C++ ``SolverOptions``, the one place they are written.
+SOLVER_DEFAULTS = _core.SolverOptions()
 Saturation = _core.Saturation
 
 __all__ = [
@@ -90,9 +92,9 @@ class HierarchicalSolver:
     def __init__(
         self,
         nv: int,
-        damping: float = 0.0,
+        damping: float = SOLVER_DEFAULTS.damping,
         weight: np.ndarray | None = None,
-        rank_threshold: float = 1e-10,
+        rank_threshold: float = SOLVER_DEFAULTS.rank_threshold,
     ) -> None:
         self._damping = _dampings(damping, 1)[0]
         self._core = _core.HierarchicalSolver(
@@ -169,9 +171,9 @@ class HierarchicalSolver:
 
 def solve(
     levels: Sequence[Any],
-    damping: float | Sequence[float] = 0.0,
+    damping: float | Sequence[float] = SOLVER_DEFAULTS.damping,
     weight: np.ndarray | None = None,
-    rank_threshold: float = 1e-10,
+    rank_threshold: float = SOLVER_DEFAULTS.rank_threshold,
     nv: int | None = None,
     lower: np.ndarray | None = None,
     upper: np.ndarray | None = None,

@@ -108,6 +108,18 @@ def test_defaults_come_from_the_cpp_options():
     assert set(STACK_DEFAULTS) == set(file_names)
 
 
+def test_solver_defaults_come_from_the_cpp_options():
+    from smoothstack._solver import SOLVER_DEFAULTS
+
+    options = _core.SolverOptions()
+    assert SOLVER_DEFAULTS.damping == options.damping == DEFAULTS.damping
+    assert SOLVER_DEFAULTS.rank_threshold == options.rank_threshold == DEFAULTS.rank_threshold
+    for fn in (ss.HierarchicalSolver, ss.solve):
+        params = inspect.signature(fn).parameters
+        assert params["rank_threshold"].default == options.rank_threshold
+        assert params["damping"].default == options.damping
+
+
 def test_names_defined_once():
     assert MODES == tuple(m.value for m in _core.Mode) == ("smooth", "classic")
     assert OPERATIONS == ("push", "insert", "remove", "swap", "move", "clear")

@@ -87,9 +87,9 @@ struct StackOptions {
   Mode mode = Mode::Smooth;
   Strategy strategy = Strategy::Sequential;
   Method method = Method::Blend;
-  double damping = 0.0;           ///< delta of eq. 7-8 for tasks without their own
-  double rank_threshold = 1e-10;  ///< see HierarchicalSolver
-  bool skip_compatible = true;    ///< swap compatible tasks at once (Section IV-C)
+  double damping = SolverOptions{}.damping;  ///< delta of eq. 7-8 for tasks without their own
+  double rank_threshold = SolverOptions{}.rank_threshold;  ///< see HierarchicalSolver
+  bool skip_compatible = true;  ///< swap compatible tasks at once (Section IV-C)
   /// ||qdot[i|j] - qdot[j|i]||_inf [rad/s] under which a swap is skipped; with damping, the
   /// undamped laws are compared (docs/architecture.md, "Compatible swaps and damping").
   double compatibility_tolerance = 1e-6;
