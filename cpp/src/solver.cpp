@@ -193,8 +193,7 @@ Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<co
   auto w = b_.head(m);
   w.noalias() = J * qdot_;
   w -= ref;
-  // B was scaled inside addLevelImpl: recompute -J D_before from D_after - contribution is
-  // not possible, so the gradient uses the column norms taken above and J D_before = -B / s.
+  // addLevelImpl scaled B = -J D_before by 1 / last_scale_ (with the level): undo it here.
   grad_.head(s).noalias() = B.transpose() * w;
   grad_.head(s) *= -last_scale_;
   const double scale = jnorm * qdot_.norm() + ref.norm();
@@ -356,7 +355,7 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
     v_.noalias() = Zbuf_.middleCols(off_, r) * u;
   }
   if (!v_.allFinite()) return 0;
-  if (track) sensitivity(m, k, r, damping, inv_scale, weight);
+  if (track) sensitivity(m, k, r, damping, weight);
 
   // Commit. Z <- Z Q_level: its first k columns span the level's row space, the others the
   // null space left to the levels below.
@@ -381,8 +380,7 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
   return k;
 }
 
-void Cascade::sensitivity(Index m, Index k, Index r, double damping, double inv_scale,
-                          double weight) {
+void Cascade::sensitivity(Index m, Index k, Index r, double damping, double weight) {
   // The level's solution map applied to the sensitivity right-hand sides B (m x s): the same
   // factorisation as for b, then the same way back to qdot coordinates. D += weight Z Q [Y; 0].
   const Index s = nfix_;
@@ -411,7 +409,6 @@ void Cascade::sensitivity(Index m, Index k, Index r, double damping, double inv_
       M.topLeftCorner(k, k).triangularView<Eigen::Upper>().solveInPlace(Y.col(j).head(k));
     }
   }
-  (void)inv_scale;
   for (Index i = k - 1; i >= 0; --i) {
     Y.bottomRows(r - i).applyHouseholderOnTheLeft(W.col(i).segment(i + 1, r - i - 1), tau_(i),
                                                   work_.data());

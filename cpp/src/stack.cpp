@@ -741,11 +741,8 @@ void Stack::computeBounds(double dt, const Eigen::Ref<const VectorXd>* q) {
   bounded_ = user_bounds_ || limits;
   if (!bounded_) return;
   if (limits) {
-    if (q) {
-      velocityBounds(*limits, options_.limitOptions(), *q, dt, robot_lower_, robot_upper_);
-    } else {
-      velocityBounds(*limits, options_.limitOptions(), *at, dt, robot_lower_, robot_upper_);
-    }
+    velocityBounds(*limits, options_.limitOptions(), q ? *q : Eigen::Ref<const VectorXd>(*at), dt,
+                   robot_lower_, robot_upper_);
     if (!user_bounds_) {
       lower_ = robot_lower_;
       upper_ = robot_upper_;
@@ -1171,8 +1168,7 @@ void Stack::evaluateBounded() {
   heaviest_ = 0;
   for (std::size_t l = 0; l < law_count_; ++l) {
     Law& law = laws_[l];
-    const bool compared = !splits_.empty();
-    if (law.weight <= 0.0 && !compared) continue;
+    if (law.weight <= 0.0 && splits_.empty()) continue;  // no compatibility test needs it
     ActiveSet& set = law_sets_[l];
     set.solve(law_cascade_, lower_, upper_, [&](Cascade& c) {
       for (LevelSpec& spec : law.levels) addSpec(c, spec);

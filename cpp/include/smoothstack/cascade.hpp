@@ -108,7 +108,7 @@ class Cascade {
   Index addLevelImpl(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
                      double damping, double rank_threshold, double weight, bool track);
   void recordMultipliers(const VectorXd& gradient, const VectorXd& tolerance, double damping);
-  void sensitivity(Index m, Index k, Index r, double damping, double inv_scale, double weight);
+  void sensitivity(Index m, Index k, Index r, double damping, double weight);
   double last_scale_ = 1.0;  // 1 / the power of 2 that scaled the last level
 
   // Fixed variables and their multipliers (fixVariables)

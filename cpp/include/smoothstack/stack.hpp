@@ -98,9 +98,10 @@ struct StackOptions {
   /// robot's last update for step(dt)): bounds on qdot at
   /// level 0, above every task (velocityBounds, limits.hpp).
   bool joint_limits = true;
-  double limit_margin = 0.0;         ///< distance kept from the position limits [rad or m]
-  double limit_gain = 0.5;           ///< fraction of the distance to a limit one step may cover
-  double limit_acceleration = 10.0;  ///< braking deceleration [rad/s^2]; inf: none
+  // The limit settings' defaults are LimitOptions' (limits.hpp), written once there.
+  double limit_margin = LimitOptions{}.margin;  ///< distance kept from the limits [rad or m]
+  double limit_gain = LimitOptions{}.gain;      ///< fraction of the distance one step may cover
+  double limit_acceleration = LimitOptions{}.acceleration;  ///< braking [rad/s^2]; inf: none
   LimitOptions limitOptions() const { return {limit_margin, limit_gain, limit_acceleration}; }
 };
 
