@@ -132,10 +132,10 @@ void Stack::checkNewTask(const TaskPtr& task) const {
   if (requestedIndex(task->name()) >= 0) {
     throw DuplicateTask("task '" + task->name() + "' is already in the stack");
   }
-  for (std::size_t i = 0; i < present_.size(); ++i) {
+  for (const Present& p : present_) {
     // The same object may come back while it is being removed (that reverses the removal);
     // another task of the same name may not.
-    if (present_[i] == task->name() && present_ptr_[i] != task.get()) {
+    if (p.name == task->name() && p.task != task.get()) {
       throw DuplicateTask("task '" + task->name() +
                           "' is still in the stack (being removed); use another name");
     }
@@ -239,8 +239,8 @@ std::vector<std::string> Stack::taskNames() const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::vector<std::string> names;
   for (const auto& t : requested_) names.push_back(t->name());
-  for (const auto& n : present_) {
-    if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+  for (const Present& p : present_) {
+    if (std::find(names.begin(), names.end(), p.name) == names.end()) names.push_back(p.name);
   }
   return names;
 }
@@ -1355,17 +1355,13 @@ void Stack::syncPresent() {
   // Names physically present, for the requesters' duplicate check. Only rewritten when the
   // structure changed (compared by pointer, no allocation otherwise).
   std::lock_guard<std::mutex> lock(mutex_);
-  bool same = present_ptr_.size() == registry_.size();
+  bool same = present_.size() == registry_.size();
   for (std::size_t i = 0; same && i < registry_.size(); ++i) {
-    same = present_ptr_[i] == registry_[i].task.get();
+    same = present_[i].task == registry_[i].task.get();
   }
   if (same) return;
   present_.clear();
-  present_ptr_.clear();
-  for (const auto& r : registry_) {
-    present_.push_back(r.task->name());
-    present_ptr_.push_back(r.task.get());
-  }
+  for (const auto& r : registry_) present_.push_back({r.task->name(), r.task.get()});
 }
 
 // ---------------------------------------------------------------- state

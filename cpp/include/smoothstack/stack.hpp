@@ -308,9 +308,13 @@ class Stack {
   // Requests since the last step: emptied by every step (so bounded by what callers ask between
   // two steps; a step applies them all, and their events go through the bounded log).
   std::vector<Request> pending_;
-  std::vector<TaskPtr> requested_;    // requested order
-  std::vector<std::string> present_;  // names physically in the stack (for validation)
-  std::vector<Task*> present_ptr_;
+  std::vector<TaskPtr> requested_;  // requested order
+  // The tasks physically in the stack (registry_'s, copied for the requesters' duplicate check).
+  struct Present {
+    std::string name;
+    const Task* task;
+  };
+  std::vector<Present> present_;
 
   mutable std::mutex state_mutex_;  // everything below
   std::vector<Request> processing_;
