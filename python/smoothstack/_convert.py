@@ -48,13 +48,10 @@ def real(value: Any, what: str) -> float:
     value = _scalar(value)
     if _is_bool(value) or not isinstance(value, (numbers.Real, np.integer, np.floating)):
         raise InvalidInputError(f"{what} must be a real number, got {_short(value)}")
-    try:
-        return float(value)
-    except OverflowError:  # an int beyond the float range
-        raise InvalidInputError(f"{what} is too large: {_short(value)}") from None
+    return _int_as_float(value, what)
 
 
-def _int_as_float(value: int, what: str) -> float:
+def _int_as_float(value: Any, what: str) -> float:
     try:
         return float(value)
     except OverflowError:  # an int beyond the float range

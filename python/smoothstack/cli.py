@@ -113,15 +113,20 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="stack mode (default: the file's stack.mode)",
     )
-    p_run.add_argument(
-        "--set",
-        dest="sets",
-        action="append",
-        type=_override,
-        default=[],
-        metavar="KEY=VALUE",
-        help="replace a stack setting, e.g. --set damping=1e-2 (repeatable)",
-    )
+
+    def settings_option(sub: argparse.ArgumentParser, flag: str, dest: str, what: str) -> None:
+        """A repeatable ``KEY=VALUE`` option of stack settings."""
+        sub.add_argument(
+            flag,
+            dest=dest,
+            action="append",
+            type=_override,
+            default=[],
+            metavar="KEY=VALUE",
+            help=f"{what} (repeatable)",
+        )
+
+    settings_option(p_run, "--set", "sets", "replace a stack setting, e.g. --set damping=1e-2")
 
     p_cmp = sub.add_parser(
         "compare",
@@ -131,24 +136,8 @@ def build_parser() -> argparse.ArgumentParser:
         "and print the metrics table. Without --a/--b: classic vs smooth. With them: the "
         "file's settings changed by --a for the first run and by --b for the second.",
     )
-    p_cmp.add_argument(
-        "--a",
-        dest="a",
-        action="append",
-        type=_override,
-        default=[],
-        metavar="KEY=VALUE",
-        help="a stack setting of the first run (repeatable)",
-    )
-    p_cmp.add_argument(
-        "--b",
-        dest="b",
-        action="append",
-        type=_override,
-        default=[],
-        metavar="KEY=VALUE",
-        help="a stack setting of the second run (repeatable)",
-    )
+    settings_option(p_cmp, "--a", "a", "a stack setting of the first run")
+    settings_option(p_cmp, "--b", "b", "a stack setting of the second run")
 
     p_val = sub.add_parser(
         "validate",
@@ -256,6 +245,8 @@ def _write_outputs(
     failures: list[str],
 ) -> Path:
     """Write the report and the CLI's own files; list what failed in ``failures``."""
+    from .report import write_report
+
     # The previous run's files go first, so that none is left beside the new ones; files
     # this command did not write (the user's) are never touched.
     for old in _previous_outputs(outdir):
@@ -263,7 +254,39 @@ def _write_outputs(
     (outdir / MANIFEST).unlink(missing_ok=True)
     before = _snapshot(outdir)
     try:
-        index = _write_report_files(outdir, scenario, runs, tracking, replay, title, failures)
+        # A robot-free scenario has nothing to show in 3D.
+        replay = replay and scenario.robot is not None
+        index = write_report(
+            outdir,
+            runs,
+            tracking,
+            title=title,
+            replay=replay,
+            robot=scenario.robot,
+            failures=failures,
+        )
+        events = {
+            "scenario": str(scenario.path),
+            "summary": scenario.summary(),
+            "runs": {
+                label: {
+                    "mode": run.meta.get("mode"),
+                    "settings": run.meta.get("settings"),
+                    "rate": run.rate,
+                    "duration": float(run.n_steps * run.dt),
+                    "operations": run.operations,
+                    "skipped_operations": run.meta.get("skipped_operations", []),
+                    "events": run.events,
+                    "final_stack": run.meta.get("final_stack"),
+                    "unfinished": run.meta.get("unfinished", []),
+                }
+                for label, run in runs.items()
+            },
+        }
+        (outdir / "events.json").write_text(
+            json.dumps(events, indent=2, default=str) + "\n", encoding="utf-8"
+        )
+        shutil.copyfile(scenario.path, outdir / "scenario.yaml")
     finally:
         after = _snapshot(outdir)
         mine = sorted(n for n, m in after.items() if before.get(n) != m and n != MANIFEST)
@@ -271,53 +294,6 @@ def _write_outputs(
             json.dumps({"written_by": "smoothstack", "files": mine}, indent=1) + "\n",
             encoding="utf-8",
         )
-    return index
-
-
-def _write_report_files(
-    outdir: Path,
-    scenario: Any,
-    runs: Mapping[str, Any],
-    tracking: Mapping[str, Any] | None,
-    replay: bool,
-    title: str,
-    failures: list[str],
-) -> Path:
-    from .report import write_report
-
-    # A robot-free scenario has nothing to show in 3D.
-    replay = replay and scenario.robot is not None
-    index = write_report(
-        outdir,
-        runs,
-        tracking,
-        title=title,
-        replay=replay,
-        robot=scenario.robot,
-        failures=failures,
-    )
-    events = {
-        "scenario": str(scenario.path),
-        "summary": scenario.summary(),
-        "runs": {
-            label: {
-                "mode": run.meta.get("mode"),
-                "settings": run.meta.get("settings"),
-                "rate": run.rate,
-                "duration": float(run.n_steps * run.dt),
-                "operations": run.operations,
-                "skipped_operations": run.meta.get("skipped_operations", []),
-                "events": run.events,
-                "final_stack": run.meta.get("final_stack"),
-                "unfinished": run.meta.get("unfinished", []),
-            }
-            for label, run in runs.items()
-        },
-    }
-    (outdir / "events.json").write_text(
-        json.dumps(events, indent=2, default=str) + "\n", encoding="utf-8"
-    )
-    shutil.copyfile(scenario.path, outdir / "scenario.yaml")
     return index
 
 
@@ -416,55 +392,20 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .runner import Progress
-    from .scenario import load_scenario, run_scenario
+    from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     _warn(scenario, running=True)
     overrides = dict(args.sets)
     settings = scenario.settings(args.mode, **overrides)  # checked before anything runs
     scenario.run_length(args.rate, args.duration)
-    _check_options(scenario, args)
     mode = settings["mode"]
-    outdir = Path(args.outdir) if args.outdir else _default_outdir(scenario, mode)
-    created = _prepare_outdir(outdir)
-    failures: list[str] = []
-    done: dict[str, Any] = {}  # the runs, as they are made (for the warnings)
-
-    def work() -> Path:
-        run = run_scenario(
-            scenario,
-            args.mode,
-            Progress(mode, not args.quiet),
-            rate=args.rate,
-            duration=args.duration,
-            settings=overrides,
-        )
-        _warn_unfinished(mode, run)
-        runs = {mode: run}
-        done.update(runs)
-        tracks = _track(runs, scenario, args.quiet) if args.tracking else None
-        return _write_outputs(
-            outdir,
-            scenario,
-            runs,
-            tracks,
-            not args.no_replay,
-            title=f"{scenario.title} ({mode})",
-            failures=failures,
-        )
-
-    index = _running(args, work, done)
-    if isinstance(index, int):
-        _discard_outdir(outdir, created)
-        return index
-    print(index.resolve())
-    return _report_failures(failures, outdir)
+    plan = [(mode, args.mode, overrides)]
+    return _run_and_report(args, scenario, plan, mode, f"{scenario.title} ({mode})", False)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from .runner import Progress
-    from .scenario import load_scenario, run_scenario
+    from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     _warn(scenario, running=True)
@@ -479,17 +420,37 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     for change in changes:
         scenario.settings(**change)  # checked before anything runs
     scenario.run_length(args.rate, args.duration)
+    plan = []
+    for label, change in zip(labels, changes, strict=True):
+        change = dict(change)
+        plan.append((label, change.pop("mode", None), change))
+    title = f"{scenario.title}: {labels[0]} vs {labels[1]}"
+    return _run_and_report(args, scenario, plan, "compare", title, True)
+
+
+def _run_and_report(
+    args: argparse.Namespace,
+    scenario: Any,
+    plan: Sequence[tuple[str, str | None, Mapping[str, Any]]],
+    suffix: str,
+    title: str,
+    table: bool,
+) -> int:
+    """Make the runs of ``plan`` (label, mode, settings), then write their report.
+
+    Prints the metrics table (if ``table``) and the report's path; returns the exit code.
+    """
+    from .runner import Progress
+    from .scenario import run_scenario
+
     _check_options(scenario, args)
-    outdir = Path(args.outdir) if args.outdir else _default_outdir(scenario, "compare")
+    outdir = Path(args.outdir) if args.outdir else _default_outdir(scenario, suffix)
     created = _prepare_outdir(outdir)
     failures: list[str] = []
-    done: dict[str, Any] = {}  # the runs, as they are made (for the warnings)
+    runs: dict[str, Any] = {}  # the runs, as they are made (for the warnings)
 
-    def work() -> tuple[Path, str]:
-        runs = done
-        for label, change in zip(labels, changes, strict=True):
-            change = dict(change)
-            mode = change.pop("mode", None)
+    def work() -> tuple[Path, str | None]:
+        for label, mode, settings in plan:
             runs[label] = run_scenario(
                 scenario,
                 mode,
@@ -497,28 +458,21 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                 rate=args.rate,
                 duration=args.duration,
                 label=label,
-                settings=change,
+                settings=settings,
             )
             _warn_unfinished(label, runs[label])
         tracks = _track(runs, scenario, args.quiet) if args.tracking else None
-        table = _metrics_table(runs)
-        index = _write_outputs(
-            outdir,
-            scenario,
-            runs,
-            tracks,
-            not args.no_replay,
-            title=f"{scenario.title}: {labels[0]} vs {labels[1]}",
-            failures=failures,
-        )
-        return index, table
+        text = _metrics_table(runs) if table else None
+        replay = not args.no_replay
+        return _write_outputs(outdir, scenario, runs, tracks, replay, title, failures), text
 
-    result = _running(args, work, done)
+    result = _running(args, work, runs)
     if isinstance(result, int):
         _discard_outdir(outdir, created)
         return result
-    index, table = result
-    print(table)
+    index, text = result
+    if text is not None:
+        print(text)
     print(index.resolve())
     return _report_failures(failures, outdir)
 

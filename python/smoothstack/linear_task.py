@@ -13,7 +13,23 @@ from ._convert import optional_real, real_array
 __all__ = ["LinearTask"]
 
 
-class LinearTask(_core.LinearTask):
+class Damped:
+    """The ``damping`` of a task's level (here and in the robot tasks): a real or ``None``.
+
+    The type is checked here (no ``"0.1"``, no ``True``), the value (finite, >= 0) by the core.
+    """
+
+    @property
+    def damping(self) -> float | None:
+        """Damping ``δ ≥ 0`` of the task's level (units of ``J²``), or ``None`` for the stack's."""
+        return _core.Task.damping.__get__(self)
+
+    @damping.setter
+    def damping(self, value: float | None) -> None:
+        _core.Task.damping.__set__(self, optional_real(value, "damping"))
+
+
+class LinearTask(Damped, _core.LinearTask):
     r"""A task with a Jacobian J (dim, nv) and a reference ė* (dim,) that you set.
 
     For Jacobians computed outside smoothstack, and for tests. The shapes are fixed at
@@ -35,16 +51,6 @@ class LinearTask(_core.LinearTask):
         super().__init__(
             _name(name, "a task name"), real_array(J, "J", 2), real_array(ref, "ref", 1)
         )
-
-    @property
-    def damping(self) -> float | None:
-        """Damping δ >= 0 of this task's level (units of J²); None: the stack's."""
-        return _core.Task.damping.__get__(self)
-
-    @damping.setter
-    def damping(self, value: float | None) -> None:
-        # The core checks finite and >= 0; the type is checked here (no "0.1", no True).
-        _core.Task.damping.__set__(self, optional_real(value, "damping"))
 
     @property
     def J(self) -> np.ndarray:

@@ -248,24 +248,31 @@ class Run:
             raise InvalidInputError(f"{joint!r} is not a 1-dof actuated joint of the run")
         return names.index(joint)
 
+    def _limited_coordinates(self) -> np.ndarray:
+        """Which coordinates of ``q[q_indices]`` have finite limits and are positions.
+
+        Not a continuous joint's cos, sin; empty without limits.
+        """
+        if self.lower_limits.size == 0 or not self.joint_names:
+            return np.zeros(0, dtype=bool)
+        nq = self._sizes(self.joint_nq, self.q_indices.size)
+        nv = self._sizes(self.joint_nv, self.v_indices.size)
+        keep = np.isfinite(self.lower_limits) & np.isfinite(self.upper_limits)
+        keep &= self.upper_limits - self.lower_limits < 1e6
+        start = 0
+        for n_q, n_v in zip(nq, nv, strict=True):
+            if n_q != n_v:
+                keep[start : start + int(n_q)] = False
+            start += int(n_q)
+        return keep
+
     def limit_margin_over_time(self) -> np.ndarray:
         """Smallest distance to a position limit at each step (rad or m), shape ``(N,)``.
 
         Over the joints with finite limits whose coordinates are positions; negative: a
         violation; empty without limits.
         """
-        if self.lower_limits.size == 0 or not self.joint_names:
-            return np.zeros(0)
-        nq = self._sizes(self.joint_nq, self.q_indices.size)
-        nv = self._sizes(self.joint_nv, self.v_indices.size)
-        keep = np.isfinite(self.lower_limits) & np.isfinite(self.upper_limits)
-        keep &= self.upper_limits - self.lower_limits < 1e6
-        # Only coordinates that are positions (not a continuous joint's cos, sin).
-        start = 0
-        for n_q, n_v in zip(nq, nv, strict=True):
-            if n_q != n_v:
-                keep[start : start + int(n_q)] = False
-            start += int(n_q)
+        keep = self._limited_coordinates()
         if not np.any(keep):
             return np.zeros(0)
         q = self.joint_q[:, keep]
@@ -281,22 +288,21 @@ class Run:
             moving_only: Leave out the joints that do not move (e.g. a gripper resting on
                 its limit in the initial configuration).
         """
-        if self.lower_limits.size == 0 or not self.joint_names:
+        keep = self._limited_coordinates()
+        if keep.size == 0:
             return {}
-        nq = self._sizes(self.joint_nq, self.q_indices.size)
-        nv = self._sizes(self.joint_nv, self.v_indices.size)
         q = self.joint_q
         margin = np.minimum(q - self.lower_limits, self.upper_limits - q).min(axis=0)
-        keep = np.isfinite(self.lower_limits) & np.isfinite(self.upper_limits)
-        keep &= self.upper_limits - self.lower_limits < 1e6
         if moving_only:
             keep &= np.ptp(q, axis=0) > 1e-9
         out: dict[str, float] = {}
         start = 0
-        for name, n_q, n_v in zip(self.joint_names, nq, nv, strict=True):
+        for name, n_q in zip(
+            self.joint_names, self._sizes(self.joint_nq, self.q_indices.size), strict=True
+        ):
             coords = slice(start, start + int(n_q))
             start += int(n_q)
-            if n_q == n_v and np.all(keep[coords]):
+            if np.all(keep[coords]):
                 out[name] = float(margin[coords].min())
         return out
 

@@ -144,56 +144,46 @@ def write_report(
     labels = " | ".join(runs)
     problems: list[str] = []
     figs = []
-    if _attempt(problems, "control.png", lambda: figures.fig_control(runs, outdir / "control.png")):
-        figs.append(
-            (
-                "control.png",
-                f"Velocities q̇ and stack content ({labels}), as Figs. 2 and 4 of the paper. "
-                "Bars: tasks by priority level (0 = highest, at the bottom); shading: "
-                "insertion (yellow), removal (red), swap (green); red crosses: swaps.",
-            )
-        )
+
+    def figure(name: str, draw: Callable[[Path], Any], caption: str) -> None:
+        """Draw one figure into ``outdir / name``; listed with its caption if it was made."""
+        if _attempt(problems, name, lambda: draw(outdir / name)):
+            figs.append((name, caption))
+
+    figure(
+        "control.png",
+        lambda path: figures.fig_control(runs, path),
+        f"Velocities q̇ and stack content ({labels}), as Figs. 2 and 4 of the paper. "
+        "Bars: tasks by priority level (0 = highest, at the bottom); shading: "
+        "insertion (yellow), removal (red), swap (green); red crosses: swaps.",
+    )
     if velocity_task and velocity_task in first.task_velocity:
-        name = "task_velocity.png"
-        made = _attempt(
-            problems, name, lambda: figures.fig_task_velocity(runs, velocity_task, outdir / name)
+        figure(
+            "task_velocity.png",
+            lambda path: figures.fig_task_velocity(runs, velocity_task, path),
+            f"Task-space velocity J q̇ of {velocity_task}, as Figs. 3 and 5.",
         )
-        if made:
-            figs.append((name, f"Task-space velocity J q̇ of {velocity_task}, as Figs. 3 and 5."))
     if joint in first.velocity_names:
         paper = is_paper_joint(first, joint)
-        name = "chest.png" if paper else f"joint_{_slug(joint)}.png"
-        made = _attempt(
-            problems,
-            name,
-            lambda: figures.fig_chest(runs, tracking, joint, start, outdir / name, paper=paper),
+        tracked = f"; tracking error under PD servos{' (Fig. 8)' if paper else ''}."
+        figure(
+            "chest.png" if paper else f"joint_{_slug(joint)}.png",
+            lambda path: figures.fig_chest(runs, tracking, joint, start, path, paper=paper),
+            f"{'the chest joint ' if paper else ''}{joint}: reference velocity around the "
+            f"first insertion (t = {start:g} s{', Fig. 7' if paper else ''})"
+            + (tracked if tracking else "."),
         )
-        if made:
-            what = "the chest joint " if paper else ""
-            figs.append(
-                (
-                    name,
-                    f"{what}{joint}: reference velocity around the first insertion "
-                    f"(t = {start:g} s{', Fig. 7' if paper else ''})"
-                    + (
-                        f"; tracking error under PD servos{' (Fig. 8)' if paper else ''}."
-                        if tracking
-                        else "."
-                    ),
-                )
-            )
-    if _attempt(problems, "errors.png", lambda: figures.fig_errors(runs, outdir / "errors.png")):
-        figs.append(("errors.png", "Task error norms while each task is in the stack."))
-    has_limits = any(r.saturation.size or r.limit_margin_over_time().size for r in runs.values())
-    if has_limits and _attempt(
-        problems, "limits.png", lambda: figures.fig_limits(runs, outdir / "limits.png")
-    ):
-        figs.append(
-            (
-                "limits.png",
-                "Joint limits: the joints held at a bound of q̇ (level 0, above every task) "
-                "and the smallest distance to a position limit.",
-            )
+    figure(
+        "errors.png",
+        lambda path: figures.fig_errors(runs, path),
+        "Task error norms while each task is in the stack.",
+    )
+    if any(r.saturation.size or r.limit_margin_over_time().size for r in runs.values()):
+        figure(
+            "limits.png",
+            lambda path: figures.fig_limits(runs, path),
+            "Joint limits: the joints held at a bound of q̇ (level 0, above every task) "
+            "and the smallest distance to a position limit.",
         )
 
     replay_info = None

@@ -91,7 +91,7 @@ def jump_metrics(run: Run) -> dict[str, Any]:
     d = np.nan_to_num(d, nan=np.inf)  # a NaN step is the largest change there is
     k = int(np.argmax(d))
     joint_col = int(np.argmax(np.abs(run.qdot[k + 1] - run.qdot[k])))
-    names = _velocity_names(run)
+    names = run.velocity_names
     typ = typical_change(run)
     return {
         "max_dqdot": _f(d[k]),
@@ -102,10 +102,6 @@ def jump_metrics(run: Run) -> dict[str, Any]:
         "max_over_typical": _f(d[k] / typ) if typ > 0 else None,
         "max_qdot": _f(np.max(np.abs(run.qdot))),
     }
-
-
-def _velocity_names(run: Run) -> list[str]:
-    return run.velocity_names
 
 
 def operation_jumps(run: Run, steps: int = 1) -> list[dict[str, Any]]:

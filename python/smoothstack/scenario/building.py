@@ -274,17 +274,8 @@ def build_tasks(ck: Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
                     )
                 if len(ck.problems) > before:
                     continue
-                cols = np.concatenate(
-                    [
-                        np.arange(
-                            robot.model.joints[robot.joint_id(n)].idx_q,
-                            robot.model.joints[robot.joint_id(n)].idx_q
-                            + robot.model.joints[robot.joint_id(n)].nq,
-                        )
-                        for n in names
-                    ]
-                )
-                task = JointTask(spec.name, robot, names, target_q[cols], **common)
+                task = JointTask(spec.name, robot, names, **common)
+                task.target = target_q[task.q_indices]  # the joints' coordinates, in order
         except InvalidInputError as exc:
             text = str(exc)
             key = "mask" if "mask" in text and "mask" in p else None

@@ -26,8 +26,10 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _core
-from .._convert import finite_real, integer, readonly, vector
+from .._convert import integer, readonly, real, vector
+from .._convert import name as as_name
 from ..exceptions import InvalidInputError
+from ..linear_task import Damped
 
 __all__ = ["PoseTarget", "Task", "TaskArguments", "parse_mask", "as_se3", "offset_placement"]
 
@@ -160,13 +162,6 @@ def offset_placement(current: pin.SE3, offset: Any, reference: str) -> pin.SE3:
     return pin.SE3(off.rotation @ current.rotation, current.translation + off.translation)
 
 
-def check_name(name: Any) -> str:
-    """A task name: a non-empty string."""
-    if not isinstance(name, str) or not name:
-        raise InvalidInputError(f"a task name must be a non-empty string, got {name!r}")
-    return name
-
-
 def check_robot(robot: Any) -> _core.Robot:
     """A robot task needs a :class:`smoothstack.Robot`."""
     if not isinstance(robot, _core.Robot):
@@ -176,22 +171,19 @@ def check_robot(robot: Any) -> _core.Robot:
     return robot
 
 
-def check_gain(gain: Any) -> float:
-    """``λ ≥ 0`` (1/s)."""
-    g = finite_real(gain, "gain")
-    if g < 0.0:
-        raise InvalidInputError(f"gain must be >= 0, got {g}")
-    return g
-
-
-class TaskArguments:
+class TaskArguments(Damped):
     """The arguments every robot task shares, converted at the Python boundary.
 
     Mixed into each task class before its C++ base: ``gain``, ``feedforward`` and
     ``damping`` with their checks, and the ``repr``.
     """
 
-    def _init_common(self, feedforward: Any, damping: Any) -> None:
+    def _init_task(
+        self, name: Any, robot: Any, *args: Any, gain: Any, feedforward: Any, damping: Any
+    ) -> None:
+        """Construct the C++ base ``(name, robot, *args, gain)``, then the optional arguments."""
+        # The types are checked here, the gain's value (finite, >= 0) by the core.
+        super().__init__(as_name(name, "a task name"), robot, *args, real(gain, "gain"))
         if feedforward is not None:
             self.feedforward = feedforward
         if damping is not None:
@@ -204,7 +196,7 @@ class TaskArguments:
 
     @gain.setter
     def gain(self, value: float) -> None:
-        _core.RobotTask.gain.__set__(self, check_gain(value))
+        _core.RobotTask.gain.__set__(self, real(value, "gain"))
 
     @property
     def feedforward(self) -> np.ndarray | None:
@@ -217,19 +209,6 @@ class TaskArguments:
         self._feedforward = (
             None if value is None else vector(value, self.dim, f"feedforward of {self.name!r}")
         )
-
-    @property
-    def damping(self) -> float | None:
-        """Damping ``δ ≥ 0`` of the task's level (units of ``J²``), or ``None`` for the stack's."""
-        return _core.Task.damping.__get__(self)
-
-    @damping.setter
-    def damping(self, value: float | None) -> None:
-        if value is not None:
-            value = finite_real(value, "damping")
-            if value < 0.0:
-                raise InvalidInputError(f"damping must be >= 0, got {value}")
-        _core.Task.damping.__set__(self, value)
 
     def _repr_fields(self) -> str:
         return ""
@@ -248,6 +227,11 @@ class PoseTarget:
     Mixed in before the C++ base, which provides ``_mask``, ``_target()``, ``_set_target()``
     and ``_current()`` (the pose now: at ``robot.q``, or ``robot.q0`` before an update).
     """
+
+    @staticmethod
+    def _homogeneous(target: Any) -> np.ndarray | None:
+        """A constructor's target for the C++ base: ``None`` or a checked ``(4, 4)`` matrix."""
+        return None if target is None else as_se3(target).homogeneous
 
     @property
     def mask(self) -> np.ndarray:
@@ -313,8 +297,9 @@ class Task(TaskArguments, _core.RobotTask):
         damping: float | None = None,
     ) -> None:
         dim = integer(dim, "dim", 0, _core.MAX_TASK_ROWS)
-        super().__init__(check_name(name), check_robot(robot), dim, check_gain(gain))
-        self._init_common(feedforward, damping)
+        self._init_task(
+            name, check_robot(robot), dim, gain=gain, feedforward=feedforward, damping=damping
+        )
 
     def compute_error(self) -> np.ndarray:
         """Return the error ``e(q)``, shape ``(dim,)``, at the robot's last update."""

@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import _core
 from .._convert import readonly, vector
-from .base import TaskArguments, check_gain, check_name, check_robot, parse_mask
+from .base import TaskArguments, check_robot, parse_mask
 
 __all__ = ["ComTask"]
 
@@ -46,14 +46,15 @@ class ComTask(TaskArguments, _core.ComTask):
         damping: float | None = None,
     ) -> None:
         robot = check_robot(robot)
-        super().__init__(
-            check_name(name),
+        self._init_task(
+            name,
             robot,
             None if target is None else vector(target, 3, f"target of task {name!r}"),
             parse_mask(mask, "xyz").tolist(),
-            check_gain(gain),
+            gain=gain,
+            feedforward=feedforward,
+            damping=damping,
         )
-        self._init_common(feedforward, damping)
 
     @property
     def mask(self) -> np.ndarray:

@@ -6,16 +6,7 @@ from typing import Any
 
 from .. import _core
 from ..exceptions import InvalidInputError
-from .base import (
-    PoseTarget,
-    TaskArguments,
-    as_se3,
-    check_gain,
-    check_name,
-    check_robot,
-    offset_placement,
-    parse_mask,
-)
+from .base import PoseTarget, TaskArguments, check_robot, offset_placement, parse_mask
 
 __all__ = ["FrameTask", "offset_placement"]
 
@@ -72,17 +63,18 @@ class FrameTask(PoseTarget, TaskArguments, _core.FrameTask):
         if error not in _ERRORS:
             raise InvalidInputError(f"error must be one of {_ERRORS}, got {error!r}")
         frame_name = robot.frame_name(frame)
-        matrix = None if target is None else as_se3(target).homogeneous
-        super().__init__(
-            check_name(name),
+        matrix = self._homogeneous(target)
+        self._init_task(
+            name,
             robot,
             frame_name,
             matrix,
             error,
             parse_mask(mask).tolist(),
-            check_gain(gain),
+            gain=gain,
+            feedforward=feedforward,
+            damping=damping,
         )
-        self._init_common(feedforward, damping)
 
     def _repr_fields(self) -> str:
         return f"frame={self.frame!r}, error={self.error!r}"

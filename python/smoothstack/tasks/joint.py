@@ -10,7 +10,7 @@ import numpy as np
 from .. import _core
 from .._convert import vector
 from ..exceptions import InvalidInputError
-from .base import TaskArguments, check_gain, check_name, check_robot
+from .base import TaskArguments, check_robot
 
 __all__ = ["JointTask", "JointSpaceTask"]
 
@@ -64,10 +64,11 @@ class JointTask(TaskArguments, _core.JointTask):
         for n in names:
             if not isinstance(n, str):
                 raise InvalidInputError(f"joint names must be strings, got {n!r}")
-        super().__init__(check_name(name), robot, names, None, check_gain(gain))
+        self._init_task(
+            name, robot, names, None, gain=gain, feedforward=feedforward, damping=damping
+        )
         if target is not None:
             self.set_target(target)
-        self._init_common(feedforward, damping)
 
     @property
     def target(self) -> np.ndarray:

@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import _core
 from .._convert import vector
-from .base import TaskArguments, check_gain, check_name, check_robot
+from .base import TaskArguments, check_robot
 
 __all__ = ["PostureTask"]
 
@@ -46,10 +46,9 @@ class PostureTask(TaskArguments, _core.PostureTask):
         damping: float | None = None,
     ) -> None:
         robot = check_robot(robot)
-        super().__init__(check_name(name), robot, None, check_gain(gain))
+        self._init_task(name, robot, None, gain=gain, feedforward=feedforward, damping=damping)
         if target is not None:
             self.set_target(target)
-        self._init_common(feedforward, damping)
 
     @property
     def target(self) -> np.ndarray:

@@ -5,15 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from .. import _core
-from .base import (
-    PoseTarget,
-    TaskArguments,
-    as_se3,
-    check_gain,
-    check_name,
-    check_robot,
-    parse_mask,
-)
+from .base import PoseTarget, TaskArguments, check_robot, parse_mask
 
 __all__ = ["RelativeFrameTask"]
 
@@ -60,17 +52,17 @@ class RelativeFrameTask(PoseTarget, TaskArguments, _core.RelativeFrameTask):
         damping: float | None = None,
     ) -> None:
         robot = check_robot(robot)
-        matrix = None if target is None else as_se3(target).homogeneous
-        super().__init__(
-            check_name(name),
+        self._init_task(
+            name,
             robot,
             robot.frame_name(frame),
             robot.frame_name(reference_frame),
-            matrix,
+            self._homogeneous(target),
             parse_mask(mask).tolist(),
-            check_gain(gain),
+            gain=gain,
+            feedforward=feedforward,
+            damping=damping,
         )
-        self._init_common(feedforward, damping)
 
     def _repr_fields(self) -> str:
         return f"frame={self.frame!r}, reference_frame={self.reference_frame!r}"
