@@ -47,9 +47,16 @@ void init_robot(nb::module_& m) {
           },
           "urdf"_a, "srdf"_a = "", "free_flyer"_a = false, "reference"_a = "half_sitting",
           "locked_joints"_a = std::vector<std::string>{}, "name"_a = "",
-          "Builds the model from a URDF (a path, or the XML text), an optional SRDF (path or "
-          "XML) for the reference configurations, an optional free-flyer root; locked_joints "
-          "are removed at their value in q0.")
+          "Builds the model from a URDF and an optional SRDF.\n\n"
+          "Args:\n    urdf: The URDF, a path or the XML text.\n"
+          "    srdf: The SRDF (path or XML) of the reference configurations; '': none.\n"
+          "    free_flyer: Whether to add a free-flyer root joint.\n"
+          "    reference: The SRDF configuration that becomes q0 (the neutral one if it is '' or "
+          "'half_sitting' and the SRDF has none of that name).\n"
+          "    locked_joints: Joints removed from the model at their value in q0.\n"
+          "    name: The robot's name ('': the model's).\n\n"
+          "Raises:\n    InvalidInputError: a file not found, a model that cannot be read.\n"
+          "    UnknownNameError: an unknown locked joint or reference configuration.")
       .def_prop_ro("nq", &Robot::nq, "Dimension of the configuration q.")
       .def_prop_ro("nv", &Robot::nv, "Dimension of the tangent space (velocities).")
       .def_prop_ro("name", &Robot::name, "The robot's name.")
@@ -108,25 +115,34 @@ void init_robot(nb::module_& m) {
           "Every frame of the model, by id.")
       .def(
           "joint_id", [](const Robot& r, const std::string& n) { return Index(r.jointId(n)); },
-          "name"_a, "The Pinocchio joint id of a joint (UnknownNameError with close matches).")
+          "name"_a,
+          "The Pinocchio joint id of a joint.\n\n"
+          "Raises:\n    UnknownNameError: no such joint (with close matches).")
       .def(
           "joint_q_index",
           [](const Robot& r, const std::string& n) {
             return Index(r.model().joints[r.jointId(n)].idx_q());
           },
-          "name"_a, "Index in q of the first coordinate of a joint.")
+          "name"_a,
+          "Index in q of the first coordinate of a joint.\n\n"
+          "Raises:\n    UnknownNameError: no such joint.")
       .def(
           "joint_v_index",
           [](const Robot& r, const std::string& n) {
             return Index(r.model().joints[r.jointId(n)].idx_v());
           },
-          "name"_a, "Index in v of the first velocity of a joint.")
+          "name"_a,
+          "Index in v of the first velocity of a joint.\n\n"
+          "Raises:\n    UnknownNameError: no such joint.")
       .def(
           "joint_nq",
           [](const Robot& r, const std::string& n) {
             return Index(r.model().joints[r.jointId(n)].nq());
           },
-          "name"_a, "Number of configuration coordinates of a joint.")
+          "name"_a,
+          "Number of configuration coordinates of a joint (2 for a continuous joint: cos, "
+          "sin).\n\n"
+          "Raises:\n    UnknownNameError: no such joint.")
       .def(
           "_frame_id", [](const Robot& r, const std::string& n) { return Index(r.frameId(n)); },
           "name"_a,
@@ -143,16 +159,22 @@ void init_robot(nb::module_& m) {
             return out;
           },
           "q"_a, "what"_a = "q",
-          "A normalized copy of q after checking it (shape, finite, unit quaternions).")
+          "A normalized copy of q (nq,) after checking it (shape, finite, unit quaternions).\n\n"
+          "Args:\n    q: The configuration (nq,).\n    what: Its name in the error message.\n\n"
+          "Raises:\n    InvalidInputError: a bad size, NaN/Inf, a quaternion far from unit "
+          "norm.")
       .def("update", &Robot::update, "q"_a, nb::call_guard<nb::gil_scoped_release>(),
-           "Computes the kinematics at q once for every task (joint placements and Jacobians, "
-           "frame placements; the CoM on request). A bit-identical q is skipped. Raises "
-           "InvalidInputError on a bad q, the robot unchanged.")
+           "Computes the kinematics at q (nq,) once for every task (joint placements and "
+           "Jacobians, frame placements; the CoM on request). A bit-identical q is skipped.\n\n"
+           "Raises:\n    InvalidInputError: a bad q; the robot is unchanged.")
       .def("integrate", &Robot::integrate, "q"_a, "v"_a, "dt"_a = 1.0,
-           "q (+) v dt: a new configuration (pin.integrate).")
+           "The configuration q (+) v dt (nq,), as pin.integrate.\n\n"
+           "Args:\n    q: A configuration (nq,).\n    v: A velocity (nv,) [rad/s, m/s].\n"
+           "    dt: The time it is applied for [s].")
       .def("difference", &Robot::difference, "q0"_a, "q1"_a,
-           "The tangent vector v with integrate(q0, v, 1) = q1.")
-      .def("neutral", &Robot::neutral, "The neutral configuration.")
+           "The tangent vector v (nv,) with integrate(q0, v, 1) = q1 (rad, m), as "
+           "pin.difference.")
+      .def("neutral", &Robot::neutral, "The neutral configuration (nq,) of the model.")
       .def_prop_ro("is_updated", &Robot::isUpdated,
                    "Whether update() has been called (the kinematic queries are valid).")
       .def_prop_ro("revision", &Robot::revision,
@@ -191,5 +213,6 @@ void init_robot(nb::module_& m) {
           "The centre of mass in the world (3,) (m), computed once per update.")
       .def(
           "com_jacobian", [](const Robot& r) { return MatrixXd(r.comJacobian()); },
-          "The CoM Jacobian in the world (3, nv).");
+          "The CoM Jacobian dc/dv in the world (3, nv) (m per unit of v), computed once per "
+          "update.");
 }

@@ -113,7 +113,7 @@ void init_robot_tasks(nb::module_& m) {
                    "InvalidInputError on a bad size or a non-finite value).")
       .def_prop_ro(
           "last_error", [](const RobotTask& t) { return VectorXd(t.error()); },
-          "The error e at the last update (the stack's step, or update()).")
+          "The error e (dim,) at the last update (the stack's step, or update()); m and rad.")
       .def(
           "update", [](RobotTask& t) { t.update(0.0); },
           "Recomputes e, J and e_dot* at the robot's last update (NotUpdatedError before).")
@@ -123,7 +123,7 @@ void init_robot_tasks(nb::module_& m) {
             t.update(0.0);
             return VectorXd(t.error());
           },
-          "e(q), shape (dim,), at the robot's last update.")
+          "e(q), shape (dim,), at the robot's last update (the task's units: m, rad).")
       .def(
           "compute_jacobian",
           [](RobotTask& t) {
@@ -137,7 +137,7 @@ void init_robot_tasks(nb::module_& m) {
             t.update(0.0);
             return VectorXd(t.reference());
           },
-          "e_dot* = -gain e + feedforward, shape (dim,).")
+          "e_dot* = -gain e + feedforward, shape (dim,) (the task's units per s).")
       .def(
           "compute",
           [](RobotTask& t) {

@@ -39,7 +39,8 @@ void init_solver(nb::module_& m) {
 
   nb::class_<LevelDiagnostics>(m, "LevelDiagnostics", "Per-level result of a solve.")
       .def_ro("rank", &LevelDiagnostics::rank, "Rank of the projected Jacobian J_i P_{i-1}.")
-      .def_ro("residual", &LevelDiagnostics::residual, "||J_i qdot - ref_i|| for the final qdot.")
+      .def_ro("residual", &LevelDiagnostics::residual,
+              "||J_i qdot - ref_i|| for the final qdot (the level's units per s).")
       .def_ro("nullspace_dim", &LevelDiagnostics::nullspace_dim,
               "Dimension of the null space left after the level.")
       .def(
@@ -60,7 +61,8 @@ void init_solver(nb::module_& m) {
       .def_ro("damping", &SolverOptions::damping,
               "delta of eq. 7 for every level without its own [units of J^2].")
       .def_ro("rank_threshold", &SolverOptions::rank_threshold,
-              "Singular values below rank_threshold * ||J_i||_F count as zero.");
+              "Singular values below rank_threshold * ||J_i||_F count as zero (relative, "
+              "no unit).");
 
   nb::class_<HierarchicalSolver>(m, "HierarchicalSolver",
                                  "The strict hierarchy solved by successive null-space "
@@ -87,7 +89,11 @@ void init_solver(nb::module_& m) {
           },
           "Js"_a, "refs"_a, "dampings"_a = std::vector<double>{},
           "qdot (nv,) of the strict hierarchy Js[0] qdot = refs[0] > Js[1] qdot = refs[1] > "
-          "...; dampings[i] per level if given (< 0: the solver's damping).\n\n"
+          "...\n\n"
+          "Args:\n    Js: The Jacobians (m_i, nv), level 0 first.\n"
+          "    refs: The references (m_i,), in the units of J qdot.\n"
+          "    dampings: delta_i per level [units of J_i^2] if given (< 0: the solver's "
+          "damping).\n\n"
           "Raises:\n    InvalidInputError: sizes that differ, values not finite.")
       .def(
           "solve",

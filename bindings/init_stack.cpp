@@ -293,8 +293,9 @@ void init_stack(nb::module_& m) {
       .def_prop_ro("events", released(&Stack::events), "The event log (list of Event).")
       .def("clear_events", &Stack::clearEvents, Release(), "Empties the event log.")
       .def_prop_ro("diagnostics", released(&Stack::diagnostics),
-                   "Per level of the last step: rank, residual, nullspace_dim.")
-      .def_prop_ro("qdot", released(&Stack::qdot), "The last step's output (nv,).")
+                   "Per level of the last step (list of LevelDiagnostics: rank, residual, "
+                   "nullspace_dim).")
+      .def_prop_ro("qdot", released(&Stack::qdot), "The last step's output (nv,) [rad/s, m/s].")
       .def_prop_ro("nv", &Stack::nv, "Number of velocity variables.")
       .def("task", &Stack::task, "name"_a, Release(),
            "The task named name, requested or still in the stack.\n\n"
@@ -308,15 +309,18 @@ void init_stack(nb::module_& m) {
           "Default transition duration [s].")
       .def_prop_ro(
           "damping", [](const Stack& s) { return s.options().damping; },
-          "Damping of the tasks without their own.")
+          "Damping delta of the tasks without their own [units of J^2].")
       .def_prop_ro(
-          "profile", [](const Stack& s) { return s.options().profile; }, "Transition profile.")
+          "profile", [](const Stack& s) { return s.options().profile; },
+          "Transition profile (a Profile).")
       .def_prop_ro(
-          "mode", [](const Stack& s) { return s.options().mode; }, "Smooth or classic.")
+          "mode", [](const Stack& s) { return s.options().mode; }, "Smooth or classic (a Mode).")
       .def_prop_ro(
-          "strategy", [](const Stack& s) { return s.options().strategy; }, "Sequential or direct.")
+          "strategy", [](const Stack& s) { return s.options().strategy; },
+          "Sequential or direct (a Strategy).")
       .def_prop_ro(
-          "method", [](const Stack& s) { return s.options().method; }, "Blend or activation.");
+          "method", [](const Stack& s) { return s.options().method; },
+          "Blend or activation (a Method).");
 
   m.def(
       "profile_value",

@@ -24,12 +24,13 @@ void init_tasks(nb::module_& m) {
       .def_prop_ro("dim", &Task::rows, "Number of rows of J.")
       .def_prop_ro("nv", &Task::cols, "Number of columns of J.")
       .def_prop_rw("damping", &Task::damping, &Task::setDamping,
-                   "Damping of this task's level (None: the stack's).")
+                   "Damping delta >= 0 of this task's level [units of J^2] (None: the stack's).")
       .def_prop_ro(
-          "J", [](const Task& t) { return MatrixXd(t.jacobian()); }, "Current Jacobian (copy).")
+          "J", [](const Task& t) { return MatrixXd(t.jacobian()); },
+          "Current Jacobian (dim, nv), a copy (the task's units per unit of qdot).")
       .def_prop_ro(
           "ref", [](const Task& t) { return VectorXd(t.reference()); },
-          "Current reference e_dot* (copy).");
+          "Current reference e_dot* (dim,), a copy (the task's units per s).");
 
   nb::class_<LinearTask, Task>(m, "LinearTask",
                                "A task with a constant Jacobian J (dim x nv) and reference ref, "

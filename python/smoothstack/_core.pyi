@@ -71,7 +71,7 @@ class LevelDiagnostics:
 
     @property
     def residual(self) -> float:
-        """||J_i qdot - ref_i|| for the final qdot."""
+        """||J_i qdot - ref_i|| for the final qdot (the level's units per s)."""
 
     @property
     def nullspace_dim(self) -> int:
@@ -94,7 +94,9 @@ class SolverOptions:
 
     @property
     def rank_threshold(self) -> float:
-        """Singular values below rank_threshold * ||J_i||_F count as zero."""
+        """
+        Singular values below rank_threshold * ||J_i||_F count as zero (relative, no unit).
+        """
 
 class HierarchicalSolver:
     """
@@ -127,7 +129,12 @@ class HierarchicalSolver:
     @overload
     def solve(self, Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]], dampings: Sequence[float] = []) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """
-        qdot (nv,) of the strict hierarchy Js[0] qdot = refs[0] > Js[1] qdot = refs[1] > ...; dampings[i] per level if given (< 0: the solver's damping).
+        qdot (nv,) of the strict hierarchy Js[0] qdot = refs[0] > Js[1] qdot = refs[1] > ...
+
+        Args:
+            Js: The Jacobians (m_i, nv), level 0 first.
+            refs: The references (m_i,), in the units of J qdot.
+            dampings: delta_i per level [units of J_i^2] if given (< 0: the solver's damping).
 
         Raises:
             InvalidInputError: sizes that differ, values not finite.
@@ -195,18 +202,22 @@ class Task:
 
     @property
     def damping(self) -> float | None:
-        """Damping of this task's level (None: the stack's)."""
+        """
+        Damping delta >= 0 of this task's level [units of J^2] (None: the stack's).
+        """
 
     @damping.setter
     def damping(self, arg: float | None, /) -> None: ...
 
     @property
     def J(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:
-        """Current Jacobian (copy)."""
+        """
+        Current Jacobian (dim, nv), a copy (the task's units per unit of qdot).
+        """
 
     @property
     def ref(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
-        """Current reference e_dot* (copy)."""
+        """Current reference e_dot* (dim,), a copy (the task's units per s)."""
 
 class LinearTask(Task):
     """
@@ -714,11 +725,13 @@ class Stack:
 
     @property
     def diagnostics(self) -> list[LevelDiagnostics]:
-        """Per level of the last step: rank, residual, nullspace_dim."""
+        """
+        Per level of the last step (list of LevelDiagnostics: rank, residual, nullspace_dim).
+        """
 
     @property
     def qdot(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
-        """The last step's output (nv,)."""
+        """The last step's output (nv,) [rad/s, m/s]."""
 
     @property
     def nv(self) -> int:
@@ -747,23 +760,23 @@ class Stack:
 
     @property
     def damping(self) -> float:
-        """Damping of the tasks without their own."""
+        """Damping delta of the tasks without their own [units of J^2]."""
 
     @property
     def profile(self) -> Profile:
-        """Transition profile."""
+        """Transition profile (a Profile)."""
 
     @property
     def mode(self) -> Mode:
-        """Smooth or classic."""
+        """Smooth or classic (a Mode)."""
 
     @property
     def strategy(self) -> Strategy:
-        """Sequential or direct."""
+        """Sequential or direct (a Strategy)."""
 
     @property
     def method(self) -> Method:
-        """Blend or activation."""
+        """Blend or activation (a Method)."""
 
 def profile_value(profile: Profile | str, s: float) -> float:
     """
@@ -788,7 +801,19 @@ class Robot:
 
     def __init__(self, urdf: str, srdf: str = '', free_flyer: bool = False, reference: str = 'half_sitting', locked_joints: Sequence[str] = [], name: str = '') -> None:
         """
-        Builds the model from a URDF (a path, or the XML text), an optional SRDF (path or XML) for the reference configurations, an optional free-flyer root; locked_joints are removed at their value in q0.
+        Builds the model from a URDF and an optional SRDF.
+
+        Args:
+            urdf: The URDF, a path or the XML text.
+            srdf: The SRDF (path or XML) of the reference configurations; '': none.
+            free_flyer: Whether to add a free-flyer root joint.
+            reference: The SRDF configuration that becomes q0 (the neutral one if it is '' or 'half_sitting' and the SRDF has none of that name).
+            locked_joints: Joints removed from the model at their value in q0.
+            name: The robot's name ('': the model's).
+
+        Raises:
+            InvalidInputError: a file not found, a model that cannot be read.
+            UnknownNameError: an unknown locked joint or reference configuration.
         """
 
     @property
@@ -874,36 +899,73 @@ class Robot:
 
     def joint_id(self, name: str) -> int:
         """
-        The Pinocchio joint id of a joint (UnknownNameError with close matches).
+        The Pinocchio joint id of a joint.
+
+        Raises:
+            UnknownNameError: no such joint (with close matches).
         """
 
     def joint_q_index(self, name: str) -> int:
-        """Index in q of the first coordinate of a joint."""
+        """
+        Index in q of the first coordinate of a joint.
+
+        Raises:
+            UnknownNameError: no such joint.
+        """
 
     def joint_v_index(self, name: str) -> int:
-        """Index in v of the first velocity of a joint."""
+        """
+        Index in v of the first velocity of a joint.
+
+        Raises:
+            UnknownNameError: no such joint.
+        """
 
     def joint_nq(self, name: str) -> int:
-        """Number of configuration coordinates of a joint."""
+        """
+        Number of configuration coordinates of a joint (2 for a continuous joint: cos, sin).
+
+        Raises:
+            UnknownNameError: no such joint.
+        """
 
     def validate_configuration(self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], what: str = 'q') -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """
-        A normalized copy of q after checking it (shape, finite, unit quaternions).
+        A normalized copy of q (nq,) after checking it (shape, finite, unit quaternions).
+
+        Args:
+            q: The configuration (nq,).
+            what: Its name in the error message.
+
+        Raises:
+            InvalidInputError: a bad size, NaN/Inf, a quaternion far from unit norm.
         """
 
     def update(self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> bool:
         """
-        Computes the kinematics at q once for every task (joint placements and Jacobians, frame placements; the CoM on request). A bit-identical q is skipped. Raises InvalidInputError on a bad q, the robot unchanged.
+        Computes the kinematics at q (nq,) once for every task (joint placements and Jacobians, frame placements; the CoM on request). A bit-identical q is skipped.
+
+        Raises:
+            InvalidInputError: a bad q; the robot is unchanged.
         """
 
     def integrate(self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], v: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], dt: float = 1.0) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
-        """q (+) v dt: a new configuration (pin.integrate)."""
+        """
+        The configuration q (+) v dt (nq,), as pin.integrate.
+
+        Args:
+            q: A configuration (nq,).
+            v: A velocity (nv,) [rad/s, m/s].
+            dt: The time it is applied for [s].
+        """
 
     def difference(self, q0: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], q1: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
-        """The tangent vector v with integrate(q0, v, 1) = q1."""
+        """
+        The tangent vector v (nv,) with integrate(q0, v, 1) = q1 (rad, m), as pin.difference.
+        """
 
     def neutral(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
-        """The neutral configuration."""
+        """The neutral configuration (nq,) of the model."""
 
     @property
     def is_updated(self) -> bool:
@@ -923,7 +985,9 @@ class Robot:
         """The centre of mass in the world (3,) (m), computed once per update."""
 
     def com_jacobian(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:
-        """The CoM Jacobian in the world (3, nv)."""
+        """
+        The CoM Jacobian dc/dv in the world (3, nv) (m per unit of v), computed once per update.
+        """
 
 class RobotTask(Task):
     """
@@ -951,7 +1015,9 @@ class RobotTask(Task):
 
     @property
     def last_error(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
-        """The error e at the last update (the stack's step, or update())."""
+        """
+        The error e (dim,) at the last update (the stack's step, or update()); m and rad.
+        """
 
     def update(self) -> None:
         """
@@ -959,13 +1025,15 @@ class RobotTask(Task):
         """
 
     def compute_error(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
-        """e(q), shape (dim,), at the robot's last update."""
+        """
+        e(q), shape (dim,), at the robot's last update (the task's units: m, rad).
+        """
 
     def compute_jacobian(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:
         """J = de/dq in the tangent space, shape (dim, nv)."""
 
     def compute_reference(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
-        """e_dot* = -gain e + feedforward, shape (dim,)."""
+        """e_dot* = -gain e + feedforward, shape (dim,) (the task's units per s)."""
 
     def compute(self) -> tuple[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]]:
         """(J, e_dot*) together: what the stack reads at each step."""
