@@ -47,6 +47,13 @@ def load_robot(ck: Checker, spec: RobotSpec) -> Any:
     return None
 
 
+def is_prismatic(joint: Any) -> bool:
+    """Whether a Pinocchio joint model is prismatic (its coordinate in m, not an angle)."""
+    # Pinocchio names prismatic joints JointModelP* (PX, PY, PZ, PrismaticUnaligned); every
+    # other 1-dof joint is an angle (RX, RY, RZ, RevoluteUnaligned, RUB* continuous...).
+    return joint.shortname().startswith("JointModelP")
+
+
 def joint_coordinates(
     ck: Checker,
     robot: Any,
@@ -73,9 +80,7 @@ def joint_coordinates(
             "joints can be set by value",
         )
         return None
-    # Pinocchio names prismatic joints JointModelP* (PX, PY, PZ, PrismaticUnaligned); every
-    # other 1-dof joint is an angle (RX, RY, RZ, RevoluteUnaligned, RUB* continuous...).
-    prismatic = kind.startswith("JointModelP")
+    prismatic = is_prismatic(jm)
     angle = math.radians(value) if unit == "deg" and not prismatic else value
     if jm.nq == 2:  # continuous joint stored as (cos, sin)
         return np.array([math.cos(angle), math.sin(angle)])

@@ -14,6 +14,7 @@ import numpy as np
 
 from .. import _core
 from ..runner import _TIME_TOLERANCE, annotate_outcome, run_schedule
+from .building import is_prismatic
 
 if TYPE_CHECKING:
     from .loading import Scenario
@@ -134,9 +135,8 @@ def run_scenario(
     if robot is None:
         meta["velocity_unit"] = "units of q per s"
     else:
-        kinds = [robot.model.joints[robot.joint_id(n)].shortname() for n in robot.joint_names]
-        prismatic = any(k.startswith("JointModelP") for k in kinds)
-        meta["velocity_unit"] = "rad/s, m/s" if prismatic else "rad/s"
+        joints = [robot.model.joints[robot.joint_id(n)] for n in robot.joint_names]
+        meta["velocity_unit"] = "rad/s, m/s" if any(map(is_prismatic, joints)) else "rad/s"
     if scenario.robot_spec is not None and scenario.robot_spec.example:
         meta["robot"] = scenario.robot_spec.example
     elif scenario.robot_spec is not None:
