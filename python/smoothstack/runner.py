@@ -249,10 +249,7 @@ class Run:
         return names.index(joint)
 
     def _limited_coordinates(self) -> np.ndarray:
-        """Which coordinates of ``q[q_indices]`` have finite limits and are positions.
-
-        Not a continuous joint's cos, sin; empty without limits.
-        """
+        """Which coordinates of ``q[q_indices]`` are positions with finite limits (or empty)."""
         if self.lower_limits.size == 0 or not self.joint_names:
             return np.zeros(0, dtype=bool)
         nq = self._sizes(self.joint_nq, self.q_indices.size)

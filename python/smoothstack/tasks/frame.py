@@ -62,13 +62,11 @@ class FrameTask(PoseTarget, TaskArguments, _core.FrameTask):
         robot = check_robot(robot)
         if error not in _ERRORS:
             raise InvalidInputError(f"error must be one of {_ERRORS}, got {error!r}")
-        frame_name = robot.frame_name(frame)
-        matrix = self._homogeneous(target)
         self._init_task(
             name,
             robot,
-            frame_name,
-            matrix,
+            robot.frame_name(frame),
+            self._homogeneous(target),
             error,
             parse_mask(mask).tolist(),
             gain=gain,
