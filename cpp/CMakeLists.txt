@@ -22,7 +22,7 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
-set(SMOOTHSTACK_CORE_SOURCES src/solver.cpp src/limits.cpp src/baselines.cpp src/profile.cpp src/task.cpp
+set(SMOOTHSTACK_CORE_SOURCES src/solver.cpp src/compaction.cpp src/limits.cpp src/baselines.cpp src/profile.cpp src/task.cpp
   src/stack.cpp)
 set(SMOOTHSTACK_ROBOT_SOURCES src/robot.cpp src/tasks/robot_task.cpp src/tasks/frame_task.cpp
   src/tasks/relative_frame_task.cpp src/tasks/joint_task.cpp src/tasks/posture_task.cpp
@@ -91,6 +91,7 @@ if(SMOOTHSTACK_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_executable(smoothstack_tests tests/test_solver.cpp tests/test_stack.cpp tests/test_limits.cpp
+    tests/test_compaction.cpp
     tests/test_stack_limits.cpp)
   target_link_libraries(smoothstack_tests PRIVATE smoothstack::core GTest::gtest GTest::gtest_main)
   gtest_discover_tests(smoothstack_tests)

@@ -19,6 +19,7 @@ void Cascade::resize(Index nv, Index max_rows) {
     Z0_.resize(0, 0);
   }
   nv_ = nv;
+  map_.resize(nv);
   Zbuf_.resize(nv, nv);
   H_.resize(nv, nv);
   Ztmp_.resize(nv, nv);
@@ -36,6 +37,7 @@ void Cascade::reserveRows(Index max_rows) {
   if (max_rows <= max_rows_) return;
   max_rows_ = max_rows;
   W_.resize(nv_, max_rows);
+  Jc_.resize(max_rows, nv_);
   tau_.resize(max_rows);
   perm_.resize(max_rows);
   b_.resize(max_rows);
@@ -68,7 +70,11 @@ void Cascade::reset() {
   // in H_; nothing to fill here.
   explicit_ = false;
   off_ = 0;
-  r_ = nv_;
+  // No column touched yet: the null space is all of R^nv, outside the compact coordinates.
+  // A metric couples the columns: then all of them, from the start.
+  map_.clear();
+  if (has_metric_) map_.setAll();
+  r_ = map_.size();
   nfix_ = 0;
   level_count_ = 0;
   qdot_.setZero();
@@ -79,10 +85,12 @@ void Cascade::copyStateFrom(const Cascade& other) {
   off_ = other.off_;
   r_ = other.r_;
   explicit_ = other.explicit_;
+  map_.copyFrom(other.map_);
+  const Index n = map_.size();
   if (explicit_) {
-    Zbuf_.middleCols(off_, r_) = other.Zbuf_.middleCols(off_, r_);
+    Zbuf_.block(0, off_, n, r_) = other.Zbuf_.block(0, off_, n, r_);
   } else {
-    H_.leftCols(off_) = other.H_.leftCols(off_);
+    H_.topLeftCorner(n, off_) = other.H_.topLeftCorner(n, off_);
     hcoeffs_.head(off_) = other.hcoeffs_.head(off_);
   }
   nfix_ = other.nfix_;
@@ -157,15 +165,34 @@ void Cascade::finishLevels() {
 
 void Cascade::materialize() {
   // Z = Z0 Q [0; I_r]: the kept reflectors applied, last first, to the trailing identity.
-  auto E = (has_metric_ ? Ztmp_ : Zbuf_).middleCols(off_, r_);
+  const Index n = map_.size();
+  auto E = (has_metric_ ? Ztmp_ : Zbuf_).block(0, off_, n, r_);
   E.setZero();
   E.bottomRows(r_).setIdentity();
   for (Index j = off_ - 1; j >= 0; --j) {
-    E.bottomRows(nv_ - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, nv_ - j - 1),
-                                                    hcoeffs_(j), work_.data());
+    E.bottomRows(n - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, n - j - 1), hcoeffs_(j),
+                                                  work_.data());
   }
   if (has_metric_) Zbuf_.middleCols(off_, r_).noalias() = Z0_ * E;
   explicit_ = true;
+}
+
+void Cascade::extendColumns(const Eigen::Ref<const MatrixXd>& J) {
+  // A column no level above touched is a direction e_c of their null space, orthogonal to
+  // everything they used: appended as the last coordinate, on which the kept reflectors act
+  // as the identity (their essential parts are 0 there), explicit bases get e_c as a column.
+  const Index n0 = map_.size();
+  const Index added = map_.extend(J);
+  for (Index c = n0; c < n0 + added; ++c) {
+    if (!explicit_) {
+      H_.row(c).head(off_).setZero();
+    } else {
+      Zbuf_.row(c).segment(off_, r_).setZero();
+      Zbuf_.col(off_ + r_).head(c).setZero();
+      Zbuf_(c, off_ + r_) = 1.0;
+    }
+    ++r_;
+  }
 }
 
 Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
@@ -207,10 +234,22 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
                             const Eigen::Ref<const VectorXd>& ref, double damping,
                             double rank_threshold, double weight, bool track) {
   const Index m = J.rows();
-  const Index r = r_;
   last_scale_ = 1.0;
-  if (m == 0 || r == 0) return 0;
+  if (m == 0) return 0;
   reserveRows(m);
+  // The level works on the columns touched so far (its own included): Jc = J(:, map_).
+  extendColumns(J);
+  const Index n = map_.size();
+  const Index r = r_;
+  if (r == 0) return 0;
+  // Applying K reflectors costs ~4 m K n per level, an explicit basis ~6 m r n: switch once
+  // the levels above hold about twice the directions left (keeps the cost linear in levels).
+  // Decided here, with this level's new columns counted: no basis is formed that no level uses.
+  if (!explicit_ && off_ > 2 * r) materialize();
+  const bool whole = map_.identity() && n == nv_;
+  if (!whole) map_.gather(J, Jc_.topLeftCorner(m, n));
+  const Eigen::Ref<const MatrixXd> Jc(whole ? J
+                                            : Eigen::Ref<const MatrixXd>(Jc_.topLeftCorner(m, n)));
 
   // b = ref - J qdot: what this level still asks of the null space left to it.
   auto b = b_.head(m);
@@ -221,18 +260,20 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
   // (J Z)^T = rows K.. of Q^T Z0^T J^T, the K kept reflectors applied in order to J^T.
   const Index K = off_;
   if (!explicit_) {
-    auto full = W_.topLeftCorner(nv_, m);
+    auto full = W_.topLeftCorner(n, m);
     if (has_metric_) {
-      full.noalias() = Z0_.transpose() * J.transpose();
+      full.noalias() = Z0_.transpose() * J.transpose();  // every column mapped, in order
     } else {
-      full = J.transpose();
+      full = Jc.transpose();
     }
     for (Index j = 0; j < K; ++j) {
-      full.bottomRows(nv_ - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, nv_ - j - 1),
-                                                         hcoeffs_(j), work_.data());
+      full.bottomRows(n - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, n - j - 1),
+                                                       hcoeffs_(j), work_.data());
     }
   } else {
-    W_.topLeftCorner(r, m).noalias() = Zbuf_.middleCols(off_, r).transpose() * J.transpose();
+    // Coefficient-based: at these sizes (r, m <= a few tens) cheaper than Eigen's blocked GEMM.
+    W_.topLeftCorner(r, m).noalias() =
+        Zbuf_.block(0, off_, n, r).transpose().lazyProduct(Jc.transpose());
   }
   auto W = W_.block(explicit_ ? 0 : K, 0, r, m);
 
@@ -241,7 +282,7 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
   // (J Z)^T / s and b / s, s = 2^e ~ max |J_ij|: a power of 2 scales every floating-point
   // operation exactly, so y is unchanged (bit for bit when nothing under/overflows) and the
   // rank decision below is the same for J and c J at any scale c.
-  const double jmax = J.cwiseAbs().maxCoeff();
+  const double jmax = Jc.cwiseAbs().maxCoeff();  // J's other columns are zero
   if (!(jmax > 0.0)) return 0;
   const double inv_scale = std::ldexp(1.0, -std::clamp(std::ilogb(jmax), -1021, 1021));
   W *= inv_scale;
@@ -253,7 +294,9 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
 
   // Rank threshold from the unprojected Jacobian: when the levels above consumed all the
   // directions this level needs, (J Z) has round-off singular values that must count as 0.
-  const double tol = rank_threshold * (J.stableNorm() * inv_scale) * metric_scale_;
+  // ||J||_F / s as the plain norm of J / s, whose entries are at most 2 in magnitude: nothing
+  // to guard against (stableNorm was an eighth of the solve's instructions).
+  const double tol = rank_threshold * (Jc * inv_scale).norm() * metric_scale_;
 
   // Column-pivoted Householder QR of W: W P = Q R, stopped at the numerical rank.
   for (Index j = 0; j < m; ++j) perm_(j) = static_cast<int>(j);
@@ -342,19 +385,19 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
   if (!explicit_) {
     // Z = Z0 Q(:, K:), Q the reflectors kept so far: Z u = Z0 Q [0; u], last reflector first.
     v_.head(K).setZero();
-    v_.tail(r) = u;
+    v_.segment(K, r) = u;
     for (Index j = K - 1; j >= 0; --j) {
-      v_.tail(nv_ - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, nv_ - j - 1), hcoeffs_(j),
-                                                 work_.data());
+      v_.segment(j, n - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, n - j - 1),
+                                                     hcoeffs_(j), work_.data());
     }
     if (has_metric_) {
       u_.noalias() = Z0_ * v_;
       v_ = u_;
     }
   } else {
-    v_.noalias() = Zbuf_.middleCols(off_, r) * u;
+    v_.head(n).noalias() = Zbuf_.block(0, off_, n, r) * u;
   }
-  if (!v_.allFinite()) return 0;
+  if (!v_.head(n).allFinite()) return 0;
   if (track) sensitivity(m, k, r, damping, weight);
 
   // Commit. Z <- Z Q_level: its first k columns span the level's row space, the others the
@@ -367,16 +410,13 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
     }
   } else {
     for (Index i = 0; i < k; ++i) {
-      Zbuf_.middleCols(off_ + i, r - i)
+      Zbuf_.block(0, off_ + i, n, r - i)
           .applyHouseholderOnTheRight(W.col(i).segment(i + 1, r - i - 1), tau_(i), work_.data());
     }
   }
-  if (weight != 0.0) qdot_.noalias() += weight * v_;
+  if (weight != 0.0) map_.scatterAdd(v_.head(n), weight, qdot_);
   off_ += k;
   r_ -= k;
-  // Applying K reflectors costs ~4 m K nv per level, an explicit basis ~6 m r nv: switch once
-  // the levels above hold about twice the directions left (keeps the cost linear in levels).
-  if (!explicit_ && r_ > 0 && off_ > 2 * r_) materialize();
   return k;
 }
 
@@ -413,23 +453,24 @@ void Cascade::sensitivity(Index m, Index k, Index r, double damping, double weig
     Y.bottomRows(r - i).applyHouseholderOnTheLeft(W.col(i).segment(i + 1, r - i - 1), tau_(i),
                                                   work_.data());
   }
-  auto V = V_.topLeftCorner(nv_, s);
+  const Index n = map_.size();
+  auto V = V_.topLeftCorner(n, s);
   if (!explicit_) {
     const Index K = off_;
     V.topRows(K).setZero();
     V.bottomRows(r) = Y;
     for (Index j = K - 1; j >= 0; --j) {
-      V.bottomRows(nv_ - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, nv_ - j - 1),
-                                                      hcoeffs_(j), work_.data());
+      V.bottomRows(n - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, n - j - 1),
+                                                    hcoeffs_(j), work_.data());
     }
-    if (has_metric_) {
+    if (has_metric_) {  // n = nv
       Y_.topLeftCorner(nv_, s).noalias() = Z0_ * V;
       V = Y_.topLeftCorner(nv_, s);
     }
   } else {
-    V.noalias() = Zbuf_.middleCols(off_, r) * Y;
+    V.noalias() = Zbuf_.block(0, off_, n, r) * Y;
   }
-  D_.leftCols(s).noalias() += weight * V;
+  map_.scatterAddRows(V, weight, D_.leftCols(s));
 }
 
 double residualNorm(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,

@@ -15,6 +15,8 @@
 #include <Eigen/Core>
 #include <string>
 
+#include "smoothstack/compaction.hpp"
+
 namespace smoothstack {
 
 using Eigen::Index;
@@ -98,13 +100,15 @@ class Cascade {
   const VectorXd& qdot() const { return qdot_; }
   VectorXd& qdot() { return qdot_; }
   Index nv() const { return nv_; }
-  Index nullspaceDim() const { return r_; }
+  /// Dimension of the null space left (untouched columns included, see compaction.hpp).
+  Index nullspaceDim() const { return r_ + nv_ - map_.size(); }
   Index maxRows() const { return max_rows_; }
 
  private:
   Index nv_ = 0;
   Index max_rows_ = 0;
   void materialize();
+  void extendColumns(const Eigen::Ref<const MatrixXd>& J);
   Index addLevelImpl(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
                      double damping, double rank_threshold, double weight, bool track);
   void recordMultipliers(const VectorXd& gradient, const VectorXd& tolerance, double damping);
@@ -127,8 +131,12 @@ class Cascade {
   VectorXd mtau_;         // Householder coefficients of the damped least squares
   MatrixXd metric_;       // W, for the minimum W-norm level's multipliers
 
+  // The basis, the reflectors and a level's contribution are in the compact coordinates of
+  // the columns touched so far (map_, compaction.hpp); qdot_ and D_ in full coordinates.
+  ColumnMap map_;
+  MatrixXd Jc_;            // a level's J in those coordinates (max_rows x nv)
   Index off_ = 0;          // directions used by the levels above (K); Z = Z0 Q(:, K:)
-  Index r_ = 0;            // dimension of the null space left
+  Index r_ = 0;            // dimension of the null space left in map_'s coordinates
   bool explicit_ = false;  // Z held explicitly in Zbuf_.middleCols(off_, r_)
   bool has_metric_ = false;
   double metric_scale_ = 1.0;  // largest column norm of Z0, scales the rank threshold

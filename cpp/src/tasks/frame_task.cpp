@@ -65,15 +65,35 @@ void FrameTask::computeError(Eigen::Ref<VectorXd> error) {
   for (Index i = 0; i < rows_.size(); ++i) error[i] = e[rows_[i]];
 }
 
+namespace {
+// out = A * jframe, column by column, skipping jframe's zero columns (those outside the
+// frame's support: TALOS's legs for a hand, 23 of 38 columns), whose product is zero.
+void supportProduct(const Eigen::Matrix<double, 6, 6>& A, const MatrixXd& jframe,
+                    Eigen::Ref<MatrixXd> out) {
+  // out has 6 rows: its columns, like jframe's, are contiguous (fixed-size products).
+  using Vector6 = Eigen::Matrix<double, 6, 1>;
+  for (Index c = 0; c < jframe.cols(); ++c) {
+    const Eigen::Map<const Vector6> col(jframe.col(c).data());
+    Eigen::Map<Vector6> dst(out.col(c).data());
+    if (col(0) != 0.0 || col(1) != 0.0 || col(2) != 0.0 || col(3) != 0.0 || col(4) != 0.0 ||
+        col(5) != 0.0) {
+      dst.noalias() = A * col;
+    } else {
+      dst.setZero();
+    }
+  }
+}
+}  // namespace
+
 void FrameTask::computeJacobian(Eigen::Ref<MatrixXd> J) {
   robot_->frameJacobian(frame_id_, pinocchio::LOCAL, jframe_);
   if (error_type_ == PoseError::Log6) {
     pinocchio::Jlog6(relative_, jlog_);
     if (rows_.size() == 6) {  // every axis: straight into J, no row selection
-      J.noalias() = jlog_ * jframe_;
+      supportProduct(jlog_, jframe_, J);
       return;
     }
-    j6_.noalias() = jlog_ * jframe_;
+    supportProduct(jlog_, jframe_, j6_);
   } else {
     const Eigen::Matrix3d& R = robot_->framePlacement(frame_id_).rotation();
     j6_.topRows<3>().noalias() = R * jframe_.topRows<3>();
