@@ -7,7 +7,8 @@ case alike and the ratios of one run stay meaningful):
   the head a 6-row level of rank 4), through the Python API, with ``LinearTask``s.
 * ``cycle``: the full control cycle of the paper scenario on TALOS (waist, head and two
   hands as ``FrameTask``s): kinematics, task errors and Jacobians, solve, integration (for
-  smoothstack one ``Stack.step(dt, q)``, all in C++, plus ``Robot.integrate``);
+  smoothstack one ``Stack.step_integrate(dt, q, robot)``, all in C++; also timed as the
+  two calls ``Stack.step(dt, q)`` then ``Robot.integrate``, ``smoothstack_two_calls``);
   against a numpy strict cascade (pinv + projectors), pink and mink with the same tasks
   (weights 1e4 / 1e2 / 1: they cannot express strict levels), Pinocchio's kinematics
   alone as the floor, and ``peer_baseline``: the baseline of ``bench_peers.py`` (through
@@ -211,12 +212,26 @@ def cycle_cases(quick: bool) -> tuple[dict[str, Callable[[], object]], Callable[
     assert not stack.busy
     state = {"smoothstack": q0.copy()}
 
+    # The cycle a Python control loop runs: one call (step + integrate, Stack.step_integrate).
     def smoothstack_cycle() -> None:
-        q = state["smoothstack"]
-        qdot = stack.step(DT, q)
-        state["smoothstack"] = robot.integrate(q, qdot, DT)
+        _, state["smoothstack"] = stack.step_integrate(DT, state["smoothstack"], robot)
 
     cases["smoothstack"] = smoothstack_cycle
+
+    # The same cycle as two calls: stack.step(dt, q), then robot.integrate(q, qdot, dt).
+    robot2, tasks2, _ = paper_tasks()  # a stack and robot of their own
+    stack2 = smoothstack.Stack(robot2.nv, damping=DAMPING)
+    for t in tasks2.values():
+        stack2.push(t, duration=0.0)
+    stack2.step(DT, q0)
+    state["smoothstack_two_calls"] = q0.copy()
+
+    def smoothstack_two_calls() -> None:
+        q = state["smoothstack_two_calls"]
+        qdot = stack2.step(DT, q)
+        state["smoothstack_two_calls"] = robot2.integrate(q, qdot, DT)
+
+    cases["smoothstack_two_calls"] = smoothstack_two_calls
 
     # The textbook numpy strict cascade on the same tasks and robot model.
     hierarchy = load_reference()

@@ -396,7 +396,7 @@ def targets(
         cpp = med(robot["cases"]["cycle"])
         rows.append(
             {
-                "target": "Python step + integrate vs C++ step + integrateInto",
+                "target": "Python step_integrate vs C++ step + integrateInto",
                 "ratio": med(cyc["smoothstack"]) / cpp,
                 "limit": 1.3,
                 "better": "lower",
@@ -533,7 +533,8 @@ def print_report(result: dict) -> None:
             )
             print(head)
             notes = {
-                "smoothstack": "smoothstack Stack.step (strict)",
+                "smoothstack": "smoothstack Stack.step_integrate (strict)",
+                "smoothstack_two_calls": "  the same as Stack.step + Robot.integrate",
                 "numpy_cascade": "numpy cascade, pinv + projectors (strict)",
                 "pink": "pink, weights 1e4/1e2/1 (not strict)",
                 "pink_default_limits": "pink + its default limits (not strict)",
@@ -628,8 +629,13 @@ def print_robot(robot: dict, py: dict | None, ir: dict) -> None:
     if "smoothstack" in cyc:
         cpp, pyc = med(rc["cycle"]), med(cyc["smoothstack"])
         print(
-            f"  {'whole cycle (step + integrate)':44s} {cpp:9.2f} {pyc:9.2f} {pyc - cpp:9.2f}"
+            f"  {'whole cycle (Python: step_integrate)':44s} {cpp:9.2f} {pyc:9.2f} {pyc - cpp:9.2f}"
             f"   (Python / C++ = {pyc / cpp:.2f}x)"
+        )
+    if "smoothstack_two_calls" in cyc:
+        cpp, pyc = med(rc["cycle"]), med(cyc["smoothstack_two_calls"])
+        print(
+            f"  {'  as two calls (step, then integrate)':44s} {cpp:9.2f} {pyc:9.2f} {pyc - cpp:9.2f}"
         )
     if "stack_step_q" in bd and "stack_step_q" in pyb:
         cross = med(pyb["stack_step_q"]) - med(bd["stack_step_q"])
@@ -697,7 +703,7 @@ def print_peers(peers: dict, py: dict | None, speedups: dict) -> None:
     if "smoothstack" in cyc and "peer_baseline" in cyc:
         base = med(cyc["peer_baseline"])
         print(fmt_case("main: baseline", cyc["peer_baseline"], base))
-        print(fmt_case("main: smoothstack Stack.step + integrate", cyc["smoothstack"], base))
+        print(fmt_case("main: smoothstack Stack.step_integrate", cyc["smoothstack"], base))
     for peer, res in peers.items():
         if peer == "main_baseline":
             base = med(res["cycle"]["baseline"])

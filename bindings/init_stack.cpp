@@ -1,17 +1,21 @@
 #include <nanobind/eigen/dense.h>
 #include <nanobind/stl/optional.h>
+#include <nanobind/stl/pair.h>
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/variant.h>
 #include <nanobind/stl/vector.h>
 
 #include <cctype>
+#include <cmath>
 #include <initializer_list>
 #include <string>
 #include <utility>
 #include <variant>
 
 #include "bindings.hpp"
+#include "smoothstack/errors.hpp"
+#include "smoothstack/robot.hpp"
 #include "smoothstack/stack.hpp"
 
 using namespace nb::literals;
@@ -256,6 +260,26 @@ void init_stack(nb::module_& m) {
           "The whole control cycle: the tasks' robots updated at q (nq,) once each, every task "
           "once, the cascade; returns qdot (nv,) and advances the clock by dt [s].\n\n"
           "Raises:\n    InvalidInputError: a bad dt or q, or a bad task output; nothing changes.")
+      .def(
+          "step_integrate",
+          [](Stack& s, double dt, const nb::DRef<const VectorXd>& q, const Robot& robot) {
+            // Everything the integration needs is checked before the step: a bad argument
+            // raises with nothing changed, and the integration of a valid qdot cannot fail.
+            if (robot.nv() != s.nv()) {
+              throw InvalidInput("robot has nv = " + std::to_string(robot.nv()) + ", the stack " +
+                                 std::to_string(s.nv()));
+            }
+            robot.validateConfiguration(q);
+            if (!std::isfinite(dt)) throw InvalidInput("dt must be finite");
+            std::pair<VectorXd, VectorXd> out{s.step(dt, q), VectorXd(robot.nq())};
+            robot.integrateInto(q, out.first, dt, out.second);
+            return out;
+          },
+          "dt"_a, "q"_a, "robot"_a, Release(),
+          "One control cycle in one call: step(dt, q), then q_next = robot.integrate(q, qdot, "
+          "dt); returns (qdot (nv,), q_next (nq,)).\n\n"
+          "Raises:\n    InvalidInputError: a bad dt or q, a robot of another nv, or a bad task "
+          "output; nothing changes.")
       .def("set_bounds", &Stack::setBounds, "lower"_a, "upper"_a, Release(),
            "Bounds on qdot (nv each, +-inf: none) from the next step on, at level 0 above every "
            "task; intersected with the robot's joint limits where both apply.\n\n"

@@ -10,6 +10,25 @@
 
 namespace smoothstack {
 
+namespace {
+// X <- H X with H = I - tau [1; v] [1; v]^T, column by column. At a cascade's sizes (a few
+// columns, tens of rows) this costs a third of Eigen's applyHouseholderOnTheLeft, whose gemv
+// and rank-1 update spend more in call overhead than in flops here (callgrind).
+template <class Block, class Essential>
+void reflect(Block&& X, const Essential& v, double tau) {
+  if (tau == 0.0) return;
+  const Index t = X.rows() - 1;
+  for (Index c = 0; c < X.cols(); ++c) {
+    auto col = X.col(c);
+    double d = col(0);
+    if (t > 0) d += v.dot(col.tail(t));
+    d *= tau;
+    col(0) -= d;
+    if (t > 0) col.tail(t) -= d * v;
+  }
+}
+}  // namespace
+
 Cascade::Cascade(Index nv, Index max_rows) { resize(nv, max_rows); }
 
 void Cascade::resize(Index nv, Index max_rows) {
@@ -170,8 +189,7 @@ void Cascade::materialize() {
   E.setZero();
   E.bottomRows(r_).setIdentity();
   for (Index j = off_ - 1; j >= 0; --j) {
-    E.bottomRows(n - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, n - j - 1), hcoeffs_(j),
-                                                  work_.data());
+    reflect(E.bottomRows(n - j), H_.col(j).segment(j + 1, n - j - 1), hcoeffs_(j));
   }
   if (has_metric_) Zbuf_.middleCols(off_, r_).noalias() = Z0_ * E;
   explicit_ = true;
@@ -267,8 +285,7 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
       full = Jc.transpose();
     }
     for (Index j = 0; j < K; ++j) {
-      full.bottomRows(n - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, n - j - 1),
-                                                       hcoeffs_(j), work_.data());
+      reflect(full.bottomRows(n - j), H_.col(j).segment(j + 1, n - j - 1), hcoeffs_(j));
     }
   } else {
     // Coefficient-based: at these sizes (r, m <= a few tens) cheaper than Eigen's blocked GEMM.
@@ -321,8 +338,7 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
     W.col(j).segment(j, r - j).makeHouseholderInPlace(tau_(j), beta);
     W(j, j) = beta;
     if (j + 1 < m) {
-      W.block(j, j + 1, r - j, m - j - 1)
-          .applyHouseholderOnTheLeft(W.col(j).segment(j + 1, r - j - 1), tau_(j), work_.data());
+      reflect(W.block(j, j + 1, r - j, m - j - 1), W.col(j).segment(j + 1, r - j - 1), tau_(j));
     }
     ++k;
   }
@@ -362,10 +378,9 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
       M(i, i) = beta;
       auto essential = M.col(i).segment(i + 1, rows - i - 1);
       if (i + 1 < k) {
-        M.block(i, i + 1, rows - i, k - i - 1)
-            .applyHouseholderOnTheLeft(essential, tau, work_.data());
+        reflect(M.block(i, i + 1, rows - i, k - i - 1), essential, tau);
       }
-      rhs.segment(i, rows - i).applyHouseholderOnTheLeft(essential, tau, work_.data());
+      reflect(rhs.segment(i, rows - i), essential, tau);
     }
     y = rhs.head(k);
     M.topLeftCorner(k, k).triangularView<Eigen::Upper>().solveInPlace(y);
@@ -379,16 +394,14 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
   u.setZero();
   u.head(k) = y;
   for (Index i = k - 1; i >= 0; --i) {
-    u.segment(i, r - i).applyHouseholderOnTheLeft(W.col(i).segment(i + 1, r - i - 1), tau_(i),
-                                                  work_.data());
+    reflect(u.segment(i, r - i), W.col(i).segment(i + 1, r - i - 1), tau_(i));
   }
   if (!explicit_) {
     // Z = Z0 Q(:, K:), Q the reflectors kept so far: Z u = Z0 Q [0; u], last reflector first.
     v_.head(K).setZero();
     v_.segment(K, r) = u;
     for (Index j = K - 1; j >= 0; --j) {
-      v_.segment(j, n - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, n - j - 1),
-                                                     hcoeffs_(j), work_.data());
+      reflect(v_.segment(j, n - j), H_.col(j).segment(j + 1, n - j - 1), hcoeffs_(j));
     }
     if (has_metric_) {
       u_.noalias() = Z0_ * v_;
@@ -441,8 +454,7 @@ void Cascade::sensitivity(Index m, Index k, Index r, double damping, double weig
     for (Index c = 0; c < m; ++c) R.row(c) = B_.row(perm_(c)).head(s);
     if (rows > m) R.bottomRows(rows - m).setZero();
     for (Index i = 0; i < k; ++i) {
-      R.bottomRows(rows - i).applyHouseholderOnTheLeft(M.col(i).segment(i + 1, rows - i - 1),
-                                                       mtau_(i), work_.data());
+      reflect(R.bottomRows(rows - i), M.col(i).segment(i + 1, rows - i - 1), mtau_(i));
     }
     Y.topRows(k) = R.topRows(k);
     for (Index j = 0; j < s; ++j) {
@@ -450,8 +462,7 @@ void Cascade::sensitivity(Index m, Index k, Index r, double damping, double weig
     }
   }
   for (Index i = k - 1; i >= 0; --i) {
-    Y.bottomRows(r - i).applyHouseholderOnTheLeft(W.col(i).segment(i + 1, r - i - 1), tau_(i),
-                                                  work_.data());
+    reflect(Y.bottomRows(r - i), W.col(i).segment(i + 1, r - i - 1), tau_(i));
   }
   const Index n = map_.size();
   auto V = V_.topLeftCorner(n, s);
@@ -460,8 +471,7 @@ void Cascade::sensitivity(Index m, Index k, Index r, double damping, double weig
     V.topRows(K).setZero();
     V.bottomRows(r) = Y;
     for (Index j = K - 1; j >= 0; --j) {
-      V.bottomRows(n - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, n - j - 1),
-                                                    hcoeffs_(j), work_.data());
+      reflect(V.bottomRows(n - j), H_.col(j).segment(j + 1, n - j - 1), hcoeffs_(j));
     }
     if (has_metric_) {  // n = nv
       Y_.topLeftCorner(nv_, s).noalias() = Z0_ * V;

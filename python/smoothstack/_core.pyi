@@ -658,6 +658,14 @@ class Stack:
             InvalidInputError: a bad dt or q, or a bad task output; nothing changes.
         """
 
+    def step_integrate(self, dt: float, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], robot: Robot) -> tuple[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]]:
+        """
+        One control cycle in one call: step(dt, q), then q_next = robot.integrate(q, qdot, dt); returns (qdot (nv,), q_next (nq,)).
+
+        Raises:
+            InvalidInputError: a bad dt or q, a robot of another nv, or a bad task output; nothing changes.
+        """
+
     def set_bounds(self, lower: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], upper: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> None:
         """
         Bounds on qdot (nv each, +-inf: none) from the next step on, at level 0 above every task; intersected with the robot's joint limits where both apply.

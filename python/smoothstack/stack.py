@@ -232,6 +232,36 @@ class Stack:
             q = real_array(q, "q", 1)
         return self._core.step(dt, q)
 
+    def step_integrate(
+        self, dt: float, q: np.ndarray, robot: _core.Robot
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One control cycle in one C++ call: ``step(dt, q)``, then the next configuration.
+
+        The same as ``qdot = stack.step(dt, q); q_next = robot.integrate(q, qdot, dt)``
+        (``q_next = q ⊕ q̇·dt``), with one crossing into C++ instead of two: what a
+        Python control loop runs, ``qdot, q = stack.step_integrate(dt, q, robot)``.
+
+        Args:
+            dt: Control period [s], finite and >= 0.
+            q: Configuration (nq,) of ``robot`` at which the tasks are evaluated.
+            robot: The robot whose configuration is integrated (its nv is the stack's).
+
+        Returns:
+            ``(qdot, q_next)``: q̇ (nv,) [rad/s, m/s] and the configuration (nq,) after dt.
+
+        Raises:
+            InvalidInputError: bad ``dt`` or ``q``, a robot of another nv, or a task's J/ref
+                of the wrong shape or not finite; the stack, its clock and the robots are
+                unchanged.
+        """
+        if type(dt) is not float:
+            dt = real(dt, "dt")
+        if type(q) is not np.ndarray or q.dtype != np.float64 or q.ndim != 1:
+            q = real_array(q, "q", 1)
+        if not isinstance(robot, _core.Robot):
+            raise InvalidInputError(f"robot must be a smoothstack.Robot, got {type(robot).__name__}")
+        return self._core.step_integrate(dt, q, robot)
+
     # ------------------------------------------------------------------ state
 
     @property

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from point_robot import point_robot
 
 import smoothstack as ss
 from smoothstack import _core, tasks
@@ -278,6 +279,25 @@ for desc, q in {
     "a str": "000000",
 }.items():
     row(f"robot stack step(q {desc})", lambda env, v=q: env.rstack.step(DT, v), RS)
+    row(f"robot stack step_integrate(q {desc})",
+        lambda env, v=q: env.rstack.step_integrate(DT, v, env.robot), RS)  # fmt: skip
+for value in (-DT, NAN, INF, -INF, "0.002", None, True, [DT], 1j):
+    row(f"robot stack step_integrate(dt={value!r})",
+        lambda env, v=value: env.rstack.step_integrate(v, env.robot.q0, env.robot), RS)  # fmt: skip
+for desc, value in {
+    "None": None,
+    "a str": "ur5",
+    "a pinocchio.Model": "model",
+    "another nv": "other",
+}.items():
+    def bad_robot(env, v=value):
+        if v == "model":
+            v = env.robot.model
+        elif v == "other":
+            v = point_robot()
+        return env.rstack.step_integrate(DT, env.robot.q0, v)
+
+    row(f"robot stack step_integrate(robot {desc})", bad_robot, RS)
 
 # LinearTask.
 for value in (None, "", 3, b"x", ["x"]):

@@ -96,6 +96,34 @@ def test_one_call_step_equals_update_then_step(talos):
     np.testing.assert_allclose(results[0], results[1], atol=0)
 
 
+def test_step_integrate_equals_step_then_integrate():
+    # Two identical stacks on TALOS, through a swap: one call against the two calls, bit for
+    # bit, and the configurations they produce stay the same.
+    runs = []
+    for one_call in (True, False):
+        robot = ss.Robot.from_example("talos")
+        stack = ss.Stack(robot.nv, duration=0.02, damping=1e-2)
+        for name, frame in (("rh", "gripper_right_base_link"), ("lh", "gripper_left_base_link")):
+            task = FrameTask(name, robot, frame, gain=3.0)
+            task.set_target_from_current([0.05, 0.0, 0.05], reference="world")
+            stack.push(task, duration=0.0)
+        q, out = robot.q0, []
+        for k in range(30):
+            if k == 5:
+                stack.swap("rh", "lh")
+            if one_call:
+                qdot, q = stack.step_integrate(0.002, q, robot)
+            else:
+                qdot = stack.step(0.002, q)
+                q = robot.integrate(q, qdot, 0.002)
+            out.append((qdot, q))
+        runs.append(out)
+    assert np.abs(runs[0][-1][0]).max() > 1e-3  # the tasks do move the robot
+    for (qd1, q1), (qd2, q2) in zip(*runs, strict=True):
+        np.testing.assert_array_equal(qd1, qd2)
+        np.testing.assert_array_equal(q1, q2)
+
+
 def test_errors_inside_a_python_task_are_typed_and_change_nothing():
     robot = point_robot()
 
