@@ -635,7 +635,8 @@ def print_robot(robot: dict, py: dict | None, ir: dict) -> None:
     if "smoothstack_two_calls" in cyc:
         cpp, pyc = med(rc["cycle"]), med(cyc["smoothstack_two_calls"])
         print(
-            f"  {'  as two calls (step, then integrate)':44s} {cpp:9.2f} {pyc:9.2f} {pyc - cpp:9.2f}"
+            f"  {'  as two calls (step, then integrate)':44s} {cpp:9.2f} {pyc:9.2f}"
+            f" {pyc - cpp:9.2f}"
         )
     if "stack_step_q" in bd and "stack_step_q" in pyb:
         cross = med(pyb["stack_step_q"]) - med(bd["stack_step_q"])

@@ -259,7 +259,8 @@ class Stack:
         if type(q) is not np.ndarray or q.dtype != np.float64 or q.ndim != 1:
             q = real_array(q, "q", 1)
         if not isinstance(robot, _core.Robot):
-            raise InvalidInputError(f"robot must be a smoothstack.Robot, got {type(robot).__name__}")
+            kind = type(robot).__name__
+            raise InvalidInputError(f"robot must be a smoothstack.Robot, got {kind}")
         return self._core.step_integrate(dt, q, robot)
 
     # ------------------------------------------------------------------ state

@@ -290,6 +290,7 @@ for desc, value in {
     "a pinocchio.Model": "model",
     "another nv": "other",
 }.items():
+
     def bad_robot(env, v=value):
         if v == "model":
             v = env.robot.model
