@@ -87,107 +87,45 @@ void validateBounds(const Eigen::Ref<const VectorXd>& lower,
 }
 
 void ActiveSet::resize(Index nv) {
-  state_.assign(static_cast<std::size_t>(nv), 0);
-  tabu_.assign(static_cast<std::size_t>(nv), 0);
-  fixed_.resize(nv);
-  values_.resize(nv);
-  x_.setZero(nv);
+  nv_ = nv;
+  sets_.clear();
+  rates_.clear();
   saturation_.clear();
   saturation_.reserve(static_cast<std::size_t>(nv));
-  count_ = 0;
+  changes_ = passes_ = 0;
+  converged_ = true;
+  held_ = false;
 }
 
-void ActiveSet::clear() { std::fill(state_.begin(), state_.end(), 0); }
-
-void ActiveSet::setState(const std::vector<signed char>& state) {
-  if (state.size() != state_.size()) return;
-  state_ = state;
+void ActiveSet::clear() {
+  for (auto& s : sets_) std::fill(s.begin(), s.end(), 0);
 }
 
-void ActiveSet::collect(const Eigen::Ref<const VectorXd>& lower,
-                        const Eigen::Ref<const VectorXd>& upper) {
-  count_ = 0;
-  for (Index j = 0; j < nv(); ++j) {
-    signed char& st = state_[j];
-    if (lower(j) == upper(j)) st = 1;  // an equality: always fixed
-    if (st == 1 && !std::isfinite(lower(j))) st = 0;
-    if (st == 2 && !std::isfinite(upper(j))) st = 0;
-    if (st == 0) continue;
-    fixed_(count_) = static_cast<int>(j);
-    values_(count_) = st == 1 ? lower(j) : upper(j);
-    ++count_;
+void ActiveSet::copyWarmStart(const ActiveSet& other) {
+  if (other.nv_ != nv_) resize(other.nv_);
+  for (Index l = 0; l < other.levels(); ++l) {
+    std::copy(other.sets_[l].begin(), other.sets_[l].end(), set(l).begin());
   }
+  for (Index l = other.levels(); l < levels(); ++l) std::fill(sets_[l].begin(), sets_[l].end(), 0);
 }
 
-Index ActiveSet::blocking(const VectorXd& target, const Eigen::Ref<const VectorXd>& lower,
-                          const Eigen::Ref<const VectorXd>& upper, signed char* side,
-                          double* t) const {
-  Index best = -1;
-  double best_t = 1.0;
-  double best_viol = 0.0;
-  for (Index j = 0; j < nv(); ++j) {
-    if (state_[j] != 0) continue;
-    const double above = target(j) - upper(j);
-    const double below = lower(j) - target(j);
-    const bool up = above > below;
-    const double viol = up ? above : below;
-    // Round-off of a variable that sits on its bound is not a violation.
-    if (!(viol > 1e-12 * (1.0 + std::abs(up ? upper(j) : lower(j))))) continue;
-    const double room = up ? upper(j) - x_(j) : x_(j) - lower(j);  // >= 0: x_ is inside
-    const double tj = std::clamp(room / (viol + room), 0.0, 1.0);
-    if (best < 0 || tj < best_t || (tj == best_t && viol > best_viol)) {
-      best = j;
-      best_t = tj;
-      best_viol = viol;
-      *side = up ? 2 : 1;
-    }
+std::vector<signed char>& ActiveSet::set(Index level) {
+  while (levels() <= level) {
+    sets_.emplace_back(static_cast<std::size_t>(nv_), 0);
+    rates_.emplace_back(static_cast<std::size_t>(nv_), 0.0);
   }
-  *t = best_t;
-  return best;
+  return sets_[static_cast<std::size_t>(level)];
 }
 
-Index ActiveSet::releaseCandidate(const Cascade& c, const Eigen::Ref<const VectorXd>& lower,
-                                  const Eigen::Ref<const VectorXd>& upper) const {
-  // A bound is rightly active when, at the first level whose objective depends on its value,
-  // moving it outward would improve that level (multiplier >= 0). Release the wrongly active
-  // one of the highest level first, the largest rate among them.
-  Index best = -1;
-  Index best_level = 0;
-  double best_rate = 0.0;
-  for (Index e = 0; e < count_; ++e) {
-    const Index j = fixed_(e);
-    const Index level = c.multiplierLevel()(e);
-    if (level < 0 || lower(j) == upper(j) || tabu_[j]) continue;  // an equality stays
-    const double g = c.multiplierValue()(e);                      // d objective / d value
-    const bool at_upper = state_[j] == 2;
-    // Upper: releasing lowers the value, an improvement if g > 0. Lower: if g < 0.
-    const double rate = at_upper ? g : -g;
-    if (!(rate > 0.0)) continue;
-    if (best < 0 || level < best_level || (level == best_level && rate > best_rate)) {
-      best = e;
-      best_level = level;
-      best_rate = rate;
-    }
-  }
-  return best;
+std::vector<double>& ActiveSet::rates(Index level) {
+  set(level);
+  return rates_[static_cast<std::size_t>(level)];
 }
 
-void ActiveSet::report(const Cascade& c, const Eigen::Ref<const VectorXd>& lower,
-                       const Eigen::Ref<const VectorXd>& upper) {
-  saturation_.clear();
-  for (Index e = 0; e < count_; ++e) {
-    const Index j = fixed_(e);
-    Saturation s;
-    s.joint = j;
-    s.side = state_[j] == 2 ? BoundSide::Upper : BoundSide::Lower;
-    s.value = s.side == BoundSide::Upper ? upper(j) : lower(j);
-    if (lower(j) != upper(j)) {
-      s.level = c.multiplierLevel()(e);
-      const double g = c.multiplierValue()(e);
-      s.multiplier = s.level < 0 ? 0.0 : (s.side == BoundSide::Upper ? -g : g);
-    }
-    saturation_.push_back(s);
-  }
+void ActiveSet::beginSolve() {
+  changes_ = passes_ = 0;
+  converged_ = true;
+  held_ = false;
 }
 
 }  // namespace smoothstack

@@ -53,11 +53,14 @@ void Cascade::setMetric(const MatrixXd& W) {
   llt.matrixU().solveInPlace(Z0_);  // U = L^T, so Z0 = U^{-1} = L^{-T}
   metric_scale_ = Z0_.colwise().norm().maxCoeff();
   metric_ = W;
+  metric_root_ = llt.matrixU();
   has_metric_ = true;
+  ++metric_rev_;
   reset();
 }
 
 void Cascade::clearMetric() {
+  ++metric_rev_;
   has_metric_ = false;
   metric_scale_ = 1.0;
   reset();
@@ -112,6 +115,8 @@ void Cascade::fixVariables(const Eigen::Ref<const Eigen::VectorXi>& idx,
     grad_.resize(nv_);
     gtol_.resize(nv_);
     fixval_.resize(nv_);
+    fix_rate_.resize(nv_);
+    xbefore_.resize(nv_);
   }
   reserveRows(nv_);
   auto E = sel_.topRows(s);
@@ -124,7 +129,16 @@ void Cascade::fixVariables(const Eigen::Ref<const Eigen::VectorXi>& idx,
   fixval_.head(s) = values;
   // The sensitivity of this level to its own values is the identity.
   B_.topLeftCorner(s, s).setIdentity();
+  xbefore_ = qdot_;
   addLevelImpl(E, values, 0.0, 1e-12, 1.0, true);
+  // The step this level takes, against its sensitivity: what a damped level below charges
+  // for the fixed values (its damping term covers this step too, see addBoundedLevel).
+  xbefore_ = qdot_ - xbefore_;
+  if (has_metric_) {
+    v_.noalias() = metric_ * xbefore_;
+    xbefore_ = v_;
+  }
+  fix_rate_.head(s).noalias() = D_.leftCols(s).transpose() * xbefore_;
 }
 
 void Cascade::recordMultipliers(const VectorXd& gradient, const VectorXd& tolerance,
@@ -141,6 +155,10 @@ void Cascade::recordMultipliers(const VectorXd& gradient, const VectorXd& tolera
 }
 
 void Cascade::finishLevels() {
+  if (box_) {
+    finishBounded();
+    return;
+  }
   if (nfix_ == 0) return;
   // The implicit last level, min 1/2 ||qdot||_W^2: derivative qdot^T W D.
   auto g = grad_.head(nfix_);
@@ -170,6 +188,9 @@ void Cascade::materialize() {
 
 Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
                         double damping, double rank_threshold, double weight) {
+  if (box_ && weight == 1.0 && J.rows() > 0) {
+    return addBoundedLevel(J, ref, damping, rank_threshold);
+  }
   if (nfix_ == 0 || J.rows() == 0) {
     const Index k = addLevelImpl(J, ref, damping, rank_threshold, weight, false);
     ++level_count_;
@@ -432,6 +453,259 @@ void Cascade::sensitivity(Index m, Index k, Index r, double damping, double weig
   D_.leftCols(s).noalias() += weight * V;
 }
 
+// ---------------------------------------------------------------- bounded mode
+
+void Cascade::setBox(const VectorXd* lower, const VectorXd* upper, ActiveSet* state) {
+  box_lower_ = lower;
+  box_upper_ = upper;
+  box_ = state;
+  // The fixed levels and the minimum-norm level have up to nv rows: sized once, here.
+  if (state) reserveRows(nv_);
+}
+
+void Cascade::prepareScratch() {
+  // Allocates on first use, or when the sizes grow.
+  for (std::unique_ptr<Cascade>* c : {&saved_, &trial_}) {
+    if (!*c) *c = std::make_unique<Cascade>(nv_, std::max<Index>(max_rows_, 1));
+    Cascade& x = **c;
+    if (x.nv_ != nv_) x.resize(nv_, std::max<Index>(max_rows_, 1));
+    x.reserveRows(max_rows_);
+    if (x.metric_seen_ != metric_rev_) {
+      x.has_metric_ = has_metric_;
+      x.metric_scale_ = metric_scale_;
+      if (has_metric_) {
+        x.Z0_ = Z0_;
+        x.metric_ = metric_;
+      }
+      x.metric_seen_ = metric_rev_;
+    }
+  }
+  if (xcur_.size() != nv_) {
+    xcur_.resize(nv_);
+    xprev_.resize(nv_);
+    box_idx_.resize(nv_);
+    box_val_.resize(nv_);
+    tabu_.assign(static_cast<std::size_t>(nv_), 0);
+  }
+}
+
+Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
+                               const Eigen::Ref<const VectorXd>& ref, double damping,
+                               double rank_threshold) {
+  // The level's least squares under the box, in the affine set x_{i-1} + range(Z) the levels
+  // above leave -- itself inside the box. A primal active set: the iterate x stays feasible;
+  // each pass solves the level with its held variables fixed (an exact level in this null
+  // space, then the level: together the equality-constrained least squares, damping
+  // included, since the fixed step is orthogonal to the level's), then x moves towards that
+  // solution until a bound blocks it (the bound joins the set) or reaches it (a bound whose
+  // multiplier has the wrong sign leaves). The levels below get the null space of the level's
+  // own rows: their own least squares keep its value J x and meet the box again.
+  const VectorXd& lo = *box_lower_;
+  const VectorXd& hi = *box_upper_;
+  const Index level = level_count_;
+  std::vector<signed char>& set = box_->set(level);
+  std::vector<double>& rates = box_->rates(level);
+  prepareScratch();
+  bool any = false;
+  for (Index j = 0; j < nv_; ++j) {
+    signed char& st = set[j];
+    if (lo(j) == hi(j)) st = 1;  // an equality: always held
+    if ((st == 1 && !std::isfinite(lo(j))) || (st == 2 && !std::isfinite(hi(j)))) st = 0;
+    any = any || st != 0;
+    rates[j] = 0.0;
+    tabu_[j] = 0;
+  }
+  auto tolerance = [&](Index j, bool up) { return 1e-12 * (1.0 + std::abs(up ? hi(j) : lo(j))); };
+  saved_->copyStateFrom(*this);
+  xprev_ = qdot_;
+  if (!any) {
+    // The common case: the level's unbounded solution is inside the box.
+    const Index k = addLevelImpl(J, ref, damping, rank_threshold, 1.0, false);
+    bool inside = true;
+    for (Index j = 0; j < nv_ && inside; ++j) {
+      inside = qdot_(j) <= hi(j) + tolerance(j, true) && qdot_(j) >= lo(j) - tolerance(j, false);
+    }
+    if (inside) {
+      ++level_count_;
+      return k;
+    }
+    copyStateFrom(*saved_);
+  }
+  // A feasible start holding the warm set: x_{i-1} (inside the box below the first level),
+  // clamped. A primal active set holds only bounds that hold at its iterate: at the first
+  // level (no levels above: any x is in the affine set) the warm set's bounds are put in
+  // x; below, a warm bound that x_{i-1} does not sit on is dropped.
+  // Below the first level, the warm set is first tried as it is: if the level's solution
+  // with it is feasible, that is the start (it holds the set); else the set is cut down.
+  xcur_ = xprev_.cwiseMax(lo).cwiseMin(hi);
+  const bool first = saved_->r_ == nv_;
+  bool try_warm = false;
+  for (Index j = 0; j < nv_; ++j) {
+    if (set[j] == 0) continue;
+    const double b = set[j] == 1 ? lo(j) : hi(j);
+    if (first) {
+      xcur_(j) = b;
+    } else if (std::abs(xcur_(j) - b) > tolerance(j, set[j] == 2)) {
+      try_warm = true;
+    }
+  }
+  const Index cap = 4 * nv_ + 8;
+  Index changes = 0;
+  Index released = -1;
+  Index rank = 0;
+  for (Index pass = 0;; ++pass) {
+    Index s = 0;
+    for (Index j = 0; j < nv_; ++j) {
+      if (set[j] == 0) continue;
+      box_idx_(s) = static_cast<int>(j);
+      box_val_(s) = set[j] == 1 ? lo(j) : hi(j);
+      ++s;
+    }
+    trial_->copyStateFrom(*saved_);
+    if (s > 0) trial_->fixVariables(box_idx_.head(s), box_val_.head(s));
+    rank = trial_->addLevel(J, ref, damping, rank_threshold, 1.0);
+    const VectorXd& target = trial_->qdot_;
+    if (try_warm) {
+      try_warm = false;
+      bool feasible = true;
+      for (Index j = 0; j < nv_ && feasible; ++j) {
+        feasible =
+            target(j) <= hi(j) + tolerance(j, true) && target(j) >= lo(j) - tolerance(j, false);
+        if (set[j] != 0) {
+          feasible = feasible && std::abs(target(j) - (set[j] == 1 ? lo(j) : hi(j))) <=
+                                     tolerance(j, set[j] == 2);
+        }
+      }
+      if (feasible) {
+        xcur_ = target;
+      } else {
+        for (Index j = 0; j < nv_; ++j) {
+          if (set[j] != 0 &&
+              std::abs(xcur_(j) - (set[j] == 1 ? lo(j) : hi(j))) > tolerance(j, set[j] == 2))
+            set[j] = 0;
+        }
+        --pass;
+        continue;
+      }
+    }
+    if (pass > 0) box_->addPasses(1);
+    // The first bound met on the way from xcur_ to target.
+    Index block = -1;
+    signed char side = 0;
+    double t = 1.0, worst = 0.0;
+    for (Index j = 0; j < nv_; ++j) {
+      if (set[j] != 0) continue;
+      const double above = target(j) - hi(j);
+      const double below = lo(j) - target(j);
+      const bool up = above > below;
+      const double viol = up ? above : below;
+      if (!(viol > tolerance(j, up))) continue;
+      const double room = up ? hi(j) - xcur_(j) : xcur_(j) - lo(j);
+      const double tj = std::clamp(room / (viol + room), 0.0, 1.0);
+      if (block < 0 || tj < t || (tj == t && viol > worst)) {
+        block = j;
+        t = tj;
+        worst = viol;
+        side = up ? 2 : 1;
+      }
+    }
+    if (block >= 0) {
+      // Released, then blocked at once without progress: keep it (degenerate multiplier).
+      if (block == released && t == 0.0) tabu_[block] = 1;
+      released = -1;
+      xcur_ += t * (target - xcur_);
+      set[block] = side;
+      xcur_(block) = side == 2 ? hi(block) : lo(block);
+      if (++changes > cap + nv_) {  // not reached: each addition fixes a free variable
+        box_->markNotConverged();
+        break;
+      }
+      continue;
+    }
+    xcur_ = target;
+    if (s == 0) break;
+    // Multipliers of this level's least squares: d(objective)/d(value) of each held
+    // variable, objective 1/2 ||J x - ref||^2 + damping/2 ||x - x_{i-1}||^2 (the damping
+    // term's share: the fixed step, see fixVariables). A bound held rightly would improve
+    // the objective if moved outward: rate >= 0.
+    Index best = -1;
+    double best_rate = 0.0;
+    for (Index e = 0; e < s; ++e) {
+      const Index j = box_idx_(e);
+      const double g = trial_->grad_(e) + damping * trial_->fix_rate_(e);
+      const double release = set[j] == 2 ? g : -g;  // > 0: moving it inside improves
+      rates[j] = std::abs(release) > trial_->gtol_(e) ? -release : 0.0;  // 0: round-off
+      if (lo(j) == hi(j) || tabu_[j]) continue;
+      if (release > trial_->gtol_(e) && release > best_rate) {
+        best = e;
+        best_rate = release;
+      }
+    }
+    if (best < 0) break;
+    if (changes >= cap) {
+      box_->markNotConverged();
+      break;
+    }
+    released = box_idx_(best);
+    set[released] = 0;
+    ++changes;
+  }
+  box_->addChanges(changes);
+  for (Index j = 0; j < nv_; ++j) {
+    if (set[j] != 0 && lo(j) != hi(j)) box_->markHeld();
+  }
+  // Commit: the null space of the level's own rows, qdot = the level's solution.
+  copyStateFrom(*saved_);
+  addLevelImpl(J, ref, damping, rank_threshold, 1.0, false);
+  qdot_ = xcur_;
+  ++level_count_;
+  return rank;
+}
+
+void Cascade::finishBounded() {
+  const VectorXd& lo = *box_lower_;
+  const VectorXd& hi = *box_upper_;
+  if (box_->held() && r_ > 0) {
+    // The implicit last level, min ||qdot||_W, under the box: where a bound held, the
+    // levels' steps need not be the minimum norm of the final set any more.
+    if (eye_.rows() != nv_) {
+      eye_ = MatrixXd::Identity(nv_, nv_);
+      zero_ = VectorXd::Zero(nv_);
+    }
+    if (has_metric_) {
+      addBoundedLevel(metric_root_, zero_, 0.0, 1e-10);
+    } else {
+      addBoundedLevel(eye_, zero_, 0.0, 1e-10);
+    }
+    --level_count_;  // not one of the caller's levels
+  }
+  qdot_ = qdot_.cwiseMax(lo).cwiseMin(hi);  // round-off of the fixed levels
+  std::vector<Saturation>& out = box_->saturationOut();
+  out.clear();
+  const Index levels = std::min(box_->levels(), level_count_ + 1);
+  for (Index j = 0; j < nv_; ++j) {
+    const bool at_hi = std::isfinite(hi(j)) && qdot_(j) >= hi(j) - 1e-12 * (1.0 + std::abs(hi(j)));
+    const bool at_lo = std::isfinite(lo(j)) && qdot_(j) <= lo(j) + 1e-12 * (1.0 + std::abs(lo(j)));
+    if (!at_hi && !at_lo) continue;
+    Saturation sat;
+    sat.joint = j;
+    sat.side = at_hi ? BoundSide::Upper : BoundSide::Lower;
+    sat.value = at_hi ? hi(j) : lo(j);
+    qdot_(j) = sat.value;  // on the bound, not 1e-16 off it
+    if (lo(j) != hi(j)) {
+      const signed char code = at_hi ? 2 : 1;
+      for (Index l = 0; l < levels; ++l) {
+        if (box_->set(l)[j] == code && box_->rates(l)[j] > 0.0) {
+          sat.level = l;
+          sat.multiplier = box_->rates(l)[j];
+          break;
+        }
+      }
+    }
+    out.push_back(sat);
+  }
+}
+
 double residualNorm(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
                     const VectorXd& qdot) {
   double sq = 0.0;
@@ -569,8 +843,15 @@ const VectorXd& HierarchicalSolver::solve(const std::vector<LevelRef>& levels,
   validate(levels);
   validateBounds(lower, upper, nv_);
   if (active_set_.nv() != nv_) active_set_.resize(nv_);
+  lower_ = lower;
+  upper_ = upper;
   bounded_ = true;
-  active_set_.solve(cascade_, lower, upper, [&](Cascade& c) { addLevels(c, levels); });
+  active_set_.beginSolve();
+  cascade_.setBox(&lower_, &upper_, &active_set_);
+  cascade_.reset();
+  addLevels(cascade_, levels);
+  cascade_.finishLevels();
+  cascade_.setBox(nullptr, nullptr, nullptr);
   finish(levels);
   return cascade_.qdot();
 }

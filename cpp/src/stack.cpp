@@ -99,6 +99,7 @@ Stack::Stack(Index nv, StackOptions options) : nv_(nv), options_(options) {
   pair_above_.setZero(nv);
   saved_.assign(1, VectorXd::Zero(nv));
   transitions_.reserve(16);
+  saturation_.reserve(static_cast<std::size_t>(nv));
   pending_.reserve(16);
   processing_.reserve(16);
   events_.reserve(std::min<std::size_t>(options.max_events > 0 ? options.max_events : 256, 4096));
@@ -1118,14 +1119,13 @@ void Stack::addSpec(Cascade& c, LevelSpec& spec) {
 }
 
 void Stack::evaluateBounded() {
-  // Warm starts: each law starts from the active set of the last step's law with the same
-  // levels, else from the last step's heaviest law. (With damping, a bounded law may have
-  // more than one consistent active set: following the same law's keeps it continuous.)
+  // Warm starts: each law starts from the active sets of the last step's law with the same
+  // levels, else from the last step's heaviest law.
   const std::size_t prev_count = law_count_;
-  if (prev_states_.size() < prev_count) prev_states_.resize(prev_count);
+  if (prev_sets_.size() < prev_count) prev_sets_.resize(prev_count);
   if (prev_signatures_.size() < prev_count) prev_signatures_.resize(prev_count);
   for (std::size_t l = 0; l < prev_count && l < law_sets_.size(); ++l) {
-    prev_states_[l] = law_sets_[l].state();
+    prev_sets_[l].copyWarmStart(law_sets_[l]);
     prev_signatures_[l] = laws_[l].signature;
   }
   const std::size_t prev_heaviest = heaviest_;
@@ -1148,14 +1148,18 @@ void Stack::evaluateBounded() {
         break;
       }
     }
-    law_sets_[l].setState(prev_states_[from]);
+    law_sets_[l].copyWarmStart(prev_sets_[from]);
   }
   // Room for the next step's copies, now (a step whose structure changed may allocate).
-  if (prev_states_.size() < law_count_) prev_states_.resize(law_count_);
+  if (prev_sets_.size() < law_count_) prev_sets_.resize(law_count_);
   if (prev_signatures_.size() < law_count_) prev_signatures_.resize(law_count_);
   for (std::size_t l = 0; l < law_count_; ++l) {
-    prev_states_[l].reserve(static_cast<std::size_t>(nv_));
     prev_signatures_[l].reserve(laws_[l].signature.size());
+    // Levels of the law and its minimum-norm level.
+    const Index depth = static_cast<Index>(laws_[l].levels.size());
+    if (prev_sets_[l].nv() != nv_) prev_sets_[l].resize(nv_);
+    prev_sets_[l].set(depth);
+    law_sets_[l].set(depth);
   }
   if (law_cascade_.nv() != nv_) law_cascade_.resize(nv_, cascade_.maxRows());
   law_cascade_.reserveRows(cascade_.maxRows());
@@ -1170,9 +1174,12 @@ void Stack::evaluateBounded() {
     Law& law = laws_[l];
     if (law.weight <= 0.0 && splits_.empty()) continue;  // no compatibility test needs it
     ActiveSet& set = law_sets_[l];
-    set.solve(law_cascade_, lower_, upper_, [&](Cascade& c) {
-      for (LevelSpec& spec : law.levels) addSpec(c, spec);
-    });
+    set.beginSolve();
+    law_cascade_.setBox(&lower_, &upper_, &set);
+    law_cascade_.reset();
+    for (LevelSpec& spec : law.levels) addSpec(law_cascade_, spec);
+    law_cascade_.finishLevels();
+    law_cascade_.setBox(nullptr, nullptr, nullptr);
     law.qdot = law_cascade_.qdot();
     out.noalias() += law.weight * law.qdot;
     changes_ += set.changes();

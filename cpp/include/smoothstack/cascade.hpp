@@ -13,7 +13,11 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 #include <string>
+#include <vector>
+
+#include "smoothstack/active_set.hpp"
 
 namespace smoothstack {
 
@@ -75,6 +79,14 @@ class Cascade {
   /// Copies the state of another cascade of the same sizes (no allocation).
   void copyStateFrom(const Cascade& other);
 
+  /// Bounded mode: from the next reset(), every level (of weight 1) is solved as its least
+  /// squares under lower <= qdot <= upper in the affine set the levels above leave, with a
+  /// primal active set per level (its warm start and outcome in `state`), and
+  /// finishLevels() adds the minimum-norm level under the box if a bound held. The vectors
+  /// must outlive the pass (validated by the caller). nullptr: unbounded.
+  void setBox(const VectorXd* lower, const VectorXd* upper, ActiveSet* state);
+  bool bounded() const { return box_ != nullptr; }
+
   /// Fixes qdot[idx] = values as an exact first level (call after reset(), before any other
   /// level; idx distinct and in range, values finite: checked by the caller). Through the
   /// levels added next, the cascade then tracks the sensitivity D = d qdot / d values and,
@@ -83,7 +95,8 @@ class Cascade {
   /// of the bound). Allocates on first use only.
   void fixVariables(const Eigen::Ref<const Eigen::VectorXi>& idx,
                     const Eigen::Ref<const VectorXd>& values);
-  /// Ends a pass: the multipliers of the implicit minimum-norm level (level levelCount()).
+  /// Ends a pass. Bounded: the minimum-norm level under the box (if a bound held), then the
+  /// saturation report; else the multipliers of the implicit minimum-norm level.
   void finishLevels();
   /// Number of fixed variables of this pass.
   Index fixedCount() const { return nfix_; }
@@ -105,6 +118,12 @@ class Cascade {
   Index nv_ = 0;
   Index max_rows_ = 0;
   void materialize();
+  Index addBoundedLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
+                        double damping, double rank_threshold);
+  void prepareScratch();
+  void finishBounded();
+  int metric_rev_ = 0;    // changes of the metric, for the scratch cascades
+  int metric_seen_ = -1;  // (a scratch cascade) the metric revision it holds
   Index addLevelImpl(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
                      double damping, double rank_threshold, double weight, bool track);
   void recordMultipliers(const VectorXd& gradient, const VectorXd& tolerance, double damping);
@@ -126,6 +145,22 @@ class Cascade {
   VectorXd fixval_;       // the fixed values
   VectorXd mtau_;         // Householder coefficients of the damped least squares
   MatrixXd metric_;       // W, for the minimum W-norm level's multipliers
+  MatrixXd metric_root_;  // U with W = U^T U: the minimum W-norm level as a task
+  VectorXd fix_rate_;     // per fixed variable: (qdot after - before the fixed level)^T W D
+  VectorXd xbefore_;
+
+  // Bounded mode (setBox)
+  const VectorXd* box_lower_ = nullptr;
+  const VectorXd* box_upper_ = nullptr;
+  ActiveSet* box_ = nullptr;
+  std::unique_ptr<Cascade> saved_;  // the levels above the level being solved
+  std::unique_ptr<Cascade> trial_;  // that level with its held variables fixed
+  VectorXd xcur_, xprev_;
+  Eigen::VectorXi box_idx_;
+  VectorXd box_val_;
+  MatrixXd eye_;  // the minimum-norm level's Jacobian (identity), sized on first use
+  VectorXd zero_;
+  std::vector<char> tabu_;
 
   Index off_ = 0;          // directions used by the levels above (K); Z = Z0 Q(:, K:)
   Index r_ = 0;            // dimension of the null space left

@@ -55,6 +55,7 @@ class HierarchicalSolver {
   SolverOptions options_;
   Cascade cascade_;
   ActiveSet active_set_;
+  VectorXd lower_, upper_;
   bool bounded_ = false;
   std::vector<LevelDiagnostics> diagnostics_;
 };

@@ -349,7 +349,7 @@ class Stack {
   std::size_t law_count_ = 0;
   std::vector<Split> splits_;
   std::vector<ActiveSet> law_sets_;  // warm starts, per law index
-  std::vector<std::vector<signed char>> prev_states_;
+  std::vector<ActiveSet> prev_sets_;
   std::vector<std::vector<const Task*>> prev_signatures_;
   Cascade law_cascade_;
   std::size_t heaviest_ = 0;
