@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <cstdio>
 
 #include "smoothstack/errors.hpp"
 
@@ -609,6 +610,9 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
         side = up ? 2 : 1;
       }
     }
+#ifdef SS_DEBUG_AS
+    if (block >= 0) fprintf(stderr, "L%ld pass %ld block j%ld side %d t=%.3g (released %ld)\n", (long)level, (long)pass, (long)block, side, t, (long)released);
+#endif
     if (block >= 0) {
       // Released, then blocked at once without progress: keep it (degenerate multiplier).
       if (block == released && t == 0.0) tabu_[block] = 1;
@@ -623,6 +627,12 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
       continue;
     }
     xcur_ = target;
+#ifdef SS_DEBUG_AS
+    fprintf(stderr, "L%ld pass %ld s=%ld set:", (long)level, (long)pass, (long)s);
+    for (Index j = 0; j < nv_; ++j) if (set[j]) fprintf(stderr, " %ld%c", (long)j, set[j]==1?'-':'+');
+    for (Index e = 0; e < s; ++e) { double g = trial_->grad_(e) + damping * trial_->fix_rate_(e); fprintf(stderr, " [j%d r=%.3g tol=%.1g%s]", box_idx_(e), set[box_idx_(e)]==2?g:-g, trial_->gtol_(e), tabu_[box_idx_(e)]?" tabu":""); }
+    fprintf(stderr, "\n");
+#endif
     if (s == 0) break;
     // Multipliers of this level's least squares: d(objective)/d(value) of each held
     // variable, objective 1/2 ||J x - ref||^2 + damping/2 ||x - x_{i-1}||^2 (the damping

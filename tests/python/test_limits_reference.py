@@ -395,9 +395,16 @@ def test_moving_box_sequence_on_one_solver():
         _check_against_reference(levels, nv, centre - half, centre + half, q, ("moving", k))
 
 
+def _damped_iterates(levels, damping):
+    """The damped cascade's q̇ after each level (the solutions of its first k levels)."""
+    return [smoothstack.solve(levels[:k], damping=damping) for k in range(1, len(levels) + 1)]
+
+
 def test_bounds_with_damping_are_still_hard():
-    """With damping the levels' optimum changes, the box does not: qdot stays inside and
-    a box that contains the damped free solution changes nothing."""
+    """With damping the levels' optimum changes, the box does not: qdot stays inside, and
+    a box that contains every level's damped solution changes nothing. (Each damped level
+    is a least squares under the box, so a box that an intermediate level's solution
+    leaves does change the result, even if the last level's comes back inside it.)"""
     rng = np.random.default_rng(124)
     for trial in range(30):
         levels, nv, lower, upper = random_problem(rng, KINDS[trial % len(KINDS)])
@@ -405,7 +412,7 @@ def test_bounds_with_damping_are_still_hard():
         assert np.all(np.isfinite(q))
         assert_inside(q, lower, upper, (trial, q))
         damped = smoothstack.solve(levels, damping=1e-2)
-        wide = np.abs(damped) + 1.0
+        wide = np.max(np.abs(_damped_iterates(levels, 1e-2)), axis=0) + 1.0
         np.testing.assert_allclose(
             smoothstack.solve(levels, damping=1e-2, lower=-wide, upper=wide), damped, atol=1e-12
         )
@@ -415,16 +422,7 @@ def test_bounds_with_damping_are_still_hard():
     "damping",
     [
         0.0,
-        pytest.param(
-            1e-2,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="with damping, solve() jumps when a bound activates: J1=[1 1 0], r1=1, "
-                "J2=[0 1 1], r2=1, damping 1e-2: unbounded qdot=[0.331126, 0.663899, "
-                "0.332773]; upper[1]=qdot[1]-1e-7 gives qdot[0]=0.332773 (a 1.6e-3 jump for a "
-                "2e-7 move of the bound; the jump grows with the damping, none undamped)",
-            ),
-        ),
+        1e-2,
     ],
 )
 def test_solution_continuous_in_the_bounds_at_activation(damping):
@@ -444,7 +442,10 @@ def test_solution_continuous_in_the_bounds_at_activation(damping):
             upper = np.full(nv, np.inf)
             upper[j] = free[j] + shift
             qs.append(smoothstack.solve(levels, damping=damping, upper=upper))
-        np.testing.assert_allclose(qs[0], free, atol=1e-12)  # not active yet
+        # Not active yet -- if no level's solution goes beyond it on the way (damped, each
+        # level's least squares meets the box, see test_bounds_with_damping_are_still_hard).
+        if max(x[j] for x in _damped_iterates(levels, damping)) <= free[j] + eps:
+            np.testing.assert_allclose(qs[0], free, atol=1e-12)
         jump = float(np.abs(qs[1] - qs[0]).max())
         worst = max(worst, jump)
         assert jump <= 1e3 * eps * (1.0 + np.abs(free).max()), (trial, damping, j, jump)
