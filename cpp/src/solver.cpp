@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
-#include <cstdio>
 
 #include "smoothstack/errors.hpp"
 
@@ -610,9 +609,6 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
         side = up ? 2 : 1;
       }
     }
-#ifdef SS_DEBUG_AS
-    if (block >= 0) fprintf(stderr, "L%ld pass %ld block j%ld side %d t=%.3g (released %ld)\n", (long)level, (long)pass, (long)block, side, t, (long)released);
-#endif
     if (block >= 0) {
       // Released, then blocked at once without progress: keep it (degenerate multiplier).
       if (block == released && t == 0.0) tabu_[block] = 1;
@@ -627,12 +623,6 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
       continue;
     }
     xcur_ = target;
-#ifdef SS_DEBUG_AS
-    fprintf(stderr, "L%ld pass %ld s=%ld set:", (long)level, (long)pass, (long)s);
-    for (Index j = 0; j < nv_; ++j) if (set[j]) fprintf(stderr, " %ld%c", (long)j, set[j]==1?'-':'+');
-    for (Index e = 0; e < s; ++e) { double g = trial_->grad_(e) + damping * trial_->fix_rate_(e); fprintf(stderr, " [j%d r=%.3g tol=%.1g%s]", box_idx_(e), set[box_idx_(e)]==2?g:-g, trial_->gtol_(e), tabu_[box_idx_(e)]?" tabu":""); }
-    fprintf(stderr, "\n");
-#endif
     if (s == 0) break;
     // Multipliers of this level's least squares: d(objective)/d(value) of each held
     // variable, objective 1/2 ||J x - ref||^2 + damping/2 ||x - x_{i-1}||^2 (the damping
@@ -697,15 +687,20 @@ void Cascade::finishBounded() {
     const bool at_hi = std::isfinite(hi(j)) && qdot_(j) >= hi(j) - 1e-12 * (1.0 + std::abs(hi(j)));
     const bool at_lo = std::isfinite(lo(j)) && qdot_(j) <= lo(j) + 1e-12 * (1.0 + std::abs(lo(j)));
     if (!at_hi && !at_lo) continue;
+    // A joint that merely rests on a bound no level holds (an unused joint at a limit) is
+    // not reported: the box changes nothing there, as in the unbounded solve.
+    const signed char held = at_hi ? 2 : 1;
+    bool in_set = lo(j) == hi(j);
+    for (Index l = 0; l < levels && !in_set; ++l) in_set = box_->set(l)[j] == held;
+    if (!in_set) continue;
     Saturation sat;
     sat.joint = j;
     sat.side = at_hi ? BoundSide::Upper : BoundSide::Lower;
     sat.value = at_hi ? hi(j) : lo(j);
     qdot_(j) = sat.value;  // on the bound, not 1e-16 off it
     if (lo(j) != hi(j)) {
-      const signed char code = at_hi ? 2 : 1;
       for (Index l = 0; l < levels; ++l) {
-        if (box_->set(l)[j] == code && box_->rates(l)[j] > 0.0) {
+        if (box_->set(l)[j] == held && box_->rates(l)[j] > 0.0) {
           sat.level = l;
           sat.multiplier = box_->rates(l)[j];
           break;

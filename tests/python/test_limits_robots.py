@@ -21,6 +21,7 @@ independent computations:
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import smoothstack
@@ -103,6 +104,12 @@ def assert_inside(q, lower, upper, context, tol=1e-12):
     up = np.where(np.isfinite(upper), upper, 0.0)
     assert np.all(q >= lower - tol * (1.0 + np.abs(lo))), (context, q - lower)
     assert np.all(q <= upper + tol * (1.0 + np.abs(up))), (context, upper - q)
+
+
+# Undamped, TALOS's stretched arms make the hand levels nearly singular: two optima of a
+# level 1e-9 apart in its residual can be 0.4 apart in the posture's below, so warm-started
+# and fresh solves need not agree. Damped, every level's least squares is strictly convex.
+DAMPING_OF = {"panda": 0.0, "talos": 1e-3}
 
 
 def levels_of(stack) -> list:
@@ -256,7 +263,8 @@ def test_lower_tasks_do_not_disturb_higher_ones_beyond_the_box(robots, name):
     q0 = np.array(robot.q0)
     robot.update(q0)
     rng = np.random.default_rng(3)
-    stack = smoothstack.Stack(robot.nv, damping=0.0)
+    d = DAMPING_OF[name]
+    stack = smoothstack.Stack(robot.nv, damping=d)
     if name == "panda":
         # Elbow (joint 4, range [-3.07, -0.07]) pushed beyond its upper limit, then the
         # hand reaching far away (the arm wants to stretch through the limit).
@@ -279,7 +287,7 @@ def test_lower_tasks_do_not_disturb_higher_ones_beyond_the_box(robots, name):
         lower, upper = stack.bounds
         assert_inside(qdot, lower, upper, (name, k))
         levels = levels_of(stack)
-        full = smoothstack.solve(levels, lower=lower, upper=upper)
+        full = smoothstack.solve(levels, damping=d, lower=lower, upper=upper)
         # The stack's step (warm-started) is as good as a fresh solve, level by level. Not
         # equal q̇: undamped, TALOS's stretched arms make a level nearly singular, and two
         # optima of it 1e-7 apart in J x can be rad/s apart in q̇.
@@ -290,13 +298,13 @@ def test_lower_tasks_do_not_disturb_higher_ones_beyond_the_box(robots, name):
             if res_step < res_fresh - tol:
                 break  # strictly better there: the levels below are free to differ
         for i in range(len(levels) - 1):
-            alone = smoothstack.solve(levels[: i + 1], lower=lower, upper=upper)
+            alone = smoothstack.solve(levels[: i + 1], damping=d, lower=lower, upper=upper)
             J, r = levels[i]
             res_full = np.linalg.norm(J @ qdot - r)
             res_alone = np.linalg.norm(J @ alone - r)
             # 1e-6: the nearly singular arms again (optima 1e-7 apart in a level's residual).
             assert abs(res_full - res_alone) <= 1e-6 * (1 + np.linalg.norm(r)), (k, i)
-            free = smoothstack.solve(levels[: i + 1])
+            free = smoothstack.solve(levels[: i + 1], damping=d)
             worse[0] += res_alone > np.linalg.norm(J @ free - r) + 1e-6
         assert violation(robot, q) <= ROUND_OFF, (name, k)
 
@@ -433,11 +441,11 @@ def test_stack_limit_options_are_those_of_velocity_bounds(robots):
 PANDA_ELBOW = 3  # q and v index of panda_joint4, range [-3.07, -0.07]
 
 
-def oscillating_run(robot, dt, duration=3.0, limits=True, clip=False):
+def oscillating_run(robot, dt, duration=3.0, limits=True, clip=False, damping=0.0):
     """A posture task whose elbow target oscillates across the upper limit. Returns the
     qdot of every step, the number of steps with a saturated joint, and the number of
     activations and releases of a bound."""
-    stack = smoothstack.Stack(robot.nv, damping=0.0, joint_limits=limits)
+    stack = smoothstack.Stack(robot.nv, damping=damping, joint_limits=limits)
     posture = PostureTask("posture", robot, gain=6.0)
     stack.push(posture, duration=0.0)
     qmax = robot.upper_limits[PANDA_ELBOW]
@@ -473,9 +481,10 @@ def max_jump(qdots) -> float:
     return float(np.abs(np.diff(qdots, axis=0)).max())
 
 
-def test_continuity_when_limits_activate_and_release(robots):
+@pytest.mark.parametrize("damping", [0.0, 1e-2])
+def test_continuity_when_limits_activate_and_release(robots, damping):
     robot = robots("panda")
-    runs = {dt: oscillating_run(robot, dt) for dt in (0.01, 0.005)}
+    runs = {dt: oscillating_run(robot, dt, damping=damping) for dt in (0.01, 0.005)}
     for _, saturated, changes in runs.values():
         assert saturated > 20 and changes >= 3  # the limit activates and releases
     ratio = max_jump(runs[0.005][0]) / max_jump(runs[0.01][0])
@@ -487,13 +496,13 @@ def test_continuity_when_limits_activate_and_release(robots):
     assert max_jump(clipped[0.005]) > 3.0 * max_jump(runs[0.005][0])
 
 
-def transitions_run(robot, dt):
+def transitions_run(robot, dt, damping=0.0):
     """TALOS: waist, a joint task driving the left elbow and the torso beyond their limits;
     during the saturation a hand task is inserted, swapped above the joint task, and the
     joint task removed, each with a 0.3 s transition."""
     q0 = np.array(robot.q0)
     robot.update(q0)
-    stack = smoothstack.Stack(robot.nv, damping=0.0, skip_compatible=False)
+    stack = smoothstack.Stack(robot.nv, damping=damping, skip_compatible=False)
     stack.push(FrameTask("waist", robot, "base_link", gain=2.0), duration=0.0)
     bend = {"arm_left_4_joint": 0.6, "torso_2_joint": 1.2}
     stack.push(JointTask("bend", robot, list(bend), bend, gain=4.0), duration=0.0)
@@ -522,10 +531,58 @@ def transitions_run(robot, dt):
     return np.array(qdots), saturated
 
 
-def test_insertions_and_swaps_during_saturation_are_continuous(robots):
+# Damped (as on a real robot), a bound that activates below the first level used to make
+# qdot jump by O(damping) (0.37 rad/s on the TALOS benchmark): each level's least squares is
+# now solved under the box, strictly convex, so its solution is continuous.
+@pytest.mark.parametrize("damping", [0.0, 1e-2])
+def test_insertions_and_swaps_during_saturation_are_continuous(robots, damping):
     robot = robots("talos")
-    runs = {dt: transitions_run(robot, dt) for dt in (0.004, 0.002)}
+    runs = {dt: transitions_run(robot, dt, damping) for dt in (0.004, 0.002)}
     for _, saturated in runs.values():
         assert saturated > 50  # transitions under way while joints are saturated
     ratio = max_jump(runs[0.002][0]) / max_jump(runs[0.004][0])
+    assert ratio < 0.7, ratio
+
+
+def circling_hands_run(robot, dt, seconds=1.5):
+    """TALOS, damping 1e-2: the waist held above two hands whose targets circle beyond
+    reach (benchmarks/bench_limits.py's problem): arm joints saturate and release over and
+    over. Returns the qdot of every step and the number of steps with a saturated joint."""
+    q = np.array(robot.configurations["half_sitting"], dtype=np.float64)
+    robot.update(q)
+    frames = {"waist": "base_link", "right": "gripper_right_base_link"}
+    frames["left"] = "gripper_left_base_link"
+    start = {n: robot.frame_placement(f) for n, f in frames.items()}
+    tasks = {n: FrameTask(n, robot, f, target=start[n], gain=2.0) for n, f in frames.items()}
+    stack = smoothstack.Stack(robot.nv, damping=1e-2)
+    for task in tasks.values():
+        stack.push(task, duration=0.0)
+    qdots, saturated = [], 0
+    for k in range(int(round(seconds / dt))):
+        phase = 2.0 * np.pi * k * dt / 1.5
+        for name, side in (("right", -1.0), ("left", 1.0)):
+            T = start[name]
+            circle = np.array([0.4, 0.15 * side, 0.25]) + 0.15 * np.array(
+                [0.0, np.cos(phase), np.sin(phase)]
+            )
+            tasks[name].set_target(pin.SE3(T.rotation, T.translation + circle))
+        qdot = stack.step(dt, q)
+        lower, upper = stack.bounds
+        assert_inside(qdot, lower, upper, (dt, k))
+        saturated += bool(stack.saturation)
+        qdots.append(qdot)
+        q = robot.integrate(q, qdot, dt)
+        assert violation(robot, q) <= ROUND_OFF, (dt, k)
+    return np.array(qdots), saturated
+
+
+def test_damped_activation_below_the_first_level_is_continuous(robots):
+    """The bounds hold the arms, two levels below the waist: with the box fixed once above
+    the damped levels, qdot jumped by O(damping) there (0.37 rad/s here, the same at half
+    the period); each level solved under the box, the jumps halve with the period."""
+    robot = robots("talos")
+    runs = {dt: circling_hands_run(robot, dt) for dt in (0.002, 0.001)}
+    for _, saturated in runs.values():
+        assert saturated > 200
+    ratio = max_jump(runs[0.001][0]) / max_jump(runs[0.002][0])
     assert ratio < 0.7, ratio

@@ -15,14 +15,16 @@ enum class BoundSide { Lower, Upper };
 /// "lower" or "upper".
 const char* toString(BoundSide side) noexcept;
 
-/// A variable held at a bound by the last solve.
+/// A variable held at a bound by the last solve: some level's least squares holds it there,
+/// or lower = upper. (A variable that only rests on a bound, e.g. an unused joint at its
+/// limit, is not one: the box changes nothing there.)
 struct Saturation {
   Index joint = 0;  ///< index in qdot (the tangent space)
   BoundSide side = BoundSide::Upper;
   double value = 0.0;  ///< the bound, = qdot[joint]
   /// The first level whose least squares holds it at the bound (0 = the first task level;
-  /// the number of levels = the implicit minimum-norm level); -1: it rests there without
-  /// any level pushing it (e.g. lower = upper, or moved there by a level it does not limit).
+  /// the number of levels = the implicit minimum-norm level); -1: no level pushes it
+  /// (lower = upper, or held with a zero multiplier).
   Index level = -1;
   /// That level's multiplier, >= 0: the rate at which its objective (1/2 ||J qdot - ref||^2,
   /// plus damping) would improve per unit the bound moved outward.
