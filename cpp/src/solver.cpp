@@ -53,7 +53,6 @@ void Cascade::setMetric(const MatrixXd& W) {
   llt.matrixU().solveInPlace(Z0_);  // U = L^T, so Z0 = U^{-1} = L^{-T}
   metric_scale_ = Z0_.colwise().norm().maxCoeff();
   metric_ = W;
-  metric_root_ = llt.matrixU();
   has_metric_ = true;
   ++metric_rev_;
   reset();
@@ -481,6 +480,7 @@ void Cascade::prepareScratch() {
     }
   }
   if (xcur_.size() != nv_) {
+    proj_.resize(nv_);
     xcur_.resize(nv_);
     xprev_.resize(nv_);
     box_idx_.resize(nv_);
@@ -491,7 +491,7 @@ void Cascade::prepareScratch() {
 
 Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
                                const Eigen::Ref<const VectorXd>& ref, double damping,
-                               double rank_threshold) {
+                               double rank_threshold, bool min_norm) {
   // The level's least squares under the box, in the affine set x_{i-1} + range(Z) the levels
   // above leave -- itself inside the box. A primal active set: the iterate x stays feasible;
   // each pass solves the level with its held variables fixed (an exact level in this null
@@ -518,7 +518,7 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
   auto tolerance = [&](Index j, bool up) { return 1e-12 * (1.0 + std::abs(up ? hi(j) : lo(j))); };
   saved_->copyStateFrom(*this);
   xprev_ = qdot_;
-  if (!any) {
+  if (!any && !min_norm) {  // (the minimum-norm level tried it already: minNormStepInBox)
     // The common case: the level's unbounded solution is inside the box.
     const Index k = addLevelImpl(J, ref, damping, rank_threshold, 1.0, false);
     bool inside = true;
@@ -563,7 +563,16 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
     }
     trial_->copyStateFrom(*saved_);
     if (s > 0) trial_->fixVariables(box_idx_.head(s), box_val_.head(s));
-    rank = trial_->addLevel(J, ref, damping, rank_threshold, 1.0);
+    if (min_norm) {
+      // min 1/2 ||x||_W^2 in the affine set left: the projection, and the multipliers of
+      // the held variables as the unbounded cascade's last level gives them (x^T W D).
+      trial_->projectMinNorm(proj_);
+      trial_->qdot_ = proj_;
+      trial_->finishLevels();
+      rank = trial_->r_;
+    } else {
+      rank = trial_->addLevel(J, ref, damping, rank_threshold, 1.0);
+    }
     const VectorXd& target = trial_->qdot_;
     if (try_warm) {
       try_warm = false;
@@ -654,12 +663,69 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
   for (Index j = 0; j < nv_; ++j) {
     if (set[j] != 0 && lo(j) != hi(j)) box_->markHeld();
   }
-  // Commit: the null space of the level's own rows, qdot = the level's solution.
-  copyStateFrom(*saved_);
-  addLevelImpl(J, ref, damping, rank_threshold, 1.0, false);
+  // Commit: the null space of the level's own rows (none needed below the minimum-norm
+  // level), qdot = the level's solution.
+  if (!min_norm) {
+    copyStateFrom(*saved_);
+    addLevelImpl(J, ref, damping, rank_threshold, 1.0, false);
+  }
   qdot_ = xcur_;
   ++level_count_;
   return rank;
+}
+
+void Cascade::projectMinNorm(VectorXd& out) {
+  // The minimum W-norm point of qdot + range(Z): qdot - Z Z^T W qdot (Z^T W Z = I).
+  const Index K = off_;
+  const Index r = r_;
+  auto u = u_.head(r);
+  if (has_metric_) {
+    out.noalias() = metric_ * qdot_;
+  } else {
+    out = qdot_;
+  }
+  if (!explicit_) {
+    // Z^T g = rows K.. of Q^T Z0^T g; Z u = Z0 Q [0; u].
+    if (has_metric_) {
+      v_.noalias() = Z0_.transpose() * out;
+    } else {
+      v_ = out;
+    }
+    for (Index j = 0; j < K; ++j) {
+      v_.tail(nv_ - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, nv_ - j - 1), hcoeffs_(j),
+                                                 work_.data());
+    }
+    u = v_.tail(r);
+    v_.head(K).setZero();
+    v_.tail(r) = u;
+    for (Index j = K - 1; j >= 0; --j) {
+      v_.tail(nv_ - j).applyHouseholderOnTheLeft(H_.col(j).segment(j + 1, nv_ - j - 1), hcoeffs_(j),
+                                                 work_.data());
+    }
+    if (has_metric_) {
+      out.noalias() = Z0_ * v_;
+    } else {
+      out = v_;
+    }
+  } else {
+    u.noalias() = Zbuf_.middleCols(off_, r).transpose() * out;
+    out.noalias() = Zbuf_.middleCols(off_, r) * u;
+  }
+  out = qdot_ - out;
+}
+
+bool Cascade::minNormStepInBox() {
+  // The unbounded minimum-norm level, taken if it stays inside the box.
+  projectMinNorm(proj_);
+  const VectorXd& lo = *box_lower_;
+  const VectorXd& hi = *box_upper_;
+  for (Index j = 0; j < nv_; ++j) {
+    if (!(proj_(j) <= hi(j) + 1e-12 * (1.0 + std::abs(hi(j))) &&
+          proj_(j) >= lo(j) - 1e-12 * (1.0 + std::abs(lo(j)))))
+      return false;
+  }
+  qdot_ = proj_;
+  return true;
 }
 
 void Cascade::finishBounded() {
@@ -668,16 +734,19 @@ void Cascade::finishBounded() {
   if (box_->held() && r_ > 0) {
     // The implicit last level, min ||qdot||_W, under the box: where a bound held, the
     // levels' steps need not be the minimum norm of the final set any more.
-    if (eye_.rows() != nv_) {
-      eye_ = MatrixXd::Identity(nv_, nv_);
-      zero_ = VectorXd::Zero(nv_);
-    }
-    if (has_metric_) {
-      addBoundedLevel(metric_root_, zero_, 0.0, 1e-10);
+    // Its unbounded solution first: strictly convex, so if inside the box it is the answer
+    // (the common case, and no QR of an nv-row level).
+    if (minNormStepInBox()) {
+      std::vector<signed char>& set = box_->set(level_count_);
+      std::vector<double>& rates = box_->rates(level_count_);
+      for (Index j = 0; j < nv_; ++j) {
+        set[j] = lo(j) == hi(j) ? 1 : 0;
+        rates[j] = 0.0;
+      }
     } else {
-      addBoundedLevel(eye_, zero_, 0.0, 1e-10);
+      addBoundedLevel(sel_.topRows(0), u_.head(0), 0.0, 0.0, true);
+      --level_count_;  // not one of the caller's levels
     }
-    --level_count_;  // not one of the caller's levels
   }
   qdot_ = qdot_.cwiseMax(lo).cwiseMin(hi);  // round-off of the fixed levels
   std::vector<Saturation>& out = box_->saturationOut();

@@ -643,3 +643,27 @@ def test_stack_transitions_under_a_box_stay_inside_it():
     # Continuity: the largest step change over the blends is of the order of dt / duration.
     jumps = np.abs(np.diff(np.array(qs), axis=0)).max(axis=1)
     assert jumps.max() < 0.25 * np.abs(free).max() + 1.0, jumps.max()
+
+
+def test_minimum_w_norm_under_the_box_is_the_scaled_problem():
+    """weight=W, diagonal: in y = sqrt(W) x the minimum W-norm problem is the plain one,
+    with J / sqrt(w) and the box times sqrt(w) (still a box). Both solved under the box,
+    undamped and damped (the damping acts in the W-orthonormal coordinates, i.e. on y)."""
+    rng = np.random.default_rng(77)
+    compared = 0
+    for trial in range(120):
+        levels, nv, lower, upper = random_problem(rng, KINDS[trial % len(KINDS)])
+        w = np.exp(rng.uniform(-1.5, 1.5, nv))
+        s = np.sqrt(w)
+        scaled = [(np.asarray(J) / s, np.asarray(r)) for J, r in levels]
+        for damping in (0.0, 1e-2):
+            x = smoothstack.solve(
+                levels, damping=damping, weight=np.diag(w), lower=lower, upper=upper
+            )
+            y = smoothstack.solve(scaled, damping=damping, lower=lower * s, upper=upper * s)
+            assert_inside(x, lower, upper, (trial, damping))
+            np.testing.assert_allclose(
+                x, y / s, atol=1e-8 * (1 + np.abs(x).max()), err_msg=str((trial, damping))
+            )
+            compared += 1
+    assert compared == 240

@@ -118,12 +118,15 @@ class Cascade {
   Index nv_ = 0;
   Index max_rows_ = 0;
   void materialize();
+  // min_norm: the minimum-norm level under the box (J, ref unused).
   Index addBoundedLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
-                        double damping, double rank_threshold);
+                        double damping, double rank_threshold, bool min_norm = false);
   void prepareScratch();
   void finishBounded();
-  int metric_rev_ = 0;    // changes of the metric, for the scratch cascades
-  int metric_seen_ = -1;  // (a scratch cascade) the metric revision it holds
+  bool minNormStepInBox();
+  void projectMinNorm(VectorXd& out);  // out = the minimum-norm point of qdot + range(Z)
+  int metric_rev_ = 0;                 // changes of the metric, for the scratch cascades
+  int metric_seen_ = -1;               // (a scratch cascade) the metric revision it holds
   Index addLevelImpl(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
                      double damping, double rank_threshold, double weight, bool track);
   void recordMultipliers(const VectorXd& gradient, const VectorXd& tolerance, double damping);
@@ -145,7 +148,6 @@ class Cascade {
   VectorXd fixval_;       // the fixed values
   VectorXd mtau_;         // Householder coefficients of the damped least squares
   MatrixXd metric_;       // W, for the minimum W-norm level's multipliers
-  MatrixXd metric_root_;  // U with W = U^T U: the minimum W-norm level as a task
   VectorXd fix_rate_;     // per fixed variable: (qdot after - before the fixed level)^T W D
   VectorXd xbefore_;
 
@@ -155,11 +157,9 @@ class Cascade {
   ActiveSet* box_ = nullptr;
   std::unique_ptr<Cascade> saved_;  // the levels above the level being solved
   std::unique_ptr<Cascade> trial_;  // that level with its held variables fixed
-  VectorXd xcur_, xprev_;
+  VectorXd xcur_, xprev_, proj_;
   Eigen::VectorXi box_idx_;
   VectorXd box_val_;
-  MatrixXd eye_;  // the minimum-norm level's Jacobian (identity), sized on first use
-  VectorXd zero_;
   std::vector<char> tabu_;
 
   Index off_ = 0;          // directions used by the levels above (K); Z = Z0 Q(:, K:)
