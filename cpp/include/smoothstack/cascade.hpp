@@ -87,8 +87,9 @@ class Cascade {
   void setBox(const VectorXd* lower, const VectorXd* upper, ActiveSet* state);
   bool bounded() const { return box_ != nullptr; }
 
-  /// Fixes qdot[idx] = values as an exact first level (call after reset(), before any other
-  /// level; idx distinct and in range, values finite: checked by the caller). Through the
+  /// Fixes qdot[idx] = values as an exact level in the null space the levels above leave
+  /// (the bounded mode does it for the variables a level holds at a bound; idx distinct and
+  /// in range, values finite, reachable in that null space: checked by the caller). Through the
   /// levels added next, the cascade then tracks the sensitivity D = d qdot / d values and,
   /// per level, the derivative of the level's objective with respect to each fixed value at
   /// the qdot of the levels above (the envelope theorem makes it the lexicographic multiplier
