@@ -1122,16 +1122,14 @@ void Stack::evaluateBounded() {
   // Warm starts: each law starts from the active sets of the last step's law with the same
   // levels, else from the last step's heaviest law.
   const std::size_t prev_count = law_count_;
-  if (prev_sets_.size() < prev_count) prev_sets_.resize(prev_count);
-  if (prev_signatures_.size() < prev_count) prev_signatures_.resize(prev_count);
-  for (std::size_t l = 0; l < prev_count && l < law_sets_.size(); ++l) {
-    prev_sets_[l].copyWarmStart(law_sets_[l]);
-    prev_signatures_[l] = laws_[l].signature;
+  if (warm_.size() < prev_count) warm_.resize(prev_count);
+  for (std::size_t l = 0; l < prev_count; ++l) {
+    warm_[l].set.copyWarmStart(laws_[l].set);
+    warm_[l].signature = laws_[l].signature;
   }
   const std::size_t prev_heaviest = heaviest_;
-  const bool have_prev = prev_count > 0 && !law_sets_.empty();
+  const bool have_prev = prev_count > 0;
   buildLaws();
-  if (law_sets_.size() < law_count_) law_sets_.resize(law_count_);
   for (std::size_t l = 0; l < law_count_; ++l) {
     Law& law = laws_[l];
     law.signature.clear();
@@ -1139,27 +1137,26 @@ void Stack::evaluateBounded() {
       law.signature.push_back(spec.a);
       law.signature.push_back(spec.b);
     }
-    if (law_sets_[l].nv() != nv_) law_sets_[l].resize(nv_);
+    if (law.set.nv() != nv_) law.set.resize(nv_);
     if (!have_prev) continue;
     std::size_t from = prev_heaviest < prev_count ? prev_heaviest : 0;
     for (std::size_t p = 0; p < prev_count; ++p) {
-      if (prev_signatures_[p] == law.signature) {
+      if (warm_[p].signature == law.signature) {
         from = p;
         break;
       }
     }
-    law_sets_[l].copyWarmStart(prev_sets_[from]);
+    law.set.copyWarmStart(warm_[from].set);
   }
   // Room for the next step's copies, now (a step whose structure changed may allocate).
-  if (prev_sets_.size() < law_count_) prev_sets_.resize(law_count_);
-  if (prev_signatures_.size() < law_count_) prev_signatures_.resize(law_count_);
+  if (warm_.size() < law_count_) warm_.resize(law_count_);
   for (std::size_t l = 0; l < law_count_; ++l) {
-    prev_signatures_[l].reserve(laws_[l].signature.size());
+    warm_[l].signature.reserve(laws_[l].signature.size());
     // Levels of the law and its minimum-norm level.
     const Index depth = static_cast<Index>(laws_[l].levels.size());
-    if (prev_sets_[l].nv() != nv_) prev_sets_[l].resize(nv_);
-    prev_sets_[l].set(depth);
-    law_sets_[l].set(depth);
+    if (warm_[l].set.nv() != nv_) warm_[l].set.resize(nv_);
+    warm_[l].set.set(depth);
+    laws_[l].set.set(depth);
   }
   if (law_cascade_.nv() != nv_) law_cascade_.resize(nv_, cascade_.maxRows());
   law_cascade_.reserveRows(cascade_.maxRows());
@@ -1173,7 +1170,7 @@ void Stack::evaluateBounded() {
   for (std::size_t l = 0; l < law_count_; ++l) {
     Law& law = laws_[l];
     if (law.weight <= 0.0 && splits_.empty()) continue;  // no compatibility test needs it
-    ActiveSet& set = law_sets_[l];
+    ActiveSet& set = law.set;
     set.beginSolve();
     law_cascade_.setBox(&lower_, &upper_, &set);
     law_cascade_.reset();
@@ -1187,11 +1184,11 @@ void Stack::evaluateBounded() {
   }
   // Round-off of the blend must not leave the box.
   out = out.cwiseMax(lower_).cwiseMin(upper_);
-  saturation_ = law_sets_[heaviest_].saturation();
+  saturation_ = laws_[heaviest_].set.saturation();
   any_saturated_ = false;
   for (std::size_t l = 0; l < law_count_; ++l) {
     if (laws_[l].weight > 0.0 || !splits_.empty())
-      any_saturated_ = any_saturated_ || !law_sets_[l].saturation().empty();
+      any_saturated_ = any_saturated_ || !laws_[l].set.saturation().empty();
   }
   // Compatibility of the swaps under test: the bounded laws of both orders must agree.
   for (const Split& sp : splits_) {

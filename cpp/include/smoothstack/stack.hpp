@@ -286,6 +286,11 @@ class Stack {
     std::vector<LevelSpec> levels;
     std::vector<const Task*> signature;  // its tasks, in order: the same law from step to step
     VectorXd qdot;
+    ActiveSet set;  // its bounds per level: warm start and outcome
+  };
+  struct WarmStart {  // a law of the last step: what the same law starts from
+    ActiveSet set;
+    std::vector<const Task*> signature;
   };
   struct Split {
     Transition* tr;  // a swap whose compatibility is tested: laws l and l + bit differ by it
@@ -348,9 +353,7 @@ class Stack {
   std::vector<Law> laws_;
   std::size_t law_count_ = 0;
   std::vector<Split> splits_;
-  std::vector<ActiveSet> law_sets_;  // warm starts, per law index
-  std::vector<ActiveSet> prev_sets_;
-  std::vector<std::vector<const Task*>> prev_signatures_;
+  std::vector<WarmStart> warm_;  // the last step's laws, by index
   Cascade law_cascade_;
   std::size_t heaviest_ = 0;
   bool any_saturated_ = false;
