@@ -375,6 +375,20 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
     v_.noalias() = Zbuf_.middleCols(off_, r) * u;
   }
   if (!v_.allFinite()) return 0;
+  if (box_check_) {
+    // Bounded mode, a level without held bounds: committed only if its solution stays
+    // inside the box (else the state is left as it was, for the level's active set).
+    const VectorXd& lo = *box_lower_;
+    const VectorXd& hi = *box_upper_;
+    for (Index j = 0; j < nv_; ++j) {
+      const double x = qdot_(j) + weight * v_(j);
+      if (!(x <= hi(j) + 1e-12 * (1.0 + std::abs(hi(j))) &&
+            x >= lo(j) - 1e-12 * (1.0 + std::abs(lo(j))))) {
+        box_rejected_ = true;
+        return k;
+      }
+    }
+  }
   if (track) sensitivity(m, k, r, damping, weight);
 
   // Commit. Z <- Z Q_level: its first k columns span the level's row space, the others the
@@ -464,20 +478,18 @@ void Cascade::setBox(const VectorXd* lower, const VectorXd* upper, ActiveSet* st
 
 void Cascade::prepareScratch() {
   // Allocates on first use, or when the sizes grow.
-  for (std::unique_ptr<Cascade>* c : {&saved_, &trial_}) {
-    if (!*c) *c = std::make_unique<Cascade>(nv_, std::max<Index>(max_rows_, 1));
-    Cascade& x = **c;
-    if (x.nv_ != nv_) x.resize(nv_, std::max<Index>(max_rows_, 1));
-    x.reserveRows(max_rows_);
-    if (x.metric_seen_ != metric_rev_) {
-      x.has_metric_ = has_metric_;
-      x.metric_scale_ = metric_scale_;
-      if (has_metric_) {
-        x.Z0_ = Z0_;
-        x.metric_ = metric_;
-      }
-      x.metric_seen_ = metric_rev_;
+  if (!trial_) trial_ = std::make_unique<Cascade>(nv_, std::max<Index>(max_rows_, 1));
+  Cascade& x = *trial_;
+  if (x.nv_ != nv_) x.resize(nv_, std::max<Index>(max_rows_, 1));
+  x.reserveRows(max_rows_);
+  if (x.metric_seen_ != metric_rev_) {
+    x.has_metric_ = has_metric_;
+    x.metric_scale_ = metric_scale_;
+    if (has_metric_) {
+      x.Z0_ = Z0_;
+      x.metric_ = metric_;
     }
+    x.metric_seen_ = metric_rev_;
   }
   if (xcur_.size() != nv_) {
     proj_.resize(nv_);
@@ -516,12 +528,16 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
     tabu_[j] = 0;
   }
   auto tolerance = [&](Index j, bool up) { return 1e-12 * (1.0 + std::abs(up ? hi(j) : lo(j))); };
-  saved_->copyStateFrom(*this);
   xprev_ = qdot_;
   if (!any && !min_norm) {  // (the minimum-norm level tried it already: minNormStepInBox)
-    // The common case: the level's unbounded solution is inside the box.
+    // The common case: the level's unbounded solution is inside the box. addLevelImpl
+    // commits it only then; a level that adds nothing leaves qdot, which must be inside
+    // too (below no level, 0 need not be).
+    box_check_ = true;
+    box_rejected_ = false;
     const Index k = addLevelImpl(J, ref, damping, rank_threshold, 1.0, false);
-    bool inside = true;
+    box_check_ = false;
+    bool inside = !box_rejected_;
     for (Index j = 0; j < nv_ && inside; ++j) {
       inside = qdot_(j) <= hi(j) + tolerance(j, true) && qdot_(j) >= lo(j) - tolerance(j, false);
     }
@@ -529,7 +545,7 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
       ++level_count_;
       return k;
     }
-    copyStateFrom(*saved_);
+    // Nothing was committed: the state is still the levels above's.
   }
   // A feasible start holding the warm set: x_{i-1} (inside the box below the first level),
   // clamped. A primal active set holds only bounds that hold at its iterate: at the first
@@ -538,7 +554,7 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
   // Below the first level, the warm set is first tried as it is: if the level's solution
   // with it is feasible, that is the start (it holds the set); else the set is cut down.
   xcur_ = xprev_.cwiseMax(lo).cwiseMin(hi);
-  const bool first = saved_->r_ == nv_;
+  const bool first = r_ == nv_;
   bool try_warm = false;
   for (Index j = 0; j < nv_; ++j) {
     if (set[j] == 0) continue;
@@ -561,7 +577,7 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
       box_val_(s) = set[j] == 1 ? lo(j) : hi(j);
       ++s;
     }
-    trial_->copyStateFrom(*saved_);
+    trial_->copyStateFrom(*this);  // the levels above (this is not changed until the commit)
     if (s > 0) trial_->fixVariables(box_idx_.head(s), box_val_.head(s));
     if (min_norm) {
       // min 1/2 ||x||_W^2 in the affine set left: the projection, and the multipliers of
@@ -665,10 +681,7 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
   }
   // Commit: the null space of the level's own rows (none needed below the minimum-norm
   // level), qdot = the level's solution.
-  if (!min_norm) {
-    copyStateFrom(*saved_);
-    addLevelImpl(J, ref, damping, rank_threshold, 1.0, false);
-  }
+  if (!min_norm) addLevelImpl(J, ref, damping, rank_threshold, 1.0, false);
   qdot_ = xcur_;
   ++level_count_;
   return rank;

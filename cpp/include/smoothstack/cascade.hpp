@@ -156,7 +156,8 @@ class Cascade {
   const VectorXd* box_lower_ = nullptr;
   const VectorXd* box_upper_ = nullptr;
   ActiveSet* box_ = nullptr;
-  std::unique_ptr<Cascade> saved_;  // the levels above the level being solved
+  bool box_check_ = false;          // addLevelImpl: commit only a solution inside the box
+  bool box_rejected_ = false;       // it did not
   std::unique_ptr<Cascade> trial_;  // that level with its held variables fixed
   VectorXd xcur_, xprev_, proj_;
   Eigen::VectorXi box_idx_;
