@@ -75,10 +75,12 @@ void Cascade::setMetric(const MatrixXd& W) {
   metric_scale_ = Z0_.colwise().norm().maxCoeff();
   metric_ = W;
   has_metric_ = true;
+  ++metric_rev_;
   reset();
 }
 
 void Cascade::clearMetric() {
+  ++metric_rev_;
   has_metric_ = false;
   metric_scale_ = 1.0;
   reset();
@@ -139,6 +141,8 @@ void Cascade::fixVariables(const Eigen::Ref<const Eigen::VectorXi>& idx,
     grad_.resize(nv_);
     gtol_.resize(nv_);
     fixval_.resize(nv_);
+    fix_rate_.resize(nv_);
+    xbefore_.resize(nv_);
   }
   reserveRows(nv_);
   auto E = sel_.topRows(s);
@@ -151,7 +155,16 @@ void Cascade::fixVariables(const Eigen::Ref<const Eigen::VectorXi>& idx,
   fixval_.head(s) = values;
   // The sensitivity of this level to its own values is the identity.
   B_.topLeftCorner(s, s).setIdentity();
+  xbefore_ = qdot_;
   addLevelImpl(E, values, 0.0, 1e-12, 1.0, true);
+  // The step this level takes, against its sensitivity: what a damped level below charges
+  // for the fixed values (its damping term covers this step too, see addBoundedLevel).
+  xbefore_ = qdot_ - xbefore_;
+  if (has_metric_) {
+    v_.noalias() = metric_ * xbefore_;
+    xbefore_ = v_;
+  }
+  fix_rate_.head(s).noalias() = D_.leftCols(s).transpose() * xbefore_;
 }
 
 void Cascade::recordMultipliers(const VectorXd& gradient, const VectorXd& tolerance,
@@ -168,6 +181,10 @@ void Cascade::recordMultipliers(const VectorXd& gradient, const VectorXd& tolera
 }
 
 void Cascade::finishLevels() {
+  if (box_) {
+    finishBounded();
+    return;
+  }
   if (nfix_ == 0) return;
   // The implicit last level, min 1/2 ||qdot||_W^2: derivative qdot^T W D.
   auto g = grad_.head(nfix_);
@@ -215,6 +232,9 @@ void Cascade::extendColumns(const Eigen::Ref<const MatrixXd>& J) {
 
 Index Cascade::addLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
                         double damping, double rank_threshold, double weight) {
+  if (box_ && weight == 1.0 && J.rows() > 0) {
+    return addBoundedLevel(J, ref, damping, rank_threshold);
+  }
   if (nfix_ == 0 || J.rows() == 0) {
     const Index k = addLevelImpl(J, ref, damping, rank_threshold, weight, false);
     ++level_count_;
@@ -411,6 +431,22 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
     v_.head(n).noalias() = Zbuf_.block(0, off_, n, r) * u;
   }
   if (!v_.head(n).allFinite()) return 0;
+  if (box_check_) {
+    // Bounded mode, a level without held bounds: committed only if its solution stays
+    // inside the box (else the state is left as it was, for the level's active set; the
+    // columns it mapped and a materialised basis change its representation only).
+    const VectorXd& lo = *box_lower_;
+    const VectorXd& hi = *box_upper_;
+    for (Index i = 0; i < n; ++i) {
+      const Index j = map_.column(i);
+      const double x = qdot_(j) + weight * v_(i);
+      if (!(x <= hi(j) + 1e-12 * (1.0 + std::abs(hi(j))) &&
+            x >= lo(j) - 1e-12 * (1.0 + std::abs(lo(j))))) {
+        box_rejected_ = true;
+        return k;
+      }
+    }
+  }
   if (track) sensitivity(m, k, r, damping, weight);
 
   // Commit. Z <- Z Q_level: its first k columns span the level's row space, the others the
@@ -481,6 +517,338 @@ void Cascade::sensitivity(Index m, Index k, Index r, double damping, double weig
     V.noalias() = Zbuf_.block(0, off_, n, r) * Y;
   }
   map_.scatterAddRows(V, weight, D_.leftCols(s));
+}
+
+// ---------------------------------------------------------------- bounded mode
+
+void Cascade::setBox(const VectorXd* lower, const VectorXd* upper, ActiveSet* state) {
+  box_lower_ = lower;
+  box_upper_ = upper;
+  box_ = state;
+  // The fixed levels and the minimum-norm level have up to nv rows: sized once, here.
+  if (state) reserveRows(nv_);
+}
+
+void Cascade::prepareScratch() {
+  // Allocates on first use, or when the sizes grow.
+  if (!trial_) trial_ = std::make_unique<Cascade>(nv_, std::max<Index>(max_rows_, 1));
+  Cascade& x = *trial_;
+  if (x.nv_ != nv_) x.resize(nv_, std::max<Index>(max_rows_, 1));
+  x.reserveRows(max_rows_);
+  if (x.metric_seen_ != metric_rev_) {
+    x.has_metric_ = has_metric_;
+    x.metric_scale_ = metric_scale_;
+    if (has_metric_) {
+      x.Z0_ = Z0_;
+      x.metric_ = metric_;
+    }
+    x.metric_seen_ = metric_rev_;
+  }
+  if (xcur_.size() != nv_) {
+    proj_.resize(nv_);
+    xcur_.resize(nv_);
+    xprev_.resize(nv_);
+    box_idx_.resize(nv_);
+    box_val_.resize(nv_);
+    tabu_.assign(static_cast<std::size_t>(nv_), 0);
+  }
+}
+
+Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
+                               const Eigen::Ref<const VectorXd>& ref, double damping,
+                               double rank_threshold, bool min_norm) {
+  // The level's least squares under the box, in the affine set x_{i-1} + range(Z) the levels
+  // above leave -- itself inside the box. A primal active set: the iterate x stays feasible;
+  // each pass solves the level with its held variables fixed (an exact level in this null
+  // space, then the level: together the equality-constrained least squares, damping
+  // included, since the fixed step is orthogonal to the level's), then x moves towards that
+  // solution until a bound blocks it (the bound joins the set) or reaches it (a bound whose
+  // multiplier has the wrong sign leaves). The levels below get the null space of the level's
+  // own rows: their own least squares keep its value J x and meet the box again.
+  const VectorXd& lo = *box_lower_;
+  const VectorXd& hi = *box_upper_;
+  const Index level = level_count_;
+  std::vector<signed char>& set = box_->set(level);
+  std::vector<double>& rates = box_->rates(level);
+  prepareScratch();
+  bool any = false;
+  for (Index j = 0; j < nv_; ++j) {
+    signed char& st = set[j];
+    if (lo(j) == hi(j)) st = 1;  // an equality: always held
+    if ((st == 1 && !std::isfinite(lo(j))) || (st == 2 && !std::isfinite(hi(j)))) st = 0;
+    any = any || st != 0;
+    rates[j] = 0.0;
+    tabu_[j] = 0;
+  }
+  auto tolerance = [&](Index j, bool up) { return 1e-12 * (1.0 + std::abs(up ? hi(j) : lo(j))); };
+  xprev_ = qdot_;
+  if (!any && !min_norm) {  // (the minimum-norm level tried it already: minNormStepInBox)
+    // The common case: the level's unbounded solution is inside the box. addLevelImpl
+    // commits it only then; a level that adds nothing leaves qdot, which must be inside
+    // too (below no level, 0 need not be).
+    box_check_ = true;
+    box_rejected_ = false;
+    const Index k = addLevelImpl(J, ref, damping, rank_threshold, 1.0, false);
+    box_check_ = false;
+    bool inside = !box_rejected_;
+    for (Index j = 0; j < nv_ && inside; ++j) {
+      inside = qdot_(j) <= hi(j) + tolerance(j, true) && qdot_(j) >= lo(j) - tolerance(j, false);
+    }
+    if (inside) {
+      ++level_count_;
+      return k;
+    }
+    // Nothing was committed: the state is still the levels above's.
+  }
+  // A feasible start holding the warm set: x_{i-1} (inside the box below the first level),
+  // clamped. A primal active set holds only bounds that hold at its iterate: at the first
+  // level (no levels above: any x is in the affine set) the warm set's bounds are put in
+  // x; below, a warm bound that x_{i-1} does not sit on is dropped.
+  // Below the first level, the warm set is first tried as it is: if the level's solution
+  // with it is feasible, that is the start (it holds the set); else the set is cut down.
+  xcur_ = xprev_.cwiseMax(lo).cwiseMin(hi);
+  const bool first = nullspaceDim() == nv_;
+  bool try_warm = false;
+  for (Index j = 0; j < nv_; ++j) {
+    if (set[j] == 0) continue;
+    const double b = set[j] == 1 ? lo(j) : hi(j);
+    if (first) {
+      xcur_(j) = b;
+    } else if (std::abs(xcur_(j) - b) > tolerance(j, set[j] == 2)) {
+      try_warm = true;
+    }
+  }
+  const Index cap = 4 * nv_ + 8;
+  Index changes = 0;
+  Index released = -1;
+  Index rank = 0;
+  for (Index pass = 0;; ++pass) {
+    Index s = 0;
+    for (Index j = 0; j < nv_; ++j) {
+      if (set[j] == 0) continue;
+      box_idx_(s) = static_cast<int>(j);
+      box_val_(s) = set[j] == 1 ? lo(j) : hi(j);
+      ++s;
+    }
+    trial_->copyStateFrom(*this);  // the levels above (this is not changed until the commit)
+    if (s > 0) trial_->fixVariables(box_idx_.head(s), box_val_.head(s));
+    if (min_norm) {
+      // min 1/2 ||x||_W^2 in the affine set left: the projection, and the multipliers of
+      // the held variables as the unbounded cascade's last level gives them (x^T W D).
+      trial_->projectMinNorm(proj_);
+      trial_->qdot_ = proj_;
+      trial_->finishLevels();
+      rank = trial_->nullspaceDim();
+    } else {
+      rank = trial_->addLevel(J, ref, damping, rank_threshold, 1.0);
+    }
+    const VectorXd& target = trial_->qdot_;
+    if (try_warm) {
+      try_warm = false;
+      bool feasible = true;
+      for (Index j = 0; j < nv_ && feasible; ++j) {
+        feasible =
+            target(j) <= hi(j) + tolerance(j, true) && target(j) >= lo(j) - tolerance(j, false);
+        if (set[j] != 0) {
+          feasible = feasible && std::abs(target(j) - (set[j] == 1 ? lo(j) : hi(j))) <=
+                                     tolerance(j, set[j] == 2);
+        }
+      }
+      if (feasible) {
+        xcur_ = target;
+      } else {
+        for (Index j = 0; j < nv_; ++j) {
+          if (set[j] != 0 &&
+              std::abs(xcur_(j) - (set[j] == 1 ? lo(j) : hi(j))) > tolerance(j, set[j] == 2))
+            set[j] = 0;
+        }
+        --pass;
+        continue;
+      }
+    }
+    if (pass > 0) box_->addPasses(1);
+    // The first bound met on the way from xcur_ to target.
+    Index block = -1;
+    signed char side = 0;
+    double t = 1.0, worst = 0.0;
+    for (Index j = 0; j < nv_; ++j) {
+      if (set[j] != 0) continue;
+      const double above = target(j) - hi(j);
+      const double below = lo(j) - target(j);
+      const bool up = above > below;
+      const double viol = up ? above : below;
+      if (!(viol > tolerance(j, up))) continue;
+      const double room = up ? hi(j) - xcur_(j) : xcur_(j) - lo(j);
+      const double tj = std::clamp(room / (viol + room), 0.0, 1.0);
+      if (block < 0 || tj < t || (tj == t && viol > worst)) {
+        block = j;
+        t = tj;
+        worst = viol;
+        side = up ? 2 : 1;
+      }
+    }
+    if (block >= 0) {
+      // Released, then blocked at once without progress: keep it (degenerate multiplier).
+      if (block == released && t == 0.0) tabu_[block] = 1;
+      released = -1;
+      xcur_ += t * (target - xcur_);
+      set[block] = side;
+      xcur_(block) = side == 2 ? hi(block) : lo(block);
+      if (++changes > cap + nv_) {  // not reached: each addition fixes a free variable
+        box_->markNotConverged();
+        break;
+      }
+      continue;
+    }
+    xcur_ = target;
+    if (s == 0) break;
+    // Multipliers of this level's least squares: d(objective)/d(value) of each held
+    // variable, objective 1/2 ||J x - ref||^2 + damping/2 ||x - x_{i-1}||^2 (the damping
+    // term's share: the fixed step, see fixVariables). A bound held rightly would improve
+    // the objective if moved outward: rate >= 0.
+    Index best = -1;
+    double best_rate = 0.0;
+    for (Index e = 0; e < s; ++e) {
+      const Index j = box_idx_(e);
+      const double g = trial_->grad_(e) + damping * trial_->fix_rate_(e);
+      const double release = set[j] == 2 ? g : -g;  // > 0: moving it inside improves
+      rates[j] = std::abs(release) > trial_->gtol_(e) ? -release : 0.0;  // 0: round-off
+      if (lo(j) == hi(j) || tabu_[j]) continue;
+      if (release > trial_->gtol_(e) && release > best_rate) {
+        best = e;
+        best_rate = release;
+      }
+    }
+    if (best < 0) break;
+    if (changes >= cap) {
+      box_->markNotConverged();
+      break;
+    }
+    released = box_idx_(best);
+    set[released] = 0;
+    ++changes;
+  }
+  box_->addChanges(changes);
+  for (Index j = 0; j < nv_; ++j) {
+    if (set[j] != 0 && lo(j) != hi(j)) box_->markHeld();
+  }
+  // Commit: the null space of the level's own rows (none needed below the minimum-norm
+  // level), qdot = the level's solution.
+  if (!min_norm) addLevelImpl(J, ref, damping, rank_threshold, 1.0, false);
+  qdot_ = xcur_;
+  ++level_count_;
+  return rank;
+}
+
+void Cascade::projectMinNorm(VectorXd& out) {
+  // The minimum W-norm point of qdot + range(Z): qdot - Z Z^T W qdot (Z^T W Z = I). Z is
+  // the null space left on the mapped columns and every unmapped column e_c (set to 0).
+  // With a metric every column is mapped, in order.
+  const Index K = off_;
+  const Index r = r_;
+  const Index n = map_.size();
+  auto u = u_.head(r);
+  auto g = out.head(n);  // W qdot, or qdot on the mapped columns
+  if (has_metric_) {
+    g.noalias() = metric_ * qdot_;
+  } else {
+    for (Index i = 0; i < n; ++i) g(i) = qdot_(map_.column(i));
+  }
+  if (explicit_) {
+    u.noalias() = Zbuf_.block(0, off_, n, r).transpose() * g;
+    v_.head(n).noalias() = Zbuf_.block(0, off_, n, r) * u;
+  } else {
+    // Z^T g = rows K.. of Q^T Z0^T g; Z u = Z0 Q [0; u].
+    if (has_metric_) {
+      v_.noalias() = Z0_.transpose() * g;
+    } else {
+      v_.head(n) = g;
+    }
+    for (Index j = 0; j < K; ++j) {
+      reflect(v_.segment(j, n - j), H_.col(j).segment(j + 1, n - j - 1), hcoeffs_(j));
+    }
+    u = v_.segment(K, r);
+    v_.head(K).setZero();
+    v_.segment(K, r) = u;
+    for (Index j = K - 1; j >= 0; --j) {
+      reflect(v_.segment(j, n - j), H_.col(j).segment(j + 1, n - j - 1), hcoeffs_(j));
+    }
+    if (has_metric_) {
+      u_.noalias() = Z0_ * v_;
+      v_ = u_;
+    }
+  }
+  out.setZero();  // the unmapped columns: 0
+  for (Index i = 0; i < n; ++i) {
+    const Index j = map_.column(i);
+    out(j) = qdot_(j) - v_(i);
+  }
+}
+
+bool Cascade::minNormStepInBox() {
+  // The unbounded minimum-norm level, taken if it stays inside the box.
+  projectMinNorm(proj_);
+  const VectorXd& lo = *box_lower_;
+  const VectorXd& hi = *box_upper_;
+  for (Index j = 0; j < nv_; ++j) {
+    if (!(proj_(j) <= hi(j) + 1e-12 * (1.0 + std::abs(hi(j))) &&
+          proj_(j) >= lo(j) - 1e-12 * (1.0 + std::abs(lo(j)))))
+      return false;
+  }
+  qdot_ = proj_;
+  return true;
+}
+
+void Cascade::finishBounded() {
+  const VectorXd& lo = *box_lower_;
+  const VectorXd& hi = *box_upper_;
+  if (box_->held() && nullspaceDim() > 0) {
+    // The implicit last level, min ||qdot||_W, under the box: where a bound held, the
+    // levels' steps need not be the minimum norm of the final set any more.
+    // Its unbounded solution first: strictly convex, so if inside the box it is the answer
+    // (the common case, and no QR of an nv-row level).
+    if (minNormStepInBox()) {
+      std::vector<signed char>& set = box_->set(level_count_);
+      std::vector<double>& rates = box_->rates(level_count_);
+      for (Index j = 0; j < nv_; ++j) {
+        set[j] = lo(j) == hi(j) ? 1 : 0;
+        rates[j] = 0.0;
+      }
+    } else {
+      addBoundedLevel(sel_.topRows(0), u_.head(0), 0.0, 0.0, true);
+      --level_count_;  // not one of the caller's levels
+    }
+  }
+  qdot_ = qdot_.cwiseMax(lo).cwiseMin(hi);  // round-off of the fixed levels
+  std::vector<Saturation>& out = box_->saturationOut();
+  out.clear();
+  const Index levels = std::min(box_->levels(), level_count_ + 1);
+  for (Index j = 0; j < nv_; ++j) {
+    const bool at_hi = std::isfinite(hi(j)) && qdot_(j) >= hi(j) - 1e-12 * (1.0 + std::abs(hi(j)));
+    const bool at_lo = std::isfinite(lo(j)) && qdot_(j) <= lo(j) + 1e-12 * (1.0 + std::abs(lo(j)));
+    if (!at_hi && !at_lo) continue;
+    // A joint that merely rests on a bound no level holds (an unused joint at a limit) is
+    // not reported: the box changes nothing there, as in the unbounded solve.
+    const signed char held = at_hi ? 2 : 1;
+    bool in_set = lo(j) == hi(j);
+    for (Index l = 0; l < levels && !in_set; ++l) in_set = box_->set(l)[j] == held;
+    if (!in_set) continue;
+    Saturation sat;
+    sat.joint = j;
+    sat.side = at_hi ? BoundSide::Upper : BoundSide::Lower;
+    sat.value = at_hi ? hi(j) : lo(j);
+    qdot_(j) = sat.value;  // on the bound, not 1e-16 off it
+    if (lo(j) != hi(j)) {
+      for (Index l = 0; l < levels; ++l) {
+        if (box_->set(l)[j] == held && box_->rates(l)[j] > 0.0) {
+          sat.level = l;
+          sat.multiplier = box_->rates(l)[j];
+          break;
+        }
+      }
+    }
+    out.push_back(sat);
+  }
 }
 
 double residualNorm(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
@@ -620,8 +988,15 @@ const VectorXd& HierarchicalSolver::solve(const std::vector<LevelRef>& levels,
   validate(levels);
   validateBounds(lower, upper, nv_);
   if (active_set_.nv() != nv_) active_set_.resize(nv_);
+  lower_ = lower;
+  upper_ = upper;
   bounded_ = true;
-  active_set_.solve(cascade_, lower, upper, [&](Cascade& c) { addLevels(c, levels); });
+  active_set_.beginSolve();
+  cascade_.setBox(&lower_, &upper_, &active_set_);
+  cascade_.reset();
+  addLevels(cascade_, levels);
+  cascade_.finishLevels();
+  cascade_.setBox(nullptr, nullptr, nullptr);
   finish(levels);
   return cascade_.qdot();
 }

@@ -13,7 +13,11 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 #include <string>
+#include <vector>
+
+#include "smoothstack/active_set.hpp"
 
 #include "smoothstack/compaction.hpp"
 
@@ -77,15 +81,25 @@ class Cascade {
   /// Copies the state of another cascade of the same sizes (no allocation).
   void copyStateFrom(const Cascade& other);
 
-  /// Fixes qdot[idx] = values as an exact first level (call after reset(), before any other
-  /// level; idx distinct and in range, values finite: checked by the caller). Through the
+  /// Bounded mode: from the next reset(), every level (of weight 1) is solved as its least
+  /// squares under lower <= qdot <= upper in the affine set the levels above leave, with a
+  /// primal active set per level (its warm start and outcome in `state`), and
+  /// finishLevels() adds the minimum-norm level under the box if a bound held. The vectors
+  /// must outlive the pass (validated by the caller). nullptr: unbounded.
+  void setBox(const VectorXd* lower, const VectorXd* upper, ActiveSet* state);
+  bool bounded() const { return box_ != nullptr; }
+
+  /// Fixes qdot[idx] = values as an exact level in the null space the levels above leave
+  /// (the bounded mode does it for the variables a level holds at a bound; idx distinct and
+  /// in range, values finite, reachable in that null space: checked by the caller). Through the
   /// levels added next, the cascade then tracks the sensitivity D = d qdot / d values and,
   /// per level, the derivative of the level's objective with respect to each fixed value at
   /// the qdot of the levels above (the envelope theorem makes it the lexicographic multiplier
   /// of the bound). Allocates on first use only.
   void fixVariables(const Eigen::Ref<const Eigen::VectorXi>& idx,
                     const Eigen::Ref<const VectorXd>& values);
-  /// Ends a pass: the multipliers of the implicit minimum-norm level (level levelCount()).
+  /// Ends a pass. Bounded: the minimum-norm level under the box (if a bound held), then the
+  /// saturation report; else the multipliers of the implicit minimum-norm level.
   void finishLevels();
   /// Number of fixed variables of this pass.
   Index fixedCount() const { return nfix_; }
@@ -109,6 +123,15 @@ class Cascade {
   Index max_rows_ = 0;
   void materialize();
   void extendColumns(const Eigen::Ref<const MatrixXd>& J);
+  // min_norm: the minimum-norm level under the box (J, ref unused).
+  Index addBoundedLevel(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
+                        double damping, double rank_threshold, bool min_norm = false);
+  void prepareScratch();
+  void finishBounded();
+  bool minNormStepInBox();
+  void projectMinNorm(VectorXd& out);  // out = the minimum-norm point of qdot + range(Z)
+  int metric_rev_ = 0;                 // changes of the metric, for the scratch cascades
+  int metric_seen_ = -1;               // (a scratch cascade) the metric revision it holds
   Index addLevelImpl(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
                      double damping, double rank_threshold, double weight, bool track);
   void recordMultipliers(const VectorXd& gradient, const VectorXd& tolerance, double damping);
@@ -130,6 +153,20 @@ class Cascade {
   VectorXd fixval_;       // the fixed values
   VectorXd mtau_;         // Householder coefficients of the damped least squares
   MatrixXd metric_;       // W, for the minimum W-norm level's multipliers
+  VectorXd fix_rate_;     // per fixed variable: (qdot after - before the fixed level)^T W D
+  VectorXd xbefore_;
+
+  // Bounded mode (setBox)
+  const VectorXd* box_lower_ = nullptr;
+  const VectorXd* box_upper_ = nullptr;
+  ActiveSet* box_ = nullptr;
+  bool box_check_ = false;          // addLevelImpl: commit only a solution inside the box
+  bool box_rejected_ = false;       // it did not
+  std::unique_ptr<Cascade> trial_;  // that level with its held variables fixed
+  VectorXd xcur_, xprev_, proj_;
+  Eigen::VectorXi box_idx_;
+  VectorXd box_val_;
+  std::vector<char> tabu_;
 
   // The basis, the reflectors and a level's contribution are in the compact coordinates of
   // the columns touched so far (map_, compaction.hpp); qdot_ and D_ in full coordinates.
