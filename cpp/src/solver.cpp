@@ -417,16 +417,7 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
     reflect(u.segment(i, r - i), W.col(i).segment(i + 1, r - i - 1), tau_(i));
   }
   if (!explicit_) {
-    // Z = Z0 Q(:, K:), Q the reflectors kept so far: Z u = Z0 Q [0; u], last reflector first.
-    v_.head(K).setZero();
-    v_.segment(K, r) = u;
-    for (Index j = K - 1; j >= 0; --j) {
-      reflect(v_.segment(j, n - j), H_.col(j).segment(j + 1, n - j - 1), hcoeffs_(j));
-    }
-    if (has_metric_) {
-      u_.noalias() = Z0_ * v_;
-      v_ = u_;
-    }
+    implicitBasisTimes(u);
   } else {
     v_.head(n).noalias() = Zbuf_.block(0, off_, n, r) * u;
   }
@@ -740,6 +731,22 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
   return rank;
 }
 
+void Cascade::implicitBasisTimes(const Eigen::Ref<const VectorXd>& u) {
+  // Z = Z0 Q(:, K:), Q the reflectors kept so far: v = Z u = Z0 Q [0; u], last reflector
+  // first. (u may be a view of u_, which the metric case overwrites after reading it.)
+  const Index K = off_;
+  const Index n = map_.size();
+  v_.head(K).setZero();
+  v_.segment(K, u.size()) = u;
+  for (Index j = K - 1; j >= 0; --j) {
+    reflect(v_.segment(j, n - j), H_.col(j).segment(j + 1, n - j - 1), hcoeffs_(j));
+  }
+  if (has_metric_) {
+    u_.noalias() = Z0_ * v_;
+    v_ = u_;
+  }
+}
+
 void Cascade::projectMinNorm(VectorXd& out) {
   // The minimum W-norm point of qdot + range(Z): qdot - Z Z^T W qdot (Z^T W Z = I). Z is
   // the null space left on the mapped columns and every unmapped column e_c (set to 0).
@@ -768,15 +775,7 @@ void Cascade::projectMinNorm(VectorXd& out) {
       reflect(v_.segment(j, n - j), H_.col(j).segment(j + 1, n - j - 1), hcoeffs_(j));
     }
     u = v_.segment(K, r);
-    v_.head(K).setZero();
-    v_.segment(K, r) = u;
-    for (Index j = K - 1; j >= 0; --j) {
-      reflect(v_.segment(j, n - j), H_.col(j).segment(j + 1, n - j - 1), hcoeffs_(j));
-    }
-    if (has_metric_) {
-      u_.noalias() = Z0_ * v_;
-      v_ = u_;
-    }
+    implicitBasisTimes(u);
   }
   out.setZero();  // the unmapped columns: 0
   for (Index i = 0; i < n; ++i) {

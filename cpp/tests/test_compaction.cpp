@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <random>
 
+#include "reference.hpp"
 #include "smoothstack/compaction.hpp"
 #include "smoothstack/solver.hpp"
 #include "smoothstack/stack.hpp"
@@ -17,35 +18,8 @@ using namespace smoothstack;
 
 namespace {
 
-struct Problem {
-  std::vector<MatrixXd> J;
-  std::vector<VectorXd> ref;
-  std::vector<LevelRef> levels() const {
-    std::vector<LevelRef> out;
-    for (std::size_t i = 0; i < J.size(); ++i) out.push_back({J[i], ref[i], -1.0});
-    return out;
-  }
-};
-
-// The damped cascade of eq. 8 with thresholded SVDs and explicit projectors.
-VectorXd reference(const Problem& p, Index nv, double damping) {
-  VectorXd q = VectorXd::Zero(nv);
-  MatrixXd P = MatrixXd::Identity(nv, nv);
-  for (std::size_t i = 0; i < p.J.size(); ++i) {
-    const MatrixXd A = p.J[i] * P;
-    Eigen::JacobiSVD<MatrixXd> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const double tol = 1e-10 * p.J[i].norm();
-    const VectorXd& s = svd.singularValues();
-    Index k = 0;
-    while (k < s.size() && s(k) > tol) ++k;
-    const VectorXd b = p.ref[i] - p.J[i] * q;
-    for (Index j = 0; j < k; ++j) {
-      q += svd.matrixV().col(j) * (s(j) / (s(j) * s(j) + damping) * svd.matrixU().col(j).dot(b));
-    }
-    P -= svd.matrixV().leftCols(k) * svd.matrixV().leftCols(k).transpose();
-  }
-  return q;
-}
+using tests::Problem;
+using tests::reference;
 
 // Random levels on a random subset of "live" columns (each level a random part of it, so
 // that lower levels bring new columns); the other columns are zero in every level. Some

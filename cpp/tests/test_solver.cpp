@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "reference.hpp"
 #include "smoothstack/baselines.hpp"
 #include "smoothstack/errors.hpp"
 #include "smoothstack/solver.hpp"
@@ -16,38 +17,8 @@ using namespace smoothstack;
 
 namespace {
 
-struct Problem {
-  std::vector<MatrixXd> J;
-  std::vector<VectorXd> ref;
-  std::vector<LevelRef> levels() const {
-    std::vector<LevelRef> out;
-    for (std::size_t i = 0; i < J.size(); ++i) out.push_back({J[i], ref[i], -1.0});
-    return out;
-  }
-};
-
-// Thresholded pseudo-inverse and projector update, the textbook way.
-VectorXd reference(const Problem& p, Index nv, double damping) {
-  VectorXd q = VectorXd::Zero(nv);
-  MatrixXd P = MatrixXd::Identity(nv, nv);
-  for (std::size_t i = 0; i < p.J.size(); ++i) {
-    const MatrixXd A = p.J[i] * P;
-    Eigen::JacobiSVD<MatrixXd> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const double tol = 1e-10 * p.J[i].norm();
-    const VectorXd& s = svd.singularValues();
-    Index k = 0;
-    while (k < s.size() && s(k) > tol) ++k;
-    const VectorXd b = p.ref[i] - p.J[i] * q;
-    VectorXd inc = VectorXd::Zero(nv);
-    for (Index j = 0; j < k; ++j) {
-      const double f = s(j) / (s(j) * s(j) + damping);
-      inc += svd.matrixV().col(j) * (f * svd.matrixU().col(j).dot(b));
-    }
-    q += inc;
-    P -= svd.matrixV().leftCols(k) * svd.matrixV().leftCols(k).transpose();
-  }
-  return q;
-}
+using tests::Problem;
+using tests::reference;
 
 Problem randomProblem(std::mt19937& gen, Index nv, int levels, bool deficient) {
   std::normal_distribution<double> n;

@@ -129,6 +129,7 @@ class Cascade {
   void prepareScratch();
   void finishBounded();
   bool minNormStepInBox();
+  void implicitBasisTimes(const Eigen::Ref<const VectorXd>& u);  // v_ = Z u (implicit Z)
   void projectMinNorm(VectorXd& out);  // out = the minimum-norm point of qdot + range(Z)
   int metric_rev_ = 0;                 // changes of the metric, for the scratch cascades
   int metric_seen_ = -1;               // (a scratch cascade) the metric revision it holds
