@@ -67,26 +67,18 @@ def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("scenario", metavar="SCENARIO", help="the scenario file (YAML)")
     running = argparse.ArgumentParser(add_help=False)
+    # argparse's default is None: "not given", the file's value is kept.
     running.add_argument(
-        "-o",
-        "--outdir",
-        metavar="OUTDIR",
-        default=None,
-        help="report folder (default: reports/<scenario>-<mode or compare>/)",
+        "-o", "--outdir", help="report folder (default: reports/<scenario>-<mode or compare>/)"
     )
     running.add_argument(
         "--duration",
         type=float,
         metavar="S",
-        default=None,
         help="run length in s (replaces the file's; later operations are left out)",
     )
     running.add_argument(
-        "--rate",
-        type=float,
-        metavar="HZ",
-        default=None,
-        help="control rate in Hz (replaces the file's)",
+        "--rate", type=float, metavar="HZ", help="control rate in Hz (replaces the file's)"
     )
     running.add_argument(
         "--tracking",
@@ -107,12 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
         "per-task errors...), events.json, the figures and index.html. Prints the report's "
         "path.",
     )
-    p_run.add_argument(
-        "--mode",
-        choices=MODES,
-        default=None,
-        help="stack mode (default: the file's stack.mode)",
-    )
+    p_run.add_argument("--mode", choices=MODES, help="stack mode (default: the file's stack.mode)")
 
     def settings_option(sub: argparse.ArgumentParser, flag: str, dest: str, what: str) -> None:
         """A repeatable ``KEY=VALUE`` option of stack settings."""
@@ -151,10 +138,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # ---------------------------------------------------------------------- helpers
-
-
-def _default_outdir(scenario: Any, suffix: str) -> Path:
-    return Path("reports") / f"{scenario.path.stem}-{suffix}"
 
 
 def _check_options(scenario: Any, args: argparse.Namespace) -> None:
@@ -444,7 +427,7 @@ def _run_and_report(
     from .scenario import run_scenario
 
     _check_options(scenario, args)
-    outdir = Path(args.outdir) if args.outdir else _default_outdir(scenario, suffix)
+    outdir = Path(args.outdir or Path("reports") / f"{scenario.path.stem}-{suffix}")
     created = _prepare_outdir(outdir)
     failures: list[str] = []
     runs: dict[str, Any] = {}  # the runs, as they are made (for the warnings)
@@ -574,10 +557,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     command = {"run": _cmd_run, "compare": _cmd_compare, "validate": _cmd_validate}
     try:
         return command[args.command](args)
-    except ScenarioError as exc:
-        sys.stderr.write(f"smoothstack: {exc}\n")
-        return EXIT_USAGE
-    except _UsageError as exc:
+    except (ScenarioError, _UsageError) as exc:
         sys.stderr.write(f"smoothstack: {exc}\n")
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -54,6 +54,12 @@ MAX_RECORD_BYTES = 4_000_000_000
 # so that e.g. 0.5 s at 500 Hz lands on step 250 despite rounding.
 _TIME_TOLERANCE = 1e-9
 
+# How a Run's fields are stored by Run.save_npz (besides rate, saturation and meta).
+_FLOATS = ("t", "q", "qdot", "step_time", "stack_time", "lower_limits", "upper_limits")
+_INDICES = ("v_indices", "q_indices", "joint_nq", "joint_nv")
+_JSON = ("task_names", "joint_names", "events", "operations")
+_GROUPS = ("error", "task_velocity", "level", "state", "alpha")
+
 
 @dataclass(frozen=True)
 class Operation:
@@ -319,27 +325,13 @@ class Run:
             The path written.
         """
         path = Path(path)
-        arrays: dict[str, Any] = {
-            "t": self.t,
-            "q": self.q,
-            "qdot": self.qdot,
-            "step_time": self.step_time,
-            "stack_time": self.stack_time,
-            "rate": np.float64(self.rate),
-            "v_indices": np.asarray(self.v_indices, dtype=np.int64),
-            "q_indices": np.asarray(self.q_indices, dtype=np.int64),
-            "lower_limits": self.lower_limits,
-            "upper_limits": self.upper_limits,
-            "joint_nq": np.asarray(self.joint_nq, dtype=np.int64),
-            "joint_nv": np.asarray(self.joint_nv, dtype=np.int64),
-            "saturation": np.asarray(self.saturation, dtype=np.int8),
-            "task_names": np.array(json.dumps(self.task_names)),
-            "joint_names": np.array(json.dumps(self.joint_names)),
-            "events": np.array(json.dumps(self.events)),
-            "operations": np.array(json.dumps(self.operations)),
-            "meta": np.array(json.dumps(self.meta, default=_json_default)),
-        }
-        for group in ("error", "task_velocity", "level", "state", "alpha"):
+        arrays: dict[str, Any] = {k: getattr(self, k) for k in _FLOATS}
+        arrays.update({k: np.asarray(getattr(self, k), dtype=np.int64) for k in _INDICES})
+        arrays["rate"] = np.float64(self.rate)
+        arrays["saturation"] = np.asarray(self.saturation, dtype=np.int8)
+        arrays.update({k: np.array(json.dumps(getattr(self, k))) for k in _JSON})
+        arrays["meta"] = np.array(json.dumps(self.meta, default=_json_default))
+        for group in _GROUPS:
             for name, arr in getattr(self, group).items():
                 arrays[f"{group}/{name}"] = arr
         np.savez_compressed(path, **arrays)
@@ -349,35 +341,22 @@ class Run:
     def load_npz(cls, path: str | Path) -> Run:
         """Read a run written by :meth:`save_npz`."""
         with np.load(path, allow_pickle=False) as f:
-            names = json.loads(str(f["task_names"]))
-            groups: dict[str, dict[str, np.ndarray]] = {
-                g: {} for g in ("error", "task_velocity", "level", "state", "alpha")
-            }
+            groups: dict[str, dict[str, np.ndarray]] = {g: {} for g in _GROUPS}
             for key in f.files:
                 group, sep, name = key.partition("/")
                 if sep and group in groups:
                     groups[group][name] = f[key]
             return cls(
-                t=f["t"],
-                q=f["q"],
-                qdot=f["qdot"],
-                task_names=names,
-                events=json.loads(str(f["events"])),
-                step_time=f["step_time"],
-                stack_time=f["stack_time"],
-                operations=json.loads(str(f["operations"])),
-                rate=float(f["rate"]),
-                joint_names=json.loads(str(f["joint_names"])),
-                v_indices=f["v_indices"].astype(np.intp),
-                q_indices=f["q_indices"].astype(np.intp),
-                lower_limits=f["lower_limits"],
-                upper_limits=f["upper_limits"],
+                **{k: f[k] for k in _FLOATS},
+                **{k: json.loads(str(f[k])) for k in (*_JSON, "meta")},
+                **{k: f[k].astype(np.intp) for k in ("v_indices", "q_indices")},
+                # Runs saved before these were recorded have none.
                 joint_nq=_int_array(f, "joint_nq"),
                 joint_nv=_int_array(f, "joint_nv"),
                 saturation=(
                     f["saturation"] if "saturation" in f.files else np.zeros((0, 0), np.int8)
                 ),
-                meta=json.loads(str(f["meta"])),
+                rate=float(f["rate"]),
                 **groups,
             )
 

@@ -66,69 +66,47 @@ def _summary_table(metrics: Mapping[str, Any]) -> str:
     tr = metrics.get("tracking", {})
     u = metrics.get("units") or {"velocity": "rad/s", "acceleration": "rad/s²", "position": "rad"}
     v, acc, pos = u["velocity"], u["acceleration"], u["position"]
+
+    def per_run(get: Any) -> list[Any]:
+        return [get(runs[lb]) for lb in labels]
+
+    def jumps(key: str) -> list[Any]:
+        return per_run(lambda r: r["jumps"].get(key))
+
+    def margin(key: str) -> list[Any]:
+        return per_run(lambda r: (r["joint_limit_margin"] or {}).get(key))
+
+    def held(r: Mapping[str, Any]) -> Mapping[str, Any]:
+        return r.get("saturation") or {}
+
     rows = [
-        (
-            f"largest per-step |Δq̇| ({v}, ∞-norm)",
-            [runs[lb]["jumps"]["max_dqdot"] for lb in labels],
-        ),
-        ("  at t (s)", [runs[lb]["jumps"].get("max_dqdot_time") for lb in labels]),
-        ("  joint", [runs[lb]["jumps"].get("max_dqdot_joint") for lb in labels]),
-        (
-            f"peak acceleration Δq̇/dt ({acc})",
-            [runs[lb]["jumps"]["peak_acceleration"] for lb in labels],
-        ),
-        (
-            f"typical per-step |Δq̇| while moving ({v})",
-            [runs[lb]["jumps"].get("typical_dqdot") for lb in labels],
-        ),
-        ("largest / typical", [runs[lb]["jumps"].get("max_over_typical") for lb in labels]),
-        (f"largest |q̇| ({v})", [runs[lb]["jumps"].get("max_qdot") for lb in labels]),
-        (
-            "time per control step, median (ms)",
-            [runs[lb]["step_time"]["median_ms"] for lb in labels],
-        ),
-        ("time per control step, p99 (ms)", [runs[lb]["step_time"]["p99_ms"] for lb in labels]),
-        (
-            f"joint-limit margin ({pos})",
-            [(runs[lb]["joint_limit_margin"] or {}).get("margin") for lb in labels],
-        ),
-        (
-            "  tightest joint",
-            [(runs[lb]["joint_limit_margin"] or {}).get("joint") for lb in labels],
-        ),
-        (
-            "steps with a joint held at a bound",
-            [(runs[lb].get("saturation") or {}).get("steps_fraction") for lb in labels],
-        ),
-        (
-            "  joints held",
-            [
-                ", ".join((runs[lb].get("saturation") or {}).get("joints") or {}) or "none"
-                for lb in labels
-            ],
-        ),
-        ("final stack", [", ".join(runs[lb].get("final_stack") or []) for lb in labels]),
+        (f"largest per-step |Δq̇| ({v}, ∞-norm)", jumps("max_dqdot")),
+        ("  at t (s)", jumps("max_dqdot_time")),
+        ("  joint", jumps("max_dqdot_joint")),
+        (f"peak acceleration Δq̇/dt ({acc})", jumps("peak_acceleration")),
+        (f"typical per-step |Δq̇| while moving ({v})", jumps("typical_dqdot")),
+        ("largest / typical", jumps("max_over_typical")),
+        (f"largest |q̇| ({v})", jumps("max_qdot")),
+        ("time per control step, median (ms)", per_run(lambda r: r["step_time"]["median_ms"])),
+        ("time per control step, p99 (ms)", per_run(lambda r: r["step_time"]["p99_ms"])),
+        (f"joint-limit margin ({pos})", margin("margin")),
+        ("  tightest joint", margin("joint")),
+        ("steps with a joint held at a bound", per_run(lambda r: held(r).get("steps_fraction"))),
+        ("  joints held", per_run(lambda r: ", ".join(held(r).get("joints") or {}) or "none")),
+        ("final stack", per_run(lambda r: ", ".join(r.get("final_stack") or []))),
     ]
     if tr:
         j = metrics["joint"]
+
+        def tracked(key: str) -> list[Any]:
+            return [tr.get(lb, {}).get(key) for lb in labels]
+
         rows += [
-            (f"{j}: max |q* − q| (rad)", [tr.get(lb, {}).get("max_abs_error") for lb in labels]),
-            (
-                f"{j}: max |q* − q| in the window (rad)",
-                [tr.get(lb, {}).get("max_abs_error_window") for lb in labels],
-            ),
-            (
-                f"{j}: residual vibration, RMS high-passed (rad)",
-                [tr.get(lb, {}).get("residual_vibration") for lb in labels],
-            ),
-            (
-                f"{j}: peak-to-peak high-passed after +0.1 s (rad)",
-                [tr.get(lb, {}).get("peak_to_peak_after") for lb in labels],
-            ),
-            (
-                "servo ticks with a clipped torque (fraction)",
-                [tr.get(lb, {}).get("saturated_fraction") for lb in labels],
-            ),
+            (f"{j}: max |q* − q| (rad)", tracked("max_abs_error")),
+            (f"{j}: max |q* − q| in the window (rad)", tracked("max_abs_error_window")),
+            (f"{j}: residual vibration, RMS high-passed (rad)", tracked("residual_vibration")),
+            (f"{j}: peak-to-peak high-passed after +0.1 s (rad)", tracked("peak_to_peak_after")),
+            ("servo ticks with a clipped torque (fraction)", tracked("saturated_fraction")),
         ]
     return _table(["metric", *labels], [(name, *vals) for name, vals in rows])
 

@@ -329,18 +329,10 @@ def check_task(ck: Checker, name: str, value: Any, robot_free: bool) -> TaskSpec
         )
         return None
     p: dict[str, Any] = {}
-    if "gain" in value:
-        p["gain"] = ck.number(
-            value["gain"], path + ("gain",), minimum=0.0, unit="1/s", what="a gain"
-        )
-    if "damping" in value:
-        p["damping"] = ck.number(
-            value["damping"],
-            path + ("damping",),
-            minimum=0.0,
-            unit="units of J², e.g. m²",
-            what="a damping",
-        )
+    task_numbers = (("gain", "a gain", "1/s"), ("damping", "a damping", "units of J², e.g. m²"))
+    for key, what, unit in task_numbers:
+        if key in value:
+            p[key] = ck.number(value[key], path + (key,), minimum=0.0, unit=unit, what=what)
     for key in ("frame", "reference_frame"):
         if key in value:
             p[key] = ck.string(value[key], path + (key,), what="a frame name")
@@ -357,10 +349,9 @@ def check_task(ck: Checker, name: str, value: Any, robot_free: bool) -> TaskSpec
                 f"(e.g. 'xyz') or a list of {len(axes)} true/false, got {describe(mask)}",
             )
         p["mask"] = mask
-    if "error" in value:
-        p["error"] = ck.string(value["error"], path + ("error",), ("log6", "decoupled"))
-    if "unit" in value:
-        p["unit"] = ck.string(value["unit"], path + ("unit",), ("rad", "deg"))
+    for key, choices in (("error", ("log6", "decoupled")), ("unit", ("rad", "deg"))):
+        if key in value:
+            p[key] = ck.string(value[key], path + (key,), choices)
     if "target" in value:
         target = value["target"]
         if kind == "com":

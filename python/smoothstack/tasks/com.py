@@ -26,9 +26,7 @@ class ComTask(TaskArguments, _core.ComTask):
             ``robot.q``, or ``robot.q0`` before the first update).
         mask: Axes of ``"xyz"`` (e.g. ``"xy"`` to keep the CoM over the support polygon)
             or 3 booleans; ``dim`` is the number of axes.
-        gain: ``λ ≥ 0`` (1/s).
-        feedforward: Optional ``(dim,)`` feedforward (m/s).
-        damping: Optional per-level damping.
+        gain, feedforward (m/s), damping: As in :class:`~smoothstack.tasks.Task`.
 
     Raises:
         InvalidInputError: An invalid target, mask or gain.

@@ -37,9 +37,7 @@ class FrameTask(PoseTarget, TaskArguments, _core.FrameTask):
             current placement (at ``robot.q``, or ``robot.q0`` before the first update).
         error: ``"log6"`` or ``"decoupled"``.
         mask: Axis selection, e.g. ``"xyz"``, ``"rpy"``, ``"position"``, 6 booleans.
-        gain: ``λ ≥ 0`` (1/s).
-        feedforward: Optional ``(dim,)`` feedforward of the selected rows.
-        damping: Optional per-level damping, ``None`` for the stack's.
+        gain, feedforward (selected rows), damping: As in :class:`~smoothstack.tasks.Task`.
 
     Raises:
         UnknownNameError: An unknown frame.

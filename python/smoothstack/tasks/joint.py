@@ -34,9 +34,7 @@ class JointTask(TaskArguments, _core.JointTask):
             coordinates concatenated in the given order (``nq`` of each, e.g. one angle
             per revolute joint); a scalar for a single one-coordinate joint; or a mapping
             ``{joint name: value}`` (joints left out keep their ``q0`` values).
-        gain: ``λ ≥ 0`` (1/s).
-        feedforward: Optional ``(dim,)`` feedforward (rad/s or m/s).
-        damping: Optional per-level damping.
+        gain, feedforward (rad/s, m/s), damping: As in :class:`~smoothstack.tasks.Task`.
 
     Raises:
         UnknownNameError: An unknown joint (the message lists the close matches).

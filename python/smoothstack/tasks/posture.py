@@ -27,9 +27,7 @@ class PostureTask(TaskArguments, _core.PostureTask):
         target: ``None`` (``robot.q0``, e.g. TALOS's half_sitting); a full configuration
             ``(nq,)`` (its free-flyer part is ignored); or the actuated coordinates
             ``(len(robot.q_indices),)``.
-        gain: ``λ ≥ 0`` (1/s).
-        feedforward: Optional ``(dim,)`` feedforward.
-        damping: Optional per-level damping.
+        gain, feedforward, damping: As in :class:`~smoothstack.tasks.Task`.
 
     Raises:
         InvalidInputError: An invalid target or gain, or a robot without actuated joints.

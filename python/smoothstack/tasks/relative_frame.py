@@ -29,9 +29,7 @@ class RelativeFrameTask(PoseTarget, TaskArguments, _core.RelativeFrameTask):
         target: ``pin.SE3`` or ``(4, 4)``: the desired ``T_BA``. ``None``: the current
             relative placement (at ``robot.q``, or ``robot.q0`` before the first update).
         mask: Axis selection of the 6 rows (see :func:`~smoothstack.tasks.base.parse_mask`).
-        gain: ``λ ≥ 0`` (1/s).
-        feedforward: Optional ``(dim,)`` feedforward.
-        damping: Optional per-level damping.
+        gain, feedforward, damping: As in :class:`~smoothstack.tasks.Task`.
 
     Raises:
         UnknownNameError: An unknown frame.
