@@ -548,11 +548,20 @@ def run_schedule(
     step_time = np.empty(n)
     stack_time = np.empty(n)
     saturation = np.zeros((n, robot.nv), dtype=np.int8)
-    error = {name: np.full((n, dims[name]), np.nan) for name in names}
-    velocity = {name: np.full((n, dims[name]), np.nan) for name in names}
-    level = {name: np.full(n, -1, dtype=np.int16) for name in names}
-    state = {name: np.zeros(n, dtype=np.int8) for name in names}
-    alpha = {name: np.zeros(n) for name in names}
+    error: dict[str, np.ndarray] = {}
+    velocity: dict[str, np.ndarray] = {}
+    level: dict[str, np.ndarray] = {}
+    state: dict[str, np.ndarray] = {}
+    alpha: dict[str, np.ndarray] = {}
+
+    def record(name: str, dim: int) -> None:
+        """The arrays of one recorded task (error and velocity NaN, absent)."""
+        error[name], velocity[name] = np.full((n, dim), np.nan), np.full((n, dim), np.nan)
+        level[name], state[name] = np.full(n, -1, dtype=np.int16), np.zeros(n, dtype=np.int8)
+        alpha[name] = np.zeros(n)
+
+    for name in names:
+        record(name, dims[name])
     state_code = {s: i for i, s in enumerate(STATES)}  # EntryState members are these str
 
     i_op = 0
@@ -578,11 +587,7 @@ def run_schedule(
             if name not in level:  # a task pushed outside the mapping (e.g. by a hook)
                 names.append(name)
                 dims[name] = 0
-                error[name] = np.full((n, 0), np.nan)
-                velocity[name] = np.full((n, 0), np.nan)
-                level[name] = np.full(n, -1, dtype=np.int16)
-                state[name] = np.zeros(n, dtype=np.int8)
-                alpha[name] = np.zeros(n)
+                record(name, 0)
             level[name][k] = entry.level
             state[name][k] = state_code[entry.state]
             alpha[name][k] = entry.weight
@@ -609,17 +614,8 @@ def run_schedule(
             progress(k, n)
 
     # Plain str, int and float: the events go into the run's JSON.
-    events = [
-        {
-            "time": e.time,
-            "kind": e.kind.value,
-            "task": e.task,
-            "other": e.other,
-            "level": e.level,
-            "duration": e.duration,
-        }
-        for e in stack.events
-    ]
+    fields = ("time", "kind", "task", "other", "level", "duration")
+    events = [{k: getattr(e, k) for k in fields} | {"kind": e.kind.value} for e in stack.events]
     joint_names = list(getattr(robot, "joint_names", []))
     joint_nq, joint_nv = _joint_sizes(robot, joint_names)
     return Run(

@@ -128,15 +128,10 @@ class Tracking:
     def save_npz(self, path: str | Path) -> Path:
         """Write the tracking to a compressed ``.npz`` file."""
         path = Path(path)
+        arrays = ("t", "q_ref", "qdot_ref", "q", "qdot", "tau", "saturated")
         np.savez_compressed(
             path,
-            t=self.t,
-            q_ref=self.q_ref,
-            qdot_ref=self.qdot_ref,
-            q=self.q,
-            qdot=self.qdot,
-            tau=self.tau,
-            saturated=self.saturated,
+            **{k: getattr(self, k) for k in arrays},
             joint_names=np.array(json.dumps(self.joint_names)),
             config=np.array(json.dumps(self.config)),
             label=np.array(self.label),

@@ -330,17 +330,13 @@ def compute_metrics(
     ratios: dict[str, Any] = {}
     if a in runs and b in runs:
         ja, jb = out["runs"][a]["jumps"], out["runs"][b]["jumps"]
-        ratios["max_dqdot"] = _ratio(ja["max_dqdot"], jb["max_dqdot"])
-        ratios["peak_acceleration"] = _ratio(ja["peak_acceleration"], jb["peak_acceleration"])
-        ratios["max_over_typical"] = _ratio(ja.get("max_over_typical"), jb.get("max_over_typical"))
+        for key in ("max_dqdot", "peak_acceleration", "max_over_typical"):
+            ratios[key] = _ratio(ja.get(key), jb.get(key))
         sa, sb = out["runs"][a]["step_time"], out["runs"][b]["step_time"]
         ratios["step_time_median"] = _ratio(sa["median_ms"], sb["median_ms"])
     if a in out["tracking"] and b in out["tracking"]:
         ta, tb = out["tracking"][a], out["tracking"][b]
-        ratios["residual_vibration"] = _ratio(ta["residual_vibration"], tb["residual_vibration"])
-        ratios["max_abs_error"] = _ratio(ta["max_abs_error"], tb["max_abs_error"])
-        ratios["max_abs_error_window"] = _ratio(
-            ta["max_abs_error_window"], tb["max_abs_error_window"]
-        )
+        for key in ("residual_vibration", "max_abs_error", "max_abs_error_window"):
+            ratios[key] = _ratio(ta[key], tb[key])
     out["ratios"] = {"numerator": a, "denominator": b, **ratios}
     return out

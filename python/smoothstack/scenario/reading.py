@@ -7,6 +7,7 @@ keys that are not plain names, text that is not UTF-8 or UTF-16 with a byte-orde
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Any
 
@@ -52,12 +53,14 @@ class _BoundedLoader(yaml.SafeLoader):
             self._depth -= 1
 
 
+def _refuse(label: str, message: str, line: int | None = None) -> ScenarioError:
+    """The error of a file that cannot be read at all (one problem, no field)."""
+    return scenario_error([Problem(label, line, "", message)])
+
+
 def _decode(raw: bytes, label: str) -> str:
     """The text of a scenario file: UTF-8 (with or without BOM) or UTF-16 with a BOM."""
-
-    def refuse(message: str, line: int | None = None) -> ScenarioError:
-        return scenario_error([Problem(label, line, "", message)])
-
+    refuse = functools.partial(_refuse, label)
     if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
         try:
             return raw.decode("utf-16")
@@ -89,29 +92,26 @@ def read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
     :data:`MAX_ALIAS_VALUES` values repeated through YAML aliases (``*name``), which
     would otherwise let a few hundred bytes expand to billions of values.
     """
+    refuse = functools.partial(_refuse, label)
     try:
         if path.is_file() and path.stat().st_size > MAX_FILE_BYTES:
             size = path.stat().st_size / 1e6
-            message = f"the file is {size:.0f} MB; a scenario file is at most "
-            message += f"{MAX_FILE_BYTES / 1e6:.0f} MB"
-            raise scenario_error([Problem(label, None, "", message)])
+            limit = MAX_FILE_BYTES / 1e6
+            raise refuse(f"the file is {size:.0f} MB; a scenario file is at most {limit:.0f} MB")
         raw = path.read_bytes()
     except FileNotFoundError:
-        raise scenario_error([Problem(label, None, "", "file not found")]) from None
+        raise refuse("file not found") from None
     except IsADirectoryError:
-        raise scenario_error([Problem(label, None, "", "is a folder, not a file")]) from None
+        raise refuse("is a folder, not a file") from None
     except OSError as exc:
-        reason = exc.strerror or str(exc)
-        raise scenario_error(
-            [Problem(label, None, "", f"cannot read the file: {reason}")]
-        ) from None
+        raise refuse(f"cannot read the file: {exc.strerror or str(exc)}") from None
     text = _decode(raw, label)
     loader = _BoundedLoader(text)
     marks: dict[Path_, int] = {}
     try:
         node = loader.get_single_node()
         if node is None:
-            raise scenario_error([Problem(label, 1, "", "the file is empty")])
+            raise refuse("the file is empty", 1)
         problems: list[Problem] = []
         walk = _Walk(loader, marks, problems, label)
         data = walk.data(node, ())
@@ -119,17 +119,16 @@ def read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
             raise scenario_error(problems)
         return data, marks
     except _LimitError as exc:
-        raise scenario_error([Problem(label, exc.line, "", exc.message)]) from None
+        raise refuse(exc.message, exc.line) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
         what = exc.problem or exc.context or "invalid YAML"
-        raise scenario_error([Problem(label, line, "", f"YAML syntax error: {what}")]) from None
+        raise refuse(f"YAML syntax error: {what}", line) from None
     except yaml.YAMLError as exc:
-        raise scenario_error([Problem(label, None, "", f"YAML error: {exc}")]) from None
+        raise refuse(f"YAML error: {exc}") from None
     except RecursionError:  # a last resort: the bounds above should make it unreachable
-        message = "too deeply nested to be read"
-        raise scenario_error([Problem(label, None, "", message)]) from None
+        raise refuse("too deeply nested to be read") from None
     finally:
         loader.dispose()
 

@@ -87,6 +87,7 @@ _TOP_KEYS = (
 _ROBOT_KEYS = ("urdf", "package_dirs", "free_flyer", "srdf", "reference")
 _REPORT_KEYS = ("joint", "velocity_task")
 _ROTATION_KEYS = ("rpy_deg", "rpy_rad", "quaternion", "matrix")
+_CONFIG = "a reference configuration name"
 
 # Keys of each task type: (required, optional). ``type`` and ``description`` are common.
 _TASK_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
@@ -362,7 +363,7 @@ def check_task(ck: Checker, name: str, value: Any, robot_free: bool) -> TaskSpec
         p["joints"] = _joint_values(ck, value["joints"], path + ("joints",), kind == "joint")
     if "configuration" in value:
         p["configuration"] = ck.string(
-            value["configuration"], path + ("configuration",), what="a reference configuration name"
+            value["configuration"], path + ("configuration",), what=_CONFIG
         )
     if kind == "linear" and "J" in value and "ref" in value:
         p["J"] = ck.matrix(value["J"], path + ("J",), None, "a Jacobian J (m rows of nv)")
@@ -607,12 +608,7 @@ def check_robot_spec(ck: Checker, value: Any, base: Path) -> RobotSpec | None:
         free_flyer = bool(ck.boolean(value["free_flyer"], path + ("free_flyer",)))
     reference = "half_sitting"
     if "reference" in value:
-        reference = (
-            ck.string(
-                value["reference"], path + ("reference",), what="a reference configuration name"
-            )
-            or reference
-        )
+        reference = ck.string(value["reference"], path + ("reference",), what=_CONFIG) or reference
     if urdf is None or ("srdf" in value and srdf is None):
         return None
     return RobotSpec(
@@ -636,7 +632,7 @@ def check_initial(ck: Checker, value: Any, robot_free: bool, nv: int | None) -> 
     ck.keys(value, path, (), ("configuration", "joints", "unit"), "in 'initial'")
     if "configuration" in value:
         out["configuration"] = ck.string(
-            value["configuration"], path + ("configuration",), what="a reference configuration name"
+            value["configuration"], path + ("configuration",), what=_CONFIG
         )
     if "unit" in value:
         out["unit"] = ck.string(value["unit"], path + ("unit",), ("rad", "deg"))
