@@ -197,7 +197,7 @@ def stack_chart(ax: Any, run: Run, colors: Mapping[str, Any] | None = None) -> N
 
 
 def _columns(runs: Mapping[str, Run], rows: int, height: float, ratios: list[float] | None = None):
-    fig, axes = plt.subplots(
+    return plt.subplots(
         rows,
         len(runs),
         figsize=(6.2 * len(runs), height),
@@ -205,7 +205,6 @@ def _columns(runs: Mapping[str, Run], rows: int, height: float, ratios: list[flo
         sharex="col",
         gridspec_kw={"height_ratios": ratios} if ratios else None,
     )
-    return fig, axes
 
 
 def fig_control(runs: Mapping[str, Run], path: str | Path) -> Path:

@@ -23,11 +23,7 @@ file, the line, the field (e.g. ``tasks.left_hand.gain``) and what was expected.
 :meth:`Scenario.build` creates the robot tasks, the stack and the schedule, and
 :func:`run_scenario` runs them with :func:`smoothstack.runner.run_schedule`.
 
-The modules, in the order a file goes through them: ``reading`` (YAML with the line of
-every key), ``schema`` (sections, keys, types, units), ``validation`` (the timeline as a
-dry run of the real stack; the size of a run), ``building`` (the robot and the tasks),
-``loading`` (:func:`load_scenario`, :class:`Scenario`), ``running`` (:func:`run_scenario`);
-``problems`` holds what they report with.
+The modules, in the order a file goes through them: see ``docs/architecture.md``.
 """
 
 from ..stack import MODES, OPERATIONS

@@ -80,11 +80,7 @@ def run_scenario(
     settings: Mapping[str, Any] | None = None,
     **overrides: Any,
 ) -> Any:
-    """Run a scenario with :func:`smoothstack.runner.run_schedule`.
-
-    A robot-free scenario runs on a stand-in robot whose configuration is ``q ∈ R^nv``
-    integrated as ``q + q̇·dt``; its linear tasks record as error the residual
-    ``J q̇ − ė*``.
+    """Run a scenario with :func:`~smoothstack.runner.run_schedule` (robot-free: a PointRobot).
 
     Args:
         scenario: A scenario from :func:`load_scenario`.
