@@ -213,16 +213,12 @@ class Run:
     @property
     def joint_qdot(self) -> np.ndarray:
         """Velocities of the actuated joints only, shape ``(N, len(v_indices))``."""
-        if self.v_indices.size == 0:
-            return self.qdot
-        return self.qdot[:, self.v_indices]
+        return self.qdot[:, self.v_indices] if self.v_indices.size else self.qdot
 
     @property
     def joint_q(self) -> np.ndarray:
         """Coordinates of the actuated joints only, shape ``(N, len(q_indices))``."""
-        if self.q_indices.size == 0:
-            return self.q
-        return self.q[:, self.q_indices]
+        return self.q[:, self.q_indices] if self.q_indices.size else self.q
 
     def _sizes(self, sizes: np.ndarray, total: int) -> np.ndarray:
         """Per-joint sizes, one each when not recorded (runs saved before they were)."""

@@ -36,12 +36,9 @@ def load_robot(ck: Checker, spec: RobotSpec) -> Any:
             srdf=spec.srdf,
             reference=spec.reference,
         )
-    except UnknownNameError as exc:
-        key = ("robot",) if spec.example is not None else ("robot", "reference")
-        ck.add(key, str(exc))
-    except InvalidInputError as exc:
-        key = ("robot",) if spec.example is not None else ("robot", "urdf")
-        ck.add(key, str(exc))
+    except InvalidInputError as exc:  # a bad file, or an unknown name (robot or reference)
+        field = "reference" if isinstance(exc, UnknownNameError) else "urdf"
+        ck.add(("robot",) if spec.example is not None else ("robot", field), str(exc))
     except Exception as exc:  # noqa: BLE001 - a loader failure is the user's robot's problem
         ck.add(("robot",), f"cannot load the robot: {type(exc).__name__}: {exc}")
     return None

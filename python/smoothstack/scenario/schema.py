@@ -708,22 +708,21 @@ def check_sections(ck: Checker, data: Any, file: Path) -> tuple[dict[str, Any], 
         if "variables" in data:
             ck.add(("variables",), "'variables' is for robot-free scenarios (remove it)")
     variables: list[str] = []
-    if robot_free and nv is not None:
-        if "variables" in data:
-            raw = data["variables"]
-            if (
-                not isinstance(raw, list)
-                or len(raw) != nv
-                or not all(isinstance(v, str) and v for v in raw)
-            ):
-                ck.add(
-                    ("variables",),
-                    f"expected a list of {nv} names (one per variable), got {describe(raw)}",
-                )
-            elif len(set(raw)) != nv:
-                ck.add(("variables",), "expected distinct names")
-            else:
-                variables = list(raw)
+    if robot_free and nv is not None and "variables" in data:
+        raw = data["variables"]
+        if (
+            not isinstance(raw, list)
+            or len(raw) != nv
+            or not all(isinstance(v, str) and v for v in raw)
+        ):
+            ck.add(
+                ("variables",),
+                f"expected a list of {nv} names (one per variable), got {describe(raw)}",
+            )
+        elif len(set(raw)) != nv:
+            ck.add(("variables",), "expected distinct names")
+        else:
+            variables = list(raw)
 
     rate = 500.0
     if "rate" in data:
