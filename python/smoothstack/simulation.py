@@ -201,20 +201,15 @@ def fixed_base_model(model: pin.Model, q: np.ndarray) -> tuple[pin.Model, np.nda
     return reduced, np.arange(root.nq, model.nq)
 
 
-def _gains(model: pin.Model, q: np.ndarray, cfg: ServoConfig) -> dict[str, np.ndarray]:
-    data = model.createData()
-    m_diag = np.diag(pin.crba(model, data, q)).copy()
+def _gains(model: pin.Model, q: np.ndarray, cfg: ServoConfig) -> tuple[np.ndarray, ...]:
+    """``(B, Kp, Kd, K_s, D_s)`` per joint, from the diagonal of the inertia at ``q``."""
+    m_diag = np.diag(pin.crba(model, model.createData(), q)).copy()
     b = cfg.motor_inertia * m_diag
     w = 2.0 * np.pi * cfg.pd_frequency
     ws = 2.0 * np.pi * cfg.spring_frequency
     inertia = m_diag + b
-    return {
-        "B": b,
-        "kp": w**2 * inertia,
-        "kd": 2.0 * cfg.pd_damping * w * inertia,
-        "ks": ws**2 * m_diag,
-        "ds": 2.0 * cfg.spring_damping * ws * m_diag,
-    }
+    kp, kd = w**2 * inertia, 2.0 * cfg.pd_damping * w * inertia
+    return b, kp, kd, ws**2 * m_diag, 2.0 * cfg.spring_damping * ws * m_diag
 
 
 def track(
@@ -268,8 +263,7 @@ def track(
     sub = max(1, int(np.ceil(cfg.physics_rate / rate)))
     h = 1.0 / (rate * sub)
 
-    g = _gains(model, q_ref[0], cfg)
-    b, kp, kd, ks, ds = g["B"], g["kp"], g["kd"], g["ks"], g["ds"]
+    b, kp, kd, ks, ds = _gains(model, q_ref[0], cfg)
     lim = np.asarray(model.effortLimit, dtype=np.float64).copy()
     lim[~np.isfinite(lim) | (lim <= 0)] = np.inf
     data = model.createData()

@@ -132,14 +132,10 @@ def write_report(
 
     metrics = compute_metrics(runs, tracking, joint)
     data_files = []
-    for label, run in runs.items():
-        name = f"run_{_slug(label)}.npz"
-        run.save_npz(outdir / name)
-        data_files.append(name)
-    for label, tr in (tracking or {}).items():
-        name = f"tracking_{_slug(label)}.npz"
-        tr.save_npz(outdir / name)
-        data_files.append(name)
+    for prefix, records in (("run", runs), ("tracking", tracking or {})):
+        for label, record in records.items():
+            data_files.append(f"{prefix}_{_slug(label)}.npz")
+            record.save_npz(outdir / data_files[-1])
 
     labels = " | ".join(runs)
     problems: list[str] = []
