@@ -73,12 +73,6 @@ def _vector(value: Any, size: int, what: str) -> np.ndarray:
     return vector(value, size, what)
 
 
-def _view(name: str, doc: str, dtype: Any = np.float64) -> property:
-    """A read-only copy of the C++ property ``name`` (actuated joints, model order)."""
-    getter = getattr(_core.Robot, name).__get__
-    return property(lambda self: readonly(getter(self), dtype), doc=doc + " Read-only.")
-
-
 _REFERENCE_FRAMES = {
     pin.LOCAL: "local",
     pin.WORLD: "world",
@@ -278,14 +272,35 @@ class Robot(_core.Robot):
         return self._visual_model
 
     # ------------------------------------------------------------------ read-only views
-    q_indices = _view("q_indices", "Indices in ``q`` of the actuated joints' coordinates.", np.intp)
-    v_indices = _view("v_indices", "Indices in ``v`` of the actuated joints' velocities.", np.intp)
-    lower_limits = _view("lower_limits", "Lower position limits, over ``q[q_indices]`` (m, rad).")
-    upper_limits = _view("upper_limits", "Upper position limits, over ``q[q_indices]`` (m, rad).")
-    velocity_limits = _view(
-        "velocity_limits", "Velocity limits over ``v[v_indices]`` (m/s, rad/s)."
-    )
-    effort_limits = _view("effort_limits", "Effort limits, over ``v[v_indices]`` (N or N·m).")
+    @property
+    def q_indices(self) -> np.ndarray:
+        """Indices in ``q`` of the actuated joints' coordinates (read-only, model order)."""
+        return readonly(_core.Robot.q_indices.__get__(self), np.intp)
+
+    @property
+    def v_indices(self) -> np.ndarray:
+        """Indices in ``v`` of the actuated joints' velocities (read-only, model order)."""
+        return readonly(_core.Robot.v_indices.__get__(self), np.intp)
+
+    @property
+    def lower_limits(self) -> np.ndarray:
+        """Lower position limits of the actuated joints, over ``q[q_indices]`` (m or rad)."""
+        return readonly(_core.Robot.lower_limits.__get__(self))
+
+    @property
+    def upper_limits(self) -> np.ndarray:
+        """Upper position limits of the actuated joints, over ``q[q_indices]`` (m or rad)."""
+        return readonly(_core.Robot.upper_limits.__get__(self))
+
+    @property
+    def velocity_limits(self) -> np.ndarray:
+        """Velocity limits of the actuated joints, over ``v[v_indices]`` (m/s or rad/s)."""
+        return readonly(_core.Robot.velocity_limits.__get__(self))
+
+    @property
+    def effort_limits(self) -> np.ndarray:
+        """Effort limits of the actuated joints, over ``v[v_indices]`` (N or N·m)."""
+        return readonly(_core.Robot.effort_limits.__get__(self))
 
     def velocity_bounds(
         self,

@@ -28,16 +28,6 @@ MODES = tuple(m.value for m in _core.Mode)
 OPERATIONS = tuple(op.value for op in _core.Operation)
 
 
-def _forwarded(name: str, doc: str) -> property:
-    """A read-only property of the C++ stack, as it is."""
-    return property(lambda self: getattr(self._core, name), doc=doc)
-
-
-def _listed(name: str, doc: str) -> property:
-    """A read-only property of the C++ stack, as a new list."""
-    return property(lambda self: list(getattr(self._core, name)), doc=doc)
-
-
 class Stack:
     r"""A strict priority order of tasks that can change while the robot moves.
 
@@ -194,21 +184,25 @@ class Stack:
         """Removes the bounds of :meth:`set_bounds` at the next step."""
         self._core.clear_bounds()
 
-    bounds = _forwarded(
-        "bounds", "``(lower, upper)`` used by the last step, or None if it was not bounded."
-    )
-    saturation = _listed(
-        "saturation",
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(lower, upper)`` used by the last step, or None if it was not bounded."""
+        return self._core.bounds
+
+    @property
+    def saturation(self) -> list[_core.Saturation]:
         """The joints held at a bound by the last step (:class:`smoothstack.Saturation`).
 
         Each has ``joint`` (index in q̇), ``side`` (``"lower"``/``"upper"``), ``value``,
         ``level`` (the first level whose objective the bound holds back; ``len(levels)``
         for the minimum-norm level) and ``multiplier`` (>= 0).
-        """,
-    )
-    active_set_changes = _forwarded(
-        "active_set_changes", "Bounds added or released by the last step's active sets."
-    )
+        """
+        return list(self._core.saturation)
+
+    @property
+    def active_set_changes(self) -> int:
+        """Bounds added or released by the last step's active sets."""
+        return self._core.active_set_changes
 
     # ------------------------------------------------------------------ control loop
 
@@ -271,35 +265,58 @@ class Stack:
 
     # ------------------------------------------------------------------ state
 
-    nv = _forwarded("nv", "Number of velocity variables.")
-    order = _listed("order", "The requested priority order (names, level 0 first).")
-    busy = _forwarded("busy", "Whether requests are pending or transitions are under way.")
-    time = _forwarded("time", "The stack's clock [s] (the sum of the ``dt`` of every step).")
-    active = _listed(
-        "active",
+    @property
+    def nv(self) -> int:
+        """Number of velocity variables."""
+        return self._core.nv
+
+    @property
+    def order(self) -> list[str]:
+        """The requested priority order (names, level 0 first)."""
+        return list(self._core.order)
+
+    @property
+    def busy(self) -> bool:
+        """Whether requests are pending or transitions are under way."""
+        return self._core.busy
+
+    @property
+    def time(self) -> float:
+        """The stack's clock [s] (the sum of the ``dt`` of every step)."""
+        return self._core.time
+
+    @property
+    def active(self) -> list[_core.ActiveEntry]:
         """The stack as computed at the last step: ``name``, ``level``, ``state``, ``weight``.
 
         ``state`` is a :class:`smoothstack._core.EntryState`, ``weight`` the weight of the
         level's contribution in [0, 1].
-        """,
-    )
-    transitions = _listed(
-        "transitions",
-        "Transitions under way: ``kind`` (a ``TransitionKind``), ``tasks``, ``alpha``, ...",
-    )
-    events = _listed(
-        "events",
-        "What happened and when: ``time``, ``kind`` (an ``EventKind``), ``task``, ``other``...",
-    )
+        """
+        return list(self._core.active)
+
+    @property
+    def transitions(self) -> list[_core.TransitionInfo]:
+        """Transitions under way: ``kind`` (a ``TransitionKind``), ``tasks``, ``alpha``, ..."""
+        return list(self._core.transitions)
+
+    @property
+    def events(self) -> list[_core.Event]:
+        """What happened and when: ``time``, ``kind`` (an ``EventKind``), ``task``, ``other``..."""
+        return list(self._core.events)
 
     def clear_events(self) -> None:
         """Forgets the event log (it grows with every operation)."""
         self._core.clear_events()
 
-    diagnostics = _listed(
-        "diagnostics", "Per level of the last step: ``rank``, ``residual``, ``nullspace_dim``."
-    )
-    qdot = _forwarded("qdot", "The last step's output.")
+    @property
+    def diagnostics(self) -> list[Any]:
+        """Per level of the last step: ``rank``, ``residual``, ``nullspace_dim``."""
+        return list(self._core.diagnostics)
+
+    @property
+    def qdot(self) -> np.ndarray:
+        """The last step's output."""
+        return self._core.qdot
 
     def task(self, name: str) -> Any:
         """The task object named ``name`` (as given to push/insert)."""
