@@ -26,7 +26,7 @@ set(SMOOTHSTACK_CORE_SOURCES src/solver.cpp src/compaction.cpp src/limits.cpp sr
   src/stack.cpp)
 set(SMOOTHSTACK_ROBOT_SOURCES src/robot.cpp src/tasks/robot_task.cpp src/tasks/frame_task.cpp
   src/tasks/relative_frame_task.cpp src/tasks/joint_task.cpp src/tasks/posture_task.cpp
-  src/tasks/com_task.cpp)
+  src/tasks/com_task.cpp src/dynamics.cpp)
 
 function(smoothstack_warnings target)
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
@@ -99,7 +99,8 @@ if(SMOOTHSTACK_BUILD_TESTS)
   # also counts every operator new of the process.
   set(NOALLOC_SOURCES tests/test_no_alloc.cpp ${SMOOTHSTACK_CORE_SOURCES})
   if(SMOOTHSTACK_BUILD_ROBOT)
-    list(APPEND NOALLOC_SOURCES tests/test_no_alloc_robot.cpp ${SMOOTHSTACK_ROBOT_SOURCES})
+    list(APPEND NOALLOC_SOURCES tests/test_no_alloc_robot.cpp tests/test_no_alloc_dynamics.cpp
+      ${SMOOTHSTACK_ROBOT_SOURCES})
   endif()
   add_executable(smoothstack_noalloc_tests ${NOALLOC_SOURCES})
   target_include_directories(smoothstack_noalloc_tests PRIVATE include)
@@ -122,7 +123,7 @@ if(SMOOTHSTACK_BUILD_TESTS)
   if(SMOOTHSTACK_BUILD_ROBOT)
     # The robot tests read example-robot-data's URDFs (TALOS, UR5, Solo-12).
     add_executable(smoothstack_robot_tests tests/test_robot.cpp tests/test_robot_tasks.cpp
-      tests/test_robot_limits.cpp)
+      tests/test_robot_limits.cpp tests/test_dynamics.cpp)
     target_link_libraries(smoothstack_robot_tests PRIVATE smoothstack::robot GTest::gtest
       GTest::gtest_main)
     target_compile_definitions(smoothstack_robot_tests PRIVATE
