@@ -1,6 +1,8 @@
 #include "smoothstack/dynamics.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
@@ -259,7 +261,8 @@ void InverseDynamics::frameTaskRows(pinocchio::FrameIndex frame,
   robot_->checkFrameId(static_cast<Index>(frame));
   checkShape(A.rows(), A.cols(), 6, nx(), "A");
   checkShape(b.size(), 1, 6, 1, "b");
-  validatePlacement(target.placement, "frame acceleration target");
+  static const std::string what = "frame acceleration target";  // built once: no allocation
+  validatePlacement(target.placement, what);
   if (!target.velocity.allFinite() || !target.acceleration.allFinite()) {
     throw InvalidInput("frame acceleration target: velocity and acceleration must be finite");
   }

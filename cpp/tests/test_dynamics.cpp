@@ -306,9 +306,9 @@ TEST_P(Dynamics, StrictHierarchyOverXMatchesTheSvdCascade) {
     p.J.push_back(A);
     p.ref.push_back(b);
   }
-  std::vector<LevelRef> levels = p.levels();
-  if (!has_level_zero)
-    levels.insert(levels.begin(), LevelRef{dyn->levelZeroMatrix(), dyn->levelZeroVector(), -1.0});
+  std::vector<LevelRef> levels;
+  if (!has_level_zero) levels.push_back({dyn->levelZeroMatrix(), dyn->levelZeroVector(), -1.0});
+  for (const LevelRef& l : p.levels()) levels.push_back(l);
   HierarchicalSolver solver(dyn->nx());
   const VectorXd x = solver.solve(levels);
   const VectorXd xref = tests::reference(p, dyn->nx(), 0.0);
