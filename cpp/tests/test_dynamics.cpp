@@ -39,6 +39,9 @@ struct Case {
   std::vector<const char*> task_frames;  // frames of the acceleration tasks of the hierarchy
 };
 
+// gtest names a failing case by its robot rather than by its bytes.
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
 std::vector<Case> cases() {
   return {
       {"talos",

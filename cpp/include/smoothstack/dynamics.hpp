@@ -94,7 +94,8 @@ class InverseDynamics {
   // --- once per step ----------------------------------------------------------------------
   /// Computes M, h, the contact Jacobians and drifts, level 0 and the torque map at (q, v).
   /// q validated as Robot::update's (and normalised), v finite with nv entries. Throws
-  /// InvalidInput before any change. Does not allocate.
+  /// InvalidInput before any change (NumericalError, and no result, if the model produced a
+  /// non-finite value). Does not allocate.
   void compute(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v);
   bool isComputed() const { return computed_; }
 
