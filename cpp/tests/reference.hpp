@@ -26,6 +26,7 @@ inline VectorXd reference(const Problem& p, Index nv, double damping) {
   VectorXd q = VectorXd::Zero(nv);
   MatrixXd P = MatrixXd::Identity(nv, nv);
   for (std::size_t i = 0; i < p.J.size(); ++i) {
+    if (p.J[i].rows() == 0) continue;  // an empty level asks nothing (Eigen's SVD needs rows)
     const MatrixXd A = p.J[i] * P;
     Eigen::JacobiSVD<MatrixXd> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
     const double tol = 1e-10 * p.J[i].norm();
