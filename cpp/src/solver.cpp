@@ -426,13 +426,9 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
     // Bounded mode, a level without held bounds: committed only if its solution stays
     // inside the box (else the state is left as it was, for the level's active set; the
     // columns it mapped and a materialised basis change its representation only).
-    const VectorXd& lo = *box_lower_;
-    const VectorXd& hi = *box_upper_;
     for (Index i = 0; i < n; ++i) {
       const Index j = map_.column(i);
-      const double x = qdot_(j) + weight * v_(i);
-      if (!(x <= hi(j) + 1e-12 * (1.0 + std::abs(hi(j))) &&
-            x >= lo(j) - 1e-12 * (1.0 + std::abs(lo(j))))) {
+      if (!inBox(j, qdot_(j) + weight * v_(i))) {
         box_rejected_ = true;
         return k;
       }
@@ -545,6 +541,13 @@ void Cascade::prepareScratch() {
   }
 }
 
+bool Cascade::inBox(Index j, double x) const {
+  // The bounds' round-off tolerance, relative to each bound (as the tolerance lambda below).
+  const double lo = (*box_lower_)(j);
+  const double hi = (*box_upper_)(j);
+  return x <= hi + 1e-12 * (1.0 + std::abs(hi)) && x >= lo - 1e-12 * (1.0 + std::abs(lo));
+}
+
 Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
                                const Eigen::Ref<const VectorXd>& ref, double damping,
                                double rank_threshold, bool min_norm) {
@@ -582,9 +585,7 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
     const Index k = addLevelImpl(J, ref, damping, rank_threshold, 1.0, false);
     box_check_ = false;
     bool inside = !box_rejected_;
-    for (Index j = 0; j < nv_ && inside; ++j) {
-      inside = qdot_(j) <= hi(j) + tolerance(j, true) && qdot_(j) >= lo(j) - tolerance(j, false);
-    }
+    for (Index j = 0; j < nv_ && inside; ++j) inside = inBox(j, qdot_(j));
     if (inside) {
       ++level_count_;
       return k;
@@ -638,8 +639,7 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
       try_warm = false;
       bool feasible = true;
       for (Index j = 0; j < nv_ && feasible; ++j) {
-        feasible =
-            target(j) <= hi(j) + tolerance(j, true) && target(j) >= lo(j) - tolerance(j, false);
+        feasible = inBox(j, target(j));
         if (set[j] != 0) {
           feasible = feasible && std::abs(target(j) - (set[j] == 1 ? lo(j) : hi(j))) <=
                                      tolerance(j, set[j] == 2);
@@ -787,12 +787,8 @@ void Cascade::projectMinNorm(VectorXd& out) {
 bool Cascade::minNormStepInBox() {
   // The unbounded minimum-norm level, taken if it stays inside the box.
   projectMinNorm(proj_);
-  const VectorXd& lo = *box_lower_;
-  const VectorXd& hi = *box_upper_;
   for (Index j = 0; j < nv_; ++j) {
-    if (!(proj_(j) <= hi(j) + 1e-12 * (1.0 + std::abs(hi(j))) &&
-          proj_(j) >= lo(j) - 1e-12 * (1.0 + std::abs(lo(j)))))
-      return false;
+    if (!inBox(j, proj_(j))) return false;
   }
   qdot_ = proj_;
   return true;

@@ -129,6 +129,7 @@ class Cascade {
   void prepareScratch();
   void finishBounded();
   bool minNormStepInBox();
+  bool inBox(Index j, double x) const;  // lower_j <= x <= upper_j, to round-off
   void implicitBasisTimes(const Eigen::Ref<const VectorXd>& u);  // v_ = Z u (implicit Z)
   void projectMinNorm(VectorXd& out);  // out = the minimum-norm point of qdot + range(Z)
   int metric_rev_ = 0;                 // changes of the metric, for the scratch cascades
