@@ -97,10 +97,6 @@ void ActiveSet::resize(Index nv) {
   held_ = false;
 }
 
-void ActiveSet::clear() {
-  for (auto& s : sets_) std::fill(s.begin(), s.end(), 0);
-}
-
 void ActiveSet::copyWarmStart(const ActiveSet& other) {
   if (other.nv_ != nv_) resize(other.nv_);
   for (Index l = 0; l < other.levels(); ++l) {

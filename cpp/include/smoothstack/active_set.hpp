@@ -39,8 +39,6 @@ class ActiveSet {
   explicit ActiveSet(Index nv) { resize(nv); }
   /// Sizes for nv variables and forgets everything.
   void resize(Index nv);
-  /// Forgets the warm start.
-  void clear();
   /// Takes another's warm start (same nv); allocates only to hold more levels than ever.
   void copyWarmStart(const ActiveSet& other);
   Index nv() const { return nv_; }
