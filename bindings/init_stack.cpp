@@ -78,7 +78,8 @@ void init_stack(nb::module_& m) {
                        {Operation::Remove, "Stack.remove."},
                        {Operation::Swap, "Stack.swap."},
                        {Operation::Move, "Stack.move."},
-                       {Operation::Clear, "Stack.clear."}});
+                       {Operation::Clear, "Stack.clear."},
+                       {Operation::Replace, "Stack.replace."}});
   bindEnum<EventKind>(
       m, "EventKind", "What an Event records.",
       {{EventKind::Requested, "A request applied at a step ('other': the operation)."},
@@ -245,6 +246,15 @@ void init_stack(nb::module_& m) {
       .def("clear", &Stack::clear, "duration"_a = nb::none(), Release(),
            "Requests the removal of every task.\n\n"
            "Raises:\n    InvalidInputError: a bad duration.")
+      .def("replace", &Stack::replace, "name"_a, "task"_a, "duration"_a = nb::none(), Release(),
+           "Requests task at the level of the task name, which leaves: one blend of the stack "
+           "with name and the stack with task there (the levels above are undisturbed), over "
+           "duration [s] (None: the default). It starts when no other transition runs; "
+           "requests made meanwhile wait for it. E.g. a rigid contact that becomes a free "
+           "frame, its force going continuously to zero.\n\n"
+           "Raises:\n    UnknownTaskError: no task name in the requested order.\n"
+           "    DuplicateTaskError: a task named like task is in the stack.\n"
+           "    InvalidInputError: a bad duration or task size.")
       .def(
           "step", [](Stack& s, double dt) { return VectorXd(s.step(dt)); }, "dt"_a, Release(),
           "Applies the pending requests, returns qdot (nv,) for the tasks' current J and ref, "

@@ -92,7 +92,7 @@ if(SMOOTHSTACK_BUILD_TESTS)
   include(GoogleTest)
   add_executable(smoothstack_tests tests/test_solver.cpp tests/test_stack.cpp tests/test_limits.cpp
     tests/test_compaction.cpp
-    tests/test_stack_limits.cpp)
+    tests/test_stack_limits.cpp tests/test_stack_replace.cpp)
   target_link_libraries(smoothstack_tests PRIVATE smoothstack::core GTest::gtest GTest::gtest_main)
   gtest_discover_tests(smoothstack_tests)
   # The allocation test compiles the libraries again with Eigen's runtime malloc guard on, and

@@ -45,7 +45,7 @@ const char* toString(TransitionKind k) noexcept {
   return names[static_cast<int>(k)];
 }
 const char* toString(Operation op) noexcept {
-  static const char* names[] = {"push", "insert", "remove", "swap", "move", "clear"};
+  static const char* names[] = {"push", "insert", "remove", "swap", "move", "clear", "replace"};
   return names[static_cast<int>(op)];
 }
 const char* toString(EventKind k) noexcept {
@@ -409,6 +409,17 @@ const VectorXd& Stack::stepImpl(double dt, const Eigen::Ref<const VectorXd>* q) 
   return qdot_;
 }
 
+void Stack::replace(const std::string& name, TaskPtr task, std::optional<double> duration) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const double d = checkedDuration(duration);
+  const Index i = requestedIndex(name);
+  if (i < 0) throw UnknownTask("no task '" + name + "' in the stack");
+  checkNewTask(task);
+  const std::string new_name = task->name();
+  requested_[i] = task;
+  enqueue({Op::Replace, std::move(task), new_name, name, i, d});
+}
+
 void Stack::applyRequest(const Request& r) {
   const std::uint64_t seq = ++seq_;
   auto touch = [&](Task* t) {
@@ -423,24 +434,26 @@ void Stack::applyRequest(const Request& r) {
     }
     return nullptr;
   };
+  auto enroll = [&](const TaskPtr& task) {
+    if (registered(task.get())) return;
+    registry_.push_back({task, r.duration, seq});
+    Index max_rows = 0;
+    for (const auto& reg : registry_) max_rows = std::max(max_rows, reg.task->rows());
+    // Twice the largest task: the activation method solves two tasks as one level.
+    cascade_.reserveRows(2 * max_rows);
+    branch_.reserveRows(2 * max_rows);
+    if (pairJ_.rows() < 2 * max_rows) {
+      pairJ_.resize(2 * max_rows, nv_);
+      pairRef_.resize(2 * max_rows);
+    }
+  };
   Event ev{time_, EventKind::Requested, r.name, toString(r.op), -1, r.duration};
   last_duration_ = r.duration;
   switch (r.op) {
     case Op::Push:
     case Op::Insert: {
       Task* t = r.task.get();
-      if (!registered(t)) {
-        registry_.push_back({r.task, r.duration, seq});
-        Index max_rows = 0;
-        for (const auto& reg : registry_) max_rows = std::max(max_rows, reg.task->rows());
-        // Twice the largest task: the activation method solves two tasks as one level.
-        cascade_.reserveRows(2 * max_rows);
-        branch_.reserveRows(2 * max_rows);
-        if (pairJ_.rows() < 2 * max_rows) {
-          pairJ_.resize(2 * max_rows, nv_);
-          pairRef_.resize(2 * max_rows);
-        }
-      }
+      enroll(r.task);
       touch(t);
       const Index level = r.op == Op::Push
                               ? static_cast<Index>(target_.size())
@@ -485,12 +498,32 @@ void Stack::applyRequest(const Request& r) {
       for (Task* t : target_) touch(t);
       target_.clear();
       break;
+    case Op::Replace: {
+      Task* t = r.task.get();
+      Task* old = find(r.other);
+      ev.task = r.other + "," + r.name;
+      enroll(r.task);
+      touch(t);
+      if (old) {
+        touch(old);
+        const auto it = std::find(target_.begin(), target_.end(), old);
+        ev.level = it - target_.begin();
+        *it = t;
+        registered(t)->replaces = old;
+      } else {  // not reached: the requested order had it; an insertion at its level then
+        const Index level = std::min<Index>(r.level, static_cast<Index>(target_.size()));
+        target_.insert(target_.begin() + level, t);
+        ev.level = level;
+      }
+      break;
+    }
   }
   record(std::move(ev));
   // Tasks neither requested nor present any more (e.g. pushed then removed before a step).
   for (std::size_t i = 0; i < registry_.size();) {
     Task* t = registry_[i].task.get();
     if (!inUse(t)) {
+      forget(t);
       registry_.erase(registry_.begin() + static_cast<std::ptrdiff_t>(i));
     } else {
       ++i;
@@ -555,6 +588,9 @@ void Stack::finish(std::size_t index, bool forward) {
     case TransitionKind::Direct:
       if (forward) {
         entries_ = tr.to;
+        for (Task* t : tr.to) {
+          if (Registered* reg = registered(t)) reg->replaces = nullptr;
+        }
         log(EventKind::DirectFinished, nullptr, nullptr, -1, elapsed);
         for (Task* t : tr.from) releaseIfGone(t);
       } else {
@@ -629,6 +665,21 @@ void Stack::reconcile() {
       if (!changed) break;
       continue;
     }
+    // 2. Replacements: one direct blend from the stack as it is to the same stack with each
+    //    replaced level's new task, once no other transition runs (until then, nothing else
+    //    starts, so the replacement is not postponed indefinitely).
+    if (replacementsPending(&replacement_)) {
+      if (!transitions_.empty()) break;
+      Transition tr{TransitionKind::Direct};
+      tr.from = entries_;
+      tr.to = replacement_;
+      tr.duration = 0.0;
+      for (std::size_t i = 0; i < entries_.size(); ++i) {
+        if (entries_[i] != replacement_[i]) tr.duration = durationFor(replacement_[i], entries_[i]);
+      }
+      startTransition(std::move(tr), -1);
+      continue;
+    }
     auto idle = [&](const Task* t) { return transitionOf(t) == nullptr; };
     // 2a. Deactivation of the lowest level, if it is no longer requested.
     if (!entries_.empty()) {
@@ -682,6 +733,25 @@ void Stack::reconcile() {
     if (!changed) break;
   }
   sizeForks();
+}
+
+bool Stack::replacementsPending(std::vector<Task*>* to) {
+  // An entry that left the requested order, with a requested task not in the stack that
+  // was asked for in its place.
+  bool any = false;
+  *to = entries_;
+  for (Task*& e : *to) {
+    if (inTarget(e)) continue;
+    for (const Registered& reg : registry_) {
+      Task* n = reg.task.get();
+      if (reg.replaces == e && inTarget(n) && entryIndex(n) < 0) {
+        e = n;
+        any = true;
+        break;
+      }
+    }
+  }
+  return any;
 }
 
 Index Stack::addTask(Cascade& c, Task* t, double weight, bool damped) {
@@ -1331,8 +1401,16 @@ void Stack::dropFailed(Task* t) {
   releaseIfGone(t);
 }
 
+void Stack::forget(const Task* t) {
+  // A task that leaves the registry is no longer the one a replacement waits for.
+  for (auto& reg : registry_) {
+    if (reg.replaces == t) reg.replaces = nullptr;
+  }
+}
+
 void Stack::releaseIfGone(Task* t) {
   if (inUse(t)) return;
+  forget(t);
   for (std::size_t i = 0; i < registry_.size(); ++i) {
     if (registry_[i].task.get() == t) {
       registry_.erase(registry_.begin() + static_cast<std::ptrdiff_t>(i));

@@ -372,6 +372,9 @@ class Operation(enum.StrEnum):
     CLEAR = 'clear'
     """Stack.clear."""
 
+    REPLACE = 'replace'
+    """Stack.replace."""
+
 class EventKind(enum.StrEnum):
     """What an Event records."""
 
@@ -649,6 +652,16 @@ class Stack:
 
         Raises:
             InvalidInputError: a bad duration.
+        """
+
+    def replace(self, name: str, task: Task, duration: float | None = None) -> None:
+        """
+        Requests task at the level of the task name, which leaves: one blend of the stack with name and the stack with task there (the levels above are undisturbed), over duration [s] (None: the default). It starts when no other transition runs; requests made meanwhile wait for it. E.g. a rigid contact that becomes a free frame, its force going continuously to zero.
+
+        Raises:
+            UnknownTaskError: no task name in the requested order.
+            DuplicateTaskError: a task named like task is in the stack.
+            InvalidInputError: a bad duration or task size.
         """
 
     @overload

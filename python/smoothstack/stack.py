@@ -162,6 +162,25 @@ class Stack:
         """Removes every task."""
         self._core.clear(optional_real(duration, "duration"))
 
+    def replace(self, name: str, task: Any, duration: float | None = None) -> None:
+        r"""Puts ``task`` at the level of the task ``name``, which leaves.
+
+        One blend of the stack with ``name`` and the stack with ``task`` at that level,
+        :math:`(1 - \alpha)\,\dot x_{[\ldots, name, \ldots]} + \alpha\,\dot x_{[\ldots,
+        task, \ldots]}`: the levels above are the same in both, so they are undisturbed. At
+        the torque level, this is how a rigid contact becomes a free frame (its force going
+        continuously to zero) and back. The blend starts when no other transition runs, and
+        requests made meanwhile wait for it; replacing back while it runs reverses it.
+
+        Args:
+            name: The task that leaves.
+            task: The task that takes its level (a name not in the stack).
+            duration: Of the blend [s]; ``None`` uses the stack's default.
+        """
+        self._core.replace(
+            _name(name, "name"), self._core_task(task), optional_real(duration, "duration")
+        )
+
     # ------------------------------------------------------------------ bounds
 
     def set_bounds(self, lower: np.ndarray, upper: np.ndarray) -> None:

@@ -122,7 +122,7 @@ def test_solver_defaults_come_from_the_cpp_options():
 
 def test_names_defined_once():
     assert MODES == tuple(m.value for m in _core.Mode) == ("smooth", "classic")
-    assert OPERATIONS == ("push", "insert", "remove", "swap", "move", "clear")
+    assert OPERATIONS == ("push", "insert", "remove", "swap", "move", "clear", "replace")
     from smoothstack import runner, scenario
 
     assert runner.OPERATIONS is OPERATIONS and scenario.OPERATIONS is OPERATIONS

@@ -61,7 +61,7 @@ enum class EntryState {
 enum class TransitionKind { Activation, Deactivation, Swap, Direct };
 
 /// A request to the stack (the `other` field of a `requested` event names it).
-enum class Operation { Push, Insert, Remove, Swap, Move, Clear };
+enum class Operation { Push, Insert, Remove, Swap, Move, Clear, Replace };
 
 /// What an Event records.
 enum class EventKind {
@@ -152,6 +152,15 @@ class Stack {
             std::optional<double> duration = std::nullopt);
   void move(const std::string& name, Index level, std::optional<double> duration = std::nullopt);
   void clear(std::optional<double> duration = std::nullopt);
+  /// Puts `task` at the level of the task named `name`, which leaves: a blend of the stack
+  /// with `name` and the stack with `task` at that level (the levels above are the same in
+  /// both, so they are undisturbed), over `duration`. It is how a rigid contact becomes a free
+  /// frame (torque level: ContactTask -> ZeroForceTask, the contact force going continuously to
+  /// zero) and back. The blend starts when no other transition is under way, and transitions
+  /// requested meanwhile wait for it (a direct blend); replacing back while it runs reverses it
+  /// from where it is. Throws UnknownTask (name), DuplicateTask, InvalidInput (duration, size).
+  void replace(const std::string& name, TaskPtr task,
+               std::optional<double> duration = std::nullopt);
 
   // --- bounds on qdot (level 0, above every task) ------------------------------------------
   /// Bounds for the steps to come (nv each, +-inf: none), applied at the next step; validated
@@ -228,10 +237,11 @@ class Stack {
   };
   struct Registered {
     TaskPtr task;
-    double duration;                // duration of the last operation naming it
-    std::uint64_t seq;              // order of that operation
-    bool moved_kinematics = false;  // this step updated the task's robot (undone on failure)
-    bool failed = false;            // its evaluation failed at this step (it is leaving)
+    double duration;                 // duration of the last operation naming it
+    std::uint64_t seq;               // order of that operation
+    bool moved_kinematics = false;   // this step updated the task's robot (undone on failure)
+    bool failed = false;             // its evaluation failed at this step (it is leaving)
+    const Task* replaces = nullptr;  // the entry this task was requested in place of
   };
 
   // request side (mutex_)
@@ -246,6 +256,7 @@ class Stack {
   void advance(double dt);
   void finishDue();
   void reconcile();
+  bool replacementsPending(std::vector<Task*>* to);
   void evaluate();
   void evaluateFrom(std::size_t begin, std::size_t depth);
   double contributionWeight(const Transition* tr) const;
@@ -269,6 +280,7 @@ class Stack {
   double durationFor(const Task* a, const Task* b = nullptr);
   bool inUse(const Task* t) const;  // requested, in the stack, or used by a transition
   void releaseIfGone(Task* t);
+  void forget(const Task* t);           // replacements waiting for t wait no more
   bool requested(const Task* t) const;  // in the requested order (takes mutex_)
   void dropFailed(Task* t);
   // bounded evaluation: every law the step blends, each solved under the bounds
@@ -325,7 +337,8 @@ class Stack {
   std::vector<Request> processing_;
   std::vector<Registered> registry_;  // tasks requested or still present
   std::vector<Task*> target_;
-  std::vector<Task*> entries_;  // the stack as computed, level 0 first
+  std::vector<Task*> entries_;      // the stack as computed, level 0 first
+  std::vector<Task*> replacement_;  // reconcile's scratch: entries_ with replacements made
   std::vector<Transition> transitions_;
   std::vector<Event> events_;
   std::vector<LevelDiagnostics> diagnostics_;
