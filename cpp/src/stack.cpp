@@ -665,6 +665,12 @@ void Stack::reconcile() {
       if (!changed) break;
       continue;
     }
+    // A direct blend (a replacement) sets the whole stack when it ends: nothing else starts
+    // meanwhile (it could not be carried into the stack it ends with).
+    if (std::any_of(transitions_.begin(), transitions_.end(),
+                    [](const Transition& t) { return t.kind == TransitionKind::Direct; })) {
+      break;
+    }
     // 2. Replacements: one direct blend from the stack as it is to the same stack with each
     //    replaced level's new task, once no other transition runs (until then, nothing else
     //    starts, so the replacement is not postponed indefinitely).

@@ -268,3 +268,36 @@ TEST(StackReplace, BadRequestsThrowAndChangeNothing) {
   EXPECT_FALSE(s.busy());
   EXPECT_LE((s.step(0.01) - q).norm(), 1e-12);
 }
+
+TEST(StackReplace, AReplacementOfTheIncomingTaskWaitsForTheBlend) {
+  // Found by the schedule fuzzer: the incoming task of a blend under way replaced again, then
+  // everything cleared. The second replacement used to start an activation beside the blend,
+  // which the blend's end then dropped from the stack (heap corruption).
+  std::mt19937 gen(17);
+  const Index nv = 3;
+  auto a = randomTask(gen, "a", 3, nv);
+  auto b = randomTask(gen, "b", 3, nv);
+  auto c = randomTask(gen, "c", 2, nv);
+  Stack s(nv, linear(0.1));
+  s.push(a, 0.0);
+  s.step(0.01);
+  s.replace("a", b);
+  for (int k = 0; k < 5; ++k) s.step(0.01);
+  s.replace("b", c, 0.05);
+  for (int k = 0; k < 4; ++k) {
+    s.step(0.01);
+    const auto running = s.transitions();
+    ASSERT_EQ(running.size(), 1u);
+    EXPECT_EQ(running[0].kind, TransitionKind::Direct);
+  }
+  for (int k = 0; k < 30 && s.busy(); ++k) s.step(0.01);
+  EXPECT_EQ(s.taskNames(), (std::vector<std::string>{"c"}));
+  EXPECT_LE((s.step(0.01) - lawOf({c}, nv, 0.0)).norm(), 1e-9);
+  s.replace("c", a);
+  s.step(0.01);
+  s.clear(0.05);
+  for (int k = 0; k < 40 && s.busy(); ++k) s.step(0.01);
+  EXPECT_FALSE(s.busy());
+  EXPECT_TRUE(s.taskNames().empty());
+  EXPECT_LE(s.step(0.01).norm(), 1e-12);
+}

@@ -1,7 +1,7 @@
 """Property-based schedule fuzzer (issue 10): random stacks of LinearTasks, random schedules.
 
 Random stacks (nv 2..6, tasks of 1..3 rows, random, rank-deficient and conflicting Jacobians,
-damping 0 or > 0) go through random schedules of push / insert / remove / swap / move / clear
+damping 0 or > 0) go through random schedules of push / insert / remove / swap / move / clear / replace
 with random durations (0 included), reversals (an operation undone while it is under way) and
 invalid requests mixed in, in every mode, strategy and method. At every step:
 
@@ -46,6 +46,8 @@ OPS = [
     "move",
     "move",
     "clear",
+    "replace",
+    "replace",
     "undo",
     "undo",
     "bad",
@@ -147,6 +149,12 @@ class Schedule:
             exp.remove(name)
             exp.insert(level, name)
             self.last = ("move", name, old)
+        elif op == "replace" and exp and absent:
+            name = exp[pick % len(exp)]
+            new = absent[level % len(absent)]
+            s.replace(name, self.objects[new], duration)
+            exp[exp.index(name)] = new
+            self.last = ("replace", new, name)
         elif op == "clear":
             s.clear(duration)
             self.last = ("restore", list(exp))
@@ -175,6 +183,9 @@ class Schedule:
             s.move(last[1], level, duration)
             exp.remove(last[1])
             exp.insert(level, last[1])
+        elif kind == "replace" and last[1] in exp and last[2] not in exp:
+            s.replace(last[1], self.objects[last[2]], duration)
+            exp[exp.index(last[1])] = last[2]
         elif kind == "restore":
             for name in last[1]:
                 if name not in exp:
