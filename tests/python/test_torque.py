@@ -1,0 +1,152 @@
+"""The torque-level experiment: TALOS torque-controlled in MuJoCo, classic vs smooth.
+
+A short schedule (the scenario file's, compressed): a hand task inserted, the CoM moved over the
+right sole, the left contact released, the foot lifted and put back, the contact made again.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from smoothstack.exceptions import ScenarioError
+
+torque = pytest.importorskip("smoothstack.torque")
+pytest.importorskip("mujoco")
+
+ROOT = Path(__file__).resolve().parents[2]
+
+SHORT = """
+formulation: torque
+robot: talos
+rate: {rate}
+duration: 2.6
+simulator: {{timestep: 0.0005}}
+stack: {{duration: 0.2, damping: 1.0e-6}}
+contacts: {{left_foot: left_sole_link, right_foot: right_sole_link}}
+tasks:
+  com: {{type: com, kp: 40, kd: 13}}
+  chest: {{type: frame, frame: torso_2_link, mask: angular, kp: 60, kd: 16}}
+  right_hand: {{type: frame, frame: gripper_right_base_link, kp: 30, kd: 11,
+               offset: {{position: [0.1, 0.0, 0.1]}}}}
+  left_foot: {{type: frame, frame: left_sole_link, kp: 100, kd: 20}}
+  posture: {{type: posture, kp: 10, kd: 6}}
+timeline:
+  - {{t: 0.0, op: push, task: com, duration: 0}}
+  - {{t: 0.0, op: push, task: chest, duration: 0}}
+  - {{t: 0.0, op: push, task: posture, duration: 0}}
+  - {{t: 0.1, op: insert, task: right_hand, level: 2}}
+  - {{t: 0.2, op: target, task: com, offset: [0.0, -0.05, 0.0], over: 0.8}}
+  - {{t: 0.6, op: insert, task: left_foot, level: 2}}
+  - {{t: 1.3, op: release, contact: left_foot}}
+  - {{t: 1.6, op: target, task: left_foot, offset: [0.0, 0.0, 0.03], over: 0.3}}
+  - {{t: 1.9, op: target, task: left_foot, offset: [0.0, 0.0, -0.03], over: 0.3}}
+  - {{t: 2.3, op: make, contact: left_foot}}
+"""
+
+
+def scenario(tmp_path, rate=1000):
+    path = tmp_path / f"short_{rate}.yaml"
+    path.write_text(SHORT.format(rate=rate))
+    return torque.load_torque_scenario(path)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("torque")
+    out = {}
+    for rate in (1000, 2000):
+        sc = scenario(tmp, rate)
+        out[rate] = {mode: torque.run_torque(sc, mode) for mode in ("smooth", "classic")}
+    return out, scenario(tmp)
+
+
+def window_jump(run, t0, t1):
+    dtau = np.abs(np.diff(run.tau, axis=0)).max(axis=1)
+    keep = (run.time[1:] >= t0) & (run.time[1:] <= t1)
+    return float(dtau[keep].max())
+
+
+def test_smooth_stands_on_one_foot_and_the_contact_force_goes_continuously_to_zero(runs):
+    out, _ = runs
+    run = out[1000]["smooth"]
+    assert not run.fell
+    assert run.time[-1] > 2.5
+    left = run.force[:, 2]  # the left sole's commanded vertical force (its first entry is fx)
+    t = run.time
+    before = left[(t > 1.2) & (t < 1.3)].mean()
+    assert before > 50.0  # the left foot carries a share of the weight when it is released
+    released = left[(t > 1.55) & (t < 2.25)]
+    assert np.abs(released).max() < 1e-6 * before + 1e-9  # no force once released
+    ramp = left[(t >= 1.3) & (t <= 1.55)]
+    assert np.abs(np.diff(ramp)).max() < 0.1 * before  # no step on the way down
+    # The foot leaves the floor in the simulator, and lands again.
+    measured = run.measured["left_foot"][:, 2]
+    assert np.abs(measured[(t > 1.75) & (t < 1.95)]).max() < 1.0
+    assert measured[t > 2.5].mean() > 50.0
+
+
+def test_the_torque_jumps_of_classic_are_not_those_of_smooth(runs):
+    out, _ = runs
+    for t0, t1 in ((0.1, 0.35), (1.3, 1.55), (2.3, 2.55)):  # insertion, release, make
+        smooth = window_jump(out[1000]["smooth"], t0, t1)
+        smooth_half = window_jump(out[2000]["smooth"], t0, t1)
+        if out[1000]["classic"].time[-1] < t1 or out[2000]["classic"].time[-1] < t1:
+            continue  # classic fell before it
+        classic = window_jump(out[1000]["classic"], t0, t1)
+        classic_half = window_jump(out[2000]["classic"], t0, t1)
+        assert classic > 5.0 * smooth, (t0, classic, smooth)
+        assert smooth_half / smooth < 0.7, (t0, smooth, smooth_half)  # halves with the period
+        assert classic_half / classic > 0.8, (t0, classic, classic_half)  # a jump stays a jump
+
+
+def test_the_report_is_written(runs, tmp_path):
+    out, sc = runs
+    index = torque.write_torque_report(out[1000], sc, tmp_path / "report")
+    metrics = json.loads((tmp_path / "report" / "metrics.json").read_text())
+    assert set(metrics) == {"smooth", "classic"}
+    assert metrics["smooth"]["fell"] is False
+    assert [op["op"] for op in metrics["smooth"]["operations"]][:4] == [
+        "push",
+        "push",
+        "push",
+        "insert",
+    ]
+    for name in ("torques.png", "forces.png", "com.png", "jumps.png"):
+        assert (tmp_path / "report" / name).stat().st_size > 1000
+    assert "classic" in index.read_text()
+
+
+def test_the_scenario_file_loads():
+    sc = torque.load_torque_scenario(ROOT / "scenarios" / "talos_torque.yaml")
+    assert set(sc.contacts) == {"left_foot", "right_foot"}
+    assert [e.op for e in sc.timeline].count("release") == 1
+
+
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        ("formulation: torque", "formulation"),
+        ("op: release, contact: left_foot", "timeline[6].contact"),
+        ("op: insert, task: right_hand", "timeline[3].task"),
+        ("type: com", "tasks.com.type"),
+        ("rate: {rate}", "rate"),
+    ],
+)
+def test_bad_files_are_refused_at_their_line(tmp_path, change, field):
+    bad = {
+        "formulation: torque": "formulation: velocity",
+        "op: release, contact: left_foot": "op: release, contact: nose",
+        "op: insert, task: right_hand": "op: insert, task: tail",
+        "type: com": "type: spin",
+        "rate: {rate}": "rate: -5",
+    }[change]
+    path = tmp_path / "bad.yaml"
+    path.write_text(SHORT.replace(change, bad).format(rate=1000))
+    with pytest.raises(ScenarioError) as err:
+        torque.load_torque_scenario(path)
+    problems = err.value.problems
+    assert any(p.field == field and p.line is not None for p in problems), problems
