@@ -365,20 +365,12 @@ def _warn_unfinished(label: str, run: Any) -> None:
     )
 
 
-def _cmd_validate(args: argparse.Namespace) -> int:
-    from .scenario import load_scenario
-
-    scenario = load_scenario(args.scenario)
-    _warn(scenario)
+def _cmd_validate(args: argparse.Namespace, scenario: Any) -> int:
     print(f"OK {scenario.summary()}")
     return EXIT_OK
 
 
-def _cmd_run(args: argparse.Namespace) -> int:
-    from .scenario import load_scenario
-
-    scenario = load_scenario(args.scenario)
-    _warn(scenario, running=True)
+def _cmd_run(args: argparse.Namespace, scenario: Any) -> int:
     overrides = dict(args.sets)
     settings = scenario.settings(args.mode, **overrides)  # checked before anything runs
     scenario.run_length(args.rate, args.duration)
@@ -387,11 +379,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return _run_and_report(args, scenario, plan, mode, f"{scenario.title} ({mode})", False)
 
 
-def _cmd_compare(args: argparse.Namespace) -> int:
-    from .scenario import load_scenario
-
-    scenario = load_scenario(args.scenario)
-    _warn(scenario, running=True)
+def _cmd_compare(args: argparse.Namespace, scenario: Any) -> int:
     if args.a or args.b:
         changes = [dict(args.a), dict(args.b)]
         labels = [_label(c) or "file" for c in changes]
@@ -554,9 +542,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
+    from .scenario import load_scenario
+
     command = {"run": _cmd_run, "compare": _cmd_compare, "validate": _cmd_validate}
     try:
-        return command[args.command](args)
+        scenario = load_scenario(args.scenario)
+        _warn(scenario, running=args.command != "validate")
+        return command[args.command](args, scenario)
     except (ScenarioError, _UsageError) as exc:
         sys.stderr.write(f"smoothstack: {exc}\n")
         return EXIT_USAGE

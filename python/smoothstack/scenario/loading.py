@@ -25,6 +25,7 @@ from .schema import (
     TimelineEntry,
     check_sections,
     check_stack,
+    length_readers,
 )
 from .validation import check_steps, replay_timeline
 
@@ -100,16 +101,10 @@ class Scenario:
                 (:data:`MAX_STEPS`, or records above ``runner.MAX_RECORD_BYTES``).
         """
         ck = Checker("command line", {})
-        r = (
-            self.rate
-            if rate is None
-            else ck.number(rate, ("rate",), positive=True, unit="Hz", what="a rate")
-        )
-        d = (
-            self.duration
-            if duration is None
-            else ck.number(duration, ("duration",), positive=True, unit="s", what="a duration")
-        )
+        given = {k: v for k, v in (("rate", rate), ("duration", duration)) if v is not None}
+        got = {"rate": self.rate, "duration": self.duration}
+        got |= ck.fields(given, (), length_readers(ck))
+        r, d = got["rate"], got["duration"]
         if not ck.problems:
             check_steps(ck, float(r), float(d), self._record_width, ("duration",))
         ck.raise_problems()

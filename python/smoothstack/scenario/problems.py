@@ -149,6 +149,14 @@ class Checker:
                 ok = False
         return ok
 
+    def fields(self, value: Mapping[str, Any], path: Path_, readers: Mapping[str, Any]) -> dict:
+        """Read the keys of ``value`` that ``readers`` names, in the readers' order.
+
+        ``readers`` maps a key to ``read(item, path)`` (e.g. a :meth:`number` with its
+        keywords bound); a key that is absent is left out, one that is refused is ``None``.
+        """
+        return {k: read(value[k], path + (k,)) for k, read in readers.items() if k in value}
+
     # -------------------------------------------------------------- scalars
     def number(
         self,
@@ -159,8 +167,9 @@ class Checker:
         positive: bool = False,
         unit: str = "",
         what: str = "a number",
+        infinite: bool = False,
     ) -> float | None:
-        """A finite number (``_convert.real``), ``> 0`` or ``>= minimum`` if asked."""
+        """A finite number (``_convert.real``; ±inf if ``infinite``), ``> 0`` or ``>= minimum``."""
         units = f" [{unit}]" if unit else ""
         bound = " > 0" if positive else (f" >= {minimum:g}" if minimum is not None else "")
         expected = f"{what}{bound}{units}"
@@ -174,7 +183,7 @@ class Checker:
         except InvalidInputError:
             self.add(path, f"expected {expected}, got {describe(value)}")
             return None
-        if not math.isfinite(out):
+        if not math.isfinite(out) and not (infinite and math.isinf(out)):
             noun = what.split(" ", 1)[1] if what.startswith(("a ", "an ")) else what
             self.add(path, f"expected a finite {noun}{bound}{units}, got {value!r}")
             return None
@@ -217,7 +226,13 @@ class Checker:
             return None
 
     def vector(
-        self, value: Any, path: Path_, size: int | None, unit: str = "", what: str = "numbers"
+        self,
+        value: Any,
+        path: Path_,
+        size: int | None,
+        unit: str = "",
+        what: str = "numbers",
+        infinite: bool = False,
     ) -> np.ndarray | None:
         """A list of ``size`` numbers (any length if ``None``), each checked by :meth:`number`."""
         units = f" [{unit}]" if unit else ""
@@ -226,7 +241,9 @@ class Checker:
             self.add(path, f"expected a list of {count}{what}{units}, got {describe(value)}")
             return None
         before = len(self.problems)
-        out = [self.number(v, path + (i,), unit=unit) for i, v in enumerate(value)]
+        out = [
+            self.number(v, path + (i,), unit=unit, infinite=infinite) for i, v in enumerate(value)
+        ]
         if len(self.problems) > before:
             return None
         return np.array(out, dtype=np.float64)

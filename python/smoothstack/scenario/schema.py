@@ -12,10 +12,10 @@ of frames and joints are checked when the tasks are built
 from __future__ import annotations
 
 import enum
-import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +29,8 @@ from ..stack import DEFAULTS, OPERATIONS
 from .problems import Checker, Path_, Problem, describe, scenario_error, suggest
 
 TASK_TYPES = ("frame", "relative_frame", "posture", "joint", "com", "linear")
+_UNITS = ("rad", "deg")
+_DAMPING_UNIT = "units of J², e.g. m²"
 
 #: Fields of the C++ ``StackOptions`` that are not settings of a file (the event log's bound
 #: is the runner's business).
@@ -53,7 +55,7 @@ RENAMED_SETTINGS = {"transition": "duration"}
 # setting missing here is "a number >= 0"; the C++ options check the value again.
 _SETTING_NUMBERS = {
     "duration": ("a duration", "s", False),
-    "damping": ("a damping", "units of J², e.g. m²", False),
+    "damping": ("a damping", _DAMPING_UNIT, False),
     "compatibility_tolerance": ("a tolerance", "rad/s or m/s", False),
     "rank_threshold": ("a number", "", True),
     "limit_margin": ("a margin", "rad or m", False),
@@ -88,6 +90,7 @@ _ROBOT_KEYS = ("urdf", "package_dirs", "free_flyer", "srdf", "reference")
 _REPORT_KEYS = ("joint", "velocity_task")
 _ROTATION_KEYS = ("rpy_deg", "rpy_rad", "quaternion", "matrix")
 _CONFIG = "a reference configuration name"
+_FRAMES = ("world", "local")
 
 # Keys of each task type: (required, optional). ``type`` and ``description`` are common.
 _TASK_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
@@ -237,47 +240,42 @@ def _pose_target(ck: Checker, value: Any, path: Path_) -> tuple | None:
     """A frame target: ('absolute', position, rotation) or ('relative', t, R, frame)."""
     if not ck.mapping(value, path, "a target"):
         return None
+    position = partial(ck.vector, size=3, unit="m")
     if "relative" in value:
         _alone(ck, value, path, ("position", *_ROTATION_KEYS), _POSE_FORMS)
         rel, rpath = value["relative"], path + ("relative",)
         if not ck.mapping(rel, rpath, "a relative target {translation, rpy_deg, frame}"):
             return None
         ck.keys(rel, rpath, (), ("translation", *_ROTATION_KEYS, "frame"), "in a relative target")
-        trans = np.zeros(3)
-        if "translation" in rel:
-            trans = ck.vector(rel["translation"], rpath + ("translation",), 3, "m")
-        frame = "world"
-        if "frame" in rel:
-            frame = ck.string(rel["frame"], rpath + ("frame",), ("world", "local"))
+        got = {"translation": np.zeros(3), "frame": "world"} | ck.fields(
+            rel, rpath, {"translation": position, "frame": partial(ck.string, choices=_FRAMES)}
+        )
         rot = _rotation(ck, rel, rpath)
-        if trans is None or frame is None:
+        if got["translation"] is None or got["frame"] is None:
             return None
-        return ("relative", trans, rot, frame)
+        return ("relative", got["translation"], rot, got["frame"])
     ck.keys(value, path, (), ("position", *_ROTATION_KEYS, "relative"), "in a target")
-    pos = None
-    if "position" in value:
-        pos = ck.vector(value["position"], path + ("position",), 3, "m")
+    pos = ck.fields(value, path, {"position": position}).get("position")
     return ("absolute", pos, _rotation(ck, value, path))
 
 
 def _com_target(ck: Checker, value: Any, path: Path_) -> tuple | None:
+    """A CoM target: ('absolute', position) or ('relative', translation)."""
     if not ck.mapping(value, path, "a target"):
         return None
     if "relative" in value:
         _alone(ck, value, path, ("position",), _COM_FORMS)
-        rel, rpath = value["relative"], path + ("relative",)
-        if not ck.mapping(rel, rpath, "a relative target {translation}"):
+        key, value, path = "translation", value["relative"], path + ("relative",)
+        if not ck.mapping(value, path, "a relative target {translation}"):
             return None
-        ck.keys(rel, rpath, ("translation",), (), "in a CoM relative target")
-        if "translation" not in rel:
-            return None
-        trans = ck.vector(rel["translation"], rpath + ("translation",), 3, "m")
-        return None if trans is None else ("relative", trans)
-    ck.keys(value, path, ("position",), ("relative",), "in a CoM target")
-    if "position" not in value:
+        ck.keys(value, path, (key,), (), "in a CoM relative target")
+    else:
+        key = "position"
+        ck.keys(value, path, (key,), ("relative",), "in a CoM target")
+    if key not in value:
         return None
-    pos = ck.vector(value["position"], path + ("position",), 3, "m")
-    return None if pos is None else ("absolute", pos)
+    vec = ck.vector(value[key], path + (key,), 3, "m")
+    return None if vec is None else ("relative" if key == "translation" else "absolute", vec)
 
 
 def _joint_values(ck: Checker, value: Any, path: Path_, allow_list: bool) -> Any:
@@ -302,6 +300,19 @@ def _joint_values(ck: Checker, value: Any, path: Path_, allow_list: bool) -> Any
         if num is not None:
             out[name] = num
     return out
+
+
+def _mask(ck: Checker, axes: str, mask: Any, path: Path_) -> Any:
+    """A mask as the file gives it (a string of axes or booleans), checked by the task."""
+    if not (
+        isinstance(mask, str) or isinstance(mask, list) and all(isinstance(m, bool) for m in mask)
+    ):
+        ck.add(
+            path,
+            f"expected a string of axes in the order {axes!r} "
+            f"(e.g. 'xyz') or a list of {len(axes)} true/false, got {describe(mask)}",
+        )
+    return mask
 
 
 def check_task(ck: Checker, name: str, value: Any, robot_free: bool) -> TaskSpec | None:
@@ -329,42 +340,23 @@ def check_task(ck: Checker, name: str, value: Any, robot_free: bool) -> TaskSpec
             "the file, or use type 'linear' (constant J and ref)",
         )
         return None
-    p: dict[str, Any] = {}
-    task_numbers = (("gain", "a gain", "1/s"), ("damping", "a damping", "units of J², e.g. m²"))
-    for key, what, unit in task_numbers:
-        if key in value:
-            p[key] = ck.number(value[key], path + (key,), minimum=0.0, unit=unit, what=what)
-    for key in ("frame", "reference_frame"):
-        if key in value:
-            p[key] = ck.string(value[key], path + (key,), what="a frame name")
-    if "mask" in value:
-        mask = value["mask"]
-        ok = isinstance(mask, str) or (
-            isinstance(mask, list) and all(isinstance(m, bool) for m in mask)
-        )
-        if not ok:
-            axes = "xyz" if kind == "com" else "xyzrpy"
-            ck.add(
-                path + ("mask",),
-                f"expected a string of axes in the order {axes!r} "
-                f"(e.g. 'xyz') or a list of {len(axes)} true/false, got {describe(mask)}",
-            )
-        p["mask"] = mask
-    for key, choices in (("error", ("log6", "decoupled")), ("unit", ("rad", "deg"))):
-        if key in value:
-            p[key] = ck.string(value[key], path + (key,), choices)
-    if "target" in value:
-        target = value["target"]
-        if kind == "com":
-            p["target"] = _com_target(ck, target, path + ("target",))
-        else:
-            p["target"] = _pose_target(ck, target, path + ("target",))
-    if "joints" in value:
-        p["joints"] = _joint_values(ck, value["joints"], path + ("joints",), kind == "joint")
-    if "configuration" in value:
-        p["configuration"] = ck.string(
-            value["configuration"], path + ("configuration",), what=_CONFIG
-        )
+    frame_name = partial(ck.string, what="a frame name")
+    p = ck.fields(
+        value,
+        path,
+        {
+            "gain": partial(ck.number, minimum=0.0, unit="1/s", what="a gain"),
+            "damping": partial(ck.number, minimum=0.0, unit=_DAMPING_UNIT, what="a damping"),
+            "frame": frame_name,
+            "reference_frame": frame_name,
+            "mask": partial(_mask, ck, "xyz" if kind == "com" else "xyzrpy"),
+            "error": partial(ck.string, choices=("log6", "decoupled")),
+            "unit": partial(ck.string, choices=_UNITS),
+            "target": partial(_com_target if kind == "com" else _pose_target, ck),
+            "joints": partial(_joint_values, ck, allow_list=kind == "joint"),
+            "configuration": partial(ck.string, what=_CONFIG),
+        },
+    )
     if kind == "linear" and "J" in value and "ref" in value:
         p["J"] = ck.matrix(value["J"], path + ("J",), None, "a Jacobian J (m rows of nv)")
         if p["J"] is not None:
@@ -429,35 +421,19 @@ def check_limits(
     allowed = ("lower", "upper") if robot_free else tuple(LIMIT_KEYS)
     ck.keys(value, path, (), allowed, "in 'limits'")
     if not robot_free:
-        for key, name in LIMIT_KEYS.items():
-            if key in value:
-                parsed = _setting(ck, name, value[key], path + (key,))
-                if parsed is not None:
-                    settings[name] = parsed
-        return settings, bounds
+        got = ck.fields(value, path, {k: partial(_setting, ck, n) for k, n in LIMIT_KEYS.items()})
+        return {LIMIT_KEYS[k]: v for k, v in got.items() if v is not None}, bounds
     if nv is None or not ("lower" in value or "upper" in value):
         return settings, bounds
     sides = []
     for key, default in (("lower", -np.inf), ("upper", np.inf)):
-        raw = value.get(key)
-        if raw is None:
+        if value.get(key) is None:
             sides.append(np.full(nv, default))
             continue
-        if not isinstance(raw, list) or len(raw) != nv:
-            ck.add(
-                path + (key,),
-                f"expected a list of {nv} numbers [rad/s or m/s], got {describe(raw)}",
-            )
+        side = ck.vector(value[key], path + (key,), nv, "rad/s or m/s", infinite=True)
+        if side is None:
             return settings, bounds
-        out = []
-        for i, v in enumerate(raw):
-            if isinstance(v, float) and math.isinf(v):
-                out.append(v)
-            else:
-                out.append(ck.number(v, path + (key, i), unit="rad/s or m/s", what="a bound"))
-        if any(v is None for v in out):
-            return settings, bounds
-        sides.append(np.array(out, dtype=np.float64))
+        sides.append(side)
     lower, upper = sides
     bad = np.flatnonzero(lower > upper)
     if bad.size:
@@ -501,6 +477,13 @@ def check_timeline(ck: Checker, value: Any, duration: float | None) -> list[Time
             f"got {describe(value)}",
         )
         return []
+    task = partial(ck.string, what="a task name")
+    readers = {
+        "task": task,
+        "other": task,
+        "level": partial(ck.integer, minimum=0, what="a level (0 = highest priority)"),
+        "duration": partial(ck.number, minimum=0.0, unit="s", what="a duration"),
+    }
     out = []
     last = None
     for i, item in enumerate(value):
@@ -538,18 +521,7 @@ def check_timeline(ck: Checker, value: Any, duration: float | None) -> list[Time
                 f"t = {t:g} s is beyond the duration ({duration:g} s): expected 0 <= t < duration",
             )
         last = t if last is None else max(last, t)
-        entry: dict[str, Any] = {}
-        for key in ("task", "other"):
-            if key in item:
-                entry[key] = ck.string(item[key], ipath + (key,), what="a task name")
-        if "level" in item:
-            entry["level"] = ck.integer(
-                item["level"], ipath + ("level",), 0, what="a level (0 = highest priority)"
-            )
-        if "duration" in item:
-            entry["duration"] = ck.number(
-                item["duration"], ipath + ("duration",), minimum=0.0, unit="s", what="a duration"
-            )
+        entry = ck.fields(item, ipath, readers)
         if any(v is None for v in entry.values()):
             continue
         out.append(TimelineEntry(i, t, op, line=ck.line(ipath), **entry))
@@ -577,42 +549,45 @@ def check_robot_spec(ck: Checker, value: Any, base: Path) -> RobotSpec | None:
     if not ck.keys(value, path, ("urdf",), _ROBOT_KEYS, "in 'robot'"):
         return None
 
-    def file(key: str) -> str | None:
-        name = ck.string(value[key], path + (key,), what="a file path")
+    def file(name: Any, fpath: Path_) -> str | None:
+        name = ck.string(name, fpath, what="a file path")
         if name is None:
             return None
         full = (base / os.path.expanduser(name)).resolve()
         if not full.is_file():
             ck.add(
-                path + (key,),
-                f"file not found: {str(full)!r} (paths are relative to the scenario file)",
+                fpath, f"file not found: {str(full)!r} (paths are relative to the scenario file)"
             )
             return None
         return str(full)
 
-    urdf = file("urdf")
-    srdf = file("srdf") if "srdf" in value else None
-    dirs: list[str] = []
-    if "package_dirs" in value:
-        raw = value["package_dirs"]
+    def directories(raw: Any, dpath: Path_) -> tuple[str, ...]:
         raw = [raw] if isinstance(raw, str) else raw
         if not isinstance(raw, list):
-            ck.add(path + ("package_dirs",), f"expected a list of directories, got {describe(raw)}")
-        else:
-            for i, d in enumerate(raw):
-                name = ck.string(d, path + ("package_dirs", i), what="a directory")
-                if name is not None:
-                    dirs.append(str((base / os.path.expanduser(name)).resolve()))
-    free_flyer = False
-    if "free_flyer" in value:
-        free_flyer = bool(ck.boolean(value["free_flyer"], path + ("free_flyer",)))
-    reference = "half_sitting"
-    if "reference" in value:
-        reference = ck.string(value["reference"], path + ("reference",), what=_CONFIG) or reference
-    if urdf is None or ("srdf" in value and srdf is None):
+            ck.add(dpath, f"expected a list of directories, got {describe(raw)}")
+            return ()
+        names = [ck.string(d, dpath + (i,), what="a directory") for i, d in enumerate(raw)]
+        return tuple(str((base / os.path.expanduser(n)).resolve()) for n in names if n is not None)
+
+    got = ck.fields(
+        value,
+        path,
+        {
+            "urdf": file,
+            "srdf": file,
+            "package_dirs": directories,
+            "free_flyer": ck.boolean,
+            "reference": partial(ck.string, what=_CONFIG),
+        },
+    )
+    if got["urdf"] is None or got.get("srdf", "") is None:
         return None
     return RobotSpec(
-        urdf=urdf, package_dirs=tuple(dirs), free_flyer=free_flyer, srdf=srdf, reference=reference
+        urdf=got["urdf"],
+        package_dirs=got.get("package_dirs", ()),
+        free_flyer=bool(got.get("free_flyer")),
+        srdf=got.get("srdf"),
+        reference=got.get("reference") or "half_sitting",
     )
 
 
@@ -630,15 +605,12 @@ def check_initial(ck: Checker, value: Any, robot_free: bool, nv: int | None) -> 
                 out["q"] = q
         return out
     ck.keys(value, path, (), ("configuration", "joints", "unit"), "in 'initial'")
-    if "configuration" in value:
-        out["configuration"] = ck.string(
-            value["configuration"], path + ("configuration",), what=_CONFIG
-        )
-    if "unit" in value:
-        out["unit"] = ck.string(value["unit"], path + ("unit",), ("rad", "deg"))
-    if "joints" in value:
-        out["joints"] = _joint_values(ck, value["joints"], path + ("joints",), False)
-    return {k: v for k, v in out.items() if v is not None}
+    readers = {
+        "configuration": partial(ck.string, what=_CONFIG),
+        "unit": partial(ck.string, choices=_UNITS),
+        "joints": partial(_joint_values, ck, allow_list=False),
+    }
+    return {k: v for k, v in ck.fields(value, path, readers).items() if v is not None}
 
 
 def parse_override(text: str) -> tuple[str, Any]:
@@ -660,6 +632,14 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, value
 
 
+def length_readers(ck: Checker) -> dict[str, Any]:
+    """The readers (see :meth:`Checker.fields`) of a run's ``rate`` [Hz] and ``duration`` [s]."""
+    return {
+        "rate": partial(ck.number, positive=True, unit="Hz", what="a rate"),
+        "duration": partial(ck.number, positive=True, unit="s", what="a duration"),
+    }
+
+
 def check_sections(ck: Checker, data: Any, file: Path) -> tuple[dict[str, Any], list[str]]:
     """Check every section of a file that needs no robot.
 
@@ -678,17 +658,15 @@ def check_sections(ck: Checker, data: Any, file: Path) -> tuple[dict[str, Any], 
         )
         raise scenario_error(ck.problems)
     ck.keys(data, (), ("duration", "tasks", "timeline"), _TOP_KEYS, "at the top level")
-
-    title = file.stem
-    if "title" in data:
-        title = ck.string(data["title"], ("title",), what="a title") or title
-    description = ""
-    if "description" in data:
-        description = ck.string(data["description"], ("description",), what="text") or ""
+    text = {
+        "title": partial(ck.string, what="a title"),
+        "description": partial(ck.string, what="text"),
+    }
+    fields: dict[str, Any] = {"title": file.stem, "description": ""}
+    fields.update({k: v for k, v in ck.fields(data, (), text).items() if v})
 
     robot_free = "robot" not in data
-    robot_spec = None
-    nv: int | None = None
+    fields["robot_spec"], nv = None, None
     if robot_free:
         if "nv" not in data:
             ck.add(
@@ -699,7 +677,7 @@ def check_sections(ck: Checker, data: Any, file: Path) -> tuple[dict[str, Any], 
             nv = ck.integer(data["nv"], ("nv",), 1, what="a number of variables")
             nv = None if nv < 1 else nv
     else:
-        robot_spec = check_robot_spec(ck, data["robot"], file.resolve().parent)
+        fields["robot_spec"] = check_robot_spec(ck, data["robot"], file.resolve().parent)
         if "nv" in data:
             ck.add(
                 ("nv",),
@@ -707,104 +685,97 @@ def check_sections(ck: Checker, data: Any, file: Path) -> tuple[dict[str, Any], 
             )
         if "variables" in data:
             ck.add(("variables",), "'variables' is for robot-free scenarios (remove it)")
-    variables: list[str] = []
-    if robot_free and nv is not None and "variables" in data:
-        raw = data["variables"]
-        if (
-            not isinstance(raw, list)
-            or len(raw) != nv
-            or not all(isinstance(v, str) and v for v in raw)
-        ):
-            ck.add(
-                ("variables",),
-                f"expected a list of {nv} names (one per variable), got {describe(raw)}",
-            )
-        elif len(set(raw)) != nv:
-            ck.add(("variables",), "expected distinct names")
-        else:
-            variables = list(raw)
+    fields["nv"] = nv
+    fields["variables"] = (
+        _variables(ck, data["variables"], nv) if nv and "variables" in data else []
+    )
 
-    rate = 500.0
-    if "rate" in data:
-        rate = ck.number(data["rate"], ("rate",), positive=True, unit="Hz", what="a rate") or rate
-    duration = None
-    if "duration" in data:
-        duration = ck.number(
-            data["duration"], ("duration",), positive=True, unit="s", what="a duration"
-        )
-    stack = dict(STACK_DEFAULTS)
+    got = ck.fields(data, (), length_readers(ck))
+    fields["rate"] = float(got.get("rate") or 500.0)
+    fields["duration"] = duration = got.get("duration")
+    fields["stack"] = stack = dict(STACK_DEFAULTS)
     if "stack" in data:
         stack.update(check_stack(ck, data["stack"], ("stack",)))
-    bounds = None
+    fields["bounds"] = None
     if "limits" in data:
-        limit_settings, bounds = check_limits(ck, data["limits"], robot_free, nv)
+        limit_settings, fields["bounds"] = check_limits(ck, data["limits"], robot_free, nv)
         for name in limit_settings:
             if isinstance(data.get("stack"), Mapping) and name in data["stack"]:
                 ck.add(("limits",), f"'{name}' is given in 'stack' too: give it once")
         stack.update(limit_settings)
 
-    tasks: dict[str, TaskSpec] = {}
-    if "tasks" in data:
-        raw_tasks = data["tasks"]
-        if isinstance(raw_tasks, list):
-            ck.add(
-                ("tasks",),
-                "expected a mapping of tasks by name, got a list: write "
-                "'tasks:' then one 'NAME: {type: ..., ...}' per line, without '- '",
-            )
-        elif ck.mapping(raw_tasks, ("tasks",), "the tasks {name: {type: ..., ...}}"):
-            if not raw_tasks:
-                ck.add(("tasks",), "expected at least one task")
-            for name, spec in raw_tasks.items():
-                checked = check_task(ck, name, spec, robot_free)
-                if checked is not None:
-                    tasks[name] = checked
-    if robot_free and nv is not None:
-        # Checked before anything of size nv is allocated: J bounds nv by the file's content.
-        for spec in tasks.values():
-            J = spec.params.get("J")
-            if J is not None and J.shape[1] != nv:
-                ck.add(
-                    ("tasks", spec.name, "J"),
-                    f"expected rows of nv = {nv} numbers, got {J.shape[1]}",
-                )
-    timeline: list[TimelineEntry] = []
+    fields["tasks"] = tasks = _tasks(ck, data["tasks"], robot_free, nv) if "tasks" in data else {}
+    fields["timeline"] = []
     if "timeline" in data:
-        timeline = check_timeline(ck, data["timeline"], duration)
+        fields["timeline"] = timeline = check_timeline(ck, data["timeline"], duration)
         if isinstance(data["timeline"], list) and not data["timeline"]:
             ck.add(("timeline",), "expected at least one operation")
         used = {e.task for e in timeline} | {e.other for e in timeline}
         for name in tasks:
             if name not in used:
                 ck.warn(("tasks", name), f"task {name!r} is never pushed or inserted")
-    initial: dict[str, Any] = {}
+    fields["initial"] = {}
     if "initial" in data:
-        initial = check_initial(ck, data["initial"], robot_free, nv)
-    report: dict[str, Any] = {}
-    if "report" in data and ck.mapping(data["report"], ("report",), "the report settings"):
-        ck.keys(data["report"], ("report",), (), _REPORT_KEYS, "in 'report'")
-        for key in _REPORT_KEYS:
-            if key in data["report"]:
-                report[key] = ck.string(data["report"][key], ("report", key), what="a name")
-        task = report.get("velocity_task")
-        if task is not None and isinstance(data.get("tasks"), Mapping) and task not in tasks:
-            ck.add(("report", "velocity_task"), f"unknown task {task!r}{suggest(task, tasks)}")
+        fields["initial"] = check_initial(ck, data["initial"], robot_free, nv)
+    fields["report"] = _report(ck, data, tasks)
     # The file's task names, also those whose parameters are wrong (None if the section is
     # not a mapping: then the timeline's names are unknown, not wrong).
     names = list(data["tasks"]) if isinstance(data.get("tasks"), Mapping) else None
-    fields = {
-        "title": title,
-        "description": description,
-        "robot_spec": robot_spec,
-        "nv": nv,
-        "variables": variables,
-        "rate": float(rate),
-        "duration": duration,
-        "stack": stack,
-        "bounds": bounds,
-        "tasks": tasks,
-        "timeline": timeline,
-        "initial": initial,
-        "report": report,
-    }
     return fields, names
+
+
+def _variables(ck: Checker, raw: Any, nv: int) -> list[str]:
+    """The ``variables:`` of a robot-free scenario: ``nv`` distinct names."""
+    if (
+        not isinstance(raw, list)
+        or len(raw) != nv
+        or not all(isinstance(v, str) and v for v in raw)
+    ):
+        ck.add(
+            ("variables",),
+            f"expected a list of {nv} names (one per variable), got {describe(raw)}",
+        )
+    elif len(set(raw)) != nv:
+        ck.add(("variables",), "expected distinct names")
+    else:
+        return list(raw)
+    return []
+
+
+def _tasks(ck: Checker, raw: Any, robot_free: bool, nv: int | None) -> dict[str, TaskSpec]:
+    """The ``tasks:`` section: name -> spec of the tasks whose parameters could be read."""
+    tasks: dict[str, TaskSpec] = {}
+    if isinstance(raw, list):
+        ck.add(
+            ("tasks",),
+            "expected a mapping of tasks by name, got a list: write "
+            "'tasks:' then one 'NAME: {type: ..., ...}' per line, without '- '",
+        )
+    elif ck.mapping(raw, ("tasks",), "the tasks {name: {type: ..., ...}}"):
+        if not raw:
+            ck.add(("tasks",), "expected at least one task")
+        for name, spec in raw.items():
+            checked = check_task(ck, name, spec, robot_free)
+            if checked is not None:
+                tasks[name] = checked
+    # Checked before anything of size nv is allocated: J bounds nv by the file's content.
+    for spec in tasks.values() if robot_free and nv is not None else ():
+        J = spec.params.get("J")
+        if J is not None and J.shape[1] != nv:
+            ck.add(
+                ("tasks", spec.name, "J"), f"expected rows of nv = {nv} numbers, got {J.shape[1]}"
+            )
+    return tasks
+
+
+def _report(ck: Checker, data: Mapping[str, Any], tasks: Mapping[str, TaskSpec]) -> dict[str, Any]:
+    """The ``report:`` section: the ``joint`` of Figs. 7-8, the ``velocity_task`` of Figs. 3/5."""
+    if "report" not in data or not ck.mapping(data["report"], ("report",), "the report settings"):
+        return {}
+    ck.keys(data["report"], ("report",), (), _REPORT_KEYS, "in 'report'")
+    name = partial(ck.string, what="a name")
+    report = ck.fields(data["report"], ("report",), dict.fromkeys(_REPORT_KEYS, name))
+    task = report.get("velocity_task")
+    if task is not None and isinstance(data.get("tasks"), Mapping) and task not in tasks:
+        ck.add(("report", "velocity_task"), f"unknown task {task!r}{suggest(task, tasks)}")
+    return report
