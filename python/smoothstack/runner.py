@@ -33,6 +33,7 @@ from .stack import OPERATIONS
 
 __all__ = [
     "OPERATIONS",
+    "OPERATION_FIELDS",
     "STATES",
     "Operation",
     "Progress",
@@ -53,6 +54,18 @@ MAX_RECORD_BYTES = 4_000_000_000
 # Times within this many seconds of a control instant count as due at that instant,
 # so that e.g. 0.5 s at 500 Hz lands on step 250 despite rounding.
 _TIME_TOLERANCE = 1e-9
+
+#: What each of :data:`OPERATIONS` needs besides its time, and what it may have: (required,
+#: optional) fields (also the keys of a scenario file's timeline entries).
+OPERATION_FIELDS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "push": (("task",), ("duration",)),
+    "insert": (("task", "level"), ("duration",)),
+    "remove": (("task",), ("duration",)),
+    "swap": (("task", "other"), ("duration",)),
+    "move": (("task", "level"), ("duration",)),
+    "clear": ((), ("duration",)),
+}
+_NEEDS = {"task": "a task", "level": "a level", "other": "the other task's name"}
 
 # How a Run's fields are stored by Run.save_npz (besides rate, saturation and meta).
 _FLOATS = ("t", "q", "qdot", "step_time", "stack_time", "lower_limits", "upper_limits")
@@ -90,14 +103,12 @@ class Operation:
             raise InvalidInputError(f"unknown operation {self.op!r}; expected one of {OPERATIONS}")
         if not np.isfinite(self.time) or self.time < 0.0:
             raise InvalidInputError(f"operation time must be finite and >= 0, got {self.time}")
-        if self.op in ("push", "insert") and self.task is None:
-            raise InvalidInputError(f"{self.op!r} needs a task")
-        if self.op in ("insert", "move") and self.level is None:
-            raise InvalidInputError(f"{self.op!r} needs a level")
-        if self.op in ("remove", "swap", "move") and self.target_name is None:
-            raise InvalidInputError(f"{self.op!r} needs a task name")
-        if self.op == "swap" and self.other is None:
-            raise InvalidInputError("'swap' needs the other task's name")
+        # push and insert need the task itself (or its key), the others a name.
+        task = self.task if self.op in ("push", "insert") else self.target_name
+        given = {"task": task, "level": self.level, "other": self.other}
+        for key in OPERATION_FIELDS[self.op][0]:
+            if given[key] is None:
+                raise InvalidInputError(f"{self.op!r} needs {_NEEDS[key]}")
 
     @property
     def target_name(self) -> str | None:

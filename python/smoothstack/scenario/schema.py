@@ -24,7 +24,7 @@ import yaml
 
 from .. import _core
 from ..exceptions import InvalidInputError
-from ..runner import _TIME_TOLERANCE, Operation
+from ..runner import _TIME_TOLERANCE, OPERATION_FIELDS, Operation
 from ..stack import DEFAULTS, OPERATIONS
 from .problems import Checker, Path_, Problem, describe, scenario_error, suggest
 
@@ -101,17 +101,6 @@ _TASK_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "com": ((), ("target", "mask", "gain", "damping")),
     "linear": (("J", "ref"), ("damping",)),
 }
-
-# Keys of each timeline operation besides ``t`` and ``op`` (``name`` is an alias of ``task``).
-_OP_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
-    "push": (("task",), ("duration",)),
-    "insert": (("task", "level"), ("duration",)),
-    "remove": (("task",), ("duration",)),
-    "swap": (("task", "other"), ("duration",)),
-    "move": (("task", "level"), ("duration",)),
-    "clear": ((), ("duration",)),
-}
-
 
 # ---------------------------------------------------------------------- specs
 
@@ -503,7 +492,7 @@ def check_timeline(ck: Checker, value: Any, duration: float | None) -> list[Time
         op = ck.string(item["op"], ipath + ("op",), OPERATIONS)
         if op is None:
             continue
-        required, optional = _OP_KEYS[op]
+        required, optional = OPERATION_FIELDS[op]
         if not ck.keys(item, ipath, ("t", "op", *required), optional, f"for '{op}'"):
             continue
         t = ck.number(item["t"], ipath + ("t",), minimum=0.0, unit="s", what="a time")
