@@ -183,7 +183,8 @@ class Checker:
         except InvalidInputError:
             self.add(path, f"expected {expected}, got {describe(value)}")
             return None
-        if not math.isfinite(out) and not (infinite and math.isinf(out)):
+        # ±inf only as YAML's .inf (a float), as before; the text 'inf' stays refused.
+        if not math.isfinite(out) and not (infinite and math.isinf(out) and number is value):
             noun = what.split(" ", 1)[1] if what.startswith(("a ", "an ")) else what
             self.add(path, f"expected a finite {noun}{bound}{units}, got {value!r}")
             return None
