@@ -525,6 +525,71 @@ def _explain_warnings(caught: Sequence[warnings.WarningMessage], runs: Mapping[s
         sys.stderr.write(f"warning: {text}\n")
 
 
+def _is_torque_scenario(path: str) -> bool:
+    """Whether the file says ``formulation: torque``.
+
+    An unreadable file is not: the velocity scenario's loader then reports why.
+    """
+    from .scenario.reading import read_yaml
+
+    try:
+        data, _ = read_yaml(Path(path), str(path))
+    except ScenarioError:
+        return False
+    return isinstance(data, dict) and data.get("formulation") == "torque"
+
+
+def _torque_command(args: argparse.Namespace) -> int:
+    """Runs the command on a torque scenario (:mod:`smoothstack.torque`)."""
+    import numpy as np
+
+    from . import torque
+
+    scenario = torque.load_torque_scenario(args.scenario)
+    if args.command == "validate":
+        print(
+            f"OK {args.scenario}: torque level, {len(scenario.contacts)} contacts, "
+            f"{len(scenario.tasks)} tasks, {len(scenario.timeline)} operations, "
+            f"{scenario.duration:g} s at {scenario.rate:g} Hz"
+        )
+        return EXIT_OK
+    unsupported = [
+        flag
+        for flag, given in (
+            ("--tracking", args.tracking),
+            ("--set", getattr(args, "sets", [])),
+            ("--a", getattr(args, "a", [])),
+            ("--b", getattr(args, "b", [])),
+        )
+        if given
+    ]
+    if unsupported:
+        raise _UsageError(
+            f"{', '.join(unsupported)}: not for a torque scenario (it runs in the simulator "
+            "with the file's stack settings)"
+        )
+    modes = ["classic", "smooth"] if args.command == "compare" else [args.mode or "smooth"]
+    suffix = "compare" if args.command == "compare" else modes[0]
+    outdir = Path(args.outdir or Path("reports") / f"{Path(args.scenario).stem}-{suffix}")
+    created = _prepare_outdir(outdir)
+    try:
+        runs = {
+            mode: torque.run_torque(scenario, mode, duration=args.duration, rate=args.rate)
+            for mode in modes
+        }
+    except BaseException:
+        _discard_outdir(outdir, created)
+        raise
+    index = torque.write_torque_report(runs, scenario, outdir)
+    if not args.quiet:
+        for mode, run in runs.items():
+            outcome = f"fell at t = {run.fall_time:.2f} s" if run.fell else "stood"
+            jump = float(np.abs(np.diff(run.tau, axis=0)).max()) if len(run.tau) > 1 else 0.0
+            sys.stderr.write(f"{mode}: {outcome}; largest per-step torque change {jump:.3g} N.m\n")
+    print(index)
+    return EXIT_OK
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``smoothstack`` command line.
 
@@ -546,6 +611,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     command = {"run": _cmd_run, "compare": _cmd_compare, "validate": _cmd_validate}
     try:
+        if _is_torque_scenario(args.scenario):
+            return _torque_command(args)
         scenario = load_scenario(args.scenario)
         _warn(scenario, running=args.command != "validate")
         return command[args.command](args, scenario)

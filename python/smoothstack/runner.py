@@ -64,6 +64,7 @@ OPERATION_FIELDS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "swap": (("task", "other"), ("duration",)),
     "move": (("task", "level"), ("duration",)),
     "clear": ((), ("duration",)),
+    "replace": (("task", "other"), ("duration",)),
 }
 _NEEDS = {"task": "a task", "level": "a level", "other": "the other task's name"}
 
@@ -85,7 +86,8 @@ class Operation:
             mapping given to :func:`run_schedule`. For the other operations, a task
             (or name) may be given instead of ``name``.
         name: The task named by ``remove``, ``swap`` (first task) and ``move``.
-        other: The second task of a ``swap``.
+        other: The second task of a ``swap``; for ``replace``, the task (or its key in
+            ``tasks``) that takes the level of ``name``.
         level: The target level of ``insert`` and ``move`` (0 = highest priority).
         duration: Transition duration (s); ``None`` uses the stack's default.
     """
@@ -125,7 +127,9 @@ class Operation:
             "time": float(self.time),
             "op": self.op,
             "task": self.target_name,
-            "other": self.other,
+            "other": self.other
+            if self.other is None or isinstance(self.other, str)
+            else self.other.name,
             "level": self.level,
             "duration": self.duration,
         }
@@ -450,6 +454,8 @@ def _apply(stack: Any, op: Operation, tasks: Mapping[str, Any]) -> None:
         stack.swap(op.target_name, str(op.other), **kw)
     elif op.op == "move":
         stack.move(op.target_name, int(op.level), **kw)
+    elif op.op == "replace":
+        stack.replace(op.target_name, resolve(op.other), **kw)
     else:  # clear
         stack.clear(**kw)
 

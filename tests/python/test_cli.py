@@ -445,7 +445,13 @@ def test_run_default_outdir(capsys, tmp_path, monkeypatch):
     assert events["runs"]["classic"]["settings"]["damping"] == 1e-3
 
 
-@pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.yaml")), ids=lambda p: p.stem)
+# The velocity-level scenarios (a torque scenario has its own tests: test_torque.py).
+VELOCITY_SCENARIOS = sorted(
+    p for p in SCENARIOS.glob("*.yaml") if "formulation: torque" not in p.read_text()
+)
+
+
+@pytest.mark.parametrize("path", VELOCITY_SCENARIOS, ids=lambda p: p.stem)
 def test_shipped_scenarios_validate_and_run_shortened(capsys, tmp_path, path):
     code, out, err = run_cli(capsys, "validate", path)
     assert code == 0 and out.startswith("OK "), err

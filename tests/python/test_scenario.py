@@ -661,7 +661,13 @@ def test_paper_scenario_is_the_paper_experiment(paper_scenario):
     assert run.meta["chest_joint"] == "torso_1_joint" and run.meta["robot"] == "talos"
 
 
-@pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.yaml")), ids=lambda p: p.stem)
+# The velocity-level scenarios (a torque scenario has its own tests: test_torque.py).
+VELOCITY_SCENARIOS = sorted(
+    p for p in SCENARIOS.glob("*.yaml") if "formulation: torque" not in p.read_text()
+)
+
+
+@pytest.mark.parametrize("path", VELOCITY_SCENARIOS, ids=lambda p: p.stem)
 def test_shipped_scenarios_load(path):
     sc = load_scenario(path)
     assert not sc.warnings

@@ -1,9 +1,9 @@
 """Property-based schedule fuzzer (issue 10): random stacks of LinearTasks, random schedules.
 
 Random stacks (nv 2..6, tasks of 1..3 rows, random, rank-deficient and conflicting Jacobians,
-damping 0 or > 0) go through random schedules of push / insert / remove / swap / move / clear / replace
-with random durations (0 included), reversals (an operation undone while it is under way) and
-invalid requests mixed in, in every mode, strategy and method. At every step:
+damping 0 or > 0) go through random schedules of push / insert / remove / swap / move / clear
+/ replace with random durations (0 included), reversals (an operation undone while it is under
+way) and invalid requests mixed in, in every mode, strategy and method. At every step:
 
 * q̇ is finite;
 * in smooth mode with the blend method, q̇ lies in the convex hull of the strict laws that the

@@ -87,3 +87,35 @@ def test_replace_is_a_stack_operation_and_is_logged():
     requested = [e for e in stack.events if e.kind == "requested" and e.other == "replace"]
     assert [e.task for e in requested] == ["t0,new"]
     assert [t.kind for t in stack.transitions] == ["direct"]
+
+
+SCENARIO = """
+title: replace in a scenario
+nv: 3
+rate: 16
+duration: 2.0
+stack: {{duration: 0.5, profile: linear}}
+tasks:
+  old: {{type: linear, J: [[1, 0, 0], [0, 1, 0]], ref: [1, 1]}}
+  new: {{type: linear, J: [[1, 0, 0], [0, 0, 1]], ref: [2, 2]}}
+timeline:
+  - {{t: 0.0, op: push, task: old, duration: 0}}
+  - {{t: 0.5, op: replace, task: {first}, other: {second}}}
+"""
+
+
+def test_a_scenario_replaces_a_task_and_refuses_an_unknown_one(tmp_path):
+    from smoothstack.exceptions import ScenarioError
+    from smoothstack.scenario import load_scenario, run_scenario
+
+    path = tmp_path / "replace.yaml"
+    path.write_text(SCENARIO.format(first="old", second="new"))
+    run = run_scenario(load_scenario(path), "smooth")
+    assert run.meta["final_stack"] == ["new"]
+    i = int(round(0.5 * 16))  # the request's step: alpha 0, then 1/8 per step
+    for k in range(9):
+        alpha = k / 8
+        R.assert_close(run.qdot[i + k], (1 - alpha) * np.r_[1, 1, 0] + alpha * np.r_[2, 0, 2])
+    path.write_text(SCENARIO.format(first="nope", second="new"))
+    with pytest.raises(ScenarioError, match=r"replace.yaml:12: timeline\[1\]\.task"):
+        load_scenario(path)

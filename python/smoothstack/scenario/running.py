@@ -7,6 +7,7 @@ integrated as ``q + q̇·dt``; its linear tasks are recorded through :class:`Lin
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
@@ -118,7 +119,10 @@ def run_scenario(
             skipped.append(e.operation().as_dict())
         else:
             pushed = linear.get(e.task) if e.op in ("push", "insert") else None
-            schedule.append(e.operation(pushed))
+            op = e.operation(pushed)
+            if e.op == "replace" and e.other in linear:
+                op = dataclasses.replace(op, other=linear[e.other])
+            schedule.append(op)
     runner_robot = robot if robot is not None else PointRobot(scenario.nv, scenario.variables, q0)
     meta: dict[str, Any] = {
         "mode": settings["mode"],
