@@ -31,7 +31,8 @@ nanobind_add_module(_core NB_STATIC NOMINSIZE
   bindings/init_tasks.cpp
   bindings/init_stack.cpp
   bindings/init_robot.cpp
-  bindings/init_robot_tasks.cpp)
+  bindings/init_robot_tasks.cpp
+  bindings/init_dynamics.cpp)
 target_link_libraries(_core PRIVATE smoothstack::core smoothstack::robot)
 # Pinocchio's shared libraries come from the libpinocchio wheel, installed beside this package:
 # site-packages/smoothstack/_core*.so -> site-packages/cmeel.prefix/lib. Nothing is vendored.

@@ -9,6 +9,7 @@
 #include <nanobind/trampoline.h>
 
 #include "bindings.hpp"
+#include "se3.hpp"
 #include "smoothstack/errors.hpp"
 #include "smoothstack/tasks/com_task.hpp"
 #include "smoothstack/tasks/frame_task.hpp"
@@ -23,23 +24,10 @@ namespace {
 
 using Matrix4d = Eigen::Matrix4d;
 
-pinocchio::SE3 toSE3(const Matrix4d& M, const std::string& what) {
-  if (!M.allFinite()) throw InvalidInput(what + " must be finite (got NaN or Inf)");
-  if ((M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9) {
-    throw InvalidInput(what + ": the last row of a homogeneous matrix is [0, 0, 0, 1]");
-  }
-  pinocchio::SE3 T(Eigen::Matrix3d(M.topLeftCorner<3, 3>()),
-                   Eigen::Vector3d(M.topRightCorner<3, 1>()));
-  validatePlacement(T, what);
-  return T;
-}
-
 std::optional<pinocchio::SE3> optionalSE3(const std::optional<Matrix4d>& M) {
   if (!M) return std::nullopt;
   return toSE3(*M, "target");
 }
-
-Matrix4d homogeneous(const pinocchio::SE3& T) { return T.toHomogeneousMatrix(); }
 
 PoseError poseError(const std::string& name) {
   if (name == "log6") return PoseError::Log6;

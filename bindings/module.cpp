@@ -13,4 +13,5 @@ NB_MODULE(_core, m) {
   init_stack(m);
   init_robot(m);
   init_robot_tasks(m);
+  init_dynamics(m);
 }

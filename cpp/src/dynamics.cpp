@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <pinocchio/algorithm/center-of-mass.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
@@ -31,6 +32,22 @@ void checkShape(Index rows, Index cols, Index want_rows, Index want_cols, const 
 }
 }  // namespace
 
+const char* toString(ContactType type) noexcept {
+  return type == ContactType::Frame6D ? "frame_6d" : "point_3d";
+}
+
+void validateFrameAccelerationTarget(const FrameAccelerationTarget& target) {
+  static const std::string what = "frame acceleration target";  // built once: no allocation
+  validatePlacement(target.placement, what);
+  if (!target.velocity.allFinite() || !target.acceleration.allFinite()) {
+    throw InvalidInput("frame acceleration target: velocity and acceleration must be finite");
+  }
+  if (!(target.kp >= 0.0) || !(target.kd >= 0.0) || !std::isfinite(target.kp) ||
+      !std::isfinite(target.kd)) {
+    throw InvalidInput("frame acceleration target: kp and kd must be finite and >= 0");
+  }
+}
+
 InverseDynamics::InverseDynamics(std::shared_ptr<const Robot> robot)
     : robot_(std::move(robot)), model_(checked(robot_).model()), data_(model_), nv_(model_.nv) {
   actuated_ = robot_->vIndices();
@@ -48,6 +65,7 @@ InverseDynamics::InverseDynamics(std::shared_ptr<const Robot> robot)
   M_ = MatrixXd::Zero(nv_, nv_);
   h_ = VectorXd::Zero(nv_);
   jframe_ = MatrixXd::Zero(6, nv_);
+  jcom_ = MatrixXd::Zero(3, nv_);
   resizeForContacts();
 }
 
@@ -115,6 +133,8 @@ void InverseDynamics::resizeForContacts() {
   T_ = MatrixXd::Zero(na(), nx());
   t_ = VectorXd::Zero(na());
   computed_ = false;  // the matrices no longer hold a step's values
+  com_valid_ = false;
+  ++structure_revision_;
 }
 
 // --- once per step ----------------------------------------------------------------------
@@ -130,6 +150,7 @@ void InverseDynamics::compute(const Eigen::Ref<const VectorXd>& q,
   q_ = q;
   if (model_.nq != model_.nv) pinocchio::normalize(model_, q_);
   v_ = v;
+  com_valid_ = false;
 
   pinocchio::crba(model_, data_, q_, pinocchio::Convention::WORLD);
   M_.triangularView<Eigen::Upper>() = data_.M.triangularView<Eigen::Upper>();
@@ -223,6 +244,15 @@ const VectorXd& InverseDynamics::torqueOffset() const {
   return t_;
 }
 
+const VectorXd& InverseDynamics::q() const {
+  requireComputed("q");
+  return q_;
+}
+const VectorXd& InverseDynamics::v() const {
+  requireComputed("v");
+  return v_;
+}
+
 void InverseDynamics::torque(const Eigen::Ref<const VectorXd>& x, Eigen::Ref<VectorXd> tau) const {
   requireComputed("torque");
   checkShape(x.size(), 1, nx(), 1, "x");
@@ -261,15 +291,7 @@ void InverseDynamics::frameTaskRows(pinocchio::FrameIndex frame,
   robot_->checkFrameId(static_cast<Index>(frame));
   checkShape(A.rows(), A.cols(), 6, nx(), "A");
   checkShape(b.size(), 1, 6, 1, "b");
-  static const std::string what = "frame acceleration target";  // built once: no allocation
-  validatePlacement(target.placement, what);
-  if (!target.velocity.allFinite() || !target.acceleration.allFinite()) {
-    throw InvalidInput("frame acceleration target: velocity and acceleration must be finite");
-  }
-  if (!(target.kp >= 0.0) || !(target.kd >= 0.0) || !std::isfinite(target.kp) ||
-      !std::isfinite(target.kd)) {
-    throw InvalidInput("frame acceleration target: kp and kd must be finite and >= 0");
-  }
+  validateFrameAccelerationTarget(target);
   jframe_.setZero();
   pinocchio::getFrameJacobian(model_, data_, frame, pinocchio::LOCAL, jframe_);
   const Eigen::Matrix<double, 6, 1> drift =
@@ -281,6 +303,39 @@ void InverseDynamics::frameTaskRows(pinocchio::FrameIndex frame,
   A.leftCols(nv_) = jframe_;
   A.rightCols(nf_).setZero();
   b = target.acceleration - target.kp * e - target.kd * (nu - target.velocity) - drift;
+}
+
+void InverseDynamics::ensureCom() {
+  requireComputed("centre of mass");
+  if (com_valid_) return;
+  // data_ holds the kinematics of compute() at (q, v, v_dot = 0): the CoM's acceleration
+  // there is the drift. jacobianCenterOfMass then recomputes the joint Jacobians from the same
+  // placements (the same values) and Jcom.
+  pinocchio::centerOfMass(model_, data_, pinocchio::ACCELERATION, false);
+  com_ = data_.com[0];
+  vcom_ = data_.vcom[0];
+  acom_ = data_.acom[0];
+  jcom_ = pinocchio::jacobianCenterOfMass(model_, data_, false);
+  com_valid_ = true;
+}
+
+void InverseDynamics::comJacobianAndDrift(Eigen::Ref<MatrixXd> J,
+                                          Eigen::Ref<Eigen::Vector3d> drift) {
+  requireComputed("comJacobianAndDrift");
+  checkShape(J.rows(), J.cols(), 3, nv_, "J");
+  ensureCom();
+  J = jcom_;
+  drift = acom_;
+}
+
+const Eigen::Vector3d& InverseDynamics::comPosition() {
+  ensureCom();
+  return com_;
+}
+
+const Eigen::Vector3d& InverseDynamics::comVelocity() {
+  ensureCom();
+  return vcom_;
 }
 
 void InverseDynamics::forceRegularisationRows(Eigen::Ref<MatrixXd> A,

@@ -6,6 +6,14 @@
 #include "robots.hpp"
 #include "smoothstack/dynamics.hpp"
 #include "smoothstack/solver.hpp"
+#include "smoothstack/stack.hpp"
+#include "smoothstack/tasks/com_acceleration_task.hpp"
+#include "smoothstack/tasks/contact_task.hpp"
+#include "smoothstack/tasks/floating_base_task.hpp"
+#include "smoothstack/tasks/force_regularisation_task.hpp"
+#include "smoothstack/tasks/frame_acceleration_task.hpp"
+#include "smoothstack/tasks/posture_acceleration_task.hpp"
+#include "smoothstack/tasks/zero_force_task.hpp"
 
 using namespace smoothstack;
 
@@ -52,6 +60,63 @@ TEST(NoAlloc, TorqueLevelComputeAndSolve) {
     for (int k = 0; k < 10; ++k) excess += step(k);
     EXPECT_EQ(guard.count(), 0);
   }
+  EXPECT_TRUE(std::isfinite(excess));
+  EXPECT_TRUE(tau.allFinite());
+}
+
+// The torque-level tasks on the one Stack (nv = nx): compute + step + torque allocates nothing
+// once the stack's structure is set, at rest and during a transition (a frame task being
+// inserted), every task type's update() included.
+TEST(NoAlloc, TorqueLevelTasksOnTheStack) {
+  auto robot = test::talos();
+  auto dyn = std::make_shared<InverseDynamics>(robot);
+  dyn->addContact("left", "left_sole_link", ContactType::Frame6D);
+  dyn->addContact("right", "right_sole_link", ContactType::Frame6D);
+  dyn->addContact("hand", "gripper_left_base_link", ContactType::Point3D);  // a free candidate
+  StackOptions options;
+  options.duration = 0.1;
+  Stack stack(dyn->nx(), options);
+  stack.push(std::make_shared<FloatingBaseTask>("base", dyn), 0.0);
+  stack.push(std::make_shared<ContactTask>("left", dyn, "left"), 0.0);
+  stack.push(std::make_shared<ContactTask>("right", dyn, "right"), 0.0);
+  stack.push(std::make_shared<ZeroForceTask>("hand_free", dyn, "hand"), 0.0);
+  stack.push(std::make_shared<ComAccelerationTask>("com", dyn, std::nullopt, 40.0, 12.0), 0.0);
+  stack.push(std::make_shared<PostureAccelerationTask>("posture", dyn, std::nullopt, 10.0, 6.0),
+             0.0);
+  stack.push(std::make_shared<ForceRegularisationTask>("forces", dyn), 0.0);
+  FrameAccelerationTarget target;
+  target.placement.translation() = Eigen::Vector3d(0.3, 0.3, 1.0);
+  target.kp = 50.0;
+  target.kd = 14.0;
+  auto head = std::make_shared<FrameAccelerationTask>(
+      "head", dyn, "rgbd_link", target, AxisMask{false, false, false, true, true, true});
+  VectorXd q = robot->q0();
+  VectorXd v = VectorXd::Zero(robot->nv());
+  VectorXd tau(dyn->na());
+  double excess = 0.0;
+  auto step = [&](int k) {
+    v.setConstant(1e-3 * k);
+    dyn->compute(q, v);
+    const VectorXd& x = stack.step(1e-3);
+    dyn->torque(x, tau);
+    excess += dyn->effortExcess(tau);
+  };
+  for (int k = 0; k < 3; ++k) step(k);  // warm-up: the structure and the workspaces
+  {
+    NoAlloc guard;
+    for (int k = 0; k < 10; ++k) step(k);
+    EXPECT_EQ(guard.count(), 0) << "at rest";
+  }
+  stack.insert(head, 5);  // its activation starts at the next step (which may allocate)
+  step(0);
+  step(1);
+  ASSERT_TRUE(stack.busy());
+  {
+    NoAlloc guard;
+    for (int k = 0; k < 10; ++k) step(k);
+    EXPECT_EQ(guard.count(), 0) << "during the activation";
+  }
+  ASSERT_TRUE(stack.busy());
   EXPECT_TRUE(std::isfinite(excess));
   EXPECT_TRUE(tau.allFinite());
 }

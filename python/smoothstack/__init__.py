@@ -37,6 +37,21 @@ _LAZY = {
     "tasks": ".tasks",
 }
 
+# The torque level (issue 13): the C++ classes as they are, from the extension.
+_DYNAMICS = (
+    "InverseDynamics",
+    "ContactType",
+    "FrameAccelerationTarget",
+    "FloatingBaseTask",
+    "ContactTask",
+    "ZeroForceTask",
+    "FrameAccelerationTask",
+    "ComAccelerationTask",
+    "PostureAccelerationTask",
+    "ForceRegularisationTask",
+)
+_LAZY.update(dict.fromkeys(_DYNAMICS, "._core"))
+
 __all__ = [
     "DuplicateTaskError",
     "InvalidInputError",

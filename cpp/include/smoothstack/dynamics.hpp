@@ -12,6 +12,7 @@
 // N (and N.m for a 6D contact), tau in N or N.m.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -33,6 +34,8 @@ enum class ContactType {
   /// (LOCAL_WORLD_ALIGNED) is zero; the force (N) is in the world axes, at the origin.
   Point3D,
 };
+/// "frame_6d", "point_3d": the names in files and Python.
+const char* toString(ContactType type) noexcept;
 
 /// One rigid contact of an InverseDynamics: its columns f[offset, offset + size) of x's force.
 struct Contact {
@@ -57,6 +60,10 @@ struct FrameAccelerationTarget {
   double kd = 0.0;                                                                 ///< 1/s, >= 0
 };
 
+/// Throws InvalidInput unless the placement is in SO(3) x R^3 (1e-6), every entry finite and
+/// kp, kd finite and >= 0. Does not allocate.
+void validateFrameAccelerationTarget(const FrameAccelerationTarget& target);
+
 /// The rigid-contact inverse dynamics of a robot at (q, v), computed once per step with its own
 /// pinocchio::Data (the Robot's kinematics are not touched). Sizes change only at a structural
 /// change (addContact, removeContact), which allocates; compute() and the row queries do not.
@@ -76,6 +83,9 @@ class InverseDynamics {
   const std::vector<Contact>& contacts() const { return contacts_; }
   /// Throws UnknownTask if absent.
   const Contact& contact(const std::string& name) const;
+  /// Counts the structural changes (addContact, removeContact): the tasks made on this
+  /// dynamics compare it with the value they were made at.
+  std::uint64_t structureRevision() const { return structure_revision_; }
   /// f_ref of a contact (its size entries, finite). Throws UnknownTask, InvalidInput.
   void setForceReference(const std::string& name, const Eigen::Ref<const VectorXd>& f);
 
@@ -108,6 +118,8 @@ class InverseDynamics {
   const VectorXd& levelZeroVector() const;   ///< b0
   const MatrixXd& torqueMatrix() const;      ///< T (na x nx)
   const VectorXd& torqueOffset() const;      ///< t = h_a (na)
+  const VectorXd& q() const;                 ///< the configuration of the last compute (nq)
+  const VectorXd& v() const;                 ///< its velocity (nv)
   /// tau = T x + t into tau (na). Throws InvalidInput on sizes or a non-finite x.
   void torque(const Eigen::Ref<const VectorXd>& x, Eigen::Ref<VectorXd> tau) const;
   /// The model's effort limits on the actuated coordinates (N or N.m, na entries).
@@ -124,6 +136,13 @@ class InverseDynamics {
   /// v_dot = 0) at the last compute(). Throws NotUpdated, InvalidInput.
   void frameJacobianAndDrift(pinocchio::FrameIndex frame, Eigen::Ref<MatrixXd> J,
                              Eigen::Ref<Eigen::Matrix<double, 6, 1>> drift);
+  /// The centre of mass at the last compute(), in the world: its Jacobian J_com (3 x nv),
+  /// position c (m), velocity c_dot = J_com v (m/s) and drift Jdot_com v (m/s^2, its
+  /// acceleration at v_dot = 0). Computed on the first call after a compute() (on this
+  /// dynamics' own Data), then reused. Throws NotUpdated, InvalidInput (shape of J).
+  void comJacobianAndDrift(Eigen::Ref<MatrixXd> J, Eigen::Ref<Eigen::Vector3d> drift);
+  const Eigen::Vector3d& comPosition();
+  const Eigen::Vector3d& comVelocity();
   /// The force regularisation: A = [0 I] (nf x nx), b = the contacts' f_ref stacked (nf).
   /// Throws InvalidInput on shapes.
   void forceRegularisationRows(Eigen::Ref<MatrixXd> A, Eigen::Ref<VectorXd> b) const;
@@ -132,6 +151,7 @@ class InverseDynamics {
   void resizeForContacts();
   void requireComputed(const char* what) const;
   Index findContact(const std::string& name) const;  // -1: absent
+  void ensureCom();
 
   std::shared_ptr<const Robot> robot_;
   const pinocchio::Model& model_;
@@ -145,6 +165,12 @@ class InverseDynamics {
   MatrixXd M_, Jc_, A0_, T_, jframe_;
   VectorXd h_, drift_, b0_, t_;
   bool computed_ = false;
+  std::uint64_t structure_revision_ = 0;
+  // The centre of mass of the last compute(), filled in on first request.
+  bool com_valid_ = false;
+  MatrixXd jcom_;
+  Eigen::Vector3d com_ = Eigen::Vector3d::Zero(), vcom_ = Eigen::Vector3d::Zero(),
+                  acom_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace smoothstack
