@@ -71,21 +71,21 @@ VectorXd driftOf(const Robot& r, const State& s, const std::function<MatrixXd(co
 }
 
 // A robot with its dynamics: every candidate contact declared.
-struct Setup {
+struct Rig {
   std::shared_ptr<Robot> robot;
   std::shared_ptr<InverseDynamics> dyn;
 };
 
-Setup talosOnTwoFeet() {
-  Setup s{test::talos(), nullptr};
+Rig talosOnTwoFeet() {
+  Rig s{test::talos(), nullptr};
   s.dyn = std::make_shared<InverseDynamics>(s.robot);
   s.dyn->addContact("left", "left_sole_link", ContactType::Frame6D);
   s.dyn->addContact("right", "right_sole_link", ContactType::Frame6D);
   return s;
 }
 
-Setup soloOnFourFeet() {
-  Setup s{test::solo12(), nullptr};
+Rig soloOnFourFeet() {
+  Rig s{test::solo12(), nullptr};
   s.dyn = std::make_shared<InverseDynamics>(s.robot);
   for (const char* f : {"FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"}) {
     s.dyn->addContact(f, f, ContactType::Point3D);
@@ -102,7 +102,7 @@ VectorXd residual(Task& t, const VectorXd& x) {
 double weightOf(const Robot& r) { return pinocchio::computeTotalMass(r.model()) * 9.81; }
 
 // The vertical force the contacts carry, in the world (N), at configuration q.
-double verticalForce(const Setup& s, const VectorXd& q, const VectorXd& x) {
+double verticalForce(const Rig& s, const VectorXd& q, const VectorXd& x) {
   pinocchio::Data data(s.robot->model());
   pinocchio::framesForwardKinematics(s.robot->model(), data, q);
   double z = 0.0;
@@ -120,7 +120,7 @@ double verticalForce(const Setup& s, const VectorXd& q, const VectorXd& x) {
 // Pinocchio's rnea, Jacobians of a scratch Data and finite differences of J v.
 TEST(DynamicsTasks, RowsMatchIndependentComputations) {
   for (const auto& make : {talosOnTwoFeet, soloOnFourFeet}) {
-    Setup s = make();
+    Rig s = make();
     const Robot& r = *s.robot;
     const Index nv = r.nv();
     const pinocchio::Model& model = r.model();
@@ -231,7 +231,7 @@ TEST(DynamicsTasks, RowsMatchIndependentComputations) {
 
 // A posture task on named joints has their velocity rows only.
 TEST(DynamicsTasks, PostureOnAJointSubset) {
-  Setup s = talosOnTwoFeet();
+  Rig s = talosOnTwoFeet();
   const Robot& r = *s.robot;
   PostureAccelerationTask t("arm", s.dyn, std::nullopt, 4.0, 1.0, {"arm_left_2_joint", "torso_1_joint"});
   ASSERT_EQ(t.rows(), 2);
@@ -254,7 +254,7 @@ struct Hierarchy {
 };
 
 // TALOS: [floating base, left, right, CoM, frame, posture, force regularisation].
-Hierarchy talosHierarchy(const Setup& s) {
+Hierarchy talosHierarchy(const Rig& s) {
   Hierarchy h;
   h.tasks.push_back(std::make_shared<FloatingBaseTask>("base", s.dyn));
   h.tasks.push_back(std::make_shared<ContactTask>("left", s.dyn, "left"));
@@ -274,7 +274,7 @@ Hierarchy talosHierarchy(const Setup& s) {
 }
 
 // Solo-12 on three feet, the fourth declared and free: a ZeroForceTask at its level.
-Hierarchy soloHierarchy(const Setup& s) {
+Hierarchy soloHierarchy(const Rig& s) {
   Hierarchy h;
   h.tasks.push_back(std::make_shared<FloatingBaseTask>("base", s.dyn));
   for (const char* f : {"FL_FOOT", "FR_FOOT", "HL_FOOT"}) {
@@ -302,7 +302,7 @@ Hierarchy soloHierarchy(const Setup& s) {
 // textbook SVD cascade (reference.hpp) on the tasks' rows, on random states; level 0 exact.
 TEST(DynamicsTasks, StackMatchesTheSvdCascade) {
   for (int robot = 0; robot < 2; ++robot) {
-    Setup s = robot == 0 ? talosOnTwoFeet() : soloOnFourFeet();
+    Rig s = robot == 0 ? talosOnTwoFeet() : soloOnFourFeet();
     Hierarchy h = robot == 0 ? talosHierarchy(s) : soloHierarchy(s);
     const double weight = weightOf(*s.robot);
     for (const Contact& c : s.dyn->contacts()) {
@@ -358,7 +358,7 @@ struct RunResult {
 };
 
 RunResult simulate(Mode mode, double dt, bool with_swap) {
-  Setup s = talosOnTwoFeet();
+  Rig s = talosOnTwoFeet();
   Hierarchy h = talosHierarchy(s);
   StackOptions o;
   o.mode = mode;
@@ -455,7 +455,7 @@ TEST(DynamicsTasks, TorqueJumpsHalveWithThePeriodInSmoothModeOnly) {
 // At rest in half_sitting on both feet, with the CoM and the posture held where they are, the
 // stack asks for no acceleration and the feet carry the weight m g.
 TEST(DynamicsTasks, StandingAtRestTheFeetCarryTheWeight) {
-  Setup s = talosOnTwoFeet();
+  Rig s = talosOnTwoFeet();
   const Robot& r = *s.robot;
   const VectorXd q = r.q0();
   const VectorXd v = VectorXd::Zero(r.nv());
@@ -503,7 +503,7 @@ TEST(DynamicsTasks, ATaskMadeBeforeAContactChangeThrowsAtUpdate) {
 }
 
 TEST(DynamicsTasks, BadInputThrowsBeforeAnyChange) {
-  Setup s = talosOnTwoFeet();
+  Rig s = talosOnTwoFeet();
   const Robot& r = *s.robot;
   // Before any compute: NotUpdated at update.
   FloatingBaseTask early("early", s.dyn);
