@@ -1147,3 +1147,441 @@ class ComTask(RobotTask):
         Raises:
             InvalidInputError: a bad target, mask or gain.
         """
+
+class ContactType(enum.StrEnum):
+    """How a contact holds its frame."""
+
+    def __str__(self, /):
+        """Return str(self)."""
+
+    FRAME_6D = 'frame_6d'
+    """
+    The frame's placement is fixed: 6 rows (LOCAL), its force the wrench [N; N.m] in the frame's axes.
+    """
+
+    POINT_3D = 'point_3d'
+    """The frame's origin is fixed: 3 rows, its force (N) in the world axes."""
+
+class Contact:
+    """One rigid contact of an InverseDynamics (read-only)."""
+
+    @property
+    def name(self) -> str:
+        """The contact's name."""
+
+    @property
+    def frame_id(self) -> int:
+        """The Pinocchio id of its frame."""
+
+    @property
+    def type(self) -> ContactType:
+        """Its ContactType."""
+
+    @property
+    def offset(self) -> int:
+        """Its first entry in f (x[nv + offset])."""
+
+    @property
+    def size(self) -> int:
+        """Its number of force entries (6 or 3)."""
+
+    @property
+    def force_reference(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        f_ref of the force regularisation (size,), N and N.m in the force's axes.
+        """
+
+class FrameAccelerationTarget:
+    """
+    a* = a_ref - kp log6(T*^-1 T) - kd (nu - nu_ref), in the frame's LOCAL axes.
+    """
+
+    def __init__(self, placement: Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order='F')] | None = None, velocity: Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')] = ..., acceleration: Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')] = ..., kp: float = 0.0, kd: float = 0.0) -> None:
+        """
+        A target: placement T* (4 x 4 homogeneous, world, m; None: identity), velocity nu_ref (6,) [m/s; rad/s] and acceleration a_ref (6,) [m/s^2; rad/s^2] in the frame's LOCAL axes, kp >= 0 [1/s^2], kd >= 0 [1/s].
+
+        Raises:
+            InvalidInputError: a value not finite, a placement not rigid, a gain < 0.
+        """
+
+    @property
+    def placement(self) -> Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order='F')]:
+        """
+        T* (4 x 4 homogeneous, world frame, m); set: InvalidInputError unless rigid.
+        """
+
+    @placement.setter
+    def placement(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order='F')], /) -> None: ...
+
+    @property
+    def velocity(self) -> Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')]:
+        """nu_ref (6,) [m/s; rad/s], LOCAL axes; set: finite."""
+
+    @velocity.setter
+    def velocity(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')], /) -> None: ...
+
+    @property
+    def acceleration(self) -> Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')]:
+        """a_ref (6,) [m/s^2; rad/s^2], LOCAL axes; set: finite."""
+
+    @acceleration.setter
+    def acceleration(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')], /) -> None: ...
+
+    @property
+    def kp(self) -> float:
+        """Stiffness kp >= 0 [1/s^2]."""
+
+    @kp.setter
+    def kp(self, arg: float, /) -> None: ...
+
+    @property
+    def kd(self) -> float:
+        """Damping kd >= 0 [1/s]."""
+
+    @kd.setter
+    def kd(self, arg: float, /) -> None: ...
+
+class InverseDynamics:
+    """
+    The rigid-contact inverse dynamics of a Robot as levels over x = (v_dot, f); compute() once per step, then the stack's step, then torque(x).
+    """
+
+    def __init__(self, robot: Robot) -> None:
+        """
+        The dynamics of robot (its own Pinocchio data: the robot's kinematics are not touched).
+
+        Raises:
+            InvalidInputError: robot is None.
+        """
+
+    def add_contact(self, name: str, frame: str, type: ContactType = ContactType.FRAME_6D) -> None:
+        """
+        Adds a contact on a frame (its force entries follow the existing ones). Declare every candidate contact before making the tasks: they fix nx.
+
+        Raises:
+            UnknownNameError: no such frame.
+            DuplicateTaskError: a contact of that name exists.
+            InvalidInputError: an empty name.
+        """
+
+    def remove_contact(self, name: str) -> None:
+        """
+        Removes a contact (the tasks made before can no longer be evaluated).
+
+        Raises:
+            UnknownTaskError: no such contact.
+        """
+
+    @property
+    def contacts(self) -> list[str]:
+        """The contacts' names, in the order of their force entries."""
+
+    def contact(self, name: str) -> Contact:
+        """
+        A copy of the named Contact.
+
+        Raises:
+            UnknownTaskError: no such contact.
+        """
+
+    def set_force_reference(self, name: str, f: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> None:
+        """
+        f_ref of a contact (size,) [N, N.m], for the force regularisation.
+
+        Raises:
+            UnknownTaskError: no such contact.
+            InvalidInputError: a wrong size or a value not finite.
+        """
+
+    @property
+    def nv(self) -> int:
+        """Dimension of v_dot (the robot's nv)."""
+
+    @property
+    def nf(self) -> int:
+        """Number of contact force entries."""
+
+    @property
+    def nx(self) -> int:
+        """nv + nf: the variables x = (v_dot, f)."""
+
+    @property
+    def nu(self) -> int:
+        """Unactuated rows (6 for a free flyer)."""
+
+    @property
+    def na(self) -> int:
+        """Actuated rows: the number of torques."""
+
+    @property
+    def level_zero_rows(self) -> int:
+        """nu + nf."""
+
+    @property
+    def unactuated_indices(self) -> Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C')]:
+        """Indices in v of the unactuated (floating-base) coordinates."""
+
+    @property
+    def actuated_indices(self) -> Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C')]:
+        """Indices in v of the actuated coordinates (the order of tau)."""
+
+    def compute(self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], v: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> None:
+        """
+        Computes M, h, the contact Jacobians and drifts, level 0 and the torque map at (q (nq,), v (nv,) [m/s, rad/s]).
+
+        Raises:
+            InvalidInputError: a bad q or v (nothing changed).
+            NumericalError: the model produced a non-finite value.
+        """
+
+    @property
+    def is_computed(self) -> bool:
+        """Whether compute() ran since the last contact change."""
+
+    @property
+    def mass_matrix(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:
+        """M (nv, nv) [kg, kg.m, kg.m^2]; NotUpdatedError before compute()."""
+
+    @property
+    def nonlinear_effects(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """h = C(q, v) v + g(q) (nv,) [N, N.m]."""
+
+    @property
+    def contact_jacobian(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:
+        """J_c (nf, nv), the contacts' rows stacked."""
+
+    @property
+    def contact_drift(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """Jdot_c v (nf,) [m/s^2, rad/s^2]."""
+
+    @property
+    def level_zero_matrix(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:
+        """A0 (level_zero_rows, nx): [M_u -J_c,u^T; J_c 0]."""
+
+    @property
+    def level_zero_vector(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """b0 (level_zero_rows,): [-h_u; -Jdot_c v]."""
+
+    @property
+    def torque_matrix(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:
+        """T (na, nx) of tau = T x + t."""
+
+    @property
+    def torque_offset(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """t = h_a (na,) [N, N.m]."""
+
+    def torque(self, x: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        tau = T x + t (na,) [N, N.m] for x (nx,).
+
+        Raises:
+            NotUpdatedError: before compute().
+            InvalidInputError: a wrong size or a value not finite.
+        """
+
+    @property
+    def effort_limits(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """The model's effort limits on the actuated coordinates (na,) [N, N.m]."""
+
+    def effort_excess(self, tau: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> float:
+        """
+        max_i (|tau_i| - limit_i) [N, N.m]: <= 0 within the limits.
+
+        Raises:
+            InvalidInputError: a wrong size or a value not finite.
+        """
+
+    def com_position(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """The centre of mass (3,) in the world [m] at the last compute()."""
+
+    def com_velocity(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """The CoM velocity J_com v (3,) [m/s] at the last compute()."""
+
+class DynamicsTask(Task):
+    """
+    A task over x = (v_dot, f) on an InverseDynamics (nv = nx columns): it reads the dynamics' last compute().
+    """
+
+    @property
+    def dynamics(self) -> InverseDynamics:
+        """The InverseDynamics it reads."""
+
+    def update(self) -> None:
+        """
+        Recomputes J and ref at the dynamics' last compute() (what the stack does).
+
+        Raises:
+            NotUpdatedError: before compute().
+            InvalidInputError: the dynamics' contacts changed since the task was made.
+        """
+
+class FloatingBaseTask(DynamicsTask):
+    """[M_u -J_c,u^T] x = -h_u: the unactuated rows (exact, damping 0)."""
+
+    def __init__(self, name: str, dynamics: InverseDynamics) -> None:
+        """
+        The floating base's rows (N, N.m).
+
+        Raises:
+            InvalidInputError: no dynamics, a fixed-base robot.
+        """
+
+class ContactTask(DynamicsTask):
+    """[J_c 0] x = -Jdot_c v for one contact (exact, damping 0)."""
+
+    def __init__(self, name: str, dynamics: InverseDynamics, contact: str) -> None:
+        """
+        The contact's frame does not accelerate (m/s^2, rad/s^2).
+
+        Raises:
+            UnknownTaskError: no such contact.
+        """
+
+    @property
+    def contact(self) -> str:
+        """The contact's name."""
+
+class ZeroForceTask(DynamicsTask):
+    """[0 S_c] x = 0: one contact carries no force (exact, damping 0)."""
+
+    def __init__(self, name: str, dynamics: InverseDynamics, contact: str) -> None:
+        """
+        The contact's force entries are zero (N, N.m): its frame is free.
+
+        Raises:
+            UnknownTaskError: no such contact.
+        """
+
+    @property
+    def contact(self) -> str:
+        """The contact's name."""
+
+class FrameAccelerationTask(DynamicsTask):
+    """
+    [J_LOCAL 0] x = a* - Jdot v: a frame's LOCAL acceleration driven by a PD.
+    """
+
+    def __init__(self, name: str, dynamics: InverseDynamics, frame: str, target: FrameAccelerationTarget, mask: Sequence[bool] = [True, True, True, True, True, True]) -> None:
+        """
+        The frame's acceleration driven by target (a FrameAccelerationTarget), mask of the 6 rows (x, y, z, rx, ry, rz) kept [m/s^2, rad/s^2].
+
+        Raises:
+            UnknownNameError: no such frame.
+            InvalidInputError: a bad target or mask.
+        """
+
+    @property
+    def frame_id(self) -> int:
+        """The frame's Pinocchio id."""
+
+    @property
+    def mask(self) -> list[bool]:
+        """The rows kept."""
+
+    @property
+    def target(self) -> FrameAccelerationTarget:
+        """The FrameAccelerationTarget (a copy); set: validated first."""
+
+    @target.setter
+    def target(self, arg: FrameAccelerationTarget, /) -> None: ...
+
+class ComAccelerationTask(DynamicsTask):
+    """
+    [J_com 0] x = a_ref - kp (c - c*) - kd (c_dot - c_dot*) - Jdot_com v (world axes).
+    """
+
+    def __init__(self, name: str, dynamics: InverseDynamics, position: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')] | None = None, kp: float = 0.0, kd: float = 0.0, mask: Sequence[bool] = [True, True, True]) -> None:
+        """
+        The CoM's acceleration [m/s^2] driven to position c* (3,) [m] (None: the CoM at the last compute, or at q0), kp >= 0 [1/s^2], kd >= 0 [1/s], mask of x, y, z.
+
+        Raises:
+            InvalidInputError: a bad position, gain or mask.
+        """
+
+    @property
+    def position(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """c* (3,) [m]."""
+
+    @property
+    def velocity(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """c_dot* (3,) [m/s]."""
+
+    @property
+    def acceleration(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """a_ref (3,) [m/s^2]."""
+
+    @property
+    def kp(self) -> float:
+        """kp [1/s^2]."""
+
+    @property
+    def kd(self) -> float:
+        """kd [1/s]."""
+
+    def set_target(self, position: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], velocity: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')] = ..., acceleration: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')] = ...) -> None:
+        """
+        Sets c* [m], c_dot* [m/s], a_ref [m/s^2].
+
+        Raises:
+            InvalidInputError: a value not finite (nothing changed).
+        """
+
+    def set_gains(self, kp: float, kd: float) -> None:
+        """
+        Sets kp [1/s^2] and kd [1/s].
+
+        Raises:
+            InvalidInputError: a gain < 0 or not finite (nothing changed).
+        """
+
+class PostureAccelerationTask(DynamicsTask):
+    """[I_j 0] x = -kp difference(q*, q)_j - kd v_j over the task's joints."""
+
+    def __init__(self, name: str, dynamics: InverseDynamics, target: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')] | None = None, kp: float = 0.0, kd: float = 0.0, joints: Sequence[str] = []) -> None:
+        """
+        The joints' accelerations [rad/s^2, m/s^2] driven to target (nq,) (None: q0), kp >= 0 [1/s^2], kd >= 0 [1/s]; joints: [] for every actuated joint.
+
+        Raises:
+            UnknownNameError: no such joint.
+            InvalidInputError: a bad target or gain, a repeated joint.
+        """
+
+    @property
+    def v_indices(self) -> Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C')]:
+        """Indices in v of the task's rows."""
+
+    @property
+    def target(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        q* (nq,), normalised; set: validated like a configuration (InvalidInputError).
+        """
+
+    @target.setter
+    def target(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], /) -> None: ...
+
+    @property
+    def kp(self) -> float:
+        """kp [1/s^2]."""
+
+    @property
+    def kd(self) -> float:
+        """kd [1/s]."""
+
+    def set_gains(self, kp: float, kd: float) -> None:
+        """
+        Sets kp [1/s^2] and kd [1/s].
+
+        Raises:
+            InvalidInputError: a gain < 0 or not finite (nothing changed).
+        """
+
+class ForceRegularisationTask(DynamicsTask):
+    """[0 I] x = f_ref: the contact forces towards the dynamics' references."""
+
+    def __init__(self, name: str, dynamics: InverseDynamics) -> None:
+        """
+        Every contact force towards its reference [N, N.m] (set_force_reference).
+
+        Raises:
+            InvalidInputError: no dynamics, no contacts.
+        """

@@ -85,11 +85,11 @@ def test_bad_inputs_raise_before_any_change(talos):
         target.placement = bad
     assert (target.kp, target.kd) == (5.0, 0.0)
     np.testing.assert_array_equal(target.placement, np.eye(4))
-    com = ss.ComAccelerationTask("com", dyn, position=[0.0, 0.0, 0.8], kp=1.0, kd=2.0)
+    com = ss.ComAccelerationTask("com", dyn, position=np.array([0.0, 0.0, 0.8]), kp=1.0, kd=2.0)
     with pytest.raises(InvalidInputError):
         com.set_gains(-1.0, 0.0)
     with pytest.raises(InvalidInputError):
-        com.set_target([0.0, np.inf, 0.0])
+        com.set_target(np.array([0.0, np.inf, 0.0]))
     assert (com.kp, com.kd) == (1.0, 2.0)
     np.testing.assert_array_equal(com.position, [0.0, 0.0, 0.8])
     posture = ss.PostureAccelerationTask("posture", dyn, kp=1.0, kd=1.0)
