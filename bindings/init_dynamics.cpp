@@ -94,8 +94,7 @@ void init_dynamics(nb::module_& m) {
           },
           "nu_ref (6,) [m/s; rad/s], LOCAL axes; set: finite.")
       .def_prop_rw(
-          "acceleration",
-          [](const FrameAccelerationTarget& t) { return Vector6(t.acceleration); },
+          "acceleration", [](const FrameAccelerationTarget& t) { return Vector6(t.acceleration); },
           [](FrameAccelerationTarget& t, const Vector6& a) {
             editTarget(t, [&](FrameAccelerationTarget& c) { c.acceleration = a; });
           },
@@ -239,18 +238,16 @@ void init_dynamics(nb::module_& m) {
            "The floating base's rows (N, N.m).\n\n"
            "Raises:\n    InvalidInputError: no dynamics, a fixed-base robot.");
 
-  nb::class_<ContactTask, DynamicsTask>(
-      m, "ContactTask", "[J_c 0] x = -Jdot_c v for one contact (exact, damping 0).")
-      .def(nb::init<std::string, Dyn, const std::string&>(), "name"_a, "dynamics"_a,
-           "contact"_a,
+  nb::class_<ContactTask, DynamicsTask>(m, "ContactTask",
+                                        "[J_c 0] x = -Jdot_c v for one contact (exact, damping 0).")
+      .def(nb::init<std::string, Dyn, const std::string&>(), "name"_a, "dynamics"_a, "contact"_a,
            "The contact's frame does not accelerate (m/s^2, rad/s^2).\n\n"
            "Raises:\n    UnknownTaskError: no such contact.")
       .def_prop_ro("contact", &ContactTask::contact, "The contact's name.");
 
   nb::class_<ZeroForceTask, DynamicsTask>(
       m, "ZeroForceTask", "[0 S_c] x = 0: one contact carries no force (exact, damping 0).")
-      .def(nb::init<std::string, Dyn, const std::string&>(), "name"_a, "dynamics"_a,
-           "contact"_a,
+      .def(nb::init<std::string, Dyn, const std::string&>(), "name"_a, "dynamics"_a, "contact"_a,
            "The contact's force entries are zero (N, N.m): its frame is free.\n\n"
            "Raises:\n    UnknownTaskError: no such contact.")
       .def_prop_ro("contact", &ZeroForceTask::contact, "The contact's name.");

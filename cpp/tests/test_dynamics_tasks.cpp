@@ -65,7 +65,8 @@ MatrixXd comJacobianAt(const Robot& r, const VectorXd& q) {
 
 // d/dt (J(q(t)) v) at t = 0 along q(t) = q (+) v t: Jdot v by central differences, the
 // acceleration at v_dot = 0 of whatever J maps v to.
-VectorXd driftOf(const Robot& r, const State& s, const std::function<MatrixXd(const VectorXd&)>& J) {
+VectorXd driftOf(const Robot& r, const State& s,
+                 const std::function<MatrixXd(const VectorXd&)>& J) {
   const double eps = 1e-6;
   return (J(r.integrate(s.q, s.v, eps)) - J(r.integrate(s.q, s.v, -eps))) * s.v / (2 * eps);
 }
@@ -189,12 +190,11 @@ TEST(DynamicsTasks, RowsMatchIndependentComputations) {
 
       // CoM: its acceleration J_com v_dot + Jdot_com v minus the PD's.
       const MatrixXd Jcom = comJacobianAt(r, st.q);
-      const VectorXd acom = Jcom * vdot + driftOf(r, st, [&](const VectorXd& q) {
-                              return comJacobianAt(r, q);
-                            });
+      const VectorXd acom =
+          Jcom * vdot + driftOf(r, st, [&](const VectorXd& q) { return comJacobianAt(r, q); });
       const Eigen::Vector3d c = pinocchio::centerOfMass(model, data, st.q);
-      const Eigen::Vector3d pd = com.acceleration() - 30.0 * (c - com.position()) -
-                                 7.0 * (Jcom * st.v - com.velocity());
+      const Eigen::Vector3d pd =
+          com.acceleration() - 30.0 * (c - com.position()) - 7.0 * (Jcom * st.v - com.velocity());
       EXPECT_LT((residual(com, x) - (acom - pd)).norm(), 1e-5 * (1.0 + acom.norm()));
       const Eigen::Vector3d pd_xy =
           -9.0 * (c - Eigen::Vector3d(0.02, 0.01, 0.0)) - 2.0 * Jcom * st.v;
@@ -233,7 +233,8 @@ TEST(DynamicsTasks, RowsMatchIndependentComputations) {
 TEST(DynamicsTasks, PostureOnAJointSubset) {
   Rig s = talosOnTwoFeet();
   const Robot& r = *s.robot;
-  PostureAccelerationTask t("arm", s.dyn, std::nullopt, 4.0, 1.0, {"arm_left_2_joint", "torso_1_joint"});
+  PostureAccelerationTask t("arm", s.dyn, std::nullopt, 4.0, 1.0,
+                            {"arm_left_2_joint", "torso_1_joint"});
   ASSERT_EQ(t.rows(), 2);
   const State st = randomState(r, 5);
   s.dyn->compute(st.q, st.v);
@@ -287,9 +288,8 @@ Hierarchy soloHierarchy(const Rig& s) {
   t.placement = pinocchio::SE3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.2, -0.15, 0.05));
   t.kp = 60.0;
   t.kd = 15.0;
-  h.tasks.push_back(std::make_shared<FrameAccelerationTask>("foot", s.dyn, "HR_FOOT", t,
-                                                            AxisMask{true, true, true, false,
-                                                                     false, false}));
+  h.tasks.push_back(std::make_shared<FrameAccelerationTask>(
+      "foot", s.dyn, "HR_FOOT", t, AxisMask{true, true, true, false, false, false}));
   h.tasks.push_back(
       std::make_shared<PostureAccelerationTask>("posture", s.dyn, std::nullopt, 10.0, 6.0));
   h.tasks.push_back(std::make_shared<ForceRegularisationTask>("forces", s.dyn));
@@ -370,8 +370,8 @@ RunResult simulate(Mode mode, double dt, bool with_swap) {
   s.dyn->compute(q, v);
   // The initial stack at once: base, feet, CoM at its current place, posture, forces.
   auto com = std::make_shared<ComAccelerationTask>("com", s.dyn, std::nullopt, 40.0, 12.0);
-  for (const TaskPtr& t : {h.tasks[0], h.tasks[1], h.tasks[2], TaskPtr(com), h.tasks[5],
-                           h.tasks[6]}) {
+  for (const TaskPtr& t :
+       {h.tasks[0], h.tasks[1], h.tasks[2], TaskPtr(com), h.tasks[5], h.tasks[6]}) {
     stack.push(t, 0.0);
   }
   // The hand 10 cm forward of where it is, the head turned by 0.3 rad.
@@ -382,16 +382,14 @@ RunResult simulate(Mode mode, double dt, bool with_swap) {
   ht.placement.translation() += Eigen::Vector3d(0.1, 0.0, 0.05);
   ht.kp = 60.0;
   ht.kd = 15.0;
-  auto hand =
-      std::make_shared<FrameAccelerationTask>("hand", s.dyn, "gripper_left_base_link", ht);
+  auto hand = std::make_shared<FrameAccelerationTask>("hand", s.dyn, "gripper_left_base_link", ht);
   FrameAccelerationTarget gt;
   gt.placement = data.oMf[r.frameId("rgbd_link")];
   gt.placement.rotation() = gt.placement.rotation() * pinocchio::exp3(Eigen::Vector3d(0, 0, 0.3));
   gt.kp = 60.0;
   gt.kd = 15.0;
-  auto head = std::make_shared<FrameAccelerationTask>("head", s.dyn, "rgbd_link", gt,
-                                                      AxisMask{false, false, false, true, true,
-                                                               true});
+  auto head = std::make_shared<FrameAccelerationTask>(
+      "head", s.dyn, "rgbd_link", gt, AxisMask{false, false, false, true, true, true});
   RunResult out;
   VectorXd tau(s.dyn->na()), last_tau(s.dyn->na());
   // Insertions at level 4 and 5 (an activation at the bottom, then swaps up) and removals
@@ -414,8 +412,8 @@ RunResult simulate(Mode mode, double dt, bool with_swap) {
     const VectorXd x = stack.step(dt);
     s.dyn->torque(x, tau);
     const VectorXd& b0 = s.dyn->levelZeroVector();
-    out.max_level0 = std::max(out.max_level0, (s.dyn->levelZeroMatrix() * x - b0).norm() /
-                                                  (1.0 + b0.norm()));
+    out.max_level0 =
+        std::max(out.max_level0, (s.dyn->levelZeroMatrix() * x - b0).norm() / (1.0 + b0.norm()));
     const double vertical = verticalForce(s, q, x);
     out.min_vertical = std::min(out.min_vertical, vertical);
     out.max_vertical = std::max(out.max_vertical, vertical);
@@ -444,10 +442,10 @@ TEST(DynamicsTasks, LevelZeroHoldsThroughASmoothSchedule) {
 // per-step |delta tau| halves when the period halves; in classic mode it is the jump, whatever
 // the period.
 TEST(DynamicsTasks, TorqueJumpsHalveWithThePeriodInSmoothModeOnly) {
-  const double smooth = simulate(Mode::Smooth, 1e-3, false).max_dtau /
-                        simulate(Mode::Smooth, 2e-3, false).max_dtau;
-  const double classic = simulate(Mode::Classic, 1e-3, false).max_dtau /
-                         simulate(Mode::Classic, 2e-3, false).max_dtau;
+  const double smooth =
+      simulate(Mode::Smooth, 1e-3, false).max_dtau / simulate(Mode::Smooth, 2e-3, false).max_dtau;
+  const double classic =
+      simulate(Mode::Classic, 1e-3, false).max_dtau / simulate(Mode::Classic, 2e-3, false).max_dtau;
   EXPECT_LT(smooth, 0.7);
   EXPECT_GT(classic, 0.9);
 }
@@ -465,8 +463,8 @@ TEST(DynamicsTasks, StandingAtRestTheFeetCarryTheWeight) {
   stack.push(std::make_shared<ContactTask>("left", s.dyn, "left"), 0.0);
   stack.push(std::make_shared<ContactTask>("right", s.dyn, "right"), 0.0);
   stack.push(std::make_shared<ComAccelerationTask>("com", s.dyn, std::nullopt, 40.0, 12.0), 0.0);
-  stack.push(
-      std::make_shared<PostureAccelerationTask>("posture", s.dyn, std::nullopt, 10.0, 6.0), 0.0);
+  stack.push(std::make_shared<PostureAccelerationTask>("posture", s.dyn, std::nullopt, 10.0, 6.0),
+             0.0);
   stack.push(std::make_shared<ForceRegularisationTask>("forces", s.dyn), 0.0);
   const VectorXd x = stack.step(1e-3);
   const double weight = weightOf(r);
@@ -523,8 +521,7 @@ TEST(DynamicsTasks, BadInputThrowsBeforeAnyChange) {
   EXPECT_THROW(ComAccelerationTask("c", s.dyn, std::nullopt, -1.0, 0.0), InvalidInput);
   EXPECT_THROW(ComAccelerationTask("c", s.dyn, Eigen::Vector3d(std::nan(""), 0, 0), 1.0, 0.0),
                InvalidInput);
-  EXPECT_THROW(PostureAccelerationTask("p", s.dyn, std::nullopt, 1.0, std::nan("")),
-               InvalidInput);
+  EXPECT_THROW(PostureAccelerationTask("p", s.dyn, std::nullopt, 1.0, std::nan("")), InvalidInput);
   EXPECT_THROW(PostureAccelerationTask("p", s.dyn, VectorXd::Zero(3), 1.0, 1.0), InvalidInput);
   EXPECT_THROW(PostureAccelerationTask("p", s.dyn, std::nullopt, 1.0, 1.0, {"nope_joint"}),
                UnknownName);
@@ -532,7 +529,7 @@ TEST(DynamicsTasks, BadInputThrowsBeforeAnyChange) {
                                        {"torso_1_joint", "torso_1_joint"}),
                InvalidInput);
   auto arm = std::make_shared<InverseDynamics>(test::ur5());
-  EXPECT_THROW(FloatingBaseTask("b", arm), InvalidInput);   // a fixed base
+  EXPECT_THROW(FloatingBaseTask("b", arm), InvalidInput);         // a fixed base
   EXPECT_THROW(ForceRegularisationTask("f", arm), InvalidInput);  // no contact
 
   // Setters: validated first, nothing changed on error.

@@ -54,8 +54,8 @@ void ComAccelerationTask::computeRows(MatrixXd& J, VectorXd& ref) {
   for (Index i = 0; i < rows_.size(); ++i) {
     const Index k = rows_[i];
     J.row(i).head(nv()) = jcom_.row(k);
-    ref[i] = acceleration_[k] - kp_ * (c[k] - position_[k]) - kd_ * (cdot[k] - velocity_[k]) -
-             drift[k];
+    ref[i] =
+        acceleration_[k] - kp_ * (c[k] - position_[k]) - kd_ * (cdot[k] - velocity_[k]) - drift[k];
   }
 }
 

@@ -9,8 +9,7 @@ InverseDynamics& checkedDynamics(const std::shared_ptr<InverseDynamics>& dynamic
   return *dynamics;
 }
 
-DynamicsTask::DynamicsTask(std::string name, std::shared_ptr<InverseDynamics> dynamics,
-                           Index rows)
+DynamicsTask::DynamicsTask(std::string name, std::shared_ptr<InverseDynamics> dynamics, Index rows)
     : Task(std::move(name), rows, checkedDynamics(dynamics).nx()),
       dynamics_(std::move(dynamics)),
       revision_(dynamics_->structureRevision()),

@@ -24,7 +24,7 @@ class PostureAccelerationTask : public DynamicsTask {
                           const std::vector<std::string>& joints = {});
 
   const Eigen::VectorXi& vIndices() const { return v_rows_; }  ///< the task's rows in v
-  const VectorXd& target() const { return target_; }          ///< q* (nq, normalised)
+  const VectorXd& target() const { return target_; }           ///< q* (nq, normalised)
   double kp() const { return kp_; }
   double kd() const { return kd_; }
   /// Validated like Robot::update's q (then normalised): on error nothing changes.
