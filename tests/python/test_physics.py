@@ -324,7 +324,12 @@ class StandingController:
 
 
 def test_talos_stands_for_two_seconds(talos):
-    q0 = place_on_floor(talos)
+    # Turned and moved on the floor, so that the soles' axes are not the world's.
+    q0 = talos.q0
+    yaw = pin.Quaternion(pin.rpy.rpyToMatrix(0.0, 0.0, 0.6))
+    q0[:2] = [0.3, -0.2]
+    q0[3:7] = (yaw * pin.Quaternion(q0[3:7])).coeffs()
+    q0 = place_on_floor(talos, q0)
     sim = TorqueSimulation(talos, q0)
     control = StandingController(talos, q0)
     weight = sim.mass * 9.81
@@ -338,11 +343,18 @@ def test_talos_stands_for_two_seconds(talos):
             contact = sim.feet_in_contact()
             assert all(contact.values()), (sim.time, contact)
             wrenches = sim.foot_wrenches()
-            vertical = sum(
-                sim.site_placement(foot).rotation[2] @ wrenches[foot][:3] for foot in FEET
-            )
+            # The floor's net wrench in the world axes, its moment about the CoM.
+            force, moment, com = np.zeros(3), np.zeros(3), sim.com()
+            for foot in FEET:
+                sole = sim.site_placement(foot)
+                f, m = sole.rotation @ wrenches[foot][:3], sole.rotation @ wrenches[foot][3:]
+                force += f
+                moment += np.cross(sole.translation - com, f) + m
             if sim.time > 0.2:  # after the first settling into the soft contacts
-                assert vertical == pytest.approx(weight, rel=0.05), sim.time
+                # Static: the floor carries the weight, under the CoM (a 1 mm lever at most).
+                assert force[2] == pytest.approx(weight, rel=0.05), sim.time
+                assert np.linalg.norm(force[:2]) < 0.01 * weight, sim.time
+                assert np.linalg.norm(moment) < 1e-3 * weight, sim.time
             assert min(w[2] for w in wrenches.values()) > 0.1 * weight  # both feet carry
     elapsed = time.perf_counter() - start
     q, v = sim.state()
