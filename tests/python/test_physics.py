@@ -36,11 +36,36 @@ def talos_sim(talos):
     return TorqueSimulation(talos, place_on_floor(talos))
 
 
+def _link(name, mass, com, inertia):
+    ixx, iyy, izz, ixy, ixz, iyz = inertia
+    return f"""<link name="{name}"><inertial><origin xyz="{com}" rpy="0.1 -0.2 0.3"/>
+      <mass value="{mass}"/><inertia ixx="{ixx}" iyy="{iyy}" izz="{izz}" ixy="{ixy}"
+      ixz="{ixz}" iyz="{iyz}"/></inertial></link>"""
+
+
+def _joint(name, kind, parent, child, xyz, rpy, axis, extra=""):
+    return f"""<joint name="{name}" type="{kind}"><parent link="{parent}"/>
+      <child link="{child}"/><origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>{extra}</joint>"""
+
+
+LIMIT = '<limit lower="-1.5" upper="1.2" effort="30" velocity="3"/>'
+# A fixed-base arm whose joints are not on the axes of their frames, one of them prismatic.
+ARM_URDF = f"""<robot name="skew_arm">
+  {_link("base", 2.0, "0 0 0.1", (0.02, 0.02, 0.02, 0, 0, 0))}
+  {_link("l1", 1.5, "0.05 0.01 0.2", (0.03, 0.025, 0.01, 0.001, -0.002, 0.0005))}
+  {_link("l2", 0.8, "0 0.1 0", (0.01, 0.004, 0.011, 0, 0.0003, 0))}
+  {_link("l3", 0.4, "0.02 0 0.05", (0.002, 0.003, 0.0025, 0, 0, 0.0001))}
+  {_joint("j1", "revolute", "base", "l1", "0 0 0.2", "0 0 0.4", "0.6 0.8 0", LIMIT)}
+  {_joint("j2", "prismatic", "l1", "l2", "0.1 0 0.4", "0.3 0 0", "0 0 1", LIMIT)}
+  {_joint("j3", "revolute", "l2", "l3", "0 0.2 0", "0 0.5 0", "0 0.28 0.96", LIMIT)}
+</robot>"""
+
+
 def _robot_and_sim(request, name):
     """A robot and a simulation of it, with contact boxes only where it has soles."""
     if name == "talos":
         return request.getfixturevalue("talos"), request.getfixturevalue("talos_sim")
-    robot = Robot.from_example(name)
+    robot = Robot(ARM_URDF) if name == "skew_arm" else Robot.from_example(name)
     return robot, TorqueSimulation(robot, feet=())
 
 
@@ -109,7 +134,7 @@ def mujoco_state(mj, model, q, v):
 # --------------------------------------------------------------------------- the model
 
 
-@pytest.mark.parametrize("name", ["talos", "ur5", "solo12"])
+@pytest.mark.parametrize("name", ["talos", "ur5", "solo12", "skew_arm"])
 def test_kinematics_agree(request, name):
     robot, sim = _robot_and_sim(request, name)
     model, mj = robot.model, sim.mj_model
@@ -134,7 +159,7 @@ def test_kinematics_agree(request, name):
             np.testing.assert_allclose(mjd.site_xmat[i].reshape(3, 3), frame.rotation, atol=1e-9)
 
 
-@pytest.mark.parametrize("name", ["talos", "ur5", "solo12"])
+@pytest.mark.parametrize("name", ["talos", "ur5", "solo12", "skew_arm"])
 def test_dynamics_agree(request, name):
     robot, sim = _robot_and_sim(request, name)
     model, mj = robot.model, sim.mj_model
@@ -159,10 +184,10 @@ def test_dynamics_agree(request, name):
         np.testing.assert_allclose(h_mj, h_pin, rtol=0, atol=1e-8 * np.abs(h_pin).max())
 
 
-@pytest.mark.parametrize("name", ["talos", "ur5"])
+@pytest.mark.parametrize("name", ["talos", "ur5", "skew_arm"])
 def test_motors_drive_the_forward_dynamics_of_aba(request, name):
     """Torques through the motors, no contact: qacc = T aba(q, v, Sᵀτ) + Ṫ v."""
-    robot = Robot.from_example(name) if name != "talos" else request.getfixturevalue("talos")
+    robot = _robot_and_sim(request, name)[0]
     sim = TorqueSimulation(robot, feet=(), effort_limits=False, joint_limits=False)
     model, mj = robot.model, sim.mj_model
     data = model.createData()
@@ -410,6 +435,16 @@ def test_a_diverging_step_raises_and_restores_the_state(talos):
     assert sim.time == t
     np.testing.assert_allclose(got_q, q, atol=1e-15)
     np.testing.assert_array_equal(got_v, v)
+
+
+def test_joints_mujoco_cannot_mirror_are_refused():
+    continuous = ARM_URDF.replace('name="j3" type="revolute"', 'name="j3" type="continuous"')
+    robot = Robot(continuous)
+    assert robot.model.joints[robot.model.getJointId("j3")].nq == 2  # cos, sin
+    with pytest.raises(InvalidInputError, match="j3"):
+        TorqueSimulation(robot, feet=())
+    with pytest.raises(InvalidInputError, match="URDF file"):
+        TorqueSimulation(Robot(ARM_URDF), feet=("l3",))  # no file to read the sole from
 
 
 def test_bad_states_and_settings_raise(talos):
