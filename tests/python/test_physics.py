@@ -232,7 +232,7 @@ def test_velocity_conversion_round_trips_and_matches_finite_differences(talos_si
         np.testing.assert_allclose((after[:3] - before[:3]) / (2 * h), qvel[:3], atol=1e-6)
 
 
-def test_set_state_and_state(talos_sim, talos):
+def test_set_state_and_state(talos):
     sim = TorqueSimulation(talos)
     rng = np.random.default_rng(5)
     q = random_configuration(talos.model, rng)
