@@ -25,7 +25,18 @@ common baseline run in every environment, interleaved with the peer:
   each solve corrects the whole error (a gain of 1/dt). Also ``placo_default_limits``: the
   same with PlaCo's default limits (its joint limits as inequalities).
 
-Usage: ``python bench_peers.py --peer {none,tsid,placo} --problem P.json [--quick] [--out O]``.
+The torque-level cycle (``--dynamics P.json``, the problem written by bench_dynamics.cpp):
+
+* ``pinocchio_floor``: the Pinocchio calls of bench_dynamics.cpp's floor from this
+  environment's Python bindings (no baseline: this floor plays its part).
+* ``tsid_cycle``: TSID's ``InverseDynamicsFormulationAccForce`` on the same problem (two
+  levels only: the dynamics and contacts hard, the tasks weighted), solved by
+  ``SolverHQuadProgFast``; per cycle ``computeProblemData`` + ``solve`` +
+  ``getActuatorForces``, alternating the problem's two states. Its parts: ``tsid_compute``,
+  ``tsid_solve``, ``tsid_torque``.
+
+Usage: ``python bench_peers.py --peer {none,tsid,placo} --problem P.json [--quick] [--out O]``,
+or ``--peer {none,tsid} --dynamics P.json``.
 """
 
 from __future__ import annotations
@@ -321,7 +332,223 @@ def placo_cycle(problem: Problem) -> tuple[dict[str, Callable[[], None]], Callab
     )
 
 
+# ----------------------------------------------------------------------------- torque level
+# The torque-level cycle of bench_dynamics.cpp, whose JSON "problem" is read here: TALOS on
+# both soles (6D contacts), CoM, the two hands, the posture and a force regularisation.
+
+
+class DynamicsProblem:
+    """bench_dynamics.cpp's problem: two states, frames, targets, gains, TSID's weights."""
+
+    def __init__(self, source: Path | dict):
+        p = source if isinstance(source, dict) else json.loads(Path(source).read_text())
+        self.urdf = p["urdf"]
+        self.q = [np.array(q, dtype=np.float64) for q in p["q"]]
+        self.v = [np.array(v, dtype=np.float64) for v in p["v"]]
+        self.feet = list(p["feet"])
+        self.hands = list(p["hands"])
+        self.hand_targets = [np.array(T, dtype=np.float64) for T in p["hand_targets"]]
+        self.com_target = np.array(p["com_target"], dtype=np.float64)
+        self.q_posture = np.array(p["q_posture"], dtype=np.float64)
+        self.force_reference = np.array(p["force_reference"], dtype=np.float64)
+        self.kp = float(p["kp"])
+        self.kd = float(p["kd"])
+        self.weights = {k: float(w) for k, w in p["weights"].items()}
+
+
+def _free_flyer_model(urdf: str):
+    import pinocchio as pin
+
+    path = kinematic_urdf(urdf)
+    try:
+        return pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+    finally:
+        os.unlink(path)
+
+
+def dynamics_floor(problem: DynamicsProblem) -> tuple[dict[str, Callable[[], None]], dict]:
+    """The Pinocchio calls of bench_dynamics.cpp's floor, from Python (this environment's pin)."""
+    import pinocchio as pin
+
+    model = _free_flyer_model(problem.urdf)
+    data, data_com = model.createData(), model.createData()
+    frames = [model.getFrameId(f) for f in problem.feet + problem.hands]
+    targets = [pin.SE3(T[:3, :3], T[:3, 3]) for T in problem.hand_targets]
+    zero = np.zeros(model.nv)
+    state = {"k": 0}
+    local = pin.ReferenceFrame.LOCAL
+
+    def run() -> None:
+        k = state["k"] = 1 - state["k"]
+        q, v = problem.q[k], problem.v[k]
+        pin.crba(model, data, q)
+        pin.nonLinearEffects(model, data, q, v)
+        pin.forwardKinematics(model, data, q, v, zero)
+        pin.computeJointJacobians(model, data)
+        pin.updateFramePlacements(model, data)
+        for f in frames:
+            pin.getFrameJacobian(model, data, f, local)
+            pin.getFrameAcceleration(model, data, f, local)
+        for f, target in zip(frames[2:], targets, strict=True):
+            pin.getFrameVelocity(model, data, f, local)
+            pin.log6(target.actInv(data.oMf[f]))
+        pin.centerOfMass(model, data_com, q, v, zero)
+        pin.jacobianCenterOfMass(model, data_com, False)
+        pin.difference(model, problem.q_posture, q)
+
+    return {"pinocchio_floor": run}, {"pinocchio": pin.__version__, "numpy": np.__version__}
+
+
+# The soles' corners for TSID's Contact6d (m, in the sole frame): TALOS's foot, 0.21 x 0.138.
+TALOS_SOLE = (0.10, 0.11, 0.069, 0.069)  # forward, backward, left, right half-extents
+
+
+def tsid_dynamics(problem: DynamicsProblem) -> tuple[dict[str, Callable[[], None]], dict]:
+    """TSID's InverseDynamicsFormulationAccForce on bench_dynamics.cpp's problem.
+
+    Level 0 (hard): the dynamics and the two Contact6d (Kp = Kd = 0: zero sole acceleration,
+    as ours). Level 1, one weighted cost (TSID's HQP solvers take two levels): the CoM, the two
+    hands (TaskSE3Equality), the posture and the contacts' force regularisation towards the
+    same reference, weights decreasing with our priority order. TSID's Contact6d also brings
+    what ours has not: its wrench as four 3D corner forces (12 variables per sole, not 6) and
+    their friction pyramids and normal-force bounds as inequalities (mu 0.3, 0 .. 1e4 N,
+    inactive here).
+    """
+    import pinocchio as pin
+    import tsid
+
+    if not hasattr(tsid, "RobotWrapper"):  # the 1.7.1 wheel nests its package one level down
+        from tsid import tsid_pywrap as tsid
+
+    path = kinematic_urdf(problem.urdf)
+    try:
+        robot = tsid.RobotWrapper(path, [], pin.JointModelFreeFlyer(), False)
+    finally:
+        os.unlink(path)
+    model = robot.model()
+    if model.nq != problem.q[0].size:
+        raise RuntimeError(f"TSID's model has nq = {model.nq}, the problem {problem.q[0].size}")
+    formulation = tsid.InverseDynamicsFormulationAccForce("tsid", robot, False)
+    formulation.computeProblemData(0.0, problem.q[0], problem.v[0])
+    data = formulation.data()
+    w = problem.weights
+    kp, kd = problem.kp, problem.kd
+    fwd, back, left, right = TALOS_SOLE
+    corners = np.array(
+        [[-back, -back, fwd, fwd], [-right, left, -right, left], [0.0, 0.0, 0.0, 0.0]]
+    )
+    keep: list = [robot]  # TSID's objects hold C++ references to each other
+    for name, frame in zip(("left_foot", "right_foot"), problem.feet, strict=True):
+        contact = tsid.Contact6d(
+            name, robot, frame, corners, np.array([0.0, 0.0, 1.0]), 0.3, 0.0, 1e4
+        )
+        contact.setKp(np.zeros(6))
+        contact.setKd(np.zeros(6))
+        contact.setReference(robot.framePosition(data, model.getFrameId(frame)))
+        contact.setForceReference(problem.force_reference)
+        contact.setRegularizationTaskWeightVector(np.ones(6))
+        formulation.addRigidContact(contact, w["forces"], 1.0, 0)
+        keep.append(contact)
+    com = tsid.TaskComEquality("com", robot)
+    com.setKp(kp * np.ones(3))
+    com.setKd(kd * np.ones(3))
+    com_ref = tsid.TrajectoryEuclidianConstant("com", problem.com_target)
+    com.setReference(com_ref.computeNext())
+    formulation.addMotionTask(com, w["com"], 1, 0.0)
+    keep += [com, com_ref]
+    for name, frame, T in zip(
+        ("left_hand", "right_hand"), problem.hands, problem.hand_targets, strict=True
+    ):
+        task = tsid.TaskSE3Equality(name, robot, frame)
+        task.setKp(kp * np.ones(6))
+        task.setKd(kd * np.ones(6))
+        traj = tsid.TrajectorySE3Constant(name, pin.SE3(T[:3, :3], T[:3, 3]))
+        task.setReference(traj.computeNext())
+        formulation.addMotionTask(task, w[name], 1, 0.0)
+        keep += [task, traj]
+    na = model.nv - 6
+    posture = tsid.TaskJointPosture("posture", robot)
+    posture.setKp(kp * np.ones(na))
+    posture.setKd(kd * np.ones(na))
+    posture_ref = tsid.TrajectoryEuclidianConstant("posture", problem.q_posture[7:])
+    posture.setReference(posture_ref.computeNext())
+    formulation.addMotionTask(posture, w["posture"], 1, 0.0)
+    keep += [posture, posture_ref]
+    solver = tsid.SolverHQuadProgFast("qp")
+    solver.resize(formulation.nVar, formulation.nEq, formulation.nIn)
+    state = {"k": 0}
+
+    def cycle(_keep: list = keep) -> None:
+        k = state["k"] = 1 - state["k"]
+        hqp = formulation.computeProblemData(0.0, problem.q[k], problem.v[k])
+        sol = solver.solve(hqp)
+        if sol.status != 0:
+            raise RuntimeError(f"TSID's QP failed (status {sol.status})")
+        formulation.getActuatorForces(sol)
+
+    def compute() -> None:
+        k = state["k"] = 1 - state["k"]
+        formulation.computeProblemData(0.0, problem.q[k], problem.v[k])
+
+    # The parts at the first state: the solve of its HQP data, the torques of its solution.
+    hqp0 = formulation.computeProblemData(0.0, problem.q[0], problem.v[0])
+    sol0 = solver.solve(hqp0)
+    if sol0.status != 0:  # fails here, not in the timing, if TSID cannot solve the problem
+        raise RuntimeError(f"TSID's QP failed (status {sol0.status})")
+    tau0 = formulation.getActuatorForces(sol0)
+    wrenches = [
+        keep[1 + i].getForceGeneratorMatrix @ formulation.getContactForce(name, sol0)
+        for i, name in enumerate(("left_foot", "right_foot"))
+    ]
+
+    def solve() -> None:
+        solver.solve(hqp0)
+
+    def torque() -> None:
+        formulation.getActuatorForces(sol0)
+
+    cases = {"tsid_cycle": cycle, "tsid_compute": compute, "tsid_solve": solve}
+    cases["tsid_torque"] = torque
+    info = {
+        "tsid": version("tsid"),
+        "solver": "SolverHQuadProgFast (eiquadprog)",
+        "measured": "InverseDynamicsFormulationAccForce; level 0: dynamics + 2 Contact6d "
+        "(Kp = Kd = 0); level 1 (weighted): TaskComEquality, 2 TaskSE3Equality, "
+        "TaskJointPosture, force regularisation (weights "
+        + "/".join(f"{w[k]:g}" for k in ("com", "left_hand", "right_hand", "posture", "forces"))
+        + "); per cycle computeProblemData + SolverHQuadProgFast.solve + getActuatorForces",
+        "variables": int(formulation.nVar),
+        "equalities": int(formulation.nEq),
+        "inequalities": int(formulation.nIn),
+        "tau": [float(t) for t in tau0],
+        "forces": [float(f) for wr in wrenches for f in wr],
+    }
+    return cases, info
+
+
 PEERS = {"tsid": tsid_cycle, "placo": placo_cycle}
+DYNAMICS_PEERS = {"tsid": tsid_dynamics}
+
+
+def run_dynamics(args: argparse.Namespace) -> dict:
+    """The torque-level cases: the Pinocchio floor, and the peer's cycle and its parts."""
+    problem = DynamicsProblem(args.dynamics)
+    cases, info = dynamics_floor(problem)
+    if args.peer != "none":
+        if args.peer not in DYNAMICS_PEERS:
+            raise SystemExit(f"--dynamics: no torque-level case for {args.peer}")
+        peer_cases, peer_info = DYNAMICS_PEERS[args.peer](problem)
+        cases.update(peer_cases)
+        info.update(peer_info)
+    budget = (2, 2, 3) if args.quick else (100, 10, 200)
+    return {
+        "schema": 1,
+        "quick": args.quick,
+        "python": sys.version.split()[0],
+        "peer": args.peer,
+        "info": info,
+        "cycle": measure(cases, *budget),
+    }
 
 
 def write_result(result: dict, out: Path | None) -> None:
@@ -337,10 +564,18 @@ def write_result(result: dict, out: Path | None) -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--peer", choices=["none", *PEERS], default="none")
-    parser.add_argument("--problem", type=Path, required=True)
+    parser.add_argument("--problem", type=Path, help="the velocity-level problem (bench_python)")
+    parser.add_argument(
+        "--dynamics", type=Path, help="instead, the torque-level problem (bench_dynamics.cpp)"
+    )
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--out", type=Path, help="JSON here (default: stdout)")
     args = parser.parse_args(argv)
+    if args.dynamics:
+        write_result(run_dynamics(args), args.out)
+        return 0
+    if args.problem is None:
+        parser.error("--problem or --dynamics is required")
 
     problem = Problem(args.problem)
     base_run, base_reset, info = baseline_cycle(problem)

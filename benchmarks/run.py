@@ -9,6 +9,10 @@
 3. C++ (``smoothstack_bench_robot``): the whole control cycle on TALOS (``Stack::step(dt, q)``
    + integration) against its two floors (Pinocchio's kinematics for the four frames, one
    Householder QR of the stacked Jacobian), interleaved; and its parts.
+   Then the torque-level cycle (``smoothstack_bench_dynamics``): TALOS on both soles, CoM,
+   two hands, posture and force regularisation in a strict hierarchy, against its Pinocchio
+   floor; and the same problem in TSID (``bench_peers.py --dynamics``, in TSID's venv; its
+   two levels: contacts hard, tasks weighted), beside its floor from Python. ``--skip-dynamics``.
 4. Python (``bench_python.py``, its own process): the API on the same problem, and the full
    TALOS control cycle against a numpy cascade, pink and mink; the parts of the cycle.
 5. Joint limits (``bench_limits.py``, its own process): the TALOS problem with targets that
@@ -53,6 +57,7 @@ import numpy as np  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 EXE = "benchmarks/smoothstack_bench_core"
 ROBOT_EXE = "benchmarks/smoothstack_bench_robot"
+DYNAMICS_EXE = "benchmarks/smoothstack_bench_dynamics"
 # The C++ peers' environments: exact versions (they pin their own Pinocchio). TSID 1.7.1 needs
 # pin 3.4 with these urdfdom and tinyxml2 builds; PlaCo 0.10.2 brings its own pin.
 PEER_REQUIREMENTS = {
@@ -115,13 +120,14 @@ def find_or_build(build_dir: Path | None) -> Path:
         check=True,
         stdout=subprocess.DEVNULL,
     )
-    # The robot benchmark exists only where smoothstack::robot (Pinocchio) is built.
-    subprocess.run(
-        ["cmake", "--build", str(d), "--target", "smoothstack_bench_robot", "-j", "2"],
-        check=False,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
+    # The robot benchmarks exist only where smoothstack::robot (Pinocchio) is built.
+    for target in ("smoothstack_bench_robot", "smoothstack_bench_dynamics"):
+        subprocess.run(
+            ["cmake", "--build", str(d), "--target", target, "-j", "2"],
+            check=False,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
     return d / EXE
 
 
@@ -141,6 +147,39 @@ def run_robot(exe: Path, quick: bool) -> dict:
         cmd = [str(exe), "--urdf", str(urdf), "--srdf", str(srdf), "--out", str(out)]
         subprocess.run(cmd + (["--quick"] if quick else []), check=True)
         return json.loads(out.read_text())
+
+
+def run_dynamics(exe: Path, quick: bool, no_peers: bool) -> dict:
+    """The torque-level cycle: bench_dynamics (C++), then the same problem in TSID's venv.
+
+    The Pinocchio floor from Python also runs in this interpreter (``main_floor``), so that
+    bench_peers.py's torque-level code runs even when TSID is skipped.
+    """
+    urdf, srdf = talos_files()
+    out: dict = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "dynamics.json"
+        cmd = [str(exe), "--urdf", str(urdf), "--srdf", str(srdf), "--out", str(path)]
+        subprocess.run(cmd + (["--quick"] if quick else []), check=True)
+        out["cpp"] = json.loads(path.read_text())
+        problem = Path(tmp) / "problem.json"
+        problem.write_text(json.dumps(out["cpp"]["problem"]))
+        out["main_floor"] = run_peer_script(sys.executable, "none", problem, quick, "--dynamics")
+        if quick or no_peers:
+            out["tsid"] = {
+                "skipped": f"{'--quick' if quick else '--no-peers'}: no TSID environment"
+            }
+            return out
+        python, how = peer_venv("tsid")
+        if python is None:
+            out["tsid"] = {"skipped": f"cannot install: {how}"}
+            return out
+        try:
+            out["tsid"] = run_peer_script(str(python), "tsid", problem, quick, "--dynamics")
+            out["tsid"]["venv"] = str(python.parent.parent.relative_to(ROOT))
+        except (RuntimeError, json.JSONDecodeError, OSError) as err:
+            out["tsid"] = {"skipped": f"failed in its environment: {err}"}
+    return out
 
 
 def run_cpp(exe: Path, quick: bool) -> dict:
@@ -221,11 +260,14 @@ def peer_venv(peer: str) -> tuple[Path | None, str]:
     return python, "created"
 
 
-def run_peer_script(python: str, peer: str, problem: Path, quick: bool) -> dict:
+def run_peer_script(
+    python: str, peer: str, problem: Path, quick: bool, kind: str = "--problem"
+) -> dict:
+    """bench_peers.py in the given interpreter; ``kind`` --dynamics: the torque-level case."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / f"{peer}.json"
         cmd = [python, str(ROOT / "benchmarks" / "bench_peers.py"), "--peer", peer]
-        cmd += ["--problem", str(problem), "--out", str(out)] + (["--quick"] if quick else [])
+        cmd += [kind, str(problem), "--out", str(out)] + (["--quick"] if quick else [])
         # The peers' environments must not see the main one's packages.
         env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
         proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
@@ -452,6 +494,49 @@ def targets(
     return rows
 
 
+def dynamics_targets(dynamics: dict | None) -> list[dict]:
+    """The torque-level cycle against TSID and against its floor: reported, no target set."""
+    if not dynamics or "cpp" not in dynamics:
+        return []
+    cases = dynamics["cpp"]["cases"]
+    ours, floor = med(cases["cycle_stack"]), med(cases["pinocchio_floor"])
+    rows = [
+        {
+            "target": "torque-level cycle / its Pinocchio floor (C++)",
+            "ratio": ours / floor,
+            "limit": 2.0,
+            "better": "lower",
+            "numbers": f"{ours:.1f} us vs {floor:.1f} us",
+            "info": True,
+        }
+    ]
+    tsid = dynamics.get("tsid", {})
+    name = "torque-level cycle: TSID's time / smoothstack's (TALOS)"
+    if "cycle" in tsid:
+        theirs = med(tsid["cycle"]["tsid_cycle"])
+        rows.append(
+            {
+                "target": name,
+                "ratio": theirs / ours,
+                "limit": 1.0,
+                "better": "higher",
+                "numbers": f"{theirs:.1f} us vs {ours:.1f} us",
+                "info": True,
+            }
+        )
+    else:
+        rows.append({"target": name, "skipped": tsid.get("skipped", "not measured")})
+    for r in rows:
+        if "skipped" in r:
+            r["met"] = None
+        else:
+            better = (
+                r["ratio"] <= r["limit"] if r["better"] == "lower" else r["ratio"] >= r["limit"]
+            )
+            r["met"] = better
+    return rows
+
+
 def limits_targets(limits: dict | None) -> list[dict]:
     """The joint-limit target (cost with limits <= 1.5x without) and the peers, as info."""
     cyc = (limits or {}).get("cycle", {})
@@ -549,6 +634,8 @@ def print_report(result: dict) -> None:
                 print(f"  {peer}: skipped ({why})")
     if result.get("robot"):
         print_robot(result["robot"], py, result.get("robot_callgrind", {}))
+    if result.get("dynamics"):
+        print_dynamics(result["dynamics"])
     if result.get("limits"):
         print_limits(result["limits"])
     if result.get("peers"):
@@ -644,6 +731,86 @@ def print_robot(robot: dict, py: dict | None, ir: dict) -> None:
             f"  crossing into C++ of stack.step(dt, q) (Python - C++): {cross:.2f} us; of "
             f"Robot.integrate: {med(pyb['integrate']) - med(bd['integrate']):.2f} us"
         )
+
+
+DYNAMICS_LABELS = {
+    "cycle_stack": "rows + Stack(nx)::step + torque: one cycle",
+    "cycle_solver": "rows + HierarchicalSolver::solve + torque",
+    "pinocchio_floor": "floor: its Pinocchio calls alone (C++)",
+}
+DYNAMICS_PARTS = {
+    "compute": "InverseDynamics::compute (M, h, contacts)",
+    "rows": "compute + the tasks' rows (CoM, hands, ...)",
+    "task_rows": "  the tasks' rows alone",
+    "solve": "HierarchicalSolver::solve, 6 strict levels",
+    "stack_step": "LinearTask set + Stack::step",
+    "torque": "InverseDynamics::torque",
+}
+TSID_LABELS = {
+    "tsid_cycle": "TSID: one cycle (3 calls from Python)",
+    "tsid_compute": "  computeProblemData",
+    "tsid_solve": "  SolverHQuadProgFast.solve",
+    "tsid_torque": "  getActuatorForces",
+}
+
+
+def print_dynamics(dyn: dict) -> None:
+    """The torque-level cycle, ours and TSID's side by side (each over its own floor)."""
+    cpp = dyn["cpp"]
+    cases, parts = cpp["cases"], cpp["breakdown"]
+    floor = med(cases["pinocchio_floor"])
+    print(
+        f"\nTorque-level cycle on TALOS (nv={cpp['nv']}, 2 soles as 6D contacts, nx={cpp['nx']}; "
+        f"strict levels of {cpp['rows']} rows, ranks {cpp['ranks']}; Pinocchio "
+        f"{cpp['pinocchio']}), us; ratio to the C++ Pinocchio floor ({floor:.2f} us)"
+    )
+    print(f"  {'case':44s} {'median':>9s} {'p99':>9s}  {'/ref':>8s}")
+    for key, label in DYNAMICS_LABELS.items():
+        print(fmt_case(label, cases[key], floor))
+    for key, label in DYNAMICS_PARTS.items():
+        print(fmt_case(label, parts[key], floor))
+    chk = cpp["check"]
+    print(
+        f"  check at the first state: |A0 x - b0|_inf {chk['level0_residual']:.1e} "
+        f"(|b0|_inf {chk['level0_scale']:.3g}), |x_stack - x_solver|_inf "
+        f"{chk['stack_vs_solver']:.1e}, effort excess {chk['effort_excess']:.3g} N.m"
+    )
+    main = dyn.get("main_floor", {})
+    if "cycle" in main:
+        pf = main["cycle"]["pinocchio_floor"]
+        pin_v = main["info"].get("pinocchio", "?")
+        print(fmt_case(f"main env: the floor from Python (pin {pin_v})", pf, floor))
+    tsid = dyn.get("tsid", {})
+    if "skipped" in tsid:
+        print(f"  TSID: skipped ({tsid['skipped']})")
+        return
+    tc, info = tsid["cycle"], tsid["info"]
+    tfloor = med(tc["pinocchio_floor"])
+    print(
+        f"  TSID {info.get('tsid', '?')} in {tsid.get('venv', 'its venv')} (pin "
+        f"{info.get('pinocchio', '?')}), ratio to its own floor from Python ({tfloor:.2f} us):"
+    )
+    print(fmt_case("TSID env: the floor from Python", tc["pinocchio_floor"], tfloor))
+    for key, label in TSID_LABELS.items():
+        print(fmt_case(label, tc[key], tfloor))
+    print(
+        f"    {info.get('solver', '')}; {info['variables']} variables, {info['equalities']} "
+        f"equalities, {info['inequalities']} inequalities (ours: {cpp['nx']} variables, "
+        f"{sum(cpp['rows'])} rows in {len(cpp['rows'])} strict levels, no inequality); 2 levels "
+        "only: dynamics + contacts hard, the tasks weighted in one"
+    )
+    ours, theirs = med(cases["cycle_stack"]), med(tc["tsid_cycle"])
+    tau_ours, tau_tsid = np.array(chk["tau"]), np.array(info["tau"])
+    print(
+        f"  side by side, one cycle: smoothstack {ours:.2f} us (C++), TSID {theirs:.2f} us "
+        f"(Python over C++): TSID / smoothstack = {theirs / ours:.2f}; each over its floor: "
+        f"smoothstack {ours / floor:.2f}x (C++ floor), TSID {theirs / tfloor:.2f}x (Python floor)"
+    )
+    print(
+        f"  torques at the first state, |tau_smoothstack - tau_tsid|_inf = "
+        f"{np.abs(tau_ours - tau_tsid).max():.3g} N.m (|tau|_inf {np.abs(tau_ours).max():.3g}; "
+        "strict vs weighted, other force variables: not expected equal)"
+    )
 
 
 LIMIT_LABELS = {
@@ -805,6 +972,7 @@ def analyse(result: dict) -> None:
         result.get("robot_callgrind"),
         result.get("limits"),
     )
+    result["targets"] += dynamics_targets(result.get("dynamics"))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -819,6 +987,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--skip-python", action="store_true")
     parser.add_argument("--skip-cycle", action="store_true", help="no TALOS cycle")
     parser.add_argument("--skip-limits", action="store_true", help="no joint-limit benchmark")
+    parser.add_argument("--skip-dynamics", action="store_true", help="no torque-level cycle")
     parser.add_argument(
         "--no-peers", action="store_true", help="no TSID / PlaCo environments (baseline only)"
     )
@@ -856,6 +1025,9 @@ def main(argv: list[str] | None = None) -> int:
                 ROBOT_CALLGRIND_CASES,
                 ("--urdf", str(urdf), "--srdf", str(srdf)),
             )
+    dynamics_exe = exe.parent / Path(DYNAMICS_EXE).name
+    if dynamics_exe.is_file() and not args.skip_dynamics:
+        result["dynamics"] = run_dynamics(dynamics_exe, args.quick, args.no_peers)
     if not args.skip_python:
         result["python"] = run_python(args.quick, args.skip_cycle)
         result["peers"] = run_peers(result["python"], args.quick, args.no_peers)

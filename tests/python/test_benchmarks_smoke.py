@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -31,6 +32,100 @@ def _built_core() -> Path | None:
         if (d / EXE).is_file():
             return d
     return None
+
+
+def _talos_files() -> tuple[Path, Path]:
+    prefix = subprocess.run(
+        [sys.executable, "-m", "cmeel", "cmake"], check=True, capture_output=True, text=True
+    ).stdout.strip()
+    data = Path(prefix) / "share" / "example-robot-data" / "robots" / "talos_data"
+    return data / "robots" / "talos_reduced.urdf", data / "srdf" / "talos.srdf"
+
+
+@pytest.fixture(scope="module")
+def dynamics_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path]:
+    """bench_dynamics with 3 calls per case and round (no timing judged), and its JSON."""
+    build = _built_core()
+    exe = build / "benchmarks" / "smoothstack_bench_dynamics" if build else None
+    if exe is None or not exe.is_file():
+        pytest.skip("smoothstack_bench_dynamics is not built (make bench, or cmake in build/cpp)")
+    urdf, srdf = _talos_files()
+    out = tmp_path_factory.mktemp("dynamics") / "dynamics.json"
+    cmd = [str(exe), "--urdf", str(urdf), "--srdf", str(srdf), "--iters", "3", "--out", str(out)]
+    subprocess.run(cmd, check=True, timeout=120)
+    data = json.loads(out.read_text())
+    problem = out.with_name("problem.json")
+    problem.write_text(json.dumps(data["problem"]))
+    return data, problem
+
+
+def test_bench_dynamics_runs(dynamics_run: tuple[dict, Path]) -> None:
+    data, _ = dynamics_run
+    assert data["quick"] is True
+    for name in ("cycle_stack", "cycle_solver", "pinocchio_floor"):
+        _check_stats(data["cases"][name])
+    assert set(data["breakdown"]) == {
+        "compute",
+        "rows",
+        "task_rows",
+        "solve",
+        "stack_step",
+        "torque",
+    }
+    for stats in data["breakdown"].values():
+        _check_stats(stats)
+    # The problem of issue 13: TALOS, two 6D sole contacts, x = (v_dot, f), six strict levels.
+    assert (data["nv"], data["nf"], data["nx"], data["na"]) == (38, 12, 50, 32)
+    assert data["rows"] == [18, 3, 6, 6, 32, 12]
+    # Level 0 has full rank and the hierarchy determines x entirely (no minimum norm left).
+    assert data["ranks"][0] == 18 and sum(data["ranks"]) == data["nx"]
+    chk = data["check"]
+    # The strict solve satisfies the dynamics and the contacts exactly; the Stack in steady
+    # state computes the same x as the solver.
+    assert chk["level0_residual"] <= 1e-9 * max(1.0, chk["level0_scale"])
+    assert chk["stack_vs_solver"] <= 1e-8 * max(1.0, chk["x_scale"])
+    assert len(chk["tau"]) == 32 and all(math.isfinite(t) for t in chk["tau"])
+    # Standing still: the soles carry the robot (vertical forces in the soles' axes, z up).
+    fz = chk["forces"][2] + chk["forces"][8]
+    assert fz > 0.0 and abs(fz - 2.0 * data["problem"]["force_reference"][2]) < 0.2 * fz
+    problem = data["problem"]
+    assert len(problem["q"]) == 2 and all(len(q) == 39 for q in problem["q"])
+
+
+def test_bench_peers_dynamics_floor(dynamics_run: tuple[dict, Path], tmp_path: Path) -> None:
+    """bench_peers.py's torque-level mode in this interpreter (the floor, no peer)."""
+    _, problem = dynamics_run
+    out = tmp_path / "floor.json"
+    cmd = [sys.executable, str(BENCH / "bench_peers.py"), "--peer", "none"]
+    subprocess.run(cmd + ["--dynamics", str(problem), "--quick", "--out", str(out)], check=True)
+    data = json.loads(out.read_text())
+    assert set(data["cycle"]) == {"pinocchio_floor"}
+    _check_stats(data["cycle"]["pinocchio_floor"])
+
+
+def test_bench_peers_dynamics_tsid(dynamics_run: tuple[dict, Path], tmp_path: Path) -> None:
+    """TSID's side of the torque-level cycle, where its environment exists (make bench)."""
+    python = ROOT / "build" / "bench" / "venv-tsid" / "bin" / "python"
+    if not (python.is_file() and (python.parent.parent / ".installed").is_file()):
+        pytest.skip("build/bench/venv-tsid is not created (make bench creates it)")
+    data_ours, problem = dynamics_run
+    out = tmp_path / "tsid.json"
+    cmd = [str(python), str(BENCH / "bench_peers.py"), "--peer", "tsid", "--dynamics"]
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    subprocess.run(
+        cmd + [str(problem), "--quick", "--out", str(out)], check=True, timeout=120, env=env
+    )
+    data = json.loads(out.read_text())
+    for name in ("pinocchio_floor", "tsid_cycle", "tsid_compute", "tsid_solve", "tsid_torque"):
+        _check_stats(data["cycle"][name])
+    info = data["info"]
+    # TSID's variables: v_dot and four 3D corner forces per sole; level 0: 6 + 2 x 6 rows.
+    assert (info["variables"], info["equalities"]) == (38 + 24, 18)
+    assert len(info["tau"]) == 32 and all(math.isfinite(t) for t in info["tau"])
+    # Its soles carry the robot too (the wrenches in the soles' axes).
+    fz = info["forces"][2] + info["forces"][8]
+    ref = 2.0 * data_ours["problem"]["force_reference"][2]
+    assert abs(fz - ref) < 0.2 * ref
 
 
 def test_bench_python_quick(tmp_path: Path) -> None:
@@ -100,6 +195,13 @@ def test_run_quick(tmp_path: Path) -> None:
         for stats in (*robot["cases"].values(), *robot["breakdown"].values()):
             _check_stats(stats)
         assert {"cycle", "pinocchio_floor", "qr_floor"} <= set(robot["cases"])
+    # The torque-level cycle, when bench_dynamics was built; TSID is skipped with --quick.
+    if (build / "benchmarks" / "smoothstack_bench_dynamics").is_file():
+        dyn = data["dynamics"]
+        for stats in (*dyn["cpp"]["cases"].values(), *dyn["cpp"]["breakdown"].values()):
+            _check_stats(stats)
+        _check_stats(dyn["main_floor"]["cycle"]["pinocchio_floor"])
+        assert "--quick" in dyn["tsid"]["skipped"]
     # --quick creates no peer environment: the peers are skipped, the baseline script runs.
     peers = data["peers"]
     _check_stats(peers["main_baseline"]["cycle"]["baseline"])
