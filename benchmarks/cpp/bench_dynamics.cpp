@@ -136,6 +136,11 @@ struct TorqueProblem {
   // The dynamics and every task's rows at (q, v).
   void rows(const VectorXd& q, const VectorXd& v) {
     dyn->compute(q, v);
+    taskRows(q, v);
+  }
+
+  // The tasks' rows, after dyn->compute(q, v).
+  void taskRows(const VectorXd& q, const VectorXd& v) {
     const pinocchio::Model& model = robot->model();
     // CoM: c, c_dot and the drift c_ddot(v_dot = 0), then J_com from the same kinematics.
     pinocchio::centerOfMass(model, com_data, q, v, zero_nv);
@@ -334,21 +339,8 @@ int main(int argc, char** argv) {
     sink(part.b_com[0]);
   };
   auto task_rows = [&] {
-    // rows() after compute(): what the tasks add to the dynamics (a fixed state).
-    const pinocchio::Model& m = part.robot->model();
-    const VectorXd& q = part_states.q[part_states.k];
-    const VectorXd& v = part_states.v[part_states.k];
-    pinocchio::centerOfMass(m, part.com_data, q, v, part.zero_nv);
-    part.Jcom = pinocchio::jacobianCenterOfMass(m, part.com_data, false);
-    part.A_com.leftCols(nv) = part.Jcom;
-    part.b_com = -kKp * (part.com_data.com[0] - part.com_target) - kKd * part.com_data.vcom[0] -
-                 part.com_data.acom[0];
-    for (int k = 0; k < 2; ++k)
-      part.dyn->frameTaskRows(part.hands[k], part.hand_targets[k], part.A_hand[k], part.b_hand[k]);
-    pinocchio::difference(m, part.q_posture, q, part.dq);
-    const Eigen::VectorXi& act = part.dyn->actuatedIndices();
-    for (Index r = 0; r < act.size(); ++r)
-      part.b_posture[r] = -kKp * part.dq[act[r]] - kKd * v[act[r]];
+    // What the tasks add to the dynamics (at a fixed state, after compute()).
+    part.taskRows(part_states.q[part_states.k], part_states.v[part_states.k]);
     sink(part.b_posture[0]);
   };
   auto solve = [&] { sink(part_solver.solve(part_levels)); };
