@@ -495,46 +495,26 @@ def targets(
 
 
 def dynamics_targets(dynamics: dict | None) -> list[dict]:
-    """The torque-level cycle against TSID and against its floor: reported, no target set."""
+    """The torque-level cycle against TSID's (reported as info: the issue sets no target)."""
     if not dynamics or "cpp" not in dynamics:
         return []
-    cases = dynamics["cpp"]["cases"]
-    ours, floor = med(cases["cycle_stack"]), med(cases["pinocchio_floor"])
-    rows = [
-        {
-            "target": "torque-level cycle / its Pinocchio floor (C++)",
-            "ratio": ours / floor,
-            "limit": 2.0,
-            "better": "lower",
-            "numbers": f"{ours:.1f} us vs {floor:.1f} us",
-            "info": True,
-        }
-    ]
+    ours = med(dynamics["cpp"]["cases"]["cycle_stack"])
     tsid = dynamics.get("tsid", {})
     name = "torque-level cycle: TSID's time / smoothstack's (TALOS)"
-    if "cycle" in tsid:
-        theirs = med(tsid["cycle"]["tsid_cycle"])
-        rows.append(
-            {
-                "target": name,
-                "ratio": theirs / ours,
-                "limit": 1.0,
-                "better": "higher",
-                "numbers": f"{theirs:.1f} us vs {ours:.1f} us",
-                "info": True,
-            }
-        )
-    else:
-        rows.append({"target": name, "skipped": tsid.get("skipped", "not measured")})
-    for r in rows:
-        if "skipped" in r:
-            r["met"] = None
-        else:
-            better = (
-                r["ratio"] <= r["limit"] if r["better"] == "lower" else r["ratio"] >= r["limit"]
-            )
-            r["met"] = better
-    return rows
+    if "cycle" not in tsid:
+        return [{"target": name, "skipped": tsid.get("skipped", "not measured"), "met": None}]
+    theirs = med(tsid["cycle"]["tsid_cycle"])
+    return [
+        {
+            "target": name,
+            "ratio": theirs / ours,
+            "limit": 1.0,
+            "better": "higher",
+            "numbers": f"{theirs:.1f} us vs {ours:.1f} us",
+            "info": True,
+            "met": theirs >= ours,
+        }
+    ]
 
 
 def limits_targets(limits: dict | None) -> list[dict]:

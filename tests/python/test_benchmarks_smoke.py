@@ -45,13 +45,17 @@ def _talos_files() -> tuple[Path, Path]:
 @pytest.fixture(scope="module")
 def dynamics_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path]:
     """bench_dynamics with 3 calls per case and round (no timing judged), and its JSON."""
-    build = _built_core()
-    exe = build / "benchmarks" / "smoothstack_bench_dynamics" if build else None
-    if exe is None or not exe.is_file():
+    found = [
+        d / "benchmarks" / "smoothstack_bench_dynamics"
+        for d in (ROOT / "build" / "cpp", ROOT / "build" / "bench")
+        if (d / "benchmarks" / "smoothstack_bench_dynamics").is_file()
+    ]
+    if not found:
         pytest.skip("smoothstack_bench_dynamics is not built (make bench, or cmake in build/cpp)")
     urdf, srdf = _talos_files()
     out = tmp_path_factory.mktemp("dynamics") / "dynamics.json"
-    cmd = [str(exe), "--urdf", str(urdf), "--srdf", str(srdf), "--iters", "3", "--out", str(out)]
+    cmd = [str(found[0]), "--urdf", str(urdf), "--srdf", str(srdf), "--iters", "3"]
+    cmd += ["--out", str(out)]
     subprocess.run(cmd, check=True, timeout=120)
     data = json.loads(out.read_text())
     problem = out.with_name("problem.json")
