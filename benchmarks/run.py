@@ -149,36 +149,71 @@ def run_robot(exe: Path, quick: bool) -> dict:
         return json.loads(out.read_text())
 
 
-def run_dynamics(exe: Path, quick: bool, no_peers: bool) -> dict:
-    """The torque-level cycle: bench_dynamics (C++), then the same problem in TSID's venv.
+DYNAMICS_PAIRS = 3  # alternating (C++, TSID) runs: the two sides run in different processes
 
-    The Pinocchio floor from Python also runs in this interpreter (``main_floor``), so that
-    bench_peers.py's torque-level code runs even when TSID is skipped.
+
+def _median_run(runs: list[dict], case: str) -> dict:
+    """The run whose median of ``case`` is the median of the runs' (the upper one if even)."""
+    return sorted(runs, key=lambda r: med(r["cycle" if "cycle" in r else "cases"][case]))[
+        len(runs) // 2
+    ]
+
+
+def run_dynamics(exe: Path, quick: bool, no_peers: bool) -> dict:
+    """The torque-level cycle: bench_dynamics (C++) and the same problem in TSID's venv.
+
+    The two sides run in different processes, so they cannot be interleaved call by call: they
+    run in ``DYNAMICS_PAIRS`` alternating pairs (C++, TSID, C++, TSID, ...), and the ratio
+    reported is the median of the pairs' ratios (``pairs``); ``cpp`` and ``tsid`` are the runs
+    of median cycle time of each side. The Pinocchio floor from Python also runs in this
+    interpreter (``main_floor``), so that bench_peers.py's torque-level code runs even when
+    TSID is skipped.
     """
     urdf, srdf = talos_files()
     out: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "dynamics.json"
         cmd = [str(exe), "--urdf", str(urdf), "--srdf", str(srdf), "--out", str(path)]
-        subprocess.run(cmd + (["--quick"] if quick else []), check=True)
-        out["cpp"] = json.loads(path.read_text())
+        cmd += ["--quick"] if quick else []
+
+        def ours() -> dict:
+            subprocess.run(cmd, check=True)
+            return json.loads(path.read_text())
+
+        runs = [ours()]
         problem = Path(tmp) / "problem.json"
-        problem.write_text(json.dumps(out["cpp"]["problem"]))
+        problem.write_text(json.dumps(runs[0]["problem"]))
         out["main_floor"] = run_peer_script(sys.executable, "none", problem, quick, "--dynamics")
+        out["cpp"] = runs[0]
         if quick or no_peers:
-            out["tsid"] = {
-                "skipped": f"{'--quick' if quick else '--no-peers'}: no TSID environment"
-            }
+            why = "--quick" if quick else "--no-peers"
+            out["tsid"] = {"skipped": f"{why}: no TSID environment"}
             return out
         python, how = peer_venv("tsid")
         if python is None:
             out["tsid"] = {"skipped": f"cannot install: {how}"}
             return out
+        theirs: list[dict] = []
         try:
-            out["tsid"] = run_peer_script(str(python), "tsid", problem, quick, "--dynamics")
-            out["tsid"]["venv"] = str(python.parent.parent.relative_to(ROOT))
+            for k in range(DYNAMICS_PAIRS):
+                if k:
+                    runs.append(ours())
+                theirs.append(run_peer_script(str(python), "tsid", problem, quick, "--dynamics"))
         except (RuntimeError, json.JSONDecodeError, OSError) as err:
+            out["cpp"] = _median_run(runs, "cycle_stack")
             out["tsid"] = {"skipped": f"failed in its environment: {err}"}
+            return out
+        out["cpp"] = _median_run(runs, "cycle_stack")
+        out["tsid"] = _median_run(theirs, "tsid_cycle")
+        out["tsid"]["venv"] = str(python.parent.parent.relative_to(ROOT))
+        out["pairs"] = [
+            {
+                "smoothstack_us": med(a["cases"]["cycle_stack"]),
+                "tsid_us": med(b["cycle"]["tsid_cycle"]),
+                "ratio": med(b["cycle"]["tsid_cycle"]) / med(a["cases"]["cycle_stack"]),
+            }
+            for a, b in zip(runs, theirs, strict=True)
+        ]
     return out
 
 
@@ -504,15 +539,18 @@ def dynamics_targets(dynamics: dict | None) -> list[dict]:
     if "cycle" not in tsid:
         return [{"target": name, "skipped": tsid.get("skipped", "not measured"), "met": None}]
     theirs = med(tsid["cycle"]["tsid_cycle"])
+    ratios = [p["ratio"] for p in dynamics.get("pairs", [])] or [theirs / ours]
+    ratio = float(np.median(ratios))
     return [
         {
             "target": name,
-            "ratio": theirs / ours,
+            "ratio": ratio,
             "limit": 1.0,
             "better": "higher",
-            "numbers": f"{theirs:.1f} us vs {ours:.1f} us",
+            "numbers": f"{theirs:.1f} us vs {ours:.1f} us; median of {len(ratios)} "
+            "alternating runs",
             "info": True,
-            "met": theirs >= ours,
+            "met": ratio >= 1.0,
         }
     ]
 
@@ -781,10 +819,15 @@ def print_dynamics(dyn: dict) -> None:
     )
     ours, theirs = med(cases["cycle_stack"]), med(tc["tsid_cycle"])
     tau_ours, tau_tsid = np.array(chk["tau"]), np.array(info["tau"])
+    pairs = dyn.get("pairs", [])
+    ratios = [p["ratio"] for p in pairs] or [theirs / ours]
     print(
         f"  side by side, one cycle: smoothstack {ours:.2f} us (C++), TSID {theirs:.2f} us "
-        f"(Python over C++): TSID / smoothstack = {theirs / ours:.2f}; each over its floor: "
-        f"smoothstack {ours / floor:.2f}x (C++ floor), TSID {theirs / tfloor:.2f}x (Python floor)"
+        f"(Python over C++); TSID / smoothstack = {np.median(ratios):.2f}, the median of "
+        f"{len(ratios)} alternating pairs of runs ("
+        + ", ".join(f"{p['tsid_us']:.0f}/{p['smoothstack_us']:.0f}" for p in pairs)
+        + f" us); each over its floor: smoothstack {ours / floor:.2f}x (C++ floor), TSID "
+        f"{theirs / tfloor:.2f}x (Python floor)"
     )
     print(
         f"  torques at the first state, |tau_smoothstack - tau_tsid|_inf = "
