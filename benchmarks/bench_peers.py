@@ -496,10 +496,11 @@ def tsid_dynamics(problem: DynamicsProblem) -> tuple[dict[str, Callable[[], None
     if sol0.status != 0:  # fails here, not in the timing, if TSID cannot solve the problem
         raise RuntimeError(f"TSID's QP failed (status {sol0.status})")
     tau0 = formulation.getActuatorForces(sol0)
-    wrenches = [
-        keep[1 + i].getForceGeneratorMatrix @ formulation.getContactForce(name, sol0)
-        for i, name in enumerate(("left_foot", "right_foot"))
-    ]
+    corner_forces = [formulation.getContactForce(n, sol0) for n in ("left_foot", "right_foot")]
+    wrenches = [keep[1 + i].getForceGeneratorMatrix @ f for i, f in enumerate(corner_forces)]
+    # Whether the contacts' inequalities bind: the corners' normal forces and friction ratios.
+    corners3 = np.concatenate(corner_forces).reshape(-1, 3)
+    friction = np.hypot(corners3[:, 0], corners3[:, 1]) / np.maximum(corners3[:, 2], 1e-12)
 
     def solve() -> None:
         solver.solve(hqp0)
@@ -522,6 +523,8 @@ def tsid_dynamics(problem: DynamicsProblem) -> tuple[dict[str, Callable[[], None
         "inequalities": int(formulation.nIn),
         "tau": [float(t) for t in tau0],
         "forces": [float(f) for wr in wrenches for f in wr],
+        "min_corner_normal_force": float(corners3[:, 2].min()),
+        "max_corner_friction_ratio": float(friction.max()),
     }
     return cases, info
 

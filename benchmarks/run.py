@@ -817,6 +817,12 @@ def print_dynamics(dyn: dict) -> None:
         f"{sum(cpp['rows'])} rows in {len(cpp['rows'])} strict levels, no inequality); 2 levels "
         "only: dynamics + contacts hard, the tasks weighted in one"
     )
+    if "min_corner_normal_force" in info:
+        print(
+            f"    TSID's sole corners at the first state: normal force >= "
+            f"{info['min_corner_normal_force']:.1f} N, |tangential| / normal <= "
+            f"{info['max_corner_friction_ratio']:.3f} (mu 0.3)"
+        )
     ours, theirs = med(cases["cycle_stack"]), med(tc["tsid_cycle"])
     tau_ours, tau_tsid = np.array(chk["tau"]), np.array(info["tau"])
     pairs = dyn.get("pairs", [])
