@@ -252,8 +252,7 @@ int main(int argc, char** argv) {
     } else if (a == "--srdf" && i + 1 < argc) {
       description.srdf = argv[++i];
     } else {
-      std::fprintf(stderr,
-                   "usage: %s --urdf PATH --srdf PATH [--quick | --iters N] [--out PATH]\n",
+      std::fprintf(stderr, "usage: %s --urdf PATH --srdf PATH [--quick | --iters N] [--out PATH]\n",
                    argv[0]);
       return 2;
     }
@@ -397,10 +396,9 @@ int main(int argc, char** argv) {
   j.raw(", \"robot\": ");
   j.str(check.robot->name());
   j.raw(", \"nq\": " + std::to_string(check.robot->nq()) + ", \"nv\": " + std::to_string(nv) +
-        ", \"nx\": " + std::to_string(check.dyn->nx()) +
-        ", \"nf\": " + std::to_string(check.dyn->nf()) +
-        ", \"na\": " + std::to_string(check.dyn->na()) + ", \"rows\": [" + rows_per_level +
-        "], \"ranks\": [" + ranks + "]");
+        ", \"nx\": " + std::to_string(check.dyn->nx()) + ", \"nf\": " +
+        std::to_string(check.dyn->nf()) + ", \"na\": " + std::to_string(check.dyn->na()) +
+        ", \"rows\": [" + rows_per_level + "], \"ranks\": [" + ranks + "]");
   j.raw(", \"check\": {\"level0_residual\": ");
   j.num(residual0);
   j.raw(", \"level0_scale\": ");
