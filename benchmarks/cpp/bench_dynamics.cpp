@@ -66,8 +66,8 @@ const char* const kFeet[2] = {"left_sole_link", "right_sole_link"};
 const char* const kHands[2] = {"gripper_left_base_link", "gripper_right_base_link"};
 
 // The torque-level problem and its rows at (q, v). The one place that builds the tasks: once
-// the torque-level Task subclasses exist, rows() and the LinearTasks of makeStack() are
-// replaced by them (their update() computing what rows() computes here).
+// the torque-level Task subclasses exist, rows()/taskRows() and StackProblem's LinearTasks
+// are replaced by them (their update() computing what taskRows() computes here).
 struct TorqueProblem {
   std::shared_ptr<Robot> robot;
   std::unique_ptr<InverseDynamics> dyn;
