@@ -72,6 +72,7 @@ class TorqueTaskSpec:
     type: str
     kp: float
     kd: float
+    damping: float | None = None  # of its level (None: the stack's)
     frame: str | None = None
     mask: tuple[bool, ...] = ()
     offset: tuple[float, ...] = (0.0, 0.0, 0.0)  # of the target from the initial pose [m]
@@ -266,24 +267,31 @@ _STACK_KEYS = ("duration", "profile", "damping", "strategy", "skip_compatible", 
 
 def _check_task(ck: _Check, name: str, spec: Any) -> TorqueTaskSpec | None:
     path = ("tasks", name)
-    spec = ck.keys(spec, path, ("type", "frame", "kp", "kd", "mask", "offset"), ("type",))
+    spec = ck.keys(
+        spec, path, ("type", "frame", "kp", "kd", "damping", "mask", "offset"), ("type",)
+    )
     kind = spec.get("type")
     if kind not in _TASK_TYPES:
         ck.fail(path + ("type",), f"must be one of {', '.join(_TASK_TYPES)}, got {kind!r}")
         return None
     kp = ck.number(spec, "kp", path, 0.0)
     kd = ck.number(spec, "kd", path, 2.0 * math.sqrt(kp))
+    damping = ck.number(spec, "damping", path) if "damping" in spec else None
     frame = spec.get("frame")
     if kind == "frame" and not isinstance(frame, str):
         ck.fail(path + ("frame",), "a frame task needs the frame's name")
     mask = spec.get("mask", "all")
-    if mask not in _MASKS:
-        ck.fail(path + ("mask",), f"must be one of {', '.join(_MASKS)}")
-        mask = "all"
+    if isinstance(mask, list) and len(mask) == 6 and all(isinstance(m, bool) for m in mask):
+        rows = tuple(mask)
+    elif isinstance(mask, str) and mask in _MASKS:
+        rows = tuple(_MASKS[mask])
+    else:
+        ck.fail(path + ("mask",), f"must be one of {', '.join(_MASKS)} or 6 booleans")
+        rows = tuple(_MASKS["all"])
     offset = ck.keys(spec.get("offset", {}), path + ("offset",), ("position", "rpy_rad"))
     position = ck.vector(offset.get("position", [0.0, 0.0, 0.0]), 3, path + ("offset", "position"))
     rpy = ck.vector(offset.get("rpy_rad", [0.0, 0.0, 0.0]), 3, path + ("offset", "rpy_rad"))
-    return TorqueTaskSpec(name, kind, kp, kd, frame, tuple(_MASKS[mask]), position, rpy)
+    return TorqueTaskSpec(name, kind, kp, kd, damping, frame, rows, position, rpy)
 
 
 def _check_event(ck, i, e, tasks, contacts) -> TorqueEvent | None:
@@ -363,7 +371,7 @@ class TorqueController:
         self.scenario, self.robot = scenario, robot
         dyn = _core.InverseDynamics(robot)
         for name, frame in scenario.contacts.items():
-            dyn.add_contact(name, frame, _core.ContactType.FRAME6D)
+            dyn.add_contact(name, frame, _core.ContactType.FRAME_6D)
         self.weight = float(sum(inertia.mass for inertia in robot.model.inertias)) * 9.81
         self.dynamics = dyn
         options = {"duration": 0.3, "damping": 1e-6, **scenario.stack, "mode": mode}
@@ -395,6 +403,8 @@ class TorqueController:
                 self.targets[spec.name] = T
             else:
                 task = _core.PostureAccelerationTask(spec.name, dyn, q0, spec.kp, spec.kd)
+            if spec.damping is not None:
+                task.damping = spec.damping
             self.tasks[spec.name] = task
         # Level 0 and the contacts are exact (damping 0 in their constructors); each contact
         # has its released twin for `release`.
@@ -608,17 +618,19 @@ def torque_metrics(run: TorqueRun, scenario: TorqueScenario) -> dict[str, Any]:
     r"""What the report compares: the torque jumps at each operation, falls, effort.
 
     ``jump`` of an operation: the largest per-step change of the torques,
-    :math:`\max_k \|\tau_{k+1} - \tau_k\|_\infty` [N.m], from its request to 50 ms after its
-    transition; ``typical``: the median per-step change over the run.
+    :math:`\max_k \|\tau_{k+1} - \tau_k\|_\infty` [N.m], from its request to the next
+    operation's (reference moves, ``target``, are not operations: they are smooth by
+    themselves); ``typical_change``: the median per-step change over the run.
     """
     dtau = np.abs(np.diff(run.tau, axis=0)).max(axis=1) if len(run.tau) > 1 else np.zeros(1)
-    default = float(scenario.stack.get("duration", 0.3))
+    changes = [e for e in scenario.timeline if e.op != "target"]  # reference moves are smooth
     ops = []
-    for e in scenario.timeline:
-        if e.op == "target" or e.t > run.time[-1]:
+    for i, e in enumerate(changes):
+        if e.t > run.time[-1]:
             continue
-        span = (default if e.duration is None else e.duration) + 0.05
-        window = (run.time[1:] >= e.t - 1e-9) & (run.time[1:] <= e.t + span)
+        later = [c.t for c in changes[i + 1 :] if c.t > e.t + 1e-9]
+        end = later[0] if later else run.time[-1] + 1.0
+        window = (run.time[1:] >= e.t - 1e-9) & (run.time[1:] < end - 1e-9)
         jump = float(dtau[window].max()) if window.any() else float("nan")
         ops.append({"t": e.t, "op": e.op, "name": e.task or e.contact, "jump": jump})
     return {
@@ -768,8 +780,7 @@ def write_torque_report(
         f"<!doctype html><html><head><meta charset='utf-8'><title>{scenario.title}</title>"
         f"</head><body><h1>{scenario.title}</h1><p>{intro}</p>"
         f"<table border='1' cellpadding='3'>{head}{''.join(rows)}</table>"
-        "<h2>Per operation: the largest per-step |Δτ|∞, from the request to 50 ms after its "
-        "transition</h2>"
+        "<h2>Per operation: the largest per-step |Δτ|∞, from its request to the next one's</h2>"
         f"<table border='1' cellpadding='3'><tr><th>t [s]</th><th>operation</th>{heads}</tr>"
         f"{''.join(op_rows)}</table>{images}</body></html>"
     )

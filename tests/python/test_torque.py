@@ -23,28 +23,31 @@ SHORT = """
 formulation: torque
 robot: talos
 rate: {rate}
-duration: 2.6
+duration: 3.0
 simulator: {{timestep: 0.0005}}
 stack: {{duration: 0.2, damping: 1.0e-6}}
 contacts: {{left_foot: left_sole_link, right_foot: right_sole_link}}
 tasks:
   com: {{type: com, kp: 40, kd: 13}}
+  waist: {{type: frame, frame: base_link, mask: [false, false, true, true, true, true], kp: 60,
+          kd: 16}}
   chest: {{type: frame, frame: torso_2_link, mask: angular, kp: 60, kd: 16}}
-  right_hand: {{type: frame, frame: gripper_right_base_link, kp: 30, kd: 11,
-               offset: {{position: [0.1, 0.0, 0.1]}}}}
-  left_foot: {{type: frame, frame: left_sole_link, kp: 100, kd: 20}}
+  right_hand: {{type: frame, frame: gripper_right_base_link, kp: 30, kd: 11, damping: 1.0e-3,
+               offset: {{position: [0.08, 0.0, 0.04]}}}}
+  left_foot: {{type: frame, frame: left_sole_link, kp: 100, kd: 20, damping: 1.0e-3}}
   posture: {{type: posture, kp: 10, kd: 6}}
 timeline:
   - {{t: 0.0, op: push, task: com, duration: 0}}
+  - {{t: 0.0, op: push, task: waist, duration: 0}}
   - {{t: 0.0, op: push, task: chest, duration: 0}}
   - {{t: 0.0, op: push, task: posture, duration: 0}}
-  - {{t: 0.1, op: insert, task: right_hand, level: 2}}
-  - {{t: 0.2, op: target, task: com, offset: [0.0, -0.05, 0.0], over: 0.8}}
-  - {{t: 0.6, op: insert, task: left_foot, level: 2}}
-  - {{t: 1.3, op: release, contact: left_foot}}
-  - {{t: 1.6, op: target, task: left_foot, offset: [0.0, 0.0, 0.03], over: 0.3}}
-  - {{t: 1.9, op: target, task: left_foot, offset: [0.0, 0.0, -0.03], over: 0.3}}
-  - {{t: 2.3, op: make, contact: left_foot}}
+  - {{t: 0.1, op: insert, task: right_hand, level: 3}}
+  - {{t: 0.2, op: target, task: com, offset: [0.0, -0.05, 0.0], over: 1.2}}
+  - {{t: 0.8, op: insert, task: left_foot, level: 3}}
+  - {{t: 1.5, op: release, contact: left_foot}}
+  - {{t: 1.8, op: target, task: left_foot, offset: [0.0, 0.0, 0.03], over: 0.3}}
+  - {{t: 2.2, op: target, task: left_foot, offset: [0.0, 0.0, -0.03], over: 0.3}}
+  - {{t: 2.6, op: make, contact: left_foot}}
 """
 
 
@@ -74,24 +77,25 @@ def test_smooth_stands_on_one_foot_and_the_contact_force_goes_continuously_to_ze
     out, _ = runs
     run = out[1000]["smooth"]
     assert not run.fell
-    assert run.time[-1] > 2.5
-    left = run.force[:, 2]  # the left sole's commanded vertical force (its first entry is fx)
+    assert run.time[-1] > 2.99
+    left = run.force[:, 2]  # the left sole's commanded normal force (entries fx, fy, fz, ...)
     t = run.time
-    before = left[(t > 1.2) & (t < 1.3)].mean()
+    before = left[(t > 1.4) & (t < 1.5)].mean()
     assert before > 50.0  # the left foot carries a share of the weight when it is released
-    released = left[(t > 1.55) & (t < 2.25)]
+    released = left[(t > 1.75) & (t < 2.55)]
     assert np.abs(released).max() < 1e-6 * before + 1e-9  # no force once released
-    ramp = left[(t >= 1.3) & (t <= 1.55)]
+    ramp = left[(t >= 1.5) & (t <= 1.75)]
     assert np.abs(np.diff(ramp)).max() < 0.1 * before  # no step on the way down
     # The foot leaves the floor in the simulator, and lands again.
     measured = run.measured["left_foot"][:, 2]
-    assert np.abs(measured[(t > 1.75) & (t < 1.95)]).max() < 1.0
-    assert measured[t > 2.5].mean() > 50.0
+    assert np.abs(measured[(t > 2.0) & (t < 2.15)]).max() < 1.0
+    assert measured[t > 2.9].mean() > 50.0
 
 
 def test_the_torque_jumps_of_classic_are_not_those_of_smooth(runs):
     out, _ = runs
-    for t0, t1 in ((0.1, 0.35), (1.3, 1.55), (2.3, 2.55)):  # insertion, release, make
+    checked = 0
+    for t0, t1 in ((0.1, 0.7), (1.5, 1.75), (2.6, 2.85)):  # insertion, release, make
         smooth = window_jump(out[1000]["smooth"], t0, t1)
         smooth_half = window_jump(out[2000]["smooth"], t0, t1)
         if out[1000]["classic"].time[-1] < t1 or out[2000]["classic"].time[-1] < t1:
@@ -101,6 +105,8 @@ def test_the_torque_jumps_of_classic_are_not_those_of_smooth(runs):
         assert classic > 5.0 * smooth, (t0, classic, smooth)
         assert smooth_half / smooth < 0.7, (t0, smooth, smooth_half)  # halves with the period
         assert classic_half / classic > 0.8, (t0, classic, classic_half)  # a jump stays a jump
+        checked += 1
+    assert checked >= 2  # classic stood at least through the insertion and the release
 
 
 def test_the_report_is_written(runs, tmp_path):
@@ -109,12 +115,9 @@ def test_the_report_is_written(runs, tmp_path):
     metrics = json.loads((tmp_path / "report" / "metrics.json").read_text())
     assert set(metrics) == {"smooth", "classic"}
     assert metrics["smooth"]["fell"] is False
-    assert [op["op"] for op in metrics["smooth"]["operations"]][:4] == [
-        "push",
-        "push",
-        "push",
-        "insert",
-    ]
+    ops = [op["op"] for op in metrics["smooth"]["operations"]]
+    assert ops == ["push"] * 4 + ["insert", "insert", "release", "make"]
+    assert all(op["jump"] >= 0.0 for op in metrics["smooth"]["operations"])
     for name in ("torques.png", "forces.png", "com.png", "jumps.png"):
         assert (tmp_path / "report" / name).stat().st_size > 1000
     assert "classic" in index.read_text()
@@ -130,8 +133,8 @@ def test_the_scenario_file_loads():
     "change, field",
     [
         ("formulation: torque", "formulation"),
-        ("op: release, contact: left_foot", "timeline[6].contact"),
-        ("op: insert, task: right_hand", "timeline[3].task"),
+        ("op: release, contact: left_foot", "timeline[7].contact"),
+        ("op: insert, task: right_hand", "timeline[4].task"),
         ("type: com", "tasks.com.type"),
         ("rate: {rate}", "rate"),
     ],
