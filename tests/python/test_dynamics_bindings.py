@@ -26,6 +26,9 @@ def two_feet(robot):
 def test_contact_type_is_a_string_enum():
     assert ss.ContactType.FRAME_6D == "frame_6d"
     assert ss.ContactType.POINT_3D == "point_3d"
+    for member in ss.ContactType:  # as the other enums (test_binding_types.py)
+        assert member.name == member.value.upper() and str(member) == member.value
+        assert ss.ContactType(member.value) is member
 
 
 def test_a_stack_over_x_holds_level_zero(talos):
