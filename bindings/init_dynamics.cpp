@@ -266,8 +266,11 @@ void init_dynamics(nb::module_& m) {
           "frame_id", [](const FrameAccelerationTask& t) { return Index(t.frameId()); },
           "The frame's Pinocchio id.")
       .def_prop_ro("mask", &FrameAccelerationTask::mask, "The rows kept.")
-      .def_prop_rw("target", &FrameAccelerationTask::target, &FrameAccelerationTask::setTarget,
-                   "The FrameAccelerationTarget (a copy); set: validated first.");
+      .def_prop_rw(
+          "target",
+          [](const FrameAccelerationTask& t) { return FrameAccelerationTarget(t.target()); },
+          &FrameAccelerationTask::setTarget,
+          "The FrameAccelerationTarget (a copy); set: validated first.");
 
   nb::class_<ComAccelerationTask, DynamicsTask>(
       m, "ComAccelerationTask",

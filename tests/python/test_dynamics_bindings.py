@@ -66,6 +66,12 @@ def test_a_stack_over_x_holds_level_zero(talos):
     assert tau.shape == (dyn.na,)
     np.testing.assert_allclose(tau, (M @ vdot + h - Jc.T @ f)[6:], atol=1e-8)
     assert np.isfinite(dyn.effort_excess(tau))
+    # The target is a copy: editing it changes nothing until it is set back (validated).
+    copy = tasks[4].target
+    copy.kp = 1.0
+    assert tasks[4].target.kp == 60.0
+    tasks[4].target = copy
+    assert tasks[4].target.kp == 1.0
     # The tasks' rows are what the step read.
     assert tasks[4].J.shape == (6, dyn.nx)
     np.testing.assert_allclose(tasks[1].J[:, : talos.nv], Jc[:6], atol=0)
