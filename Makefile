@@ -1,5 +1,5 @@
 # smoothstack -- the two commands of the README:
-#   make demo   the paper's experiment (Section VI), writes its report
+#   make demo   the paper's experiment (Section VI) and its torque-level counterpart: the reports
 #   make test   the linters, then every test: C++ (GoogleTest) and Python (pytest)
 #   make soak   10 minutes of random operations at 1 kHz: memory and logs stay bounded
 # Both create or refresh the virtual environment .venv and install smoothstack (editable).
@@ -45,6 +45,7 @@ install: $(BUILT)
 # The paper's experiment is a scenario file; the report is the command line's.
 demo: install
 	$(PY) -m smoothstack compare scenarios/paper_talos.yaml --tracking -o reports/paper
+	$(PY) -m smoothstack compare scenarios/talos_torque.yaml -o reports/torque
 
 # GoogleTest comes from Debian (libgtest-dev); installed here if missing (CI runs as root).
 $(CPP_BUILD)/build.ninja: $(DEPS) cpp/CMakeLists.txt

@@ -200,17 +200,17 @@ def run_dynamics(exe: Path, quick: bool, no_peers: bool) -> dict:
                     runs.append(ours())
                 theirs.append(run_peer_script(str(python), "tsid", problem, quick, "--dynamics"))
         except (RuntimeError, json.JSONDecodeError, OSError) as err:
-            out["cpp"] = _median_run(runs, "cycle_stack")
+            out["cpp"] = _median_run(runs, "cycle_tasks")
             out["tsid"] = {"skipped": f"failed in its environment: {err}"}
             return out
-        out["cpp"] = _median_run(runs, "cycle_stack")
+        out["cpp"] = _median_run(runs, "cycle_tasks")
         out["tsid"] = _median_run(theirs, "tsid_cycle")
         out["tsid"]["venv"] = str(python.parent.parent.relative_to(ROOT))
         out["pairs"] = [
             {
-                "smoothstack_us": med(a["cases"]["cycle_stack"]),
+                "smoothstack_us": med(a["cases"]["cycle_tasks"]),
                 "tsid_us": med(b["cycle"]["tsid_cycle"]),
-                "ratio": med(b["cycle"]["tsid_cycle"]) / med(a["cases"]["cycle_stack"]),
+                "ratio": med(b["cycle"]["tsid_cycle"]) / med(a["cases"]["cycle_tasks"]),
             }
             for a, b in zip(runs, theirs, strict=True)
         ]
@@ -533,7 +533,7 @@ def dynamics_targets(dynamics: dict | None) -> list[dict]:
     """The torque-level cycle against TSID's (reported as info: the issue sets no target)."""
     if not dynamics or "cpp" not in dynamics:
         return []
-    ours = med(dynamics["cpp"]["cases"]["cycle_stack"])
+    ours = med(dynamics["cpp"]["cases"]["cycle_tasks"])
     tsid = dynamics.get("tsid", {})
     name = "torque-level cycle: TSID's time / smoothstack's (TALOS)"
     if "cycle" not in tsid:
@@ -752,7 +752,8 @@ def print_robot(robot: dict, py: dict | None, ir: dict) -> None:
 
 
 DYNAMICS_LABELS = {
-    "cycle_stack": "rows + Stack(nx)::step + torque: one cycle",
+    "cycle_tasks": "compute + Stack(nx)::step over the torque tasks + torque: one cycle",
+    "cycle_stack": "the same levels as LinearTasks set each cycle + Stack::step + torque",
     "cycle_solver": "rows + HierarchicalSolver::solve + torque",
     "pinocchio_floor": "floor: its Pinocchio calls alone (C++)",
 }
@@ -791,7 +792,9 @@ def print_dynamics(dyn: dict) -> None:
     print(
         f"  check at the first state: |A0 x - b0|_inf {chk['level0_residual']:.1e} "
         f"(|b0|_inf {chk['level0_scale']:.3g}), |x_stack - x_solver|_inf "
-        f"{chk['stack_vs_solver']:.1e}, effort excess {chk['effort_excess']:.3g} N.m"
+        f"{chk['stack_vs_solver']:.1e}, |x_tasks - x_solver|_inf "
+        f"{chk.get('tasks_vs_solver', float('nan')):.1e}, effort excess "
+        f"{chk['effort_excess']:.3g} N.m"
     )
     main = dyn.get("main_floor", {})
     if "cycle" in main:
@@ -823,7 +826,7 @@ def print_dynamics(dyn: dict) -> None:
             f"{info['min_corner_normal_force']:.1f} N, |tangential| / normal <= "
             f"{info['max_corner_friction_ratio']:.3f} (mu 0.3)"
         )
-    ours, theirs = med(cases["cycle_stack"]), med(tc["tsid_cycle"])
+    ours, theirs = med(cases["cycle_tasks"]), med(tc["tsid_cycle"])
     tau_ours, tau_tsid = np.array(chk["tau"]), np.array(info["tau"])
     pairs = dyn.get("pairs", [])
     ratios = [p["ratio"] for p in pairs] or [theirs / ours]

@@ -17,8 +17,10 @@
 // two (q, v) (v a fixed non-zero velocity, so that every drift term is exercised).
 //
 // Cases, interleaved:
-//   cycle_stack      rows at (q, v) + LinearTasks set + Stack(nx)::step + torque: the "one
-//                    cycle" reported (the shape of a cycle once the tasks are Task subclasses)
+//   cycle_tasks      compute at (q, v) + Stack(nx)::step over the torque-level Task subclasses
+//                    (tasks/*_task.hpp; level 0 as the floating-base rows, then one level per
+//                    contact: the same solution) + torque: the "one cycle" reported
+//   cycle_stack      rows at (q, v) + LinearTasks set + Stack(nx)::step + torque
 //   cycle_solver     rows at (q, v) + HierarchicalSolver::solve + torque
 //   pinocchio_floor  the Pinocchio calls of the cycle alone, on a Data of its own
 // and the parts, each alone: InverseDynamics::compute, the task rows after it (CoM, hands,
@@ -47,6 +49,12 @@
 #include "smoothstack/solver.hpp"
 #include "smoothstack/stack.hpp"
 #include "smoothstack/task.hpp"
+#include "smoothstack/tasks/com_acceleration_task.hpp"
+#include "smoothstack/tasks/contact_task.hpp"
+#include "smoothstack/tasks/floating_base_task.hpp"
+#include "smoothstack/tasks/force_regularisation_task.hpp"
+#include "smoothstack/tasks/frame_acceleration_task.hpp"
+#include "smoothstack/tasks/posture_acceleration_task.hpp"
 
 using namespace bench;
 using namespace smoothstack;
@@ -70,7 +78,7 @@ const char* const kHands[2] = {"gripper_left_base_link", "gripper_right_base_lin
 // are replaced by them (their update() computing what taskRows() computes here).
 struct TorqueProblem {
   std::shared_ptr<Robot> robot;
-  std::unique_ptr<InverseDynamics> dyn;
+  std::shared_ptr<InverseDynamics> dyn;
   pinocchio::Data com_data;  // the CoM's own Data (InverseDynamics keeps its own private)
   pinocchio::FrameIndex hands[2] = {0, 0};
   FrameAccelerationTarget hand_targets[2];
@@ -85,7 +93,7 @@ struct TorqueProblem {
 
   explicit TorqueProblem(const RobotDescription& description)
       : robot(std::make_shared<Robot>(description)),
-        dyn(std::make_unique<InverseDynamics>(robot)),
+        dyn(std::make_shared<InverseDynamics>(robot)),
         com_data(robot->model()) {
     const pinocchio::Model& model = robot->model();
     const Index nv = dyn->nv();
@@ -195,6 +203,33 @@ struct StackProblem {
   }
 };
 
+// The same problem as the library's torque-level tasks in a Stack over x: what a user writes.
+struct TaskProblem {
+  std::unique_ptr<Stack> stack;
+
+  explicit TaskProblem(const TorqueProblem& p) {
+    StackOptions options;
+    options.damping = 0.0;
+    stack = std::make_unique<Stack>(p.dyn->nx(), options);
+    const auto& dyn = p.dyn;
+    stack->push(std::make_shared<FloatingBaseTask>("floating_base", dyn), 0.0);
+    stack->push(std::make_shared<ContactTask>("left_foot", dyn, "left_foot"), 0.0);
+    stack->push(std::make_shared<ContactTask>("right_foot", dyn, "right_foot"), 0.0);
+    stack->push(std::make_shared<ComAccelerationTask>("com", dyn, p.com_target, kKp, kKd), 0.0);
+    const char* hands[2] = {"left_hand", "right_hand"};
+    for (int k = 0; k < 2; ++k) {
+      stack->push(
+          std::make_shared<FrameAccelerationTask>(hands[k], dyn, kHands[k], p.hand_targets[k]),
+          0.0);
+    }
+    stack->push(
+        std::make_shared<PostureAccelerationTask>("posture", dyn, p.q_posture, kKp, kKd), 0.0);
+    stack->push(std::make_shared<ForceRegularisationTask>("forces", dyn), 0.0);
+    stack->step(kDt);
+    if (stack->busy()) throw std::runtime_error("bench_dynamics: the stack is still busy");
+  }
+};
+
 // The two states the cycles alternate between.
 struct States {
   VectorXd q[2], v[2];
@@ -270,6 +305,16 @@ int main(int argc, char** argv) {
   const std::vector<LevelRef> levels = cyc.levels();  // views of cyc's buffers
   VectorXd tau(cyc.dyn->na());
 
+  TorqueProblem cyc_tasks(description);
+  States states_tasks(*cyc_tasks.robot);
+  cyc_tasks.dyn->compute(states_tasks.q[0], states_tasks.v[0]);
+  TaskProblem tasked(cyc_tasks);
+  auto cycle_tasks = [&] {
+    states_tasks.next();
+    cyc_tasks.dyn->compute(states_tasks.q[states_tasks.k], states_tasks.v[states_tasks.k]);
+    cyc_tasks.dyn->torque(tasked.stack->step(kDt), tau);
+    sink(tau[0]);
+  };
   auto cycle_stack = [&] {
     states.next();
     cyc.rows(states.q[states.k], states.v[states.k]);
@@ -350,6 +395,7 @@ int main(int argc, char** argv) {
   };
 
   std::vector<Case> main_cases;
+  main_cases.push_back({"cycle_tasks", cycle_tasks, {}});
   main_cases.push_back({"cycle_stack", cycle_stack, {}});
   main_cases.push_back({"cycle_solver", cycle_solver, {}});
   main_cases.push_back({"pinocchio_floor", pinocchio_floor, {}});
@@ -381,6 +427,9 @@ int main(int argc, char** argv) {
       (check.dyn->levelZeroMatrix() * x - check.dyn->levelZeroVector()).lpNorm<Eigen::Infinity>();
   const double scale0 = check.dyn->levelZeroVector().lpNorm<Eigen::Infinity>();
   const double stack_vs_solver = (x_stack - x).lpNorm<Eigen::Infinity>();
+  check.dyn->compute(check_states.q[0], check_states.v[0]);
+  TaskProblem check_tasks(check);
+  const double tasks_vs_solver = (check_tasks.stack->step(kDt) - x).lpNorm<Eigen::Infinity>();
   std::string ranks, rows_per_level;
   for (const auto& d : check_solver.diagnostics())
     ranks += (ranks.empty() ? "" : ", ") + std::to_string(d.rank);
@@ -405,6 +454,8 @@ int main(int argc, char** argv) {
   j.num(scale0);
   j.raw(", \"stack_vs_solver\": ");
   j.num(stack_vs_solver);
+  j.raw(", \"tasks_vs_solver\": ");
+  j.num(tasks_vs_solver);
   j.raw(", \"x_scale\": ");
   j.num(x.lpNorm<Eigen::Infinity>());
   j.raw(", \"effort_excess\": ");

@@ -66,7 +66,7 @@ def dynamics_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path]:
 def test_bench_dynamics_runs(dynamics_run: tuple[dict, Path]) -> None:
     data, _ = dynamics_run
     assert data["quick"] is True
-    for name in ("cycle_stack", "cycle_solver", "pinocchio_floor"):
+    for name in ("cycle_tasks", "cycle_stack", "cycle_solver", "pinocchio_floor"):
         _check_stats(data["cases"][name])
     assert set(data["breakdown"]) == {
         "compute",
@@ -88,6 +88,8 @@ def test_bench_dynamics_runs(dynamics_run: tuple[dict, Path]) -> None:
     # state computes the same x as the solver.
     assert chk["level0_residual"] <= 1e-9 * max(1.0, chk["level0_scale"])
     assert chk["stack_vs_solver"] <= 1e-8 * max(1.0, chk["x_scale"])
+    # The library's torque-level tasks give the same solution (level 0 split per contact).
+    assert chk["tasks_vs_solver"] <= 1e-8 * max(1.0, chk["x_scale"])
     assert len(chk["tau"]) == 32 and all(math.isfinite(t) for t in chk["tau"])
     # Standing still: the soles carry the robot (vertical forces in the soles' axes, z up).
     fz = chk["forces"][2] + chk["forces"][8]

@@ -153,3 +153,20 @@ def test_bad_files_are_refused_at_their_line(tmp_path, change, field):
         torque.load_torque_scenario(path)
     problems = err.value.problems
     assert any(p.field == field and p.line is not None for p in problems), problems
+
+
+def test_the_command_line_validates_runs_and_compares_a_torque_scenario(tmp_path, capsys):
+    from smoothstack.cli import main
+
+    path = ROOT / "scenarios" / "talos_torque.yaml"
+    assert main(["validate", str(path)]) == 0
+    assert capsys.readouterr().out.startswith(f"OK {path}: torque level, 2 contacts")
+    out = tmp_path / "cmp"
+    assert main(["compare", str(path), "-o", str(out), "--duration", "0.6", "-q"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(metrics) == {"classic", "smooth"}
+    assert metrics["smooth"]["fell"] is False
+    assert (out / "index.html").is_file()
+    # Options a torque scenario cannot honour are refused, not ignored.
+    assert main(["run", str(path), "-o", str(tmp_path / "x"), "--tracking"]) == 2
+    assert "--tracking: not for a torque scenario" in capsys.readouterr().err
