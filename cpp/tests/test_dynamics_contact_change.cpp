@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 
 #include "robots.hpp"
@@ -16,6 +18,7 @@
 #include "smoothstack/tasks/contact_task.hpp"
 #include "smoothstack/tasks/floating_base_task.hpp"
 #include "smoothstack/tasks/force_regularisation_task.hpp"
+#include "smoothstack/tasks/frame_acceleration_task.hpp"
 #include "smoothstack/tasks/posture_acceleration_task.hpp"
 #include "smoothstack/tasks/zero_force_task.hpp"
 
@@ -145,4 +148,93 @@ TEST(DynamicsContactChange, ReleaseAndMakeAreBlendsWhoseTorquesAreLipschitzInTim
   EXPECT_GT(classic_half.make / classic.make, 0.9);
   EXPECT_GT(classic.release, 10.0 * smooth.release);
   EXPECT_GT(classic.make, 10.0 * smooth.make);
+}
+
+namespace {
+
+// Every operation of the stack on torque-level tasks, one after the other, each given time to
+// finish before the next: the largest per-step |Δtau| in each operation's window.
+std::vector<double> jumpsPerOperation(Mode mode, double dt) {
+  auto robot = test::talos();
+  auto dyn = std::make_shared<InverseDynamics>(robot);
+  dyn->addContact("left", "left_sole_link", ContactType::Frame6D);
+  dyn->addContact("right", "right_sole_link", ContactType::Frame6D);
+  VectorXd share = VectorXd::Zero(6);
+  share(2) = 450.0;
+  dyn->setForceReference("left", share);
+  dyn->setForceReference("right", share);
+  StackOptions o;
+  o.duration = 0.1;
+  o.mode = mode;
+  o.damping = 1e-6;
+  Controller c(dyn, o, false);
+  dyn->compute(robot->q0(), VectorXd::Zero(robot->nv()));
+  // Two hand tasks whose targets need the torso (no chest task here): they conflict.
+  auto hand = [&](const char* name, const char* frame, const Eigen::Vector3d& offset) {
+    FrameAccelerationTarget t;
+    pinocchio::Data d(robot->model());
+    pinocchio::framesForwardKinematics(robot->model(), d, robot->q0());
+    t.placement = d.oMf[robot->frameId(frame)];
+    t.placement.translation() += offset;
+    t.kp = 30.0;
+    t.kd = 11.0;
+    auto task = std::make_shared<FrameAccelerationTask>(name, dyn, frame, t);
+    task->setDamping(1e-3);
+    return task;
+  };
+  auto left_hand = hand("left_hand", "gripper_left_base_link", {0.15, 0.1, 0.1});
+  auto right_hand = hand("right_hand", "gripper_right_base_link", {0.15, 0.1, -0.1});
+  const std::vector<double> times = {0.05, 0.40, 0.75, 0.90, 1.05, 1.45, 1.60, 1.80};
+  std::vector<std::function<void()>> ops = {
+      [&] { c.stack.insert(left_hand, 4); },   // above the posture: activation, 2 swaps
+      [&] { c.stack.insert(right_hand, 5); },  // below the left hand
+      [&] { c.stack.swap("left_hand", "right_hand"); },
+      [&] { c.stack.move("left_hand", 3); },  // above the CoM
+      [&] { c.stack.remove("right_hand"); },
+      [&] { c.stack.replace("contact:left", c.left_free); },
+      [&] { c.stack.replace("released:left", c.left); },
+  };
+  VectorXd direction = VectorXd::Zero(robot->nv());
+  for (Index j = 6 + 12; j < robot->nv(); ++j) direction(j) = 0.05 * std::cos(0.7 * j);
+  std::vector<double> jumps(ops.size(), 0.0);
+  VectorXd prev;
+  const int n = static_cast<int>(std::lround(times.back() / dt));
+  std::size_t next = 0;
+  for (int k = 0; k < n; ++k) {
+    const double t = k * dt;
+    if (next < ops.size() && t >= times[next] - 0.5 * dt) ops[next++]();
+    const VectorXd q = pinocchio::integrate(robot->model(), robot->q0(),
+                                            VectorXd(direction * std::sin(kOmega * t)));
+    dyn->compute(q, direction * (kOmega * std::cos(kOmega * t)));
+    const VectorXd& x = c.stack.step(dt);
+    const VectorXd r0 =
+        dyn->levelZeroMatrix().topRows(dyn->nu()) * x - dyn->levelZeroVector().head(dyn->nu());
+    EXPECT_LE(r0.lpNorm<Eigen::Infinity>(), 1e-7 * (1.0 + dyn->levelZeroVector().norm()));
+    VectorXd tau(dyn->na());
+    dyn->torque(x, tau);
+    if (prev.size() && next > 0) {
+      jumps[next - 1] = std::max(jumps[next - 1], (tau - prev).lpNorm<Eigen::Infinity>());
+    }
+    prev = tau;
+  }
+  EXPECT_FALSE(c.stack.busy());
+  EXPECT_EQ(c.stack.order(),
+            (std::vector<std::string>{"floating_base", "contact:left", "contact:right", "left_hand",
+                                      "com", "posture", "force_regularisation"}));
+  return jumps;
+}
+
+}  // namespace
+
+TEST(DynamicsContactChange, EveryOperationIsLipschitzInTimeInSmoothModeOnly) {
+  const char* names[] = {"insert", "insert below", "swap", "move", "remove", "release", "make"};
+  const auto smooth = jumpsPerOperation(Mode::Smooth, 2e-3);
+  const auto smooth_half = jumpsPerOperation(Mode::Smooth, 1e-3);
+  const auto classic = jumpsPerOperation(Mode::Classic, 2e-3);
+  const auto classic_half = jumpsPerOperation(Mode::Classic, 1e-3);
+  for (std::size_t i = 0; i < smooth.size(); ++i) {
+    EXPECT_LT(smooth_half[i] / smooth[i], 0.7) << names[i];
+    EXPECT_GT(classic_half[i] / classic[i], 0.9) << names[i];
+    EXPECT_GT(classic[i], 3.0 * smooth[i]) << names[i];
+  }
 }
