@@ -16,6 +16,7 @@
 #include "smoothstack/tasks/force_regularisation_task.hpp"
 #include "smoothstack/tasks/frame_acceleration_task.hpp"
 #include "smoothstack/tasks/posture_acceleration_task.hpp"
+#include "smoothstack/tasks/relative_frame_acceleration_task.hpp"
 #include "smoothstack/tasks/zero_force_task.hpp"
 
 using namespace nb::literals;
@@ -271,6 +272,34 @@ void init_dynamics(nb::module_& m) {
           [](const FrameAccelerationTask& t) { return FrameAccelerationTarget(t.target()); },
           &FrameAccelerationTask::setTarget,
           "The FrameAccelerationTarget (a copy); set: validated first.");
+
+  nb::class_<RelativeFrameAccelerationTask, DynamicsTask>(
+      m, "RelativeFrameAccelerationTask",
+      "[J_rel 0] x = a_ref - kp log6(T*^-1 T_BA) - kd (nu_rel - nu_ref) - drift: the pose of "
+      "frame A in reference_frame B, in A's LOCAL axes (invariant to the floating base).")
+      .def(nb::init<std::string, Dyn, const std::string&, const std::string&,
+                    const FrameAccelerationTarget&, const AxisMask&>(),
+           "name"_a, "dynamics"_a, "frame"_a, "reference_frame"_a, "target"_a,
+           "mask"_a = std::vector<bool>(6, true),
+           "A's pose in B driven by target (its placement: T*_BA; velocity and acceleration: "
+           "A's relative to B) [m/s^2, rad/s^2], mask of the 6 rows kept.\n\n"
+           "Raises:\n    UnknownNameError: no such frame.\n"
+           "    InvalidInputError: the same frame twice, a bad target or mask.")
+      .def_prop_ro(
+          "frame_id", [](const RelativeFrameAccelerationTask& t) { return Index(t.frameId()); },
+          "Frame A's Pinocchio id.")
+      .def_prop_ro(
+          "reference_frame_id",
+          [](const RelativeFrameAccelerationTask& t) { return Index(t.referenceFrameId()); },
+          "Frame B's Pinocchio id.")
+      .def_prop_ro("mask", &RelativeFrameAccelerationTask::mask, "The rows kept.")
+      .def_prop_rw(
+          "target",
+          [](const RelativeFrameAccelerationTask& t) {
+            return FrameAccelerationTarget(t.target());
+          },
+          &RelativeFrameAccelerationTask::setTarget,
+          "The FrameAccelerationTarget of T_BA (a copy); set: validated first.");
 
   nb::class_<ComAccelerationTask, DynamicsTask>(
       m, "ComAccelerationTask",

@@ -28,7 +28,8 @@ set(SMOOTHSTACK_ROBOT_SOURCES src/robot.cpp src/tasks/robot_task.cpp src/tasks/f
   src/tasks/relative_frame_task.cpp src/tasks/joint_task.cpp src/tasks/posture_task.cpp
   src/tasks/com_task.cpp src/dynamics.cpp src/tasks/dynamics_task.cpp
   src/tasks/floating_base_task.cpp src/tasks/contact_task.cpp src/tasks/zero_force_task.cpp
-  src/tasks/frame_acceleration_task.cpp src/tasks/com_acceleration_task.cpp
+  src/tasks/frame_acceleration_task.cpp src/tasks/relative_frame_acceleration_task.cpp
+  src/tasks/com_acceleration_task.cpp
   src/tasks/posture_acceleration_task.cpp src/tasks/force_regularisation_task.cpp)
 
 function(smoothstack_warnings target)
@@ -127,7 +128,7 @@ if(SMOOTHSTACK_BUILD_TESTS)
     # The robot tests read example-robot-data's URDFs (TALOS, UR5, Solo-12).
     add_executable(smoothstack_robot_tests tests/test_robot.cpp tests/test_robot_tasks.cpp
       tests/test_robot_limits.cpp tests/test_dynamics.cpp tests/test_dynamics_tasks.cpp
-      tests/test_dynamics_contact_change.cpp)
+      tests/test_dynamics_contact_change.cpp tests/test_dynamics_relative.cpp)
     target_link_libraries(smoothstack_robot_tests PRIVATE smoothstack::robot GTest::gtest
       GTest::gtest_main)
     target_compile_definitions(smoothstack_robot_tests PRIVATE

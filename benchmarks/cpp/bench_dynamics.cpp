@@ -222,8 +222,8 @@ struct TaskProblem {
           std::make_shared<FrameAccelerationTask>(hands[k], dyn, kHands[k], p.hand_targets[k]),
           0.0);
     }
-    stack->push(
-        std::make_shared<PostureAccelerationTask>("posture", dyn, p.q_posture, kKp, kKd), 0.0);
+    stack->push(std::make_shared<PostureAccelerationTask>("posture", dyn, p.q_posture, kKp, kKd),
+                0.0);
     stack->push(std::make_shared<ForceRegularisationTask>("forces", dyn), 0.0);
     stack->step(kDt);
     if (stack->busy()) throw std::runtime_error("bench_dynamics: the stack is still busy");

@@ -274,6 +274,12 @@ double InverseDynamics::effortExcess(const Eigen::Ref<const VectorXd>& tau) cons
 
 // --- task rows -----------------------------------------------------------------------------
 
+const pinocchio::SE3& InverseDynamics::framePlacement(pinocchio::FrameIndex frame) const {
+  requireComputed("framePlacement");
+  robot_->checkFrameId(static_cast<Index>(frame));
+  return data_.oMf[frame];
+}
+
 void InverseDynamics::frameJacobianAndDrift(pinocchio::FrameIndex frame, Eigen::Ref<MatrixXd> J,
                                             Eigen::Ref<Eigen::Matrix<double, 6, 1>> drift) {
   requireComputed("frameJacobianAndDrift");

@@ -26,10 +26,10 @@ using namespace smoothstack;
 
 namespace {
 
-constexpr double kDuration = 0.3;     // s, each transition
-constexpr double kRelease = 0.1;      // s, when the left contact is released
-constexpr double kMake = 0.6;         // s, when it is made again
-constexpr double kEnd = 1.0;          // s
+constexpr double kDuration = 0.3;      // s, each transition
+constexpr double kRelease = 0.1;       // s, when the left contact is released
+constexpr double kMake = 0.6;          // s, when it is made again
+constexpr double kEnd = 1.0;           // s
 constexpr double kOmega = 2.0 * M_PI;  // rad/s, of the synthetic motion
 
 struct Controller {

@@ -13,6 +13,7 @@
 #include "smoothstack/tasks/force_regularisation_task.hpp"
 #include "smoothstack/tasks/frame_acceleration_task.hpp"
 #include "smoothstack/tasks/posture_acceleration_task.hpp"
+#include "smoothstack/tasks/relative_frame_acceleration_task.hpp"
 #include "smoothstack/tasks/zero_force_task.hpp"
 
 using namespace smoothstack;
@@ -82,6 +83,12 @@ TEST(NoAlloc, TorqueLevelTasksOnTheStack) {
   stack.push(std::make_shared<ZeroForceTask>("hand_free", dyn, "hand"), 0.0);
   stack.push(std::make_shared<ComAccelerationTask>("com", dyn, std::nullopt, 40.0, 12.0), 0.0);
   stack.push(std::make_shared<PostureAccelerationTask>("posture", dyn, std::nullopt, 10.0, 6.0),
+             0.0);
+  FrameAccelerationTarget grip;  // the hands held together as they are
+  grip.kp = 30.0;
+  grip.kd = 11.0;
+  stack.push(std::make_shared<RelativeFrameAccelerationTask>("grip", dyn, "gripper_left_base_link",
+                                                             "gripper_right_base_link", grip),
              0.0);
   stack.push(std::make_shared<ForceRegularisationTask>("forces", dyn), 0.0);
   FrameAccelerationTarget target;

@@ -46,6 +46,7 @@ _DYNAMICS = (
     "ContactTask",
     "ZeroForceTask",
     "FrameAccelerationTask",
+    "RelativeFrameAccelerationTask",
     "ComAccelerationTask",
     "PostureAccelerationTask",
     "ForceRegularisationTask",

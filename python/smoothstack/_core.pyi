@@ -1498,6 +1498,39 @@ class FrameAccelerationTask(DynamicsTask):
     @target.setter
     def target(self, arg: FrameAccelerationTarget, /) -> None: ...
 
+class RelativeFrameAccelerationTask(DynamicsTask):
+    """
+    [J_rel 0] x = a_ref - kp log6(T*^-1 T_BA) - kd (nu_rel - nu_ref) - drift: the pose of frame A in reference_frame B, in A's LOCAL axes (invariant to the floating base).
+    """
+
+    def __init__(self, name: str, dynamics: InverseDynamics, frame: str, reference_frame: str, target: FrameAccelerationTarget, mask: Sequence[bool] = [True, True, True, True, True, True]) -> None:
+        """
+        A's pose in B driven by target (its placement: T*_BA; velocity and acceleration: A's relative to B) [m/s^2, rad/s^2], mask of the 6 rows kept.
+
+        Raises:
+            UnknownNameError: no such frame.
+            InvalidInputError: the same frame twice, a bad target or mask.
+        """
+
+    @property
+    def frame_id(self) -> int:
+        """Frame A's Pinocchio id."""
+
+    @property
+    def reference_frame_id(self) -> int:
+        """Frame B's Pinocchio id."""
+
+    @property
+    def mask(self) -> list[bool]:
+        """The rows kept."""
+
+    @property
+    def target(self) -> FrameAccelerationTarget:
+        """The FrameAccelerationTarget of T_BA (a copy); set: validated first."""
+
+    @target.setter
+    def target(self, arg: FrameAccelerationTarget, /) -> None: ...
+
 class ComAccelerationTask(DynamicsTask):
     """
     [J_com 0] x = a_ref - kp (c - c*) - kd (c_dot - c_dot*) - Jdot_com v (world axes).

@@ -51,7 +51,7 @@ __all__ = [
 
 #: The timeline's operations: the stack's, the contact changes, and reference motions.
 TORQUE_OPERATIONS = ("push", "insert", "remove", "swap", "release", "make", "target")
-_TASK_TYPES = ("com", "frame", "posture")
+_TASK_TYPES = ("com", "frame", "relative_frame", "posture")
 _MASKS = {
     "all": [True] * 6,
     "linear": [True] * 3 + [False] * 3,
@@ -74,6 +74,7 @@ class TorqueTaskSpec:
     kd: float
     damping: float | None = None  # of its level (None: the stack's)
     frame: str | None = None
+    reference_frame: str | None = None  # a relative_frame task's frame B
     mask: tuple[bool, ...] = ()
     offset: tuple[float, ...] = (0.0, 0.0, 0.0)  # of the target from the initial pose [m]
     rotation: tuple[float, ...] = (0.0, 0.0, 0.0)  # rpy of the target from it [rad]
@@ -268,7 +269,10 @@ _STACK_KEYS = ("duration", "profile", "damping", "strategy", "skip_compatible", 
 def _check_task(ck: _Check, name: str, spec: Any) -> TorqueTaskSpec | None:
     path = ("tasks", name)
     spec = ck.keys(
-        spec, path, ("type", "frame", "kp", "kd", "damping", "mask", "offset"), ("type",)
+        spec,
+        path,
+        ("type", "frame", "reference_frame", "kp", "kd", "damping", "mask", "offset"),
+        ("type",),
     )
     kind = spec.get("type")
     if kind not in _TASK_TYPES:
@@ -278,8 +282,11 @@ def _check_task(ck: _Check, name: str, spec: Any) -> TorqueTaskSpec | None:
     kd = ck.number(spec, "kd", path, 2.0 * math.sqrt(kp))
     damping = ck.number(spec, "damping", path) if "damping" in spec else None
     frame = spec.get("frame")
-    if kind == "frame" and not isinstance(frame, str):
-        ck.fail(path + ("frame",), "a frame task needs the frame's name")
+    if kind in ("frame", "relative_frame") and not isinstance(frame, str):
+        ck.fail(path + ("frame",), f"a {kind} task needs the frame's name")
+    reference = spec.get("reference_frame")
+    if kind == "relative_frame" and not isinstance(reference, str):
+        ck.fail(path + ("reference_frame",), "a relative_frame task needs the frame B's name")
     mask = spec.get("mask", "all")
     if isinstance(mask, list) and len(mask) == 6 and all(isinstance(m, bool) for m in mask):
         rows = tuple(mask)
@@ -291,7 +298,7 @@ def _check_task(ck: _Check, name: str, spec: Any) -> TorqueTaskSpec | None:
     offset = ck.keys(spec.get("offset", {}), path + ("offset",), ("position", "rpy_rad"))
     position = ck.vector(offset.get("position", [0.0, 0.0, 0.0]), 3, path + ("offset", "position"))
     rpy = ck.vector(offset.get("rpy_rad", [0.0, 0.0, 0.0]), 3, path + ("offset", "rpy_rad"))
-    return TorqueTaskSpec(name, kind, kp, kd, damping, frame, rows, position, rpy)
+    return TorqueTaskSpec(name, kind, kp, kd, damping, frame, reference, rows, position, rpy)
 
 
 def _check_event(ck, i, e, tasks, contacts) -> TorqueEvent | None:
@@ -399,6 +406,19 @@ class TorqueController:
                 target = _core.FrameAccelerationTarget(T.homogeneous, kp=spec.kp, kd=spec.kd)
                 task = _core.FrameAccelerationTask(
                     spec.name, dyn, spec.frame, target, list(spec.mask)
+                )
+                self.targets[spec.name] = T
+            elif spec.type == "relative_frame":
+                # The pose of A in B at q0, offset in B's axes.
+                A = data.oMf[model.getFrameId(spec.frame)]
+                B = data.oMf[model.getFrameId(spec.reference_frame)]
+                rel = B.actInv(A)
+                T = pin.SE3(
+                    rel.rotation @ _rpy(spec.rotation), rel.translation + np.asarray(spec.offset)
+                )
+                target = _core.FrameAccelerationTarget(T.homogeneous, kp=spec.kp, kd=spec.kd)
+                task = _core.RelativeFrameAccelerationTask(
+                    spec.name, dyn, spec.frame, spec.reference_frame, target, list(spec.mask)
                 )
                 self.targets[spec.name] = T
             else:

@@ -149,3 +149,21 @@ def test_standing_at_rest_carries_the_weight(talos):
         vertical += (data.oMf[model.getFrameId(f"{name}_sole_link")].rotation @ force)[2]
     weight = pin.computeTotalMass(model) * 9.81
     assert vertical == pytest.approx(weight, rel=1e-6)
+
+
+def test_relative_frame_acceleration_task_is_blind_to_the_floating_base(talos):
+    dyn = two_feet(talos)
+    dyn.compute(talos.q0, np.zeros(talos.nv))
+    target = ss.FrameAccelerationTarget(np.eye(4), kp=10.0, kd=6.0)
+    grip = ss.RelativeFrameAccelerationTask(
+        "grip", dyn, "gripper_left_base_link", "gripper_right_base_link", target
+    )
+    grip.update()
+    J = np.asarray(grip.J)
+    assert J.shape == (6, dyn.nx)
+    np.testing.assert_allclose(J[:, :6], 0.0, atol=1e-9 * np.abs(J).max())  # the base
+    np.testing.assert_array_equal(J[:, talos.nv :], 0.0)  # no force
+    with pytest.raises(InvalidInputError):
+        ss.RelativeFrameAccelerationTask(
+            "g", dyn, "gripper_left_base_link", "gripper_left_base_link", target
+        )

@@ -170,3 +170,60 @@ def test_the_command_line_validates_runs_and_compares_a_torque_scenario(tmp_path
     # Options a torque scenario cannot honour are refused, not ignored.
     assert main(["run", str(path), "-o", str(tmp_path / "x"), "--tracking"]) == 2
     assert "--tracking: not for a torque scenario" in capsys.readouterr().err
+
+
+GRIP = """
+formulation: torque
+robot: talos
+rate: 1000
+duration: 1.5
+stack: {duration: 0.1, damping: 1.0e-6}
+contacts: {left_foot: left_sole_link, right_foot: right_sole_link}
+tasks:
+  com: {type: com, kp: 40, kd: 13}
+  waist: {type: frame, frame: base_link, mask: [false, false, true, true, true, true], kp: 60,
+          kd: 16}
+  chest: {type: frame, frame: torso_2_link, mask: angular, kp: 60, kd: 16}
+  grip: {type: relative_frame, frame: gripper_left_base_link,
+         reference_frame: gripper_right_base_link, kp: 30, kd: 11, damping: 1.0e-3,
+         offset: {position: [0.0, -0.06, 0.0]}}
+  posture: {type: posture, kp: 10, kd: 6}
+timeline:
+  - {t: 0.0, op: push, task: com, duration: 0}
+  - {t: 0.0, op: push, task: waist, duration: 0}
+  - {t: 0.0, op: push, task: chest, duration: 0}
+  - {t: 0.0, op: push, task: posture, duration: 0}
+  - {t: 0.1, op: insert, task: grip, level: 3}
+"""
+
+
+def test_a_relative_frame_task_brings_the_hands_together(tmp_path):
+    import pinocchio as pin
+
+    path = tmp_path / "grip.yaml"
+    path.write_text(GRIP)
+    sc = torque.load_torque_scenario(path)
+    from smoothstack.physics import TorqueSimulation, place_on_floor
+    from smoothstack.robot import Robot
+
+    robot = Robot.from_example("talos")
+    q0 = place_on_floor(robot, robot.q0, feet=list(sc.contacts.values()))
+    sim = TorqueSimulation(robot, q0, timestep=sc.timestep, feet=list(sc.contacts.values()))
+    controller = torque.TorqueController(sc, robot, q0, "smooth")
+    model, data = robot.model, robot.model.createData()
+
+    def gap(q):  # the left hand's position in the right hand's frame [m]
+        pin.framesForwardKinematics(model, data, q)
+        a = data.oMf[model.getFrameId("gripper_left_base_link")]
+        b = data.oMf[model.getFrameId("gripper_right_base_link")]
+        return b.actInv(a).translation
+
+    start = gap(q0)
+    for k in range(1500):
+        q, v = sim.state()
+        _, tau = controller.step(k * 1e-3, 1e-3, q, v)
+        sim.step(tau)
+    q, _ = sim.state()
+    moved = gap(q) - start
+    assert abs(moved[1] + 0.06) < 0.01, moved  # 6 cm closer along B's y, within 1 cm
+    assert abs(q[2] - q0[2]) < 0.01  # standing

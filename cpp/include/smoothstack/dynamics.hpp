@@ -134,6 +134,8 @@ class InverseDynamics {
                      Eigen::Ref<MatrixXd> A, Eigen::Ref<VectorXd> b);
   /// A frame's Jacobian J_LOCAL (6 x nv) and drift Jdot v (its LOCAL spatial acceleration at
   /// v_dot = 0) at the last compute(). Throws NotUpdated, InvalidInput.
+  /// A frame's placement in the world at the last compute(). Throws NotUpdated, InvalidInput.
+  const pinocchio::SE3& framePlacement(pinocchio::FrameIndex frame) const;
   void frameJacobianAndDrift(pinocchio::FrameIndex frame, Eigen::Ref<MatrixXd> J,
                              Eigen::Ref<Eigen::Matrix<double, 6, 1>> drift);
   /// The centre of mass at the last compute(), in the world: its Jacobian J_com (3 x nv),
