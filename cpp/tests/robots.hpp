@@ -2,6 +2,8 @@
 #pragma once
 
 #include <memory>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
 #include <string>
 
 #include "smoothstack/robot.hpp"
@@ -39,6 +41,17 @@ inline std::shared_ptr<Robot> tiago() {
   RobotDescription d;
   d.urdf = robotsDir() + "/tiago_description/robots/tiago.urdf";
   return std::make_shared<Robot>(d);
+}
+
+/// A frame's Jacobian at q in `rf`, on a scratch Data (independent of the code under test).
+inline Eigen::MatrixXd frameJacobianAt(const Robot& r, const Eigen::VectorXd& q,
+                                       pinocchio::FrameIndex f, pinocchio::ReferenceFrame rf) {
+  pinocchio::Data data(r.model());
+  pinocchio::computeJointJacobians(r.model(), data, q);
+  pinocchio::updateFramePlacements(r.model(), data);
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, r.nv());
+  pinocchio::getFrameJacobian(r.model(), data, f, rf, J);
+  return J;
 }
 
 }  // namespace smoothstack::test

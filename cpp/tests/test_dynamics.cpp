@@ -24,6 +24,8 @@ using namespace smoothstack;
 
 namespace {
 
+using test::frameJacobianAt;
+
 using Vector6 = Eigen::Matrix<double, 6, 1>;
 
 struct ContactSpec {
@@ -93,17 +95,6 @@ VectorXd randomLevelZeroPoint(const MatrixXd& A0, const VectorXd& b0, unsigned s
   }
   x += svd.matrixV().rightCols(nx - rank) * VectorXd::Random(nx - rank);
   return x;
-}
-
-// The frame's LOCAL Jacobian at q, on a scratch Data (independent of InverseDynamics).
-MatrixXd frameJacobianAt(const Robot& r, const VectorXd& q, pinocchio::FrameIndex f,
-                         pinocchio::ReferenceFrame rf) {
-  pinocchio::Data data(r.model());
-  pinocchio::computeJointJacobians(r.model(), data, q);
-  pinocchio::updateFramePlacements(r.model(), data);
-  MatrixXd J = MatrixXd::Zero(6, r.nv());
-  pinocchio::getFrameJacobian(r.model(), data, f, rf, J);
-  return J;
 }
 
 // d/dt (J(q(t)) v) at t = 0 along q(t) = q (+) v t (constant v): Jdot v, central difference.

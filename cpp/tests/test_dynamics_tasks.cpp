@@ -33,6 +33,8 @@ using namespace smoothstack;
 
 namespace {
 
+using test::frameJacobianAt;
+
 using Vector6 = Eigen::Matrix<double, 6, 1>;
 
 struct State {
@@ -45,17 +47,6 @@ State randomState(const Robot& r, unsigned seed) {
   s.q = r.integrate(r.q0(), VectorXd::Random(r.nv()) * 0.3, 1.0);
   s.v = VectorXd::Random(r.nv());
   return s;
-}
-
-// A frame's Jacobian at q in `rf`, on a scratch Data (independent of InverseDynamics).
-MatrixXd frameJacobianAt(const Robot& r, const VectorXd& q, pinocchio::FrameIndex f,
-                         pinocchio::ReferenceFrame rf) {
-  pinocchio::Data data(r.model());
-  pinocchio::computeJointJacobians(r.model(), data, q);
-  pinocchio::updateFramePlacements(r.model(), data);
-  MatrixXd J = MatrixXd::Zero(6, r.nv());
-  pinocchio::getFrameJacobian(r.model(), data, f, rf, J);
-  return J;
 }
 
 MatrixXd comJacobianAt(const Robot& r, const VectorXd& q) {
