@@ -568,7 +568,8 @@ def _torque_command(args: argparse.Namespace) -> int:
             f"{', '.join(unsupported)}: not for a torque scenario (it runs in the simulator "
             "with the file's stack settings)"
         )
-    modes = ["classic", "smooth"] if args.command == "compare" else [args.mode or "smooth"]
+    own = str(scenario.stack.get("mode", "smooth"))  # the file's, unless --mode is given
+    modes = ["classic", "smooth"] if args.command == "compare" else [args.mode or own]
     suffix = "compare" if args.command == "compare" else modes[0]
     outdir = Path(args.outdir or Path("reports") / f"{Path(args.scenario).stem}-{suffix}")
     created = _prepare_outdir(outdir)

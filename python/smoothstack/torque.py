@@ -218,6 +218,10 @@ def load_torque_scenario(path: str | Path) -> TorqueScenario:
     ):
         ck.fail(("simulator", "timestep"), "the control period must be a whole number of steps")
     stack = dict(ck.keys(top.get("stack", {}), ("stack",), tuple(_STACK_KEYS)))
+    try:  # the stack's own checks (types, ranges, names), at the file's line
+        _core.Stack(1, **stack)
+    except (InvalidInputError, TypeError) as err:
+        ck.fail(("stack",), f"not a valid stack setting: {err}")
     contacts: dict[str, str] = {}
     for name, frame in ck.keys(
         top.get("contacts", {}), ("contacts",), tuple(top.get("contacts", {}) or ())

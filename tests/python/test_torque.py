@@ -137,6 +137,7 @@ def test_the_scenario_file_loads():
         ("op: insert, task: right_hand", "timeline[4].task"),
         ("type: com", "tasks.com.type"),
         ("rate: {rate}", "rate"),
+        ("stack: {{duration: 0.2,", "stack"),
     ],
 )
 def test_bad_files_are_refused_at_their_line(tmp_path, change, field):
@@ -146,6 +147,7 @@ def test_bad_files_are_refused_at_their_line(tmp_path, change, field):
         "op: insert, task: right_hand": "op: insert, task: tail",
         "type: com": "type: spin",
         "rate: {rate}": "rate: -5",
+        "stack: {{duration: 0.2,": "stack: {{duration: -0.2,",
     }[change]
     path = tmp_path / "bad.yaml"
     path.write_text(SHORT.replace(change, bad).format(rate=1000))
