@@ -218,9 +218,19 @@ def load_torque_scenario(path: str | Path) -> TorqueScenario:
     ):
         ck.fail(("simulator", "timestep"), "the control period must be a whole number of steps")
     stack = dict(ck.keys(top.get("stack", {}), ("stack",), tuple(_STACK_KEYS)))
-    try:  # the stack's own checks (types, ranges, names), at the file's line
+    for key in ("duration", "damping"):
+        if key in stack:
+            stack[key] = ck.number(stack, key, ("stack",))
+    for key in ("profile", "strategy", "mode"):
+        if key in stack and not isinstance(stack[key], str):
+            ck.fail(("stack", key), f"must be a name, got {stack[key]!r}")
+            del stack[key]
+    if "skip_compatible" in stack and not isinstance(stack["skip_compatible"], bool):
+        ck.fail(("stack", "skip_compatible"), "must be true or false")
+        del stack["skip_compatible"]
+    try:  # the stack's own checks (ranges, names), at the file's line
         _core.Stack(1, **stack)
-    except (InvalidInputError, TypeError) as err:
+    except InvalidInputError as err:
         ck.fail(("stack",), f"not a valid stack setting: {err}")
     contacts: dict[str, str] = {}
     for name, frame in ck.keys(
