@@ -137,7 +137,7 @@ def test_the_scenario_file_loads():
         ("op: insert, task: right_hand", "timeline[4].task"),
         ("type: com", "tasks.com.type"),
         ("rate: {rate}", "rate"),
-        ("stack: {{duration: 0.2,", "stack"),
+        ("stack: {{duration: 0.2,", "stack.duration"),
     ],
 )
 def test_bad_files_are_refused_at_their_line(tmp_path, change, field):
