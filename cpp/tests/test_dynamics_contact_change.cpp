@@ -138,10 +138,11 @@ Jumps run(Mode mode, double dt) {
 }  // namespace
 
 TEST(DynamicsContactChange, ReleaseAndMakeAreBlendsWhoseTorquesAreLipschitzInTime) {
-  const Jumps smooth = run(Mode::Smooth, 2e-3);
-  const Jumps smooth_half = run(Mode::Smooth, 1e-3);
-  const Jumps classic = run(Mode::Classic, 2e-3);
-  const Jumps classic_half = run(Mode::Classic, 1e-3);
+  // Periods of 4 and 2 ms (75 and 150 steps per transition): the sanitizer build runs this too.
+  const Jumps smooth = run(Mode::Smooth, 4e-3);
+  const Jumps smooth_half = run(Mode::Smooth, 2e-3);
+  const Jumps classic = run(Mode::Classic, 4e-3);
+  const Jumps classic_half = run(Mode::Classic, 2e-3);
   EXPECT_LT(smooth_half.release / smooth.release, 0.7);
   EXPECT_LT(smooth_half.make / smooth.make, 0.7);
   EXPECT_GT(classic_half.release / classic.release, 0.9);
@@ -228,10 +229,11 @@ std::vector<double> jumpsPerOperation(Mode mode, double dt) {
 
 TEST(DynamicsContactChange, EveryOperationIsLipschitzInTimeInSmoothModeOnly) {
   const char* names[] = {"insert", "insert below", "swap", "move", "remove", "release", "make"};
-  const auto smooth = jumpsPerOperation(Mode::Smooth, 2e-3);
-  const auto smooth_half = jumpsPerOperation(Mode::Smooth, 1e-3);
-  const auto classic = jumpsPerOperation(Mode::Classic, 2e-3);
-  const auto classic_half = jumpsPerOperation(Mode::Classic, 1e-3);
+  // Periods of 4 and 2 ms (25 and 50 steps per transition).
+  const auto smooth = jumpsPerOperation(Mode::Smooth, 4e-3);
+  const auto smooth_half = jumpsPerOperation(Mode::Smooth, 2e-3);
+  const auto classic = jumpsPerOperation(Mode::Classic, 4e-3);
+  const auto classic_half = jumpsPerOperation(Mode::Classic, 2e-3);
   for (std::size_t i = 0; i < smooth.size(); ++i) {
     EXPECT_LT(smooth_half[i] / smooth[i], 0.7) << names[i];
     EXPECT_GT(classic_half[i] / classic[i], 0.9) << names[i];
