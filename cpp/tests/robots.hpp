@@ -1,6 +1,7 @@
 // example-robot-data's URDFs for the robot tests (SMOOTHSTACK_ROBOTS_DIR set by CMake).
 #pragma once
 
+#include <cstdlib>
 #include <memory>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
@@ -41,6 +42,20 @@ inline std::shared_ptr<Robot> tiago() {
   RobotDescription d;
   d.urdf = robotsDir() + "/tiago_description/robots/tiago.urdf";
   return std::make_shared<Robot>(d);
+}
+
+/// A state (q, v) of a robot.
+struct State {
+  Eigen::VectorXd q, v;
+};
+
+/// A seeded random state near q0: q = q0 (+) 0.3 U(-1, 1)^nv, v = U(-1, 1)^nv.
+inline State randomState(const Robot& r, unsigned seed) {
+  std::srand(seed);
+  State s;
+  s.q = r.integrate(r.q0(), Eigen::VectorXd::Random(r.nv()) * 0.3, 1.0);
+  s.v = Eigen::VectorXd::Random(r.nv());
+  return s;
 }
 
 /// A frame's Jacobian at q in `rf`, on a scratch Data (independent of the code under test).

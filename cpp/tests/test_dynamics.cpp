@@ -25,6 +25,8 @@ using namespace smoothstack;
 namespace {
 
 using test::frameJacobianAt;
+using test::randomState;
+using test::State;
 
 using Vector6 = Eigen::Matrix<double, 6, 1>;
 
@@ -60,18 +62,6 @@ std::vector<Case> cases() {
         {"hr", "HR_FOOT", ContactType::Point3D}},
        {"base_link", "FL_FOOT"}},
   };
-}
-
-struct State {
-  VectorXd q, v;
-};
-
-State randomState(const Robot& r, unsigned seed) {
-  std::srand(seed);
-  State s;
-  s.q = r.integrate(r.q0(), VectorXd::Random(r.nv()) * 0.3, 1.0);
-  s.v = VectorXd::Random(r.nv());
-  return s;
 }
 
 std::unique_ptr<InverseDynamics> makeDynamics(const Case& c, std::shared_ptr<Robot> robot) {

@@ -34,20 +34,10 @@ using namespace smoothstack;
 namespace {
 
 using test::frameJacobianAt;
+using test::randomState;
+using test::State;
 
 using Vector6 = Eigen::Matrix<double, 6, 1>;
-
-struct State {
-  VectorXd q, v;
-};
-
-State randomState(const Robot& r, unsigned seed) {
-  std::srand(seed);
-  State s;
-  s.q = r.integrate(r.q0(), VectorXd::Random(r.nv()) * 0.3, 1.0);
-  s.v = VectorXd::Random(r.nv());
-  return s;
-}
 
 MatrixXd comJacobianAt(const Robot& r, const VectorXd& q) {
   pinocchio::Data data(r.model());
