@@ -25,6 +25,7 @@ add_subdirectory(cpp)
 
 nanobind_add_module(_core NB_STATIC NOMINSIZE
   bindings/module.cpp
+  bindings/arguments.cpp
   bindings/init_errors.cpp
   bindings/init_limits.cpp
   bindings/init_solver.cpp

@@ -135,7 +135,7 @@ format: $(DEPS)
 	$(VENV)/bin/clang-format -i $(CXX_SOURCES)
 
 stubs: install
-	$(PY) -m nanobind.stubgen -q -m smoothstack._core -o python/smoothstack/_core.pyi
+	$(PY) bindings/stubs.py python/smoothstack/_core.pyi
 
 clean:
 	rm -rf build $(BUILT)

@@ -78,14 +78,10 @@ def paper_problem(seed: int = 3) -> list[tuple[np.ndarray, np.ndarray]]:
 
 def core_cases() -> dict[str, Callable[[], object]]:
     import smoothstack
-    from smoothstack import _core
 
     levels = paper_problem()
-    Js = [J for J, _ in levels]
-    refs = [r for _, r in levels]
-    stacked = np.vstack(Js)
+    stacked = np.vstack([J for J, _ in levels])
     solver = smoothstack.HierarchicalSolver(NV)
-    raw = _core.HierarchicalSolver(NV)
     names = list(WEIGHTS)
 
     def make_stack(state: str) -> smoothstack.Stack:
@@ -110,7 +106,6 @@ def core_cases() -> dict[str, Callable[[], object]]:
         "numpy reference cascade (tests)": lambda: hierarchy(levels, NV),
         "solve": lambda: smoothstack.solve(levels),
         "HierarchicalSolver.solve": lambda: solver.solve(levels),
-        "_core.HierarchicalSolver.solve": lambda: raw.solve(Js, refs),
         "Stack.step steady": lambda: stacks["steady"].step(DT),
         "Stack.step swap": lambda: stacks["swap"].step(DT),
         "Stack.step activation": lambda: stacks["activation"].step(DT),
@@ -410,7 +405,7 @@ def breakdown_cases() -> dict[str, Callable[[], object]]:
     return {
         "robot_update": update,
         "tasks_update": evaluate,
-        "stack_step_without_q": lambda: stack._core.step(DT),
+        "stack_step_without_q": lambda: stack.step(DT),
         "stack_step_q": step_q,
         "integrate": lambda: robot.integrate(q0, v, DT),
         # The bound C++ method without the Python wrapper's argument checks.

@@ -622,8 +622,8 @@ def print_report(result: dict) -> None:
             print(fmt_case(label, c[key], floor, ir.get(key)))
     if py:
         pc = py["core"]
-        ref = med(pc["_core.HierarchicalSolver.solve"])
-        print("\nPython API, same problem size, us; ratio to _core.HierarchicalSolver.solve")
+        ref = med(pc["HierarchicalSolver.solve"])
+        print("\nPython API, same problem size, us; ratio to HierarchicalSolver.solve")
         print(head)
         for key, case in pc.items():
             print(fmt_case(key, case, ref))

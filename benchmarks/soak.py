@@ -10,8 +10,8 @@ which must raise InvalidInputError and leave the order and the clock unchanged.
 
 Checked at every step: q̇ finite, no exception but the expected refusals. At every
 simulated second of each stack and after every burst of requests: the event log within
-``max_events``; transitions, task names (requested or present) and the Python wrapper's
-own tables within the size of the task pool. Memory: the resident set size (VmRSS of
+``max_events``; transitions and task names (requested or present) within the size of the
+task pool. Memory: the resident set size (VmRSS of
 /proc/self/status) is sampled every 2 s of wall clock; after a warm-up (the first tenth of
 the run, at least 10 s; half of the steps with ``--steps``) it must not grow by more than
 ``--rss-slack`` MB. Prints the figures (steps, steps/s, RSS at start / after the
@@ -207,11 +207,6 @@ def check_bounds(s: Soaked, where: str) -> list[tuple[str, str]]:
         out.append(("transitions", f"{where}: {n_trans} transitions for {len(NAMES)} tasks"))
     if n_names > len(NAMES):
         out.append(("names", f"{where}: {n_names} task names for a pool of {len(NAMES)}"))
-    # The wrapper's own tables (private; checked only where they exist).
-    for attr in ("_tasks", "_mirrors"):
-        table = getattr(st, attr, None)
-        if table is not None and len(table) > len(NAMES):
-            out.append((attr, f"{where}: Stack.{attr} holds {len(table)} entries"))
     return out
 
 

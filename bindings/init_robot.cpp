@@ -6,6 +6,9 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include <cmath>
+
+#include "arguments.hpp"
 #include "bindings.hpp"
 #include "smoothstack/errors.hpp"
 #include "smoothstack/robot.hpp"
@@ -21,6 +24,19 @@ pinocchio::ReferenceFrame referenceFrame(const std::string& name) {
       "reference frame must be 'local', 'world' or "
       "'local_world_aligned', got '" +
       name + "'");
+}
+
+// A read-only array of a copy (what the package hands out for the model's constant tables).
+template <class V>
+nb::object readOnly(V values) {
+  nb::object out = nb::cast(std::move(values));
+  out.attr("flags").attr("writeable") = false;
+  return out;
+}
+
+// A vector argument without a copy when it is a float64 array (sizes are the core's check).
+Eigen::Map<const Eigen::VectorXd> view(const arg::VectorArray& a) {
+  return {a.data(), static_cast<Eigen::Index>(a.shape(0))};
 }
 }  // namespace
 
@@ -75,36 +91,53 @@ void init_robot(nb::module_& m) {
       .def_prop_ro("joint_names", &Robot::jointNames,
                    "The actuated joints, in model order (no universe, no free-flyer root).")
       .def_prop_ro(
-          "q_indices", [](const Robot& r) { return Eigen::VectorXi(r.qIndices()); },
-          "Indices in q of the actuated joints' coordinates (model order).")
+          "q_indices",
+          [](const Robot& r) { return readOnly(r.qIndices().cast<Eigen::Index>().eval()); },
+          "Indices in q of the actuated joints' coordinates (read-only, model order).")
       .def_prop_ro(
-          "v_indices", [](const Robot& r) { return Eigen::VectorXi(r.vIndices()); },
-          "Indices in v of the actuated joints' velocities (model order).")
-      .def_prop_ro("lower_limits", &Robot::lowerLimits,
-                   "Lower position limits of the actuated joints, over q[q_indices] (m, rad).")
-      .def_prop_ro("upper_limits", &Robot::upperLimits,
-                   "Upper position limits of the actuated joints, over q[q_indices] (m, rad).")
-      .def_prop_ro("velocity_limits", &Robot::velocityLimits,
-                   "Velocity limits of the actuated joints, over v[v_indices] (m/s, rad/s).")
-      .def_prop_ro("effort_limits", &Robot::effortLimits,
-                   "Effort limits of the actuated joints, over v[v_indices] (N, N.m).")
+          "v_indices",
+          [](const Robot& r) { return readOnly(r.vIndices().cast<Eigen::Index>().eval()); },
+          "Indices in v of the actuated joints' velocities (read-only, model order).")
+      .def_prop_ro(
+          "lower_limits", [](const Robot& r) { return readOnly(r.lowerLimits()); },
+          "Lower position limits of the actuated joints, over q[q_indices] (m or rad).")
+      .def_prop_ro(
+          "upper_limits", [](const Robot& r) { return readOnly(r.upperLimits()); },
+          "Upper position limits of the actuated joints, over q[q_indices] (m or rad).")
+      .def_prop_ro(
+          "velocity_limits", [](const Robot& r) { return readOnly(r.velocityLimits()); },
+          "Velocity limits of the actuated joints, over v[v_indices] (m/s or rad/s).")
+      .def_prop_ro(
+          "effort_limits", [](const Robot& r) { return readOnly(r.effortLimits()); },
+          "Effort limits of the actuated joints, over v[v_indices] (N or N.m).")
       .def(
           "velocity_bounds",
-          [](const Robot& r, const nb::DRef<const VectorXd>& q, double dt, double margin,
-             double gain, double acceleration) {
+          [](const Robot& r, arg::Array q, arg::Real dt, arg::Real margin, arg::Real gain,
+             arg::Real acceleration) {
+            const arg::VectorArray qa = arg::vectorView(q.h, "q");
+            const LimitOptions o{arg::real(margin, "margin"), arg::real(gain, "gain"),
+                                 arg::real(acceleration, "acceleration")};
             VectorXd lo(r.nv()), hi(r.nv());
-            r.velocityBounds(q, dt, {margin, gain, acceleration}, lo, hi);
+            r.velocityBounds(view(qa), arg::real(dt, "dt"), o, lo, hi);
             return nb::make_tuple(lo, hi);
           },
           "q"_a, "dt"_a, "margin"_a = smoothstack::LimitOptions{}.margin,
           "gain"_a = smoothstack::LimitOptions{}.gain,
           "acceleration"_a = smoothstack::LimitOptions{}.acceleration,
-          "(lower, upper) (nv each): the bounds on qdot a Stack enforces at q for a period dt "
-          "[s]. Towards a position limit at distance d (less the margin): min(v_max, gain d / "
-          "dt, sqrt(2 acceleration d)); beyond it, back at most at v_max, gain |d| / dt; "
-          "free-flyer and continuous joints: the velocity limit only.\n\n"
-          "Raises:\n    InvalidInputError: a bad q, dt <= 0, margin < 0, gain outside (0, 1], "
-          "acceleration <= 0.")
+          "The bounds on qdot that a Stack enforces at q.\n\n"
+          "For a joint with position limits [q-, q+] (revolute or prismatic), at the distance "
+          "d = q+ - margin - q to its upper limit: u = min(v_max, gain d / dt, sqrt(2 a d)) "
+          "(d >= 0), u = max(-v_max, gain d / dt) (d < 0), and the mirror for the lower bound: "
+          "with q + dt qdot, a joint inside its range never leaves it and one outside comes "
+          "back at bounded speed; continuous in q, never infeasible (lower <= upper). "
+          "Free-flyer and continuous joints: +-velocity limit (+-inf where the model has "
+          "none).\n\n"
+          "Args:\n    q: Configuration (nq,).\n    dt: Control period [s], > 0.\n"
+          "    margin: Distance kept from the position limits [rad or m], >= 0.\n"
+          "    gain: In (0, 1].\n"
+          "    acceleration: Braking deceleration a [rad/s^2], > 0 (inf: none).\n\n"
+          "Returns:\n    (lower, upper), each (nv,) [rad/s or m/s].\n\n"
+          "Raises:\n    InvalidInputError: a bad q or setting.")
       .def_prop_ro(
           "frame_names",
           [](const Robot& r) {
@@ -152,28 +185,50 @@ void init_robot(nb::module_& m) {
            "Checks a frame id.\n\nRaises:\n    InvalidInputError: out of range.")
       .def(
           "validate_configuration",
-          [](const Robot& r, const VectorXd& q, const std::string& what) {
-            r.validateConfiguration(q, what.c_str());
-            VectorXd out = q;
+          [](const Robot& r, arg::Array q, arg::Name what) {
+            const std::string w = arg::name(what, "what");
+            VectorXd out = arg::vector(q.h, w);
+            r.validateConfiguration(out, w.c_str());
             pinocchio::normalize(r.model(), out);
             return out;
           },
           "q"_a, "what"_a = "q",
-          "A normalized copy of q (nq,) after checking it (shape, finite, unit quaternions).\n\n"
+          "A normalized copy of q (nq,) after checking it.\n\n"
           "Args:\n    q: The configuration (nq,).\n    what: Its name in the error message.\n\n"
-          "Raises:\n    InvalidInputError: a bad size, NaN/Inf, a quaternion far from unit "
-          "norm.")
-      .def("update", &Robot::update, "q"_a, nb::call_guard<nb::gil_scoped_release>(),
-           "Computes the kinematics at q (nq,) once for every task (joint placements and "
-           "Jacobians, frame placements; the CoM on request). A bit-identical q is skipped.\n\n"
-           "Raises:\n    InvalidInputError: a bad q; the robot is unchanged.")
-      .def("integrate", &Robot::integrate, "q"_a, "v"_a, "dt"_a = 1.0,
-           "The configuration q (+) v dt (nq,), as pin.integrate.\n\n"
-           "Args:\n    q: A configuration (nq,).\n    v: A velocity (nv,) [rad/s, m/s].\n"
-           "    dt: The time it is applied for [s].")
-      .def("difference", &Robot::difference, "q0"_a, "q1"_a,
-           "The tangent vector v (nv,) with integrate(q0, v, 1) = q1 (rad, m), as "
-           "pin.difference.")
+          "Raises:\n    InvalidInputError: not of shape (nq,), not finite, or a quaternion (unit "
+          "complex) off the unit sphere by more than quaternion_tolerance.")
+      .def(
+          "update",
+          [](Robot& r, arg::Array q) {
+            const arg::VectorArray a = arg::vectorView(q.h, "q");
+            nb::gil_scoped_release release;
+            r.update(view(a));
+          },
+          "q"_a,
+          "Computes the kinematics at q (nq,) once for every task (joint placements and "
+          "Jacobians, frame placements; the CoM on request). A bit-identical q is skipped.\n\n"
+          "Raises:\n    InvalidInputError: a bad q; the robot is then left unchanged.")
+      .def(
+          "integrate",
+          [](const Robot& r, arg::Array q, arg::Array v, arg::Real dt) {
+            const arg::VectorArray qa = arg::vectorView(q.h, "q"), va = arg::vectorView(v.h, "v");
+            return r.integrate(view(qa), view(va), arg::real(dt, "dt"));
+          },
+          "q"_a, "v"_a, "dt"_a = 1.0,
+          "The configuration q (+) v dt (nq,), a new one, as pin.integrate.\n\n"
+          "Args:\n    q: A configuration (nq,).\n    v: A velocity (nv,) [rad/s, m/s].\n"
+          "    dt: The time it is applied for [s].\n\n"
+          "Raises:\n    InvalidInputError: a bad q, v or dt.")
+      .def(
+          "difference",
+          [](const Robot& r, arg::Array q0, arg::Array q1) {
+            const arg::VectorArray a = arg::vectorView(q0.h, "q0"), b = arg::vectorView(q1.h, "q1");
+            return r.difference(view(a), view(b));
+          },
+          "q0"_a, "q1"_a,
+          "The tangent vector v (nv,) with integrate(q0, v, 1) = q1 (rad, m), as "
+          "pin.difference.\n\n"
+          "Raises:\n    InvalidInputError: a bad q0 or q1.")
       .def("neutral", &Robot::neutral, "The neutral configuration (nq,) of the model.")
       .def_prop_ro("is_updated", &Robot::isUpdated,
                    "Whether update() has been called (the kinematic queries are valid).")

@@ -5,28 +5,119 @@
 
 #include <string>
 
+#include <cmath>
+#include <limits>
+
+#include "arguments.hpp"
 #include "bindings.hpp"
 #include "smoothstack/baselines.hpp"
 #include "smoothstack/errors.hpp"
 #include "smoothstack/solver.hpp"
 
 using namespace nb::literals;
+using smoothstack::HierarchicalSolver;
 using smoothstack::Index;
 using smoothstack::LevelRef;
 using smoothstack::MatrixXd;
 using smoothstack::VectorXd;
 
 namespace {
-std::vector<LevelRef> makeLevels(const std::vector<MatrixXd>& Js, const std::vector<VectorXd>& refs,
-                                 const std::vector<double>& dampings) {
-  if (Js.size() != refs.size()) throw smoothstack::InvalidInput("as many J as refs are needed");
-  std::vector<LevelRef> levels;
-  levels.reserve(Js.size());
-  for (std::size_t i = 0; i < Js.size(); ++i) {
-    const double d = i < dampings.size() ? dampings[i] : -1.0;
-    levels.push_back({Js[i], refs[i], d});
+// The levels [(J, ref), ...] of a Python call, converted and kept for the solve.
+struct Levels {
+  std::vector<MatrixXd> Js;
+  std::vector<VectorXd> refs;
+  Index nv = 0;
+
+  // nv < 0: taken from the first J (an empty list then needs it).
+  Levels(nb::handle levels, Index nv_) : nv(nv_) {
+    if (!PySequence_Check(levels.ptr()) || PyUnicode_Check(levels.ptr()) ||
+        PyBytes_Check(levels.ptr()) || nb::hasattr(levels, "__array__")) {
+      throw smoothstack::InvalidInput("levels must be a sequence of (J, ref) pairs");
+    }
+    const Py_ssize_t n = PySequence_Size(levels.ptr());
+    for (Py_ssize_t i = 0; i < n; ++i) {
+      const std::string level = "level " + std::to_string(i) + ": ";
+      nb::object item = nb::steal(PySequence_GetItem(levels.ptr(), i));
+      nb::object pair = nb::steal(item.is_valid() ? PySequence_Tuple(item.ptr()) : nullptr);
+      if (!pair.is_valid() || PyTuple_GET_SIZE(pair.ptr()) != 2) {
+        PyErr_Clear();
+        throw smoothstack::InvalidInput(level + "expected a (J, ref) pair");
+      }
+      Js.push_back(arg::matrix(pair[0], level + "J"));
+      refs.push_back(arg::vector(pair[1], level + "ref"));
+      if (nv < 0) nv = Js.back().cols();
+    }
+    if (nv < 0) {
+      throw smoothstack::InvalidInput(
+          "an empty list of levels needs nv (use HierarchicalSolver(nv))");
+    }
   }
-  return levels;
+
+  // One damping per level: None -> fallback; a number for all; or one number per level, each
+  // finite and >= 0.
+  std::vector<double> dampings(nb::handle damping, double fallback) const {
+    std::vector<double> out;
+    const bool sequence = PySequence_Check(damping.ptr()) && !PyUnicode_Check(damping.ptr()) &&
+                          !PyBytes_Check(damping.ptr());
+    if (damping.is_none()) {
+      out.assign(Js.size(), fallback);
+    } else if (!sequence) {
+      out.assign(Js.size(), arg::real(damping, "damping"));
+    } else {
+      const Py_ssize_t n = PySequence_Size(damping.ptr());
+      for (Py_ssize_t i = 0; i < n; ++i) {
+        out.push_back(arg::real(nb::steal(PySequence_GetItem(damping.ptr(), i)),
+                                "damping " + std::to_string(i)));
+      }
+      if (out.size() != Js.size()) {
+        throw smoothstack::InvalidInput("damping has " + std::to_string(out.size()) +
+                                        " entries for " + std::to_string(Js.size()) + " levels");
+      }
+    }
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      if (!std::isfinite(out[i]) || out[i] < 0.0) {
+        throw smoothstack::InvalidInput("level " + std::to_string(i) +
+                                        ": damping must be finite and >= 0, got " +
+                                        std::to_string(out[i]));
+      }
+    }
+    return out;
+  }
+
+  std::vector<LevelRef> refsFor(const std::vector<double>& dampings) const {
+    std::vector<LevelRef> levels;
+    levels.reserve(Js.size());
+    for (std::size_t i = 0; i < Js.size(); ++i) {
+      levels.push_back({Js[i], refs[i], i < dampings.size() ? dampings[i] : -1.0});
+    }
+    return levels;
+  }
+};
+
+// q̇ of the hierarchy, bounded when lower or upper is given (the other side then +-inf).
+VectorXd solveLevels(HierarchicalSolver& solver, const Levels& levels,
+                     const std::vector<double>& dampings, arg::OptionalArray lower,
+                     arg::OptionalArray upper) {
+  if (lower.h.is_none() && upper.h.is_none()) {
+    return solver.solve(levels.refsFor(dampings));
+  }
+  const double inf = std::numeric_limits<double>::infinity();
+  const VectorXd lo =
+      lower.h.is_none() ? VectorXd::Constant(solver.nv(), -inf) : arg::vector(lower.h, "lower");
+  const VectorXd hi =
+      upper.h.is_none() ? VectorXd::Constant(solver.nv(), inf) : arg::vector(upper.h, "upper");
+  return solver.solve(levels.refsFor(dampings), lo, hi);
+}
+
+HierarchicalSolver makeSolver(Index nv, double damping, arg::OptionalArray weight,
+                              double rank_threshold) {
+  if (!std::isfinite(damping) || damping < 0.0) {
+    throw smoothstack::InvalidInput("level 0: damping must be finite and >= 0, got " +
+                                    std::to_string(damping));
+  }
+  HierarchicalSolver solver(nv, {damping, rank_threshold});
+  if (!weight.h.is_none()) solver.setWeight(arg::matrix(weight.h, "weight"));
+  return solver;
 }
 }  // namespace
 
@@ -64,80 +155,133 @@ void init_solver(nb::module_& m) {
               "Singular values below rank_threshold * ||J_i||_F count as zero (relative, "
               "no unit).");
 
-  nb::class_<HierarchicalSolver>(m, "HierarchicalSolver",
-                                 "The strict hierarchy solved by successive null-space "
-                                 "projections (eq. 4-8), damped or not; reusable buffers.")
+  nb::class_<HierarchicalSolver>(
+      m, "HierarchicalSolver", nb::is_weak_referenceable(),
+      "Strict-priority least squares (eq. 5), damped (eq. 7-8), minimum (W-)norm (eq. 6).\n\n"
+      "Level i solves min_{qdot in S_i} 1/2 ||J_i qdot - e_dot*_i||^2 + 1/2 delta_i "
+      "||qdot||_W^2 in the null space S_i of the levels above, so a lower level never changes "
+      "the residual of a higher one. The workspaces are kept between calls: once the "
+      "problem's shape is fixed, a solve does not allocate in C++.")
       .def(
           "__init__",
-          [](HierarchicalSolver* self, Index nv, double damping, double rank_threshold) {
-            new (self) HierarchicalSolver(nv, {damping, rank_threshold});
+          [](HierarchicalSolver* self, arg::Int nv, arg::Real damping, arg::OptionalArray weight,
+             arg::Real rank_threshold) {
+            new (self)
+                HierarchicalSolver(makeSolver(arg::integer(nv, "nv"), arg::real(damping, "damping"),
+                                              weight, arg::real(rank_threshold, "rank_threshold")));
           },
-          "nv"_a, "damping"_a = defaults.damping, "rank_threshold"_a = defaults.rank_threshold,
-          "A solver for nv variables: damping delta >= 0 of eq. 7-8 for levels without their "
-          "own; singular values below rank_threshold * ||J_i||_F count as zero.\n\n"
-          "Raises:\n    InvalidInputError: a bad nv, damping or threshold.")
-      .def("set_weight", &HierarchicalSolver::setWeight, "W"_a,
-           "Sets a positive definite weight W (nv, nv) of the variables' metric.\n\n"
-           "Raises:\n    InvalidInputError: a bad shape, or W not symmetric positive definite.")
+          "nv"_a, "damping"_a = defaults.damping, "weight"_a = nb::none(),
+          "rank_threshold"_a = defaults.rank_threshold,
+          "A solver for nv variables.\n\n"
+          "Args:\n"
+          "    nv: Number of velocity variables (columns of every J), 1 to MAX_VARIABLES "
+          "(2048); a level has at most MAX_TASK_ROWS (1024) rows.\n"
+          "    damping: Default delta >= 0 of eq. 7 (units of J^2, e.g. m^2/rad^2).\n"
+          "    weight: Optional SPD matrix W (nv, nv): minimum qdot^T W qdot instead of the "
+          "Euclidean norm (the damping term then uses the same norm).\n"
+          "    rank_threshold: Singular values of the projected Jacobian below rank_threshold "
+          "* ||J_i||_F (the unprojected Jacobian) count as zero, at any scale of J_i from "
+          "about 1e-300 to 1e300 (J and s J have the same ranks).\n\n"
+          "Raises:\n    InvalidInputError: a bad nv, damping, weight or threshold.")
+      .def(
+          "set_weight",
+          [](HierarchicalSolver& s, arg::Array W) { s.setWeight(arg::matrix(W, "W")); }, "W"_a,
+          "Sets a positive definite weight W (nv, nv) of the variables' metric.\n\n"
+          "Raises:\n    InvalidInputError: a bad shape, or W not symmetric positive definite.")
       .def("clear_weight", &HierarchicalSolver::clearWeight, "Back to the Euclidean metric.")
       .def_prop_ro("nv", &HierarchicalSolver::nv, "Number of variables.")
       .def(
           "solve",
-          [](HierarchicalSolver& s, const std::vector<MatrixXd>& Js,
-             const std::vector<VectorXd>& refs, const std::vector<double>& dampings) {
-            return VectorXd(s.solve(makeLevels(Js, refs, dampings)));
+          [](HierarchicalSolver& s, arg::Any levels, arg::Any damping, arg::OptionalArray lower,
+             arg::OptionalArray upper) {
+            const Levels in(levels.h, s.nv());
+            return solveLevels(s, in, in.dampings(damping.h, s.options().damping), lower, upper);
           },
-          "Js"_a, "refs"_a, "dampings"_a = std::vector<double>{},
-          "qdot (nv,) of the strict hierarchy Js[0] qdot = refs[0] > Js[1] qdot = refs[1] > "
-          "...\n\n"
-          "Args:\n    Js: The Jacobians (m_i, nv), level 0 first.\n"
-          "    refs: The references (m_i,), in the units of J qdot.\n"
-          "    dampings: delta_i per level [units of J_i^2] if given (< 0: the solver's "
-          "damping).\n\n"
-          "Raises:\n    InvalidInputError: sizes that differ, values not finite.")
-      .def(
-          "solve",
-          [](HierarchicalSolver& s, const std::vector<MatrixXd>& Js,
-             const std::vector<VectorXd>& refs, const std::vector<double>& dampings,
-             const nb::DRef<const VectorXd>& lower, const nb::DRef<const VectorXd>& upper) {
-            return VectorXd(s.solve(makeLevels(Js, refs, dampings), lower, upper));
-          },
-          "Js"_a, "refs"_a, "dampings"_a, "lower"_a, "upper"_a,
-          "The same under the box lower <= qdot <= upper (nv each, +-inf: none) as level 0, "
-          "strict, above every level; the active set starts from the last bounded solve's.\n\n"
-          "Raises:\n    InvalidInputError: bad levels, or bounds of the wrong size, NaN, or "
-          "lower > upper.")
+          "levels"_a, "damping"_a = nb::none(), "lower"_a = nb::none(), "upper"_a = nb::none(),
+          "Solves the hierarchy; levels[0] has the highest priority.\n\n"
+          "With bounds, the box lower <= qdot <= upper is level 0, strict, above every level: "
+          "the lexicographic least squares whose first level is the box, solved with an active "
+          "set over the saturated variables (warm-started from the last bounded solve). A "
+          "saturated variable leaves every level, its value on the right-hand side; see "
+          "saturation for which, and their multipliers.\n\n"
+          "Args:\n"
+          "    levels: Sequence of (J, ref) with J of shape (m_i, nv), ref (m_i,).\n"
+          "    damping: Overrides the solver's damping, globally or one value per level.\n"
+          "    lower: Lower bounds (nv,) on qdot [rad/s or m/s], -inf for none; None: none.\n"
+          "    upper: Upper bounds (nv,), inf for none; None: none.\n\n"
+          "Returns:\n    qdot of shape (nv,).\n\n"
+          "Raises:\n    InvalidInputError: a shape mismatch, NaN/Inf, or a negative damping, "
+          "naming the level; bounds of the wrong size, NaN, or lower > upper; nothing is "
+          "computed.")
       .def_prop_ro("diagnostics", &HierarchicalSolver::diagnostics,
                    "Per level of the last solve: rank, residual, nullspace_dim.")
       .def_prop_ro("saturation", &HierarchicalSolver::saturation,
-                   "The variables held at a bound by the last solve (list of Saturation).")
+                   "Variables held at a bound by the last solve (empty after an unbounded "
+                   "one). Each Saturation has joint, side ('lower' or 'upper'), value (the "
+                   "bound), level (the first level whose objective depends on the bound: "
+                   "len(levels) is the implicit minimum-norm level, -1 none) and multiplier "
+                   "(>= 0: the rate at which that level would improve per unit the bound moved "
+                   "outward).")
       .def_prop_ro(
           "active_set_changes", [](const HierarchicalSolver& s) { return s.activeSet().changes(); },
-          "Active-set changes (bounds added or released) of the last bounded solve.")
+          "Bounds added or released by the last bounded solve.")
       .def_prop_ro(
           "converged", [](const HierarchicalSolver& s) { return s.activeSet().converged(); },
           "False if the last bounded solve stopped at its anti-cycling cap (qdot is then inside "
           "the box, the lexicographic optimum not guaranteed).");
 
   m.def(
-      "solve_weighted",
-      [](const std::vector<MatrixXd>& Js, const std::vector<VectorXd>& refs, Index nv,
-         double epsilon) {
-        return smoothstack::solveWeighted(makeLevels(Js, refs, {}), nv, epsilon);
+      "solve",
+      [](arg::Any levels, arg::Any damping, arg::OptionalArray weight, arg::Real rank_threshold,
+         arg::Any nv, arg::OptionalArray lower, arg::OptionalArray upper) {
+        const Levels in(levels.h, nv.h.is_none() ? -1 : arg::integer(nv.h, "nv"));
+        const std::vector<double> dampings = in.dampings(damping.h, 0.0);
+        HierarchicalSolver solver =
+            makeSolver(in.nv, 0.0, weight, arg::real(rank_threshold, "rank_threshold"));
+        return solveLevels(solver, in, dampings, lower, upper);
       },
-      "Js"_a, "refs"_a, "nv"_a, "epsilon"_a,
-      "The weighted baseline (eq. 12): min sum_i epsilon^i ||J_i qdot - ref_i||^2 + "
-      "epsilon^n ||qdot||^2, epsilon > 0 (the hierarchy as epsilon -> 0). Returns qdot (nv,).\n\n"
-      "Raises:\n    InvalidInputError: bad sizes or values.");
+      "levels"_a, "damping"_a = defaults.damping, "weight"_a = nb::none(),
+      "rank_threshold"_a = defaults.rank_threshold, "nv"_a = nb::none(), "lower"_a = nb::none(),
+      "upper"_a = nb::none(),
+      "Solves a strict hierarchy once (see HierarchicalSolver and HierarchicalSolver.solve).\n\n"
+      "lower/upper bound qdot at level 0, above every level. nv is taken from the Jacobians; "
+      "give it for an empty list of levels (the result is then zeros(nv)) or to check the "
+      "Jacobians' width.\n\n"
+      "Example:\n"
+      "    >>> import numpy as np, smoothstack\n"
+      "    >>> I = np.eye(3)\n"
+      "    >>> smoothstack.solve([(I[[0, 1]], [1, 1]), (I[[0, 2]], [2, 2])])\n"
+      "    array([1., 1., 2.])");
+  m.def(
+      "solve_weighted",
+      [](arg::Any levels, arg::Real epsilon) {
+        const Levels in(levels.h, -1);
+        return smoothstack::solveWeighted(in.refsFor({}), in.nv, arg::real(epsilon, "epsilon"));
+      },
+      "levels"_a, "epsilon"_a,
+      "The weighted approximation of a hierarchy (eq. 12), a baseline.\n\n"
+      "min_qdot sum_i epsilon^i ||J_i qdot - e_dot*_i||^2 + epsilon^n ||qdot||^2. Tends to the "
+      "strict hierarchy as epsilon -> 0, but the lowest levels are lost to round-off when "
+      "epsilon^n is tiny (Section II-C).\n\n"
+      "Args:\n    levels: Sequence of (J, ref).\n"
+      "    epsilon: Weight ratio between consecutive levels, > 0.\n\n"
+      "Raises:\n    InvalidInputError: bad levels or epsilon.");
   m.def(
       "solve_activation",
-      [](const std::vector<MatrixXd>& Js, const std::vector<VectorXd>& refs, Index nv,
-         const std::vector<double>& activation, double damping) {
-        return smoothstack::solveActivation(makeLevels(Js, refs, {}), nv, activation, damping);
+      [](arg::Any levels, arg::Array activation, arg::Real damping) {
+        const Levels in(levels.h, -1);
+        const VectorXd weights = arg::vector(activation, "activation");
+        return smoothstack::solveActivation(
+            in.refsFor({}), in.nv,
+            std::vector<double>(weights.data(), weights.data() + weights.size()),
+            arg::real(damping, "damping"));
       },
-      "Js"_a, "refs"_a, "nv"_a, "activation"_a, "damping"_a = 0.0,
-      "The activation-matrix baseline (eq. 15/16): one minimisation qdot = (H J)^+ (H ref), "
-      "H = blockdiag(activation[i] I), activation[i] >= 0, damped by damping >= 0. Returns "
-      "qdot (nv,).\n\n"
-      "Raises:\n    InvalidInputError: bad sizes or values.");
+      "levels"_a, "activation"_a, "damping"_a = 0.0,
+      "One minimisation with an activation matrix (eq. 15; damped: eq. 16), a baseline.\n\n"
+      "qdot = (H J)^+ H e_dot*, H = blockdiag(activation[i] I). Discontinuous when the rank of "
+      "HJ changes (Section IV-A.2).\n\n"
+      "Args:\n    levels: Sequence of (J, ref), stacked.\n"
+      "    activation: One weight >= 0 per level.\n"
+      "    damping: delta >= 0; > 0 gives (HJ)^T (HJ (HJ)^T + delta I)^-1.\n\n"
+      "Raises:\n    InvalidInputError: bad levels, activations or damping.");
 }

@@ -13,6 +13,7 @@
 #include <utility>
 #include <variant>
 
+#include "arguments.hpp"
 #include "bindings.hpp"
 #include "smoothstack/errors.hpp"
 #include "smoothstack/robot.hpp"
@@ -23,13 +24,25 @@ using namespace nb::literals;
 namespace {
 using namespace smoothstack;
 
-// A setting given as its enum or as its name: a bad name raises InvalidInputError (from the
-// C++ parser) rather than nanobind's TypeError.
-template <class E>
-using OrName = std::variant<E, std::string>;
+// A setting given as its enum or by name: an unknown name raises InvalidInputError (from the
+// C++ parser), another type InvalidInputError too (not nanobind's TypeError).
+using Setting = arg::Object<arg::NameTag>;
 template <class E, class Parse>
-E parse(const OrName<E>& v, Parse fromString) {
-  return std::holds_alternative<E>(v) ? std::get<E>(v) : fromString(std::get<std::string>(v));
+E parse(Setting v, const char* what, Parse fromString) {
+  E out;
+  if (nb::try_cast<E>(v.h, out, false)) return out;
+  return fromString(arg::name(v, what));
+}
+
+// A task of the package (C++, or Python through smoothstack.tasks.Task), else InvalidInput.
+TaskPtr taskArgument(nb::handle h) {
+  TaskPtr task;
+  if (!nb::try_cast<TaskPtr>(h, task, false) || !task) {
+    throw InvalidInput(std::string(nb::type_name(h.type()).c_str()) +
+                       " is not a task: use smoothstack.LinearTask, a task of "
+                       "smoothstack.tasks, or subclass smoothstack.tasks.Task");
+  }
+  return task;
 }
 
 template <class T>
@@ -180,32 +193,47 @@ void init_stack(nb::module_& m) {
           "TransitionInfo(kind='...', tasks=[...], alpha=...).");
 
   const StackOptions defaults;
-  nb::class_<Stack>(m, "Stack",
-                    "The continuous scheduler: a strict priority order of tasks that changes "
-                    "while the robot moves (smoothstack.Stack is the documented wrapper).")
+  nb::class_<Stack>(
+      m, "Stack", nb::is_weak_referenceable(),
+      "A strict priority order of tasks that can change while the robot moves.\n\n"
+      "Level 0 has the highest priority. Operations are smooth in mode='smooth': an insertion "
+      "is an activation at the bottom (eq. 19, the contribution weighted by alpha(t)) followed "
+      "by swaps upward; a removal swaps the task downward then deactivates it; a swap of "
+      "adjacent levels blends the control laws of both orders (eq. 18). Swaps of compatible "
+      "tasks (||qdot[i|j] - qdot[j|i]||_inf <= compatibility_tolerance) are done at once; with "
+      "damping the undamped laws are compared (docs/architecture.md, \"Compatible swaps and "
+      "damping\").\n\n"
+      "Requests may come from any thread; they are checked at once (an error leaves the stack "
+      "untouched) and applied at the start of the next step(). With bounds (the robot's "
+      "limits, or set_bounds), each law a transition blends (eq. 18/19) is solved under them "
+      "with its own active set, and the blend of these feasible laws stays inside the box.\n\n"
+      "The defaults are those of StackOptions (smoothstack.stack.DEFAULTS). The enum settings "
+      "may be given as their enum (Mode...) or by name; the properties mode, profile, strategy "
+      "and method return the enum, a string enum equal to its name (stack.mode == 'smooth').")
       .def(
           "__init__",
-          [](Stack* self, Index nv, double duration, const OrName<Profile>& profile,
-             const OrName<Mode>& mode, double damping, const OrName<Strategy>& strategy,
-             const OrName<Method>& method, bool skip_compatible, double compatibility_tolerance,
-             double rank_threshold, std::size_t max_events, bool joint_limits, double limit_margin,
-             double limit_gain, double limit_acceleration) {
+          [](Stack* self, arg::Int nv, arg::Real duration, Setting profile, Setting mode,
+             arg::Real damping, Setting strategy, Setting method, arg::Flag skip_compatible,
+             arg::Real compatibility_tolerance, arg::Real rank_threshold, arg::Int max_events,
+             arg::Flag joint_limits, arg::Real limit_margin, arg::Real limit_gain,
+             arg::Real limit_acceleration) {
             StackOptions o;
-            o.duration = duration;
-            o.profile = parse(profile, profileFromString);
-            o.mode = parse(mode, modeFromString);
-            o.damping = damping;
-            o.strategy = parse(strategy, strategyFromString);
-            o.method = parse(method, methodFromString);
-            o.skip_compatible = skip_compatible;
-            o.compatibility_tolerance = compatibility_tolerance;
-            o.rank_threshold = rank_threshold;
-            o.max_events = max_events;
-            o.joint_limits = joint_limits;
-            o.limit_margin = limit_margin;
-            o.limit_gain = limit_gain;
-            o.limit_acceleration = limit_acceleration;
-            new (self) Stack(nv, o);
+            o.duration = arg::real(duration, "duration");
+            o.profile = parse<Profile>(profile, "profile", profileFromString);
+            o.mode = parse<Mode>(mode, "mode", modeFromString);
+            o.damping = arg::real(damping, "damping");
+            o.strategy = parse<Strategy>(strategy, "strategy", strategyFromString);
+            o.method = parse<Method>(method, "method", methodFromString);
+            o.skip_compatible = arg::flag(skip_compatible, "skip_compatible");
+            o.compatibility_tolerance =
+                arg::real(compatibility_tolerance, "compatibility_tolerance");
+            o.rank_threshold = arg::real(rank_threshold, "rank_threshold");
+            o.max_events = static_cast<std::size_t>(arg::atLeast(max_events.h, "max_events", 0));
+            o.joint_limits = arg::flag(joint_limits, "joint_limits");
+            o.limit_margin = arg::real(limit_margin, "limit_margin");
+            o.limit_gain = arg::real(limit_gain, "limit_gain");
+            o.limit_acceleration = arg::real(limit_acceleration, "limit_acceleration");
+            new (self) Stack(arg::integer(nv, "nv"), o);
           },
           "nv"_a, "duration"_a = defaults.duration, "profile"_a = defaults.profile,
           "mode"_a = defaults.mode, "damping"_a = defaults.damping,
@@ -216,85 +244,205 @@ void init_stack(nb::module_& m) {
           "joint_limits"_a = defaults.joint_limits, "limit_margin"_a = defaults.limit_margin,
           "limit_gain"_a = defaults.limit_gain,
           "limit_acceleration"_a = defaults.limit_acceleration,
-          "A stack for nv velocity variables. The settings are those of StackOptions (the enums "
-          "may be given by name, e.g. mode='smooth').\n\n"
-          "Raises:\n    InvalidInputError: a negative or non-finite number, an unknown name.")
-      // Every call that takes the stack's locks releases the GIL: the step may call back a
-      // task written in Python (which takes the GIL) while holding its state lock, so a thread
-      // must never wait for a stack lock while holding the GIL.
-      .def("push", &Stack::push, "task"_a, "duration"_a = nb::none(), Release(),
-           "Requests task at the lowest priority (activation at the bottom, eq. 19); duration "
-           "[s], None: the default.\n\n"
-           "Raises:\n    InvalidInputError: a bad duration or task size.\n"
-           "    DuplicateTaskError: a task of that name is in the stack.")
-      .def("insert", &Stack::insert, "task"_a, "level"_a, "duration"_a = nb::none(), Release(),
-           "Requests task at level (0: highest): activation at the bottom, then swaps upward.\n\n"
-           "Raises:\n    InvalidInputError: a bad level, duration or task size.\n"
-           "    DuplicateTaskError: a task of that name is in the stack.")
-      .def("remove", &Stack::remove, "name"_a, "duration"_a = nb::none(), Release(),
-           "Requests the removal of a task: swaps downward, then deactivation at the bottom.\n\n"
-           "Raises:\n    UnknownTaskError: no such task in the requested order.\n"
-           "    InvalidInputError: a bad duration.")
-      .def("swap", &Stack::swap, "a"_a, "b"_a, "duration"_a = nb::none(), Release(),
-           "Requests the exchange of two tasks' priorities (successive adjacent swaps).\n\n"
-           "Raises:\n    UnknownTaskError: a or b not in the requested order.\n"
-           "    InvalidInputError: a == b, or a bad duration.")
-      .def("move", &Stack::move, "name"_a, "level"_a, "duration"_a = nb::none(), Release(),
-           "Requests a task at another level (successive adjacent swaps).\n\n"
-           "Raises:\n    UnknownTaskError: no such task.\n"
-           "    InvalidInputError: a bad level or duration.")
-      .def("clear", &Stack::clear, "duration"_a = nb::none(), Release(),
-           "Requests the removal of every task.\n\n"
-           "Raises:\n    InvalidInputError: a bad duration.")
-      .def("replace", &Stack::replace, "name"_a, "task"_a, "duration"_a = nb::none(), Release(),
-           "Requests task at the level of the task name, which leaves: one blend of the stack "
-           "with name and the stack with task there (the levels above are undisturbed), over "
-           "duration [s] (None: the default). It starts when no other transition runs; "
-           "requests made meanwhile wait for it. E.g. a rigid contact that becomes a free "
-           "frame, its force going continuously to zero.\n\n"
-           "Raises:\n    UnknownTaskError: no task name in the requested order.\n"
-           "    DuplicateTaskError: a task named like task is in the stack.\n"
-           "    InvalidInputError: a bad duration or task size.")
+          "A stack for nv velocity variables.\n\n"
+          "Args:\n"
+          "    nv: Number of velocity variables (tangent space of the configuration).\n"
+          "    duration: Default transition duration [s] (>= 0; 0 is instantaneous).\n"
+          "    profile: alpha profile: 'linear', 'smoothstep' (C1) or 'quintic' (C2).\n"
+          "    mode: 'smooth' (the paper's method) or 'classic' (instant, discontinuous).\n"
+          "    damping: delta >= 0 of eq. 7-8 for tasks without their own [units of J^2].\n"
+          "    strategy: 'sequential' (adjacent swaps, levels in between undisturbed) or "
+          "'direct' (one blend between the old and new stacks: faster, but the levels in "
+          "between are disturbed during it).\n"
+          "    method: 'blend' (eq. 18) or 'activation' (the eq. 15/16 baseline).\n"
+          "    skip_compatible: Swap compatible tasks at once (logged as swap_skipped).\n"
+          "    compatibility_tolerance: Threshold of that test [rad/s or m/s, as qdot].\n"
+          "    rank_threshold: See HierarchicalSolver.\n"
+          "    max_events: Bound of the event log (0: unbounded); past it the oldest half goes.\n"
+          "    joint_limits: Enforce the joint limits of the tasks' robot (at q, or at the "
+          "robot's last update for step(dt)): bounds on qdot at level 0, strict, above every "
+          "task (see Robot.velocity_bounds). A joint already past a limit is brought back at "
+          "bounded speed; the free flyer is never bounded.\n"
+          "    limit_margin: Distance kept from the position limits [rad or m], >= 0.\n"
+          "    limit_gain: Fraction of the distance to a position limit one step may cover, in "
+          "(0, 1]: the bound gain * (q_max - q) / dt.\n"
+          "    limit_acceleration: Braking deceleration [rad/s^2 or m/s^2], > 0: the bound "
+          "sqrt(2 a (q_max - q)) lets a joint stop before its limit (inf: none).\n\n"
+          "Raises:\n    InvalidInputError: a value of the wrong type, negative or not finite, "
+          "an unknown name.")
+      // Every call that takes the stack's locks releases the GIL once its arguments are read:
+      // the step may call back a task written in Python (which takes the GIL) while holding
+      // its state lock, so a thread must never wait for a stack lock while holding the GIL.
       .def(
-          "step", [](Stack& s, double dt) { return VectorXd(s.step(dt)); }, "dt"_a, Release(),
-          "Applies the pending requests, returns qdot (nv,) for the tasks' current J and ref, "
-          "then advances the clock by dt [s].\n\n"
-          "Raises:\n    InvalidInputError: a bad dt, or a task's J/ref of the wrong size or not "
-          "finite; nothing changes.")
+          "push",
+          [](Stack& s, arg::TaskObject task, arg::OptionalReal duration) {
+            auto t = taskArgument(task.h);
+            const auto d = arg::optionalReal(duration, "duration");
+            nb::gil_scoped_release r;
+            s.push(std::move(t), d);
+          },
+          "task"_a, "duration"_a = nb::none(),
+          "Adds task at the lowest priority (activation at the bottom, eq. 19), over duration "
+          "[s] (None: the stack's default).\n\n"
+          "Raises:\n    InvalidInputError: a bad duration, not a task, or a task of another nv.\n"
+          "    DuplicateTaskError: a task of that name is in the stack.")
+      .def(
+          "insert",
+          [](Stack& s, arg::TaskObject task, arg::Int level, arg::OptionalReal duration) {
+            auto t = taskArgument(task.h);
+            const Index l = arg::integer(level, "level");
+            const auto d = arg::optionalReal(duration, "duration");
+            nb::gil_scoped_release r;
+            s.insert(std::move(t), l, d);
+          },
+          "task"_a, "level"_a, "duration"_a = nb::none(),
+          "Adds task at level (0: highest): activation at the bottom, then swaps upward.\n\n"
+          "Raises:\n    InvalidInputError: a bad level, duration or task.\n"
+          "    DuplicateTaskError: a task of that name is in the stack.")
+      .def(
+          "remove",
+          [](Stack& s, arg::Name name, arg::OptionalReal duration) {
+            const std::string n = arg::name(name, "name");
+            const auto d = arg::optionalReal(duration, "duration");
+            nb::gil_scoped_release r;
+            s.remove(n, d);
+          },
+          "name"_a, "duration"_a = nb::none(),
+          "Removes a task: swaps downward, then deactivation at the bottom.\n\n"
+          "Raises:\n    UnknownTaskError: no such task in the requested order.\n"
+          "    InvalidInputError: a bad name or duration.")
+      .def(
+          "swap",
+          [](Stack& s, arg::Name a, arg::Name b, arg::OptionalReal duration) {
+            const std::string na = arg::name(a, "a"), nb_ = arg::name(b, "b");
+            const auto d = arg::optionalReal(duration, "duration");
+            nb::gil_scoped_release r;
+            s.swap(na, nb_, d);
+          },
+          "a"_a, "b"_a, "duration"_a = nb::none(),
+          "Exchanges the priorities of two tasks (successive adjacent swaps).\n\n"
+          "Raises:\n    UnknownTaskError: a or b not in the requested order.\n"
+          "    InvalidInputError: a == b, or a bad name or duration.")
+      .def(
+          "move",
+          [](Stack& s, arg::Name name, arg::Int level, arg::OptionalReal duration) {
+            const std::string n = arg::name(name, "name");
+            const Index l = arg::integer(level, "level");
+            const auto d = arg::optionalReal(duration, "duration");
+            nb::gil_scoped_release r;
+            s.move(n, l, d);
+          },
+          "name"_a, "level"_a, "duration"_a = nb::none(),
+          "Moves a task to level (successive adjacent swaps).\n\n"
+          "Raises:\n    UnknownTaskError: no such task.\n"
+          "    InvalidInputError: a bad name, level or duration.")
+      .def(
+          "clear",
+          [](Stack& s, arg::OptionalReal duration) {
+            const auto d = arg::optionalReal(duration, "duration");
+            nb::gil_scoped_release r;
+            s.clear(d);
+          },
+          "duration"_a = nb::none(),
+          "Removes every task.\n\nRaises:\n    InvalidInputError: a bad duration.")
+      .def(
+          "replace",
+          [](Stack& s, arg::Name name, arg::TaskObject task, arg::OptionalReal duration) {
+            const std::string n = arg::name(name, "name");
+            auto t = taskArgument(task.h);
+            const auto d = arg::optionalReal(duration, "duration");
+            nb::gil_scoped_release r;
+            s.replace(n, std::move(t), d);
+          },
+          "name"_a, "task"_a, "duration"_a = nb::none(),
+          "Puts task at the level of the task name, which leaves.\n\n"
+          "One blend of the stack with name and the stack with task at that level, "
+          "(1 - alpha) x[..., name, ...] + alpha x[..., task, ...]: the levels above are the "
+          "same in both, so they are undisturbed. At the torque level, this is how a rigid "
+          "contact becomes a free frame (its force going continuously to zero) and back. The "
+          "blend starts when no other transition runs, and requests made meanwhile wait for "
+          "it; replacing back while it runs reverses it.\n\n"
+          "Args:\n    name: The task that leaves.\n"
+          "    task: The task that takes its level (a name not in the stack).\n"
+          "    duration: Of the blend [s]; None uses the stack's default.\n\n"
+          "Raises:\n    UnknownTaskError: no task name in the requested order.\n"
+          "    DuplicateTaskError: a task named like task is in the stack.\n"
+          "    InvalidInputError: a bad duration or task.")
       .def(
           "step",
-          [](Stack& s, double dt, const nb::DRef<const VectorXd>& q) {
-            return VectorXd(s.step(dt, q));
+          [](Stack& s, arg::Real dt, arg::OptionalArray q) {
+            const double h = arg::real(dt, "dt");
+            if (q.h.is_none()) {
+              nb::gil_scoped_release r;
+              return VectorXd(s.step(h));
+            }
+            const arg::VectorArray a = arg::vectorView(q.h, "q");
+            const Eigen::Map<const VectorXd> qv(a.data(), static_cast<Index>(a.shape(0)));
+            nb::gil_scoped_release r;
+            return VectorXd(s.step(h, qv));
           },
-          "dt"_a, "q"_a, Release(),
-          "The whole control cycle: the tasks' robots updated at q (nq,) once each, every task "
-          "once, the cascade; returns qdot (nv,) and advances the clock by dt [s].\n\n"
-          "Raises:\n    InvalidInputError: a bad dt or q, or a bad task output; nothing changes.")
+          "dt"_a, "q"_a = nb::none(),
+          "Returns qdot (nv,) at the stack's current time, then advances its clock by dt.\n\n"
+          "Requests made since the last step are applied (and logged) at the current time; a "
+          "transition started now contributes with alpha = 0 at this step, alpha advancing by "
+          "dt / duration (through the profile) at each following step.\n\n"
+          "Args:\n    dt: Control period [s], finite and >= 0.\n"
+          "    q: Configuration (nq,) at which the robot tasks are evaluated: every robot of "
+          "the stack's tasks is updated once, then each task once, then the cascade -- the "
+          "whole control cycle in one C++ call, with the GIL released (a task written in "
+          "Python takes it back for its own evaluation). Without q, robot tasks are evaluated "
+          "at their robot's last update.\n\n"
+          "Raises:\n    InvalidInputError: bad dt or q, or a task's J/ref of the wrong shape or "
+          "not finite; the stack, its clock and its transitions are unchanged.")
       .def(
           "step_integrate",
-          [](Stack& s, double dt, const nb::DRef<const VectorXd>& q, const Robot& robot) {
+          [](Stack& s, arg::Real dt, arg::Array q, arg::RobotObject robot) {
+            const double h = arg::real(dt, "dt");
+            const arg::VectorArray a = arg::vectorView(q.h, "q");
+            const Robot& model = arg::instance<Robot>(robot.h, "robot must be a smoothstack.Robot");
+            const Eigen::Map<const VectorXd> qv(a.data(), static_cast<Index>(a.shape(0)));
+            nb::gil_scoped_release r;
             // Everything the integration needs is checked before the step: a bad argument
             // raises with nothing changed, and the integration of a valid qdot cannot fail.
-            if (robot.nv() != s.nv()) {
-              throw InvalidInput("robot has nv = " + std::to_string(robot.nv()) + ", the stack " +
+            if (model.nv() != s.nv()) {
+              throw InvalidInput("robot has nv = " + std::to_string(model.nv()) + ", the stack " +
                                  std::to_string(s.nv()));
             }
-            robot.validateConfiguration(q);
-            if (!std::isfinite(dt)) throw InvalidInput("dt must be finite");
-            std::pair<VectorXd, VectorXd> out{s.step(dt, q), VectorXd(robot.nq())};
-            robot.integrateInto(q, out.first, dt, out.second);
+            model.validateConfiguration(qv);
+            if (!std::isfinite(h)) throw InvalidInput("dt must be finite");
+            std::pair<VectorXd, VectorXd> out{s.step(h, qv), VectorXd(model.nq())};
+            model.integrateInto(qv, out.first, h, out.second);
             return out;
           },
-          "dt"_a, "q"_a, "robot"_a, Release(),
-          "One control cycle in one call: step(dt, q), then q_next = robot.integrate(q, qdot, "
-          "dt); returns (qdot (nv,), q_next (nq,)).\n\n"
-          "Raises:\n    InvalidInputError: a bad dt or q, a robot of another nv, or a bad task "
-          "output; nothing changes.")
-      .def("set_bounds", &Stack::setBounds, "lower"_a, "upper"_a, Release(),
-           "Bounds on qdot (nv each, +-inf: none) from the next step on, at level 0 above every "
-           "task; intersected with the robot's joint limits where both apply.\n\n"
-           "Raises:\n    InvalidInputError: a wrong size, NaN, or lower > upper; nothing "
-           "changes.")
+          "dt"_a, "q"_a, "robot"_a,
+          "One control cycle in one C++ call: step(dt, q), then the next configuration.\n\n"
+          "The same as qdot = stack.step(dt, q); q_next = robot.integrate(q, qdot, dt) "
+          "(q_next = q (+) qdot dt), with one crossing into C++ instead of two: what a Python "
+          "control loop runs, qdot, q = stack.step_integrate(dt, q, robot).\n\n"
+          "Args:\n    dt: Control period [s], finite and >= 0.\n"
+          "    q: Configuration (nq,) of robot at which the tasks are evaluated.\n"
+          "    robot: The robot whose configuration is integrated (its nv is the stack's).\n\n"
+          "Returns:\n    (qdot, q_next): qdot (nv,) [rad/s, m/s] and the configuration (nq,) "
+          "after dt.\n\n"
+          "Raises:\n    InvalidInputError: bad dt or q, a robot of another nv, or a task's "
+          "J/ref of the wrong shape or not finite; the stack, its clock and the robots are "
+          "unchanged.")
+      .def(
+          "set_bounds",
+          [](Stack& s, arg::Array lower, arg::Array upper) {
+            const VectorXd lo = arg::vector(lower, "lower"), hi = arg::vector(upper, "upper");
+            nb::gil_scoped_release r;
+            s.setBounds(lo, hi);
+          },
+          "lower"_a, "upper"_a,
+          "Bounds lower <= qdot <= upper from the next step on, above every task.\n\n"
+          "For a stack without a robot, or bounds of one's own (e.g. a velocity budget); with a "
+          "robot and joint_limits, they are intersected with its limits (a joint where the two "
+          "do not overlap keeps the robot's).\n\n"
+          "Args:\n    lower: (nv,) [rad/s or m/s]; -inf for none.\n"
+          "    upper: (nv,); inf for none.\n\n"
+          "Raises:\n    InvalidInputError: a wrong size, NaN, or lower > upper; nothing "
+          "changes.")
       .def("clear_bounds", &Stack::clearBounds, Release(),
            "Removes the bounds of set_bounds at the next step (the robot's limits stay).")
       .def_prop_ro(
@@ -311,31 +459,69 @@ void init_stack(nb::module_& m) {
           },
           "(lower, upper) used by the last step, or None if it was not bounded.")
       .def_prop_ro("saturation", released(&Stack::saturation),
-                   "The variables held at a bound at the last step (list of Saturation; during "
-                   "a blend, those of its heaviest law).")
+                   "The joints held at a bound by the last step (list of Saturation: joint, "
+                   "side, value, level -- the first level whose objective the bound holds "
+                   "back, len(levels) for the minimum-norm level -- and multiplier >= 0; "
+                   "during a blend, those of its heaviest law).")
       .def_prop_ro("active_set_changes", released(&Stack::activeSetChanges),
-                   "Active-set changes of the last step, summed over the laws it blends.")
+                   "Bounds added or released by the last step's active sets, summed over the "
+                   "laws it blends.")
       .def_prop_ro("order", released(&Stack::order),
                    "The requested priority order (names, level 0 first).")
       .def_prop_ro("busy", released(&Stack::busy),
                    "Whether requests are pending or transitions are under way.")
-      .def_prop_ro("time", released(&Stack::time), "The stack's clock [s].")
+      .def_prop_ro("time", released(&Stack::time),
+                   "The stack's clock [s] (the sum of the dt of every step).")
       .def_prop_ro("active", released(&Stack::active),
-                   "The levels as computed at the last step (list of ActiveEntry).")
+                   "The stack as computed at the last step (list of ActiveEntry: name, level, "
+                   "state, weight).")
       .def_prop_ro("transitions", released(&Stack::transitions),
-                   "The transitions under way (list of TransitionInfo).")
-      .def_prop_ro("events", released(&Stack::events), "The event log (list of Event).")
-      .def("clear_events", &Stack::clearEvents, Release(), "Empties the event log.")
+                   "The transitions under way (list of TransitionInfo: kind, tasks, alpha...).")
+      .def_prop_ro("events", released(&Stack::events),
+                   "What happened and when (list of Event: time, kind, task, other...).")
+      .def("clear_events", &Stack::clearEvents, Release(),
+           "Forgets the event log (it grows with every operation).")
       .def_prop_ro("diagnostics", released(&Stack::diagnostics),
                    "Per level of the last step (list of LevelDiagnostics: rank, residual, "
                    "nullspace_dim).")
       .def_prop_ro("qdot", released(&Stack::qdot), "The last step's output (nv,) [rad/s, m/s].")
       .def_prop_ro("nv", &Stack::nv, "Number of velocity variables.")
-      .def("task", &Stack::task, "name"_a, Release(),
-           "The task named name, requested or still in the stack.\n\n"
-           "Raises:\n    UnknownTaskError: no such task.")
+      .def(
+          "task",
+          [](const Stack& s, arg::Name name) {
+            const std::string n = arg::name(name, "name");
+            nb::gil_scoped_release r;
+            return s.task(n);
+          },
+          "name"_a,
+          "The task object named name (as given to push/insert), requested or still in the "
+          "stack.\n\n"
+          "Raises:\n    UnknownTaskError: no such task.")
       .def("task_names", &Stack::taskNames, Release(),
            "Names of the tasks the next step may read: requested, or still in the stack.")
+      .def_prop_ro(
+          "tasks",
+          [](const Stack& s) {
+            nb::dict out;
+            for (const std::string& n : s.taskNames()) out[n.c_str()] = s.task(n);
+            return out;
+          },
+          "Tasks requested or still in the stack, by name (a dict).")
+      .def(
+          "__len__", [](const Stack& s) { return s.order().size(); },
+          "Number of tasks in the requested order.")
+      .def(
+          "__iter__", [](const Stack& s) { return nb::iter(nb::cast(s.order())); },
+          "The names of the requested order, level 0 first.")
+      .def(
+          "__repr__",
+          [](const Stack& s) {
+            std::string names;
+            for (const auto& n : s.order()) names += (names.empty() ? "'" : ", '") + n + "'";
+            return "Stack(nv=" + std::to_string(s.nv()) + ", order=[" + names + "], mode='" +
+                   toString(s.options().mode) + "', busy=" + (s.busy() ? "True" : "False") + ")";
+          },
+          "Stack(nv=..., order=[...], mode='...', busy=...).")
       .def_prop_ro(
           "options", [](const Stack& s) { return s.options(); }, "The stack's settings (a copy).")
       .def_prop_ro(
@@ -358,15 +544,15 @@ void init_stack(nb::module_& m) {
 
   m.def(
       "profile_value",
-      [](const OrName<Profile>& p, double s) {
-        return profileValue(parse(p, profileFromString), s);
+      [](Setting p, arg::Real s) {
+        return profileValue(parse<Profile>(p, "profile", profileFromString), arg::real(s, "s"));
       },
       "profile"_a, "s"_a,
       "alpha(s) of a transition profile, s the normalised time (clamped to [0, 1]).\n\n"
       "Raises:\n    InvalidInputError: an unknown profile name.");
   m.def(
       "profile_max_slope",
-      [](const OrName<Profile>& p) { return profileMaxSlope(parse(p, profileFromString)); },
+      [](Setting p) { return profileMaxSlope(parse<Profile>(p, "profile", profileFromString)); },
       "profile"_a,
       "max |d alpha/ds| of a profile over [0, 1] (1, 3/2, 15/8).\n\n"
       "Raises:\n    InvalidInputError: an unknown profile name.");

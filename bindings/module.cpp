@@ -1,3 +1,4 @@
+#include "arguments.hpp"
 #include "bindings.hpp"
 
 NB_MODULE(_core, m) {
@@ -7,6 +8,7 @@ NB_MODULE(_core, m) {
   nb::set_leak_warnings(false);
   m.doc() = "smoothstack C++ core: hierarchical solver and continuous task scheduling";
   init_errors(m);
+  arg::bind(m);
   init_limits(m);
   init_solver(m);
   init_tasks(m);

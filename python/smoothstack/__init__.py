@@ -25,20 +25,21 @@ __version__ = "0.1.0"
 
 # name -> module that defines it (imported lazily, PEP 562).
 _LAZY = {
-    "solve": "._solver",
-    "solve_weighted": "._solver",
-    "solve_activation": "._solver",
-    "HierarchicalSolver": "._solver",
-    "LevelDiagnostics": "._solver",
-    "Saturation": "._solver",
-    "LinearTask": ".linear_task",
     "Stack": ".stack",
     "Robot": ".robot",
     "tasks": ".tasks",
 }
 
-# The torque level (issue 13): the C++ classes as they are, from the extension.
-_DYNAMICS = (
+# The C++ classes and functions as they are, from the extension (their arguments are read by
+# the bindings, bindings/arguments.hpp): the solvers, the linear task, the torque level.
+_CORE = (
+    "solve",
+    "solve_weighted",
+    "solve_activation",
+    "HierarchicalSolver",
+    "LevelDiagnostics",
+    "Saturation",
+    "LinearTask",
     "InverseDynamics",
     "ContactType",
     "FrameAccelerationTarget",
@@ -51,7 +52,7 @@ _DYNAMICS = (
     "PostureAccelerationTask",
     "ForceRegularisationTask",
 )
-_LAZY.update(dict.fromkeys(_DYNAMICS, "._core"))
+_LAZY.update(dict.fromkeys(_CORE, "._core"))
 
 __all__ = [
     "DuplicateTaskError",

@@ -2,17 +2,57 @@
 smoothstack C++ core: hierarchical solver and continuous task scheduling
 """
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 import enum
-from typing import Annotated, overload
+from typing import Annotated
 
 import numpy
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from smoothstack.exceptions import (
     SmoothstackError as SmoothstackError
 )
 
+
+def as_real(value: object, what: str) -> float:
+    """
+    value as a float: an int, a float or a numpy real scalar (bool, str, complex, None refused); what names it in the error.
+
+    Raises:
+        InvalidInputError: a value of another type, or an int beyond the float range.
+    """
+
+def as_integer(value: object, what: str, minimum: float | None = None, maximum: float | None = None) -> int:
+    """
+    value as an int of 64 bits: an integer, or a finite integral float (3.0), within [minimum, maximum] when given.
+
+    Raises:
+        InvalidInputError: bool, str, NaN, Inf, a fractional part, |value| >= 2**63, or out of the range.
+    """
+
+def as_flag(value: object, what: str) -> bool:
+    """
+    value as a bool: True/False or a numpy bool only (1, 'yes'... refused).
+
+    Raises:
+        InvalidInputError: anything else.
+    """
+
+def as_name(value: object, what: str) -> str:
+    """
+    value as a non-empty str (None, numbers and bytes refused, not stringified).
+
+    Raises:
+        InvalidInputError: anything else.
+    """
+
+def as_array(value: object, what: str, ndim: int | None = None) -> object:
+    """
+    value as a C-contiguous float64 array (value itself when it is one) of an integer or floating dtype, of ndim dimensions when given.
+
+    Raises:
+        InvalidInputError: str/bytes, arrays of strings, bools, objects or complex numbers, another number of dimensions.
+    """
 
 class BoundSide(enum.StrEnum):
     """Which bound of a variable holds it."""
@@ -100,18 +140,26 @@ class SolverOptions:
 
 class HierarchicalSolver:
     """
-    The strict hierarchy solved by successive null-space projections (eq. 4-8), damped or not; reusable buffers.
+    Strict-priority least squares (eq. 5), damped (eq. 7-8), minimum (W-)norm (eq. 6).
+
+    Level i solves min_{qdot in S_i} 1/2 ||J_i qdot - e_dot*_i||^2 + 1/2 delta_i ||qdot||_W^2 in the null space S_i of the levels above, so a lower level never changes the residual of a higher one. The workspaces are kept between calls: once the problem's shape is fixed, a solve does not allocate in C++.
     """
 
-    def __init__(self, nv: int, damping: float = 0.0, rank_threshold: float = 1e-10) -> None:
+    def __init__(self, nv: int, damping: float = 0.0, weight: ArrayLike | None = None, rank_threshold: float = 1e-10) -> None:
         """
-        A solver for nv variables: damping delta >= 0 of eq. 7-8 for levels without their own; singular values below rank_threshold * ||J_i||_F count as zero.
+        A solver for nv variables.
+
+        Args:
+            nv: Number of velocity variables (columns of every J), 1 to MAX_VARIABLES (2048); a level has at most MAX_TASK_ROWS (1024) rows.
+            damping: Default delta >= 0 of eq. 7 (units of J^2, e.g. m^2/rad^2).
+            weight: Optional SPD matrix W (nv, nv): minimum qdot^T W qdot instead of the Euclidean norm (the damping term then uses the same norm).
+            rank_threshold: Singular values of the projected Jacobian below rank_threshold * ||J_i||_F (the unprojected Jacobian) count as zero, at any scale of J_i from about 1e-300 to 1e300 (J and s J have the same ranks).
 
         Raises:
-            InvalidInputError: a bad nv, damping or threshold.
+            InvalidInputError: a bad nv, damping, weight or threshold.
         """
 
-    def set_weight(self, W: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]) -> None:
+    def set_weight(self, W: ArrayLike) -> None:
         """
         Sets a positive definite weight W (nv, nv) of the variables' metric.
 
@@ -126,27 +174,23 @@ class HierarchicalSolver:
     def nv(self) -> int:
         """Number of variables."""
 
-    @overload
-    def solve(self, Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]], dampings: Sequence[float] = []) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+    def solve(self, levels: object, damping: object = None, lower: ArrayLike | None = None, upper: ArrayLike | None = None) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """
-        qdot (nv,) of the strict hierarchy Js[0] qdot = refs[0] > Js[1] qdot = refs[1] > ...
+        Solves the hierarchy; levels[0] has the highest priority.
+
+        With bounds, the box lower <= qdot <= upper is level 0, strict, above every level: the lexicographic least squares whose first level is the box, solved with an active set over the saturated variables (warm-started from the last bounded solve). A saturated variable leaves every level, its value on the right-hand side; see saturation for which, and their multipliers.
 
         Args:
-            Js: The Jacobians (m_i, nv), level 0 first.
-            refs: The references (m_i,), in the units of J qdot.
-            dampings: delta_i per level [units of J_i^2] if given (< 0: the solver's damping).
+            levels: Sequence of (J, ref) with J of shape (m_i, nv), ref (m_i,).
+            damping: Overrides the solver's damping, globally or one value per level.
+            lower: Lower bounds (nv,) on qdot [rad/s or m/s], -inf for none; None: none.
+            upper: Upper bounds (nv,), inf for none; None: none.
+
+        Returns:
+            qdot of shape (nv,).
 
         Raises:
-            InvalidInputError: sizes that differ, values not finite.
-        """
-
-    @overload
-    def solve(self, Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]], dampings: Sequence[float], lower: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], upper: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
-        """
-        The same under the box lower <= qdot <= upper (nv each, +-inf: none) as level 0, strict, above every level; the active set starts from the last bounded solve's.
-
-        Raises:
-            InvalidInputError: bad levels, or bounds of the wrong size, NaN, or lower > upper.
+            InvalidInputError: a shape mismatch, NaN/Inf, or a negative damping, naming the level; bounds of the wrong size, NaN, or lower > upper; nothing is computed.
         """
 
     @property
@@ -155,13 +199,13 @@ class HierarchicalSolver:
 
     @property
     def saturation(self) -> list[Saturation]:
-        """The variables held at a bound by the last solve (list of Saturation)."""
+        """
+        Variables held at a bound by the last solve (empty after an unbounded one). Each Saturation has joint, side ('lower' or 'upper'), value (the bound), level (the first level whose objective depends on the bound: len(levels) is the implicit minimum-norm level, -1 none) and multiplier (>= 0: the rate at which that level would improve per unit the bound moved outward).
+        """
 
     @property
     def active_set_changes(self) -> int:
-        """
-        Active-set changes (bounds added or released) of the last bounded solve.
-        """
+        """Bounds added or released by the last bounded solve."""
 
     @property
     def converged(self) -> bool:
@@ -169,20 +213,46 @@ class HierarchicalSolver:
         False if the last bounded solve stopped at its anti-cycling cap (qdot is then inside the box, the lexicographic optimum not guaranteed).
         """
 
-def solve_weighted(Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]], nv: int, epsilon: float) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+def solve(levels: object, damping: object = 0.0, weight: ArrayLike | None = None, rank_threshold: float = 1e-10, nv: object = None, lower: ArrayLike | None = None, upper: ArrayLike | None = None) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
     """
-    The weighted baseline (eq. 12): min sum_i epsilon^i ||J_i qdot - ref_i||^2 + epsilon^n ||qdot||^2, epsilon > 0 (the hierarchy as epsilon -> 0). Returns qdot (nv,).
+    Solves a strict hierarchy once (see HierarchicalSolver and HierarchicalSolver.solve).
+
+    lower/upper bound qdot at level 0, above every level. nv is taken from the Jacobians; give it for an empty list of levels (the result is then zeros(nv)) or to check the Jacobians' width.
+
+    Example:
+        >>> import numpy as np, smoothstack
+        >>> I = np.eye(3)
+        >>> smoothstack.solve([(I[[0, 1]], [1, 1]), (I[[0, 2]], [2, 2])])
+        array([1., 1., 2.])
+    """
+
+def solve_weighted(levels: object, epsilon: float) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+    """
+    The weighted approximation of a hierarchy (eq. 12), a baseline.
+
+    min_qdot sum_i epsilon^i ||J_i qdot - e_dot*_i||^2 + epsilon^n ||qdot||^2. Tends to the strict hierarchy as epsilon -> 0, but the lowest levels are lost to round-off when epsilon^n is tiny (Section II-C).
+
+    Args:
+        levels: Sequence of (J, ref).
+        epsilon: Weight ratio between consecutive levels, > 0.
 
     Raises:
-        InvalidInputError: bad sizes or values.
+        InvalidInputError: bad levels or epsilon.
     """
 
-def solve_activation(Js: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]], refs: Sequence[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]], nv: int, activation: Sequence[float], damping: float = 0.0) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+def solve_activation(levels: object, activation: ArrayLike, damping: float = 0.0) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
     """
-    The activation-matrix baseline (eq. 15/16): one minimisation qdot = (H J)^+ (H ref), H = blockdiag(activation[i] I), activation[i] >= 0, damped by damping >= 0. Returns qdot (nv,).
+    One minimisation with an activation matrix (eq. 15; damped: eq. 16), a baseline.
+
+    qdot = (H J)^+ H e_dot*, H = blockdiag(activation[i] I). Discontinuous when the rank of HJ changes (Section IV-A.2).
+
+    Args:
+        levels: Sequence of (J, ref), stacked.
+        activation: One weight >= 0 per level.
+        damping: delta >= 0; > 0 gives (HJ)^T (HJ (HJ)^T + delta I)^-1.
 
     Raises:
-        InvalidInputError: bad sizes or values.
+        InvalidInputError: bad levels, activations or damping.
     """
 
 class Task:
@@ -221,15 +291,22 @@ class Task:
 
 class LinearTask(Task):
     """
-    A task with a constant Jacobian J (dim x nv) and reference ref, settable at any time.
+    A task with a Jacobian J (dim, nv) and a reference e_dot* (dim,) that you set.
+
+    For Jacobians computed outside smoothstack, and for tests. The shapes are fixed at construction; set() changes both at once (validated first: on error nothing changes).
     """
 
-    def __init__(self, name: str, J: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], ref: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]) -> None:
+    def __init__(self, name: str, J: ArrayLike, ref: ArrayLike) -> None:
         """
         A task with Jacobian J (dim, nv) and reference ref (dim,).
 
+        Args:
+            name: Unique name in a stack, a non-empty str.
+            J: Jacobian, shape (dim, nv), dim <= MAX_TASK_ROWS (1024) and nv <= MAX_VARIABLES (2048).
+            ref: Reference velocity e_dot* of the task, shape (dim,).
+
         Raises:
-            InvalidInputError: an empty name, sizes that differ, a value not finite.
+            InvalidInputError: a name that is not a non-empty str, J or ref not numeric arrays (strings refused), of the wrong shapes or sizes, or with NaN/Inf.
         """
 
     @property
@@ -239,7 +316,7 @@ class LinearTask(Task):
         """
 
     @J.setter
-    def J(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], /) -> None: ...
+    def J(self, arg: ArrayLike, /) -> None: ...
 
     @property
     def ref(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
@@ -248,9 +325,9 @@ class LinearTask(Task):
         """
 
     @ref.setter
-    def ref(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], /) -> None: ...
+    def ref(self, arg: ArrayLike, /) -> None: ...
 
-    def set(self, J: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], ref: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]) -> None:
+    def set(self, J: ArrayLike, ref: ArrayLike) -> None:
         """Sets J and ref together (validated first: on error nothing changes)."""
 
     def __repr__(self) -> str:
@@ -590,65 +667,88 @@ class TransitionInfo:
 
 class Stack:
     """
-    The continuous scheduler: a strict priority order of tasks that changes while the robot moves (smoothstack.Stack is the documented wrapper).
+    A strict priority order of tasks that can change while the robot moves.
+
+    Level 0 has the highest priority. Operations are smooth in mode='smooth': an insertion is an activation at the bottom (eq. 19, the contribution weighted by alpha(t)) followed by swaps upward; a removal swaps the task downward then deactivates it; a swap of adjacent levels blends the control laws of both orders (eq. 18). Swaps of compatible tasks (||qdot[i|j] - qdot[j|i]||_inf <= compatibility_tolerance) are done at once; with damping the undamped laws are compared (docs/architecture.md, "Compatible swaps and damping").
+
+    Requests may come from any thread; they are checked at once (an error leaves the stack untouched) and applied at the start of the next step(). With bounds (the robot's limits, or set_bounds), each law a transition blends (eq. 18/19) is solved under them with its own active set, and the blend of these feasible laws stays inside the box.
+
+    The defaults are those of StackOptions (smoothstack.stack.DEFAULTS). The enum settings may be given as their enum (Mode...) or by name; the properties mode, profile, strategy and method return the enum, a string enum equal to its name (stack.mode == 'smooth').
     """
 
-    def __init__(self, nv: int, duration: float = 0.3, profile: Profile | str = Profile.SMOOTHSTEP, mode: Mode | str = Mode.SMOOTH, damping: float = 0.0, strategy: Strategy | str = Strategy.SEQUENTIAL, method: Method | str = Method.BLEND, skip_compatible: bool = True, compatibility_tolerance: float = 1e-06, rank_threshold: float = 1e-10, max_events: int = 100000, joint_limits: bool = True, limit_margin: float = 0.0, limit_gain: float = 0.5, limit_acceleration: float = 10.0) -> None:
+    def __init__(self, nv: int, duration: float = 0.3, profile: str = Profile.SMOOTHSTEP, mode: str = Mode.SMOOTH, damping: float = 0.0, strategy: str = Strategy.SEQUENTIAL, method: str = Method.BLEND, skip_compatible: bool = True, compatibility_tolerance: float = 1e-06, rank_threshold: float = 1e-10, max_events: int = 100000, joint_limits: bool = True, limit_margin: float = 0.0, limit_gain: float = 0.5, limit_acceleration: float = 10.0) -> None:
         """
-        A stack for nv velocity variables. The settings are those of StackOptions (the enums may be given by name, e.g. mode='smooth').
+        A stack for nv velocity variables.
+
+        Args:
+            nv: Number of velocity variables (tangent space of the configuration).
+            duration: Default transition duration [s] (>= 0; 0 is instantaneous).
+            profile: alpha profile: 'linear', 'smoothstep' (C1) or 'quintic' (C2).
+            mode: 'smooth' (the paper's method) or 'classic' (instant, discontinuous).
+            damping: delta >= 0 of eq. 7-8 for tasks without their own [units of J^2].
+            strategy: 'sequential' (adjacent swaps, levels in between undisturbed) or 'direct' (one blend between the old and new stacks: faster, but the levels in between are disturbed during it).
+            method: 'blend' (eq. 18) or 'activation' (the eq. 15/16 baseline).
+            skip_compatible: Swap compatible tasks at once (logged as swap_skipped).
+            compatibility_tolerance: Threshold of that test [rad/s or m/s, as qdot].
+            rank_threshold: See HierarchicalSolver.
+            max_events: Bound of the event log (0: unbounded); past it the oldest half goes.
+            joint_limits: Enforce the joint limits of the tasks' robot (at q, or at the robot's last update for step(dt)): bounds on qdot at level 0, strict, above every task (see Robot.velocity_bounds). A joint already past a limit is brought back at bounded speed; the free flyer is never bounded.
+            limit_margin: Distance kept from the position limits [rad or m], >= 0.
+            limit_gain: Fraction of the distance to a position limit one step may cover, in (0, 1]: the bound gain * (q_max - q) / dt.
+            limit_acceleration: Braking deceleration [rad/s^2 or m/s^2], > 0: the bound sqrt(2 a (q_max - q)) lets a joint stop before its limit (inf: none).
 
         Raises:
-            InvalidInputError: a negative or non-finite number, an unknown name.
+            InvalidInputError: a value of the wrong type, negative or not finite, an unknown name.
         """
 
     def push(self, task: Task, duration: float | None = None) -> None:
         """
-        Requests task at the lowest priority (activation at the bottom, eq. 19); duration [s], None: the default.
+        Adds task at the lowest priority (activation at the bottom, eq. 19), over duration [s] (None: the stack's default).
 
         Raises:
-            InvalidInputError: a bad duration or task size.
+            InvalidInputError: a bad duration, not a task, or a task of another nv.
             DuplicateTaskError: a task of that name is in the stack.
         """
 
     def insert(self, task: Task, level: int, duration: float | None = None) -> None:
         """
-        Requests task at level (0: highest): activation at the bottom, then swaps upward.
+        Adds task at level (0: highest): activation at the bottom, then swaps upward.
 
         Raises:
-            InvalidInputError: a bad level, duration or task size.
+            InvalidInputError: a bad level, duration or task.
             DuplicateTaskError: a task of that name is in the stack.
         """
 
     def remove(self, name: str, duration: float | None = None) -> None:
         """
-        Requests the removal of a task: swaps downward, then deactivation at the bottom.
+        Removes a task: swaps downward, then deactivation at the bottom.
 
         Raises:
             UnknownTaskError: no such task in the requested order.
-            InvalidInputError: a bad duration.
+            InvalidInputError: a bad name or duration.
         """
 
     def swap(self, a: str, b: str, duration: float | None = None) -> None:
         """
-        Requests the exchange of two tasks' priorities (successive adjacent swaps).
+        Exchanges the priorities of two tasks (successive adjacent swaps).
 
         Raises:
             UnknownTaskError: a or b not in the requested order.
-            InvalidInputError: a == b, or a bad duration.
+            InvalidInputError: a == b, or a bad name or duration.
         """
 
     def move(self, name: str, level: int, duration: float | None = None) -> None:
         """
-        Requests a task at another level (successive adjacent swaps).
+        Moves a task to level (successive adjacent swaps).
 
         Raises:
             UnknownTaskError: no such task.
-            InvalidInputError: a bad level or duration.
+            InvalidInputError: a bad name, level or duration.
         """
 
     def clear(self, duration: float | None = None) -> None:
         """
-        Requests the removal of every task.
+        Removes every task.
 
         Raises:
             InvalidInputError: a bad duration.
@@ -656,43 +756,62 @@ class Stack:
 
     def replace(self, name: str, task: Task, duration: float | None = None) -> None:
         """
-        Requests task at the level of the task name, which leaves: one blend of the stack with name and the stack with task there (the levels above are undisturbed), over duration [s] (None: the default). It starts when no other transition runs; requests made meanwhile wait for it. E.g. a rigid contact that becomes a free frame, its force going continuously to zero.
+        Puts task at the level of the task name, which leaves.
+
+        One blend of the stack with name and the stack with task at that level, (1 - alpha) x[..., name, ...] + alpha x[..., task, ...]: the levels above are the same in both, so they are undisturbed. At the torque level, this is how a rigid contact becomes a free frame (its force going continuously to zero) and back. The blend starts when no other transition runs, and requests made meanwhile wait for it; replacing back while it runs reverses it.
+
+        Args:
+            name: The task that leaves.
+            task: The task that takes its level (a name not in the stack).
+            duration: Of the blend [s]; None uses the stack's default.
 
         Raises:
             UnknownTaskError: no task name in the requested order.
             DuplicateTaskError: a task named like task is in the stack.
-            InvalidInputError: a bad duration or task size.
+            InvalidInputError: a bad duration or task.
         """
 
-    @overload
-    def step(self, dt: float) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+    def step(self, dt: float, q: ArrayLike | None = None) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """
-        Applies the pending requests, returns qdot (nv,) for the tasks' current J and ref, then advances the clock by dt [s].
+        Returns qdot (nv,) at the stack's current time, then advances its clock by dt.
 
-        Raises:
-            InvalidInputError: a bad dt, or a task's J/ref of the wrong size or not finite; nothing changes.
-        """
+        Requests made since the last step are applied (and logged) at the current time; a transition started now contributes with alpha = 0 at this step, alpha advancing by dt / duration (through the profile) at each following step.
 
-    @overload
-    def step(self, dt: float, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
-        """
-        The whole control cycle: the tasks' robots updated at q (nq,) once each, every task once, the cascade; returns qdot (nv,) and advances the clock by dt [s].
+        Args:
+            dt: Control period [s], finite and >= 0.
+            q: Configuration (nq,) at which the robot tasks are evaluated: every robot of the stack's tasks is updated once, then each task once, then the cascade -- the whole control cycle in one C++ call, with the GIL released (a task written in Python takes it back for its own evaluation). Without q, robot tasks are evaluated at their robot's last update.
 
         Raises:
-            InvalidInputError: a bad dt or q, or a bad task output; nothing changes.
+            InvalidInputError: bad dt or q, or a task's J/ref of the wrong shape or not finite; the stack, its clock and its transitions are unchanged.
         """
 
-    def step_integrate(self, dt: float, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], robot: Robot) -> tuple[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]]:
+    def step_integrate(self, dt: float, q: ArrayLike, robot: Robot) -> tuple[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]]:
         """
-        One control cycle in one call: step(dt, q), then q_next = robot.integrate(q, qdot, dt); returns (qdot (nv,), q_next (nq,)).
+        One control cycle in one C++ call: step(dt, q), then the next configuration.
+
+        The same as qdot = stack.step(dt, q); q_next = robot.integrate(q, qdot, dt) (q_next = q (+) qdot dt), with one crossing into C++ instead of two: what a Python control loop runs, qdot, q = stack.step_integrate(dt, q, robot).
+
+        Args:
+            dt: Control period [s], finite and >= 0.
+            q: Configuration (nq,) of robot at which the tasks are evaluated.
+            robot: The robot whose configuration is integrated (its nv is the stack's).
+
+        Returns:
+            (qdot, q_next): qdot (nv,) [rad/s, m/s] and the configuration (nq,) after dt.
 
         Raises:
-            InvalidInputError: a bad dt or q, a robot of another nv, or a bad task output; nothing changes.
+            InvalidInputError: bad dt or q, a robot of another nv, or a task's J/ref of the wrong shape or not finite; the stack, its clock and the robots are unchanged.
         """
 
-    def set_bounds(self, lower: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], upper: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> None:
+    def set_bounds(self, lower: ArrayLike, upper: ArrayLike) -> None:
         """
-        Bounds on qdot (nv each, +-inf: none) from the next step on, at level 0 above every task; intersected with the robot's joint limits where both apply.
+        Bounds lower <= qdot <= upper from the next step on, above every task.
+
+        For a stack without a robot, or bounds of one's own (e.g. a velocity budget); with a robot and joint_limits, they are intersected with its limits (a joint where the two do not overlap keeps the robot's).
+
+        Args:
+            lower: (nv,) [rad/s or m/s]; -inf for none.
+            upper: (nv,); inf for none.
 
         Raises:
             InvalidInputError: a wrong size, NaN, or lower > upper; nothing changes.
@@ -710,12 +829,14 @@ class Stack:
     @property
     def saturation(self) -> list[Saturation]:
         """
-        The variables held at a bound at the last step (list of Saturation; during a blend, those of its heaviest law).
+        The joints held at a bound by the last step (list of Saturation: joint, side, value, level -- the first level whose objective the bound holds back, len(levels) for the minimum-norm level -- and multiplier >= 0; during a blend, those of its heaviest law).
         """
 
     @property
     def active_set_changes(self) -> int:
-        """Active-set changes of the last step, summed over the laws it blends."""
+        """
+        Bounds added or released by the last step's active sets, summed over the laws it blends.
+        """
 
     @property
     def order(self) -> list[str]:
@@ -727,22 +848,26 @@ class Stack:
 
     @property
     def time(self) -> float:
-        """The stack's clock [s]."""
+        """The stack's clock [s] (the sum of the dt of every step)."""
 
     @property
     def active(self) -> list[ActiveEntry]:
-        """The levels as computed at the last step (list of ActiveEntry)."""
+        """
+        The stack as computed at the last step (list of ActiveEntry: name, level, state, weight).
+        """
 
     @property
     def transitions(self) -> list[TransitionInfo]:
-        """The transitions under way (list of TransitionInfo)."""
+        """
+        The transitions under way (list of TransitionInfo: kind, tasks, alpha...).
+        """
 
     @property
     def events(self) -> list[Event]:
-        """The event log (list of Event)."""
+        """What happened and when (list of Event: time, kind, task, other...)."""
 
     def clear_events(self) -> None:
-        """Empties the event log."""
+        """Forgets the event log (it grows with every operation)."""
 
     @property
     def diagnostics(self) -> list[LevelDiagnostics]:
@@ -760,7 +885,7 @@ class Stack:
 
     def task(self, name: str) -> Task:
         """
-        The task named name, requested or still in the stack.
+        The task object named name (as given to push/insert), requested or still in the stack.
 
         Raises:
             UnknownTaskError: no such task.
@@ -770,6 +895,19 @@ class Stack:
         """
         Names of the tasks the next step may read: requested, or still in the stack.
         """
+
+    @property
+    def tasks(self) -> dict:
+        """Tasks requested or still in the stack, by name (a dict)."""
+
+    def __len__(self) -> int:
+        """Number of tasks in the requested order."""
+
+    def __iter__(self) -> Iterator:
+        """The names of the requested order, level 0 first."""
+
+    def __repr__(self) -> str:
+        """Stack(nv=..., order=[...], mode='...', busy=...)."""
 
     @property
     def options(self) -> StackOptions:
@@ -799,7 +937,7 @@ class Stack:
     def method(self) -> Method:
         """Blend or activation (a Method)."""
 
-def profile_value(profile: Profile | str, s: float) -> float:
+def profile_value(profile: str, s: float) -> float:
     """
     alpha(s) of a transition profile, s the normalised time (clamped to [0, 1]).
 
@@ -807,7 +945,7 @@ def profile_value(profile: Profile | str, s: float) -> float:
         InvalidInputError: an unknown profile name.
     """
 
-def profile_max_slope(profile: Profile | str) -> float:
+def profile_max_slope(profile: str) -> float:
     """
     max |d alpha/ds| of a profile over [0, 1] (1, 3/2, 15/8).
 
@@ -877,41 +1015,57 @@ class Robot:
         """The actuated joints, in model order (no universe, no free-flyer root)."""
 
     @property
-    def q_indices(self) -> Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C')]:
-        """Indices in q of the actuated joints' coordinates (model order)."""
-
-    @property
-    def v_indices(self) -> Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C')]:
-        """Indices in v of the actuated joints' velocities (model order)."""
-
-    @property
-    def lower_limits(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+    def q_indices(self) -> object:
         """
-        Lower position limits of the actuated joints, over q[q_indices] (m, rad).
+        Indices in q of the actuated joints' coordinates (read-only, model order).
         """
 
     @property
-    def upper_limits(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+    def v_indices(self) -> object:
         """
-        Upper position limits of the actuated joints, over q[q_indices] (m, rad).
-        """
-
-    @property
-    def velocity_limits(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
-        """
-        Velocity limits of the actuated joints, over v[v_indices] (m/s, rad/s).
+        Indices in v of the actuated joints' velocities (read-only, model order).
         """
 
     @property
-    def effort_limits(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
-        """Effort limits of the actuated joints, over v[v_indices] (N, N.m)."""
-
-    def velocity_bounds(self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], dt: float, margin: float = 0.0, gain: float = 0.5, acceleration: float = 10.0) -> tuple:
+    def lower_limits(self) -> object:
         """
-        (lower, upper) (nv each): the bounds on qdot a Stack enforces at q for a period dt [s]. Towards a position limit at distance d (less the margin): min(v_max, gain d / dt, sqrt(2 acceleration d)); beyond it, back at most at v_max, gain |d| / dt; free-flyer and continuous joints: the velocity limit only.
+        Lower position limits of the actuated joints, over q[q_indices] (m or rad).
+        """
+
+    @property
+    def upper_limits(self) -> object:
+        """
+        Upper position limits of the actuated joints, over q[q_indices] (m or rad).
+        """
+
+    @property
+    def velocity_limits(self) -> object:
+        """
+        Velocity limits of the actuated joints, over v[v_indices] (m/s or rad/s).
+        """
+
+    @property
+    def effort_limits(self) -> object:
+        """Effort limits of the actuated joints, over v[v_indices] (N or N.m)."""
+
+    def velocity_bounds(self, q: ArrayLike, dt: float, margin: float = 0.0, gain: float = 0.5, acceleration: float = 10.0) -> tuple:
+        """
+        The bounds on qdot that a Stack enforces at q.
+
+        For a joint with position limits [q-, q+] (revolute or prismatic), at the distance d = q+ - margin - q to its upper limit: u = min(v_max, gain d / dt, sqrt(2 a d)) (d >= 0), u = max(-v_max, gain d / dt) (d < 0), and the mirror for the lower bound: with q + dt qdot, a joint inside its range never leaves it and one outside comes back at bounded speed; continuous in q, never infeasible (lower <= upper). Free-flyer and continuous joints: +-velocity limit (+-inf where the model has none).
+
+        Args:
+            q: Configuration (nq,).
+            dt: Control period [s], > 0.
+            margin: Distance kept from the position limits [rad or m], >= 0.
+            gain: In (0, 1].
+            acceleration: Braking deceleration a [rad/s^2], > 0 (inf: none).
+
+        Returns:
+            (lower, upper), each (nv,) [rad/s or m/s].
 
         Raises:
-            InvalidInputError: a bad q, dt <= 0, margin < 0, gain outside (0, 1], acceleration <= 0.
+            InvalidInputError: a bad q or setting.
         """
 
     @property
@@ -950,39 +1104,45 @@ class Robot:
             UnknownNameError: no such joint.
         """
 
-    def validate_configuration(self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], what: str = 'q') -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+    def validate_configuration(self, q: ArrayLike, what: str = 'q') -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """
-        A normalized copy of q (nq,) after checking it (shape, finite, unit quaternions).
+        A normalized copy of q (nq,) after checking it.
 
         Args:
             q: The configuration (nq,).
             what: Its name in the error message.
 
         Raises:
-            InvalidInputError: a bad size, NaN/Inf, a quaternion far from unit norm.
+            InvalidInputError: not of shape (nq,), not finite, or a quaternion (unit complex) off the unit sphere by more than quaternion_tolerance.
         """
 
-    def update(self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> bool:
+    def update(self, q: ArrayLike) -> None:
         """
         Computes the kinematics at q (nq,) once for every task (joint placements and Jacobians, frame placements; the CoM on request). A bit-identical q is skipped.
 
         Raises:
-            InvalidInputError: a bad q; the robot is unchanged.
+            InvalidInputError: a bad q; the robot is then left unchanged.
         """
 
-    def integrate(self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], v: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], dt: float = 1.0) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+    def integrate(self, q: ArrayLike, v: ArrayLike, dt: float = 1.0) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """
-        The configuration q (+) v dt (nq,), as pin.integrate.
+        The configuration q (+) v dt (nq,), a new one, as pin.integrate.
 
         Args:
             q: A configuration (nq,).
             v: A velocity (nv,) [rad/s, m/s].
             dt: The time it is applied for [s].
+
+        Raises:
+            InvalidInputError: a bad q, v or dt.
         """
 
-    def difference(self, q0: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], q1: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+    def difference(self, q0: ArrayLike, q1: ArrayLike) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """
         The tangent vector v (nv,) with integrate(q0, v, 1) = q1 (rad, m), as pin.difference.
+
+        Raises:
+            InvalidInputError: a bad q0 or q1.
         """
 
     def neutral(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:

@@ -29,11 +29,8 @@ import numpy as np
 import pinocchio as pin
 
 from . import _core
-from ._convert import finite_real, readonly, real, vector
+from ._convert import vector
 from .exceptions import InvalidInputError, NotUpdatedError, UnknownNameError
-
-# The defaults of the limit settings: the C++ StackOptions'.
-_LIMITS = _core.StackOptions()
 
 __all__ = ["Robot", "NotUpdatedError", "close_matches_message"]
 
@@ -60,17 +57,6 @@ def close_matches_message(kind: str, name: object, candidates: Iterable[str]) ->
         hint = ", ".join(repr(m) for m in matches)
         return f"unknown {kind} {name!r} (closest matches: {hint})"
     return f"unknown {kind} {name!r} ({len(names)} {kind}s available, no close match)"
-
-
-def _vector(value: Any, size: int, what: str) -> np.ndarray:
-    """``value`` for a C++ call that checks its values itself (finite, unit quaternions).
-
-    The control loop's case — a float64 vector of the right size — is passed as it is; any
-    other input is converted and checked here.
-    """
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
-        return value
-    return vector(value, size, what)
 
 
 _REFERENCE_FRAMES = {
@@ -271,79 +257,6 @@ class Robot(_core.Robot):
             )
         return self._visual_model
 
-    # ------------------------------------------------------------------ read-only views
-    @property
-    def q_indices(self) -> np.ndarray:
-        """Indices in ``q`` of the actuated joints' coordinates (read-only, model order)."""
-        return readonly(_core.Robot.q_indices.__get__(self), np.intp)
-
-    @property
-    def v_indices(self) -> np.ndarray:
-        """Indices in ``v`` of the actuated joints' velocities (read-only, model order)."""
-        return readonly(_core.Robot.v_indices.__get__(self), np.intp)
-
-    @property
-    def lower_limits(self) -> np.ndarray:
-        """Lower position limits of the actuated joints, over ``q[q_indices]`` (m or rad)."""
-        return readonly(_core.Robot.lower_limits.__get__(self))
-
-    @property
-    def upper_limits(self) -> np.ndarray:
-        """Upper position limits of the actuated joints, over ``q[q_indices]`` (m or rad)."""
-        return readonly(_core.Robot.upper_limits.__get__(self))
-
-    @property
-    def velocity_limits(self) -> np.ndarray:
-        """Velocity limits of the actuated joints, over ``v[v_indices]`` (m/s or rad/s)."""
-        return readonly(_core.Robot.velocity_limits.__get__(self))
-
-    @property
-    def effort_limits(self) -> np.ndarray:
-        """Effort limits of the actuated joints, over ``v[v_indices]`` (N or N·m)."""
-        return readonly(_core.Robot.effort_limits.__get__(self))
-
-    def velocity_bounds(
-        self,
-        q: Any,
-        dt: float,
-        margin: float = _LIMITS.limit_margin,
-        gain: float = _LIMITS.limit_gain,
-        acceleration: float = _LIMITS.limit_acceleration,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        r"""The bounds on q̇ that a :class:`~smoothstack.Stack` enforces at ``q``.
-
-        For a joint with position limits :math:`[q^-, q^+]` (revolute or prismatic), at the
-        distance :math:`d = q^+ - m - q` to its upper limit (``margin`` m):
-
-        .. math:: u = \min(v^{max},\; g\,d / \Delta t,\; \sqrt{2 a d})
-            \quad (d \ge 0), \qquad u = \max(-v^{max},\; g\,d / \Delta t) \quad (d < 0)
-
-        and the mirror for the lower bound: with :math:`q + \Delta t\,\dot q`, a joint
-        inside its range never leaves it and one outside comes back at bounded speed;
-        continuous in q, never infeasible (lower <= upper). Free-flyer and continuous
-        joints: ``±velocity limit`` (``±inf`` where the model has none).
-
-        Args:
-            q: Configuration (nq,).
-            dt: Control period [s], > 0.
-            margin: Distance kept from the position limits [rad or m], >= 0.
-            gain: :math:`g \in (0, 1]`.
-            acceleration: Braking deceleration :math:`a` [rad/s²], > 0 (``inf``: none).
-
-        Returns:
-            ``(lower, upper)``, each (nv,) [rad/s or m/s].
-
-        Raises:
-            InvalidInputError: a bad ``q`` or setting.
-        """
-        return super().velocity_bounds(
-            _vector(q, self.nq, "q"),
-            real(dt, "dt"),
-            real(margin, "margin"),
-            real(gain, "gain"),
-            real(acceleration, "acceleration"),
-        )
-
     # ------------------------------------------------------------------ names
     def joint_id(self, name: str) -> int:
         """Return the Pinocchio joint id of ``name`` (any joint but the universe).
@@ -372,34 +285,6 @@ class Robot(_core.Robot):
     def frame_name(self, frame: str | int) -> str:
         """The name of a frame given by name or id."""
         return self.frame_names[self.frame_id(frame)]
-
-    # ------------------------------------------------------------------ configurations
-    def validate_configuration(self, q: Any, what: str = "q") -> np.ndarray:
-        """Return a normalized float64 copy of ``q`` after checking it.
-
-        Raises:
-            InvalidInputError: Not of shape ``(nq,)``, not finite, or a quaternion (unit
-                complex) off the unit sphere by more than :attr:`quaternion_tolerance`.
-        """
-        return super().validate_configuration(vector(q, self.nq, what), what)
-
-    def update(self, q: Any) -> None:
-        """Compute the kinematics at ``q`` once for every task (see the C++ ``update``).
-
-        Raises:
-            InvalidInputError: ``q`` is invalid; the robot is then left unchanged.
-        """
-        super().update(_vector(q, self.nq, "q"))
-
-    def integrate(self, q: Any, v: Any, dt: float = 1.0) -> np.ndarray:
-        """Return ``q ⊕ v·dt`` (``pin.integrate``), a new configuration."""
-        # dt: a float goes to C++ as it is (checked there); anything else is converted here.
-        h = dt if type(dt) is float else finite_real(dt, "dt")
-        return super().integrate(_vector(q, self.nq, "q"), _vector(v, self.nv, "v"), h)
-
-    def difference(self, q0: Any, q1: Any) -> np.ndarray:
-        """Return the tangent vector ``v`` with ``integrate(q0, v, 1) = q1``, shape ``(nv,)``."""
-        return super().difference(_vector(q0, self.nq, "q0"), _vector(q1, self.nq, "q1"))
 
     # ------------------------------------------------------------------ kinematic queries
     def frame_placement(self, frame: str | int) -> pin.SE3:

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import enum
-import inspect
 import json
+import re
 
 import numpy as np
 import pytest
@@ -94,11 +94,11 @@ def test_defaults_come_from_the_cpp_options():
         "limit_gain",
         "limit_acceleration",
     ]
-    python = inspect.signature(ss.Stack).parameters
+    python = _defaults(ss.Stack.__init__)
     core = _core.Stack(3).options
     for name in names:
         expected = getattr(options, name)
-        assert python[name].default == expected, name
+        assert python[name] == expected, name
         assert getattr(DEFAULTS, name) == expected and getattr(core, name) == expected, name
     # The scenario schema: the same names and values, as plain data.
     file_names = [n for n in names if n != "max_events"]
@@ -108,16 +108,22 @@ def test_defaults_come_from_the_cpp_options():
     assert set(STACK_DEFAULTS) == set(file_names)
 
 
+def _defaults(fn):
+    """The default values of a bound function, by name (from nanobind's signature)."""
+    signature, _, values = fn.__nb_signature__[0]
+    return {name: values[int(i)] for name, i in re.findall(r"(\w+): [^,]*? = \\(\d+)", signature)}
+
+
 def test_solver_defaults_come_from_the_cpp_options():
-    from smoothstack._solver import SOLVER_DEFAULTS
+    from smoothstack.stack import SOLVER_DEFAULTS
 
     options = _core.SolverOptions()
     assert SOLVER_DEFAULTS.damping == options.damping == DEFAULTS.damping
     assert SOLVER_DEFAULTS.rank_threshold == options.rank_threshold == DEFAULTS.rank_threshold
     for fn in (ss.HierarchicalSolver, ss.solve):
-        params = inspect.signature(fn).parameters
-        assert params["rank_threshold"].default == options.rank_threshold
-        assert params["damping"].default == options.damping
+        params = _defaults(fn.__init__ if isinstance(fn, type) else fn)
+        assert params["rank_threshold"] == options.rank_threshold
+        assert params["damping"] == options.damping
 
 
 def test_names_defined_once():

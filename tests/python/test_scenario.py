@@ -152,10 +152,10 @@ def test_every_stack_option_is_a_setting(tmp_path, key):
     path = write(tmp_path, LINEAR.replace("rate: 100\n", f"rate: 100\nstack: {{{key}: {value}}}\n"))
     sc = load_scenario(path)
     assert sc.stack[key] == value and not sc.warnings
-    options = sc.build()[1]._core.options
+    options = sc.build()[1].options
     assert getattr(options, key) == value
     default = STACK_DEFAULTS[key]
-    assert getattr(sc.build(**{key: default})[1]._core.options, key) == default
+    assert getattr(sc.build(**{key: default})[1].options, key) == default
     with pytest.raises(ScenarioError, match=rf"stack\.{key}: expected"):
         sc.settings(**{key: [1]})
 

@@ -68,7 +68,16 @@ def test_soak_refuses_an_invalid_request_that_is_accepted(monkeypatch) -> None:
 
     rng, nprng = random.Random(0), np.random.default_rng(0)
     s = soak.make_soaked(rng, nprng, soak.CONFIGS[0], 3, 100)
-    monkeypatch.setattr(s.stack, "remove", lambda *a, **k: None)  # a stack that accepts all
+
+    class Accepting:  # a stack that accepts all removals
+        def __getattr__(self, name):
+            return getattr(stack, name)
+
+        def remove(self, *args, **kwargs):
+            return None
+
+    stack = s.stack
+    monkeypatch.setattr(s, "stack", Accepting())
     monkeypatch.setattr(rng, "choice", lambda seq: seq[0])  # the first invalid request: remove
     try:
         soak.invalid_request(s, rng, nprng)

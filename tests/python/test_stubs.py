@@ -9,13 +9,13 @@ import types
 from pathlib import Path
 from typing import Any
 
-STUB = Path(__file__).resolve().parents[2] / "python" / "smoothstack" / "_core.pyi"
+ROOT = Path(__file__).resolve().parents[2]
+STUB = ROOT / "python" / "smoothstack" / "_core.pyi"
 
 
 def test_stubs_are_up_to_date(tmp_path):
     out = tmp_path / "_core.pyi"
-    module = ["-m", "smoothstack._core"]
-    cmd = [sys.executable, "-m", "nanobind.stubgen", "-q", *module, "-o", str(out)]
+    cmd = [sys.executable, str(ROOT / "bindings" / "stubs.py"), str(out)]
     subprocess.run(cmd, check=True, timeout=120)
     assert out.read_text() == STUB.read_text(), "run `make stubs` and commit the result"
 

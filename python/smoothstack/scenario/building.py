@@ -152,8 +152,8 @@ def build_tasks(ck: Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
     """Create every task at ``q0``; problems are recorded against the task's fields."""
     import pinocchio as pin
 
+    from .._core import LinearTask
     from ..exceptions import UnknownNameError
-    from ..linear_task import LinearTask
     from ..tasks import ComTask, FrameTask, JointTask, PostureTask, RelativeFrameTask
     from ..tasks.frame import offset_placement
 

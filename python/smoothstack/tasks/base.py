@@ -29,7 +29,6 @@ from .. import _core
 from .._convert import integer, readonly, real, vector
 from .._convert import name as as_name
 from ..exceptions import InvalidInputError
-from ..linear_task import Damped
 
 __all__ = ["PoseTarget", "Task", "TaskArguments", "parse_mask", "as_se3", "offset_placement"]
 
@@ -171,7 +170,7 @@ def check_robot(robot: Any) -> _core.Robot:
     return robot
 
 
-class TaskArguments(Damped):
+class TaskArguments:
     """The arguments every robot task shares, converted at the Python boundary.
 
     Mixed into each task class before its C++ base: ``gain``, ``feedforward`` and
