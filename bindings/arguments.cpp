@@ -161,6 +161,33 @@ nb::object array(nb::handle h, const std::string& what, int ndim) {
   return numpy().module.attr("ascontiguousarray")(raw, "dtype"_a = numpy().float64);
 }
 
+// The items of a sequence that is not a str, bytes or mapping.
+std::vector<nb::object> items(nb::handle h, const std::string& what, const char* expected) {
+  if (!PySequence_Check(h.ptr()) || PyUnicode_Check(h.ptr()) || PyBytes_Check(h.ptr())) {
+    throw InvalidInput(what + " must be " + expected + ", got " + shortRepr(h));
+  }
+  std::vector<nb::object> out;
+  const Py_ssize_t n = PySequence_Size(h.ptr());
+  for (Py_ssize_t i = 0; i < n; ++i) out.push_back(nb::steal(PySequence_GetItem(h.ptr(), i)));
+  return out;
+}
+
+std::vector<bool> mask(nb::handle h, const std::string& what) {
+  std::vector<bool> out;
+  for (const nb::object& item : items(h, what, "a sequence of True/False")) {
+    out.push_back(flag(item, what + " entry"));
+  }
+  return out;
+}
+
+std::vector<std::string> names(nb::handle h, const std::string& what) {
+  std::vector<std::string> out;
+  for (const nb::object& item : items(h, what, "a sequence of names")) {
+    out.push_back(name(item, what + " entry"));
+  }
+  return out;
+}
+
 VectorArray vectorView(nb::handle h, const std::string& what) {
   return nb::cast<VectorArray>(array(h, what, 1));
 }

@@ -25,6 +25,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Dense>
 #include <type_traits>
@@ -50,6 +51,10 @@ struct OptionalArrayTag {};
 struct TaskTag {};
 struct RobotTag {};
 struct AnyTag {};
+struct MaskTag {};
+struct NamesTag {};
+struct DynamicsTag {};
+struct TargetTag {};
 using Real = Object<RealTag>;
 using OptionalReal = Object<OptionalRealTag>;  // None or a real
 using Int = Object<IntTag>;
@@ -57,9 +62,13 @@ using Flag = Object<FlagTag>;
 using Name = Object<NameTag>;
 using Array = Object<ArrayTag>;
 using OptionalArray = Object<OptionalArrayTag>;  // None or an array
-using TaskObject = Object<TaskTag>;    // a smoothstack task (see the bindings' taskArgument)
-using RobotObject = Object<RobotTag>;  // a smoothstack.Robot
-using Any = Object<AnyTag>;            // any value (what the as_* converters check)
+using TaskObject = Object<TaskTag>;          // a smoothstack task (see the bindings' taskArgument)
+using RobotObject = Object<RobotTag>;        // a smoothstack.Robot
+using Any = Object<AnyTag>;                  // any value (what the as_* converters check)
+using Mask = Object<MaskTag>;                // a sequence of flags (rows kept)
+using Names = Object<NamesTag>;              // a sequence of names
+using DynamicsObject = Object<DynamicsTag>;  // a smoothstack.InverseDynamics
+using TargetObject = Object<TargetTag>;      // a smoothstack.FrameAccelerationTarget
 
 double real(nb::handle h, const std::string& what);
 std::optional<double> optionalReal(nb::handle h, const std::string& what);
@@ -72,6 +81,12 @@ std::string name(nb::handle h, const std::string& what);
 nb::object array(nb::handle h, const std::string& what, int ndim = -1);
 Eigen::VectorXd vector(nb::handle h, const std::string& what);
 Eigen::MatrixXd matrix(nb::handle h, const std::string& what);
+// A sequence (not a str) of flags / of names, each converted as flag() / name() would.
+std::vector<bool> mask(nb::handle h, const std::string& what);
+std::vector<std::string> names(nb::handle h, const std::string& what);
+// A vector of exactly N entries.
+template <int N>
+Eigen::Matrix<double, N, 1> fixed(nb::handle h, const std::string& what);
 // A read-only view of a 1-D float64 array: no copy when given one (the control loop's q).
 using VectorArray = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 VectorArray vectorView(nb::handle h, const std::string& what);
@@ -85,6 +100,16 @@ inline bool flag(Flag x, const std::string& what) { return flag(x.h, what); }
 inline std::string name(Name x, const std::string& what) { return name(x.h, what); }
 inline Eigen::VectorXd vector(Array x, const std::string& what) { return vector(x.h, what); }
 inline Eigen::MatrixXd matrix(Array x, const std::string& what) { return matrix(x.h, what); }
+
+template <int N>
+Eigen::Matrix<double, N, 1> fixed(nb::handle h, const std::string& what) {
+  Eigen::VectorXd v = vector(h, what);
+  if (v.size() != N) {
+    throw smoothstack::InvalidInput(what + " must have " + std::to_string(N) + " entries, got " +
+                                    std::to_string(v.size()));
+  }
+  return v;
+}
 
 // An instance of a bound class T, or InvalidInput naming what was expected.
 template <class T>
@@ -121,6 +146,14 @@ constexpr auto argStubName() {
   if constexpr (std::is_same_v<Tag, ::arg::TaskTag>) return const_name("strict.Task");
   if constexpr (std::is_same_v<Tag, ::arg::RobotTag>) return const_name("strict.Robot");
   if constexpr (std::is_same_v<Tag, ::arg::AnyTag>) return const_name("strict.object");
+  if constexpr (std::is_same_v<Tag, ::arg::MaskTag>) return const_name("strict.Mask");
+  if constexpr (std::is_same_v<Tag, ::arg::NamesTag>) return const_name("strict.Names");
+  if constexpr (std::is_same_v<Tag, ::arg::DynamicsTag>) {
+    return const_name("strict.InverseDynamics");
+  }
+  if constexpr (std::is_same_v<Tag, ::arg::TargetTag>) {
+    return const_name("strict.FrameAccelerationTarget");
+  }
 }
 
 template <class Tag>

@@ -6,6 +6,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include "arguments.hpp"
 #include "bindings.hpp"
 #include "se3.hpp"
 #include "smoothstack/dynamics.hpp"
@@ -36,6 +37,34 @@ void editTarget(FrameAccelerationTarget& t, F&& change) {
   t = copy;
 }
 
+// The dynamics a task reads (an InverseDynamics), or InvalidInput.
+Dyn dynamicsArgument(arg::DynamicsObject h) {
+  Dyn out;
+  if (!nb::try_cast<Dyn>(h.h, out, false) || !out) {
+    throw InvalidInput(std::string("dynamics must be a smoothstack.InverseDynamics, got ") +
+                       nb::type_name(h.h.type()).c_str());
+  }
+  return out;
+}
+
+const FrameAccelerationTarget& targetArgument(arg::TargetObject h) {
+  return arg::instance<FrameAccelerationTarget>(
+      h.h, "target must be a smoothstack.FrameAccelerationTarget");
+}
+
+pinocchio::SE3 placementArgument(nb::handle h, const std::string& what) {
+  const Eigen::MatrixXd M = arg::matrix(h, what);
+  if (M.rows() != 4 || M.cols() != 4) {
+    throw InvalidInput(what + " must be a 4 x 4 homogeneous matrix, got " +
+                       std::to_string(M.rows()) + " x " + std::to_string(M.cols()));
+  }
+  return toSE3(Eigen::Matrix4d(M), what.c_str());
+}
+
+// A vector argument without a copy when it is a float64 array (sizes are the core's check).
+Eigen::Map<const VectorXd> view(const arg::VectorArray& a) {
+  return {a.data(), static_cast<Index>(a.shape(0))};
+}
 }  // namespace
 
 void init_dynamics(nb::module_& m) {
@@ -64,14 +93,14 @@ void init_dynamics(nb::module_& m) {
       "a* = a_ref - kp log6(T*^-1 T) - kd (nu - nu_ref), in the frame's LOCAL axes.")
       .def(
           "__init__",
-          [](FrameAccelerationTarget* self, const std::optional<Eigen::Matrix4d>& placement,
-             const Vector6& velocity, const Vector6& acceleration, double kp, double kd) {
+          [](FrameAccelerationTarget* self, arg::OptionalArray placement, arg::Array velocity,
+             arg::Array acceleration, arg::Real kp, arg::Real kd) {
             FrameAccelerationTarget t;
-            if (placement) t.placement = toSE3(*placement, "placement");
-            t.velocity = velocity;
-            t.acceleration = acceleration;
-            t.kp = kp;
-            t.kd = kd;
+            if (!placement.h.is_none()) t.placement = placementArgument(placement.h, "placement");
+            t.velocity = arg::fixed<6>(velocity.h, "velocity");
+            t.acceleration = arg::fixed<6>(acceleration.h, "acceleration");
+            t.kp = arg::real(kp, "kp");
+            t.kd = arg::real(kd, "kd");
             validateFrameAccelerationTarget(t);
             new (self) FrameAccelerationTarget(t);
           },
@@ -83,32 +112,36 @@ void init_dynamics(nb::module_& m) {
           "Raises:\n    InvalidInputError: a value not finite, a placement not rigid, a gain < 0.")
       .def_prop_rw(
           "placement", [](const FrameAccelerationTarget& t) { return homogeneous(t.placement); },
-          [](FrameAccelerationTarget& t, const Eigen::Matrix4d& M) {
-            const pinocchio::SE3 T = toSE3(M, "placement");
+          [](FrameAccelerationTarget& t, arg::Array M) {
+            const pinocchio::SE3 T = placementArgument(M.h, "placement");
             editTarget(t, [&](FrameAccelerationTarget& c) { c.placement = T; });
           },
           "T* (4 x 4 homogeneous, world frame, m); set: InvalidInputError unless rigid.")
       .def_prop_rw(
           "velocity", [](const FrameAccelerationTarget& t) { return Vector6(t.velocity); },
-          [](FrameAccelerationTarget& t, const Vector6& v) {
+          [](FrameAccelerationTarget& t, arg::Array velocity) {
+            const Vector6 v = arg::fixed<6>(velocity.h, "velocity");
             editTarget(t, [&](FrameAccelerationTarget& c) { c.velocity = v; });
           },
           "nu_ref (6,) [m/s; rad/s], LOCAL axes; set: finite.")
       .def_prop_rw(
           "acceleration", [](const FrameAccelerationTarget& t) { return Vector6(t.acceleration); },
-          [](FrameAccelerationTarget& t, const Vector6& a) {
+          [](FrameAccelerationTarget& t, arg::Array acceleration) {
+            const Vector6 a = arg::fixed<6>(acceleration.h, "acceleration");
             editTarget(t, [&](FrameAccelerationTarget& c) { c.acceleration = a; });
           },
           "a_ref (6,) [m/s^2; rad/s^2], LOCAL axes; set: finite.")
       .def_prop_rw(
           "kp", [](const FrameAccelerationTarget& t) { return t.kp; },
-          [](FrameAccelerationTarget& t, double kp) {
+          [](FrameAccelerationTarget& t, arg::Real gain) {
+            const double kp = arg::real(gain, "kp");
             editTarget(t, [&](FrameAccelerationTarget& c) { c.kp = kp; });
           },
           "Stiffness kp >= 0 [1/s^2].")
       .def_prop_rw(
           "kd", [](const FrameAccelerationTarget& t) { return t.kd; },
-          [](FrameAccelerationTarget& t, double kd) {
+          [](FrameAccelerationTarget& t, arg::Real gain) {
+            const double kd = arg::real(gain, "kd");
             editTarget(t, [&](FrameAccelerationTarget& c) { c.kd = kd; });
           },
           "Damping kd >= 0 [1/s].");
@@ -119,22 +152,34 @@ void init_dynamics(nb::module_& m) {
       "once per step, then the stack's step, then torque(x).")
       .def(
           "__init__",
-          [](InverseDynamics* self, std::shared_ptr<Robot> robot) {
-            new (self) InverseDynamics(std::move(robot));
+          [](InverseDynamics* self, arg::RobotObject robot) {
+            std::shared_ptr<Robot> r;
+            if (!nb::try_cast<std::shared_ptr<Robot>>(robot.h, r, false) || !r) {
+              throw InvalidInput(std::string("robot must be a smoothstack.Robot, got ") +
+                                 nb::type_name(robot.h.type()).c_str());
+            }
+            new (self) InverseDynamics(std::move(r));
           },
           "robot"_a,
           "The dynamics of robot (its own Pinocchio data: the robot's kinematics are not "
-          "touched).\n\nRaises:\n    InvalidInputError: robot is None.")
-      .def("add_contact", &InverseDynamics::addContact, "name"_a, "frame"_a,
-           "type"_a = ContactType::Frame6D,
-           "Adds a contact on a frame (its force entries follow the existing ones). Declare "
-           "every candidate contact before making the tasks: they fix nx.\n\n"
-           "Raises:\n    UnknownNameError: no such frame.\n"
-           "    DuplicateTaskError: a contact of that name exists.\n"
-           "    InvalidInputError: an empty name.")
-      .def("remove_contact", &InverseDynamics::removeContact, "name"_a,
-           "Removes a contact (the tasks made before can no longer be evaluated).\n\n"
-           "Raises:\n    UnknownTaskError: no such contact.")
+          "touched).\n\nRaises:\n    InvalidInputError: robot is not a Robot.")
+      .def(
+          "add_contact",
+          [](InverseDynamics& d, arg::Name name, arg::Name frame, ContactType type) {
+            d.addContact(arg::name(name, "name"), arg::name(frame, "frame"), type);
+          },
+          "name"_a, "frame"_a, "type"_a = ContactType::Frame6D,
+          "Adds a contact on a frame (its force entries follow the existing ones). Declare "
+          "every candidate contact before making the tasks: they fix nx.\n\n"
+          "Raises:\n    UnknownNameError: no such frame.\n"
+          "    DuplicateTaskError: a contact of that name exists.\n"
+          "    InvalidInputError: an empty name.")
+      .def(
+          "remove_contact",
+          [](InverseDynamics& d, arg::Name name) { d.removeContact(arg::name(name, "name")); },
+          "name"_a,
+          "Removes a contact (the tasks made before can no longer be evaluated).\n\n"
+          "Raises:\n    UnknownTaskError: no such contact.")
       .def_prop_ro(
           "contacts",
           [](const InverseDynamics& d) {
@@ -143,12 +188,22 @@ void init_dynamics(nb::module_& m) {
             return names;
           },
           "The contacts' names, in the order of their force entries.")
-      .def("contact", &InverseDynamics::contact, "name"_a, nb::rv_policy::copy,
-           "A copy of the named Contact.\n\nRaises:\n    UnknownTaskError: no such contact.")
-      .def("set_force_reference", &InverseDynamics::setForceReference, "name"_a, "f"_a,
-           "f_ref of a contact (size,) [N, N.m], for the force regularisation.\n\n"
-           "Raises:\n    UnknownTaskError: no such contact.\n"
-           "    InvalidInputError: a wrong size or a value not finite.")
+      .def(
+          "contact",
+          [](const InverseDynamics& d, arg::Name name) {
+            return Contact(d.contact(arg::name(name, "name")));
+          },
+          "name"_a,
+          "A copy of the named Contact.\n\nRaises:\n    UnknownTaskError: no such contact.")
+      .def(
+          "set_force_reference",
+          [](InverseDynamics& d, arg::Name name, arg::Array f) {
+            d.setForceReference(arg::name(name, "name"), arg::vector(f, "f"));
+          },
+          "name"_a, "f"_a,
+          "f_ref of a contact (size,) [N, N.m], for the force regularisation.\n\n"
+          "Raises:\n    UnknownTaskError: no such contact.\n"
+          "    InvalidInputError: a wrong size or a value not finite.")
       .def_prop_ro("nv", &InverseDynamics::nv, "Dimension of v_dot (the robot's nv).")
       .def_prop_ro("nf", &InverseDynamics::nf, "Number of contact force entries.")
       .def_prop_ro("nx", &InverseDynamics::nx, "nv + nf: the variables x = (v_dot, f).")
@@ -163,11 +218,17 @@ void init_dynamics(nb::module_& m) {
           "actuated_indices",
           [](const InverseDynamics& d) { return Eigen::VectorXi(d.actuatedIndices()); },
           "Indices in v of the actuated coordinates (the order of tau).")
-      .def("compute", &InverseDynamics::compute, "q"_a, "v"_a,
-           "Computes M, h, the contact Jacobians and drifts, level 0 and the torque map at "
-           "(q (nq,), v (nv,) [m/s, rad/s]).\n\n"
-           "Raises:\n    InvalidInputError: a bad q or v (nothing changed).\n"
-           "    NumericalError: the model produced a non-finite value.")
+      .def(
+          "compute",
+          [](InverseDynamics& d, arg::Array q, arg::Array v) {
+            const arg::VectorArray qa = arg::vectorView(q.h, "q"), va = arg::vectorView(v.h, "v");
+            d.compute(view(qa), view(va));
+          },
+          "q"_a, "v"_a,
+          "Computes M, h, the contact Jacobians and drifts, level 0 and the torque map at "
+          "(q (nq,), v (nv,) [m/s, rad/s]).\n\n"
+          "Raises:\n    InvalidInputError: a bad q or v (nothing changed).\n"
+          "    NumericalError: the model produced a non-finite value.")
       .def_prop_ro("is_computed", &InverseDynamics::isComputed,
                    "Whether compute() ran since the last contact change.")
       .def_prop_ro(
@@ -200,9 +261,10 @@ void init_dynamics(nb::module_& m) {
           "t = h_a (na,) [N, N.m].")
       .def(
           "torque",
-          [](const InverseDynamics& d, const VectorXd& x) {
+          [](const InverseDynamics& d, arg::Array x) {
+            const arg::VectorArray xa = arg::vectorView(x.h, "x");
             VectorXd tau(d.na());
-            d.torque(x, tau);
+            d.torque(view(xa), tau);
             return tau;
           },
           "x"_a,
@@ -212,9 +274,14 @@ void init_dynamics(nb::module_& m) {
       .def_prop_ro(
           "effort_limits", [](const InverseDynamics& d) { return VectorXd(d.effortLimits()); },
           "The model's effort limits on the actuated coordinates (na,) [N, N.m].")
-      .def("effort_excess", &InverseDynamics::effortExcess, "tau"_a,
-           "max_i (|tau_i| - limit_i) [N, N.m]: <= 0 within the limits.\n\n"
-           "Raises:\n    InvalidInputError: a wrong size or a value not finite.")
+      .def(
+          "effort_excess",
+          [](const InverseDynamics& d, arg::Array tau) {
+            return d.effortExcess(arg::vector(tau, "tau"));
+          },
+          "tau"_a,
+          "max_i (|tau_i| - limit_i) [N, N.m]: <= 0 within the limits.\n\n"
+          "Raises:\n    InvalidInputError: a wrong size or a value not finite.")
       .def(
           "com_position", [](InverseDynamics& d) { return Eigen::Vector3d(d.comPosition()); },
           "The centre of mass (3,) in the world [m] at the last compute().")
@@ -235,34 +302,57 @@ void init_dynamics(nb::module_& m) {
 
   nb::class_<FloatingBaseTask, DynamicsTask>(
       m, "FloatingBaseTask", "[M_u -J_c,u^T] x = -h_u: the unactuated rows (exact, damping 0).")
-      .def(nb::init<std::string, Dyn>(), "name"_a, "dynamics"_a,
-           "The floating base's rows (N, N.m).\n\n"
-           "Raises:\n    InvalidInputError: no dynamics, a fixed-base robot.");
+      .def(
+          "__init__",
+          [](FloatingBaseTask* self, arg::Name name, arg::DynamicsObject dynamics) {
+            new (self) FloatingBaseTask(arg::name(name, "a task name"), dynamicsArgument(dynamics));
+          },
+          "name"_a, "dynamics"_a,
+          "The floating base's rows (N, N.m).\n\n"
+          "Raises:\n    InvalidInputError: no dynamics, a fixed-base robot.");
 
   nb::class_<ContactTask, DynamicsTask>(m, "ContactTask",
                                         "[J_c 0] x = -Jdot_c v for one contact (exact, damping 0).")
-      .def(nb::init<std::string, Dyn, const std::string&>(), "name"_a, "dynamics"_a, "contact"_a,
-           "The contact's frame does not accelerate (m/s^2, rad/s^2).\n\n"
-           "Raises:\n    UnknownTaskError: no such contact.")
+      .def(
+          "__init__",
+          [](ContactTask* self, arg::Name name, arg::DynamicsObject dynamics, arg::Name contact) {
+            new (self) ContactTask(arg::name(name, "a task name"), dynamicsArgument(dynamics),
+                                   arg::name(contact, "contact"));
+          },
+          "name"_a, "dynamics"_a, "contact"_a,
+          "The contact's frame does not accelerate (m/s^2, rad/s^2).\n\n"
+          "Raises:\n    UnknownTaskError: no such contact.")
       .def_prop_ro("contact", &ContactTask::contact, "The contact's name.");
 
   nb::class_<ZeroForceTask, DynamicsTask>(
       m, "ZeroForceTask", "[0 S_c] x = 0: one contact carries no force (exact, damping 0).")
-      .def(nb::init<std::string, Dyn, const std::string&>(), "name"_a, "dynamics"_a, "contact"_a,
-           "The contact's force entries are zero (N, N.m): its frame is free.\n\n"
-           "Raises:\n    UnknownTaskError: no such contact.")
+      .def(
+          "__init__",
+          [](ZeroForceTask* self, arg::Name name, arg::DynamicsObject dynamics, arg::Name contact) {
+            new (self) ZeroForceTask(arg::name(name, "a task name"), dynamicsArgument(dynamics),
+                                     arg::name(contact, "contact"));
+          },
+          "name"_a, "dynamics"_a, "contact"_a,
+          "The contact's force entries are zero (N, N.m): its frame is free.\n\n"
+          "Raises:\n    UnknownTaskError: no such contact.")
       .def_prop_ro("contact", &ZeroForceTask::contact, "The contact's name.");
 
   nb::class_<FrameAccelerationTask, DynamicsTask>(
       m, "FrameAccelerationTask",
       "[J_LOCAL 0] x = a* - Jdot v: a frame's LOCAL acceleration driven by a PD.")
-      .def(nb::init<std::string, Dyn, const std::string&, const FrameAccelerationTarget&,
-                    const AxisMask&>(),
-           "name"_a, "dynamics"_a, "frame"_a, "target"_a, "mask"_a = std::vector<bool>(6, true),
-           "The frame's acceleration driven by target (a FrameAccelerationTarget), mask of the "
-           "6 rows (x, y, z, rx, ry, rz) kept [m/s^2, rad/s^2].\n\n"
-           "Raises:\n    UnknownNameError: no such frame.\n"
-           "    InvalidInputError: a bad target or mask.")
+      .def(
+          "__init__",
+          [](FrameAccelerationTask* self, arg::Name name, arg::DynamicsObject dynamics,
+             arg::Name frame, arg::TargetObject target, arg::Mask mask) {
+            new (self) FrameAccelerationTask(arg::name(name, "a task name"),
+                                             dynamicsArgument(dynamics), arg::name(frame, "frame"),
+                                             targetArgument(target), arg::mask(mask.h, "mask"));
+          },
+          "name"_a, "dynamics"_a, "frame"_a, "target"_a, "mask"_a = std::vector<bool>(6, true),
+          "The frame's acceleration driven by target (a FrameAccelerationTarget), mask of the "
+          "6 rows (x, y, z, rx, ry, rz) kept [m/s^2, rad/s^2].\n\n"
+          "Raises:\n    UnknownNameError: no such frame.\n"
+          "    InvalidInputError: a bad target or mask.")
       .def_prop_ro(
           "frame_id", [](const FrameAccelerationTask& t) { return Index(t.frameId()); },
           "The frame's Pinocchio id.")
@@ -270,21 +360,30 @@ void init_dynamics(nb::module_& m) {
       .def_prop_rw(
           "target",
           [](const FrameAccelerationTask& t) { return FrameAccelerationTarget(t.target()); },
-          &FrameAccelerationTask::setTarget,
+          [](FrameAccelerationTask& t, arg::TargetObject target) {
+            t.setTarget(targetArgument(target));
+          },
           "The FrameAccelerationTarget (a copy); set: validated first.");
 
   nb::class_<RelativeFrameAccelerationTask, DynamicsTask>(
       m, "RelativeFrameAccelerationTask",
       "[J_rel 0] x = a_ref - kp log6(T*^-1 T_BA) - kd (nu_rel - nu_ref) - drift: the pose of "
       "frame A in reference_frame B, in A's LOCAL axes (invariant to the floating base).")
-      .def(nb::init<std::string, Dyn, const std::string&, const std::string&,
-                    const FrameAccelerationTarget&, const AxisMask&>(),
-           "name"_a, "dynamics"_a, "frame"_a, "reference_frame"_a, "target"_a,
-           "mask"_a = std::vector<bool>(6, true),
-           "A's pose in B driven by target (its placement: T*_BA; velocity and acceleration: "
-           "A's relative to B) [m/s^2, rad/s^2], mask of the 6 rows kept.\n\n"
-           "Raises:\n    UnknownNameError: no such frame.\n"
-           "    InvalidInputError: the same frame twice, a bad target or mask.")
+      .def(
+          "__init__",
+          [](RelativeFrameAccelerationTask* self, arg::Name name, arg::DynamicsObject dynamics,
+             arg::Name frame, arg::Name reference_frame, arg::TargetObject target, arg::Mask mask) {
+            new (self) RelativeFrameAccelerationTask(
+                arg::name(name, "a task name"), dynamicsArgument(dynamics),
+                arg::name(frame, "frame"), arg::name(reference_frame, "reference_frame"),
+                targetArgument(target), arg::mask(mask.h, "mask"));
+          },
+          "name"_a, "dynamics"_a, "frame"_a, "reference_frame"_a, "target"_a,
+          "mask"_a = std::vector<bool>(6, true),
+          "A's pose in B driven by target (its placement: T*_BA; velocity and acceleration: "
+          "A's relative to B) [m/s^2, rad/s^2], mask of the 6 rows kept.\n\n"
+          "Raises:\n    UnknownNameError: no such frame.\n"
+          "    InvalidInputError: the same frame twice, a bad target or mask.")
       .def_prop_ro(
           "frame_id", [](const RelativeFrameAccelerationTask& t) { return Index(t.frameId()); },
           "Frame A's Pinocchio id.")
@@ -298,19 +397,29 @@ void init_dynamics(nb::module_& m) {
           [](const RelativeFrameAccelerationTask& t) {
             return FrameAccelerationTarget(t.target());
           },
-          &RelativeFrameAccelerationTask::setTarget,
+          [](RelativeFrameAccelerationTask& t, arg::TargetObject target) {
+            t.setTarget(targetArgument(target));
+          },
           "The FrameAccelerationTarget of T_BA (a copy); set: validated first.");
 
   nb::class_<ComAccelerationTask, DynamicsTask>(
       m, "ComAccelerationTask",
       "[J_com 0] x = a_ref - kp (c - c*) - kd (c_dot - c_dot*) - Jdot_com v (world axes).")
-      .def(nb::init<std::string, Dyn, std::optional<Eigen::Vector3d>, double, double,
-                    const AxisMask&>(),
-           "name"_a, "dynamics"_a, "position"_a = nb::none(), "kp"_a = 0.0, "kd"_a = 0.0,
-           "mask"_a = std::vector<bool>(3, true),
-           "The CoM's acceleration [m/s^2] driven to position c* (3,) [m] (None: the CoM at the "
-           "last compute, or at q0), kp >= 0 [1/s^2], kd >= 0 [1/s], mask of x, y, z.\n\n"
-           "Raises:\n    InvalidInputError: a bad position, gain or mask.")
+      .def(
+          "__init__",
+          [](ComAccelerationTask* self, arg::Name name, arg::DynamicsObject dynamics,
+             arg::OptionalArray position, arg::Real kp, arg::Real kd, arg::Mask mask) {
+            std::optional<Eigen::Vector3d> c;
+            if (!position.h.is_none()) c = arg::fixed<3>(position.h, "position");
+            new (self) ComAccelerationTask(arg::name(name, "a task name"),
+                                           dynamicsArgument(dynamics), c, arg::real(kp, "kp"),
+                                           arg::real(kd, "kd"), arg::mask(mask.h, "mask"));
+          },
+          "name"_a, "dynamics"_a, "position"_a = nb::none(), "kp"_a = 0.0, "kd"_a = 0.0,
+          "mask"_a = std::vector<bool>(3, true),
+          "The CoM's acceleration [m/s^2] driven to position c* (3,) [m] (None: the CoM at the "
+          "last compute, or at q0), kp >= 0 [1/s^2], kd >= 0 [1/s], mask of x, y, z.\n\n"
+          "Raises:\n    InvalidInputError: a bad position, gain or mask.")
       .def_prop_ro(
           "position", [](const ComAccelerationTask& t) { return Eigen::Vector3d(t.position()); },
           "c* (3,) [m].")
@@ -323,43 +432,75 @@ void init_dynamics(nb::module_& m) {
           "a_ref (3,) [m/s^2].")
       .def_prop_ro("kp", &ComAccelerationTask::kp, "kp [1/s^2].")
       .def_prop_ro("kd", &ComAccelerationTask::kd, "kd [1/s].")
-      .def("set_target", &ComAccelerationTask::setTarget, "position"_a,
-           "velocity"_a = Eigen::Vector3d::Zero(), "acceleration"_a = Eigen::Vector3d::Zero(),
-           "Sets c* [m], c_dot* [m/s], a_ref [m/s^2].\n\n"
-           "Raises:\n    InvalidInputError: a value not finite (nothing changed).")
-      .def("set_gains", &ComAccelerationTask::setGains, "kp"_a, "kd"_a,
-           "Sets kp [1/s^2] and kd [1/s].\n\n"
-           "Raises:\n    InvalidInputError: a gain < 0 or not finite (nothing changed).");
+      .def(
+          "set_target",
+          [](ComAccelerationTask& t, arg::Array position, arg::Array velocity,
+             arg::Array acceleration) {
+            t.setTarget(arg::fixed<3>(position.h, "position"),
+                        arg::fixed<3>(velocity.h, "velocity"),
+                        arg::fixed<3>(acceleration.h, "acceleration"));
+          },
+          "position"_a, "velocity"_a = Eigen::Vector3d::Zero(),
+          "acceleration"_a = Eigen::Vector3d::Zero(),
+          "Sets c* [m], c_dot* [m/s], a_ref [m/s^2].\n\n"
+          "Raises:\n    InvalidInputError: a value not finite (nothing changed).")
+      .def(
+          "set_gains",
+          [](ComAccelerationTask& t, arg::Real kp, arg::Real kd) {
+            t.setGains(arg::real(kp, "kp"), arg::real(kd, "kd"));
+          },
+          "kp"_a, "kd"_a,
+          "Sets kp [1/s^2] and kd [1/s].\n\n"
+          "Raises:\n    InvalidInputError: a gain < 0 or not finite (nothing changed).");
 
   nb::class_<PostureAccelerationTask, DynamicsTask>(
       m, "PostureAccelerationTask",
       "[I_j 0] x = -kp difference(q*, q)_j - kd v_j over the task's joints.")
-      .def(nb::init<std::string, Dyn, std::optional<VectorXd>, double, double,
-                    const std::vector<std::string>&>(),
-           "name"_a, "dynamics"_a, "target"_a = nb::none(), "kp"_a = 0.0, "kd"_a = 0.0,
-           "joints"_a = std::vector<std::string>{},
-           "The joints' accelerations [rad/s^2, m/s^2] driven to target (nq,) (None: q0), kp "
-           ">= 0 [1/s^2], kd >= 0 [1/s]; joints: [] for every actuated joint.\n\n"
-           "Raises:\n    UnknownNameError: no such joint.\n"
-           "    InvalidInputError: a bad target or gain, a repeated joint.")
+      .def(
+          "__init__",
+          [](PostureAccelerationTask* self, arg::Name name, arg::DynamicsObject dynamics,
+             arg::OptionalArray target, arg::Real kp, arg::Real kd, arg::Names joints) {
+            std::optional<VectorXd> q;
+            if (!target.h.is_none()) q = arg::vector(target.h, "target");
+            new (self) PostureAccelerationTask(arg::name(name, "a task name"),
+                                               dynamicsArgument(dynamics), q, arg::real(kp, "kp"),
+                                               arg::real(kd, "kd"), arg::names(joints.h, "joints"));
+          },
+          "name"_a, "dynamics"_a, "target"_a = nb::none(), "kp"_a = 0.0, "kd"_a = 0.0,
+          "joints"_a = std::vector<std::string>{},
+          "The joints' accelerations [rad/s^2, m/s^2] driven to target (nq,) (None: q0), kp "
+          ">= 0 [1/s^2], kd >= 0 [1/s]; joints: [] for every actuated joint.\n\n"
+          "Raises:\n    UnknownNameError: no such joint.\n"
+          "    InvalidInputError: a bad target or gain, a repeated joint.")
       .def_prop_ro(
           "v_indices",
           [](const PostureAccelerationTask& t) { return Eigen::VectorXi(t.vIndices()); },
           "Indices in v of the task's rows.")
       .def_prop_rw(
           "target", [](const PostureAccelerationTask& t) { return VectorXd(t.target()); },
-          [](PostureAccelerationTask& t, const VectorXd& q) { t.setTarget(q); },
+          [](PostureAccelerationTask& t, arg::Array q) { t.setTarget(arg::vector(q, "target")); },
           "q* (nq,), normalised; set: validated like a configuration (InvalidInputError).")
       .def_prop_ro("kp", &PostureAccelerationTask::kp, "kp [1/s^2].")
       .def_prop_ro("kd", &PostureAccelerationTask::kd, "kd [1/s].")
-      .def("set_gains", &PostureAccelerationTask::setGains, "kp"_a, "kd"_a,
-           "Sets kp [1/s^2] and kd [1/s].\n\n"
-           "Raises:\n    InvalidInputError: a gain < 0 or not finite (nothing changed).");
+      .def(
+          "set_gains",
+          [](PostureAccelerationTask& t, arg::Real kp, arg::Real kd) {
+            t.setGains(arg::real(kp, "kp"), arg::real(kd, "kd"));
+          },
+          "kp"_a, "kd"_a,
+          "Sets kp [1/s^2] and kd [1/s].\n\n"
+          "Raises:\n    InvalidInputError: a gain < 0 or not finite (nothing changed).");
 
   nb::class_<ForceRegularisationTask, DynamicsTask>(
       m, "ForceRegularisationTask",
       "[0 I] x = f_ref: the contact forces towards the dynamics' references.")
-      .def(nb::init<std::string, Dyn>(), "name"_a, "dynamics"_a,
-           "Every contact force towards its reference [N, N.m] (set_force_reference).\n\n"
-           "Raises:\n    InvalidInputError: no dynamics, no contacts.");
+      .def(
+          "__init__",
+          [](ForceRegularisationTask* self, arg::Name name, arg::DynamicsObject dynamics) {
+            new (self)
+                ForceRegularisationTask(arg::name(name, "a task name"), dynamicsArgument(dynamics));
+          },
+          "name"_a, "dynamics"_a,
+          "Every contact force towards its reference [N, N.m] (set_force_reference).\n\n"
+          "Raises:\n    InvalidInputError: no dynamics, no contacts.");
 }

@@ -18,7 +18,7 @@ import tempfile
 from pathlib import Path
 
 # The stub name of each strict type, as the stubs write it.
-_TYPES = {"ArrayLike": "ArrayLike", "object": "object"}
+_TYPES = {"Mask": "Sequence[bool]", "Names": "Sequence[str]"}
 _STRICT = re.compile(r"strict\.(\w+)( \| None)?( \| None)?")
 
 

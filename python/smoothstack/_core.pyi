@@ -1369,7 +1369,7 @@ class FrameAccelerationTarget:
     a* = a_ref - kp log6(T*^-1 T) - kd (nu - nu_ref), in the frame's LOCAL axes.
     """
 
-    def __init__(self, placement: Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order='F')] | None = None, velocity: Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')] = ..., acceleration: Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')] = ..., kp: float = 0.0, kd: float = 0.0) -> None:
+    def __init__(self, placement: ArrayLike | None = None, velocity: ArrayLike = ..., acceleration: ArrayLike = ..., kp: float = 0.0, kd: float = 0.0) -> None:
         """
         A target: placement T* (4 x 4 homogeneous, world, m; None: identity), velocity nu_ref (6,) [m/s; rad/s] and acceleration a_ref (6,) [m/s^2; rad/s^2] in the frame's LOCAL axes, kp >= 0 [1/s^2], kd >= 0 [1/s].
 
@@ -1384,21 +1384,21 @@ class FrameAccelerationTarget:
         """
 
     @placement.setter
-    def placement(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order='F')], /) -> None: ...
+    def placement(self, arg: ArrayLike, /) -> None: ...
 
     @property
     def velocity(self) -> Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')]:
         """nu_ref (6,) [m/s; rad/s], LOCAL axes; set: finite."""
 
     @velocity.setter
-    def velocity(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')], /) -> None: ...
+    def velocity(self, arg: ArrayLike, /) -> None: ...
 
     @property
     def acceleration(self) -> Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')]:
         """a_ref (6,) [m/s^2; rad/s^2], LOCAL axes; set: finite."""
 
     @acceleration.setter
-    def acceleration(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(6), order='C')], /) -> None: ...
+    def acceleration(self, arg: ArrayLike, /) -> None: ...
 
     @property
     def kp(self) -> float:
@@ -1424,7 +1424,7 @@ class InverseDynamics:
         The dynamics of robot (its own Pinocchio data: the robot's kinematics are not touched).
 
         Raises:
-            InvalidInputError: robot is None.
+            InvalidInputError: robot is not a Robot.
         """
 
     def add_contact(self, name: str, frame: str, type: ContactType = ContactType.FRAME_6D) -> None:
@@ -1457,7 +1457,7 @@ class InverseDynamics:
             UnknownTaskError: no such contact.
         """
 
-    def set_force_reference(self, name: str, f: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> None:
+    def set_force_reference(self, name: str, f: ArrayLike) -> None:
         """
         f_ref of a contact (size,) [N, N.m], for the force regularisation.
 
@@ -1498,7 +1498,7 @@ class InverseDynamics:
     def actuated_indices(self) -> Annotated[NDArray[numpy.int32], dict(shape=(None,), order='C')]:
         """Indices in v of the actuated coordinates (the order of tau)."""
 
-    def compute(self, q: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)], v: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> None:
+    def compute(self, q: ArrayLike, v: ArrayLike) -> None:
         """
         Computes M, h, the contact Jacobians and drifts, level 0 and the torque map at (q (nq,), v (nv,) [m/s, rad/s]).
 
@@ -1543,7 +1543,7 @@ class InverseDynamics:
     def torque_offset(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """t = h_a (na,) [N, N.m]."""
 
-    def torque(self, x: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+    def torque(self, x: ArrayLike) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """
         tau = T x + t (na,) [N, N.m] for x (nx,).
 
@@ -1556,7 +1556,7 @@ class InverseDynamics:
     def effort_limits(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """The model's effort limits on the actuated coordinates (na,) [N, N.m]."""
 
-    def effort_excess(self, tau: Annotated[NDArray[numpy.float64], dict(shape=(None,), writable=False)]) -> float:
+    def effort_excess(self, tau: ArrayLike) -> float:
         """
         max_i (|tau_i| - limit_i) [N, N.m]: <= 0 within the limits.
 
@@ -1696,7 +1696,7 @@ class ComAccelerationTask(DynamicsTask):
     [J_com 0] x = a_ref - kp (c - c*) - kd (c_dot - c_dot*) - Jdot_com v (world axes).
     """
 
-    def __init__(self, name: str, dynamics: InverseDynamics, position: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')] | None = None, kp: float = 0.0, kd: float = 0.0, mask: Sequence[bool] = [True, True, True]) -> None:
+    def __init__(self, name: str, dynamics: InverseDynamics, position: ArrayLike | None = None, kp: float = 0.0, kd: float = 0.0, mask: Sequence[bool] = [True, True, True]) -> None:
         """
         The CoM's acceleration [m/s^2] driven to position c* (3,) [m] (None: the CoM at the last compute, or at q0), kp >= 0 [1/s^2], kd >= 0 [1/s], mask of x, y, z.
 
@@ -1724,7 +1724,7 @@ class ComAccelerationTask(DynamicsTask):
     def kd(self) -> float:
         """kd [1/s]."""
 
-    def set_target(self, position: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], velocity: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')] = ..., acceleration: Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')] = ...) -> None:
+    def set_target(self, position: ArrayLike, velocity: ArrayLike = ..., acceleration: ArrayLike = ...) -> None:
         """
         Sets c* [m], c_dot* [m/s], a_ref [m/s^2].
 
@@ -1743,7 +1743,7 @@ class ComAccelerationTask(DynamicsTask):
 class PostureAccelerationTask(DynamicsTask):
     """[I_j 0] x = -kp difference(q*, q)_j - kd v_j over the task's joints."""
 
-    def __init__(self, name: str, dynamics: InverseDynamics, target: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')] | None = None, kp: float = 0.0, kd: float = 0.0, joints: Sequence[str] = []) -> None:
+    def __init__(self, name: str, dynamics: InverseDynamics, target: ArrayLike | None = None, kp: float = 0.0, kd: float = 0.0, joints: Sequence[str] = []) -> None:
         """
         The joints' accelerations [rad/s^2, m/s^2] driven to target (nq,) (None: q0), kp >= 0 [1/s^2], kd >= 0 [1/s]; joints: [] for every actuated joint.
 
@@ -1763,7 +1763,7 @@ class PostureAccelerationTask(DynamicsTask):
         """
 
     @target.setter
-    def target(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], /) -> None: ...
+    def target(self, arg: ArrayLike, /) -> None: ...
 
     @property
     def kp(self) -> float:

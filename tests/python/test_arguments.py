@@ -159,3 +159,71 @@ def test_a_strided_configuration_is_read_as_its_values():
         robot.integrate(buffer[::2], np.ones(robot.nv), 0.1),
         robot.integrate(robot.q0.copy(), np.ones(robot.nv), 0.1),
     )
+
+
+# ----------------------------------------------------------------------------- torque level
+
+
+@pytest.fixture(scope="module")
+def talos():
+    robot = ss.Robot.from_example("talos")
+    d = ss.InverseDynamics(robot)
+    d.add_contact("left", "left_sole_link")
+    d.compute(robot.q0, np.zeros(robot.nv))
+    return robot, d
+
+
+TARGET = "ss.FrameAccelerationTarget(kp=1.0)"
+BAD_TORQUE_CALLS = [
+    "ss.InverseDynamics(None)",
+    "ss.InverseDynamics(d)",
+    "d.add_contact(3, 'left_sole_link')",
+    "d.add_contact('right', None)",
+    "d.remove_contact(['left'])",
+    "d.contact(None)",
+    "d.set_force_reference('left', ['0'] * 6)",
+    "d.compute(['0'] * d.nv, np.zeros(d.nv))",
+    "d.compute(robot.q0, None)",
+    "d.torque('x')",
+    "d.effort_excess(np.zeros(d.na, complex))",
+    "ss.FrameAccelerationTarget(kp='1')",
+    "ss.FrameAccelerationTarget(kd=True)",
+    "ss.FrameAccelerationTarget(velocity=np.zeros(5))",
+    "ss.FrameAccelerationTarget(placement=np.eye(3))",
+    "ss.FloatingBaseTask(None, d)",
+    "ss.FloatingBaseTask('fb', robot)",
+    "ss.ContactTask('c', d, 3)",
+    "ss.ZeroForceTask('', d, 'left')",
+    f"ss.FrameAccelerationTask('h', d, 'arm_left_7_link', {TARGET}, mask='xyz')",
+    f"ss.FrameAccelerationTask('h', d, 'arm_left_7_link', {TARGET}, mask=[1, 0, 0, 0, 0, 0])",
+    "ss.FrameAccelerationTask('h', d, 'arm_left_7_link', None)",
+    f"ss.RelativeFrameAccelerationTask('r', d, 'arm_left_7_link', None, {TARGET})",
+    "ss.ComAccelerationTask('com', d, kp='3')",
+    "ss.ComAccelerationTask('com', d, position=[0.0, 0.0])",
+    "ss.ComAccelerationTask('com', d, mask=None)",
+    "ss.PostureAccelerationTask('p', d, kp=True)",
+    "ss.PostureAccelerationTask('p', d, joints='arm_left_1_joint')",
+    "ss.PostureAccelerationTask('p', d, joints=[3])",
+    "ss.ForceRegularisationTask('f', None)",
+]
+
+
+@pytest.mark.parametrize("call", BAD_TORQUE_CALLS)
+def test_the_torque_level_refuses_bad_arguments_with_invalid_input(talos, call):
+    robot, d = talos
+    with pytest.raises(InvalidInputError):
+        eval(call, {"ss": ss, "np": np, "d": d, "robot": robot})
+
+
+def test_a_refused_setter_leaves_the_task_as_it_was(talos):
+    com = ss.ComAccelerationTask("com", talos[1], kp=2.0, kd=1.0)
+    for gains in (("3", 1.0), (True, 1.0), (1.0, None)):
+        with pytest.raises(InvalidInputError):
+            com.set_gains(*gains)
+        assert (com.kp, com.kd) == (2.0, 1.0)
+    target = ss.FrameAccelerationTarget(kp=1.0)
+    with pytest.raises(InvalidInputError):
+        target.kp = True
+    with pytest.raises(InvalidInputError):
+        target.velocity = ["a"] * 6
+    assert target.kp == 1.0 and not target.velocity.any()
