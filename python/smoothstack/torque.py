@@ -29,6 +29,7 @@ import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -37,8 +38,9 @@ import pinocchio as pin
 
 from . import _core
 from .exceptions import InvalidInputError, NumericalError
-from .scenario.problems import Problem, field_name, scenario_error
+from .scenario.problems import Checker, Path_, describe
 from .scenario.reading import read_yaml
+from .scenario.schema import check_stack, length_readers
 
 __all__ = [
     "TorqueScenario",
@@ -53,12 +55,31 @@ __all__ = [
 TORQUE_OPERATIONS = ("push", "insert", "remove", "swap", "release", "make", "target")
 _TASK_TYPES = ("com", "frame", "relative_frame", "posture")
 _MASKS = {
-    "all": [True] * 6,
-    "linear": [True] * 3 + [False] * 3,
-    "angular": [False] * 3 + [True] * 3,
+    "all": (True,) * 6,
+    "linear": (True,) * 3 + (False,) * 3,
+    "angular": (False,) * 3 + (True,) * 3,
 }
 #: A run counts as a fall when the base drops this much below its initial height [m].
 FALL_DROP = 0.15
+# The keys of each section (the top's required ones first).
+_TOP_KEYS = tuple(
+    "robot contacts tasks timeline formulation title description initial rate duration "
+    "simulator stack report".split()
+)
+_STACK_KEYS = ("duration", "profile", "damping", "strategy", "skip_compatible", "mode")
+_TASK_KEYS = ("type", "frame", "reference_frame", "kp", "kd", "damping", "mask", "offset")
+_TASK_FRAMES = {"frame": ("frame",), "relative_frame": ("frame", "reference_frame")}
+_EVENT_KEYS = ("t", "op", "task", "other", "level", "contact", "offset", "over", "duration")
+#: The keys each operation needs besides ``t`` and ``op``.
+_NEEDS = {
+    "push": ("task",),
+    "insert": ("task", "level"),
+    "remove": ("task",),
+    "swap": ("task", "other"),
+    "release": ("contact",),
+    "make": ("contact",),
+    "target": ("task", "offset", "over"),
+}
 
 
 # ---------------------------------------------------------------------- scenario
@@ -113,63 +134,23 @@ class TorqueScenario:
     report_joints: list[str] = field(default_factory=list)
 
 
-class _Check:
-    """Collects the problems of a file, each at its line."""
+def _substeps(rate: float, timestep: float) -> int | None:
+    """Physics steps per control period [1/rate s], or None if it is not a whole number."""
+    n = int(round(1.0 / (rate * timestep)))
+    return n if n >= 1 and abs(n * timestep * rate - 1.0) <= 1e-9 else None
 
-    def __init__(self, label: str, marks: Mapping[tuple, int]) -> None:
-        self.label, self.marks, self.problems = label, marks, []
 
-    def fail(self, path: tuple, message: str) -> None:
-        line = None
-        for k in range(len(path), -1, -1):
-            if path[:k] in self.marks:
-                line = self.marks[path[:k]]
-                break
-        self.problems.append(Problem(self.label, line, field_name(path), message))
+def _mapping(ck: Checker, value: Any, path: Path_, what: str, keys: Any = None) -> Mapping:
+    """``value`` if it is a mapping (its keys checked against ``keys`` if given), else ``{}``."""
+    if not ck.mapping(value, path, what):
+        return {}
+    if keys is not None:
+        ck.keys(value, path, (), keys)
+    return value
 
-    def number(
-        self,
-        data: Mapping,
-        key: str,
-        path: tuple,
-        default: Any = None,
-        low: float = 0.0,
-        strict: bool = False,
-    ) -> float:
-        value = data.get(key, default)
-        ok = (
-            isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-        )
-        if not ok or value < low or (strict and value == low):
-            sign = ">" if strict else ">="
-            self.fail(path + (key,), f"must be a finite number {sign} {low:g}, got {value!r}")
-            return float(default) if isinstance(default, (int, float)) else 1.0
-        return float(value)
 
-    def vector(self, value: Any, n: int, path: tuple) -> tuple[float, ...]:
-        if (
-            not isinstance(value, list)
-            or len(value) != n
-            or not all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-                for v in value
-            )
-        ):
-            self.fail(path, f"must be a list of {n} finite numbers, got {value!r}")
-            return (0.0,) * n
-        return tuple(float(v) for v in value)
-
-    def keys(self, data: Any, path: tuple, allowed: Sequence[str], required: Sequence[str] = ()):
-        if not isinstance(data, dict):
-            self.fail(path, f"must be a mapping, got {data!r}")
-            return {}
-        for key in data:
-            if key not in allowed:
-                self.fail(path + (key,), f"unknown key; expected one of {', '.join(allowed)}")
-        for key in required:
-            if key not in data:
-                self.fail(path, f"missing key {key!r}")
-        return data
+def _tuple(vector: np.ndarray | None) -> tuple[float, ...] | None:
+    return None if vector is None else tuple(vector.tolist())
 
 
 def load_torque_scenario(path: str | Path) -> TorqueScenario:
@@ -180,91 +161,65 @@ def load_torque_scenario(path: str | Path) -> TorqueScenario:
     """
     path = Path(path)
     data, marks = read_yaml(path, str(path))
-    ck = _Check(str(path), marks)
-    top = ck.keys(
-        data,
-        (),
-        (
-            "formulation",
-            "title",
-            "description",
-            "robot",
-            "initial",
-            "rate",
-            "duration",
-            "simulator",
-            "stack",
-            "contacts",
-            "tasks",
-            "timeline",
-            "report",
-        ),
-        ("formulation", "robot", "contacts", "tasks", "timeline"),
-    )
-    if top.get("formulation") != "torque":
-        ck.fail(("formulation",), "must be 'torque' for a torque scenario")
-    robot = top.get("robot", "talos")
-    if not isinstance(robot, str):
-        ck.fail(("robot",), "must be an example-robot-data name")
-    initial = ck.keys(top.get("initial", {}), ("initial",), ("configuration",))
-    rate = ck.number(top, "rate", (), 1000.0, strict=True)
-    duration = ck.number(top, "duration", (), 1.0, strict=True)
-    sim = ck.keys(top.get("simulator", {}), ("simulator",), ("timestep",))
-    timestep = ck.number(sim, "timestep", ("simulator",), 1e-3, strict=True)
-    if (
-        rate > 0
-        and timestep > 0
-        and abs(round(1.0 / (rate * timestep)) * timestep * rate - 1) > 1e-9
-    ):
-        ck.fail(("simulator", "timestep"), "the control period must be a whole number of steps")
-    stack = dict(ck.keys(top.get("stack", {}), ("stack",), tuple(_STACK_KEYS)))
-    for key in ("duration", "damping"):
-        if key in stack:
-            stack[key] = ck.number(stack, key, ("stack",))
-    for key in ("profile", "strategy", "mode"):
-        if key in stack and not isinstance(stack[key], str):
-            ck.fail(("stack", key), f"must be a name, got {stack[key]!r}")
-            del stack[key]
-    if "skip_compatible" in stack and not isinstance(stack["skip_compatible"], bool):
-        ck.fail(("stack", "skip_compatible"), "must be true or false")
-        del stack["skip_compatible"]
-    try:  # the stack's own checks (ranges, names), at the file's line
-        _core.Stack(1, **stack)
-    except InvalidInputError as err:
-        ck.fail(("stack",), f"not a valid stack setting: {err}")
+    ck = Checker(str(path), marks)
+    if not ck.mapping(data, (), "the sections of a torque scenario"):
+        ck.raise_problems()
+    ck.keys(data, (), _TOP_KEYS[:4], _TOP_KEYS)
+    if data.get("formulation") != "torque":
+        ck.add(("formulation",), "must be 'torque' for a torque scenario")
+
+    def section(key: str, what: str, keys: Any = None) -> Mapping:
+        return _mapping(ck, data.get(key, {}), (key,), what, keys)
+
+    def names(key: str) -> tuple[str, ...] | None:
+        # The file's names (also those with a problem), None if the section is not a mapping:
+        # the timeline's names are unknown then, not wrong.
+        return tuple(str(k) for k in data[key]) if isinstance(data.get(key), Mapping) else None
+
+    robot = partial(ck.string, what="an example-robot-data name")
+    top = ck.fields(data, (), {"robot": robot, **length_readers(ck)})
+    initial = section("initial", "the initial state", ("configuration",))
+    sim = section("simulator", "the simulator settings", ("timestep",))
+    seconds = partial(ck.number, positive=True, unit="s", what="a timestep")
+    timestep = ck.fields(sim, ("simulator",), {"timestep": seconds}).get("timestep", 1e-3)
+    rate, duration = top.get("rate", 1000.0), top.get("duration", 1.0)
+    if rate and timestep and _substeps(rate, timestep) is None:
+        ck.add(("simulator", "timestep"), "the control period must be a whole number of steps")
+    # The stack settings the torque level takes, read as the velocity scenarios' are.
+    stack = section("stack", "the stack settings", _STACK_KEYS)
+    stack = check_stack(ck, {k: v for k, v in stack.items() if k in _STACK_KEYS}, ("stack",))
     contacts: dict[str, str] = {}
-    for name, frame in ck.keys(
-        top.get("contacts", {}), ("contacts",), tuple(top.get("contacts", {}) or ())
-    ).items():
-        if not isinstance(frame, str):
-            ck.fail(("contacts", name), "must be the frame's name")
-        else:
+    for name, frame in section("contacts", "the contacts {name: frame}").items():
+        if ck.string(frame, ("contacts", name), what="the frame's name") is not None:
             contacts[str(name)] = frame
     if not contacts:
-        ck.fail(("contacts",), "needs at least one contact")
+        ck.add(("contacts",), "needs at least one contact")
     tasks = {}
-    for name, spec in (top.get("tasks") or {}).items():
+    for name, spec in section("tasks", "the tasks {name: {type: ...}}").items():
         task = _check_task(ck, str(name), spec)
         if task:
             tasks[task.name] = task
-    timeline = [
-        _check_event(ck, i, e, tasks, contacts) for i, e in enumerate(top.get("timeline") or [])
-    ]
-    timeline = [e for e in timeline if e is not None]
-    for i in range(1, len(timeline)):
-        if timeline[i].t < timeline[i - 1].t:
-            ck.fail(("timeline", i, "t"), "times must not decrease")
-    report = ck.keys(top.get("report", {}), ("report",), ("joints",))
+    events = data.get("timeline", [])
+    if not isinstance(events, list):
+        ck.add(("timeline",), f"expected a list of operations, got {describe(events)}")
+        events = []
+    timeline: list[TorqueEvent] = []
+    for i, entry in enumerate(events):
+        event = _check_event(ck, ("timeline", i), entry, names("tasks"), names("contacts"))
+        if event is None:
+            continue
+        if timeline and event.t < timeline[-1].t:
+            ck.add(("timeline", i, "t"), "times must not decrease")
+        timeline.append(event)
+    report = section("report", "the report settings", ("joints",))
     joints = report.get("joints", [])
     if not isinstance(joints, list) or not all(isinstance(j, str) for j in joints):
-        ck.fail(("report", "joints"), "must be a list of joint names")
-        joints = []
-    if ck.problems:
-        raise scenario_error(ck.problems)
+        ck.add(("report", "joints"), f"expected a list of joint names, got {describe(joints)}")
+    ck.raise_problems()
     return TorqueScenario(
         file=str(path),
-        title=str(top.get("title", path.stem)),
-        robot=robot,
+        title=str(data.get("title", path.stem)),
+        robot=top.get("robot", "talos"),
         configuration=str(initial.get("configuration", "half_sitting")),
         rate=rate,
         duration=duration,
@@ -277,83 +232,96 @@ def load_torque_scenario(path: str | Path) -> TorqueScenario:
     )
 
 
-_STACK_KEYS = ("duration", "profile", "damping", "strategy", "skip_compatible", "mode")
+def _mask(ck: Checker, value: Any, path: Path_) -> tuple[bool, ...] | None:
+    """A mask: a name of :data:`_MASKS` or 6 booleans (x, y, z, then the rotations)."""
+    if isinstance(value, list) and len(value) == 6 and all(isinstance(m, bool) for m in value):
+        return tuple(value)
+    if isinstance(value, str) and value in _MASKS:
+        return _MASKS[value]
+    ck.add(path, f"expected one of {', '.join(_MASKS)} or 6 booleans, got {describe(value)}")
+    return None
 
 
-def _check_task(ck: _Check, name: str, spec: Any) -> TorqueTaskSpec | None:
+def _check_task(ck: Checker, name: str, spec: Any) -> TorqueTaskSpec | None:
     path = ("tasks", name)
-    spec = ck.keys(
+    if not ck.mapping(spec, path, f"the parameters of task {name!r}"):
+        return None
+    kind = ck.string(spec.get("type"), path + ("type",), _TASK_TYPES)
+    context = f"for a task of type '{kind}'" if kind else ""
+    ck.keys(spec, path, _TASK_FRAMES.get(kind, ()), _TASK_KEYS, context)
+    if kind is None:
+        return None
+    frame = partial(ck.string, what="a frame name")
+    got = ck.fields(
         spec,
         path,
-        ("type", "frame", "reference_frame", "kp", "kd", "damping", "mask", "offset"),
-        ("type",),
+        {
+            "kp": partial(ck.number, minimum=0.0, unit="1/s²", what="a gain"),
+            "kd": partial(ck.number, minimum=0.0, unit="1/s", what="a gain"),
+            "damping": partial(ck.number, minimum=0.0, unit="units of J²", what="a damping"),
+            "frame": frame,
+            "reference_frame": frame,
+            "mask": partial(_mask, ck),
+            "offset": partial(
+                _mapping, ck, what="an offset {position, rpy_rad}", keys=("position", "rpy_rad")
+            ),
+        },
     )
-    kind = spec.get("type")
-    if kind not in _TASK_TYPES:
-        ck.fail(path + ("type",), f"must be one of {', '.join(_TASK_TYPES)}, got {kind!r}")
+    offset = ck.fields(
+        got.get("offset") or {},
+        path + ("offset",),
+        {
+            "position": partial(ck.vector, size=3, unit="m"),
+            "rpy_rad": partial(ck.vector, size=3, unit="rad"),
+        },
+    )
+    kp = got.get("kp") or 0.0
+    return TorqueTaskSpec(
+        name,
+        kind,
+        kp,
+        got.get("kd", 2.0 * math.sqrt(kp)),
+        got.get("damping"),
+        got.get("frame"),
+        got.get("reference_frame"),
+        got.get("mask", _MASKS["all"]),
+        _tuple(offset.get("position", np.zeros(3))),
+        _tuple(offset.get("rpy_rad", np.zeros(3))),
+    )
+
+
+def _check_event(
+    ck: Checker, path: Path_, e: Any, tasks: Sequence[str] | None, contacts: Sequence[str] | None
+) -> TorqueEvent | None:
+    """A timeline entry (names among ``tasks`` and ``contacts``), None if it has a problem."""
+    if not ck.mapping(e, path, "an operation {t, op, ...}"):
         return None
-    kp = ck.number(spec, "kp", path, 0.0)
-    kd = ck.number(spec, "kd", path, 2.0 * math.sqrt(kp))
-    damping = ck.number(spec, "damping", path) if "damping" in spec else None
-    frame = spec.get("frame")
-    if kind in ("frame", "relative_frame") and not isinstance(frame, str):
-        ck.fail(path + ("frame",), f"a {kind} task needs the frame's name")
-    reference = spec.get("reference_frame")
-    if kind == "relative_frame" and not isinstance(reference, str):
-        ck.fail(path + ("reference_frame",), "a relative_frame task needs the frame B's name")
-    mask = spec.get("mask", "all")
-    if isinstance(mask, list) and len(mask) == 6 and all(isinstance(m, bool) for m in mask):
-        rows = tuple(mask)
-    elif isinstance(mask, str) and mask in _MASKS:
-        rows = tuple(_MASKS[mask])
-    else:
-        ck.fail(path + ("mask",), f"must be one of {', '.join(_MASKS)} or 6 booleans")
-        rows = tuple(_MASKS["all"])
-    offset = ck.keys(spec.get("offset", {}), path + ("offset",), ("position", "rpy_rad"))
-    position = ck.vector(offset.get("position", [0.0, 0.0, 0.0]), 3, path + ("offset", "position"))
-    rpy = ck.vector(offset.get("rpy_rad", [0.0, 0.0, 0.0]), 3, path + ("offset", "rpy_rad"))
-    return TorqueTaskSpec(name, kind, kp, kd, damping, frame, reference, rows, position, rpy)
-
-
-def _check_event(ck, i, e, tasks, contacts) -> TorqueEvent | None:
-    path = ("timeline", i)
-    e = ck.keys(
+    op = ck.string(e.get("op"), path + ("op",), TORQUE_OPERATIONS)
+    ck.keys(e, path, ("t", *_NEEDS.get(op, ())), _EVENT_KEYS, f"for '{op}'" if op else "")
+    seconds = partial(ck.number, minimum=0.0, unit="s", what="a duration")
+    got = ck.fields(
         e,
         path,
-        ("t", "op", "task", "other", "level", "contact", "offset", "over", "duration"),
-        ("t", "op"),
+        {
+            "t": partial(ck.number, minimum=0.0, unit="s", what="a time"),
+            "task": partial(ck.string, choices=tasks),
+            "other": partial(ck.string, choices=tasks),
+            "level": partial(ck.integer, minimum=0, what="a level"),
+            "contact": partial(ck.string, choices=contacts),
+            "offset": partial(ck.vector, size=3, unit="m"),
+            "over": seconds,
+            "duration": seconds,
+        },
     )
-    op = e.get("op")
-    if op not in TORQUE_OPERATIONS:
-        ck.fail(path + ("op",), f"must be one of {', '.join(TORQUE_OPERATIONS)}, got {op!r}")
+    if (
+        op is None
+        or "t" not in e
+        or any(v is None for v in got.values())
+        or got.get("level", 0) < 0
+    ):
         return None
-    t = ck.number(e, "t", path, 0.0)
-    for key in ("task", "other"):
-        if key in e and e[key] not in tasks:
-            ck.fail(path + (key,), f"no task {e[key]!r} in tasks:")
-    needs = {
-        "push": ("task",),
-        "insert": ("task", "level"),
-        "remove": ("task",),
-        "swap": ("task", "other"),
-        "release": ("contact",),
-        "make": ("contact",),
-        "target": ("task", "offset", "over"),
-    }[op]
-    for key in needs:
-        if key not in e:
-            ck.fail(path, f"{op!r} needs {key!r}")
-    if "contact" in e and e["contact"] not in contacts:
-        ck.fail(path + ("contact",), f"no contact {e['contact']!r} in contacts:")
-    level = e.get("level")
-    if level is not None and (not isinstance(level, int) or isinstance(level, bool) or level < 0):
-        ck.fail(path + ("level",), f"must be an integer >= 0, got {level!r}")
-    offset = ck.vector(e["offset"], 3, path + ("offset",)) if "offset" in e else None
-    over = ck.number(e, "over", path, 0.0)
-    duration = ck.number(e, "duration", path, 0.0) if "duration" in e else None
-    return TorqueEvent(
-        t, op, e.get("task"), e.get("other"), level, e.get("contact"), offset, over, duration
-    )
+    got["offset"] = _tuple(got.get("offset"))
+    return TorqueEvent(op=op, **got)
 
 
 # ---------------------------------------------------------------------- controller
@@ -399,41 +367,28 @@ class TorqueController:
         self.stack = _core.Stack(dyn.nx, **options)
         model = robot.model
         data = model.createData()
+        fid = model.getFrameId
         pin.framesForwardKinematics(model, data, q0)
         self.com0 = pin.centerOfMass(model, data, q0).copy()
-        self.soles = [
-            data.oMf[model.getFrameId(f)].translation.copy() for f in scenario.contacts.values()
-        ]
+        self.soles = [data.oMf[fid(f)].translation.copy() for f in scenario.contacts.values()]
         self.tasks: dict[str, Any] = {}
         self.targets: dict[str, Any] = {}
         for spec in scenario.tasks.values():
             if spec.type == "com":
-                task = _core.ComAccelerationTask(
-                    spec.name, dyn, self.com0 + np.asarray(spec.offset), spec.kp, spec.kd
-                )
-                self.targets[spec.name] = self.com0 + np.asarray(spec.offset)
-            elif spec.type == "frame":
-                M0 = data.oMf[model.getFrameId(spec.frame)]
+                com = self.targets[spec.name] = self.com0 + np.asarray(spec.offset)
+                task = _core.ComAccelerationTask(spec.name, dyn, com, spec.kp, spec.kd)
+            elif spec.type in ("frame", "relative_frame"):
+                M0, frames = data.oMf[fid(spec.frame)], [spec.frame]
+                kind = _core.FrameAccelerationTask
+                if spec.type == "relative_frame":  # the pose of A in B at q0, offset in B's axes
+                    M0 = data.oMf[fid(spec.reference_frame)].actInv(M0)
+                    frames.append(spec.reference_frame)
+                    kind = _core.RelativeFrameAccelerationTask
                 T = pin.SE3(
                     M0.rotation @ _rpy(spec.rotation), M0.translation + np.asarray(spec.offset)
                 )
                 target = _core.FrameAccelerationTarget(T.homogeneous, kp=spec.kp, kd=spec.kd)
-                task = _core.FrameAccelerationTask(
-                    spec.name, dyn, spec.frame, target, list(spec.mask)
-                )
-                self.targets[spec.name] = T
-            elif spec.type == "relative_frame":
-                # The pose of A in B at q0, offset in B's axes.
-                A = data.oMf[model.getFrameId(spec.frame)]
-                B = data.oMf[model.getFrameId(spec.reference_frame)]
-                rel = B.actInv(A)
-                T = pin.SE3(
-                    rel.rotation @ _rpy(spec.rotation), rel.translation + np.asarray(spec.offset)
-                )
-                target = _core.FrameAccelerationTarget(T.homogeneous, kp=spec.kp, kd=spec.kd)
-                task = _core.RelativeFrameAccelerationTask(
-                    spec.name, dyn, spec.frame, spec.reference_frame, target, list(spec.mask)
-                )
+                task = kind(spec.name, dyn, *frames, target, list(spec.mask))
                 self.targets[spec.name] = T
             else:
                 task = _core.PostureAccelerationTask(spec.name, dyn, q0, spec.kp, spec.kd)
@@ -446,10 +401,8 @@ class TorqueController:
         self.rigid = {c: _core.ContactTask(f"contact:{c}", dyn, c) for c in scenario.contacts}
         self.free = {c: _core.ZeroForceTask(f"released:{c}", dyn, c) for c in scenario.contacts}
         self.regularisation = _core.ForceRegularisationTask("force_regularisation", dyn)
-        self.stack.push(self.base, 0.0)
-        for c in scenario.contacts:
-            self.stack.push(self.rigid[c], 0.0)
-        self.stack.push(self.regularisation, 0.0)
+        for task in (self.base, *self.rigid.values(), self.regularisation):
+            self.stack.push(task, 0.0)
         self.first_user_level = 1 + len(scenario.contacts)
         self.moves: dict[str, _MinimumJerk] = {}
         self.pending = list(scenario.timeline)
@@ -582,17 +535,23 @@ def run_torque(
     from .robot import Robot
 
     robot = Robot.from_example(scenario.robot)
-    q0 = place_on_floor(robot, robot.q0, feet=list(scenario.contacts.values()))
+    feet = list(scenario.contacts.values())
+    q0 = place_on_floor(robot, robot.q0, feet=feet)
     rate = scenario.rate if rate is None else float(rate)
     duration = scenario.duration if duration is None else float(duration)
-    substeps = int(round(1.0 / (rate * scenario.timestep)))
-    if substeps < 1 or abs(substeps * scenario.timestep * rate - 1.0) > 1e-9:
+    if not (
+        math.isfinite(rate) and rate > 0 and math.isfinite(duration) and duration * rate >= 0.5
+    ):
+        raise InvalidInputError(
+            f"expected a finite rate > 0 and a duration of at least one control step, got "
+            f"{rate:g} Hz for {duration:g} s"
+        )
+    substeps = _substeps(rate, scenario.timestep)
+    if substeps is None:
         raise InvalidInputError(
             f"the control period 1/{rate:g} s is not a whole number of physics steps"
         )
-    sim = TorqueSimulation(
-        robot, q0, timestep=scenario.timestep, feet=list(scenario.contacts.values())
-    )
+    sim = TorqueSimulation(robot, q0, timestep=scenario.timestep, feet=feet)
     controller = TorqueController(scenario, robot, q0, mode)
     dyn = controller.dynamics
     n = int(round(duration * rate))
@@ -601,7 +560,6 @@ def run_torque(
     rec_f = np.zeros((n, dyn.nf))
     rec_com = np.zeros((n, 3))
     rec_h = np.zeros(n)
-    frames = list(scenario.contacts.values())
     measured = {c: np.zeros((n, 6)) for c in scenario.contacts}
     z0 = float(q0[2])
     fell, fall_time, excess, k = False, None, -np.inf, 0
@@ -618,7 +576,7 @@ def run_torque(
             fell, fall_time = True, t
             break
         wrenches = sim.foot_wrenches()
-        for c, frame in zip(scenario.contacts, frames, strict=False):
+        for c, frame in scenario.contacts.items():
             measured[c][k] = wrenches[frame]
         if q[2] < z0 - FALL_DROP:
             fell, fall_time = True, t
@@ -639,13 +597,18 @@ def run_torque(
         events=events,
         fell=fell,
         fall_time=fall_time,
-        joint_names=[robot.model.names[j] for j in range(2, robot.model.njoints)],
+        joint_names=list(robot.model.names)[2:],
         contacts=list(scenario.contacts),
         effort_excess=excess,
     )
 
 
 # ---------------------------------------------------------------------- metrics and report
+
+
+def _step_changes(run: TorqueRun) -> np.ndarray:
+    r"""The per-step torque change :math:`\|\tau_{k+1} - \tau_k\|_\infty` [N.m], (n - 1,)."""
+    return np.abs(np.diff(run.tau, axis=0)).max(axis=1)
 
 
 def torque_metrics(run: TorqueRun, scenario: TorqueScenario) -> dict[str, Any]:
@@ -656,8 +619,8 @@ def torque_metrics(run: TorqueRun, scenario: TorqueScenario) -> dict[str, Any]:
     operation's (reference moves, ``target``, are not operations: they are smooth by
     themselves); ``typical_change``: the median per-step change over the run.
     """
-    dtau = np.abs(np.diff(run.tau, axis=0)).max(axis=1) if len(run.tau) > 1 else np.zeros(1)
-    changes = [e for e in scenario.timeline if e.op != "target"]  # reference moves are smooth
+    dtau = _step_changes(run) if len(run.tau) > 1 else np.zeros(1)
+    changes = [e for e in scenario.timeline if e.op != "target"]
     ops = []
     for i, e in enumerate(changes):
         if e.t > run.time[-1]:
@@ -683,10 +646,7 @@ def write_torque_report(
     runs: Mapping[str, TorqueRun], scenario: TorqueScenario, outdir: str | Path
 ) -> Path:
     """Figures (torques, contact forces, CoM, per-step torque change), metrics.json, index.html."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .report.figures import _save, plt
 
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
@@ -695,85 +655,51 @@ def write_torque_report(
     colors = {"classic": "tab:red", "smooth": "tab:blue"}
     ops = [e for e in scenario.timeline if e.op != "target"]
 
-    def marks(ax):
-        for e in ops:
-            ax.axvline(e.t, color="0.8", lw=0.6, zorder=0)
+    def rows(n: int, height: float) -> tuple[Any, Any]:
+        fig, axes = plt.subplots(n, 1, figsize=(9, height * n), sharex=True, squeeze=False)
+        return fig, axes[:, 0]
+
+    def finish(fig: Any, axes: Any, name: str, ylabels: list[str], **legend: Any) -> None:
+        for ax, ylabel in zip(axes, ylabels, strict=True):
+            ax.set_ylabel(ylabel, fontsize=8)
+            for e in ops:
+                ax.axvline(e.t, color="0.8", lw=0.6, zorder=0)
+        axes[0].legend(**legend)
+        axes[-1].set_xlabel("t [s]")
+        fig.tight_layout()
+        _save(fig, out / name)
 
     first = next(iter(runs.values()))
     joints = scenario.report_joints or first.joint_names[:3]
-    fig, axes = plt.subplots(
-        len(joints), 1, figsize=(9, 2.2 * len(joints)), sharex=True, squeeze=False
-    )
-    for ax, joint in zip(axes[:, 0], joints, strict=False):
-        j = first.joint_names.index(joint) if joint in first.joint_names else None
+    fig, axes = rows(len(joints), 2.2)
+    for ax, joint in zip(axes, joints, strict=True):
         for mode, run in runs.items():
-            if j is not None:
-                ax.plot(run.time, run.tau[:, j], color=colors.get(mode), lw=0.8, label=mode)
-        ax.set_ylabel(f"τ {joint} [N·m]", fontsize=8)
-        marks(ax)
-    axes[0, 0].legend(fontsize=8)
-    axes[-1, 0].set_xlabel("t [s]")
-    fig.tight_layout()
-    fig.savefig(out / "torques.png", dpi=110)
-    plt.close(fig)
+            if joint in first.joint_names:
+                tau = run.tau[:, first.joint_names.index(joint)]
+                ax.plot(run.time, tau, color=colors.get(mode), lw=0.8, label=mode)
+    finish(fig, axes, "torques.png", [f"τ {joint} [N·m]" for joint in joints], fontsize=8)
 
-    fig, axes = plt.subplots(
-        len(first.contacts), 1, figsize=(9, 2.6 * len(first.contacts)), sharex=True, squeeze=False
-    )
-    for i, (ax, contact) in enumerate(zip(axes[:, 0], first.contacts, strict=False)):
+    fig, axes = rows(len(first.contacts), 2.6)
+    for i, (ax, contact) in enumerate(zip(axes, first.contacts, strict=True)):
         for mode, run in runs.items():
-            ax.plot(
-                run.time,
-                run.force[:, 6 * i + 2],
-                color=colors.get(mode),
-                lw=0.9,
-                label=f"{mode}: commanded",
-            )
-            ax.plot(
-                run.time,
-                run.measured[contact][:, 2],
-                color=colors.get(mode),
-                lw=0.6,
-                ls=":",
-                label=f"{mode}: simulator",
-            )
-        ax.set_ylabel(f"f_z {contact} [N]", fontsize=8)
-        marks(ax)
-    axes[0, 0].legend(fontsize=7, ncol=2)
-    axes[-1, 0].set_xlabel("t [s]")
-    fig.tight_layout()
-    fig.savefig(out / "forces.png", dpi=110)
-    plt.close(fig)
+            c = colors.get(mode)
+            ax.plot(run.time, run.force[:, 6 * i + 2], color=c, lw=0.9, label=f"{mode}: commanded")
+            measured = run.measured[contact][:, 2]
+            ax.plot(run.time, measured, color=c, lw=0.6, ls=":", label=f"{mode}: simulator")
+    finish(fig, axes, "forces.png", [f"f_z {c} [N]" for c in first.contacts], fontsize=7, ncol=2)
 
-    fig, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
+    fig, axes = rows(3, 2.0)
     for a, ax in enumerate(axes):
         for mode, run in runs.items():
             ax.plot(run.time, run.com[:, a], color=colors.get(mode), lw=0.9, label=mode)
-        ax.set_ylabel(f"CoM {'xyz'[a]} [m]", fontsize=8)
-        marks(ax)
-    axes[0].legend(fontsize=8)
-    axes[-1].set_xlabel("t [s]")
-    fig.tight_layout()
-    fig.savefig(out / "com.png", dpi=110)
-    plt.close(fig)
+    finish(fig, axes, "com.png", [f"CoM {axis} [m]" for axis in "xyz"], fontsize=8)
 
-    fig, ax = plt.subplots(figsize=(9, 3))
+    fig, axes = rows(1, 3.0)
     for mode, run in runs.items():
         if len(run.tau) > 1:
-            ax.semilogy(
-                run.time[1:],
-                np.abs(np.diff(run.tau, axis=0)).max(axis=1) + 1e-12,
-                color=colors.get(mode),
-                lw=0.6,
-                label=mode,
-            )
-    ax.set_ylabel("max |Δτ| per step [N·m]", fontsize=8)
-    ax.set_xlabel("t [s]")
-    marks(ax)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "jumps.png", dpi=110)
-    plt.close(fig)
+            dtau = _step_changes(run) + 1e-12
+            axes[0].semilogy(run.time[1:], dtau, color=colors.get(mode), lw=0.6, label=mode)
+    finish(fig, axes, "jumps.png", ["max |Δτ| per step [N·m]"], fontsize=8)
 
     rows = []
     for mode, m in metrics.items():
