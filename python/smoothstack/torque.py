@@ -136,7 +136,7 @@ class TorqueScenario:
 
 def _substeps(rate: float, timestep: float) -> int | None:
     """Physics steps per control period [1/rate s], or None if it is not a whole number."""
-    n = int(round(1.0 / (rate * timestep)))
+    n = int(round(1.0 / (rate * timestep))) if rate * timestep > 0 else 0  # also NaN
     return n if n >= 1 and abs(n * timestep * rate - 1.0) <= 1e-9 else None
 
 
@@ -252,42 +252,34 @@ def _check_task(ck: Checker, name: str, spec: Any) -> TorqueTaskSpec | None:
     if kind is None:
         return None
     frame = partial(ck.string, what="a frame name")
-    got = ck.fields(
-        spec,
-        path,
-        {
-            "kp": partial(ck.number, minimum=0.0, unit="1/s²", what="a gain"),
-            "kd": partial(ck.number, minimum=0.0, unit="1/s", what="a gain"),
-            "damping": partial(ck.number, minimum=0.0, unit="units of J²", what="a damping"),
-            "frame": frame,
-            "reference_frame": frame,
-            "mask": partial(_mask, ck),
-            "offset": partial(
-                _mapping, ck, what="an offset {position, rpy_rad}", keys=("position", "rpy_rad")
-            ),
-        },
-    )
-    offset = ck.fields(
-        got.get("offset") or {},
-        path + ("offset",),
-        {
-            "position": partial(ck.vector, size=3, unit="m"),
-            "rpy_rad": partial(ck.vector, size=3, unit="rad"),
-        },
-    )
-    kp = got.get("kp") or 0.0
-    return TorqueTaskSpec(
-        name,
-        kind,
-        kp,
-        got.get("kd", 2.0 * math.sqrt(kp)),
-        got.get("damping"),
-        got.get("frame"),
-        got.get("reference_frame"),
-        got.get("mask", _MASKS["all"]),
-        _tuple(offset.get("position", np.zeros(3))),
-        _tuple(offset.get("rpy_rad", np.zeros(3))),
-    )
+    readers = {
+        "kp": partial(ck.number, minimum=0.0, unit="1/s²", what="a gain"),
+        "kd": partial(ck.number, minimum=0.0, unit="1/s", what="a gain"),
+        "damping": partial(ck.number, minimum=0.0, unit="units of J²", what="a damping"),
+        "frame": frame,
+        "reference_frame": frame,
+        "mask": partial(_mask, ck),
+        "offset": partial(_offset, ck),
+    }
+    got = {"kp": 0.0, "mask": _MASKS["all"], **ck.fields(spec, path, readers)}
+    if any(v is None for v in got.values()):
+        return None
+    got.setdefault("kd", 2.0 * math.sqrt(got["kp"]))
+    got["offset"], got["rotation"] = got.get("offset", ((0.0, 0.0, 0.0),) * 2)
+    return TorqueTaskSpec(name, kind, **got)
+
+
+def _offset(ck: Checker, value: Any, path: Path_) -> tuple | None:
+    """A task's ``offset``: (position [m], rpy [rad]) of its target from the initial pose."""
+    if not ck.mapping(value, path, "an offset {position, rpy_rad}"):
+        return None
+    ck.keys(value, path, (), ("position", "rpy_rad"))
+    vector = partial(ck.vector, size=3)
+    readers = {"position": partial(vector, unit="m"), "rpy_rad": partial(vector, unit="rad")}
+    got = {"position": np.zeros(3), "rpy_rad": np.zeros(3), **ck.fields(value, path, readers)}
+    if any(v is None for v in got.values()):
+        return None
+    return _tuple(got["position"]), _tuple(got["rpy_rad"])
 
 
 def _check_event(
@@ -313,12 +305,8 @@ def _check_event(
             "duration": seconds,
         },
     )
-    if (
-        op is None
-        or "t" not in e
-        or any(v is None for v in got.values())
-        or got.get("level", 0) < 0
-    ):
+    ok = op is not None and "t" in e and got.get("level", 0) >= 0
+    if not ok or any(v is None for v in got.values()):
         return None
     got["offset"] = _tuple(got.get("offset"))
     return TorqueEvent(op=op, **got)
@@ -539,18 +527,13 @@ def run_torque(
     q0 = place_on_floor(robot, robot.q0, feet=feet)
     rate = scenario.rate if rate is None else float(rate)
     duration = scenario.duration if duration is None else float(duration)
-    if not (
-        math.isfinite(rate) and rate > 0 and math.isfinite(duration) and duration * rate >= 0.5
-    ):
-        raise InvalidInputError(
-            f"expected a finite rate > 0 and a duration of at least one control step, got "
-            f"{rate:g} Hz for {duration:g} s"
-        )
     substeps = _substeps(rate, scenario.timestep)
     if substeps is None:
         raise InvalidInputError(
             f"the control period 1/{rate:g} s is not a whole number of physics steps"
         )
+    if not (math.isfinite(duration) and duration * rate >= 0.5):
+        raise InvalidInputError(f"expected at least one control step, got {duration:g} s")
     sim = TorqueSimulation(robot, q0, timestep=scenario.timestep, feet=feet)
     controller = TorqueController(scenario, robot, q0, mode)
     dyn = controller.dynamics
@@ -655,94 +638,85 @@ def write_torque_report(
     colors = {"classic": "tab:red", "smooth": "tab:blue"}
     ops = [e for e in scenario.timeline if e.op != "target"]
 
-    def rows(n: int, height: float) -> tuple[Any, Any]:
+    images = []
+
+    def figure(n: int, height: float) -> tuple[Any, Any]:
         fig, axes = plt.subplots(n, 1, figsize=(9, height * n), sharex=True, squeeze=False)
         return fig, axes[:, 0]
 
-    def finish(fig: Any, axes: Any, name: str, ylabels: list[str], **legend: Any) -> None:
-        for ax, ylabel in zip(axes, ylabels, strict=True):
-            ax.set_ylabel(ylabel, fontsize=8)
+    def finish(fig: Any, axes: Any, name: str, title: str, **legend: Any) -> None:
+        for ax in axes:
             for e in ops:
                 ax.axvline(e.t, color="0.8", lw=0.6, zorder=0)
         axes[0].legend(**legend)
         axes[-1].set_xlabel("t [s]")
         fig.tight_layout()
         _save(fig, out / name)
+        images.append(f"<h2>{title}</h2><img src='{name}'>")
 
     first = next(iter(runs.values()))
     joints = scenario.report_joints or first.joint_names[:3]
-    fig, axes = rows(len(joints), 2.2)
+    fig, axes = figure(len(joints), 2.2)
     for ax, joint in zip(axes, joints, strict=True):
+        ax.set_ylabel(f"τ {joint} [N·m]", fontsize=8)
         for mode, run in runs.items():
             if joint in first.joint_names:
                 tau = run.tau[:, first.joint_names.index(joint)]
                 ax.plot(run.time, tau, color=colors.get(mode), lw=0.8, label=mode)
-    finish(fig, axes, "torques.png", [f"τ {joint} [N·m]" for joint in joints], fontsize=8)
+    finish(fig, axes, "torques.png", "Torques", fontsize=8)
 
-    fig, axes = rows(len(first.contacts), 2.6)
+    fig, axes = figure(len(first.contacts), 2.6)
     for i, (ax, contact) in enumerate(zip(axes, first.contacts, strict=True)):
+        ax.set_ylabel(f"f_z {contact} [N]", fontsize=8)
         for mode, run in runs.items():
             c = colors.get(mode)
             ax.plot(run.time, run.force[:, 6 * i + 2], color=c, lw=0.9, label=f"{mode}: commanded")
             measured = run.measured[contact][:, 2]
             ax.plot(run.time, measured, color=c, lw=0.6, ls=":", label=f"{mode}: simulator")
-    finish(fig, axes, "forces.png", [f"f_z {c} [N]" for c in first.contacts], fontsize=7, ncol=2)
+    finish(fig, axes, "forces.png", "Contact forces", fontsize=7, ncol=2)
 
-    fig, axes = rows(3, 2.0)
+    fig, axes = figure(3, 2.0)
     for a, ax in enumerate(axes):
+        ax.set_ylabel(f"CoM {'xyz'[a]} [m]", fontsize=8)
         for mode, run in runs.items():
             ax.plot(run.time, run.com[:, a], color=colors.get(mode), lw=0.9, label=mode)
-    finish(fig, axes, "com.png", [f"CoM {axis} [m]" for axis in "xyz"], fontsize=8)
+    finish(fig, axes, "com.png", "Centre of mass", fontsize=8)
 
-    fig, axes = rows(1, 3.0)
+    fig, axes = figure(1, 3.0)
+    axes[0].set_ylabel("max |Δτ| per step [N·m]", fontsize=8)
     for mode, run in runs.items():
         if len(run.tau) > 1:
             dtau = _step_changes(run) + 1e-12
             axes[0].semilogy(run.time[1:], dtau, color=colors.get(mode), lw=0.6, label=mode)
-    finish(fig, axes, "jumps.png", ["max |Δτ| per step [N·m]"], fontsize=8)
+    finish(fig, axes, "jumps.png", "Per-step torque change", fontsize=8)
 
-    rows = []
+    def row(cells: Any, tag: str = "td") -> str:
+        return "<tr>" + "".join(f"<{tag}>{cell}</{tag}>" for cell in cells) + "</tr>"
+
+    head = ["mode", "outcome", "largest per-step |Δτ|∞ [N·m]", "median per-step |Δτ|∞"]
+    rows = [row([*head, "effort excess [N·m]"], "th")]
     for mode, m in metrics.items():
         fell = f"fell at {m['fall_time']:.2f} s" if m["fell"] else "stands"
-        rows.append(
-            f"<tr><td>{mode}</td><td>{fell}</td><td>{m['largest_jump']:.3g}</td><td>{m['typical_change']:.3g}</td><td>{m['effort_excess']:.3g}</td></tr>"
-        )
-    op_rows = []
+        numbers = (m["largest_jump"], m["typical_change"], m["effort_excess"])
+        rows.append(row([mode, fell, *(f"{x:.3g}" for x in numbers)]))
+    op_rows = [row(["t [s]", "operation", *(f"{mode} jump [N·m]" for mode in metrics)], "th")]
     for i, op in enumerate(next(iter(metrics.values()))["operations"]):
-        cells = "".join(
-            f"<td>{metrics[mode]['operations'][i]['jump']:.3g}</td>"
-            if i < len(metrics[mode]["operations"])
-            else "<td>-</td>"
-            for mode in metrics
-        )
-        op_rows.append(f"<tr><td>{op['t']:.2f}</td><td>{op['op']} {op['name']}</td>{cells}</tr>")
-    heads = "".join(f"<th>{mode} jump [N·m]</th>" for mode in metrics)
+        own = [m["operations"][i : i + 1] for m in metrics.values()]  # [] if that run ended first
+        cells = [f"{o[0]['jump']:.3g}" if o else "-" for o in own]
+        op_rows.append(row([f"{op['t']:.2f}", f"{op['op']} {op['name']}", *cells]))
     intro = (
         f"Torque-level stack on the robot simulated in MuJoCo, {scenario.rate:g} Hz control. "
         "Classic applies every operation at once; smooth blends the laws (eq. 18/19), and "
         "releases or makes a contact through a blend of the stacks with the rigid contact and "
         "with its force zero."
     )
-    head = (
-        "<tr><th>mode</th><th>outcome</th><th>largest per-step |Δτ|∞ [N·m]</th>"
-        "<th>median per-step |Δτ|∞</th><th>effort excess [N·m]</th></tr>"
-    )
-    images = "".join(
-        f"<h2>{title}</h2><img src='{name}'>"
-        for title, name in (
-            ("Torques", "torques.png"),
-            ("Contact forces", "forces.png"),
-            ("Centre of mass", "com.png"),
-            ("Per-step torque change", "jumps.png"),
-        )
-    )
     html = (
         f"<!doctype html><html><head><meta charset='utf-8'><title>{scenario.title}</title>"
         f"</head><body><h1>{scenario.title}</h1><p>{intro}</p>"
-        f"<table border='1' cellpadding='3'>{head}{''.join(rows)}</table>"
+        f"<table border='1' cellpadding='3'>{''.join(rows)}</table>"
         "<h2>Per operation: the largest per-step |Δτ|∞, from its request to the next one's</h2>"
-        f"<table border='1' cellpadding='3'><tr><th>t [s]</th><th>operation</th>{heads}</tr>"
-        f"{''.join(op_rows)}</table>{images}</body></html>"
+        f"<table border='1' cellpadding='3'>{''.join(op_rows)}</table>"
+        f"{''.join(images)}</body></html>"
     )
     (out / "index.html").write_text(html)
     return out / "index.html"
