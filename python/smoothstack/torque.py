@@ -140,19 +140,6 @@ def _substeps(rate: float, timestep: float) -> int | None:
     return n if n >= 1 and abs(n * timestep * rate - 1.0) <= 1e-9 else None
 
 
-def _mapping(ck: Checker, value: Any, path: Path_, what: str, keys: Any = None) -> Mapping:
-    """``value`` if it is a mapping (its keys checked against ``keys`` if given), else ``{}``."""
-    if not ck.mapping(value, path, what):
-        return {}
-    if keys is not None:
-        ck.keys(value, path, (), keys)
-    return value
-
-
-def _tuple(vector: np.ndarray | None) -> tuple[float, ...] | None:
-    return None if vector is None else tuple(vector.tolist())
-
-
 def load_torque_scenario(path: str | Path) -> TorqueScenario:
     """Reads and checks a torque scenario file.
 
@@ -169,7 +156,13 @@ def load_torque_scenario(path: str | Path) -> TorqueScenario:
         ck.add(("formulation",), "must be 'torque' for a torque scenario")
 
     def section(key: str, what: str, keys: Any = None) -> Mapping:
-        return _mapping(ck, data.get(key, {}), (key,), what, keys)
+        # The section if it is a mapping (its keys checked against `keys` if given), else {}.
+        value = data.get(key, {})
+        if not ck.mapping(value, (key,), what):
+            return {}
+        if keys is not None:
+            ck.keys(value, (key,), (), keys)
+        return value
 
     def names(key: str) -> tuple[str, ...] | None:
         # The file's names (also those with a problem), None if the section is not a mapping:
@@ -177,13 +170,13 @@ def load_torque_scenario(path: str | Path) -> TorqueScenario:
         return tuple(str(k) for k in data[key]) if isinstance(data.get(key), Mapping) else None
 
     robot = partial(ck.string, what="an example-robot-data name")
-    top = ck.fields(data, (), {"robot": robot, **length_readers(ck)})
+    top = {"robot": "talos", "rate": 1000.0, "duration": 1.0}
+    top |= ck.fields(data, (), {"robot": robot, **length_readers(ck)})
     initial = section("initial", "the initial state", ("configuration",))
     sim = section("simulator", "the simulator settings", ("timestep",))
     seconds = partial(ck.number, positive=True, unit="s", what="a timestep")
     timestep = ck.fields(sim, ("simulator",), {"timestep": seconds}).get("timestep", 1e-3)
-    rate, duration = top.get("rate", 1000.0), top.get("duration", 1.0)
-    if rate and timestep and _substeps(rate, timestep) is None:
+    if top["rate"] and timestep and _substeps(top["rate"], timestep) is None:
         ck.add(("simulator", "timestep"), "the control period must be a whole number of steps")
     # The stack settings the torque level takes, read as the velocity scenarios' are.
     stack = section("stack", "the stack settings", _STACK_KEYS)
@@ -219,16 +212,14 @@ def load_torque_scenario(path: str | Path) -> TorqueScenario:
     return TorqueScenario(
         file=str(path),
         title=str(data.get("title", path.stem)),
-        robot=top.get("robot", "talos"),
         configuration=str(initial.get("configuration", "half_sitting")),
-        rate=rate,
-        duration=duration,
         timestep=timestep,
         stack=stack,
         contacts=contacts,
         tasks=tasks,
         timeline=timeline,
         report_joints=list(joints),
+        **top,
     )
 
 
@@ -279,7 +270,7 @@ def _offset(ck: Checker, value: Any, path: Path_) -> tuple | None:
     got = {"position": np.zeros(3), "rpy_rad": np.zeros(3), **ck.fields(value, path, readers)}
     if any(v is None for v in got.values()):
         return None
-    return _tuple(got["position"]), _tuple(got["rpy_rad"])
+    return tuple(map(float, got["position"])), tuple(map(float, got["rpy_rad"]))
 
 
 def _check_event(
@@ -291,24 +282,22 @@ def _check_event(
     op = ck.string(e.get("op"), path + ("op",), TORQUE_OPERATIONS)
     ck.keys(e, path, ("t", *_NEEDS.get(op, ())), _EVENT_KEYS, f"for '{op}'" if op else "")
     seconds = partial(ck.number, minimum=0.0, unit="s", what="a duration")
-    got = ck.fields(
-        e,
-        path,
-        {
-            "t": partial(ck.number, minimum=0.0, unit="s", what="a time"),
-            "task": partial(ck.string, choices=tasks),
-            "other": partial(ck.string, choices=tasks),
-            "level": partial(ck.integer, minimum=0, what="a level"),
-            "contact": partial(ck.string, choices=contacts),
-            "offset": partial(ck.vector, size=3, unit="m"),
-            "over": seconds,
-            "duration": seconds,
-        },
-    )
+    readers = {
+        "t": partial(ck.number, minimum=0.0, unit="s", what="a time"),
+        "task": partial(ck.string, choices=tasks),
+        "other": partial(ck.string, choices=tasks),
+        "level": partial(ck.integer, minimum=0, what="a level"),
+        "contact": partial(ck.string, choices=contacts),
+        "offset": partial(ck.vector, size=3, unit="m"),
+        "over": seconds,
+        "duration": seconds,
+    }
+    got = ck.fields(e, path, readers)
     ok = op is not None and "t" in e and got.get("level", 0) >= 0
     if not ok or any(v is None for v in got.values()):
         return None
-    got["offset"] = _tuple(got.get("offset"))
+    if "offset" in got:
+        got["offset"] = tuple(map(float, got["offset"]))
     return TorqueEvent(op=op, **got)
 
 
@@ -451,21 +440,13 @@ class TorqueController:
             else:
                 R = self.targets[name].rotation
                 T = pin.SE3(R, p)
-                task.target = _core.FrameAccelerationTarget(
-                    T.homogeneous,
-                    np.r_[R.T @ dp, 0, 0, 0],
-                    np.r_[R.T @ ddp, 0, 0, 0],
-                    spec.kp,
-                    spec.kd,
-                )
+                v, a = np.r_[R.T @ dp, 0, 0, 0], np.r_[R.T @ ddp, 0, 0, 0]  # in the target's axes
+                task.target = _core.FrameAccelerationTarget(T.homogeneous, v, a, spec.kp, spec.kd)
                 self.targets[name] = T
             if t >= move.t0 + move.T:
                 del self.moves[name]
-        com = next(
-            (self.targets[n] for n, sp in self.scenario.tasks.items() if sp.type == "com"),
-            self.com0,
-        )
-        self.force_references(np.asarray(com))
+        coms = [self.targets[n] for n, sp in self.scenario.tasks.items() if sp.type == "com"]
+        self.force_references(np.asarray(coms[0] if coms else self.com0))
 
     def step(
         self, t: float, dt: float, q: np.ndarray, v: np.ndarray
