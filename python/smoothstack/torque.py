@@ -499,13 +499,14 @@ def run_torque(
     Returns:
         The run; it stops early if the robot falls (:data:`FALL_DROP`) or the simulation
         diverges.
+
+    Raises:
+        InvalidInputError: A rate whose period is not a whole number of physics steps (or not
+            finite and > 0), or a duration under one control step; before anything is built.
     """
     from .physics import TorqueSimulation, place_on_floor
     from .robot import Robot
 
-    robot = Robot.from_example(scenario.robot)
-    feet = list(scenario.contacts.values())
-    q0 = place_on_floor(robot, robot.q0, feet=feet)
     rate = scenario.rate if rate is None else float(rate)
     duration = scenario.duration if duration is None else float(duration)
     substeps = _substeps(rate, scenario.timestep)
@@ -515,6 +516,9 @@ def run_torque(
         )
     if not (math.isfinite(duration) and duration * rate >= 0.5):
         raise InvalidInputError(f"expected at least one control step, got {duration:g} s")
+    robot = Robot.from_example(scenario.robot)
+    feet = list(scenario.contacts.values())
+    q0 = place_on_floor(robot, robot.q0, feet=feet)
     sim = TorqueSimulation(robot, q0, timestep=scenario.timestep, feet=feet)
     controller = TorqueController(scenario, robot, q0, mode)
     dyn = controller.dynamics

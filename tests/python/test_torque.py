@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from smoothstack.exceptions import ScenarioError
+from smoothstack.exceptions import InvalidInputError, ScenarioError
 
 torque = pytest.importorskip("smoothstack.torque")
 pytest.importorskip("mujoco")
@@ -155,6 +155,117 @@ def test_bad_files_are_refused_at_their_line(tmp_path, change, field):
         torque.load_torque_scenario(path)
     problems = err.value.problems
     assert any(p.field == field and p.line is not None for p in problems), problems
+
+
+def refused(tmp_path, *changes):
+    """The problems of SHORT with each (old, new) change made, by field."""
+    text = SHORT
+    for old, new in changes:
+        assert old in text, old
+        text = text.replace(old, new)
+    path = tmp_path / "bad.yaml"
+    path.write_text(text.format(rate=1000))
+    with pytest.raises(ScenarioError) as err:
+        torque.load_torque_scenario(path)
+    lines = path.read_text().splitlines()
+    for p in err.value.problems:
+        assert p.file == str(path)
+    return {p.field: p for p in err.value.problems}, lines
+
+
+@pytest.mark.parametrize(
+    "old, new, field, words",
+    [
+        ("rate: {rate}", "rate: fast", "rate", "expected a rate > 0 [Hz], got str 'fast'"),
+        ("op: release, contact: left_foot", "op: release", "timeline[7].contact", "is required"),
+        (
+            "op: release, contact: left_foot",
+            "op: release, contact: nose",
+            "timeline[7].contact",
+            "unknown value 'nose'",
+        ),
+        ("kd: 20, damping", "kd: 20, dampng", "tasks.left_foot.dampng", "did you mean 'damping'"),
+        (
+            "position: [0.08, 0.0, 0.04]",
+            "position: [0.08, 0.0]",
+            "tasks.right_hand.offset.position",
+            "a list of 3 numbers [m], got a list of 2",
+        ),
+        ("kp: 10, kd: 6", "kp: 10, kd: -6", "tasks.posture.kd", "expected a gain >= 0 [1/s]"),
+        (
+            "level: 3}}\n  - {{t: 0.2",
+            "level: 1.5}}\n  - {{t: 0.2",
+            "timeline[4].level",
+            "expected a level >= 0, got float 1.5",
+        ),
+        (
+            "stack: {{duration: 0.2,",
+            "stack: {{profile: wobbly, duration: 0.2,",
+            "stack.profile",
+            "unknown value 'wobbly'",
+        ),
+        ("mask: angular", "mask: sideways", "tasks.chest.mask", "or 6 booleans"),
+    ],
+)
+def test_a_bad_field_is_named_with_its_line_and_what_was_expected(tmp_path, old, new, field, words):
+    problems, lines = refused(tmp_path, (old, new))
+    assert field in problems, problems
+    p = problems[field]
+    assert words in p.message, p
+    # The line is the one of the changed text (all of SHORT's flow mappings are on one line).
+    text = new.split("\n")[0].replace("{{", "{").replace("}}", "}")
+    assert text in lines[p.line - 1], (p, lines[p.line - 1])
+
+
+def test_every_problem_of_a_file_is_reported_at_once(tmp_path):
+    problems, _ = refused(
+        tmp_path,
+        ("rate: {rate}", "rate: -5"),
+        ("type: com", "type: spin"),
+        ("op: release, contact: left_foot", "op: release, contact: nose"),
+        ("simulator: {{timestep: 0.0005}}", "simulator: {{timestep: 0.0005, solver: x}}"),
+    )
+    assert {"rate", "tasks.com.type", "timeline[7].contact", "simulator.solver"} <= set(problems)
+    # A task with a problem is not a second problem where the timeline names it.
+    assert not any(f.startswith("timeline[0]") for f in problems), problems
+
+
+@pytest.mark.parametrize("section", ["tasks", "timeline"])
+def test_a_section_of_the_wrong_type_is_a_problem_at_its_line(tmp_path, section):
+    # Was a TypeError / AttributeError; the section's entries follow under another key.
+    problems, lines = refused(tmp_path, (f"\n{section}:\n", f"\n{section}: 3\nold_{section}:\n"))
+    assert "expected" in problems[section].message
+    assert lines[problems[section].line - 1] == f"{section}: 3"
+    assert "did you mean" in problems[f"old_{section}"].message
+
+
+def test_a_decreasing_time_is_named_at_its_own_entry(tmp_path):
+    # Entry 4 is refused (left out); entry 7 is still named by its index in the file.
+    problems, _ = refused(
+        tmp_path,
+        ("op: insert, task: right_hand, level: 3", "op: jump, task: right_hand"),
+        ("{{t: 1.5, op: release", "{{t: 0.7, op: release"),
+    )
+    assert "timeline[4].op" in problems
+    assert problems["timeline[7].t"].message == "times must not decrease"
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"rate": 0.0},
+        {"rate": float("nan")},
+        {"rate": -1000.0},
+        {"rate": 300.0},  # 1/300 s is not a whole number of 0.5 ms steps
+        {"duration": 0.0},
+        {"duration": 1e-4},  # under one control step
+        {"duration": float("inf")},
+    ],
+)
+def test_a_run_refuses_a_bad_rate_or_duration(tmp_path, kwargs):
+    sc = scenario(tmp_path)
+    with pytest.raises(InvalidInputError):
+        torque.run_torque(sc, "smooth", **kwargs)
 
 
 def test_the_command_line_validates_runs_and_compares_a_torque_scenario(tmp_path, capsys):
