@@ -28,7 +28,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -69,7 +69,6 @@ _TOP_KEYS = tuple(
 _STACK_KEYS = ("duration", "profile", "damping", "strategy", "skip_compatible", "mode")
 _TASK_KEYS = ("type", "frame", "reference_frame", "kp", "kd", "damping", "mask", "offset")
 _TASK_FRAMES = {"frame": ("frame",), "relative_frame": ("frame", "reference_frame")}
-_EVENT_KEYS = ("t", "op", "task", "other", "level", "contact", "offset", "over", "duration")
 #: The keys each operation needs besides ``t`` and ``op``.
 _NEEDS = {
     "push": ("task",),
@@ -114,6 +113,9 @@ class TorqueEvent:
     offset: tuple[float, float, float] | None = None
     over: float = 0.0
     duration: float | None = None
+
+
+_EVENT_KEYS = tuple(f.name for f in fields(TorqueEvent))  # the keys of a timeline entry
 
 
 @dataclass
@@ -404,14 +406,11 @@ class TorqueController:
         elif event.op == "make":
             s.replace(f"released:{event.contact}", self.rigid[event.contact], d)
         else:  # target: a minimum-jerk move of the task's target position
-            spec = self.scenario.tasks[event.task]
-            now = self.targets[event.task]
-            start = now if spec.type == "com" else now.translation
-            if event.task in self.moves:
-                start = self.moves[event.task](t)[0]
-            self.moves[event.task] = _MinimumJerk(
-                start, start + np.asarray(event.offset), t, event.over
-            )
+            name, now = event.task, self.targets[event.task]
+            start = now if self.scenario.tasks[name].type == "com" else now.translation
+            if name in self.moves:  # from where the move under way is
+                start = self.moves[name](t)[0]
+            self.moves[name] = _MinimumJerk(start, start + np.asarray(event.offset), t, event.over)
 
     def force_references(self, com: np.ndarray) -> None:
         """Sets each sole's share of the weight as its force reference.
@@ -439,10 +438,9 @@ class TorqueController:
                 self.targets[name] = p
             else:
                 R = self.targets[name].rotation
-                T = pin.SE3(R, p)
+                T = self.targets[name] = pin.SE3(R, p)
                 v, a = np.r_[R.T @ dp, 0, 0, 0], np.r_[R.T @ ddp, 0, 0, 0]  # in the target's axes
                 task.target = _core.FrameAccelerationTarget(T.homogeneous, v, a, spec.kp, spec.kd)
-                self.targets[name] = T
             if t >= move.t0 + move.T:
                 del self.moves[name]
         coms = [self.targets[n] for n, sp in self.scenario.tasks.items() if sp.type == "com"]
@@ -625,8 +623,11 @@ def write_torque_report(
 
     images = []
 
-    def figure(n: int, height: float) -> tuple[Any, Any]:
+    def figure(ylabels: list[str], height: float) -> tuple[Any, Any]:
+        n = len(ylabels)
         fig, axes = plt.subplots(n, 1, figsize=(9, height * n), sharex=True, squeeze=False)
+        for ax, ylabel in zip(axes[:, 0], ylabels, strict=True):
+            ax.set_ylabel(ylabel, fontsize=8)
         return fig, axes[:, 0]
 
     def finish(fig: Any, axes: Any, name: str, title: str, **legend: Any) -> None:
@@ -641,18 +642,16 @@ def write_torque_report(
 
     first = next(iter(runs.values()))
     joints = scenario.report_joints or first.joint_names[:3]
-    fig, axes = figure(len(joints), 2.2)
+    fig, axes = figure([f"τ {joint} [N·m]" for joint in joints], 2.2)
     for ax, joint in zip(axes, joints, strict=True):
-        ax.set_ylabel(f"τ {joint} [N·m]", fontsize=8)
         for mode, run in runs.items():
             if joint in first.joint_names:
                 tau = run.tau[:, first.joint_names.index(joint)]
                 ax.plot(run.time, tau, color=colors.get(mode), lw=0.8, label=mode)
     finish(fig, axes, "torques.png", "Torques", fontsize=8)
 
-    fig, axes = figure(len(first.contacts), 2.6)
+    fig, axes = figure([f"f_z {contact} [N]" for contact in first.contacts], 2.6)
     for i, (ax, contact) in enumerate(zip(axes, first.contacts, strict=True)):
-        ax.set_ylabel(f"f_z {contact} [N]", fontsize=8)
         for mode, run in runs.items():
             c = colors.get(mode)
             ax.plot(run.time, run.force[:, 6 * i + 2], color=c, lw=0.9, label=f"{mode}: commanded")
@@ -660,15 +659,13 @@ def write_torque_report(
             ax.plot(run.time, measured, color=c, lw=0.6, ls=":", label=f"{mode}: simulator")
     finish(fig, axes, "forces.png", "Contact forces", fontsize=7, ncol=2)
 
-    fig, axes = figure(3, 2.0)
+    fig, axes = figure([f"CoM {axis} [m]" for axis in "xyz"], 2.0)
     for a, ax in enumerate(axes):
-        ax.set_ylabel(f"CoM {'xyz'[a]} [m]", fontsize=8)
         for mode, run in runs.items():
             ax.plot(run.time, run.com[:, a], color=colors.get(mode), lw=0.9, label=mode)
     finish(fig, axes, "com.png", "Centre of mass", fontsize=8)
 
-    fig, axes = figure(1, 3.0)
-    axes[0].set_ylabel("max |Δτ| per step [N·m]", fontsize=8)
+    fig, axes = figure(["max |Δτ| per step [N·m]"], 3.0)
     for mode, run in runs.items():
         if len(run.tau) > 1:
             dtau = _step_changes(run) + 1e-12
