@@ -37,9 +37,10 @@ import numpy as np
 import pinocchio as pin
 
 from . import _core
-from .exceptions import InvalidInputError, NumericalError
+from .exceptions import InvalidInputError, NumericalError, UnknownNameError
 from .scenario.problems import Checker, Path_, describe
 from .scenario.reading import read_yaml
+from .robot import close_matches_message
 from .scenario.schema import check_stack, length_readers
 
 __all__ = [
@@ -67,8 +68,14 @@ _TOP_KEYS = tuple(
     "simulator stack report".split()
 )
 _STACK_KEYS = ("duration", "profile", "damping", "strategy", "skip_compatible", "mode")
-_TASK_KEYS = ("type", "frame", "reference_frame", "kp", "kd", "damping", "mask", "offset")
-_TASK_FRAMES = {"frame": ("frame",), "relative_frame": ("frame", "reference_frame")}
+# The keys of each task type (required, optional); every key given is used.
+_GAINS = ("kp", "kd", "damping")
+_TASK_KEYS = {
+    "com": (("type",), (*_GAINS, "offset")),
+    "frame": (("type", "frame"), (*_GAINS, "mask", "offset")),
+    "relative_frame": (("type", "frame", "reference_frame"), (*_GAINS, "mask", "offset")),
+    "posture": (("type",), _GAINS),
+}
 #: The keys each operation needs besides ``t`` and ``op``.
 _NEEDS = {
     "push": ("task",),
@@ -241,7 +248,8 @@ def _check_task(ck: Checker, name: str, spec: Any) -> TorqueTaskSpec | None:
         return None
     kind = ck.string(spec.get("type"), path + ("type",), _TASK_TYPES)
     context = f"for a task of type '{kind}'" if kind else ""
-    ck.keys(spec, path, _TASK_FRAMES.get(kind, ()), _TASK_KEYS, context)
+    required, optional = _TASK_KEYS.get(kind, (("type",), ()))
+    ck.keys(spec, path, required, optional, context)
     if kind is None:
         return None
     frame = partial(ck.string, what="a frame name")
@@ -480,6 +488,16 @@ class TorqueRun:
     effort_excess: float
 
 
+def _initial_configuration(robot: Any, name: str) -> np.ndarray:
+    """The configuration ``initial.configuration`` names: the robot's q0 for its default."""
+    if name == "half_sitting":  # the robot's reference configuration (q0 of example-robot-data)
+        return robot.q0
+    if name not in robot.configurations:
+        message = close_matches_message("configuration", name, robot.configurations)
+        raise UnknownNameError(f"initial.configuration: {message}")
+    return np.asarray(robot.configurations[name])
+
+
 def run_torque(
     scenario: TorqueScenario,
     mode: str = "smooth",
@@ -501,6 +519,8 @@ def run_torque(
     Raises:
         InvalidInputError: A rate whose period is not a whole number of physics steps (or not
             finite and > 0), or a duration under one control step; before anything is built.
+        UnknownNameError: An ``initial.configuration`` the robot does not have, or a joint of
+            ``report.joints`` it does not have; before anything runs.
     """
     from .physics import TorqueSimulation, place_on_floor
     from .robot import Robot
@@ -516,7 +536,9 @@ def run_torque(
         raise InvalidInputError(f"expected at least one control step, got {duration:g} s")
     robot = Robot.from_example(scenario.robot)
     feet = list(scenario.contacts.values())
-    q0 = place_on_floor(robot, robot.q0, feet=feet)
+    for joint in scenario.report_joints:  # the report's joints, before anything runs
+        robot.joint_id(joint)
+    q0 = place_on_floor(robot, _initial_configuration(robot, scenario.configuration), feet=feet)
     sim = TorqueSimulation(robot, q0, timestep=scenario.timestep, feet=feet)
     controller = TorqueController(scenario, robot, q0, mode)
     dyn = controller.dynamics

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from smoothstack.exceptions import InvalidInputError, ScenarioError
+from smoothstack.exceptions import InvalidInputError, ScenarioError, UnknownNameError
 
 torque = pytest.importorskip("smoothstack.torque")
 pytest.importorskip("mujoco")
@@ -266,6 +266,34 @@ def test_a_run_refuses_a_bad_rate_or_duration(tmp_path, kwargs):
     sc = scenario(tmp_path)
     with pytest.raises(InvalidInputError):
         torque.run_torque(sc, "smooth", **kwargs)
+
+
+@pytest.mark.parametrize(
+    "old, new, field",
+    [  # keys a task type does not use are refused, not ignored
+        ("{{type: com, kp: 40", "{{type: com, mask: all, kp: 40", "tasks.com.mask"),
+        ("{{type: posture, kp: 10", "{{type: posture, offset: {{position: [0, 0, 0]}}, kp: 10",
+         "tasks.posture.offset"),
+        ("frame: torso_2_link,", "frame: torso_2_link, reference_frame: base_link,",
+         "tasks.chest.reference_frame"),
+        ("{{type: com, kp: 40", "{{type: com, frame: base_link, kp: 40", "tasks.com.frame"),
+    ],
+)  # fmt: skip
+def test_a_key_the_task_type_does_not_use_is_refused(tmp_path, old, new, field):
+    problems, _ = refused(tmp_path, (old, new))
+    assert field in problems and problems[field].line is not None, problems
+
+
+def test_the_initial_configuration_and_the_report_joints_are_the_robots(tmp_path):
+    for extra, words in (
+        ("initial: {{configuration: half_sittting}}\n", "configuration 'half_sittting'"),
+        ("report: {{joints: [arm_left_9_joint]}}\n", "joint 'arm_left_9_joint'"),
+    ):
+        path = tmp_path / "bad.yaml"
+        path.write_text((SHORT + extra).format(rate=1000))
+        sc = torque.load_torque_scenario(path)
+        with pytest.raises(UnknownNameError, match=words):
+            torque.run_torque(sc, "smooth", duration=0.01)
 
 
 def test_the_command_line_validates_runs_and_compares_a_torque_scenario(tmp_path, capsys):
