@@ -25,7 +25,7 @@ from .schema import (
     TimelineEntry,
     check_sections,
     check_stack,
-    length_readers,
+    length_keys,
 )
 from .validation import check_steps, replay_timeline
 
@@ -103,7 +103,7 @@ class Scenario:
         ck = Checker("command line", {})
         given = {k: v for k, v in (("rate", rate), ("duration", duration)) if v is not None}
         got = {"rate": self.rate, "duration": self.duration}
-        got |= ck.fields(given, (), length_readers(ck))
+        got |= ck.fields(given, (), {k: key.read for k, key in length_keys(ck).items()})
         r, d = got["rate"], got["duration"]
         if not ck.problems:
             check_steps(ck, float(r), float(d), self._record_width, ("duration",))

@@ -11,7 +11,7 @@ from __future__ import annotations
 import contextlib
 import difflib
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -88,6 +88,29 @@ def describe(value: Any) -> str:
     return f"{type(value).__name__} {value!r}"
 
 
+#: The default of a :class:`Key` whose absence is left out of what :meth:`Checker.section` reads.
+LEFT_OUT: Any = object()
+
+
+@dataclass(frozen=True)
+class Key:
+    """One key of a section's table (see :meth:`Checker.section`).
+
+    Attributes:
+        read: ``read(value, path)``: the value read, or ``None`` if refused (a problem is
+            recorded); ``None`` keeps the file's value as it is.
+        required: Whether the key must be given.
+        default: The value of an absent key; :data:`LEFT_OUT` leaves an absent optional
+            key out (an absent required one is ``None``).
+        missing: The message of an absent required key, instead of ``'key' is required``.
+    """
+
+    read: Callable[[Any, Path_], Any] | None = None
+    required: bool = False
+    default: Any = LEFT_OUT
+    missing: str = ""
+
+
 class Checker:
     """Collects problems, with the line of each field from the YAML node marks."""
 
@@ -156,6 +179,37 @@ class Checker:
         keywords bound); a key that is absent is left out, one that is refused is ``None``.
         """
         return {k: read(value[k], path + (k,)) for k, read in readers.items() if k in value}
+
+    def section(
+        self,
+        value: Mapping[str, Any],
+        path: Path_,
+        table: Mapping[str, Key],
+        context: str = "",
+        out: dict[str, Any] | None = None,
+    ) -> dict[str, Any]:
+        """Check a mapping against its table (key -> :class:`Key`) and read it.
+
+        Unknown and missing keys are problems (as :meth:`keys`, required keys listed
+        first); then every key is read in the table's order, into ``out`` if given (so
+        that a reader may look at the keys read before it).
+
+        Returns:
+            key -> value read (``None`` if refused), or the default of an absent key.
+        """
+        out = {} if out is None else out
+        required = [k for k, key in table.items() if key.required and not key.missing]
+        self.keys(value, path, required, table, context)
+        for name, key in table.items():
+            if name in value:
+                raw = value[name]
+                out[name] = raw if key.read is None else key.read(raw, path + (name,))
+                continue
+            if key.required and key.missing:
+                self.add(path + (name,), key.missing)
+            if key.default is not LEFT_OUT or key.required:
+                out[name] = None if key.default is LEFT_OUT else key.default
+        return out
 
     # -------------------------------------------------------------- scalars
     def number(

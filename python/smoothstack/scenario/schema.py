@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import enum
 import os
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -26,7 +26,7 @@ from .. import _core
 from ..exceptions import InvalidInputError
 from ..runner import _TIME_TOLERANCE, OPERATION_FIELDS, Operation
 from ..stack import DEFAULTS, OPERATIONS
-from .problems import Checker, Path_, Problem, describe, scenario_error, suggest
+from .problems import Checker, Key, Path_, Problem, describe, scenario_error, suggest
 
 TASK_TYPES = ("frame", "relative_frame", "posture", "joint", "com", "linear")
 _UNITS = ("rad", "deg")
@@ -70,37 +70,9 @@ LIMIT_KEYS = {
     "gain": "limit_gain",
     "acceleration": "limit_acceleration",
 }
-
-_TOP_KEYS = (
-    "title",
-    "description",
-    "robot",
-    "nv",
-    "variables",
-    "initial",
-    "rate",
-    "duration",
-    "stack",
-    "limits",
-    "tasks",
-    "timeline",
-    "report",
-)
-_ROBOT_KEYS = ("urdf", "package_dirs", "free_flyer", "srdf", "reference")
-_REPORT_KEYS = ("joint", "velocity_task")
 _ROTATION_KEYS = ("rpy_deg", "rpy_rad", "quaternion", "matrix")
 _CONFIG = "a reference configuration name"
 _FRAMES = ("world", "local")
-
-# Keys of each task type: (required, optional). ``type`` and ``description`` are common.
-_TASK_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
-    "frame": (("frame",), ("target", "mask", "gain", "error", "damping")),
-    "relative_frame": (("frame", "reference_frame"), ("target", "mask", "gain", "damping")),
-    "posture": ((), ("configuration", "joints", "unit", "gain", "damping")),
-    "joint": (("joints",), ("unit", "gain", "damping")),
-    "com": ((), ("target", "mask", "gain", "damping")),
-    "linear": (("J", "ref"), ("damping",)),
-}
 
 # ---------------------------------------------------------------------- specs
 
@@ -229,22 +201,22 @@ def _pose_target(ck: Checker, value: Any, path: Path_) -> tuple | None:
     """A frame target: ('absolute', position, rotation) or ('relative', t, R, frame)."""
     if not ck.mapping(value, path, "a target"):
         return None
-    position = partial(ck.vector, size=3, unit="m")
+    position = Key(partial(ck.vector, size=3, unit="m"))
+    rotations = dict.fromkeys(_ROTATION_KEYS, Key())  # read by _rotation
     if "relative" in value:
         _alone(ck, value, path, ("position", *_ROTATION_KEYS), _POSE_FORMS)
         rel, rpath = value["relative"], path + ("relative",)
         if not ck.mapping(rel, rpath, "a relative target {translation, rpy_deg, frame}"):
             return None
-        ck.keys(rel, rpath, (), ("translation", *_ROTATION_KEYS, "frame"), "in a relative target")
-        got = {"translation": np.zeros(3), "frame": "world"} | ck.fields(
-            rel, rpath, {"translation": position, "frame": partial(ck.string, choices=_FRAMES)}
-        )
+        frame = Key(partial(ck.string, choices=_FRAMES), default="world")
+        keys = {"translation": replace(position, default=np.zeros(3)), **rotations, "frame": frame}
+        got = ck.section(rel, rpath, keys, "in a relative target")
         rot = _rotation(ck, rel, rpath)
         if got["translation"] is None or got["frame"] is None:
             return None
         return ("relative", got["translation"], rot, got["frame"])
-    ck.keys(value, path, (), ("position", *_ROTATION_KEYS, "relative"), "in a target")
-    pos = ck.fields(value, path, {"position": position}).get("position")
+    keys = {"position": position, **rotations, "relative": Key()}
+    pos = ck.section(value, path, keys, "in a target").get("position")
     return ("absolute", pos, _rotation(ck, value, path))
 
 
@@ -304,6 +276,31 @@ def _mask(ck: Checker, axes: str, mask: Any, path: Path_) -> Any:
     return mask
 
 
+def _task_keys(ck: Checker, kind: str) -> dict[str, Key]:
+    """The keys of a task of type ``kind``: each key once, with the types that have it."""
+    frames, targets = ("frame", "relative_frame"), ("frame", "relative_frame", "com")
+    robot = tuple(t for t in TASK_TYPES if t != "linear")
+    frame = Key(partial(ck.string, what="a frame name"), required=True)
+    joints = partial(_joint_values, ck, allow_list=kind == "joint")
+    table = {
+        "type": (Key(required=True), TASK_TYPES),
+        "frame": (frame, frames),
+        "reference_frame": (frame, ("relative_frame",)),
+        "J": (Key(required=True), ("linear",)),  # read with ref (one per row) in check_task
+        "ref": (Key(required=True), ("linear",)),
+        "configuration": (Key(partial(ck.string, what=_CONFIG)), ("posture",)),
+        "joints": (Key(joints, required=kind == "joint"), ("posture", "joint")),
+        "target": (Key(partial(_com_target if kind == "com" else _pose_target, ck)), targets),
+        "mask": (Key(partial(_mask, ck, "xyz" if kind == "com" else "xyzrpy")), targets),
+        "unit": (Key(partial(ck.string, choices=_UNITS)), ("posture", "joint")),
+        "gain": (Key(partial(ck.number, minimum=0.0, unit="1/s", what="a gain")), robot),
+        "error": (Key(partial(ck.string, choices=("log6", "decoupled"))), ("frame",)),
+        "damping": (Key(partial(ck.number, minimum=0.0, unit=_DAMPING_UNIT, what="a damping")),),
+        "description": (Key(),),  # free text
+    }
+    return {k: key for k, (key, *kinds) in table.items() if not kinds or kind in kinds[0]}
+
+
 def check_task(ck: Checker, name: str, value: Any, robot_free: bool) -> TaskSpec | None:
     """Check the parameters of task ``name``: its spec, or ``None``."""
     path: Path_ = ("tasks", name)
@@ -318,40 +315,28 @@ def check_task(ck: Checker, name: str, value: Any, robot_free: bool) -> TaskSpec
     kind = ck.string(value["type"], path + ("type",), TASK_TYPES)
     if kind is None:
         return None
-    required, optional = _TASK_KEYS[kind]
-    ck.keys(
-        value, path, ("type", *required), (*optional, "description"), f"for a task of type '{kind}'"
-    )
-    if robot_free and kind != "linear":
+    keys = _task_keys(ck, kind)
+    needs_robot = robot_free and kind != "linear"
+    if needs_robot:  # its keys are checked, not read
+        keys = {k: replace(key, read=None) for k, key in keys.items()}
+    p = ck.section(value, path, keys, f"for a task of type '{kind}'")
+    if needs_robot:
         ck.add(
             path + ("type",),
             f"a '{kind}' task needs a robot: add 'robot:' at the top of "
             "the file, or use type 'linear' (constant J and ref)",
         )
         return None
-    frame_name = partial(ck.string, what="a frame name")
-    p = ck.fields(
-        value,
-        path,
-        {
-            "gain": partial(ck.number, minimum=0.0, unit="1/s", what="a gain"),
-            "damping": partial(ck.number, minimum=0.0, unit=_DAMPING_UNIT, what="a damping"),
-            "frame": frame_name,
-            "reference_frame": frame_name,
-            "mask": partial(_mask, ck, "xyz" if kind == "com" else "xyzrpy"),
-            "error": partial(ck.string, choices=("log6", "decoupled")),
-            "unit": partial(ck.string, choices=_UNITS),
-            "target": partial(_com_target if kind == "com" else _pose_target, ck),
-            "joints": partial(_joint_values, ck, allow_list=kind == "joint"),
-            "configuration": partial(ck.string, what=_CONFIG),
-        },
-    )
-    if kind == "linear" and "J" in value and "ref" in value:
-        p["J"] = ck.matrix(value["J"], path + ("J",), None, "a Jacobian J (m rows of nv)")
+    for key in ("type", "description"):
+        p.pop(key, None)
+    if kind == "linear":  # ref has one number per row of J: both are read here
+        both = "J" in value and "ref" in value
+        p["J"] = (
+            ck.matrix(p["J"], path + ("J",), None, "a Jacobian J (m rows of nv)") if both else None
+        )
         if p["J"] is not None:
-            p["ref"] = ck.vector(
-                value["ref"], path + ("ref",), p["J"].shape[0], what="numbers (one per row of J)"
-            )
+            rows = p["J"].shape[0]
+            p["ref"] = ck.vector(p["ref"], path + ("ref",), rows, what="numbers (one per row of J)")
     return TaskSpec(name, kind, p, ck.line(path))
 
 
@@ -391,37 +376,40 @@ def check_stack(ck: Checker, value: Any, path: Path_, command_line: bool = False
 
 
 def check_limits(
-    ck: Checker, value: Any, robot_free: bool, nv: int | None
+    ck: Checker, value: Any, robot_free: bool, nv: int | None, stack: Any = None
 ) -> tuple[dict[str, Any], tuple[np.ndarray, np.ndarray] | None]:
     """Check the ``limits:`` section.
 
     With a robot: ``enabled`` (its joint limits, default true), ``margin`` [rad or m],
     ``gain`` in (0, 1] and ``acceleration`` [rad/s²] of the bounds made from them. Without:
-    ``lower`` and ``upper``, nv numbers each (``.inf`` for none), bounds on q̇.
+    ``lower`` and ``upper``, nv numbers each (``.inf`` for none), bounds on q̇. A setting
+    may not be in ``stack`` (the file's ``stack:`` section) too.
 
     Returns:
         The stack settings it gives, and the bounds ``(lower, upper)`` or None.
     """
     path: Path_ = ("limits",)
-    settings: dict[str, Any] = {}
-    bounds = None
     if not ck.mapping(value, path, "the limits {enabled, margin, gain, acceleration}"):
-        return settings, bounds
-    allowed = ("lower", "upper") if robot_free else tuple(LIMIT_KEYS)
-    ck.keys(value, path, (), allowed, "in 'limits'")
+        return {}, None
     if not robot_free:
-        got = ck.fields(value, path, {k: partial(_setting, ck, n) for k, n in LIMIT_KEYS.items()})
-        return {LIMIT_KEYS[k]: v for k, v in got.items() if v is not None}, bounds
-    if nv is None or not ("lower" in value or "upper" in value):
-        return settings, bounds
+        keys = {k: Key(partial(_setting, ck, name)) for k, name in LIMIT_KEYS.items()}
+        got = ck.section(value, path, keys, "in 'limits'")
+        settings = {LIMIT_KEYS[k]: v for k, v in got.items() if v is not None}
+        for name in settings if isinstance(stack, Mapping) else ():
+            if name in stack:
+                ck.add(path, f"'{name}' is given in 'stack' too: give it once")
+        return settings, None
+    got = ck.section(value, path, {"lower": Key(), "upper": Key()}, "in 'limits'")
+    if nv is None or not got:
+        return {}, None
     sides = []
     for key, default in (("lower", -np.inf), ("upper", np.inf)):
-        if value.get(key) is None:
+        if got.get(key) is None:
             sides.append(np.full(nv, default))
             continue
-        side = ck.vector(value[key], path + (key,), nv, "rad/s or m/s", infinite=True)
+        side = ck.vector(got[key], path + (key,), nv, "rad/s or m/s", infinite=True)
         if side is None:
-            return settings, bounds
+            return {}, None
         sides.append(side)
     lower, upper = sides
     bad = np.flatnonzero(lower > upper)
@@ -429,8 +417,8 @@ def check_limits(
         ck.add(
             path, f"lower > upper at index {int(bad[0])} ({lower[bad[0]]:g} > {upper[bad[0]]:g})"
         )
-        return settings, bounds
-    return settings, (lower, upper)
+        return {}, None
+    return {}, (lower, upper)
 
 
 def _setting(ck: Checker, name: str, value: Any, path: Path_) -> Any:
@@ -456,8 +444,13 @@ def _setting(ck: Checker, name: str, value: Any, path: Path_) -> Any:
     return out
 
 
-def check_timeline(ck: Checker, value: Any, duration: float | None) -> list[TimelineEntry]:
-    """Check the ``timeline:`` section: its entries, in time order (bad ones left out)."""
+def check_timeline(
+    ck: Checker, value: Any, duration: float | None, tasks: Sequence[str] = ()
+) -> list[TimelineEntry]:
+    """Check the ``timeline:`` section: its entries, in time order (bad ones left out).
+
+    A task of ``tasks`` that no entry pushes or inserts is a warning.
+    """
     path: Path_ = ("timeline",)
     if not isinstance(value, list):
         ck.add(
@@ -466,15 +459,37 @@ def check_timeline(ck: Checker, value: Any, duration: float | None) -> list[Time
             f"got {describe(value)}",
         )
         return []
-    task = partial(ck.string, what="a task name")
-    readers = {
+    latest = None  # the latest time so far
+
+    def time(value: Any, tpath: Path_) -> float | None:
+        nonlocal latest
+        t = ck.number(value, tpath, minimum=0.0, unit="s", what="a time")
+        if t is None:
+            return None
+        if latest is not None and t < latest - _TIME_TOLERANCE:
+            ck.add(
+                tpath,
+                f"times out of order: t = {t:g} s comes after t = {latest:g} s "
+                "(list the operations in time order)",
+            )
+        elif duration is not None and t >= duration - _TIME_TOLERANCE:
+            ck.add(
+                tpath,
+                f"t = {t:g} s is beyond the duration ({duration:g} s): expected 0 <= t < duration",
+            )
+        latest = t if latest is None else max(latest, t)
+        return t
+
+    task = Key(partial(ck.string, what="a task name"))
+    fields = {
+        "t": Key(time),
+        "op": Key(),  # read first: it says which fields the entry has
         "task": task,
         "other": task,
-        "level": partial(ck.integer, minimum=0, what="a level (0 = highest priority)"),
-        "duration": partial(ck.number, minimum=0.0, unit="s", what="a duration"),
+        "level": Key(partial(ck.integer, minimum=0, what="a level (0 = highest priority)")),
+        "duration": Key(partial(ck.number, minimum=0.0, unit="s", what="a duration")),
     }
     out = []
-    last = None
     for i, item in enumerate(value):
         ipath = path + (i,)
         if not ck.mapping(item, ipath, "an operation {t, op, ...}"):
@@ -493,27 +508,20 @@ def check_timeline(ck: Checker, value: Any, duration: float | None) -> list[Time
         if op is None:
             continue
         required, optional = OPERATION_FIELDS[op]
-        if not ck.keys(item, ipath, ("t", "op", *required), optional, f"for '{op}'"):
-            continue
-        t = ck.number(item["t"], ipath + ("t",), minimum=0.0, unit="s", what="a time")
-        if t is None:
-            continue
-        if last is not None and t < last - _TIME_TOLERANCE:
-            ck.add(
-                ipath + ("t",),
-                f"times out of order: t = {t:g} s comes after t = {last:g} s "
-                "(list the operations in time order)",
-            )
-        elif duration is not None and t >= duration - _TIME_TOLERANCE:
-            ck.add(
-                ipath + ("t",),
-                f"t = {t:g} s is beyond the duration ({duration:g} s): expected 0 <= t < duration",
-            )
-        last = t if last is None else max(last, t)
-        entry = ck.fields(item, ipath, readers)
-        if any(v is None for v in entry.values()):
-            continue
-        out.append(TimelineEntry(i, t, op, line=ck.line(ipath), **entry))
+        keys = {
+            k: replace(key, required=k in ("t", "op", *required))
+            for k, key in fields.items()
+            if k in ("t", "op", *required, *optional)
+        }
+        entry = ck.section(item, ipath, keys, f"for '{op}'")
+        if all(v is not None for v in entry.values()):
+            out.append(TimelineEntry(i, **entry, line=ck.line(ipath)))
+    if not value:
+        ck.add(path, "expected at least one operation")
+    used = {e.task for e in out} | {e.other for e in out}
+    for name in tasks:
+        if name not in used:
+            ck.warn(("tasks", name), f"task {name!r} is never pushed or inserted")
     return out
 
 
@@ -534,8 +542,6 @@ def check_robot_spec(ck: Checker, value: Any, base: Path) -> RobotSpec | None:
             return None
         return RobotSpec(example=value)
     if not ck.mapping(value, path, "an example-robot-data name or {urdf: PATH, ...}"):
-        return None
-    if not ck.keys(value, path, ("urdf",), _ROBOT_KEYS, "in 'robot'"):
         return None
 
     def file(name: Any, fpath: Path_) -> str | None:
@@ -558,48 +564,35 @@ def check_robot_spec(ck: Checker, value: Any, base: Path) -> RobotSpec | None:
         names = [ck.string(d, dpath + (i,), what="a directory") for i, d in enumerate(raw)]
         return tuple(str((base / os.path.expanduser(n)).resolve()) for n in names if n is not None)
 
-    got = ck.fields(
-        value,
-        path,
-        {
-            "urdf": file,
-            "srdf": file,
-            "package_dirs": directories,
-            "free_flyer": ck.boolean,
-            "reference": partial(ck.string, what=_CONFIG),
-        },
-    )
-    if got["urdf"] is None or got.get("srdf", "") is None:
-        return None
-    return RobotSpec(
-        urdf=got["urdf"],
-        package_dirs=got.get("package_dirs", ()),
-        free_flyer=bool(got.get("free_flyer")),
-        srdf=got.get("srdf"),
-        reference=got.get("reference") or "half_sitting",
-    )
+    keys = {  # absent keys take RobotSpec's defaults
+        "urdf": Key(file, required=True),
+        "package_dirs": Key(directories),
+        "free_flyer": Key(ck.boolean),
+        "srdf": Key(file),
+        "reference": Key(partial(ck.string, what=_CONFIG)),
+    }
+    before = len(ck.problems)
+    got = ck.section(value, path, keys, "in 'robot'")
+    return RobotSpec(**got) if len(ck.problems) == before else None
 
 
 def check_initial(ck: Checker, value: Any, robot_free: bool, nv: int | None) -> dict[str, Any]:
     """Check the ``initial:`` section (robot-free: ``q``)."""
     path: Path_ = ("initial",)
-    out: dict[str, Any] = {}
     if not ck.mapping(value, path, "the initial state"):
-        return out
+        return {}
     if robot_free:
-        ck.keys(value, path, (), ("q",), "in 'initial' of a robot-free scenario")
-        if "q" in value and nv is not None:
-            q = ck.vector(value["q"], path + ("q",), nv, what="numbers (one per variable)")
-            if q is not None:
-                out["q"] = q
-        return out
-    ck.keys(value, path, (), ("configuration", "joints", "unit"), "in 'initial'")
-    readers = {
-        "configuration": partial(ck.string, what=_CONFIG),
-        "unit": partial(ck.string, choices=_UNITS),
-        "joints": partial(_joint_values, ck, allow_list=False),
-    }
-    return {k: v for k, v in ck.fields(value, path, readers).items() if v is not None}
+        q = partial(ck.vector, size=nv, what="numbers (one per variable)")
+        keys = {"q": Key(q if nv is not None else lambda v, p: None)}
+        got = ck.section(value, path, keys, "in 'initial' of a robot-free scenario")
+    else:
+        keys = {
+            "configuration": Key(partial(ck.string, what=_CONFIG)),
+            "joints": Key(partial(_joint_values, ck, allow_list=False)),
+            "unit": Key(partial(ck.string, choices=_UNITS)),
+        }
+        got = ck.section(value, path, keys, "in 'initial'")
+    return {k: v for k, v in got.items() if v is not None}
 
 
 def parse_override(text: str) -> tuple[str, Any]:
@@ -621,11 +614,11 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, value
 
 
-def length_readers(ck: Checker) -> dict[str, Any]:
-    """The readers (see :meth:`Checker.fields`) of a run's ``rate`` [Hz] and ``duration`` [s]."""
+def length_keys(ck: Checker) -> dict[str, Key]:
+    """The keys of a run's length: ``rate`` [Hz] (default 500) and ``duration`` [s]."""
     return {
-        "rate": partial(ck.number, positive=True, unit="Hz", what="a rate"),
-        "duration": partial(ck.number, positive=True, unit="s", what="a duration"),
+        "rate": Key(partial(ck.number, positive=True, unit="Hz", what="a rate"), default=500.0),
+        "duration": Key(partial(ck.number, positive=True, unit="s", what="a duration")),
     }
 
 
@@ -646,76 +639,62 @@ def check_sections(ck: Checker, data: Any, file: Path) -> tuple[dict[str, Any], 
             f"timeline) at the top of the file, got {describe(data)}",
         )
         raise scenario_error(ck.problems)
-    ck.keys(data, (), ("duration", "tasks", "timeline"), _TOP_KEYS, "at the top level")
-    text = {
-        "title": partial(ck.string, what="a title"),
-        "description": partial(ck.string, what="text"),
-    }
-    fields: dict[str, Any] = {"title": file.stem, "description": ""}
-    fields.update({k: v for k, v in ck.fields(data, (), text).items() if v})
-
     robot_free = "robot" not in data
-    fields["robot_spec"], nv = None, None
-    if robot_free:
-        if "nv" not in data:
-            ck.add(
-                ("nv",),
-                "missing field: without 'robot', 'nv' (the number of variables) is required",
-            )
-        else:
-            nv = ck.integer(data["nv"], ("nv",), 1, what="a number of variables")
-            nv = None if nv < 1 else nv
-    else:
-        fields["robot_spec"] = check_robot_spec(ck, data["robot"], file.resolve().parent)
-        if "nv" in data:
-            ck.add(
-                ("nv",),
-                "'nv' is for robot-free scenarios; with 'robot' it is the robot's (remove it)",
-            )
-        if "variables" in data:
-            ck.add(("variables",), "'variables' is for robot-free scenarios (remove it)")
-    fields["nv"] = nv
-    fields["variables"] = (
-        _variables(ck, data["variables"], nv) if nv and "variables" in data else []
-    )
-
-    got = ck.fields(data, (), length_readers(ck))
-    fields["rate"] = float(got.get("rate") or 500.0)
-    fields["duration"] = duration = got.get("duration")
-    fields["stack"] = stack = dict(STACK_DEFAULTS)
-    if "stack" in data:
-        stack.update(check_stack(ck, data["stack"], ("stack",)))
-    fields["bounds"] = None
-    if "limits" in data:
-        limit_settings, fields["bounds"] = check_limits(ck, data["limits"], robot_free, nv)
-        for name in limit_settings:
-            if isinstance(data.get("stack"), Mapping) and name in data["stack"]:
-                ck.add(("limits",), f"'{name}' is given in 'stack' too: give it once")
-        stack.update(limit_settings)
-
-    fields["tasks"] = tasks = _tasks(ck, data["tasks"], robot_free, nv) if "tasks" in data else {}
-    fields["timeline"] = []
-    if "timeline" in data:
-        fields["timeline"] = timeline = check_timeline(ck, data["timeline"], duration)
-        if isinstance(data["timeline"], list) and not data["timeline"]:
-            ck.add(("timeline",), "expected at least one operation")
-        used = {e.task for e in timeline} | {e.other for e in timeline}
-        for name in tasks:
-            if name not in used:
-                ck.warn(("tasks", name), f"task {name!r} is never pushed or inserted")
-    fields["initial"] = {}
-    if "initial" in data:
-        fields["initial"] = check_initial(ck, data["initial"], robot_free, nv)
-    fields["report"] = _report(ck, data, tasks)
     # The file's task names, also those whose parameters are wrong (None if the section is
     # not a mapping: then the timeline's names are unknown, not wrong).
     names = list(data["tasks"]) if isinstance(data.get("tasks"), Mapping) else None
-    return fields, names
+    got: dict[str, Any] = {}  # the sections read so far, which the later ones use
+    length = length_keys(ck)
+    keys = {
+        "title": Key(partial(ck.string, what="a title"), default=file.stem),
+        "description": Key(partial(ck.string, what="text"), default=""),
+        "robot": Key(lambda v, p: check_robot_spec(ck, v, file.resolve().parent), default=None),
+        "nv": Key(
+            partial(_nv, ck, robot_free),
+            required=robot_free,
+            default=None,
+            missing="missing field: without 'robot', 'nv' (the number of variables) is required",
+        ),
+        "variables": Key(lambda v, p: _variables(ck, v, got["nv"], robot_free), default=[]),
+        "initial": Key(lambda v, p: check_initial(ck, v, robot_free, got["nv"]), default={}),
+        "rate": length["rate"],
+        "duration": replace(length["duration"], required=True),
+        "stack": Key(partial(check_stack, ck), default={}),
+        "limits": Key(
+            lambda v, p: check_limits(ck, v, robot_free, got["nv"], data.get("stack")),
+            default=({}, None),
+        ),
+        "tasks": Key(lambda v, p: _tasks(ck, v, robot_free, got["nv"]), required=True, default={}),
+        "timeline": Key(
+            lambda v, p: check_timeline(ck, v, got["duration"], got["tasks"]),
+            required=True,
+            default=[],
+        ),
+        "report": Key(lambda v, p: _report(ck, v, got["tasks"], names is not None), default={}),
+    }
+    ck.section(data, (), keys, "at the top level", got)
+    limit_settings, got["bounds"] = got.pop("limits")
+    got["stack"] = {**STACK_DEFAULTS, **got["stack"], **limit_settings}
+    got["robot_spec"] = got.pop("robot")
+    return got, names
 
 
-def _variables(ck: Checker, raw: Any, nv: int) -> list[str]:
+def _nv(ck: Checker, robot_free: bool, raw: Any, path: Path_) -> int | None:
+    """The ``nv:`` of a robot-free scenario (a robot has its own)."""
+    if not robot_free:
+        ck.add(path, "'nv' is for robot-free scenarios; with 'robot' it is the robot's (remove it)")
+        return None
+    nv = ck.integer(raw, path, 1, what="a number of variables")
+    return None if nv < 1 else nv
+
+
+def _variables(ck: Checker, raw: Any, nv: int | None, robot_free: bool) -> list[str]:
     """The ``variables:`` of a robot-free scenario: ``nv`` distinct names."""
-    if (
+    if not robot_free:
+        ck.add(("variables",), "'variables' is for robot-free scenarios (remove it)")
+    elif not nv:  # nv is missing or wrong: a problem already
+        pass
+    elif (
         not isinstance(raw, list)
         or len(raw) != nv
         or not all(isinstance(v, str) and v for v in raw)
@@ -757,14 +736,17 @@ def _tasks(ck: Checker, raw: Any, robot_free: bool, nv: int | None) -> dict[str,
     return tasks
 
 
-def _report(ck: Checker, data: Mapping[str, Any], tasks: Mapping[str, TaskSpec]) -> dict[str, Any]:
-    """The ``report:`` section: the ``joint`` of Figs. 7-8, the ``velocity_task`` of Figs. 3/5."""
-    if "report" not in data or not ck.mapping(data["report"], ("report",), "the report settings"):
+def _report(ck: Checker, value: Any, tasks: Mapping[str, TaskSpec], known: bool) -> dict[str, Any]:
+    """The ``report:`` section: the ``joint`` of Figs. 7-8, the ``velocity_task`` of Figs. 3/5.
+
+    ``known``: whether the file's task names are known (``tasks:`` is a mapping).
+    """
+    path: Path_ = ("report",)
+    if not ck.mapping(value, path, "the report settings"):
         return {}
-    ck.keys(data["report"], ("report",), (), _REPORT_KEYS, "in 'report'")
-    name = partial(ck.string, what="a name")
-    report = ck.fields(data["report"], ("report",), dict.fromkeys(_REPORT_KEYS, name))
+    name = Key(partial(ck.string, what="a name"))
+    report = ck.section(value, path, {"joint": name, "velocity_task": name}, "in 'report'")
     task = report.get("velocity_task")
-    if task is not None and isinstance(data.get("tasks"), Mapping) and task not in tasks:
-        ck.add(("report", "velocity_task"), f"unknown task {task!r}{suggest(task, tasks)}")
+    if task is not None and known and task not in tasks:
+        ck.add(path + ("velocity_task",), f"unknown task {task!r}{suggest(task, tasks)}")
     return report
