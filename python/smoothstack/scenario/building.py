@@ -184,104 +184,76 @@ def build_tasks(ck: Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
         _, trans, rot, frame = target
         return offset_placement(current, pin.SE3(np.eye(3) if rot is None else rot, trans), frame)
 
+    def build(spec: TaskSpec) -> Any:
+        """The task of ``spec``, or ``None`` and a problem."""
+        p, path = spec.params, ("tasks", spec.name)
+        # The task classes' keywords, where the file gives them (the defaults are theirs).
+        options = {k: p[k] for k in ("gain", "damping", "mask", "error") if k in p}
+        if spec.type == "linear":
+            if p["J"].shape[1] != sc.nv:
+                ck.add(
+                    path + ("J",), f"expected rows of nv = {sc.nv} numbers, got {p['J'].shape[1]}"
+                )
+                return None
+            task = LinearTask(spec.name, p["J"], p["ref"])
+            if "damping" in p:
+                task.damping = p["damping"]
+            return task
+        if spec.type in ("frame", "relative_frame"):
+            ids = [frame_id(spec, k) for k in ("frame", "reference_frame") if k in p]
+            if None in ids:
+                return None
+            if spec.type == "frame":
+                target = pose(data.oMf[ids[0]], p.get("target"))
+                return FrameTask(spec.name, robot, ids[0], target, **options)
+            if ids[0] == ids[1]:
+                ck.add(path + ("reference_frame",), "expected a frame other than 'frame'")
+                return None
+            target = pose(data.oMf[ids[1]].actInv(data.oMf[ids[0]]), p.get("target"))
+            return RelativeFrameTask(spec.name, robot, *ids, target, **options)
+        if spec.type == "com":
+            com = np.array(pin.centerOfMass(robot.model, robot.model.createData(), q0))
+            target = p.get("target")
+            if target is not None:
+                com = target[1] if target[0] == "absolute" else com + target[1]
+            return ComTask(spec.name, robot, com, **options)
+        unit, jpath, joints = p.get("unit", "rad"), path + ("joints",), p.get("joints", {})
+        before = len(ck.problems)
+        if spec.type == "posture":
+            base = q0
+            if "configuration" in p:
+                base = reference_configuration(
+                    ck, robot, p["configuration"], path + ("configuration",)
+                )
+                if base is None:
+                    return None
+            target = set_joints(ck, robot, np.asarray(base), joints, unit, jpath, beyond)
+        elif isinstance(joints, list):  # a joint task's joints by name, targets kept
+            target = q0
+            for i, n in enumerate(joints):
+                try:
+                    robot.joint_id(n)
+                except UnknownNameError as exc:
+                    ck.add(jpath + (i,), str(exc))
+        else:
+            target = set_joints(ck, robot, q0, joints, unit, jpath, beyond)
+        if len(ck.problems) > before:
+            return None
+        if spec.type == "posture":
+            return PostureTask(spec.name, robot, target, **options)
+        task = JointTask(spec.name, robot, list(joints), **options)
+        task.target = target[task.q_indices]  # the joints' coordinates, in order
+        return task
+
     out: dict[str, Any] = {}
     for spec in sc.tasks.values():
-        p = spec.params
-        path: Path_ = ("tasks", spec.name)
-        common = {k: p[k] for k in ("gain", "damping") if k in p}
         try:
-            if spec.type == "linear":
-                J, ref = p["J"], p["ref"]
-                if J.shape[1] != sc.nv:
-                    ck.add(
-                        path + ("J",), f"expected rows of nv = {sc.nv} numbers, got {J.shape[1]}"
-                    )
-                    continue
-                task = LinearTask(spec.name, J, ref)
-                if "damping" in p:
-                    task.damping = p["damping"]
-            elif spec.type == "frame":
-                fid = frame_id(spec, "frame")
-                if fid is None:
-                    continue
-                target = pose(data.oMf[fid], p.get("target"))
-                task = FrameTask(
-                    spec.name,
-                    robot,
-                    fid,
-                    target,
-                    error=p.get("error", "log6"),
-                    mask=p.get("mask"),
-                    **common,
-                )
-            elif spec.type == "relative_frame":
-                fa, fb = frame_id(spec, "frame"), frame_id(spec, "reference_frame")
-                if fa is None or fb is None:
-                    continue
-                if fa == fb:
-                    ck.add(path + ("reference_frame",), "expected a frame other than 'frame'")
-                    continue
-                current = data.oMf[fb].actInv(data.oMf[fa])
-                task = RelativeFrameTask(
-                    spec.name,
-                    robot,
-                    fa,
-                    fb,
-                    pose(current, p.get("target")),
-                    mask=p.get("mask"),
-                    **common,
-                )
-            elif spec.type == "com":
-                com = np.array(pin.centerOfMass(robot.model, robot.model.createData(), q0))
-                target = p.get("target")
-                if target is not None:
-                    com = target[1] if target[0] == "absolute" else com + target[1]
-                task = ComTask(spec.name, robot, com, mask=p.get("mask"), **common)
-            elif spec.type == "posture":
-                base = q0
-                if "configuration" in p:
-                    base = reference_configuration(
-                        ck, robot, p["configuration"], path + ("configuration",)
-                    )
-                    if base is None:
-                        continue
-                before = len(ck.problems)
-                target = set_joints(
-                    ck,
-                    robot,
-                    np.asarray(base),
-                    p.get("joints", {}),
-                    p.get("unit", "rad"),
-                    path + ("joints",),
-                    target=beyond,
-                )
-                if len(ck.problems) > before:
-                    continue
-                task = PostureTask(spec.name, robot, target, **common)
-            else:  # joint
-                joints = p["joints"]
-                before = len(ck.problems)
-                if isinstance(joints, list):
-                    names = joints
-                    for i, n in enumerate(names):
-                        try:
-                            robot.joint_id(n)
-                        except UnknownNameError as exc:
-                            ck.add(path + ("joints", i), str(exc))
-                    target_q = q0
-                else:
-                    names = list(joints)
-                    target_q = set_joints(
-                        ck, robot, q0, joints, p.get("unit", "rad"), path + ("joints",), beyond
-                    )
-                if len(ck.problems) > before:
-                    continue
-                task = JointTask(spec.name, robot, names, **common)
-                task.target = target_q[task.q_indices]  # the joints' coordinates, in order
+            task = build(spec)
         except InvalidInputError as exc:
             text = str(exc)
-            key = "mask" if "mask" in text and "mask" in p else None
-            ck.add(path + ((key,) if key else ()), text)
+            key = "mask" if "mask" in text and "mask" in spec.params else None
+            ck.add(("tasks", spec.name) + ((key,) if key else ()), text)
             continue
-        out[spec.name] = task
+        if task is not None:
+            out[spec.name] = task
     return out

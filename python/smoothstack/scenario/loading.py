@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -102,13 +102,12 @@ class Scenario:
         """
         ck = Checker("command line", {})
         given = {k: v for k, v in (("rate", rate), ("duration", duration)) if v is not None}
-        got = {"rate": self.rate, "duration": self.duration}
-        got |= ck.fields(given, (), {k: key.read for k, key in length_keys(ck).items()})
-        r, d = got["rate"], got["duration"]
+        keys = {k: replace(key, default=getattr(self, k)) for k, key in length_keys(ck).items()}
+        got = ck.section(given, (), keys)
         if not ck.problems:
-            check_steps(ck, float(r), float(d), self._record_width, ("duration",))
+            check_steps(ck, got["rate"], got["duration"], self._record_width, ("duration",))
         ck.raise_problems()
-        return float(r), float(d)
+        return float(got["rate"]), float(got["duration"])
 
     # -------------------------------------------------------------- building
     def initial_configuration(self) -> np.ndarray:
@@ -202,16 +201,16 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
         fields["variables"] = list(robot.joint_names)
     elif not fields["variables"]:
         fields["variables"] = [f"v{i}" for i in range(fields["nv"])]  # nv is bounded by J now
-    joint = report.get("joint")
-    if robot is not None and joint is not None and joint not in robot.joint_names:
+    joint, names = report.get("joint"), fields["variables"]
+    if joint is not None and joint not in names:
         from ..robot import close_matches_message
 
-        ck.add(("report", "joint"), close_matches_message("joint", joint, robot.joint_names))
-    elif robot is None and joint is not None and joint not in fields["variables"]:
         ck.add(
             ("report", "joint"),
-            f"unknown variable {joint!r}{suggest(joint, fields['variables'])}; the variables "
-            "are: " + ", ".join(fields["variables"]),
+            close_matches_message("joint", joint, names)
+            if robot is not None
+            else f"unknown variable {joint!r}{suggest(joint, names)}; the variables are: "
+            + ", ".join(names),
         )
     sc = Scenario(
         path=file, robot=robot, warnings=ck.warnings, _marks=marks, _label=label, **fields

@@ -109,21 +109,18 @@ def run_scenario(
     robot, stack, tasks, _, q0 = scenario.build(mode, **overrides)
     settings = scenario.settings(mode, **overrides)
     # Linear tasks are pushed as the core objects themselves, recorded through LinearRecord.
-    record: dict[str, Any] = dict(tasks)
     linear = {n: t for n, t in tasks.items() if isinstance(t, _core.LinearTask)}
-    for name, task in linear.items():
-        record[name] = LinearRecord(task, stack)
+    record = {n: LinearRecord(t, stack) if n in linear else t for n, t in tasks.items()}
     schedule, skipped = [], []
     for e in scenario.timeline:
+        op = e.operation(linear.get(e.task) if e.op in ("push", "insert") else None)
+        if e.op == "replace" and e.other in linear:
+            op = dataclasses.replace(op, other=linear[e.other])
         if e.t >= length - _TIME_TOLERANCE:
             skipped.append(e.operation().as_dict())
         else:
-            pushed = linear.get(e.task) if e.op in ("push", "insert") else None
-            op = e.operation(pushed)
-            if e.op == "replace" and e.other in linear:
-                op = dataclasses.replace(op, other=linear[e.other])
             schedule.append(op)
-    runner_robot = robot if robot is not None else PointRobot(scenario.nv, scenario.variables, q0)
+    spec = scenario.robot_spec
     meta: dict[str, Any] = {
         "mode": settings["mode"],
         "label": label or settings["mode"],
@@ -131,19 +128,17 @@ def run_scenario(
         "title": scenario.title,
         "settings": settings,
         "skipped_operations": skipped,
+        "velocity_unit": "units of q per s",
     }
-    if robot is None:
-        meta["velocity_unit"] = "units of q per s"
-    else:
+    if robot is not None:
         joints = [robot.model.joints[robot.joint_id(n)] for n in robot.joint_names]
         meta["velocity_unit"] = "rad/s, m/s" if any(map(is_prismatic, joints)) else "rad/s"
-    if scenario.robot_spec is not None and scenario.robot_spec.example:
-        meta["robot"] = scenario.robot_spec.example
-    elif scenario.robot_spec is not None:
-        meta["urdf"] = scenario.robot_spec.urdf
+    if spec is not None:
+        meta["robot" if spec.example else "urdf"] = spec.example or spec.urdf
     for key, meta_key in (("joint", "chest_joint"), ("velocity_task", "velocity_task")):
         if scenario.report.get(key):
             meta[meta_key] = scenario.report[key]
+    runner_robot = robot if robot is not None else PointRobot(scenario.nv, scenario.variables, q0)
     run = run_schedule(
         runner_robot,
         stack,

@@ -276,6 +276,14 @@ def _mask(ck: Checker, axes: str, mask: Any, path: Path_) -> Any:
     return mask
 
 
+def _kind(ck: Checker, value: Mapping[str, Any], path: Path_, key: str, kinds: Any) -> Any:
+    """The key that says which other keys a mapping has (a task's type, an entry's op)."""
+    if key not in value:
+        ck.add(path + (key,), f"missing field: '{key}' is required (one of {', '.join(kinds)})")
+        return None
+    return ck.string(value[key], path + (key,), kinds)
+
+
 def _task_keys(ck: Checker, kind: str) -> dict[str, Key]:
     """The keys of a task of type ``kind``: each key once, with the types that have it."""
     frames, targets = ("frame", "relative_frame"), ("frame", "relative_frame", "com")
@@ -306,13 +314,7 @@ def check_task(ck: Checker, name: str, value: Any, robot_free: bool) -> TaskSpec
     path: Path_ = ("tasks", name)
     if not ck.mapping(value, path, f"the parameters of task {name!r}"):
         return None
-    if "type" not in value:
-        ck.add(
-            path + ("type",),
-            "missing field: 'type' is required (one of " + ", ".join(TASK_TYPES) + ")",
-        )
-        return None
-    kind = ck.string(value["type"], path + ("type",), TASK_TYPES)
+    kind = _kind(ck, value, path, "type", TASK_TYPES)
     if kind is None:
         return None
     keys = _task_keys(ck, kind)
@@ -498,13 +500,7 @@ def check_timeline(
         if "name" in item and "task" not in item:
             item["task"] = item.pop("name")  # 'name' is an alias of 'task'
             ck.marks = {**ck.marks, ipath + ("task",): ck.line(ipath + ("name",))}
-        if "op" not in item:
-            ck.add(
-                ipath + ("op",),
-                "missing field: 'op' is required (one of " + ", ".join(OPERATIONS) + ")",
-            )
-            continue
-        op = ck.string(item["op"], ipath + ("op",), OPERATIONS)
+        op = _kind(ck, item, ipath, "op", OPERATIONS)
         if op is None:
             continue
         required, optional = OPERATION_FIELDS[op]
@@ -690,23 +686,17 @@ def _nv(ck: Checker, robot_free: bool, raw: Any, path: Path_) -> int | None:
 
 def _variables(ck: Checker, raw: Any, nv: int | None, robot_free: bool) -> list[str]:
     """The ``variables:`` of a robot-free scenario: ``nv`` distinct names."""
+    names = raw if isinstance(raw, list) and all(isinstance(v, str) and v for v in raw) else []
     if not robot_free:
         ck.add(("variables",), "'variables' is for robot-free scenarios (remove it)")
-    elif not nv:  # nv is missing or wrong: a problem already
-        pass
-    elif (
-        not isinstance(raw, list)
-        or len(raw) != nv
-        or not all(isinstance(v, str) and v for v in raw)
-    ):
+    elif nv and len(names) != nv:  # no nv: a problem already
         ck.add(
-            ("variables",),
-            f"expected a list of {nv} names (one per variable), got {describe(raw)}",
+            ("variables",), f"expected a list of {nv} names (one per variable), got {describe(raw)}"
         )
-    elif len(set(raw)) != nv:
+    elif nv and len(set(names)) != nv:
         ck.add(("variables",), "expected distinct names")
-    else:
-        return list(raw)
+    elif nv:
+        return list(names)
     return []
 
 
