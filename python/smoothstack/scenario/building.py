@@ -51,56 +51,6 @@ def is_prismatic(joint: Any) -> bool:
     return joint.shortname().startswith("JointModelP")
 
 
-def joint_coordinates(
-    ck: Checker,
-    robot: Any,
-    name: str,
-    value: float,
-    unit: str,
-    path: Path_,
-    target: str | None = None,
-) -> np.ndarray | None:
-    """The coordinates of a 1-dof joint for a value (rad or deg for revolute joints, m)."""
-    from ..exceptions import UnknownNameError
-
-    try:
-        jid = robot.joint_id(name)
-    except UnknownNameError as exc:
-        ck.add(path, str(exc))
-        return None
-    jm = robot.model.joints[jid]
-    kind = jm.shortname()
-    if jm.nv != 1 or jm.nq not in (1, 2):
-        ck.add(
-            path,
-            f"joint {name!r} ({kind}) has {jm.nv} degrees of freedom; only 1-dof "
-            "joints can be set by value",
-        )
-        return None
-    prismatic = is_prismatic(jm)
-    angle = math.radians(value) if unit == "deg" and not prismatic else value
-    if jm.nq == 2:  # continuous joint stored as (cos, sin)
-        return np.array([math.cos(angle), math.sin(angle)])
-    lo = float(robot.model.lowerPositionLimit[jm.idx_q])
-    hi = float(robot.model.upperPositionLimit[jm.idx_q])
-    if not lo - 1e-9 <= angle <= hi + 1e-9:
-        units = "m" if prismatic else "rad"
-        shown = f"{value:g} {unit}" if unit == "deg" and not prismatic else f"{value:g} {units}"
-        hint = "" if prismatic or unit == "deg" else " (angles are in rad unless unit: deg)"
-        message = (
-            f"{shown} is outside the limits of joint {name!r}: expected "
-            f"{lo:.4g} to {hi:.4g} {units}{hint}"
-        )
-        if not target:
-            ck.add(path, message)
-            return None
-        # A task's target may lie beyond the range (the joint limits stop the joint there);
-        # without the limits, the joint would leave its range.
-        if target == "warn":
-            ck.warn(path, message + " (and the stack's joint_limits are off)")
-    return np.array([angle])
-
-
 def set_joints(
     ck: Checker,
     robot: Any,
@@ -110,13 +60,51 @@ def set_joints(
     path: Path_,
     target: str | None = None,
 ) -> np.ndarray:
-    """A copy of ``q`` with the 1-dof joints of ``values`` set (problems at ``path``)."""
+    """A copy of ``q`` with the 1-dof joints of ``values`` set (problems at ``path``).
+
+    A value is in rad (deg if ``unit`` is ``"deg"``) for a revolute joint, in m for a
+    prismatic one. Beyond the joint's limits it is a problem, but for a task's ``target``
+    (``"allow"``, or ``"warn"`` for a warning).
+    """
+    from ..exceptions import UnknownNameError
+
     q = q.copy()
     for name, value in values.items():
-        coords = joint_coordinates(ck, robot, name, value, unit, path + (name,), target)
-        if coords is not None:
+        jpath = path + (name,)
+        try:
             jm = robot.model.joints[robot.joint_id(name)]
-            q[jm.idx_q : jm.idx_q + jm.nq] = coords
+        except UnknownNameError as exc:
+            ck.add(jpath, str(exc))
+            continue
+        if jm.nv != 1 or jm.nq not in (1, 2):
+            ck.add(
+                jpath,
+                f"joint {name!r} ({jm.shortname()}) has {jm.nv} degrees of freedom; only 1-dof "
+                "joints can be set by value",
+            )
+            continue
+        prismatic = is_prismatic(jm)
+        angle = math.radians(value) if unit == "deg" and not prismatic else value
+        lo = float(robot.model.lowerPositionLimit[jm.idx_q])
+        hi = float(robot.model.upperPositionLimit[jm.idx_q])
+        if jm.nq == 1 and not lo - 1e-9 <= angle <= hi + 1e-9:
+            units = "m" if prismatic else "rad"
+            shown = f"{value:g} {unit}" if unit == "deg" and not prismatic else f"{value:g} {units}"
+            hint = "" if prismatic or unit == "deg" else " (angles are in rad unless unit: deg)"
+            message = (
+                f"{shown} is outside the limits of joint {name!r}: expected "
+                f"{lo:.4g} to {hi:.4g} {units}{hint}"
+            )
+            if not target:
+                ck.add(jpath, message)
+                continue
+            # A task's target may lie beyond the range (the joint limits stop the joint
+            # there); without the limits, the joint would leave its range.
+            if target == "warn":
+                ck.warn(jpath, message + " (and the stack's joint_limits are off)")
+        # A continuous joint is stored as (cos, sin).
+        coords = [math.cos(angle), math.sin(angle)] if jm.nq == 2 else [angle]
+        q[jm.idx_q : jm.idx_q + jm.nq] = coords
     return q
 
 
@@ -132,19 +120,22 @@ def reference_configuration(ck: Checker, robot: Any, name: str, path: Path_) -> 
 
 
 def initial_q(ck: Checker, sc: Scenario) -> np.ndarray:
-    """The initial configuration of ``initial:`` (a reference one, then joint values)."""
-    robot = sc.robot
-    q = robot.q0
+    """The initial configuration of ``initial:`` (a reference one, then joint values).
+
+    Robot-free: ``initial.q``, or zeros (``(nv,)``).
+    """
+    if sc.robot is None:
+        return np.array(sc.initial.get("q", np.zeros(sc.nv)), dtype=np.float64)
+    q, path = sc.robot.q0, ("initial",)
     if "configuration" in sc.initial:
         ref = reference_configuration(
-            ck, robot, sc.initial["configuration"], ("initial", "configuration")
+            ck, sc.robot, sc.initial["configuration"], path + ("configuration",)
         )
         if ref is not None:
             q = np.array(ref, dtype=np.float64)
     if "joints" in sc.initial:
-        q = set_joints(
-            ck, robot, q, sc.initial["joints"], sc.initial.get("unit", "rad"), ("initial", "joints")
-        )
+        unit = sc.initial.get("unit", "rad")
+        q = set_joints(ck, sc.robot, q, sc.initial["joints"], unit, path + ("joints",))
     return q
 
 

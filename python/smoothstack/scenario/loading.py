@@ -112,8 +112,6 @@ class Scenario:
     # -------------------------------------------------------------- building
     def initial_configuration(self) -> np.ndarray:
         """The initial configuration ``q0`` (``(nq,)``; robot-free: ``(nv,)``)."""
-        if self.robot is None:
-            return np.array(self.initial.get("q", np.zeros(self.nv)), dtype=np.float64)
         ck = Checker(self._label, self._marks)
         q0 = initial_q(ck, self)
         ck.raise_problems()
@@ -217,7 +215,7 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     )
 
     # Third pass: the tasks, built at the initial configuration, and the size of a run.
-    q0 = initial_q(ck, sc) if robot is not None else sc.initial_configuration()
+    q0 = initial_q(ck, sc)
     built = build_tasks(ck, sc, q0)
     if not ck.problems:
         nq = robot.nq if robot is not None else sc.nv

@@ -404,16 +404,14 @@ def check_limits(
     got = ck.section(value, path, {"lower": Key(), "upper": Key()}, "in 'limits'")
     if nv is None or not got:
         return {}, None
-    sides = []
-    for key, default in (("lower", -np.inf), ("upper", np.inf)):
-        if got.get(key) is None:
-            sides.append(np.full(nv, default))
-            continue
-        side = ck.vector(got[key], path + (key,), nv, "rad/s or m/s", infinite=True)
-        if side is None:
-            return {}, None
-        sides.append(side)
-    lower, upper = sides
+    lower, upper = (
+        np.full(nv, none)
+        if got.get(key) is None
+        else ck.vector(got[key], path + (key,), nv, "rad/s or m/s", infinite=True)
+        for key, none in (("lower", -np.inf), ("upper", np.inf))
+    )
+    if lower is None or upper is None:
+        return {}, None
     bad = np.flatnonzero(lower > upper)
     if bad.size:
         ck.add(
