@@ -111,6 +111,9 @@ class Key:
     missing: str = ""
 
 
+_NEEDED = Key(required=True)
+
+
 class Checker:
     """Collects problems, with the line of each field from the YAML node marks."""
 
@@ -156,21 +159,9 @@ class Checker:
         context: str = "",
     ) -> bool:
         """Check the keys of a mapping; return whether every required key is present."""
-        allowed = list(required) + [k for k in optional if k not in required]
-        where = f" {context}" if context else ""
-        ok = True
-        for key in value:
-            if key not in allowed:
-                self.add(
-                    path + (key,),
-                    f"unknown key{where}{suggest(key, allowed)}; expected one of: "
-                    + ", ".join(allowed),
-                )
-        for key in required:
-            if key not in value:
-                self.add(path + (key,), f"missing field{where}: '{key}' is required")
-                ok = False
-        return ok
+        table = dict.fromkeys(optional, Key()) | dict.fromkeys(required, _NEEDED)
+        self.section(value, path, table, context)
+        return all(k in value for k in required)
 
     def fields(self, value: Mapping[str, Any], path: Path_, readers: Mapping[str, Any]) -> dict:
         """Read the keys of ``value`` that ``readers`` names, in the readers' order.
@@ -190,7 +181,7 @@ class Checker:
     ) -> dict[str, Any]:
         """Check a mapping against its table (key -> :class:`Key`) and read it.
 
-        Unknown and missing keys are problems (as :meth:`keys`, required keys listed
+        Unknown and missing keys are problems (the expected keys listed required
         first); then every key is read in the table's order, into ``out`` if given (so
         that a reader may look at the keys read before it).
 
@@ -199,7 +190,18 @@ class Checker:
         """
         out = {} if out is None else out
         required = [k for k, key in table.items() if key.required and not key.missing]
-        self.keys(value, path, required, table, context)
+        allowed = required + [k for k in table if k not in required]
+        where = f" {context}" if context else ""
+        for name in value:
+            if name not in allowed:
+                self.add(
+                    path + (name,),
+                    f"unknown key{where}{suggest(name, allowed)}; expected one of: "
+                    + ", ".join(allowed),
+                )
+        for name in required:
+            if name not in value:
+                self.add(path + (name,), f"missing field{where}: '{name}' is required")
         for name, key in table.items():
             if name in value:
                 raw = value[name]
