@@ -82,6 +82,20 @@ CASES = [
     ("utf-16-without-bom", GOOD.encode("utf-16-le"), "not a text file", None),
     ("empty", "", "the file is empty", 1),
     ("yaml-syntax", GOOD + "x: [1, 2\n", "YAML syntax error", 9),
+    # A mapping missing a required key still has its other keys read and reported.
+    (
+        "robot-without-urdf",
+        "robot: {free_flyer: 2}\nduration: 1\ntasks: {t: {type: com}}\n"
+        "timeline: [{t: 0, op: push, task: t}]\n",
+        "expected true or false, got int 2",
+        1,
+    ),
+    (
+        "operation-without-task",
+        HEAD + TASKS + "timeline:\n  - {t: 0.0, op: push, duration: -1}\n",
+        "expected a duration >= 0 [s], got -1",
+        7,
+    ),
 ]
 
 

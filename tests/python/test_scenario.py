@@ -795,3 +795,34 @@ def test_bad_variables(tmp_path, variables, words):
         assert word in p.message, str(p)
     sc = load_scenario(write(tmp_path, LINEAR + "variables: [a, b, c]\n"))
     assert sc.variables == ["a", "b", "c"]
+
+
+@pytest.mark.parametrize("kind", smoothstack.scenario.TASK_TYPES)
+def test_every_allowed_task_key_is_read(tmp_path, kind):
+    """The keys a task type allows are the keys it reads: one table gives both.
+
+    The allowed keys come from the "unknown key" message; each of them, given a value of
+    no valid type, must be refused for its value (a problem at that field, not an unknown
+    key), except the free-text ``description`` and the ``type`` itself.
+    """
+    head = "robot: ur5\n" if kind != "linear" else "nv: 2\n"
+    timeline = "timeline:\n  - {t: 0.0, op: push, task: a}\n"
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(
+            write(
+                tmp_path,
+                f"{head}duration: 1.0\ntasks:\n  a: {{type: {kind}, bogus: 1}}\n{timeline}",
+            )
+        )
+    (unknown,) = [p for p in err.value.problems if p.field == "tasks.a.bogus"]
+    allowed = unknown.message.split("expected one of: ")[1].split(", ")
+    assert allowed[0] == "type" and allowed[-1] == "description"
+    for key in allowed[1:-1]:
+        others = "".join(f", {k}: [[1, 0]]" for k in ("J", "ref") if kind == "linear" and k != key)
+        text = (
+            f"{head}duration: 1.0\ntasks:\n  a: {{type: {kind}, {key}: [[[]]]{others}}}\n{timeline}"
+        )
+        with pytest.raises(ScenarioError) as err:
+            load_scenario(write(tmp_path, text))
+        fields = [p.field for p in err.value.problems if "unknown key" not in p.message]
+        assert any(f.startswith(f"tasks.a.{key}") for f in fields), (key, str(err.value))
