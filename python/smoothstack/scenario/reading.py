@@ -22,40 +22,33 @@ MAX_NESTING = 64
 MAX_ALIAS_VALUES = 10_000
 
 
-class _LimitError(Exception):
-    """A bound of the YAML reader was exceeded at ``line``."""
-
-    def __init__(self, line: int | None, message: str) -> None:
-        super().__init__(message)
-        self.line = line
-        self.message = message
+def _refuse(label: str, message: str, line: int | None = None) -> ScenarioError:
+    """The error of a file that cannot be read at all (one problem, no field)."""
+    return scenario_error([Problem(label, line, "", message)])
 
 
 class _BoundedLoader(yaml.SafeLoader):
     """pyyaml's safe loader with the nesting depth bounded (its composer is recursive)."""
 
-    def __init__(self, stream: str) -> None:
+    def __init__(self, stream: str, label: str) -> None:
         super().__init__(stream)
         self._depth = 0
+        self._label = label
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         self._depth += 1
         try:
             if self._depth > MAX_NESTING:
                 mark = self.peek_event().start_mark
-                raise _LimitError(
-                    mark.line + 1,
+                raise _refuse(
+                    self._label,
                     f"nested more than {MAX_NESTING} levels deep (lists or mappings inside "
                     "each other); a scenario needs a few",
+                    mark.line + 1,
                 )
             return super().compose_node(parent, index)
         finally:
             self._depth -= 1
-
-
-def _refuse(label: str, message: str, line: int | None = None) -> ScenarioError:
-    """The error of a file that cannot be read at all (one problem, no field)."""
-    return scenario_error([Problem(label, line, "", message)])
 
 
 def _decode(raw: bytes, label: str) -> str:
@@ -106,7 +99,7 @@ def read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
     except OSError as exc:
         raise refuse(f"cannot read the file: {exc.strerror or str(exc)}") from None
     text = _decode(raw, label)
-    loader = _BoundedLoader(text)
+    loader = _BoundedLoader(text, label)
     marks: dict[Path_, int] = {}
     try:
         node = loader.get_single_node()
@@ -118,8 +111,6 @@ def read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
         if problems:
             raise scenario_error(problems)
         return data, marks
-    except _LimitError as exc:
-        raise refuse(exc.message, exc.line) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
@@ -154,17 +145,18 @@ class _Walk:
     def data(self, node: yaml.Node, path: Path_) -> Any:
         self.marks.setdefault(path, node.start_mark.line + 1)
         if id(node) in self.ancestors:
-            raise _LimitError(
-                self.marks.get(path), "a YAML alias refers to a value that contains it"
+            raise _refuse(
+                self.label, "a YAML alias refers to a value that contains it", self.marks.get(path)
             )
         if id(node) in self.seen:
             self.repeated += 1
             if self.repeated > MAX_ALIAS_VALUES:
                 # An alias has no line of its own: the top-level key it is under.
-                raise _LimitError(
-                    self.marks.get(path[:1]),
+                raise _refuse(
+                    self.label,
                     f"YAML aliases (*name) repeat more than {MAX_ALIAS_VALUES} values: "
                     "refused (aliases that repeat each other can expand without end)",
+                    self.marks.get(path[:1]),
                 )
         self.seen.add(id(node))
         if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
