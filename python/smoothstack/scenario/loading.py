@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +25,7 @@ from .schema import (
     TimelineEntry,
     check_sections,
     check_stack,
-    length_readers,
+    length_keys,
 )
 from .validation import check_steps, replay_timeline
 
@@ -102,19 +102,16 @@ class Scenario:
         """
         ck = Checker("command line", {})
         given = {k: v for k, v in (("rate", rate), ("duration", duration)) if v is not None}
-        got = {"rate": self.rate, "duration": self.duration}
-        got |= ck.fields(given, (), length_readers(ck))
-        r, d = got["rate"], got["duration"]
+        keys = {k: replace(key, default=getattr(self, k)) for k, key in length_keys(ck).items()}
+        got = ck.section(given, (), keys)
         if not ck.problems:
-            check_steps(ck, float(r), float(d), self._record_width, ("duration",))
+            check_steps(ck, got["rate"], got["duration"], self._record_width, ("duration",))
         ck.raise_problems()
-        return float(r), float(d)
+        return float(got["rate"]), float(got["duration"])
 
     # -------------------------------------------------------------- building
     def initial_configuration(self) -> np.ndarray:
         """The initial configuration ``q0`` (``(nq,)``; robot-free: ``(nv,)``)."""
-        if self.robot is None:
-            return np.array(self.initial.get("q", np.zeros(self.nv)), dtype=np.float64)
         ck = Checker(self._label, self._marks)
         q0 = initial_q(ck, self)
         ck.raise_problems()
@@ -202,23 +199,23 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
         fields["variables"] = list(robot.joint_names)
     elif not fields["variables"]:
         fields["variables"] = [f"v{i}" for i in range(fields["nv"])]  # nv is bounded by J now
-    joint = report.get("joint")
-    if robot is not None and joint is not None and joint not in robot.joint_names:
+    joint, names = report.get("joint"), fields["variables"]
+    if joint is not None and joint not in names:
         from ..robot import close_matches_message
 
-        ck.add(("report", "joint"), close_matches_message("joint", joint, robot.joint_names))
-    elif robot is None and joint is not None and joint not in fields["variables"]:
         ck.add(
             ("report", "joint"),
-            f"unknown variable {joint!r}{suggest(joint, fields['variables'])}; the variables "
-            "are: " + ", ".join(fields["variables"]),
+            close_matches_message("joint", joint, names)
+            if robot is not None
+            else f"unknown variable {joint!r}{suggest(joint, names)}; the variables are: "
+            + ", ".join(names),
         )
     sc = Scenario(
         path=file, robot=robot, warnings=ck.warnings, _marks=marks, _label=label, **fields
     )
 
     # Third pass: the tasks, built at the initial configuration, and the size of a run.
-    q0 = initial_q(ck, sc) if robot is not None else sc.initial_configuration()
+    q0 = initial_q(ck, sc)
     built = build_tasks(ck, sc, q0)
     if not ck.problems:
         nq = robot.nq if robot is not None else sc.nv
