@@ -38,10 +38,10 @@ import pinocchio as pin
 
 from . import _core
 from .exceptions import InvalidInputError, NumericalError, UnknownNameError
+from .robot import close_matches_message
 from .scenario.problems import Checker, Path_, describe
 from .scenario.reading import read_yaml
-from .robot import close_matches_message
-from .scenario.schema import check_stack, length_readers
+from .scenario.schema import check_stack, length_keys
 
 __all__ = [
     "TorqueScenario",
@@ -180,7 +180,8 @@ def load_torque_scenario(path: str | Path) -> TorqueScenario:
 
     robot = partial(ck.string, what="an example-robot-data name")
     top = {"robot": "talos", "rate": 1000.0, "duration": 1.0}
-    top |= ck.fields(data, (), {"robot": robot, **length_readers(ck)})
+    lengths = {key: spec.read for key, spec in length_keys(ck).items()}
+    top |= ck.fields(data, (), {"robot": robot, **lengths})
     initial = section("initial", "the initial state", ("configuration",))
     sim = section("simulator", "the simulator settings", ("timestep",))
     seconds = partial(ck.number, positive=True, unit="s", what="a timestep")
