@@ -499,27 +499,41 @@ void init_stack(nb::module_& m) {
           "Raises:\n    UnknownTaskError: no such task.")
       .def("task_names", &Stack::taskNames, Release(),
            "Names of the tasks the next step may read: requested, or still in the stack.")
+      // These take the stack's locks too: they read it with the GIL released, then build the
+      // Python objects.
       .def_prop_ro(
           "tasks",
           [](const Stack& s) {
+            std::vector<std::pair<std::string, TaskPtr>> items;
+            {
+              nb::gil_scoped_release r;
+              for (const std::string& n : s.taskNames()) items.emplace_back(n, s.task(n));
+            }
             nb::dict out;
-            for (const std::string& n : s.taskNames()) out[n.c_str()] = s.task(n);
+            for (const auto& [n, t] : items) out[n.c_str()] = t;
             return out;
           },
           "Tasks requested or still in the stack, by name (a dict).")
       .def(
-          "__len__", [](const Stack& s) { return s.order().size(); },
+          "__len__", [](const Stack& s) { return released(&Stack::order)(s).size(); },
           "Number of tasks in the requested order.")
       .def(
-          "__iter__", [](const Stack& s) { return nb::iter(nb::cast(s.order())); },
+          "__iter__", [](const Stack& s) { return nb::iter(nb::cast(released(&Stack::order)(s))); },
           "The names of the requested order, level 0 first.")
       .def(
           "__repr__",
           [](const Stack& s) {
+            std::vector<std::string> order;
+            bool busy;
+            {
+              nb::gil_scoped_release r;
+              order = s.order();
+              busy = s.busy();
+            }
             std::string names;
-            for (const auto& n : s.order()) names += (names.empty() ? "'" : ", '") + n + "'";
+            for (const auto& n : order) names += (names.empty() ? "'" : ", '") + n + "'";
             return "Stack(nv=" + std::to_string(s.nv()) + ", order=[" + names + "], mode='" +
-                   toString(s.options().mode) + "', busy=" + (s.busy() ? "True" : "False") + ")";
+                   toString(s.options().mode) + "', busy=" + (busy ? "True" : "False") + ")";
           },
           "Stack(nv=..., order=[...], mode='...', busy=...).")
       .def_prop_ro(

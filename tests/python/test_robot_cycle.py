@@ -199,7 +199,8 @@ def test_requests_from_threads_while_python_tasks_step():
         try:
             for _ in range(30):
                 stack.push(extra[i])
-                _ = stack.active, stack.events, stack.order
+                _ = stack.active, stack.events, stack.order, stack.tasks
+                _ = len(stack), list(stack), repr(stack)  # these read the stack's locks too
                 stack.remove(extra[i].name)
         except BaseException as err:  # noqa: BLE001 - reported below
             errors.append(err)
