@@ -61,6 +61,23 @@ pinocchio::SE3 placementArgument(nb::handle h, const std::string& what) {
   return toSE3(Eigen::Matrix4d(M), what.c_str());
 }
 
+// ContactTask and ZeroForceTask: (name, dynamics, contact), and the contact's name.
+template <class T>
+void bindContactRows(nb::module_& m, const char* name, const char* doc, const char* init_doc) {
+  static const std::string init = std::string(init_doc) +
+                                  "\n\nRaises:\n    UnknownTaskError: no such contact.\n"
+                                  "    InvalidInputError: a bad name or dynamics.";
+  nb::class_<T, DynamicsTask>(m, name, doc)
+      .def(
+          "__init__",
+          [](T* self, arg::Name task, arg::DynamicsObject dynamics, arg::Name contact) {
+            new (self) T(arg::name(task, "a task name"), dynamicsArgument(dynamics),
+                         arg::name(contact, "contact"));
+          },
+          "name"_a, "dynamics"_a, "contact"_a, init.c_str())
+      .def_prop_ro("contact", &T::contact, "The contact's name.");
+}
+
 // A vector argument without a copy when it is a float64 array (sizes are the core's check).
 Eigen::Map<const VectorXd> view(const arg::VectorArray& a) {
   return {a.data(), static_cast<Index>(a.shape(0))};
@@ -311,31 +328,13 @@ void init_dynamics(nb::module_& m) {
           "The floating base's rows (N, N.m).\n\n"
           "Raises:\n    InvalidInputError: no dynamics, a fixed-base robot.");
 
-  nb::class_<ContactTask, DynamicsTask>(m, "ContactTask",
-                                        "[J_c 0] x = -Jdot_c v for one contact (exact, damping 0).")
-      .def(
-          "__init__",
-          [](ContactTask* self, arg::Name name, arg::DynamicsObject dynamics, arg::Name contact) {
-            new (self) ContactTask(arg::name(name, "a task name"), dynamicsArgument(dynamics),
-                                   arg::name(contact, "contact"));
-          },
-          "name"_a, "dynamics"_a, "contact"_a,
-          "The contact's frame does not accelerate (m/s^2, rad/s^2).\n\n"
-          "Raises:\n    UnknownTaskError: no such contact.")
-      .def_prop_ro("contact", &ContactTask::contact, "The contact's name.");
-
-  nb::class_<ZeroForceTask, DynamicsTask>(
-      m, "ZeroForceTask", "[0 S_c] x = 0: one contact carries no force (exact, damping 0).")
-      .def(
-          "__init__",
-          [](ZeroForceTask* self, arg::Name name, arg::DynamicsObject dynamics, arg::Name contact) {
-            new (self) ZeroForceTask(arg::name(name, "a task name"), dynamicsArgument(dynamics),
-                                     arg::name(contact, "contact"));
-          },
-          "name"_a, "dynamics"_a, "contact"_a,
-          "The contact's force entries are zero (N, N.m): its frame is free.\n\n"
-          "Raises:\n    UnknownTaskError: no such contact.")
-      .def_prop_ro("contact", &ZeroForceTask::contact, "The contact's name.");
+  // A contact's rows: rigid (its frame does not accelerate) or released (no force).
+  bindContactRows<ContactTask>(m, "ContactTask",
+                               "[J_c 0] x = -Jdot_c v for one contact (exact, damping 0).",
+                               "The contact's frame does not accelerate (m/s^2, rad/s^2).");
+  bindContactRows<ZeroForceTask>(
+      m, "ZeroForceTask", "[0 S_c] x = 0: one contact carries no force (exact, damping 0).",
+      "The contact's force entries are zero (N, N.m): its frame is free.");
 
   nb::class_<FrameAccelerationTask, DynamicsTask>(
       m, "FrameAccelerationTask",

@@ -8,6 +8,7 @@
 #include <nanobind/stl/vector.h>
 #include <nanobind/trampoline.h>
 
+#include "arguments.hpp"
 #include "bindings.hpp"
 #include "se3.hpp"
 #include "smoothstack/errors.hpp"
@@ -88,17 +89,31 @@ void init_robot_tasks(nb::module_& m) {
       m, "RobotTask",
       "Base of the tasks on a Robot: e(q), J = de/dq and e_dot* = -gain e + feedforward. "
       "Subclass it in Python with compute_error() and compute_jacobian() for a custom task.")
-      .def(nb::init<std::string, std::shared_ptr<Robot>, Index, double>(), "name"_a, "robot"_a,
-           "dim"_a, "gain"_a = 1.0,
-           "A task of dim rows on robot, gain lambda >= 0 [1/s].\n\n"
-           "Raises:\n    InvalidInputError: an empty name, a bad dim, no robot, a gain < 0 or not "
-           "finite.")
+      .def(
+          "__init__",
+          [](RobotTask* self, arg::Name name, std::shared_ptr<Robot> robot, arg::Int dim,
+             arg::Real gain) {
+            new (self) PyRobotTask(arg::name(name, "a task name"), std::move(robot),
+                                   arg::integer(dim, "dim"), arg::real(gain, "gain"));
+          },
+          "name"_a, "robot"_a, "dim"_a, "gain"_a = 1.0,
+          "A task of dim rows on robot, gain lambda >= 0 [1/s].\n\n"
+          "Raises:\n    InvalidInputError: an empty name, a bad dim, no robot, a gain < 0 or not "
+          "finite.")
       .def_prop_ro("robot", &RobotTask::robotPtr, "The robot the task reads.")
-      .def_prop_rw("gain", &RobotTask::gain, &RobotTask::setGain,
-                   "lambda >= 0 (1/s) in e_dot* = -lambda e + e_dot_ff.")
-      .def_prop_rw("_feedforward", &RobotTask::feedforward, &RobotTask::setFeedforward,
-                   "e_dot_ff (dim,) added to the reference (smoothstack.tasks sets it; "
-                   "InvalidInputError on a bad size or a non-finite value).")
+      .def_prop_rw(
+          "gain", &RobotTask::gain,
+          [](RobotTask& t, arg::Real gain) { t.setGain(arg::real(gain, "gain")); },
+          "lambda >= 0 (1/s) in e_dot* = -lambda e + e_dot_ff.")
+      .def_prop_rw(
+          "feedforward", &RobotTask::feedforward,
+          [](RobotTask& t, arg::OptionalArray ff) {
+            std::optional<VectorXd> value;
+            if (!ff.h.is_none()) value = arg::vector(ff.h, "feedforward of '" + t.name() + "'");
+            t.setFeedforward(std::move(value));
+          },
+          "The feedforward e_dot_ff (dim,) added to the reference (a copy), or None (zero); "
+          "set: InvalidInputError on a bad size or a non-finite value.")
       .def_prop_ro(
           "last_error", [](const RobotTask& t) { return VectorXd(t.error()); },
           "The error e (dim,) at the last update (the stack's step, or update()); m and rad.")
@@ -138,11 +153,12 @@ void init_robot_tasks(nb::module_& m) {
                                    "The placement of a frame driven to a target placement.")
       .def(
           "__init__",
-          [](FrameTask* self, std::string name, std::shared_ptr<Robot> robot,
+          [](FrameTask* self, arg::Name name, std::shared_ptr<Robot> robot,
              const std::string& frame, const std::optional<Matrix4d>& target,
-             const std::string& error, const std::vector<bool>& mask, double gain) {
-            new (self) FrameTask(std::move(name), std::move(robot), frame, optionalSE3(target),
-                                 poseError(error), mask, gain);
+             const std::string& error, const std::vector<bool>& mask, arg::Real gain) {
+            new (self)
+                FrameTask(arg::name(name, "a task name"), std::move(robot), frame,
+                          optionalSE3(target), poseError(error), mask, arg::real(gain, "gain"));
           },
           "name"_a, "robot"_a, "frame"_a, "target"_a = nb::none(), "error"_a = "log6",
           "mask"_a = std::vector<bool>(6, true), "gain"_a = 1.0,
@@ -178,11 +194,12 @@ void init_robot_tasks(nb::module_& m) {
                                            "The pose of a frame A in a frame B driven to a target.")
       .def(
           "__init__",
-          [](RelativeFrameTask* self, std::string name, std::shared_ptr<Robot> robot,
+          [](RelativeFrameTask* self, arg::Name name, std::shared_ptr<Robot> robot,
              const std::string& frame, const std::string& reference_frame,
-             const std::optional<Matrix4d>& target, const std::vector<bool>& mask, double gain) {
-            new (self) RelativeFrameTask(std::move(name), std::move(robot), frame, reference_frame,
-                                         optionalSE3(target), mask, gain);
+             const std::optional<Matrix4d>& target, const std::vector<bool>& mask, arg::Real gain) {
+            new (self) RelativeFrameTask(arg::name(name, "a task name"), std::move(robot), frame,
+                                         reference_frame, optionalSE3(target), mask,
+                                         arg::real(gain, "gain"));
           },
           "name"_a, "robot"_a, "frame"_a, "reference_frame"_a, "target"_a = nb::none(),
           "mask"_a = std::vector<bool>(6, true), "gain"_a = 1.0,
@@ -231,28 +248,45 @@ void init_robot_tasks(nb::module_& m) {
            "Sets the target to the joints' current values (robot.q, or q0).");
 
   nb::class_<JointTask, JointSpaceTask>(m, "JointTask", "A subset of joints driven to targets.")
-      .def(nb::init<std::string, std::shared_ptr<Robot>, const std::vector<std::string>&,
-                    std::optional<VectorXd>, double>(),
-           "name"_a, "robot"_a, "joints"_a, "values"_a = nb::none(), "gain"_a = 1.0,
-           "The named joints driven to values (their coordinates, in order; None: q0).\n\n"
-           "Raises:\n    UnknownNameError: no such joint.\n"
-           "    InvalidInputError: no joints, a repeated joint, bad values or gain.");
+      .def(
+          "__init__",
+          [](JointTask* self, arg::Name name, std::shared_ptr<Robot> robot,
+             const std::vector<std::string>& joints, std::optional<VectorXd> values,
+             arg::Real gain) {
+            new (self) JointTask(arg::name(name, "a task name"), std::move(robot), joints,
+                                 std::move(values), arg::real(gain, "gain"));
+          },
+          "name"_a, "robot"_a, "joints"_a, "values"_a = nb::none(), "gain"_a = 1.0,
+          "The named joints driven to values (their coordinates, in order; None: q0).\n\n"
+          "Raises:\n    UnknownNameError: no such joint.\n"
+          "    InvalidInputError: no joints, a repeated joint, bad values or gain.");
 
   nb::class_<PostureTask, JointSpaceTask>(m, "PostureTask",
                                           "Every actuated joint driven to a configuration.")
-      .def(nb::init<std::string, std::shared_ptr<Robot>, std::optional<VectorXd>, double>(),
-           "name"_a, "robot"_a, "target"_a = nb::none(), "gain"_a = 1.0,
-           "Every actuated joint driven to target (a configuration (nq,); None: q0).\n\n"
-           "Raises:\n    InvalidInputError: a bad target or gain.");
+      .def(
+          "__init__",
+          [](PostureTask* self, arg::Name name, std::shared_ptr<Robot> robot,
+             std::optional<VectorXd> target, arg::Real gain) {
+            new (self) PostureTask(arg::name(name, "a task name"), std::move(robot),
+                                   std::move(target), arg::real(gain, "gain"));
+          },
+          "name"_a, "robot"_a, "target"_a = nb::none(), "gain"_a = 1.0,
+          "Every actuated joint driven to target (a configuration (nq,); None: q0).\n\n"
+          "Raises:\n    InvalidInputError: a bad target or gain.");
 
   nb::class_<ComTask, RobotTask>(m, "ComTask", "The centre of mass driven to a target.")
-      .def(nb::init<std::string, std::shared_ptr<Robot>, std::optional<Eigen::Vector3d>,
-                    const AxisMask&, double>(),
-           "name"_a, "robot"_a, "target"_a = nb::none(), "mask"_a = std::vector<bool>(3, true),
-           "gain"_a = 1.0,
-           "The centre of mass driven to target (3,) in the world [m] (None: the CoM at q0), "
-           "mask of the x, y, z rows kept.\n\n"
-           "Raises:\n    InvalidInputError: a bad target, mask or gain.")
+      .def(
+          "__init__",
+          [](ComTask* self, arg::Name name, std::shared_ptr<Robot> robot,
+             std::optional<Eigen::Vector3d> target, const AxisMask& mask, arg::Real gain) {
+            new (self) ComTask(arg::name(name, "a task name"), std::move(robot), target, mask,
+                               arg::real(gain, "gain"));
+          },
+          "name"_a, "robot"_a, "target"_a = nb::none(), "mask"_a = std::vector<bool>(3, true),
+          "gain"_a = 1.0,
+          "The centre of mass driven to target (3,) in the world [m] (None: the CoM at q0), "
+          "mask of the x, y, z rows kept.\n\n"
+          "Raises:\n    InvalidInputError: a bad target, mask or gain.")
       .def_prop_ro("_mask", &ComTask::mask, "The rows kept, over (x, y, z).")
       .def(
           "_target", [](const ComTask& t) { return Eigen::Vector3d(t.target()); },

@@ -507,13 +507,20 @@ void init_stack(nb::module_& m) {
             std::vector<std::pair<std::string, TaskPtr>> items;
             {
               nb::gil_scoped_release r;
-              for (const std::string& n : s.taskNames()) items.emplace_back(n, s.task(n));
+              for (const std::string& n : s.taskNames()) {
+                // A task may leave between the two reads (another thread steps): left out.
+                try {
+                  items.emplace_back(n, s.task(n));
+                } catch (const UnknownTask&) {
+                }
+              }
             }
             nb::dict out;
             for (const auto& [n, t] : items) out[n.c_str()] = t;
             return out;
           },
-          "Tasks requested or still in the stack, by name (a dict).")
+          "Tasks requested or still in the stack, by name (a dict; a task that leaves while "
+          "another thread steps may be left out).")
       .def(
           "__len__", [](const Stack& s) { return released(&Stack::order)(s).size(); },
           "Number of tasks in the requested order.")

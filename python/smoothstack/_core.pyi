@@ -898,7 +898,9 @@ class Stack:
 
     @property
     def tasks(self) -> dict:
-        """Tasks requested or still in the stack, by name (a dict)."""
+        """
+        Tasks requested or still in the stack, by name (a dict; a task that leaves while another thread steps may be left out).
+        """
 
     def __len__(self) -> int:
         """Number of tasks in the requested order."""
@@ -1193,6 +1195,15 @@ class RobotTask(Task):
 
     @gain.setter
     def gain(self, arg: float, /) -> None: ...
+
+    @property
+    def feedforward(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')] | None:
+        """
+        The feedforward e_dot_ff (dim,) added to the reference (a copy), or None (zero); set: InvalidInputError on a bad size or a non-finite value.
+        """
+
+    @feedforward.setter
+    def feedforward(self, arg: ArrayLike | None, /) -> None: ...
 
     @property
     def last_error(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
@@ -1608,6 +1619,7 @@ class ContactTask(DynamicsTask):
 
         Raises:
             UnknownTaskError: no such contact.
+            InvalidInputError: a bad name or dynamics.
         """
 
     @property
@@ -1623,6 +1635,7 @@ class ZeroForceTask(DynamicsTask):
 
         Raises:
             UnknownTaskError: no such contact.
+            InvalidInputError: a bad name or dynamics.
         """
 
     @property

@@ -26,8 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _core
-from .._convert import integer, readonly, real, vector
-from .._convert import name as as_name
+from .._convert import readonly
 from ..exceptions import InvalidInputError
 
 __all__ = ["PoseTarget", "Task", "TaskArguments", "parse_mask", "as_se3", "offset_placement"]
@@ -171,43 +170,22 @@ def check_robot(robot: Any) -> _core.Robot:
 
 
 class TaskArguments:
-    """The arguments every robot task shares, converted at the Python boundary.
+    """The arguments every robot task shares: the one constructor path, and the ``repr``.
 
-    Mixed into each task class before its C++ base: ``gain``, ``feedforward`` and
-    ``damping`` with their checks, and the ``repr``.
+    Mixed into each task class before its C++ base, which reads ``name``, ``gain`` (1/s),
+    ``feedforward`` and ``damping`` with the bindings' converters (an ``InvalidInputError`` on
+    a bad one) and holds them (``gain``, ``feedforward``, ``damping`` are its properties).
     """
 
     def _init_task(
         self, name: Any, robot: Any, *args: Any, gain: Any, feedforward: Any, damping: Any
     ) -> None:
         """Construct the C++ base ``(name, robot, *args, gain)``, then the optional arguments."""
-        # The types are checked here, the gain's value (finite, >= 0) by the core.
-        super().__init__(as_name(name, "a task name"), robot, *args, real(gain, "gain"))
+        super().__init__(name, robot, *args, gain)
         if feedforward is not None:
             self.feedforward = feedforward
         if damping is not None:
             self.damping = damping
-
-    @property
-    def gain(self) -> float:
-        """``λ ≥ 0`` (1/s) in ``ė* = −λ e + ė_ff``."""
-        return _core.RobotTask.gain.__get__(self)
-
-    @gain.setter
-    def gain(self, value: float) -> None:
-        _core.RobotTask.gain.__set__(self, real(value, "gain"))
-
-    @property
-    def feedforward(self) -> np.ndarray | None:
-        """The feedforward ``ė_ff``, shape ``(dim,)``, or ``None`` (zero)."""
-        ff = self._feedforward
-        return None if ff is None else np.array(ff)
-
-    @feedforward.setter
-    def feedforward(self, value: Any) -> None:
-        self._feedforward = (
-            None if value is None else vector(value, self.dim, f"feedforward of {self.name!r}")
-        )
 
     def _repr_fields(self) -> str:
         return ""
@@ -295,7 +273,6 @@ class Task(TaskArguments, _core.RobotTask):
         feedforward: Any = None,
         damping: float | None = None,
     ) -> None:
-        dim = integer(dim, "dim", 0, _core.MAX_TASK_ROWS)
         self._init_task(
             name, check_robot(robot), dim, gain=gain, feedforward=feedforward, damping=damping
         )
