@@ -192,10 +192,7 @@ VectorArray vectorView(nb::handle h, const std::string& what) {
   return nb::cast<VectorArray>(array(h, what, 1));
 }
 
-Eigen::VectorXd vector(nb::handle h, const std::string& what) {
-  const VectorArray a = vectorView(h, what);
-  return Eigen::Map<const Eigen::VectorXd>(a.data(), static_cast<Eigen::Index>(a.shape(0)));
-}
+Eigen::VectorXd vector(nb::handle h, const std::string& what) { return map(vectorView(h, what)); }
 
 Eigen::MatrixXd matrix(nb::handle h, const std::string& what) {
   return nb::cast<Eigen::MatrixXd>(array(h, what, 2));

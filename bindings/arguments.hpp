@@ -23,6 +23,7 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -109,6 +110,23 @@ Eigen::Matrix<double, N, 1> fixed(nb::handle h, const std::string& what) {
                                     std::to_string(v.size()));
   }
   return v;
+}
+
+// The values of a 1-D view (no copy); its size is the core's check.
+inline Eigen::Map<const Eigen::VectorXd> map(const VectorArray& a) {
+  return {a.data(), static_cast<Eigen::Index>(a.shape(0))};
+}
+
+// A bound object held by shared_ptr (a task, a robot, a dynamics), or InvalidInput naming
+// what was expected.
+template <class T>
+std::shared_ptr<T> shared(nb::handle h, const char* expected) {
+  std::shared_ptr<T> out;
+  if (!nb::try_cast<std::shared_ptr<T>>(h, out, false) || !out) {
+    throw smoothstack::InvalidInput(std::string(expected) + ", got " +
+                                    nb::type_name(h.type()).c_str());
+  }
+  return out;
 }
 
 // An instance of a bound class T, or InvalidInput naming what was expected.

@@ -39,12 +39,7 @@ void editTarget(FrameAccelerationTarget& t, F&& change) {
 
 // The dynamics a task reads (an InverseDynamics), or InvalidInput.
 Dyn dynamicsArgument(arg::DynamicsObject h) {
-  Dyn out;
-  if (!nb::try_cast<Dyn>(h.h, out, false) || !out) {
-    throw InvalidInput(std::string("dynamics must be a smoothstack.InverseDynamics, got ") +
-                       nb::type_name(h.h.type()).c_str());
-  }
-  return out;
+  return arg::shared<InverseDynamics>(h.h, "dynamics must be a smoothstack.InverseDynamics");
 }
 
 const FrameAccelerationTarget& targetArgument(arg::TargetObject h) {
@@ -76,11 +71,6 @@ void bindContactRows(nb::module_& m, const char* name, const char* doc, const ch
           },
           "name"_a, "dynamics"_a, "contact"_a, init.c_str())
       .def_prop_ro("contact", &T::contact, "The contact's name.");
-}
-
-// A vector argument without a copy when it is a float64 array (sizes are the core's check).
-Eigen::Map<const VectorXd> view(const arg::VectorArray& a) {
-  return {a.data(), static_cast<Index>(a.shape(0))};
 }
 }  // namespace
 
@@ -170,12 +160,8 @@ void init_dynamics(nb::module_& m) {
       .def(
           "__init__",
           [](InverseDynamics* self, arg::RobotObject robot) {
-            std::shared_ptr<Robot> r;
-            if (!nb::try_cast<std::shared_ptr<Robot>>(robot.h, r, false) || !r) {
-              throw InvalidInput(std::string("robot must be a smoothstack.Robot, got ") +
-                                 nb::type_name(robot.h.type()).c_str());
-            }
-            new (self) InverseDynamics(std::move(r));
+            new (self)
+                InverseDynamics(arg::shared<Robot>(robot.h, "robot must be a smoothstack.Robot"));
           },
           "robot"_a,
           "The dynamics of robot (its own Pinocchio data: the robot's kinematics are not "
@@ -239,7 +225,7 @@ void init_dynamics(nb::module_& m) {
           "compute",
           [](InverseDynamics& d, arg::Array q, arg::Array v) {
             const arg::VectorArray qa = arg::vectorView(q.h, "q"), va = arg::vectorView(v.h, "v");
-            d.compute(view(qa), view(va));
+            d.compute(arg::map(qa), arg::map(va));
           },
           "q"_a, "v"_a,
           "Computes M, h, the contact Jacobians and drifts, level 0 and the torque map at "
@@ -281,7 +267,7 @@ void init_dynamics(nb::module_& m) {
           [](const InverseDynamics& d, arg::Array x) {
             const arg::VectorArray xa = arg::vectorView(x.h, "x");
             VectorXd tau(d.na());
-            d.torque(view(xa), tau);
+            d.torque(arg::map(xa), tau);
             return tau;
           },
           "x"_a,

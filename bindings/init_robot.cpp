@@ -33,11 +33,6 @@ nb::object readOnly(V values) {
   out.attr("flags").attr("writeable") = false;
   return out;
 }
-
-// A vector argument without a copy when it is a float64 array (sizes are the core's check).
-Eigen::Map<const Eigen::VectorXd> view(const arg::VectorArray& a) {
-  return {a.data(), static_cast<Eigen::Index>(a.shape(0))};
-}
 }  // namespace
 
 void init_robot(nb::module_& m) {
@@ -118,7 +113,7 @@ void init_robot(nb::module_& m) {
             const LimitOptions o{arg::real(margin, "margin"), arg::real(gain, "gain"),
                                  arg::real(acceleration, "acceleration")};
             VectorXd lo(r.nv()), hi(r.nv());
-            r.velocityBounds(view(qa), arg::real(dt, "dt"), o, lo, hi);
+            r.velocityBounds(arg::map(qa), arg::real(dt, "dt"), o, lo, hi);
             return nb::make_tuple(lo, hi);
           },
           "q"_a, "dt"_a, "margin"_a = smoothstack::LimitOptions{}.margin,
@@ -202,7 +197,7 @@ void init_robot(nb::module_& m) {
           [](Robot& r, arg::Array q) {
             const arg::VectorArray a = arg::vectorView(q.h, "q");
             nb::gil_scoped_release release;
-            r.update(view(a));
+            r.update(arg::map(a));
           },
           "q"_a,
           "Computes the kinematics at q (nq,) once for every task (joint placements and "
@@ -212,7 +207,7 @@ void init_robot(nb::module_& m) {
           "integrate",
           [](const Robot& r, arg::Array q, arg::Array v, arg::Real dt) {
             const arg::VectorArray qa = arg::vectorView(q.h, "q"), va = arg::vectorView(v.h, "v");
-            return r.integrate(view(qa), view(va), arg::real(dt, "dt"));
+            return r.integrate(arg::map(qa), arg::map(va), arg::real(dt, "dt"));
           },
           "q"_a, "v"_a, "dt"_a = 1.0,
           "The configuration q (+) v dt (nq,), a new one, as pin.integrate.\n\n"
@@ -223,7 +218,7 @@ void init_robot(nb::module_& m) {
           "difference",
           [](const Robot& r, arg::Array q0, arg::Array q1) {
             const arg::VectorArray a = arg::vectorView(q0.h, "q0"), b = arg::vectorView(q1.h, "q1");
-            return r.difference(view(a), view(b));
+            return r.difference(arg::map(a), arg::map(b));
           },
           "q0"_a, "q1"_a,
           "The tangent vector v (nv,) with integrate(q0, v, 1) = q1 (rad, m), as "

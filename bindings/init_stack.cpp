@@ -377,9 +377,8 @@ void init_stack(nb::module_& m) {
               return VectorXd(s.step(h));
             }
             const arg::VectorArray a = arg::vectorView(q.h, "q");
-            const Eigen::Map<const VectorXd> qv(a.data(), static_cast<Index>(a.shape(0)));
             nb::gil_scoped_release r;
-            return VectorXd(s.step(h, qv));
+            return VectorXd(s.step(h, arg::map(a)));
           },
           "dt"_a, "q"_a = nb::none(),
           "Returns qdot (nv,) at the stack's current time, then advances its clock by dt.\n\n"
@@ -400,7 +399,7 @@ void init_stack(nb::module_& m) {
             const double h = arg::real(dt, "dt");
             const arg::VectorArray a = arg::vectorView(q.h, "q");
             const Robot& model = arg::instance<Robot>(robot.h, "robot must be a smoothstack.Robot");
-            const Eigen::Map<const VectorXd> qv(a.data(), static_cast<Index>(a.shape(0)));
+            const Eigen::Map<const VectorXd> qv = arg::map(a);
             nb::gil_scoped_release r;
             // Everything the integration needs is checked before the step: a bad argument
             // raises with nothing changed, and the integration of a valid qdot cannot fail.
