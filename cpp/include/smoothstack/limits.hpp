@@ -5,8 +5,9 @@
 // levels above leave (cascade.hpp, "bounded mode"): a primal active set per level whose
 // held variables are fixed as an exact level in that level's null space, warm-started from
 // the last solve of the same hierarchy. Undamped, this is the lexicographic optimum whose
-// first level is the box; damped, each level is a strictly convex problem, so qdot is
-// continuous in the bounds and the tasks also when a bound activates.
+// first level is the box; damped, each level is a strictly convex problem. Continuity when a
+// bound activates or releases holds for one level, not always below a level that holds a
+// bound or across a level's rank change (docs/architecture.md, "Joint limits", issue 21).
 //
 // JointLimits and velocityBounds turn a robot's position, velocity and acceleration limits
 // into such bounds, continuous in q and always feasible (lower <= upper, also when q starts
