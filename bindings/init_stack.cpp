@@ -15,6 +15,7 @@
 
 #include "arguments.hpp"
 #include "bindings.hpp"
+#include "smoothstack/control_cycle.hpp"
 #include "smoothstack/errors.hpp"
 #include "smoothstack/robot.hpp"
 #include "smoothstack/stack.hpp"
@@ -191,6 +192,42 @@ void init_stack(nb::module_& m) {
                    "], alpha=" + std::to_string(t.alpha) + ")";
           },
           "TransitionInfo(kind='...', tasks=[...], alpha=...).");
+
+  nb::class_<BlendLevelInfo>(m, "BlendLevel",
+                             "One level of a law of the blend: its tasks' rows, each scaled, "
+                             "solved as one level.")
+      .def_ro("tasks", &BlendLevelInfo::tasks,
+              "Its task names: one, or two (an activation-method pair level).")
+      .def_ro("scales", &BlendLevelInfo::scales,
+              "The factor of each task's rows (J and ref), as the tasks.")
+      .def_ro("damping", &BlendLevelInfo::damping, "The level's damping (delta of eq. 7-8).")
+      .def(
+          "__repr__",
+          [](const BlendLevelInfo& l) {
+            std::string out = "BlendLevel(";
+            for (std::size_t i = 0; i < l.tasks.size(); ++i) {
+              out += (i ? ", '" : "'") + l.tasks[i] + "'";
+              if (l.scales[i] != 1.0) out += " x " + std::to_string(l.scales[i]);
+            }
+            return out + ")";
+          },
+          "BlendLevel('task' [x scale], ...).");
+  nb::class_<BlendLaw>(m, "BlendLaw", "A strict law of a step's blend and its weight.")
+      .def_ro("weight", &BlendLaw::weight, "Its weight in the blend, in (0, 1].")
+      .def_ro("levels", &BlendLaw::levels, "Its levels (list of BlendLevel), level 0 first.")
+      .def(
+          "__repr__",
+          [](const BlendLaw& l) {
+            std::string out = "BlendLaw(weight=" + std::to_string(l.weight) + ", [";
+            for (std::size_t i = 0; i < l.levels.size(); ++i) {
+              out += i ? ", " : "";
+              for (std::size_t k = 0; k < l.levels[i].tasks.size(); ++k) {
+                out += (k ? "+" : "") + l.levels[i].tasks[k];
+              }
+            }
+            return out + "])";
+          },
+          "BlendLaw(weight=..., [levels]).");
 
   const StackOptions defaults;
   nb::class_<Stack>(
@@ -401,16 +438,8 @@ void init_stack(nb::module_& m) {
             const Robot& model = arg::instance<Robot>(robot.h, "robot must be a smoothstack.Robot");
             const Eigen::Map<const VectorXd> qv = arg::map(a);
             nb::gil_scoped_release r;
-            // Everything the integration needs is checked before the step: a bad argument
-            // raises with nothing changed, and the integration of a valid qdot cannot fail.
-            if (model.nv() != s.nv()) {
-              throw InvalidInput("robot has nv = " + std::to_string(model.nv()) + ", the stack " +
-                                 std::to_string(s.nv()));
-            }
-            model.validateConfiguration(qv);
-            if (!std::isfinite(h)) throw InvalidInput("dt must be finite");
-            std::pair<VectorXd, VectorXd> out{s.step(h, qv), VectorXd(model.nq())};
-            model.integrateInto(qv, out.first, h, out.second);
+            std::pair<VectorXd, VectorXd> out{VectorXd(), VectorXd(model.nq())};
+            out.first = stepIntegrate(s, model, h, qv, out.second);
             return out;
           },
           "dt"_a, "q"_a, "robot"_a,
@@ -484,6 +513,13 @@ void init_stack(nb::module_& m) {
                    "Per level of the last step (list of LevelDiagnostics: rank, residual, "
                    "nullspace_dim).")
       .def_prop_ro("qdot", released(&Stack::qdot), "The last step's output (nv,) [rad/s, m/s].")
+      .def("blend", released(&Stack::blend),
+           "The strict laws the last step blended (list of BlendLaw), weights summing to 1.\n\n"
+           "Unbounded, qdot = sum(law.weight * law's strict hierarchy); bounded, each law is "
+           "solved under the bounds. A swap gives its two orders (eq. 18), a level being "
+           "(de)activated the stacks with and without it (eq. 19 and its extension), a "
+           "direct blend its two stacks; a law is one combination of them. Laws of weight 0 "
+           "are left out; empty before the first step.")
       .def_prop_ro("nv", &Stack::nv, "Number of velocity variables.")
       .def(
           "task",

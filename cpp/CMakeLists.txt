@@ -23,14 +23,17 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
 set(SMOOTHSTACK_CORE_SOURCES src/solver.cpp src/compaction.cpp src/limits.cpp src/baselines.cpp src/profile.cpp src/task.cpp
-  src/stack.cpp)
+  src/stack/stack.cpp src/stack/step.cpp src/stack/schedule.cpp src/stack/blend.cpp
+  src/stack/evaluate.cpp src/stack/evaluate_bounded.cpp src/stack/compatibility.cpp
+  src/stack/names.cpp)
 set(SMOOTHSTACK_ROBOT_SOURCES src/robot.cpp src/tasks/robot_task.cpp src/tasks/frame_task.cpp
   src/tasks/relative_frame_task.cpp src/tasks/joint_task.cpp src/tasks/posture_task.cpp
   src/tasks/com_task.cpp src/dynamics.cpp src/tasks/dynamics_task.cpp
   src/tasks/floating_base_task.cpp src/tasks/contact_task.cpp src/tasks/zero_force_task.cpp
   src/tasks/frame_acceleration_task.cpp src/tasks/relative_frame_acceleration_task.cpp
   src/tasks/com_acceleration_task.cpp
-  src/tasks/posture_acceleration_task.cpp src/tasks/force_regularisation_task.cpp)
+  src/tasks/posture_acceleration_task.cpp src/tasks/force_regularisation_task.cpp
+  src/control_cycle.cpp)
 
 function(smoothstack_warnings target)
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")

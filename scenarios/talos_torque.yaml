@@ -3,7 +3,7 @@
 # chest's orientation are held; head and hand tasks are inserted, swapped and removed as in the
 # paper's experiment; then the CoM moves over the right foot, the left foot's contact is
 # released, the foot is lifted 5 cm and put back, and the contact made again.
-# Run: smoothstack torque scenarios/talos_torque.yaml -o reports/torque (both modes).
+# Run: smoothstack compare scenarios/talos_torque.yaml -o reports/torque (both modes).
 formulation: torque
 title: Torque-level stack on TALOS in MuJoCo, classic vs smooth
 robot: talos

@@ -526,3 +526,58 @@ TEST(RegressionIssue10, AFailingTaskCanStillBeRemoved) {
     EXPECT_TRUE(dropped);
   }
 }
+
+// A task not yet in the stack that fails at the step that would add it: the step fails with
+// nothing changed, and undoing the request (remove, remove at once, clear, or removing the
+// task that replaces another) gives back a working stack; the queue never jams.
+TEST(RegressionReliability, AFailingRequestNeverJamsTheStack) {
+  enum class Undo { Remove, RemoveAtOnce, Clear, RemoveReplacement };
+  for (const Undo undo : {Undo::Remove, Undo::RemoveAtOnce, Undo::Clear, Undo::RemoveReplacement}) {
+    StackOptions o;
+    o.duration = 0.1;
+    Stack s(3, o);
+    auto a =
+        std::make_shared<LinearTask>("a", MatrixXd::Identity(3, 3).topRows(1), VectorXd::Ones(1));
+    auto c = std::make_shared<LinearTask>("c", MatrixXd::Identity(3, 3).bottomRows(1),
+                                          VectorXd::Ones(1));
+    auto b = std::make_shared<Breakable>("b", MatrixXd::Identity(3, 3).middleRows(1, 1),
+                                         VectorXd::Ones(1));
+    b->broken = true;
+    s.push(a, 0.0);
+    s.push(c, 0.0);
+    const VectorXd before = s.step(0.01);
+    if (undo == Undo::RemoveReplacement) {
+      s.replace("c", b);
+    } else {
+      s.push(b);
+    }
+    const double t = s.time();
+    for (int k = 0; k < 3; ++k) EXPECT_THROW(s.step(0.01), InvalidInput);
+    EXPECT_DOUBLE_EQ(s.time(), t);  // nothing changed
+    EXPECT_TRUE(s.qdot().isApprox(before));
+    switch (undo) {
+      case Undo::Remove:
+      case Undo::RemoveReplacement:
+        s.remove("b");
+        break;
+      case Undo::RemoveAtOnce:
+        s.remove("b", 0.0);
+        break;
+      case Undo::Clear:
+        s.clear(0.0);
+        break;
+    }
+    for (int k = 0; k < 30; ++k) EXPECT_TRUE(s.step(0.01).allFinite());
+    EXPECT_FALSE(s.busy());
+    std::vector<std::string> expected{"a", "c"};
+    if (undo == Undo::Clear) expected.clear();
+    if (undo == Undo::RemoveReplacement) expected = {"a"};  // c was replaced, then b removed
+    EXPECT_EQ(s.order(), expected);
+    if (undo == Undo::Remove || undo == Undo::RemoveAtOnce) {
+      EXPECT_TRUE(s.qdot().isApprox(before));  // b never entered
+    }
+    for (const Event& e : s.events()) {
+      EXPECT_FALSE(e.kind == EventKind::ActivationStarted && e.task == "b");
+    }
+  }
+}

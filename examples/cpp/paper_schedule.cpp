@@ -2,6 +2,7 @@
 // and left-hand 6D tasks pushed and removed on a schedule. Prints the largest per-step change
 // of qdot, classic against smooth (0.3 s transitions).
 //   usage: paper_schedule <talos_reduced.urdf> <talos.srdf>
+#include <smoothstack/control_cycle.hpp>
 #include <smoothstack/robot.hpp>
 #include <smoothstack/stack.hpp>
 #include <smoothstack/tasks/frame_task.hpp>
@@ -68,10 +69,9 @@ double run(const RobotDescription& description, Mode mode) {
       if (std::abs(t - goals[i].start) < 0.5 * dt) stack.push(tasks[i]);
       if (std::abs(t - goals[i].end) < 0.5 * dt) stack.remove(goals[i].name);
     }
-    const VectorXd& qdot = stack.step(dt, q);
+    const VectorXd& qdot = smoothstack::stepIntegrate(stack, *robot, dt, q, qnext);
     if (k > 0) largest = std::max(largest, (qdot - last).cwiseAbs().maxCoeff());
     last = qdot;
-    robot->integrateInto(q, qdot, dt, qnext);
     q.swap(qnext);
   }
   return largest;

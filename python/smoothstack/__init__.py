@@ -39,6 +39,8 @@ _CORE = (
     "HierarchicalSolver",
     "LevelDiagnostics",
     "Saturation",
+    "BlendLaw",
+    "BlendLevel",
     "LinearTask",
     "InverseDynamics",
     "ContactType",

@@ -665,6 +665,40 @@ class TransitionInfo:
     def __repr__(self) -> str:
         """TransitionInfo(kind='...', tasks=[...], alpha=...)."""
 
+class BlendLevel:
+    """
+    One level of a law of the blend: its tasks' rows, each scaled, solved as one level.
+    """
+
+    @property
+    def tasks(self) -> list[str]:
+        """Its task names: one, or two (an activation-method pair level)."""
+
+    @property
+    def scales(self) -> list[float]:
+        """The factor of each task's rows (J and ref), as the tasks."""
+
+    @property
+    def damping(self) -> float:
+        """The level's damping (delta of eq. 7-8)."""
+
+    def __repr__(self) -> str:
+        """BlendLevel('task' [x scale], ...)."""
+
+class BlendLaw:
+    """A strict law of a step's blend and its weight."""
+
+    @property
+    def weight(self) -> float:
+        """Its weight in the blend, in (0, 1]."""
+
+    @property
+    def levels(self) -> list[BlendLevel]:
+        """Its levels (list of BlendLevel), level 0 first."""
+
+    def __repr__(self) -> str:
+        """BlendLaw(weight=..., [levels])."""
+
 class Stack:
     """
     A strict priority order of tasks that can change while the robot moves.
@@ -878,6 +912,13 @@ class Stack:
     @property
     def qdot(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """The last step's output (nv,) [rad/s, m/s]."""
+
+    def blend(self) -> list[BlendLaw]:
+        """
+        The strict laws the last step blended (list of BlendLaw), weights summing to 1.
+
+        Unbounded, qdot = sum(law.weight * law's strict hierarchy); bounded, each law is solved under the bounds. A swap gives its two orders (eq. 18), a level being (de)activated the stacks with and without it (eq. 19 and its extension), a direct blend its two stacks; a law is one combination of them. Laws of weight 0 are left out; empty before the first step.
+        """
 
     @property
     def nv(self) -> int:

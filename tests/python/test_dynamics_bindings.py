@@ -167,3 +167,41 @@ def test_relative_frame_acceleration_task_is_blind_to_the_floating_base(talos):
         ss.RelativeFrameAccelerationTask(
             "g", dyn, "gripper_left_base_link", "gripper_left_base_link", target
         )
+
+
+@pytest.mark.parametrize("undo", ["remove", "remove_at_once", "clear"])
+def test_a_task_made_before_a_contact_change_never_jams_the_stack(talos, undo):
+    # Pushed, it fails the step that would add it (right); undoing the request must give back
+    # a working stack (it jammed for good: every later step raised).
+    dyn = two_feet(talos)
+    stale = ss.PostureAccelerationTask("stale", dyn, kp=10.0, kd=6.0)
+    dyn.add_contact("hand", "gripper_left_base_link", ss.ContactType.POINT_3D)
+    dyn.remove_contact("hand")  # the same nx, another structure
+    dyn.compute(talos.q0, np.zeros(talos.nv))
+    stack = _core.Stack(dyn.nx, duration=0.05)
+    for t in (
+        ss.FloatingBaseTask("base", dyn),
+        ss.ContactTask("left", dyn, "left"),
+        ss.ContactTask("right", dyn, "right"),
+        ss.PostureAccelerationTask("posture", dyn, kp=10.0, kd=6.0),
+    ):
+        stack.push(t, 0.0)
+    before = stack.step(0.002).copy()
+    stack.push(stale)
+    for _ in range(3):
+        with pytest.raises(InvalidInputError, match="contact"):
+            stack.step(0.002)
+    np.testing.assert_array_equal(stack.qdot, before)  # nothing changed
+    if undo == "remove":
+        stack.remove("stale")
+    elif undo == "remove_at_once":
+        stack.remove("stale", 0.0)
+    else:
+        stack.clear(0.0)
+    for _ in range(40):
+        x = stack.step(0.002)
+        assert np.all(np.isfinite(x))
+    assert not stack.busy
+    assert stack.order == ([] if undo == "clear" else ["base", "left", "right", "posture"])
+    if undo != "clear":
+        np.testing.assert_allclose(x, before, atol=1e-12)  # the stale task never entered

@@ -6,11 +6,10 @@ damping 0 or > 0) go through random schedules of push / insert / remove / swap /
 way) and invalid requests mixed in, in every mode, strategy and method. At every step:
 
 * q̇ is finite;
-* in smooth mode with the blend method, q̇ lies in the convex hull of the strict laws that the
-  transitions under way blend between; checked through a necessary condition that needs no
-  bookkeeping: each component of q̇ lies between the smallest and the largest value it takes
-  over the strict laws of every order of every subset of the tasks (the numpy reference),
-  with a relative tolerance;
+* q̇ is exactly the blend the stack reports: the sum over ``stack.blend()`` of each law's
+  weight times that law's strict hierarchy computed by the numpy reference from the tasks'
+  J and ref (its levels' scales and dampings as reported), the weights positive and summing
+  to 1, every law made of the stack's tasks (both methods, every strategy);
 * in classic mode, and at rest in every mode, q̇ is the strict hierarchy of the requested order;
 * an invalid request raises the documented error and changes nothing;
 * the event log stays within ``max_events``.
@@ -20,7 +19,6 @@ At the end, once the stack is at rest, the active stack is the requested order.
 
 from __future__ import annotations
 
-import itertools
 import math
 import sys
 from pathlib import Path
@@ -75,21 +73,29 @@ def draw_tasks(rng, nv):
     return tasks
 
 
-def law_box(tasks, nv, damping):
-    """Componentwise bounds of the strict laws of all orders of all subsets (the empty one too).
+def law_of(tasks, law, nv):
+    """The numpy reference of one law of ``stack.blend()``: its scaled levels, their dampings."""
+    levels, dampings = [], []
+    for level in law.levels:
+        J = np.vstack([s * tasks[n][0] for n, s in zip(level.tasks, level.scales, strict=True)])
+        r = np.concatenate(
+            [s * tasks[n][1] for n, s in zip(level.tasks, level.scales, strict=True)]
+        )
+        levels.append((J, r))
+        dampings.append(level.damping)
+    return R.hierarchy(levels, nv, damping=dampings) if levels else np.zeros(nv)
 
-    Their convex hull lies in this box, so a q̇ outside it is outside the hull.
 
-    Returns:
-        (low, high), each of shape (nv,).
-    """
-    laws = [np.zeros(nv)]
-    names = sorted(tasks)
-    for k in range(1, len(names) + 1):
-        for order in itertools.permutations(names, k):
-            laws.append(R.hierarchy([tasks[n] for n in order], nv, damping=damping))
-    laws = np.array(laws)
-    return laws.min(axis=0), laws.max(axis=0)
+def blended(stack, tasks, nv):
+    """Sum of weight * reference(law) over the laws the last step reports, checking the laws."""
+    laws = stack.blend()
+    assert laws, "a step always blends at least one law"
+    weights = np.array([law.weight for law in laws])
+    assert np.all(weights > 0.0) and abs(weights.sum() - 1.0) <= 1e-12, weights
+    for law in laws:
+        names = [n for level in law.levels for n in level.tasks]
+        assert set(names) <= set(tasks) and len(names) == len(set(names)), names
+    return sum(law.weight * law_of(tasks, law, nv) for law in laws), laws
 
 
 def strict(tasks, order, nv, damping):
@@ -232,19 +238,19 @@ def check_schedule(tasks, nv, options, ops):
     by_step: dict[int, list] = {}
     for op in sorted(ops, key=lambda o: o[0]):
         by_step.setdefault(op[0], []).append(op[1:])
-    low, high = law_box(tasks, nv, damping)
-    slack = 1e-6 * max(np.abs(low).max(), np.abs(high).max()) + 1e-9
-    check_hull = mode == "smooth" and options["method"] == "blend"
 
     def step():
         q = stack.step(DT)
         assert np.all(np.isfinite(q))
         assert len(stack.events) <= options["max_events"]
-        if check_hull:
-            assert np.all(q >= low - slack) and np.all(q <= high + slack), (q, stack.transitions)
+        expected, laws = blended(stack, tasks, nv)
+        np.testing.assert_allclose(q, expected, atol=1e-8 * (1 + np.abs(expected).max()))
         if mode == "classic" or not stack.busy:
             law = strict(tasks, stack.order, nv, damping)
             np.testing.assert_allclose(q, law, atol=1e-8 * (1 + np.abs(law).max()))
+            assert len(laws) == 1 and [lv.tasks for lv in laws[0].levels] == [
+                [n] for n in stack.order
+            ]
         return q
 
     for k in range(max(by_step, default=0) + 1):

@@ -1,10 +1,10 @@
-// Columns no level touches (issue 9). On a humanoid a frame task's Jacobian is zero outside
-// the frame's supporting chain: in the paper's TALOS stack the legs' columns are zero in
-// every level. Such a variable appears in no level's objective, so the hierarchy leaves it
-// free down to the minimum-norm level, which sets it to 0 (the norm is separable); damping
-// charges it nothing either, and a bound on it is met by the active set fixing it (a fixed
-// variable is a level that touches its column). Its direction e_c is in every null space
-// and orthogonal to every level's row space.
+// Columns no level touches (docs/architecture.md, "Columns no level touches"). On a humanoid a
+// frame task's Jacobian is zero outside the frame's supporting chain: in the paper's TALOS stack
+// the legs' columns are zero in every level. Such a variable appears in no level's objective, so
+// the hierarchy leaves it free down to the minimum-norm level, which sets it to 0 (the norm is
+// separable); damping charges it nothing either, and a bound on it is met by the active set fixing
+// it (a fixed variable is a level that touches its column). Its direction e_c is in every null
+// space and orthogonal to every level's row space.
 //
 // So the cascade works in the coordinates of the columns touched so far, in the order the
 // levels first touch them. A level touching a new column c adds e_c to the null space left

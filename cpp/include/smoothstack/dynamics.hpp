@@ -1,5 +1,6 @@
-// The torque-level formulation (issue 13, first part): the rigid-contact inverse dynamics of a
-// Robot as affine levels over x = (v_dot, f), for the strict hierarchy of a HierarchicalSolver.
+// The torque-level formulation (docs/architecture.md, "Torque level"): the rigid-contact inverse
+// dynamics of a Robot as affine levels over x = (v_dot, f), for the strict hierarchy of a
+// HierarchicalSolver.
 //
 //   level 0  [M_u  -J_c,u^T] x = -h_u          (the unactuated, floating-base rows)
 //            [J_c   0      ] x = -Jdot_c v     (rigid contacts: no contact acceleration)

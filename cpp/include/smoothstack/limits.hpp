@@ -1,5 +1,5 @@
-// Bounds on qdot at the top of the hierarchy (issue 11): lower <= qdot <= upper, strict,
-// above every task, solved with an active set over the saturated variables.
+// Bounds on qdot at the top of the hierarchy (docs/architecture.md, "Joint limits"): lower <= qdot
+// <= upper, strict, above every task, solved with an active set over the saturated variables.
 //
 // The cascade solves each level as a least squares under the box, in the affine set the
 // levels above leave (cascade.hpp, "bounded mode"): a primal active set per level whose
@@ -7,7 +7,7 @@
 // the last solve of the same hierarchy. Undamped, this is the lexicographic optimum whose
 // first level is the box; damped, each level is a strictly convex problem. Continuity when a
 // bound activates or releases holds for one level, not always below a level that holds a
-// bound or across a level's rank change (docs/architecture.md, "Joint limits", issue 21).
+// bound or across a level's rank change (docs/architecture.md, "Joint limits").
 //
 // JointLimits and velocityBounds turn a robot's position, velocity and acceleration limits
 // into such bounds, continuous in q and always feasible (lower <= upper, also when q starts

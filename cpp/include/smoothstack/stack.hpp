@@ -18,9 +18,7 @@
 // (de)activated"), so that qdot always stays a convex combination of strict laws.
 #pragma once
 
-#include <cstdint>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -135,7 +133,26 @@ struct TransitionInfo {
   bool reversed = false;  ///< running backwards (undoing itself)
 };
 
+/// One level of a law of the blend (Stack::blend): the rows of its tasks, each scaled, solved
+/// as one level of the strict hierarchy with the given damping.
+struct BlendLevelInfo {
+  std::vector<std::string> tasks;  ///< one task, or two (an activation-method pair level)
+  std::vector<double> scales;      ///< the factor of each task's rows (J and ref)
+  double damping = 0.0;            ///< delta of eq. 7-8 for this level
+};
+
+/// A strict law of the last step's blend and its weight: q̇ = sum of weight * law (clamped to
+/// the bounds when the step was bounded; each law is then solved under them).
+struct BlendLaw {
+  double weight = 0.0;
+  std::vector<BlendLevelInfo> levels;  ///< level 0 first
+};
+
 using TaskPtr = std::shared_ptr<Task>;
+
+namespace detail {
+class StackImpl;
+}
 
 class Stack {
  public:
@@ -198,180 +215,19 @@ class Stack {
   std::vector<Saturation> saturation() const;
   /// Active-set changes of the last step, summed over the laws it blends.
   Index activeSetChanges() const;
+  /// The strict laws the last step blended, with their weights (summing to 1): eq. 18 for a
+  /// swap, eq. 19 and its extension for a level being (de)activated, the direct blend, each
+  /// law the levels of one combination of the transitions' alternatives. Laws of weight 0 are
+  /// left out. Empty before the first step.
+  std::vector<BlendLaw> blend() const;
   TaskPtr task(const std::string& name) const;  ///< requested or still present
   /// Names of the tasks the next step may read: requested, or still in the stack.
   std::vector<std::string> taskNames() const;
-  Index nv() const { return nv_; }
-  const StackOptions& options() const { return options_; }
+  Index nv() const;
+  const StackOptions& options() const;
 
  private:
-  using Op = Operation;
-  // What the compatibility test of a swap decided (the weakest over the evaluation's branches).
-  enum class Verdict { Swap, DeactivateInPlace, Skip };
-  struct Request {
-    Op op;
-    TaskPtr task;
-    std::string name;
-    std::string other;
-    Index level = 0;
-    double duration = 0.0;
-    bool moved_kinematics = false;  // this step updated the task's robot (undone on failure)
-  };
-  struct Transition {
-    explicit Transition(TransitionKind k) : kind(k) {}
-    TransitionKind kind;
-    Task* a = nullptr;    // the task; for a swap, the upper one at the start
-    Task* b = nullptr;    // for a swap, the lower one at the start
-    double s = 0.0;       // progress in [0, 1]
-    double s_used = 0.0;  // progress used by the last evaluation (what the accessors report)
-    int dir = 1;          // +1 forward, -1 reversing
-    double duration = 0.0;
-    double start_time = 0.0;
-    bool reversed = false;
-    bool check_compat = false;
-    Verdict verdict = Verdict::Swap;       // valid once check_compat has been consumed
-    Verdict free_verdict = Verdict::Swap;  // that of the unbounded laws (bounded steps)
-    bool skip = false;                     // swap at once (compatible, identical laws)
-    bool in_place = false;                 // deactivate the upper task where it is instead
-    std::vector<Task*> from, to;           // direct blend
-  };
-  struct Registered {
-    TaskPtr task;
-    double duration;                 // duration of the last operation naming it
-    std::uint64_t seq;               // order of that operation
-    bool moved_kinematics = false;   // this step updated the task's robot (undone on failure)
-    bool failed = false;             // its evaluation failed at this step (it is leaving)
-    const Task* replaces = nullptr;  // the entry this task was requested in place of
-  };
-
-  // request side (mutex_)
-  double checkedDuration(std::optional<double> d) const;
-  Index requestedIndex(const std::string& name) const;  // -1 if absent
-  void checkNewTask(const TaskPtr& task) const;
-  void enqueue(Request r);
-
-  // control side (state_mutex_)
-  const VectorXd& stepImpl(double dt, const Eigen::Ref<const VectorXd>* q);
-  void applyRequest(const Request& r);
-  void advance(double dt);
-  void finishDue();
-  void reconcile();
-  bool replacementsPending(std::vector<Task*>* to);
-  void evaluate();
-  void evaluateFrom(std::size_t begin, std::size_t depth);
-  double contributionWeight(const Transition* tr) const;
-  void evaluatePair(Cascade& c, std::size_t i, Transition& tr);
-  Verdict compatibility(std::size_t i, const Transition& tr, const VectorXd& damped_ab,
-                        const VectorXd& damped_ba);
-  Cascade& cascadeAt(std::size_t depth) { return depth == 0 ? cascade_ : forks_[depth - 1]; }
-  std::size_t forkCount() const;
-  void sizeForks();
-  void evaluateDirect(const Transition& tr);
-  Index addTask(Cascade& c, Task* t, double weight, bool damped = true);
-  void addActivationPair(Cascade& c, Task* upper, Task* lower, double alpha);
-  bool startTransition(Transition tr, Index level);
-  void finish(std::size_t index, bool forward);
-  Transition* transitionOf(const Task* t);
-  const Transition* transitionOf(const Task* t) const;
-  bool inTarget(const Task* t) const;
-  Index desiredRank(const Task* t) const;
-  Index entryIndex(const Task* t) const;
-  Registered* registered(const Task* t);
-  double durationFor(const Task* a, const Task* b = nullptr);
-  bool inUse(const Task* t) const;  // requested, in the stack, or used by a transition
-  void releaseIfGone(Task* t);
-  void forget(const Task* t);           // replacements waiting for t wait no more
-  bool requested(const Task* t) const;  // in the requested order (takes mutex_)
-  void dropFailed(Task* t);
-  // bounded evaluation: every law the step blends, each solved under the bounds
-  struct LevelSpec {
-    Task* a = nullptr;
-    double sa = 1.0;    // scale of a's rows (activation method)
-    Task* b = nullptr;  // the second task of an activation-method pair level
-    double sb = 0.0;
-    std::size_t entry = 0;  // entries_ index of a (diagnostics)
-    Index rank = 0;
-    Index nullspace = 0;
-  };
-  struct Law {
-    double weight = 1.0;
-    std::vector<LevelSpec> levels;
-    std::vector<const Task*> signature;  // its tasks, in order: the same law from step to step
-    VectorXd qdot;
-    ActiveSet set;  // its bounds per level: warm start and outcome
-  };
-  struct WarmStart {  // a law of the last step: what the same law starts from
-    ActiveSet set;
-    std::vector<const Task*> signature;
-  };
-  struct Split {
-    Transition* tr;  // a swap whose compatibility is tested: laws l and l + bit differ by it
-    std::size_t bit;
-  };
-  void computeBounds(double dt, const Eigen::Ref<const VectorXd>* q);
-  void evaluateBounded();
-  void buildLaws();
-  void splitLaws(double weight_other);
-  void addSpec(Cascade& c, LevelSpec& spec);
-
-  void log(EventKind kind, const Task* t, const Task* other, Index level, double duration);
-  void record(Event ev);  // every event goes through here: the log's bound
-  void syncPresent();
-
-  Index nv_;
-  StackOptions options_;
-
-  mutable std::mutex mutex_;  // requests
-  // Requests since the last step: emptied by every step (so bounded by what callers ask between
-  // two steps; a step applies them all, and their events go through the bounded log).
-  std::vector<Request> pending_;
-  std::vector<TaskPtr> requested_;  // requested order
-  // The tasks physically in the stack (registry_'s, copied for the requesters' duplicate check).
-  struct Present {
-    std::string name;
-    const Task* task;
-  };
-  std::vector<Present> present_;
-
-  mutable std::mutex state_mutex_;  // everything below
-  std::vector<Request> processing_;
-  std::vector<Registered> registry_;  // tasks requested or still present
-  std::vector<Task*> target_;
-  std::vector<Task*> entries_;      // the stack as computed, level 0 first
-  std::vector<Task*> replacement_;  // reconcile's scratch: entries_ with replacements made
-  std::vector<Transition> transitions_;
-  std::vector<Event> events_;
-  std::vector<LevelDiagnostics> diagnostics_;
-  std::uint64_t seq_ = 0;
-  double time_ = 0.0;
-  double last_duration_ = 0.0;
-  bool dirty_ = false;
-  Cascade cascade_;
-  Cascade branch_;
-  std::vector<Cascade> forks_;   // the "without" branches of levels being (de)activated
-  std::vector<VectorXd> saved_;  // their qdot, per depth
-  VectorXd undamped_ab_, undamped_ba_, pair_above_;  // compatibility test
-  MatrixXd pairJ_;
-  VectorXd pairRef_;
-  VectorXd qdot_;
-
-  // bounds (mutex_ for the pending ones)
-  bool pending_bounds_ = false;  // a setBounds/clearBounds to apply at the next step
-  bool pending_has_ = false;
-  VectorXd pending_lower_, pending_upper_;
-  bool user_bounds_ = false;
-  VectorXd user_lower_, user_upper_;
-  bool bounded_ = false;  // this step
-  VectorXd lower_, upper_, robot_lower_, robot_upper_;
-  std::vector<Law> laws_;
-  std::size_t law_count_ = 0;
-  std::vector<Split> splits_;
-  std::vector<WarmStart> warm_;  // the last step's laws, by index
-  Cascade law_cascade_;
-  std::size_t heaviest_ = 0;
-  bool any_saturated_ = false;
-  Index changes_ = 0;
-  std::vector<Saturation> saturation_;
+  std::unique_ptr<detail::StackImpl> impl_;
 };
 
 Mode modeFromString(const std::string& name);

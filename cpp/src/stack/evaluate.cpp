@@ -1,0 +1,181 @@
+// Evaluation of the blend of a step. Unbounded, the affine evaluator: the levels below a
+// level receive its qdot affinely, so a choice whose alternatives leave the same null space
+// (a swap) is blended where it stands and the levels below are computed once; a fork (a level
+// being (de)activated above others) evaluates the slots below it twice, in a cascade of its
+// own. Bounded, evaluate_bounded.cpp solves each law of the blend under the bounds.
+#include <algorithm>
+
+#include "impl.hpp"
+
+namespace smoothstack::detail {
+
+void StackImpl::evaluate() {
+  for (Transition& tr : transitions_) tr.progress_used = tr.progress;
+  plan({levels_, transitions_, options_.profile, options_.method}, blend_);
+  evaluated_ = true;
+  sizeForks(blend_);
+  const bool direct =
+      std::any_of(transitions_.begin(), transitions_.end(),
+                  [](const Transition& t) { return t.kind == TransitionKind::Direct; });
+  // A swap's compatibility must hold in every branch it is evaluated in: start from the most
+  // permissive verdict and keep the weakest.
+  bool checking = false;
+  for (Transition& tr : transitions_) {
+    if (tr.test.pending) {
+      tr.test.verdict = Verdict::Skip;
+      checking = true;
+    }
+  }
+  if (diagnostics_.size() != blend_.reported().size()) {
+    diagnostics_.resize(blend_.reported().size());
+  }
+  if (bounded_) {
+    // The verdict of the unbounded laws decides where no bound holds (the laws are then the
+    // same); where one holds, the bounded laws of both orders must agree.
+    if (checking && !direct) {
+      cascade_.reset();
+      walk(0, 0, 0);
+      for (Transition& tr : transitions_) {
+        tr.test.unbounded = tr.test.verdict;
+        if (tr.test.pending) tr.test.verdict = Verdict::Skip;
+      }
+    }
+    evaluateBounded();
+    if (checking && !direct && !any_saturated_) {
+      for (Transition& tr : transitions_) tr.test.verdict = tr.test.unbounded;
+    }
+  } else {
+    changes_ = 0;
+    saturation_.clear();
+    cascade_.reset();
+    walk(0, 0, 0);
+    const VectorXd& q = cascade_.qdot();
+    const std::vector<const Task*>& reported = blend_.reported();
+    for (std::size_t i = 0; i < reported.size(); ++i) {
+      diagnostics_[i].residual = residualNorm(reported[i]->jacobian(), reported[i]->reference(), q);
+    }
+  }
+  for (Transition& tr : transitions_) {
+    if (!tr.test.pending) continue;
+    tr.test.pending = false;
+    tr.test.skip = tr.test.verdict == Verdict::Skip;
+    tr.test.in_place = tr.test.verdict == Verdict::DeactivateInPlace;
+  }
+}
+
+Index StackImpl::addLevel(Cascade& c, const BlendLevel& level, double weight, bool damped) {
+  const Task* t = level.task;
+  const double thr = options_.rank_threshold;
+  if (!level.second && level.scale == 1.0) {
+    return c.addLevel(t->jacobian(), t->reference(), damped ? damping(t) : 0.0, thr, weight);
+  }
+  if (!level.second) {
+    // Eq. 15 with one task: its rows scaled.
+    if (!(level.scale > 0.0)) return 0;
+    const Index m = t->rows();
+    pairJ_.topRows(m) = level.scale * t->jacobian();
+    pairRef_.head(m) = level.scale * t->reference();
+    return c.addLevel(pairJ_.topRows(m), pairRef_.head(m), damped ? damping(t) : 0.0, thr, weight);
+  }
+  // Eq. 15/16 inside the null space of the levels above: one level [s_1 J_1; s_2 J_2]. The
+  // pair is one level: it takes the larger of the two tasks' dampings.
+  const Task* s = level.second;
+  const Index m1 = t->rows();
+  const Index m2 = s->rows();
+  pairJ_.topRows(m1) = level.scale * t->jacobian();
+  pairJ_.middleRows(m1, m2) = level.second_scale * s->jacobian();
+  pairRef_.head(m1) = level.scale * t->reference();
+  pairRef_.segment(m1, m2) = level.second_scale * s->reference();
+  const double d = damped ? std::max(damping(t), damping(s)) : 0.0;
+  const Index r0 = c.nullspaceDim();
+  c.addLevel(pairJ_.topRows(m1 + m2), pairRef_.head(m1 + m2), d, thr, weight);
+  return r0 - c.nullspaceDim();
+}
+
+void StackImpl::addLevels(Cascade& c, std::size_t begin, std::size_t count, bool diagnose) {
+  const std::vector<BlendLevel>& levels = blend_.levels();
+  for (std::size_t k = begin; k < begin + count; ++k) {
+    const BlendLevel& l = levels[k];
+    const Index rank = addLevel(c, l);
+    if (!diagnose) continue;
+    if (l.entry >= 0) diagnostics_[l.entry] = {rank, 0.0, c.nullspaceDim()};
+    if (l.second_entry >= 0) diagnostics_[l.second_entry] = {0, 0.0, c.nullspaceDim()};
+  }
+}
+
+void StackImpl::sizeForks(const Blend& b) {
+  // Allocates only when the stack's structure needs deeper forks than ever before.
+  const std::size_t need = b.forks();
+  const Index rows = cascade_.maxRows();
+  while (forks_.size() < need) forks_.emplace_back(nv_, rows);
+  while (saved_.size() < need + 1) saved_.emplace_back(VectorXd::Zero(nv_));
+  for (Cascade& c : forks_) c.reserveRows(rows);
+}
+
+void StackImpl::walk(std::size_t slot, std::size_t depth, std::size_t forks_above) {
+  // The slots from `slot` on, into cascadeAt(depth), which holds the slots above. The
+  // diagnostics are those of the first alternative of every choice: it is evaluated last.
+  Cascade& c = cascadeAt(depth);
+  const std::vector<BlendSlot>& slots = blend_.slots();
+  for (std::size_t s = slot; s < slots.size(); ++s) {
+    const BlendSlot& sl = slots[s];
+    const bool last = s + 1 == slots.size();
+    if (!sl.choice) {
+      addLevels(c, sl.begin, sl.first, true);
+    } else if (sl.rejoins) {
+      evaluateChoice(c, sl, last);
+    } else if (last && sl.first == 1 && sl.second == 0) {
+      // Eq. 19: at the bottom, the blend of the stacks with and without the level is its
+      // contribution weighted, one level.
+      const BlendLevel& l = blend_.levels()[sl.begin];
+      const Index rank = addLevel(c, l, sl.first_weight);
+      diagnostics_[l.entry] = {rank, 0.0, c.nullspaceDim()};
+    } else {
+      // A fork: the second alternative and the slots below it in a cascade of its own (its qdot
+      // kept in the fork's own slot: the first alternative's slots below fork again at the same
+      // depth), then the first alternative here; blended at the end.
+      Cascade& other = cascadeAt(depth + 1);
+      other.copyStateFrom(c);
+      addLevels(other, sl.begin + sl.first, sl.second, true);
+      walk(s + 1, depth + 1, forks_above + 1);
+      saved_[forks_above] = other.qdot();
+      addLevels(c, sl.begin, sl.first, true);
+      walk(s + 1, depth, forks_above + 1);
+      c.qdot() = sl.first_weight * c.qdot() + sl.second_weight * saved_[forks_above];
+      return;
+    }
+  }
+}
+
+void StackImpl::evaluateChoice(Cascade& c, const BlendSlot& slot, bool last) {
+  // Both alternatives from the same state, blended here (eq. 18; the direct blend).
+  Transition* tested = slot.test;
+  const bool activation = options_.method == Method::Activation;
+  const std::vector<BlendLevel>& levels = blend_.levels();
+  bool damped = false;
+  for (std::size_t k = slot.begin; k < slot.begin + slot.first; ++k) {
+    damped = damped || damping(levels[k].task) > 0.0;
+  }
+  const bool damped_test = tested && damped && !activation;
+  if (damped_test) {
+    undampedOrders(c, slot);
+    pair_above_ = c.qdot();  // the pair's contribution is measured from here
+  }
+  branch_.copyStateFrom(c);
+  addLevels(branch_, slot.begin + slot.first, slot.second, true);
+  addLevels(c, slot.begin, slot.first, true);
+  if (tested) {
+    // Compatibility: compare the two leaves of this choice.
+    Verdict v = Verdict::Swap;
+    const double diff = (c.qdot() - branch_.qdot()).lpNorm<Eigen::Infinity>();
+    if (diff <= options_.compatibility_tolerance) {
+      v = Verdict::Skip;
+    } else if (damped_test) {
+      v = dampedVerdict(slot, last, c.qdot(), branch_.qdot());
+    }
+    tested->test.verdict = std::min(tested->test.verdict, v);
+  }
+  c.qdot() = slot.first_weight * c.qdot() + slot.second_weight * branch_.qdot();
+}
+
+}  // namespace smoothstack::detail

@@ -1,0 +1,235 @@
+// The bounded evaluator: with bounds, the blend is taken between whole strict laws, each
+// solved under the bounds with its own active set. The law of a hierarchy under a box is not
+// affine in the qdot its lower levels receive (the active set depends on every level), so
+// the affine evaluator's blends at a choice would leave the box; a convex combination of laws
+// inside the box stays inside it, and each law is continuous in the bounds and the tasks.
+#include <algorithm>
+
+#include "impl.hpp"
+
+namespace smoothstack::detail {
+
+namespace {
+// A choice both of whose alternatives count: it doubles the laws. Otherwise only the one
+// with a positive weight is taken (a tested swap shows both orders to the test).
+bool live(const BlendSlot& s, bool for_test) {
+  return (s.first_weight > 0.0 && s.second_weight > 0.0) || (for_test && s.test);
+}
+
+// The levels of one alternative that enter a law (a level scaled by 0 is none).
+template <class F>
+void forLevels(const std::vector<BlendLevel>& levels, std::size_t begin, std::size_t count, F f) {
+  for (std::size_t k = begin; k < begin + count; ++k) {
+    const BlendLevel& l = levels[k];
+    if (!l.second && !(l.scale > 0.0)) continue;
+    f(l);
+  }
+}
+
+// Calls f(bit, slot, second) for each choice slot, in order: the law index's bit for a live
+// choice (0 for the others) and whether law `law` takes its second alternative; f(0, slot,
+// false) for a plain slot.
+template <class F>
+void forSlots(const Blend& b, std::size_t law, bool for_test, F f) {
+  std::size_t bit = 1;
+  for (const BlendSlot& s : b.slots()) {
+    if (!s.choice) {
+      f(std::size_t{0}, s, false, 1.0);
+    } else if (live(s, for_test)) {
+      const bool second = (law & bit) != 0;
+      f(bit, s, second, second ? s.second_weight : s.first_weight);
+      bit <<= 1;
+    } else {
+      f(std::size_t{0}, s, !(s.first_weight > 0.0), 1.0);
+    }
+  }
+}
+
+std::size_t lawCount(const Blend& b, bool for_test) {
+  std::size_t n = 1;
+  for (const BlendSlot& s : b.slots()) n <<= s.choice && live(s, for_test) ? 1 : 0;
+  return n;
+}
+}  // namespace
+
+void StackImpl::buildLaws() {
+  // The leaves of the blend: law l takes, at the k-th live choice, its second alternative if
+  // bit k of l is set; its weight is the product of the weights it takes.
+  splits_.clear();
+  law_count_ = lawCount(blend_, true);
+  if (laws_.size() < law_count_) laws_.resize(law_count_);
+  const std::vector<BlendLevel>& levels = blend_.levels();
+  for (std::size_t l = 0; l < law_count_; ++l) {
+    Law& law = laws_[l];
+    law.weight = 1.0;
+    law.levels.clear();
+    forSlots(blend_, l, true, [&](std::size_t bit, const BlendSlot& s, bool second, double w) {
+      if (bit) law.weight *= w;
+      const std::size_t begin = second ? s.begin + s.first : s.begin;
+      const std::size_t count = second ? s.second : s.first;
+      forLevels(levels, begin, count, [&](const BlendLevel& lv) { law.levels.push_back(&lv); });
+      if (l == 0 && bit && s.test) splits_.push_back({s.test, bit});
+    });
+  }
+}
+
+void StackImpl::evaluateBounded() {
+  // Warm starts: each law starts from the active sets of the last step's law with the same
+  // levels, else from the last step's heaviest law.
+  const std::size_t prev_count = law_count_;
+  if (warm_.size() < prev_count) warm_.resize(prev_count);
+  for (std::size_t l = 0; l < prev_count; ++l) {
+    warm_[l].set.copyWarmStart(laws_[l].set);
+    warm_[l].signature = laws_[l].signature;
+  }
+  const std::size_t prev_heaviest = heaviest_;
+  const bool have_prev = prev_count > 0;
+  // Room for every law this structure can blend (a choice becomes live once its alpha leaves
+  // 0): allocated at the step the structure changes, not later in the transitions.
+  std::size_t most = 1;
+  for (const BlendSlot& s : blend_.slots()) most <<= s.choice ? 1 : 0;
+  if (laws_.size() < most) {
+    laws_.resize(most);
+    warm_.resize(most);
+  }
+  const std::size_t depth = blend_.levels().size();
+  for (std::size_t l = 0; l < most; ++l) {
+    Law& law = laws_[l];
+    if (law.levels.capacity() >= depth && law.set.nv() == nv_) continue;
+    law.levels.reserve(depth);
+    law.ranks.reserve(depth);
+    law.nullspaces.reserve(depth);
+    law.signature.reserve(2 * depth);
+    warm_[l].signature.reserve(2 * depth);
+    if (law.set.nv() != nv_) law.set.resize(nv_);
+    if (warm_[l].set.nv() != nv_) warm_[l].set.resize(nv_);
+    law.set.set(static_cast<Index>(depth));
+    warm_[l].set.set(static_cast<Index>(depth));
+    if (law.qdot.size() != nv_) law.qdot.setZero(nv_);
+  }
+  buildLaws();
+  for (std::size_t l = 0; l < law_count_; ++l) {
+    Law& law = laws_[l];
+    law.signature.clear();
+    for (const BlendLevel* lv : law.levels) {
+      law.signature.push_back(lv->task);
+      law.signature.push_back(lv->second);
+    }
+    if (law.set.nv() != nv_) law.set.resize(nv_);
+    if (!have_prev) continue;
+    std::size_t from = prev_heaviest < prev_count ? prev_heaviest : 0;
+    for (std::size_t p = 0; p < prev_count; ++p) {
+      if (warm_[p].signature == law.signature) {
+        from = p;
+        break;
+      }
+    }
+    law.set.copyWarmStart(warm_[from].set);
+  }
+  // Room for the next step's copies, now (a step whose structure changed may allocate).
+  if (warm_.size() < law_count_) warm_.resize(law_count_);
+  for (std::size_t l = 0; l < law_count_; ++l) {
+    Law& law = laws_[l];
+    warm_[l].signature.reserve(law.signature.size());
+    // Levels of the law and its minimum-norm level.
+    const Index depth = static_cast<Index>(law.levels.size());
+    if (warm_[l].set.nv() != nv_) warm_[l].set.resize(nv_);
+    warm_[l].set.set(depth);
+    law.set.set(depth);
+    law.ranks.resize(law.levels.size());
+    law.nullspaces.resize(law.levels.size());
+    if (law.qdot.size() != nv_) law.qdot.setZero(nv_);
+  }
+  if (law_cascade_.nv() != nv_) law_cascade_.resize(nv_, cascade_.maxRows());
+  law_cascade_.reserveRows(cascade_.maxRows());
+  VectorXd& out = cascade_.qdot();
+  out.setZero();
+  changes_ = 0;
+  heaviest_ = 0;
+  for (std::size_t l = 0; l < law_count_; ++l) {
+    Law& law = laws_[l];
+    if (law.weight <= 0.0 && splits_.empty()) continue;  // no compatibility test needs it
+    ActiveSet& set = law.set;
+    set.beginSolve();
+    law_cascade_.setBox(&lower_, &upper_, &set);
+    law_cascade_.reset();
+    for (std::size_t k = 0; k < law.levels.size(); ++k) {
+      law.ranks[k] = addLevel(law_cascade_, *law.levels[k]);
+      law.nullspaces[k] = law_cascade_.nullspaceDim();
+    }
+    law_cascade_.finishLevels();
+    law_cascade_.setBox(nullptr, nullptr, nullptr);
+    law.qdot = law_cascade_.qdot();
+    out.noalias() += law.weight * law.qdot;
+    changes_ += set.changes();
+    if (law.weight > laws_[heaviest_].weight) heaviest_ = l;
+  }
+  // Round-off of the blend must not leave the box.
+  out = out.cwiseMax(lower_).cwiseMin(upper_);
+  saturation_ = laws_[heaviest_].set.saturation();
+  any_saturated_ = false;
+  for (std::size_t l = 0; l < law_count_; ++l) {
+    if (laws_[l].weight > 0.0 || !splits_.empty())
+      any_saturated_ = any_saturated_ || !laws_[l].set.saturation().empty();
+  }
+  // Compatibility of the swaps under test: the bounded laws of both orders must agree.
+  for (const Split& sp : splits_) {
+    double diff = 0.0;
+    for (std::size_t l = 0; l < law_count_; ++l) {
+      if ((l / sp.bit) % 2 == 0) {
+        diff = std::max(diff, (laws_[l].qdot - laws_[l + sp.bit].qdot).lpNorm<Eigen::Infinity>());
+      }
+    }
+    const Verdict v = diff <= options_.compatibility_tolerance ? Verdict::Skip : Verdict::Swap;
+    sp.tr->test.verdict = std::min(sp.tr->test.verdict, v);
+  }
+  // Diagnostics per row, from the heaviest law that holds it (it is written last).
+  for (LevelDiagnostics& d : diagnostics_) d = {0, 0.0, 0};
+  for (std::size_t pass = 0; pass < 2; ++pass) {
+    for (std::size_t l = 0; l < law_count_; ++l) {
+      if ((pass == 0) == (l == heaviest_)) continue;
+      const Law& law = laws_[l];
+      for (std::size_t k = 0; k < law.levels.size(); ++k) {
+        const BlendLevel& lv = *law.levels[k];
+        if (lv.entry >= 0) diagnostics_[lv.entry] = {law.ranks[k], 0.0, law.nullspaces[k]};
+        if (lv.second_entry >= 0) diagnostics_[lv.second_entry] = {0, 0.0, law.nullspaces[k]};
+      }
+    }
+  }
+  const std::vector<const Task*>& reported = blend_.reported();
+  for (std::size_t i = 0; i < reported.size(); ++i) {
+    diagnostics_[i].residual = residualNorm(reported[i]->jacobian(), reported[i]->reference(), out);
+  }
+}
+
+std::vector<BlendLaw> StackImpl::blendLaws() const {
+  std::vector<BlendLaw> out;
+  if (!evaluated_) return out;  // no step yet (after one, an empty stack blends one empty law)
+  const std::size_t n = lawCount(blend_, false);
+  const std::vector<BlendLevel>& levels = blend_.levels();
+  for (std::size_t l = 0; l < n; ++l) {
+    BlendLaw law;
+    law.weight = 1.0;
+    forSlots(blend_, l, false, [&](std::size_t bit, const BlendSlot& s, bool second, double w) {
+      if (bit) law.weight *= w;
+      const std::size_t begin = second ? s.begin + s.first : s.begin;
+      const std::size_t count = second ? s.second : s.first;
+      forLevels(levels, begin, count, [&](const BlendLevel& lv) {
+        BlendLevelInfo info;
+        info.tasks.push_back(lv.task->name());
+        info.scales.push_back(lv.scale);
+        info.damping = damping(lv.task);
+        if (lv.second) {
+          info.tasks.push_back(lv.second->name());
+          info.scales.push_back(lv.second_scale);
+          info.damping = std::max(info.damping, damping(lv.second));
+        }
+        law.levels.push_back(std::move(info));
+      });
+    });
+    if (law.weight > 0.0) out.push_back(std::move(law));
+  }
+  return out;
+}
+
+}  // namespace smoothstack::detail
