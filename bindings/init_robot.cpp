@@ -46,7 +46,7 @@ void init_robot(nb::module_& m) {
           "__init__",
           [](Robot* self, const std::string& urdf, const std::string& srdf, bool free_flyer,
              const std::string& reference, const std::vector<std::string>& locked_joints,
-             const std::string& name) {
+             const std::string& name, arg::Flag rotor_parameters, arg::OptionalArray armature) {
             RobotDescription d;
             d.urdf = urdf;
             d.srdf = srdf;
@@ -54,10 +54,13 @@ void init_robot(nb::module_& m) {
             d.reference = reference;
             d.locked_joints = locked_joints;
             d.name = name;
+            d.rotor_parameters = arg::flag(rotor_parameters, "rotor_parameters");
+            if (!armature.h.is_none()) d.armature = arg::vector(armature.h, "armature");
             new (self) Robot(d);
           },
           "urdf"_a, "srdf"_a = "", "free_flyer"_a = false, "reference"_a = "half_sitting",
           "locked_joints"_a = std::vector<std::string>{}, "name"_a = "",
+          "rotor_parameters"_a = true, "armature"_a = nb::none(),
           "Builds the model from a URDF and an optional SRDF.\n\n"
           "Args:\n    urdf: The URDF, a path or the XML text.\n"
           "    srdf: The SRDF (path or XML) of the reference configurations; '': none.\n"
@@ -65,8 +68,14 @@ void init_robot(nb::module_& m) {
           "    reference: The SRDF configuration that becomes q0 (the neutral one if it is '' or "
           "'half_sitting' and the SRDF has none of that name).\n"
           "    locked_joints: Joints removed from the model at their value in q0.\n"
-          "    name: The robot's name ('': the model's).\n\n"
-          "Raises:\n    InvalidInputError: a file not found, a model that cannot be read.\n"
+          "    name: The robot's name ('': the model's).\n"
+          "    rotor_parameters: Whether the SRDF's rotor parameters (<rotor_params>: rotor "
+          "inertia I_r and gear ratio n per joint) set the armature I_r n^2 of their joints.\n"
+          "    armature: The armature of each actuated velocity coordinate (v_indices order, "
+          "after locking; one entry: all of them) [kg.m^2 or kg], finite and >= 0, instead of "
+          "the SRDF's; None: the SRDF's.\n\n"
+          "Raises:\n    InvalidInputError: a file not found, a model that cannot be read, bad "
+          "rotor parameters or armature.\n"
           "    UnknownNameError: an unknown locked joint or reference configuration.")
       .def_prop_ro("nq", &Robot::nq, "Dimension of the configuration q.")
       .def_prop_ro("nv", &Robot::nv, "Dimension of the tangent space (velocities).")
@@ -78,6 +87,11 @@ void init_robot(nb::module_& m) {
       .def("_set_q0", &Robot::setQ0, "q0"_a,
            "Replaces the default configuration (nq,).\n\n"
            "Raises:\n    InvalidInputError: a bad configuration.")
+      .def_prop_ro(
+          "armature", [](const Robot& r) { return readOnly(r.armature()); },
+          "The armature of every velocity coordinate (nv,) [kg.m^2 or kg; 0 on a free-flyer "
+          "root], read-only: the motors' inertia at the joints, on the diagonal of the mass "
+          "matrix of InverseDynamics (Pinocchio's crba adds it).")
       .def_prop_ro("configurations", &Robot::configurations,
                    "The SRDF reference configurations, name -> q (copies).")
       .def_prop_rw("quaternion_tolerance", &Robot::quaternionTolerance,

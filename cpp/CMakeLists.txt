@@ -128,7 +128,8 @@ if(SMOOTHSTACK_BUILD_TESTS)
     # The robot tests read example-robot-data's URDFs (TALOS, UR5, Solo-12).
     add_executable(smoothstack_robot_tests tests/test_robot.cpp tests/test_robot_tasks.cpp
       tests/test_robot_limits.cpp tests/test_dynamics.cpp tests/test_dynamics_tasks.cpp
-      tests/test_dynamics_contact_change.cpp tests/test_dynamics_relative.cpp)
+      tests/test_dynamics_contact_change.cpp tests/test_dynamics_relative.cpp
+      tests/test_robot_armature.cpp)
     target_link_libraries(smoothstack_robot_tests PRIVATE smoothstack::robot GTest::gtest
       GTest::gtest_main)
     target_compile_definitions(smoothstack_robot_tests PRIVATE

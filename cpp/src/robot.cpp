@@ -7,6 +7,8 @@
 #include <limits>
 #include <sstream>
 
+#include <boost/property_tree/ptree.hpp>
+#include <boost/property_tree/xml_parser.hpp>
 #include <pinocchio/algorithm/center-of-mass.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
@@ -54,6 +56,63 @@ std::string lower(std::string s) {
   return s;
 }
 
+std::string number(double x) {
+  std::ostringstream out;
+  out << x;
+  return out.str();
+}
+
+// The SRDF's <rotor_params> (<joint name=".." mass="I_r" gear_ratio="n"/>, the format of
+// pinocchio::srdf::loadRotorParameters and example-robot-data's SRDFs): rotorInertia and
+// rotorGearRatio of each listed joint the model has, and its armature I_r n^2, as
+// example-robot-data's loaders set it. Read here rather than by Pinocchio's loader, which
+// takes a file only, throws when the element is absent and accepts NaN or negative inertias.
+void loadRotorParameters(pinocchio::Model& model, const std::string& srdf, bool xml) {
+  namespace pt = boost::property_tree;
+  pt::ptree tree;
+  try {
+    if (xml) {
+      std::istringstream in(srdf);
+      pt::read_xml(in, tree);
+    } else {
+      pt::read_xml(srdf, tree);
+    }
+  } catch (const pt::ptree_error& e) {
+    throw InvalidInput(std::string("cannot read the SRDF's rotor parameters: ") + e.what());
+  }
+  const auto robot = tree.get_child_optional("robot");
+  if (!robot) return;
+  for (const auto& [tag, element] : *robot) {
+    if (tag != "rotor_params") continue;
+    for (const auto& [joint_tag, joint] : element) {
+      if (joint_tag != "joint") continue;
+      const std::string name = joint.get<std::string>("<xmlattr>.name", "");
+      const auto inertia = joint.get_optional<double>("<xmlattr>.mass");
+      const auto ratio = joint.get_optional<double>("<xmlattr>.gear_ratio");
+      if (name.empty() || !inertia || !ratio) {
+        throw InvalidInput("SRDF rotor_params: joint '" + name +
+                           "' needs a name, a rotor inertia 'mass' [kg.m^2] and a 'gear_ratio', "
+                           "numbers");
+      }
+      if (!std::isfinite(*inertia) || *inertia < 0.0 || !std::isfinite(*ratio)) {
+        throw InvalidInput("SRDF rotor_params: joint '" + name +
+                           "' needs a finite rotor inertia >= 0 and a finite gear ratio, got " +
+                           number(*inertia) + " and " + number(*ratio));
+      }
+      if (name == "universe" || !model.existJointName(name)) continue;  // not in this model
+      const auto& jm = model.joints[model.getJointId(name)];
+      if (jm.nv() != 1) {
+        throw InvalidInput("SRDF rotor_params: joint '" + name + "' has " +
+                           std::to_string(jm.nv()) + " degrees of freedom, not 1");
+      }
+      const int iv = jm.idx_v();
+      model.rotorInertia[iv] = *inertia;
+      model.rotorGearRatio[iv] = *ratio;
+      model.armature[iv] = *inertia * *ratio * *ratio;
+    }
+  }
+}
+
 pinocchio::Model loadModel(const RobotDescription& d) {
   pinocchio::Model model;
   const bool xml = looksLikeXml(d.urdf);
@@ -89,6 +148,7 @@ pinocchio::Model loadModel(const RobotDescription& d) {
     } catch (const std::exception& e) {
       throw InvalidInput(std::string("cannot load the SRDF: ") + e.what());
     }
+    if (d.rotor_parameters) loadRotorParameters(model, d.srdf, srdf_xml);
   }
   return model;
 }
@@ -139,9 +199,22 @@ Robot::Robot(const RobotDescription& description) : model_(loadModel(description
     for (const auto& j : description.locked_joints) ids.push_back(jointId(j));
     pinocchio::Model reduced;
     pinocchio::buildReducedModel(model_, ids, q0_, reduced);
-    model_ = std::move(reduced);
+    model_ = std::move(reduced);  // keeps the armature of the joints it keeps
   }
   initialise(description.reference);
+  if (description.armature) {
+    const VectorXd& a = *description.armature;
+    const Index na = v_indices_.size();
+    if (a.size() != na && a.size() != 1) {
+      throw InvalidInput("armature must have one entry per actuated velocity coordinate (" +
+                         std::to_string(na) + ") or one for all, got " + std::to_string(a.size()));
+    }
+    if (!a.allFinite() || (a.array() < 0.0).any()) {
+      throw InvalidInput("armature must be finite and >= 0 [kg.m^2 or kg]");
+    }
+    model_.armature.setZero();
+    model_.armature(v_indices_) = a.size() == na ? a : VectorXd::Constant(na, a[0]);
+  }
 }
 
 Robot::Robot(pinocchio::Model model, const std::string& reference, const std::string& name)
@@ -153,6 +226,11 @@ Robot::Robot(pinocchio::Model model, const std::string& reference, const std::st
 void Robot::initialise(const std::string& reference) {
   // Built in place: copying a pinocchio::Data reads members its constructor leaves
   // uninitialised (an Eigen::LLT's status), which UBSan reports.
+  if (model_.armature.size() != model_.nv || !model_.armature.allFinite() ||
+      (model_.armature.array() < 0.0).any()) {
+    throw InvalidInput("the model's armature must have nv = " + std::to_string(model_.nv) +
+                       " finite entries >= 0");
+  }
   data_ = std::make_unique<pinocchio::Data>(model_);
   free_flyer_ = model_.njoints > 1 && model_.joints[1].shortname() == "JointModelFreeFlyer";
   joint_ids_.clear();

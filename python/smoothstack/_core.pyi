@@ -960,7 +960,7 @@ class Robot:
     A robot model on Pinocchio's C++ library, updated once per control step for every task that reads it.
     """
 
-    def __init__(self, urdf: str, srdf: str = '', free_flyer: bool = False, reference: str = 'half_sitting', locked_joints: Sequence[str] = [], name: str = '') -> None:
+    def __init__(self, urdf: str, srdf: str = '', free_flyer: bool = False, reference: str = 'half_sitting', locked_joints: Sequence[str] = [], name: str = '', rotor_parameters: bool = True, armature: ArrayLike | None = None) -> None:
         """
         Builds the model from a URDF and an optional SRDF.
 
@@ -971,9 +971,11 @@ class Robot:
             reference: The SRDF configuration that becomes q0 (the neutral one if it is '' or 'half_sitting' and the SRDF has none of that name).
             locked_joints: Joints removed from the model at their value in q0.
             name: The robot's name ('': the model's).
+            rotor_parameters: Whether the SRDF's rotor parameters (<rotor_params>: rotor inertia I_r and gear ratio n per joint) set the armature I_r n^2 of their joints.
+            armature: The armature of each actuated velocity coordinate (v_indices order, after locking; one entry: all of them) [kg.m^2 or kg], finite and >= 0, instead of the SRDF's; None: the SRDF's.
 
         Raises:
-            InvalidInputError: a file not found, a model that cannot be read.
+            InvalidInputError: a file not found, a model that cannot be read, bad rotor parameters or armature.
             UnknownNameError: an unknown locked joint or reference configuration.
         """
 
@@ -997,6 +999,12 @@ class Robot:
     def q0(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """
         The default configuration (reference configuration or neutral), a copy.
+        """
+
+    @property
+    def armature(self) -> object:
+        """
+        The armature of every velocity coordinate (nv,) [kg.m^2 or kg; 0 on a free-flyer root], read-only: the motors' inertia at the joints, on the diagonal of the mass matrix of InverseDynamics (Pinocchio's crba adds it).
         """
 
     @property

@@ -7,9 +7,10 @@ model (:attr:`Robot.model`), the one source of truth for the controllers of this
   body, with the joint's inertia (``model.inertias``: mass, center of mass, rotational inertia
   at the center of mass in the joint frame);
 * the joints with the model's axes, position ranges (enforced as MuJoCo limit constraints,
-  unless ``joint_limits=False``) and ``model.armature``; a free-flyer root becomes a free
-  joint. No joint damping or dry friction: Pinocchio's dynamics (``rnea``, ``aba``) have none,
-  and the simulated robot is the model its controllers use;
+  unless ``joint_limits=False``) and the armature of the controller's model
+  (:attr:`Robot.armature`: the motors' inertia, e.g. from the SRDF); a free-flyer root
+  becomes a free joint. No joint damping or dry friction: Pinocchio's dynamics (``rnea``,
+  ``aba``) have none, and the simulated robot is the model its controllers use;
 * one motor per actuated joint (gear 1, so a control is a torque in N·m or a force in N),
   its ``ctrlrange`` the model's effort limit;
 * a box on each foot sole (a frame, e.g. TALOS's ``left_sole_link``), its footprint taken from
@@ -290,6 +291,7 @@ def mjcf_from_robot(
     feet = [feet] if isinstance(feet, str) else list(feet)
     sites = [sites] if isinstance(sites, str) else list(sites)
     model = robot.model
+    armature = np.asarray(robot.armature)  # the C++ model's: what InverseDynamics' M has
     boxes = _sole_boxes(robot, feet, sole_size)
 
     root = ET.Element("mujoco", model=robot.name or "robot")
@@ -343,7 +345,7 @@ def mjcf_from_robot(
             "name": model.names[j],
             "type": mj_type,
             "axis": _fmt(axis),
-            "armature": repr(float(model.armature[iv])),
+            "armature": repr(float(armature[iv])),
         }
         low, high = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
         if joint_limits and np.isfinite(low) and np.isfinite(high) and low < high < 1e10:

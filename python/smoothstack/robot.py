@@ -22,7 +22,7 @@ from __future__ import annotations
 import difflib
 import os
 from collections.abc import Iterable, Mapping
-from numbers import Integral
+from numbers import Integral, Real
 from typing import Any
 
 import numpy as np
@@ -59,6 +59,18 @@ def close_matches_message(kind: str, name: object, candidates: Iterable[str]) ->
     return f"unknown {kind} {name!r} ({len(names)} {kind}s available, no close match)"
 
 
+def _same_inertias(a: pin.Model, b: pin.Model) -> bool:
+    """Whether two models of a robot have the same joints' inertias and armature."""
+    if a.njoints != b.njoints or a.nv != b.nv:
+        return False
+    same = np.array_equal(np.asarray(a.armature), np.asarray(b.armature))
+    for ia, ib in zip(a.inertias, b.inertias, strict=True):
+        same = same and abs(ia.mass - ib.mass) <= 1e-12 * max(1.0, ib.mass)
+        same = same and np.allclose(ia.lever, ib.lever, rtol=0, atol=1e-12)
+        same = same and np.allclose(ia.inertia, ib.inertia, rtol=0, atol=1e-12)
+    return bool(same)
+
+
 _REFERENCE_FRAMES = {
     pin.LOCAL: "local",
     pin.WORLD: "world",
@@ -80,9 +92,19 @@ class Robot(_core.Robot):
         locked_joints: Joints removed from the model, locked at their value in ``q0``.
         name: The robot's name; defaults to the URDF's.
         package_dirs: Directories searched for ``package://`` meshes (display only).
+        rotor_parameters: Whether the SRDF's rotor parameters (``<rotor_params>``: each
+            joint's rotor inertia I_r and gear ratio n) give the joints their armature
+            I_r·n², the motor's inertia seen at the joint, as example-robot-data's loaders do.
+        armature: The armature [kg·m², kg for a prismatic joint] of every actuated velocity
+            coordinate (a number) or of each (``len(v_indices)`` numbers, in
+            :attr:`v_indices` order), finite and ≥ 0, instead of the SRDF's. The mass matrix
+            of :class:`InverseDynamics` and the simulated robot (:attr:`model`) both have it;
+            see :attr:`armature`.
 
     Raises:
-        InvalidInputError: A file cannot be found or parsed, or ``q0`` is invalid.
+        InvalidInputError: A file cannot be found or parsed, ``q0`` is invalid, or the
+            armature (given, or the SRDF's rotor parameters) is not finite and ≥ 0 or has the
+            wrong size.
         UnknownNameError: ``reference`` or a locked joint is not in the model.
     """
 
@@ -97,6 +119,8 @@ class Robot(_core.Robot):
         locked_joints: Iterable[str] = (),
         name: str | None = None,
         package_dirs: str | Iterable[str] | None = None,
+        rotor_parameters: bool = True,
+        armature: Any = None,
     ) -> None:
         if not isinstance(urdf, (str, os.PathLike)):
             raise InvalidInputError(
@@ -107,6 +131,8 @@ class Robot(_core.Robot):
         if reference is not None and not isinstance(reference, str):
             raise InvalidInputError(f"reference must be a string, got {reference!r}")
         locked = [locked_joints] if isinstance(locked_joints, str) else list(locked_joints)
+        if isinstance(armature, (Real, np.floating, np.integer)) and not isinstance(armature, bool):
+            armature = [armature]  # one number: every actuated coordinate
         super().__init__(
             str(urdf),
             "" if srdf is None else str(srdf),
@@ -114,7 +140,10 @@ class Robot(_core.Robot):
             "" if reference is None else reference,
             [str(j) for j in locked],
             "" if name is None else str(name),
+            rotor_parameters,
+            armature,
         )
+        self._rotor_parameters = bool(rotor_parameters)
         text = str(urdf)
         self.urdf_path: str | None = None if text.lstrip().startswith("<") else text
         self._urdf = text
@@ -137,11 +166,13 @@ class Robot(_core.Robot):
 
     # ------------------------------------------------------------------ constructors
     @classmethod
-    def from_example(cls, name: str, *, verbose: bool = False) -> Robot:
+    def from_example(cls, name: str, *, verbose: bool = False, armature: Any = None) -> Robot:
         """Load a robot of example-robot-data by name (``"talos"``, ``"ur5"``, ``"panda"``...).
 
         The loader gives the files; its reference configuration (e.g. TALOS's
-        ``half_sitting``) becomes ``q0``, and joints its model has removed are locked.
+        ``half_sitting``) becomes ``q0``, joints its model has removed are locked, and its
+        armature (TALOS's, from the rotor parameters of its SRDF) is the robot's, unless
+        ``armature`` is given (see :class:`Robot`).
 
         Raises:
             UnknownNameError: ``name`` is not an example-robot-data robot (the message
@@ -158,7 +189,7 @@ class Robot(_core.Robot):
         if srdf is not None and not os.path.isfile(srdf):
             srdf = None
         free_flyer = bool(getattr(inst, "free_flyer", False))
-        full = _core.Robot(urdf, srdf or "", free_flyer, "", [], "")
+        full = _core.Robot(urdf, srdf or "", free_flyer, "", [], "", False)
         reference = getattr(inst, "ref_posture", None)
         if reference not in full.configurations:
             reference = None
@@ -175,12 +206,21 @@ class Robot(_core.Robot):
             locked_joints=locked,
             name=name,
             package_dirs=package_dirs,
+            # the loader reads the rotor parameters of some SRDFs only (TALOS's)
+            rotor_parameters=bool(getattr(inst, "has_rotor_parameters", False)),
+            armature=armature,
         )
         q0 = np.array(wrapper.q0, dtype=np.float64)
         if q0.shape == (robot.nq,):
             robot._set_q0(q0)
-        if robot.nq == wrapper.model.nq:
+        # The loader's model when it is the robot of the files (its extras kept: the free
+        # flyer's position limits...); not when it is another (TALOS's legs alone, without the
+        # mass of the rest) or has another armature: the controller's model is the files'.
+        if robot.nq == wrapper.model.nq and _same_inertias(wrapper.model, robot.model):
             robot._pin_model = wrapper.model
+            if armature is not None:
+                robot._pin_model = pin.Model(wrapper.model)
+                robot._pin_model.armature = np.array(robot.armature)
         robot._visual_model = getattr(wrapper, "visual_model", None)
         return robot
 
@@ -194,6 +234,8 @@ class Robot(_core.Robot):
         reference: str | None = "half_sitting",
         *,
         name: str | None = None,
+        rotor_parameters: bool = True,
+        armature: Any = None,
     ) -> Robot:
         """Build the robot of a URDF file (see :class:`Robot`; no geometry is loaded).
 
@@ -214,6 +256,8 @@ class Robot(_core.Robot):
             reference=reference,
             name=name,
             package_dirs=package_dirs,
+            rotor_parameters=rotor_parameters,
+            armature=armature,
         )
 
     # ------------------------------------------------------------------ Python-side models
@@ -222,7 +266,9 @@ class Robot(_core.Robot):
         """A ``pinocchio.Model`` of the same robot, for simulation and display.
 
         Built on first use from the same files (the C++ model is not shared with
-        Pinocchio's Python bindings); the kinematics of the control cycle never use it.
+        Pinocchio's Python bindings), with the C++ model's :attr:`armature`; the kinematics
+        of the control cycle never use it. The simulator (:mod:`smoothstack.physics`) builds
+        the simulated robot from it: the robot the controller models.
         """
         if self._pin_model is None:
             root = (pin.JointModelFreeFlyer(),) if self.free_flyer else ()
@@ -241,6 +287,7 @@ class Robot(_core.Robot):
                     self._urdf, self._srdf or "", self.free_flyer, self._reference, [], ""
                 )
                 model = pin.buildReducedModel(model, ids, np.asarray(unlocked.q0))
+            model.armature = np.array(self.armature)  # the SRDF's rotor parameters, or given
             model.name = self.name
             self._pin_model = model
         return self._pin_model

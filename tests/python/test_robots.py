@@ -9,9 +9,11 @@ the full command line, report included, on robots with continuous joints.
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from example_robot_data import robots_loader
 
+from smoothstack import InverseDynamics
 from smoothstack.cli import _metrics_table, main
 from smoothstack.exceptions import ScenarioError
 from smoothstack.report.metrics import compute_metrics
@@ -55,6 +57,18 @@ def test_every_robot_runs(tmp_path, robot):
         jm = sc.robot.model.joints[sc.robot.joint_id(name)]
         assert jm.nq == jm.nv  # no margin for a continuous joint's (cos, sin)
     assert len(run.velocity_names) == sc.robot.nv
+    # The controller's model is the simulated robot's (issue 22): Robot.model (example-robot-
+    # data's own model, armature included, when it is the robot of the files) and the mass
+    # matrix of InverseDynamics at a random state, crba with the armature on its diagonal.
+    robot = sc.robot
+    np.testing.assert_array_equal(robot.armature, robot.model.armature)
+    rng = np.random.default_rng(1)
+    q = robot.integrate(robot.q0, rng.uniform(-0.3, 0.3, robot.nv), 1.0)
+    dyn = InverseDynamics(robot)
+    dyn.compute(q, rng.uniform(-1.0, 1.0, robot.nv))
+    M = pin.crba(robot.model, robot.model.createData(), q)
+    M = np.triu(M) + np.triu(M, 1).T
+    np.testing.assert_allclose(dyn.mass_matrix, M, rtol=0, atol=1e-10 * max(1.0, np.abs(M).max()))
     metrics = compute_metrics({"a": run, "b": run})
     assert metrics["runs"]["a"]["final_stack"] == list(sc.tasks)
     assert "final stack" in _metrics_table({"a": run, "b": run})

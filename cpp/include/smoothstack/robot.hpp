@@ -7,6 +7,7 @@
 
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,7 +24,8 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 /// Where a robot comes from: a URDF (a path, or the XML text itself), an optional SRDF (its
-/// reference configurations, e.g. TALOS's half_sitting), an optional free-flyer root.
+/// reference configurations, e.g. TALOS's half_sitting, and its motors' rotor parameters), an
+/// optional free-flyer root.
 struct RobotDescription {
   std::string urdf;         ///< path to a .urdf file, or the XML (a string starting with '<')
   std::string srdf;         ///< path or XML; empty: none
@@ -34,6 +36,15 @@ struct RobotDescription {
   /// Joints removed from the model, locked at their value in q0 (pinocchio::buildReducedModel).
   std::vector<std::string> locked_joints;
   std::string name;  ///< empty: the URDF's robot name
+  /// Read the SRDF's rotor parameters (its <rotor_params> element, if it has one: each
+  /// joint's rotor inertia I_r [kg.m^2] as "mass" and gear ratio n) and set the joint's
+  /// armature to I_r n^2, the motor's inertia seen at the joint (as example-robot-data's
+  /// loaders do; joints the model lacks are skipped). false: no armature from the SRDF.
+  bool rotor_parameters = true;
+  /// The armature [kg.m^2, or kg for a prismatic joint] of each actuated velocity coordinate
+  /// (Robot::vIndices() order, after locking), or one entry for all of them, finite and >= 0;
+  /// it replaces the SRDF's. Unset: the SRDF's (or none). The free-flyer root has none.
+  std::optional<VectorXd> armature;
 };
 
 /// Pinocchio's model and data with the queries the tasks need. update(q) computes, once per
@@ -42,10 +53,11 @@ struct RobotDescription {
 /// Not thread-safe: one thread updates and reads it (the one that calls Stack::step).
 class Robot : public Kinematics {
  public:
-  /// Builds the model. Throws InvalidInput (file not found or not parsed), UnknownName (an
-  /// unknown reference configuration or locked joint).
+  /// Builds the model. Throws InvalidInput (file not found or not parsed, bad rotor
+  /// parameters or armature), UnknownName (an unknown reference configuration or locked joint).
   explicit Robot(const RobotDescription& description);
-  /// A robot on a model built by the caller; q0 as for RobotDescription::reference.
+  /// A robot on a model built by the caller (its armature kept; InvalidInput unless it has nv
+  /// finite entries >= 0); q0 as for RobotDescription::reference.
   explicit Robot(pinocchio::Model model, const std::string& reference = "half_sitting",
                  const std::string& name = "");
 
@@ -69,6 +81,9 @@ class Robot : public Kinematics {
   const std::map<std::string, VectorXd>& configurations() const { return configurations_; }
   double quaternionTolerance() const { return quaternion_tolerance_; }
   void setQuaternionTolerance(double tolerance);
+  /// The armature of every velocity coordinate (nv; model().armature), which the mass matrix
+  /// of pinocchio::crba, hence InverseDynamics', has on its diagonal.
+  const VectorXd& armature() const { return model_.armature; }
 
   /// Actuated joints: every joint with a velocity but the universe and a free-flyer root.
   const std::vector<std::string>& jointNames() const { return joint_names_; }
