@@ -182,7 +182,13 @@ def load_torque_scenario(path: str | Path) -> TorqueScenario:
     top = {"robot": "talos", "rate": 1000.0, "duration": 1.0}
     lengths = {key: spec.read for key, spec in length_keys(ck).items()}
     top |= ck.fields(data, (), {"robot": robot, **lengths})
+    text = partial(ck.string, what="a text")
+    about = ck.fields(data, (), {"title": text, "description": text})
     initial = section("initial", "the initial state", ("configuration",))
+    name = partial(ck.string, what="a configuration name")
+    initial = {"configuration": "half_sitting"} | ck.fields(
+        initial, ("initial",), {"configuration": name}
+    )
     sim = section("simulator", "the simulator settings", ("timestep",))
     seconds = partial(ck.number, positive=True, unit="s", what="a timestep")
     timestep = ck.fields(sim, ("simulator",), {"timestep": seconds}).get("timestep", 1e-3)
@@ -221,8 +227,8 @@ def load_torque_scenario(path: str | Path) -> TorqueScenario:
     ck.raise_problems()
     return TorqueScenario(
         file=str(path),
-        title=str(data.get("title", path.stem)),
-        configuration=str(initial.get("configuration", "half_sitting")),
+        title=about.get("title") or path.stem,
+        configuration=initial["configuration"],
         timestep=timestep,
         stack=stack,
         contacts=contacts,
