@@ -117,11 +117,12 @@ bench: install $(BENCH_DEPS) $(CPP_BUILD)/build.ninja
 	cmake --build $(CPP_BUILD) -j $(JOBS)
 	$(PY) benchmarks/run.py $(BENCH_ARGS)
 
-# Random operations on robot-free stacks at 1 kHz simulated time for SOAK_MINUTES of wall
-# clock (one core): RSS and every log must stay bounded (docs/performance.md, "Soak").
+# Random operations on robot-free stacks and a torque-level stack (Solo-12) at 1 kHz simulated
+# time for SOAK_MINUTES of wall clock (one core): RSS and every log must stay bounded
+# (docs/performance.md, "Soak").
 SOAK_MINUTES ?= 10
 soak: install
-	$(PY) benchmarks/soak.py --minutes $(SOAK_MINUTES)
+	$(PY) benchmarks/soak.py --minutes $(SOAK_MINUTES) --torque
 
 CXX_SOURCES = $(shell find cpp bindings examples/cpp benchmarks -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
 

@@ -17,6 +17,13 @@ the run, at least 10 s; half of the steps with ``--steps``) it must not grow by 
 ``--rss-slack`` MB. Prints the figures (steps, steps/s, RSS at start / after the
 warm-up / end / max, longest logs, requests, refusals) and every failure; exits 1 on a
 failure. Single-threaded: it uses one core.
+
+With ``--torque`` (``make soak``), a torque-level stack too (issue 22): Solo-12 on four
+point feet, a stack over x = (v̇, f) of the floating-base rows, the contacts (two of them
+released and made at random: ``Stack.replace`` ContactTask <-> ZeroForceTask), three
+acceleration tasks inserted, removed, swapped and moved at random, and the force
+regularisation; ``InverseDynamics.compute`` at every step, as a controller does. Checked at
+every step: x finite and the floating-base rows within 1e-8 m·g; its logs as the others'.
 """
 
 from __future__ import annotations
@@ -32,6 +39,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -72,6 +80,8 @@ class Soaked:
     longest_events: int = 0
     most_transitions: int = 0
     most_names: int = 0
+    pool: int = len(NAMES)  # the task names it can have
+    torque: Any = None  # a TorqueSetup for the torque-level stack
 
 
 @dataclass
@@ -203,15 +213,138 @@ def check_bounds(s: Soaked, where: str) -> list[tuple[str, str]]:
     s.most_names = max(s.most_names, n_names)
     if s.max_events and n_events > s.max_events:
         out.append(("events", f"{where}: {n_events} events > max_events = {s.max_events}"))
-    if n_trans > 2 * len(NAMES):
-        out.append(("transitions", f"{where}: {n_trans} transitions for {len(NAMES)} tasks"))
-    if n_names > len(NAMES):
-        out.append(("names", f"{where}: {n_names} task names for a pool of {len(NAMES)}"))
+    if n_trans > 2 * s.pool:
+        out.append(("transitions", f"{where}: {n_trans} transitions for {s.pool} tasks"))
+    if n_names > s.pool:
+        out.append(("names", f"{where}: {n_names} task names for a pool of {s.pool}"))
     return out
 
 
+# ---------------------------------------------------------------------- the torque level
+
+FEET = ("FL", "FR", "HL", "HR")
+CHANGING = ("FL", "HR")  # the contacts released and made
+ACCELERATION = ("com", "foot", "posture")
+
+
+@dataclass
+class TorqueSetup:
+    """The dynamics of a torque-level stack, its state and its task pool."""
+
+    dyn: Any
+    q: np.ndarray
+    v: np.ndarray
+    weight: float
+    tasks: dict
+    held: dict
+
+
+def make_torque(bound: int) -> Soaked:
+    import pinocchio as pin
+
+    robot = ss.Robot.from_example("solo12")
+    dyn = ss.InverseDynamics(robot)
+    for foot in FEET:
+        dyn.add_contact(foot, f"{foot}_FOOT", ss.ContactType.POINT_3D)
+    q, v = robot.q0, np.zeros(robot.nv)
+    dyn.compute(q, v)
+    weight = pin.computeTotalMass(robot.model) * 9.81
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    foot = np.array(data.oMf[robot.model.getFrameId("HL_FOOT")])
+    foot[2, 3] += 0.03
+    tasks = {
+        "base": ss.FloatingBaseTask("base", dyn),
+        "com": ss.ComAccelerationTask(
+            "com", dyn, position=pin.centerOfMass(robot.model, data, q), kp=20.0, kd=9.0
+        ),
+        "foot": ss.FrameAccelerationTask(
+            "foot", dyn, "HL_FOOT", ss.FrameAccelerationTarget(foot, kp=30.0, kd=11.0)
+        ),
+        "posture": ss.PostureAccelerationTask("posture", dyn, target=q, kp=10.0, kd=6.0),
+        "forces": ss.ForceRegularisationTask("forces", dyn),
+    }
+    tasks["foot"].damping = 1e-3
+    for c in FEET:
+        tasks[f"contact:{c}"] = ss.ContactTask(f"contact:{c}", dyn, c)
+        tasks[f"released:{c}"] = ss.ZeroForceTask(f"released:{c}", dyn, c)
+        dyn.set_force_reference(c, np.array([0.0, 0.0, weight / len(FEET)]))
+    config = {"mode": "smooth", "strategy": "sequential", "method": "blend", "profile": "quintic"}
+    stack = ss.Stack(dyn.nx, duration=0.2, max_events=bound, damping=1e-6, **config)
+    for name in ["base", *(f"contact:{c}" for c in FEET), "forces"]:
+        stack.push(tasks[name], 0.0)
+    setup = TorqueSetup(dyn, q, v, weight, tasks, dict.fromkeys(FEET, True))
+    return Soaked(stack, {}, dyn.nx, bound, config | {"robot": "solo12"}, pool=11, torque=setup)
+
+
+def torque_request(s: Soaked, rng: random.Random) -> None:
+    """One random valid request on the torque-level stack (levels below the contacts)."""
+    st, t = s.stack, s.torque
+    order, top = st.order, 1 + len(FEET)
+    present = [n for n in ACCELERATION if n in order]
+    free = [n for n in ACCELERATION if n not in order]
+    d = random_duration(rng)
+    op = rng.choice(["insert", "insert", "remove", "swap", "move", "contact"])
+    if op == "insert" and free:
+        try:
+            st.insert(t.tasks[rng.choice(free)], rng.randint(top, top + len(present)), d)
+        except ss.DuplicateTaskError:
+            pass  # still being removed
+    elif op == "remove" and present:
+        st.remove(rng.choice(present), d)
+    elif op == "swap" and len(present) >= 2:
+        st.swap(*rng.sample(present, 2), d)
+    elif op == "move" and present:
+        st.move(rng.choice(present), rng.randint(top, top + len(present) - 1), d)
+    elif op == "contact":
+        c = rng.choice(CHANGING)
+        old, new = (f"contact:{c}", f"released:{c}")[:: 1 if t.held[c] else -1]
+        st.replace(old, t.tasks[new], d)
+        t.held[c] = not t.held[c]
+
+
+def torque_invalid(s: Soaked, rng: random.Random) -> None:
+    """One random invalid request on the torque-level stack: refused, nothing changed."""
+    st, t = s.stack, s.torque
+    order, now = st.order, st.time
+    choices = [
+        lambda: st.remove("nope"),
+        lambda: st.replace("nope", t.tasks["released:FL"]),
+        lambda: st.insert(ss.LinearTask("w", np.ones((1, s.nv + 1)), np.ones(1)), 0),
+        lambda: st.insert(t.tasks["com"], len(order) + 1),
+        lambda: st.replace("base", t.tasks["forces"], math.nan),
+        lambda: t.dyn.set_force_reference("FL", np.array([0.0, math.nan, 1.0])),
+        lambda: st.step(float("nan")),
+    ]
+    try:
+        rng.choice(choices)()
+    except ss.InvalidInputError:
+        pass
+    else:
+        raise AssertionError("an invalid request was accepted")
+    if st.order != order or st.time != now:
+        raise AssertionError(f"an invalid request changed the stack: {order} -> {st.order}")
+
+
+def torque_step(s: Soaked) -> np.ndarray:
+    t = s.torque
+    t.dyn.compute(t.q, t.v)
+    x = np.asarray(s.stack.step(DT))
+    nu = t.dyn.nu
+    residual = t.dyn.level_zero_matrix[:nu] @ x - t.dyn.level_zero_vector[:nu]
+    if not np.abs(residual).max() <= 1e-8 * t.weight:
+        raise AssertionError(f"floating-base rows off by {np.abs(residual).max():.3g} N")
+    return x
+
+
 def soak(
-    minutes: float, seed: int, nv: int, bound: int, rss_slack: float, rounds: int | None = None
+    minutes: float,
+    seed: int,
+    nv: int,
+    bound: int,
+    rss_slack: float,
+    rounds: int | None = None,
+    torque: bool = False,
 ) -> Figures:
     """Runs the soak for ``minutes`` of wall clock (or ``rounds`` steps of every stack).
 
@@ -221,6 +354,8 @@ def soak(
     rng = random.Random(seed)
     nprng = np.random.default_rng(seed)
     stacks = [make_soaked(rng, nprng, c, nv, bound) for c in CONFIGS]
+    if torque:
+        stacks.append(make_torque(bound))
     fig = Figures(rss_start=rss_mb())
     fig.rss_max = fig.rss_start
     start = time.perf_counter()
@@ -253,6 +388,19 @@ def soak(
             for k, s in enumerate(stacks):
                 try:
                     r = rng.random()
+                    if s.torque is not None:
+                        if r < 0.005:
+                            torque_request(s, rng)
+                            fig.requests += 1
+                            check(k, s)
+                        elif r < 0.006:
+                            torque_invalid(s, rng)
+                            fig.refused += 1
+                        torque_step(s)
+                        fig.steps += 1
+                        if done % 1000 == 0:
+                            check(k, s)
+                        continue
                     if r < 0.02:
                         valid_request(s, rng)
                         fig.requests += 1
@@ -278,7 +426,10 @@ def soak(
                     if len(fig.failures) > 50:
                         fig.wall, fig.stacks = time.perf_counter() - start, stacks
                         return fig
-                    stacks[k] = make_soaked(rng, nprng, s.config, nv, bound)
+                    if s.torque is not None:
+                        stacks[k] = make_torque(bound)
+                    else:
+                        stacks[k] = make_soaked(rng, nprng, s.config, nv, bound)
     for k, s in enumerate(stacks):
         check(k, s)
     fig.rss_end = rss_mb()
@@ -305,8 +456,10 @@ def report(fig: Figures, json_path: str | None = None) -> int:
     ]
     for k, s in enumerate(stacks):
         c = s.config
+        label = "torque-level (Solo-12) " if s.torque is not None else ""
         lines.append(
-            f"  stack {k} {c['mode']}/{c['strategy']}/{c['method']}/{c['profile']}: longest event "
+            f"  {label}stack {k} {c['mode']}/{c['strategy']}/{c['method']}/{c['profile']}: "
+            "longest event "
             f"log {s.longest_events} (max_events {s.max_events}), most transitions "
             f"{s.most_transitions}, most task names {s.most_names}"
         )
@@ -347,10 +500,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--steps", type=int, default=None, help="stop after this many steps of each stack instead"
     )
+    p.add_argument("--torque", action="store_true", help="also soak a torque-level stack (Solo-12)")
     a = p.parse_args(argv)
     if not a.minutes > 0 or a.max_events < 1 or (a.steps is not None and a.steps < 1):
         p.error("--minutes must be > 0, --max-events and --steps >= 1")
-    fig = soak(a.minutes, a.seed, a.nv, a.max_events, a.rss_slack, a.steps)
+    fig = soak(a.minutes, a.seed, a.nv, a.max_events, a.rss_slack, a.steps, a.torque)
     return report(fig, a.json)
 
 

@@ -85,3 +85,21 @@ def test_soak_refuses_an_invalid_request_that_is_accepted(monkeypatch) -> None:
         assert "accepted" in str(err)
     else:
         raise AssertionError("the soak did not notice an accepted invalid request")
+
+
+def test_the_torque_level_stack_soaks_and_its_checks_can_fail() -> None:
+    # `make soak` adds a torque-level stack (issue 22): its requests are made and refused,
+    # its floating-base rows hold, its logs stay bounded.
+    fig = soak.soak(1.0, 3, 6, 100, 50.0, rounds=6000, torque=True)
+    torque = fig.stacks[-1]
+    assert torque.torque is not None and fig.failures == [], fig.failures
+    assert fig.steps == 6 * 6000 and torque.most_names > 6  # contacts changed, tasks inserted
+    assert torque.stack.time > 5.9
+    # A step whose x breaks the floating-base rows is caught.
+    torque.torque.weight = 0.0  # no tolerance left: round-off exceeds it
+    try:
+        soak.torque_step(torque)
+    except AssertionError as err:
+        assert "floating-base rows" in str(err)
+    else:
+        raise AssertionError("the floating-base check did not fire")
