@@ -141,6 +141,8 @@ class TorqueScenario:
     tasks: dict[str, TorqueTaskSpec]
     timeline: list[TorqueEvent]
     report_joints: list[str] = field(default_factory=list)
+    #: ``robot.armature``: a number, one per actuated joint, or None (the robot's own).
+    armature: float | tuple[float, ...] | None = None
 
 
 def _substeps(rate: float, timestep: float) -> int | None:
@@ -178,10 +180,11 @@ def load_torque_scenario(path: str | Path) -> TorqueScenario:
         # the timeline's names are unknown then, not wrong.
         return tuple(str(k) for k in data[key]) if isinstance(data.get(key), Mapping) else None
 
-    robot = partial(ck.string, what="an example-robot-data name")
-    top = {"robot": "talos", "rate": 1000.0, "duration": 1.0}
+    top = {"robot": "talos", "armature": None, "rate": 1000.0, "duration": 1.0}
     lengths = {key: spec.read for key, spec in length_keys(ck).items()}
-    top |= ck.fields(data, (), {"robot": robot, **lengths})
+    top |= ck.fields(data, (), {"robot": partial(_robot, ck), **lengths})
+    if isinstance(top["robot"], tuple):
+        top["robot"], top["armature"] = top["robot"]
     text = partial(ck.string, what="a text")
     about = ck.fields(data, (), {"title": text, "description": text})
     initial = section("initial", "the initial state", ("configuration",))
@@ -237,6 +240,35 @@ def load_torque_scenario(path: str | Path) -> TorqueScenario:
         report_joints=list(joints),
         **top,
     )
+
+
+def _robot(ck: Checker, value: Any, path: Path_) -> str | tuple | None:
+    """``robot:``: an example-robot-data name, or ``{name, armature}``.
+
+    ``armature`` [kg·m²] is the motors' inertia at the joints of the simulated robot and of the
+    controller's model: a number ≥ 0 for every actuated joint, or a list of them, one per
+    actuated joint (its length checked when the robot is loaded); absent, the robot's own (the
+    SRDF's rotor parameters, e.g. TALOS's 0.1 kg·m²).
+    """
+    name = partial(ck.string, what="an example-robot-data name")
+    if not isinstance(value, Mapping):
+        return name(value, path)
+    ck.keys(value, path, ("name",), ("name", "armature"), "in 'robot'")
+    inertia = partial(ck.number, minimum=0.0, unit="kg·m²", what="an armature")
+
+    def armature(item: Any, apath: Path_) -> Any:
+        if isinstance(item, list):
+            got = ck.vector(item, apath, None, unit="kg·m²")
+            if got is not None and not np.all(got >= 0.0):
+                ck.add(apath, "expected armatures >= 0 [kg·m²]")
+                return None
+            return None if got is None else tuple(map(float, got))
+        return inertia(item, apath)
+
+    got = ck.fields(value, path, {"name": name, "armature": armature})
+    if "name" not in got or any(v is None for v in got.values()):
+        return None
+    return got["name"], got.get("armature")
 
 
 def _mask(ck: Checker, value: Any, path: Path_) -> tuple[bool, ...] | None:
@@ -528,6 +560,8 @@ def run_torque(
             finite and > 0), or a duration under one control step; before anything is built.
         UnknownNameError: An ``initial.configuration`` the robot does not have, or a joint of
             ``report.joints`` it does not have; before anything runs.
+        InvalidInputError: A ``robot.armature`` list whose length is not the robot's number of
+            actuated joints; before anything runs.
     """
     from .physics import TorqueSimulation, place_on_floor
     from .robot import Robot
@@ -541,7 +575,7 @@ def run_torque(
         )
     if not (math.isfinite(duration) and duration * rate >= 0.5):
         raise InvalidInputError(f"expected at least one control step, got {duration:g} s")
-    robot = Robot.from_example(scenario.robot)
+    robot = Robot.from_example(scenario.robot, armature=scenario.armature)
     feet = list(scenario.contacts.values())
     for joint in scenario.report_joints:  # the report's joints, before anything runs
         robot.joint_id(joint)

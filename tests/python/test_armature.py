@@ -9,6 +9,8 @@ motors. References: example-robot-data's own model and Pinocchio's crba, rnea an
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -19,6 +21,7 @@ from smoothstack import _core
 from smoothstack.exceptions import InvalidInputError
 
 FEET = ("left_sole_link", "right_sole_link")
+ROOT_SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "talos_torque.yaml"
 
 
 @pytest.fixture(scope="module")
@@ -186,3 +189,29 @@ def test_commanded_torques_are_the_simulated_robots_inverse_dynamics(talos):
     weight = pin.computeTotalMass(model) * 9.81
     assert np.abs(tau[:6]).max() < 1e-8 * weight
     np.testing.assert_allclose(dyn.torque(x), tau[robot.v_indices], rtol=0, atol=1e-8 * weight)
+
+
+def test_a_torque_scenario_gives_the_robot_its_armature(tmp_path, monkeypatch):
+    torque = pytest.importorskip("smoothstack.torque")
+    text = ROOT_SCENARIO.read_text()
+    assert "\nrobot: talos\n" in text
+    for given, expected in (("0.05", 0.05), ("[" + ", ".join(["0.2"] * 32) + "]", (0.2,) * 32)):
+        path = tmp_path / "armature.yaml"
+        path.write_text(
+            text.replace("\nrobot: talos\n", f"\nrobot: {{name: talos, armature: {given}}}\n")
+        )
+        sc = torque.load_torque_scenario(path)
+        assert (sc.robot, sc.armature) == ("talos", expected)
+        # The run builds its robot (the simulated one and the controller's) with it.
+        seen = {}
+
+        def from_example(name, seen=seen, **kwargs):
+            seen.update(kwargs, name=name)
+            raise RuntimeError("stop here")
+
+        monkeypatch.setattr(ss.Robot, "from_example", staticmethod(from_example))
+        with pytest.raises(RuntimeError, match="stop here"):
+            torque.run_torque(sc, "smooth")
+        monkeypatch.undo()
+        assert seen == {"name": "talos", "armature": expected}
+    assert torque.load_torque_scenario(ROOT_SCENARIO).armature is None

@@ -18,7 +18,9 @@ GOOD = """\
 formulation: torque
 title: table
 description: every key once
-robot: talos
+robot:
+  name: talos
+  armature: 0.1
 rate: 1000
 duration: 1.0
 initial:
@@ -109,13 +111,16 @@ BAD = {
     "mask": ["[true]", "sideways", "[1, 0, 1, 0, 1, 0]"],
     "names": ["leg_left_1_joint", "[1, 2]"],
     "mapping": ["3", "[1, 2]"],
+    "armature": ["fast", "null", "true", "-1", ".nan", "[0.1, -1]", "[0.1, x]", "{a: 1}"],
 }
 # The kind of every leaf key, by field (the timeline's entries by their key alone).
 KINDS = {
     "formulation": "choice",
     "title": "string",
     "description": "string",
-    "robot": "string",
+    "robot": "mapping",
+    "robot.name": "string",
+    "robot.armature": "armature",
     "rate": "number>0",
     "duration": "number>0",
     "initial.configuration": "string",
