@@ -196,7 +196,7 @@ TEST(RobotArmature, BadArmatureOrRotorParametersAreRefused) {
   pinocchio::Model model = referenceTalos();
   EXPECT_EQ(Robot(model).armature(), model.armature);
   model.armature[7] = nan;
-  EXPECT_THROW(Robot(model), InvalidInput);
+  EXPECT_THROW(Robot{model}, InvalidInput);
   model.armature[7] = -1.0;
-  EXPECT_THROW(Robot(model), InvalidInput);
+  EXPECT_THROW(Robot{model}, InvalidInput);
 }
