@@ -19,6 +19,8 @@
    drive joints into their limits; smoothstack with limits against the same stack without
    them (cost, active-set changes per step), pink and mink with their limits (time, largest
    limit violation, largest per-step |Δqdot| when a limit activates). ``--skip-limits``.
+   Then ``bench_transitions.py``: the per-step time by number of transitions under way, limits
+   on and off, on TALOS with an operation every 80 ms (issue 21's table).
 6. The C++ peers, TSID and PlaCo (``bench_peers.py``), each in its own virtual environment
    ``build/bench/venv-<peer>`` (created from PyPI on first use, then reused), with a common
    baseline (a numpy cascade) run in every environment and in the main one: their ratios to
@@ -269,6 +271,15 @@ def run_limits(quick: bool) -> dict:
         out = Path(tmp) / "limits.json"
         cmd = [sys.executable, str(ROOT / "benchmarks" / "bench_limits.py"), "--out", str(out)]
         subprocess.run(cmd + (["--quick"] if quick else []), check=True)
+        return json.loads(out.read_text())
+
+
+def run_transitions(quick: bool) -> dict:
+    """bench_transitions.py: per-step time by number of transitions under way (limits on/off)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "transitions.json"
+        cmd = [sys.executable, str(ROOT / "benchmarks" / "bench_transitions.py"), "--out", str(out)]
+        subprocess.run(cmd + (["--seconds", "2"] if quick else []), check=True)
         return json.loads(out.read_text())
 
 
@@ -656,6 +667,11 @@ def print_report(result: dict) -> None:
         print_dynamics(result["dynamics"])
     if result.get("limits"):
         print_limits(result["limits"])
+    if result.get("transitions"):
+        import bench_transitions
+
+        print()
+        bench_transitions.report(result["transitions"])
     if result.get("peers"):
         print_peers(result["peers"], py, result.get("peer_speedups", {}))
     f = result["fits"]
@@ -1065,6 +1081,7 @@ def main(argv: list[str] | None = None) -> int:
         result["peers"] = run_peers(result["python"], args.quick, args.no_peers)
         if not args.skip_limits:
             result["limits"] = run_limits(args.quick)
+            result["transitions"] = run_transitions(args.quick)
     analyse(result)
 
     print_report(result)

@@ -168,8 +168,13 @@ void init_dynamics(nb::module_& m) {
           "touched).\n\nRaises:\n    InvalidInputError: robot is not a Robot.")
       .def(
           "add_contact",
-          [](InverseDynamics& d, arg::Name name, arg::Name frame, ContactType type) {
-            d.addContact(arg::name(name, "name"), arg::name(frame, "frame"), type);
+          [](InverseDynamics& d, arg::Name name, arg::Name frame, arg::Name type) {
+            // The enum or its name; anything else is InvalidInputError (not a TypeError).
+            ContactType t;
+            if (!nb::try_cast<ContactType>(type.h, t, false)) {
+              t = contactTypeFromString(arg::name(type, "type"));
+            }
+            d.addContact(arg::name(name, "name"), arg::name(frame, "frame"), t);
           },
           "name"_a, "frame"_a, "type"_a = ContactType::Frame6D,
           "Adds a contact on a frame (its force entries follow the existing ones). Declare "

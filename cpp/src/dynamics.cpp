@@ -36,6 +36,12 @@ const char* toString(ContactType type) noexcept {
   return type == ContactType::Frame6D ? "frame_6d" : "point_3d";
 }
 
+ContactType contactTypeFromString(const std::string& name) {
+  if (name == "frame_6d") return ContactType::Frame6D;
+  if (name == "point_3d") return ContactType::Point3D;
+  throw InvalidInput("unknown contact type '" + name + "' (expected frame_6d or point_3d)");
+}
+
 void validateFrameAccelerationTarget(const FrameAccelerationTarget& target) {
   static const std::string what = "frame acceleration target";  // built once: no allocation
   validatePlacement(target.placement, what);

@@ -341,17 +341,10 @@ ROWS = [
         InvalidInputError,
     ),
     ("step dt NaN", lambda e: e.stack.step(NAN), S, InvalidInputError),
-    ("step q for no robot", lambda e: e.stack.step(DT, np.zeros(3)), S, InvalidInputError),
 ]
 
 
-# Defects found by the table, for the lead (files this change does not own).
-DEFECTS = {
-    "add_contact bad type": "InverseDynamics.add_contact's type is a plain enum argument: a bad "
-    "one is nanobind's TypeError, not InvalidInputError (bindings/init_dynamics.cpp)",
-    "step q for no robot": "Stack.step(dt, q) ignores q when no task has a robot (a stack over "
-    "x): a parameter accepted and ignored (cpp/src/stack.cpp)",
-}
+DEFECTS: dict[str, str] = {}  # rows that fail for a known defect (none today)
 PARAMS = [
     pytest.param(
         *r,

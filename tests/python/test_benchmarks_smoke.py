@@ -157,6 +157,22 @@ def test_bench_python_quick(tmp_path: Path) -> None:
         assert peer in data["cycle"] or peer in data["cycle_info"]["skipped"]
 
 
+def test_bench_transitions_short_run(tmp_path: Path) -> None:
+    """bench_transitions.py on one second: the table it prints and saves is complete."""
+    out = tmp_path / "transitions.json"
+    subprocess.run(
+        [sys.executable, str(BENCH / "bench_transitions.py"), "--seconds", "1", "--out", str(out)],
+        check=True,
+        timeout=120,
+    )
+    data = json.loads(out.read_text())
+    for case in ("limits_on", "limits_off"):
+        table = data["table"][case]
+        assert table["all"]["steps"] == 500
+        assert sum(table[str(b)]["steps"] for b in range(5)) == 500
+        assert table["0"]["steps"] > 0 and table["1"]["steps"] > 0  # quiet steps and transitions
+
+
 def test_run_quick(tmp_path: Path) -> None:
     build = _built_core()
     if build is None:

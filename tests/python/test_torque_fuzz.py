@@ -13,10 +13,11 @@ concurrently, in both modes and both strategies, with invalid requests mixed in.
 * x is finite and the event log stays within ``max_events``;
 * the floating-base rows hold (to 1e-8 m·g), every contact no transition involves holds if
   rigid (J_c v̇ + J̇_c v = 0) and has no force if released;
-* x lies in the componentwise box of the strict laws of every order of every subset of the
-  tasks below level 0, for every rigid/released state of the contacts (a necessary condition of
-  lying in the hull of the laws that the transitions blend, as in test_schedule_fuzz.py;
-  :func:`law_box` is the one place to swap for an exact oracle);
+* x is exactly the blend the stack reports: Σ weight · law over ``stack.blend()``, each law
+  the strict law of its stack from the equations (:func:`blended`; the activation method's
+  weighted levels are checked at rest only), and, blend method, in the componentwise box of
+  the strict laws of every order of every subset of the tasks below level 0, for every
+  rigid/released state of the contacts (:func:`law_box`);
 * in classic mode, and at rest in every mode, x is the strict law of the requested stack;
 * a failing step (the Python task raising, or a task made before a contact change) raises
   InvalidInputError and changes nothing, and the next good step gives the x of a twin stack
@@ -384,6 +385,25 @@ def check_x(p, x, stack, box, slack, options):
         assert np.all(x >= low - slack) and np.all(x <= high + slack), stack.transitions
 
 
+def blended(p, stack, laws):
+    """Σ weight · law over ``stack.blend()``, each law from :func:`strict_laws` (the exact oracle).
+
+    None if the step blends a law that is not a strict law of whole tasks in ``laws`` (the
+    activation method's weighted levels).
+    """
+    top = len(p.contacts) + 1
+    total = np.zeros(p.nx)
+    for law in stack.blend():
+        if any(len(lv.tasks) != 1 or lv.scales != [1.0] for lv in law.levels):
+            return None
+        names = tuple(lv.tasks[0] for lv in law.levels)
+        key = (names[:top], names[top:])
+        if key not in laws:
+            return None
+        total += law.weight * laws[key]
+    return total
+
+
 def check_strict(p, x, stack, laws):
     order = list(stack.order)
     top = len(p.contacts) + 1
@@ -434,7 +454,7 @@ def run_schedule(name, seed, stale=False):
     # Most tasks in at the start (concurrent activations), with their own durations.
     for _ in range(rng.integers(1, 4)):
         sched.valid("insert", int(rng.integers(100)), 0, DURATIONS[rng.integers(len(DURATIONS))])
-    counts = {"steps": 0, "operations": 0, "bad": 0, "failed_steps": 0}
+    counts = {"steps": 0, "operations": 0, "bad": 0, "failed_steps": 0, "exact": 0}
     by_step = {}
     for op in ops:
         by_step.setdefault(op[0], []).append(op[1:])
@@ -466,6 +486,12 @@ def run_schedule(name, seed, stale=False):
         np.testing.assert_allclose(xa, xb, rtol=0, atol=1e-12 * (1.0 + np.abs(xb).max()))
         assert list(sched.a.order) == list(sched.b.order) == sched.order()
         check_x(p, xa, sched.a, box, slack, options)
+        expected = blended(p, sched.a, laws)
+        if expected is not None:
+            np.testing.assert_allclose(
+                xa, expected, rtol=0, atol=1e-7 * (1 + np.abs(expected).max())
+            )
+            counts["exact"] += 1
         if options["mode"] == "classic" or not sched.a.busy:
             check_strict(p, xa, sched.a, laws)
         counts["steps"] += 1
@@ -503,14 +529,9 @@ SEEDS = {"talos": range(12), "solo12": range(100, 106)}
 def test_random_torque_schedules_keep_level_zero_and_the_laws(name, seed):
     counts = run_schedule(name, seed)
     assert counts["steps"] > 16
+    assert counts["exact"] > 0  # x checked against the blend's laws at some steps at least
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=InvalidInputError,
-    reason="issue 22 part 2: a task made before a contact change, queued and then removed, "
-    "jams the stack (its removal does not exempt it from the step's validation)",
-)
 @pytest.mark.parametrize("name, seed", [("talos", 7), ("solo12", 103)], ids=str)
 def test_a_stale_task_never_jams_the_torque_stack(name, seed):
     run_schedule(name, seed, stale=True)

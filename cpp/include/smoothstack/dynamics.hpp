@@ -37,6 +37,8 @@ enum class ContactType {
 };
 /// "frame_6d", "point_3d": the names in files and Python.
 const char* toString(ContactType type) noexcept;
+/// The type of that name; throws InvalidInput for another.
+ContactType contactTypeFromString(const std::string& name);
 
 /// One rigid contact of an InverseDynamics: its columns f[offset, offset + size) of x's force.
 struct Contact {
