@@ -1487,7 +1487,7 @@ class InverseDynamics:
             InvalidInputError: robot is not a Robot.
         """
 
-    def add_contact(self, name: str, frame: str, type: ContactType = ContactType.FRAME_6D) -> None:
+    def add_contact(self, name: str, frame: str, type: str = ContactType.FRAME_6D) -> None:
         """
         Adds a contact on a frame (its force entries follow the existing ones). Declare every candidate contact before making the tasks: they fix nx.
 
