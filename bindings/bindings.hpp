@@ -10,6 +10,13 @@
 
 namespace nb = nanobind;
 
+// GIL: a binding reads its Python arguments with the GIL (arguments.hpp), then releases it for
+// any call that does O(nv^2) work or more -- Stack.step and its requests (which may wait for a
+// step), HierarchicalSolver.solve and the solve functions with bounds or not,
+// InverseDynamics.compute, Robot.update -- so that other Python threads run meanwhile; the
+// accessors that take the stack's locks release it too (a thread holding the GIL must never
+// wait for a stack lock). Cheap getters keep it.
+
 // The Python enums are string enums (enum.StrEnum): a member is the string written in logs and
 // files (toString, the one list of names), so it compares equal to it; its name is that string in
 // capitals (EventKind.SWAP_STARTED == "swap_started").

@@ -230,6 +230,7 @@ void init_dynamics(nb::module_& m) {
           "compute",
           [](InverseDynamics& d, arg::Array q, arg::Array v) {
             const arg::VectorArray qa = arg::vectorView(q.h, "q"), va = arg::vectorView(v.h, "v");
+            nb::gil_scoped_release r;  // CRBA + RNEA: O(nv^2) (bindings.hpp, "GIL")
             d.compute(arg::map(qa), arg::map(va));
           },
           "q"_a, "v"_a,

@@ -98,15 +98,19 @@ struct Levels {
 VectorXd solveLevels(HierarchicalSolver& solver, const Levels& levels,
                      const std::vector<double>& dampings, arg::OptionalArray lower,
                      arg::OptionalArray upper) {
+  // The arguments are read with the GIL, the solve runs without it (bindings.hpp, "GIL").
+  const auto refs = levels.refsFor(dampings);
   if (lower.h.is_none() && upper.h.is_none()) {
-    return solver.solve(levels.refsFor(dampings));
+    nb::gil_scoped_release r;
+    return solver.solve(refs);
   }
   const double inf = std::numeric_limits<double>::infinity();
   const VectorXd lo =
       lower.h.is_none() ? VectorXd::Constant(solver.nv(), -inf) : arg::vector(lower.h, "lower");
   const VectorXd hi =
       upper.h.is_none() ? VectorXd::Constant(solver.nv(), inf) : arg::vector(upper.h, "upper");
-  return solver.solve(levels.refsFor(dampings), lo, hi);
+  nb::gil_scoped_release r;
+  return solver.solve(refs, lo, hi);
 }
 
 HierarchicalSolver makeSolver(Index nv, double damping, arg::OptionalArray weight,
