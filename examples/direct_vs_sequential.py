@@ -37,11 +37,18 @@ def run(strategy):
     return steps * 0.01, np.array(residuals), stack.order
 
 
+took_by = {}
 for strategy in ("sequential", "direct"):
     took, residuals, order = run(strategy)
+    took_by[strategy] = took
+    assert order == ["c", "b", "a"]  # both end in the requested order
     print(f"{strategy}: {took:.2f} s to reach {order}")
     for i, t in enumerate(tasks):
         r = residuals[:, i]
         print(
             f"  {t.name}: residual {r[0]:.3f} -> {r[-1]:.3f}, range [{r.min():.3f}, {r.max():.3f}]"
         )
+
+# [a, b, c] -> [b, a, c] -> [b, c, a] -> [c, b, a]: three adjacent swaps of 0.2 s each,
+# against one blend of 0.2 s.
+assert round(took_by["sequential"] / 0.2) == 3 and round(took_by["direct"] / 0.2) == 1

@@ -109,8 +109,14 @@ def test_bench_peers_dynamics_floor(dynamics_run: tuple[dict, Path], tmp_path: P
     _check_stats(data["cycle"]["pinocchio_floor"])
 
 
-def test_bench_peers_dynamics_tsid(dynamics_run: tuple[dict, Path], tmp_path: Path) -> None:
-    """TSID's side of the torque-level cycle, where its environment exists (make bench)."""
+def test_bench_peers_dynamics_tsid_only_after_make_bench(
+    dynamics_run: tuple[dict, Path], tmp_path: Path
+) -> None:
+    """TSID's side of the torque-level cycle, where its environment exists.
+
+    Skipped in ``make test`` (and so in CI), which never creates build/bench/venv-tsid: only
+    a machine where ``make bench`` ran (it creates that environment from PyPI) runs it.
+    """
     python = ROOT / "build" / "bench" / "venv-tsid" / "bin" / "python"
     if not (python.is_file() and (python.parent.parent / ".installed").is_file()):
         pytest.skip("build/bench/venv-tsid is not created (make bench creates it)")

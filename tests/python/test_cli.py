@@ -370,7 +370,6 @@ def test_run_robot_free_matches_the_stack(capsys, tmp_path, mode):
     assert code == 0, err
     index = outdir / "index.html"
     assert out.strip().splitlines()[-1] == str(index.resolve())
-    assert f"{mode}" in err and "100.0%" in err  # the progress bar is on stderr
     with np.load(outdir / f"run_{mode}.npz") as f:
         assert {"t", "q", "qdot", "error/e1", "error/e2"} <= set(f.files)
         np.testing.assert_array_equal(f["qdot"], _direct_qdot(mode))
@@ -387,6 +386,21 @@ def test_run_robot_free_matches_the_stack(capsys, tmp_path, mode):
     assert not (outdir / "replay.html").exists()  # no robot, no replay
 
 
+def test_console_smoke(capsys, tmp_path):
+    """The one test of console text (the data is tested in metrics.json, not in what is printed).
+
+    run: progress on stderr (silenced by -q), the report's path alone on stdout's last line;
+    compare: a table naming the two runs before that path.
+    """
+    path = write(tmp_path, LINEAR)
+    code, out, err = run_cli(capsys, "run", path, "-o", tmp_path / "a", "--mode", "smooth")
+    assert code == 0 and err.strip(), err
+    assert out.strip().splitlines()[-1] == str((tmp_path / "a" / "index.html").resolve())
+    code, out, err = run_cli(capsys, "compare", path, "-o", tmp_path / "b", "-q")
+    assert code == 0 and not err, err
+    assert {"classic", "smooth"} <= set(out.splitlines()[0].split())
+
+
 def test_compare_classic_vs_smooth(capsys, tmp_path, monkeypatch):
     path = write(tmp_path, LINEAR, "section3.yaml")
     monkeypatch.chdir(tmp_path)
@@ -394,18 +408,18 @@ def test_compare_classic_vs_smooth(capsys, tmp_path, monkeypatch):
     assert code == 0, err and not err
     outdir = tmp_path / "reports" / "section3-compare"  # the default folder
     assert out.strip().splitlines()[-1] == str((outdir / "index.html").resolve())
-    header = out.splitlines()[0].split()
-    assert header == ["classic", "smooth"]
-    # A robot-free scenario: its variables have no unit, the table says so.
-    assert "max |Δq̇| per step [units of q per s]" in out and "ratio classic / smooth" in out
+    assert not err
     with np.load(outdir / "run_classic.npz") as f:
         np.testing.assert_array_equal(f["qdot"], _direct_qdot("classic"))
     with np.load(outdir / "run_smooth.npz") as f:
         np.testing.assert_array_equal(f["qdot"], _direct_qdot("smooth"))
     metrics = json.loads((outdir / "metrics.json").read_text())
     assert metrics["labels"] == ["classic", "smooth"]
+    # A robot-free scenario: its variables have no unit, and the metrics say so.
+    assert metrics["units"]["velocity"] == "units of q per s"
     classic, smooth = (metrics["runs"][m]["jumps"]["max_dqdot"] for m in ("classic", "smooth"))
     assert classic == pytest.approx(1.0) and smooth < 0.2 * classic
+    assert metrics["ratios"]["max_dqdot"] == pytest.approx(classic / smooth)
 
 
 def test_compare_two_settings(capsys, tmp_path):
@@ -426,7 +440,10 @@ def test_compare_two_settings(capsys, tmp_path):
         "0.6",
     )
     assert code == 0, err
-    assert out.splitlines()[0].split() == ["duration=0.1", "duration=0.3"]
+    assert json.loads((outdir / "metrics.json").read_text())["labels"] == [
+        "duration=0.1",
+        "duration=0.3",
+    ]
     events = json.loads((outdir / "events.json").read_text())
     assert [r["settings"]["duration"] for r in events["runs"].values()] == [0.1, 0.3]
     # The removal at 0.7 s is beyond the shortened run: left out, and logged as such.

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import subprocess
 import sys
 from pathlib import Path
@@ -13,15 +14,23 @@ EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples").glob("*.py"
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.name for p in EXAMPLES])
 def test_example_runs(path, tmp_path):
+    """The example exits 0: its own asserts (see below) hold, not only that it printed."""
     result = subprocess.run(
         [sys.executable, str(path)], cwd=tmp_path, capture_output=True, text=True, timeout=300
     )
     assert result.returncode == 0, result.stdout + result.stderr
-    assert result.stdout.strip(), "an example prints what it shows"
 
 
-def test_there_are_examples():
-    assert len(EXAMPLES) >= 4
+def test_every_example_asserts_what_it_shows():
+    """An example states its result with a top-level assert, so that running it checks it.
+
+    Also the premise of the test above: the glob found the examples (an empty parametrize
+    would pass by running nothing).
+    """
+    assert EXAMPLES, "no example found in examples/"
+    for path in EXAMPLES:
+        tree = ast.parse(path.read_text(), filename=str(path))
+        assert any(isinstance(node, ast.Assert) for node in tree.body), path.name
 
 
 def test_readme_scenario_validates_and_runs(tmp_path):

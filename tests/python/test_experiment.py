@@ -6,9 +6,6 @@ at the real rate (per-step changes scale with the control period).
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import numpy as np
 import pytest
 from paper_runs import PAPER, paper_runs
@@ -114,19 +111,52 @@ def test_motion_stays_inside_joint_limits(runs):
         assert margin > 0.05
 
 
-def test_trajectories_unchanged_since_the_python_tasks(runs):
-    # The control cycle moved from Python tasks (pinocchio's Python bindings) to C++ tasks
-    # (its C++ library): the same q and q̇, to round-off, as the 0.1.0 implementation gave.
-    # Smooth mode is compared until 3 s, where 0.1.0 swapped the two compatible damped hands
-    # before removing the right one, and now skips that swap (issue 10, section 8).
-    data = json.loads((Path(__file__).parent / "data" / "paper_trajectory_0.1.0.json").read_text())
+def test_recorded_steps_are_the_damped_hierarchy_of_eq8_and_integrate(runs):
+    """Every recorded q̇ off a transition is eq. 8 at the recorded q; q integrates q̇.
+
+    A claim against the numpy reference (tests/python/reference.py), not a golden file: at
+    every 10th control step where no task is entering, leaving or swapping and no joint is held
+    at a bound (so the box of the joint limits is inactive and the bounded solve is the
+    unbounded one), q̇_k must be the damped cascade of eq. 8 (delta = 1e-2, the file's) of
+    the tasks (J, ė*) evaluated at the recorded q_k, in the recorded order. Classic mode has
+    no transition, so all its sampled steps are checked; smooth mode the ones between its
+    transitions (the blends themselves are checked against eq. 18/19 in test_stack_math.py).
+    The tolerance, 1e-8 of ‖q̇‖, is round-off for a 38-DOF cascade, far below any
+    error of the law. q_{k+1} must be Pinocchio's integration of (q_k, q̇_k dt).
+    """
+    import pinocchio as pin
+    from reference import hierarchy
+
+    from smoothstack.runner import STATES
+
+    active = STATES.index("active")
+    checked = {}
     for mode, run in runs.items():
-        end = len(run.t) if mode == "classic" else int(round(3.0 * 500))
-        steps = [k for k in data["steps"] if k < min(end, len(run.t))]
-        ref_q = np.array(data[mode]["q"])[: len(steps)]
-        ref_qdot = np.array(data[mode]["qdot"])[: len(steps)]
-        np.testing.assert_allclose(run.q[steps], ref_q, rtol=0, atol=1e-10, err_msg=mode)
-        np.testing.assert_allclose(run.qdot[steps], ref_qdot, rtol=0, atol=1e-9, err_msg=mode)
+        robot, _, tasks, _, _ = load_scenario(PAPER).build(mode)
+        damping = 1e-2
+        dt = 1.0 / run.rate
+        checked[mode] = 0
+        for k in range(0, len(run.t), 10):
+            present = [n for n in run.task_names if run.level[n][k] >= 0]
+            if any(run.state[n][k] != active for n in present) or run.saturation[k].any():
+                continue
+            order = sorted(present, key=lambda n: run.level[n][k])
+            robot.update(run.q[k])
+            levels = [tasks[n].compute() for n in order]
+            expected = hierarchy(levels, robot.nv, damping=damping)
+            scale = 1.0 + np.linalg.norm(expected)
+            assert np.linalg.norm(run.qdot[k] - expected) < 1e-8 * scale, (mode, k, order)
+            checked[mode] += 1
+        q_next = np.array(
+            [
+                pin.integrate(robot.model, q, v * dt)
+                for q, v in zip(run.q[:-1], run.qdot[:-1], strict=True)
+            ]
+        )
+        np.testing.assert_allclose(run.q[1:], q_next, rtol=0, atol=1e-12, err_msg=mode)
+    # Test premise: most of classic's steps and a good share of smooth's are checked.
+    assert checked["classic"] > 0.9 * len(runs["classic"].t) / 10, checked
+    assert checked["smooth"] > 0.2 * len(runs["smooth"].t) / 10, checked
 
 
 def test_damped_compatible_hands_are_not_swapped_at_removal(runs):

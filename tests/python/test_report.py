@@ -49,7 +49,7 @@ def test_files_exist(report):
         assert png.stat().st_size > 10_000
 
 
-def test_metrics_json(report):
+def test_metrics_json(report, runs):
     outdir, _ = report
     m = json.loads((outdir / "metrics.json").read_text())
     assert m["labels"] == ["classic", "smooth"]
@@ -66,7 +66,11 @@ def test_metrics_json(report):
         } <= set(r)
         assert {"max_dqdot", "peak_acceleration"} <= set(r["jumps"])
         assert {"median_ms", "p99_ms"} <= set(r["step_time"])
-        assert r["step_time"]["median_ms"] > 0
+        # The report's step times are the run's recorded ones, in ms.
+        st = runs[label].step_time * 1e3
+        assert r["step_time"]["median_ms"] == pytest.approx(np.median(st), rel=1e-12)
+        assert r["step_time"]["p99_ms"] == pytest.approx(np.percentile(st, 99), rel=1e-12)
+        assert r["step_time"]["median_ms"] <= r["step_time"]["p99_ms"] <= st.max()
         assert {"residual_vibration", "max_abs_error"} <= set(m["tracking"][label])
     ratios = m["ratios"]
     assert ratios["max_dqdot"] > 10.0

@@ -7,6 +7,7 @@ right sole, the left contact released, the foot lifted and put back, the contact
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -117,10 +118,28 @@ def test_the_report_is_written(runs, tmp_path):
     assert metrics["smooth"]["fell"] is False
     ops = [op["op"] for op in metrics["smooth"]["operations"]]
     assert ops == ["push"] * 4 + ["insert", "insert", "release", "make"]
-    assert all(op["jump"] >= 0.0 for op in metrics["smooth"]["operations"])
+    # Each operation's jump is the run's largest per-step |Δτ|∞ from its request to the next
+    # operation's (targets excepted), recomputed here from the torques.
+    changes = [e.t for e in sc.timeline if e.op != "target"]
+    for mode, run in out[1000].items():
+        dtau = np.abs(np.diff(run.tau, axis=0)).max(axis=1)
+        for op in metrics[mode]["operations"]:
+            later = [t for t in changes if t > op["t"] + 1e-9]
+            end = later[0] if later else np.inf
+            window = (run.time[1:] >= op["t"] - 1e-9) & (run.time[1:] < end - 1e-9)
+            assert op["jump"] == pytest.approx(dtau[window].max(), rel=1e-12), (mode, op)
+    # What the report is for: classic jumps at the hand's insertion, smooth does not.
+    insertion = {m: metrics[m]["operations"][4] for m in metrics}
+    assert insertion["smooth"]["op"] == "insert" and insertion["smooth"]["name"] == "right_hand"
+    assert insertion["classic"]["jump"] > 5.0 * insertion["smooth"]["jump"]
     for name in ("torques.png", "forces.png", "com.png", "jumps.png"):
         assert (tmp_path / "report" / name).stat().st_size > 1000
-    assert "classic" in index.read_text()
+        assert f"<img src='{name}'>" in index.read_text()
+    # The summary table has one row per run, with metrics.json's numbers.
+    rows = re.findall(r"<tr><td>(\w+)</td><td>([^<]*)</td><td>([^<]*)</td>", index.read_text())
+    assert {mode: float(largest) for mode, _, largest in rows} == pytest.approx(
+        {mode: m["largest_jump"] for mode, m in metrics.items()}, rel=1e-2
+    )
 
 
 def test_the_scenario_file_loads():
