@@ -20,8 +20,19 @@ find_package(nanobind CONFIG REQUIRED)
 # Found here so that its imported targets (and coal's) are visible to the extension too.
 find_package(pinocchio 3.8 REQUIRED)
 
-set(SMOOTHSTACK_INSTALL OFF CACHE BOOL "" FORCE)  # the wheel ships the extension only
-add_subdirectory(cpp)
+# The C++ libraries: compiled here from cpp/ (pip install, the wheel), or, when
+# SMOOTHSTACK_CORE_PREFIX names an installed smoothstack CMake package built with the same
+# compiler and build type, linked from it (make install does so with the C++ suite's
+# Release build, so that `make test` compiles the core once for both).
+set(SMOOTHSTACK_CORE_PREFIX "" CACHE PATH "An installed smoothstack C++ package to link")
+if(SMOOTHSTACK_CORE_PREFIX)
+  find_package(smoothstack CONFIG REQUIRED COMPONENTS robot
+    PATHS "${SMOOTHSTACK_CORE_PREFIX}" NO_DEFAULT_PATH)
+  message(STATUS "smoothstack: linking the C++ libraries of ${SMOOTHSTACK_CORE_PREFIX}")
+else()
+  set(SMOOTHSTACK_INSTALL OFF CACHE BOOL "" FORCE)  # the wheel ships the extension only
+  add_subdirectory(cpp)
+endif()
 
 nanobind_add_module(_core NB_STATIC NOMINSIZE
   bindings/module.cpp

@@ -29,15 +29,27 @@ $(DEPS): pyproject.toml | $(PY)
 	$(PIP) install --quiet --upgrade pip
 	$(PIP) install --quiet "scikit-build-core>=0.10" "nanobind>=2.4" "cmeel-eigen>=3.4" \
 	  "numpy>=1.24" "pin==4.1.0" "libpinocchio[build]==4.1.0" "example-robot-data-loaders>=4.1" "matplotlib>=3.7" \
-	  "meshcat>=0.3.2" "pyyaml>=6.0" "pytest>=7" "hypothesis>=6.100" "ruff==0.17.7" "clang-format==23.1.5" \
+	  "meshcat>=0.3.2" "pyyaml>=6.0" "pytest>=7" "pytest-xdist>=3.5" "hypothesis>=6.100" "ruff==0.17.7" "clang-format==23.1.5" \
 	  "mujoco>=3.2,<4"
 	touch $@
 
 # Editable install; the build directory is kept, so a rebuild is incremental. The package's
 # folders are prerequisites: the editable install lists the modules, so a file added or
-# removed under python/ (a folder's time changes) reinstalls it.
+# removed under python/ (a folder's time changes) reinstalls it. Where the C++ suite's
+# Release build exists (make test-cpp, which `make test` runs first), the extension links its
+# libraries (installed to build/install) instead of compiling the core a second time; on a
+# fresh clone (make demo) it compiles them itself.
+CORE_PREFIX = $(CURDIR)/build/install
 $(BUILT): $(DEPS) $(SOURCES)
-	$(PIP) install --quiet --no-build-isolation --no-deps -e .
+	@if [ -f $(CPP_BUILD)/build.ninja ]; then \
+	  echo "linking the C++ libraries of $(CPP_BUILD)"; \
+	  cmake --build $(CPP_BUILD) -j $(JOBS) --target smoothstack_core smoothstack_robot && \
+	  cmake --install $(CPP_BUILD) --prefix $(CORE_PREFIX) >/dev/null && \
+	  $(PIP) install --quiet --no-build-isolation --no-deps -e . \
+	    --config-settings=cmake.define.SMOOTHSTACK_CORE_PREFIX=$(CORE_PREFIX); \
+	else \
+	  $(PIP) install --quiet --no-build-isolation --no-deps -e . \
+	    --config-settings=cmake.define.SMOOTHSTACK_CORE_PREFIX=; fi
 	touch $@
 
 install: $(BUILT)
@@ -60,9 +72,9 @@ test-cpp: $(CPP_BUILD)/build.ninja
 	cmake --build $(CPP_BUILD) -j $(JOBS)
 	cd $(CPP_BUILD) && ctest --output-on-failure -j $(JOBS)
 	@# The CMake package: install the core, then build and run a C++ user of it.
-	cmake --install $(CPP_BUILD) --prefix build/install >/dev/null
+	cmake --install $(CPP_BUILD) --prefix $(CORE_PREFIX) >/dev/null
 	cmake -S examples/cpp -B build/cpp-example -G Ninja \
-	  -DCMAKE_PREFIX_PATH="$(CURDIR)/build/install;$$($(PY) -m cmeel cmake)" >/dev/null
+	  -DCMAKE_PREFIX_PATH="$(CORE_PREFIX);$$($(PY) -m cmeel cmake)" >/dev/null
 	cmake --build build/cpp-example
 	./build/cpp-example/swap_example
 	./build/cpp-example/paper_schedule $(TALOS_FILES)
@@ -88,7 +100,7 @@ test-python: install
 	  echo "Chromium not found: installing it for the 3D replay's browser test"; \
 	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) >/dev/null 2>&1 \
 	    || echo "  could not install Chromium: the browser test will be skipped"; fi
-	$(PY) -m pytest -q -rs
+	$(PY) -m pytest -q -rs -n $(JOBS) --dist loadscope --durations=15
 
 # `pip install .` into a fresh virtual environment (an isolated build from PyPI, not editable),
 # then the README's examples from the installed package alone.
@@ -101,7 +113,11 @@ test-package: $(DEPS)
 	cd build && env -u LD_LIBRARY_PATH $(abspath $(PKG_VENV))/bin/python \
 	  $(CURDIR)/tests/package/check_installed.py $(CURDIR)
 
-test: lint test-cpp test-sanitize test-python test-package
+# The stages of `make test`, run one after the other; .ci/stages.py prints the wall and CPU
+# time of each at the end (CI's limit is 90 min; the target is 15 on an idle 2-core machine).
+TEST_STAGES := lint test-cpp test-sanitize test-python test-package
+test:
+	@$(PYTHON) .ci/stages.py $(MAKE) $(TEST_STAGES)
 
 # The peers of the benchmark (pink, mink), installed beside pin without changing it.
 BENCH_DEPS := $(VENV)/.bench-deps-installed

@@ -15,6 +15,18 @@ if(SMOOTHSTACK_SANITIZE)
   endif()
 endif()
 
+# Unity builds of the libraries' sources (the allocation test's copy of them too): each
+# target compiles its sources as batches of 9, so that Pinocchio's and Eigen's headers are
+# parsed and their templates instantiated once per batch instead of once per file. A name
+# local to a source file of the libraries (anonymous namespace, static) must therefore be
+# unique among them. The test programs are compiled file by file. OFF: all file by file.
+option(SMOOTHSTACK_UNITY_BUILD "Compile the libraries' sources as a few batches" ON)
+function(smoothstack_unity target)
+  if(SMOOTHSTACK_UNITY_BUILD)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 9)
+  endif()
+endfunction()
+
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
@@ -49,6 +61,7 @@ target_include_directories(smoothstack_core PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(smoothstack_core PUBLIC Eigen3::Eigen Threads::Threads)
 smoothstack_warnings(smoothstack_core)
+smoothstack_unity(smoothstack_core)
 
 # smoothstack::robot -- the robot and its tasks on Pinocchio's C++ library (from the
 # libpinocchio wheel through cmeel, or any Pinocchio 3.8+ install).
@@ -62,6 +75,7 @@ if(SMOOTHSTACK_BUILD_ROBOT)
   target_link_libraries(smoothstack_robot PUBLIC smoothstack_core pinocchio::pinocchio_default
     pinocchio::pinocchio_parsers)
   smoothstack_warnings(smoothstack_robot)
+  smoothstack_unity(smoothstack_robot)
 endif()
 
 # --- install + CMake package: find_package(smoothstack) / smoothstack::smoothstack
@@ -107,6 +121,9 @@ if(SMOOTHSTACK_BUILD_TESTS)
       ${SMOOTHSTACK_ROBOT_SOURCES})
   endif()
   add_executable(smoothstack_noalloc_tests ${NOALLOC_SOURCES})
+  smoothstack_unity(smoothstack_noalloc_tests)  # the libraries' sources; the tests apart:
+  set_source_files_properties(tests/test_no_alloc.cpp tests/test_no_alloc_robot.cpp
+    tests/test_no_alloc_dynamics.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
   target_include_directories(smoothstack_noalloc_tests PRIVATE include)
   target_compile_definitions(smoothstack_noalloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
   target_compile_options(smoothstack_noalloc_tests PRIVATE -UNDEBUG)  # keep eigen_assert live
