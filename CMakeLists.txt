@@ -46,6 +46,12 @@ nanobind_add_module(_core NB_STATIC NOMINSIZE
   bindings/init_robot_tasks.cpp
   bindings/init_dynamics.cpp)
 target_link_libraries(_core PRIVATE smoothstack::core smoothstack::robot)
+# The bindings compile as two unity batches, like the libraries (cpp/CMakeLists.txt): a name
+# local to one bindings/*.cpp must be unique among them.
+option(SMOOTHSTACK_UNITY_BUILD "Compile the libraries' and the bindings' sources as batches" ON)
+if(SMOOTHSTACK_UNITY_BUILD)
+  set_target_properties(_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 5)
+endif()
 # Pinocchio's shared libraries come from the libpinocchio wheel, installed beside this package:
 # site-packages/smoothstack/_core*.so -> site-packages/cmeel.prefix/lib. Nothing is vendored.
 set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib"
