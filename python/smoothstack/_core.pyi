@@ -665,6 +665,40 @@ class TransitionInfo:
     def __repr__(self) -> str:
         """TransitionInfo(kind='...', tasks=[...], alpha=...)."""
 
+class BlendLevel:
+    """
+    One level of a law of the blend: its tasks' rows, each scaled, solved as one level.
+    """
+
+    @property
+    def tasks(self) -> list[str]:
+        """Its task names: one, or two (an activation-method pair level)."""
+
+    @property
+    def scales(self) -> list[float]:
+        """The factor of each task's rows (J and ref), as the tasks."""
+
+    @property
+    def damping(self) -> float:
+        """The level's damping (delta of eq. 7-8)."""
+
+    def __repr__(self) -> str:
+        """BlendLevel('task' [x scale], ...)."""
+
+class BlendLaw:
+    """A strict law of a step's blend and its weight."""
+
+    @property
+    def weight(self) -> float:
+        """Its weight in the blend, in (0, 1]."""
+
+    @property
+    def levels(self) -> list[BlendLevel]:
+        """Its levels (list of BlendLevel), level 0 first."""
+
+    def __repr__(self) -> str:
+        """BlendLaw(weight=..., [levels])."""
+
 class Stack:
     """
     A strict priority order of tasks that can change while the robot moves.
@@ -879,6 +913,13 @@ class Stack:
     def qdot(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """The last step's output (nv,) [rad/s, m/s]."""
 
+    def blend(self) -> list[BlendLaw]:
+        """
+        The strict laws the last step blended (list of BlendLaw), weights summing to 1.
+
+        Unbounded, qdot = sum(law.weight * law's strict hierarchy); bounded, each law is solved under the bounds. A swap gives its two orders (eq. 18), a level being (de)activated the stacks with and without it (eq. 19 and its extension), a direct blend its two stacks; a law is one combination of them. Laws of weight 0 are left out; empty before the first step.
+        """
+
     @property
     def nv(self) -> int:
         """Number of velocity variables."""
@@ -960,7 +1001,7 @@ class Robot:
     A robot model on Pinocchio's C++ library, updated once per control step for every task that reads it.
     """
 
-    def __init__(self, urdf: str, srdf: str = '', free_flyer: bool = False, reference: str = 'half_sitting', locked_joints: Sequence[str] = [], name: str = '') -> None:
+    def __init__(self, urdf: str, srdf: str = '', free_flyer: bool = False, reference: str = 'half_sitting', locked_joints: Sequence[str] = [], name: str = '', rotor_parameters: bool = True, armature: ArrayLike | None = None) -> None:
         """
         Builds the model from a URDF and an optional SRDF.
 
@@ -971,9 +1012,11 @@ class Robot:
             reference: The SRDF configuration that becomes q0 (the neutral one if it is '' or 'half_sitting' and the SRDF has none of that name).
             locked_joints: Joints removed from the model at their value in q0.
             name: The robot's name ('': the model's).
+            rotor_parameters: Whether the SRDF's rotor parameters (<rotor_params>: rotor inertia I_r and gear ratio n per joint) set the armature I_r n^2 of their joints.
+            armature: The armature of each actuated velocity coordinate (v_indices order, after locking; one entry: all of them) [kg.m^2 or kg], finite and >= 0, instead of the SRDF's; None: the SRDF's.
 
         Raises:
-            InvalidInputError: a file not found, a model that cannot be read.
+            InvalidInputError: a file not found, a model that cannot be read, bad rotor parameters or armature.
             UnknownNameError: an unknown locked joint or reference configuration.
         """
 
@@ -997,6 +1040,12 @@ class Robot:
     def q0(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """
         The default configuration (reference configuration or neutral), a copy.
+        """
+
+    @property
+    def armature(self) -> object:
+        """
+        The armature of every velocity coordinate (nv,) [kg.m^2 or kg; 0 on a free-flyer root], read-only: the motors' inertia at the joints, on the diagonal of the mass matrix of InverseDynamics (Pinocchio's crba adds it).
         """
 
     @property
@@ -1438,7 +1487,7 @@ class InverseDynamics:
             InvalidInputError: robot is not a Robot.
         """
 
-    def add_contact(self, name: str, frame: str, type: ContactType = ContactType.FRAME_6D) -> None:
+    def add_contact(self, name: str, frame: str, type: str = ContactType.FRAME_6D) -> None:
         """
         Adds a contact on a frame (its force entries follow the existing ones). Declare every candidate contact before making the tasks: they fix nx.
 

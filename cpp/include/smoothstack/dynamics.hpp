@@ -1,5 +1,6 @@
-// The torque-level formulation (issue 13, first part): the rigid-contact inverse dynamics of a
-// Robot as affine levels over x = (v_dot, f), for the strict hierarchy of a HierarchicalSolver.
+// The torque-level formulation (docs/architecture.md, "Torque level"): the rigid-contact inverse
+// dynamics of a Robot as affine levels over x = (v_dot, f), for the strict hierarchy of a
+// HierarchicalSolver.
 //
 //   level 0  [M_u  -J_c,u^T] x = -h_u          (the unactuated, floating-base rows)
 //            [J_c   0      ] x = -Jdot_c v     (rigid contacts: no contact acceleration)
@@ -36,6 +37,8 @@ enum class ContactType {
 };
 /// "frame_6d", "point_3d": the names in files and Python.
 const char* toString(ContactType type) noexcept;
+/// The type of that name; throws InvalidInput for another.
+ContactType contactTypeFromString(const std::string& name);
 
 /// One rigid contact of an InverseDynamics: its columns f[offset, offset + size) of x's force.
 struct Contact {
