@@ -9,6 +9,7 @@ with plain floats).
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -34,13 +35,18 @@ NOT_REALS = [True, False, np.bool_(True), "0.3", b"0.3", None, [0.3], (0.3,), 1j
 NOT_REALS += [np.complex128(1.0), np.array(1 + 0j), object(), 10**400]
 
 
-@pytest.mark.parametrize(("value", "expected"), REALS, ids=repr)
+def _id(value) -> str:
+    """repr without a memory address: pytest-xdist needs the same test ids in each process."""
+    return re.sub(r" at 0x[0-9a-f]+", "", repr(value))
+
+
+@pytest.mark.parametrize(("value", "expected"), REALS, ids=_id)
 def test_as_real_accepts_numbers(value, expected):
     out = _core.as_real(value, "x")
     assert type(out) is float and out == expected
 
 
-@pytest.mark.parametrize("value", NOT_REALS, ids=repr)
+@pytest.mark.parametrize("value", NOT_REALS, ids=_id)
 def test_as_real_refuses_everything_else(value):
     with pytest.raises(InvalidInputError, match="^x "):
         _core.as_real(value, "x")
@@ -61,7 +67,7 @@ def test_as_real_is_the_identity_on_floats(x):
         (np.array(5), 5),
         (2**63 - 1,) * 2,
     ],
-    ids=repr,
+    ids=_id,
 )
 def test_as_integer_accepts_integral_numbers(value, expected):
     out = _core.as_integer(value, "n")
@@ -119,7 +125,7 @@ def test_as_array_gives_c_contiguous_float64_and_no_copy_of_one():
         ([[1, 0], [0, 1, 0]], "numeric array"),
         (np.zeros((2, 2)), "must be 1-D"),
     ],
-    ids=repr,
+    ids=_id,
 )
 def test_as_array_refuses(value, fragment):
     with pytest.raises(InvalidInputError, match=fragment):
