@@ -20,8 +20,19 @@ find_package(nanobind CONFIG REQUIRED)
 # Found here so that its imported targets (and coal's) are visible to the extension too.
 find_package(pinocchio 3.8 REQUIRED)
 
-set(SMOOTHSTACK_INSTALL OFF CACHE BOOL "" FORCE)  # the wheel ships the extension only
-add_subdirectory(cpp)
+# The C++ libraries: compiled here from cpp/ (pip install, the wheel), or, when
+# SMOOTHSTACK_CORE_PREFIX names an installed smoothstack CMake package built with the same
+# compiler and build type, linked from it (make install does so with the C++ suite's
+# Release build, so that `make test` compiles the core once for both).
+set(SMOOTHSTACK_CORE_PREFIX "" CACHE PATH "An installed smoothstack C++ package to link")
+if(SMOOTHSTACK_CORE_PREFIX)
+  find_package(smoothstack CONFIG REQUIRED COMPONENTS robot
+    PATHS "${SMOOTHSTACK_CORE_PREFIX}" NO_DEFAULT_PATH)
+  message(STATUS "smoothstack: linking the C++ libraries of ${SMOOTHSTACK_CORE_PREFIX}")
+else()
+  set(SMOOTHSTACK_INSTALL OFF CACHE BOOL "" FORCE)  # the wheel ships the extension only
+  add_subdirectory(cpp)
+endif()
 
 nanobind_add_module(_core NB_STATIC NOMINSIZE
   bindings/module.cpp
@@ -35,6 +46,12 @@ nanobind_add_module(_core NB_STATIC NOMINSIZE
   bindings/init_robot_tasks.cpp
   bindings/init_dynamics.cpp)
 target_link_libraries(_core PRIVATE smoothstack::core smoothstack::robot)
+# The bindings compile as two unity batches, like the libraries (cpp/CMakeLists.txt): a name
+# local to one bindings/*.cpp must be unique among them.
+option(SMOOTHSTACK_UNITY_BUILD "Compile the libraries' and the bindings' sources as batches" ON)
+if(SMOOTHSTACK_UNITY_BUILD)
+  set_target_properties(_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 5)
+endif()
 # Pinocchio's shared libraries come from the libpinocchio wheel, installed beside this package:
 # site-packages/smoothstack/_core*.so -> site-packages/cmeel.prefix/lib. Nothing is vendored.
 set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib"
