@@ -181,7 +181,11 @@ def invalid_request(s: Soaked, rng: random.Random, nprng: np.random.Generator) -
         lambda: st.step(float("nan")),
         lambda: st.push(ss.LinearTask("z", np.ones((1, s.nv)), np.ones(1)), "0.1"),
     ]
-    call = rng.choice(choices)
+    refused(st, rng.choice(choices), order, now)
+
+
+def refused(st: Any, call: Any, order: list[str], now: float) -> None:
+    """``call()`` must raise InvalidInputError and leave the order and the clock as they were."""
     try:
         call()
     except ss.InvalidInputError:
@@ -316,14 +320,7 @@ def torque_invalid(s: Soaked, rng: random.Random) -> None:
         lambda: t.dyn.set_force_reference("FL", np.array([0.0, math.nan, 1.0])),
         lambda: st.step(float("nan")),
     ]
-    try:
-        rng.choice(choices)()
-    except ss.InvalidInputError:
-        pass
-    else:
-        raise AssertionError("an invalid request was accepted")
-    if st.order != order or st.time != now:
-        raise AssertionError(f"an invalid request changed the stack: {order} -> {st.order}")
+    refused(st, rng.choice(choices), order, now)
 
 
 def torque_step(s: Soaked) -> np.ndarray:
