@@ -155,7 +155,7 @@ def test_the_activation_method_reports_its_weighted_levels():
     np.testing.assert_allclose(q, R.activation_eq15([e1, e2], [1 - alpha, alpha], 3), atol=1e-10)
 
 
-def test_bounded_laws_are_each_inside_the_box_and_blend_to_qdot():
+def test_a_bounded_swap_blends_its_two_orders_inside_the_box():
     rng = np.random.default_rng(6)
     stack = ss.Stack(4, damping=1e-3, duration=0.1, skip_compatible=False)
     J = {n: rng.standard_normal((2, 4)) for n in ("a", "b")}
@@ -168,6 +168,7 @@ def test_bounded_laws_are_each_inside_the_box_and_blend_to_qdot():
     for _ in range(5):
         q = stack.step(DT)
     laws = orders(stack)
-    assert len(laws) == 2 and sum(laws.values()) == pytest.approx(1.0)
+    assert set(laws) == {(("a",), ("b",)), (("b",), ("a",))}  # both orders, each under the box
+    assert sum(laws.values()) == pytest.approx(1.0)
     assert stack.saturation, "test premise: a bound holds"
     assert np.all(np.abs(q) <= 0.5 + 1e-12)

@@ -56,8 +56,7 @@ void StackImpl::buildLaws() {
   // The leaves of the blend: law l takes, at the k-th live choice, its second alternative if
   // bit k of l is set; its weight is the product of the weights it takes.
   splits_.clear();
-  law_count_ = lawCount(blend_, true);
-  if (laws_.size() < law_count_) laws_.resize(law_count_);
+  law_count_ = lawCount(blend_, true);  // at most laws_.size() (evaluateBounded made the room)
   const std::vector<BlendLevel>& levels = blend_.levels();
   for (std::size_t l = 0; l < law_count_; ++l) {
     Law& law = laws_[l];
@@ -85,7 +84,8 @@ void StackImpl::evaluateBounded() {
   const std::size_t prev_heaviest = heaviest_;
   const bool have_prev = prev_count > 0;
   // Room for every law this structure can blend (a choice becomes live once its alpha leaves
-  // 0): allocated at the step the structure changes, not later in the transitions.
+  // 0), each with its levels, its minimum-norm level and its warm start: allocated at the step
+  // the structure changes, not later in the transitions.
   std::size_t most = 1;
   for (const BlendSlot& s : blend_.slots()) most <<= s.choice ? 1 : 0;
   if (laws_.size() < most) {
@@ -115,7 +115,6 @@ void StackImpl::evaluateBounded() {
       law.signature.push_back(lv->task);
       law.signature.push_back(lv->second);
     }
-    if (law.set.nv() != nv_) law.set.resize(nv_);
     if (!have_prev) continue;
     std::size_t from = prev_heaviest < prev_count ? prev_heaviest : 0;
     for (std::size_t p = 0; p < prev_count; ++p) {
@@ -126,19 +125,10 @@ void StackImpl::evaluateBounded() {
     }
     law.set.copyWarmStart(warm_[from].set);
   }
-  // Room for the next step's copies, now (a step whose structure changed may allocate).
-  if (warm_.size() < law_count_) warm_.resize(law_count_);
+  // (The room for this step's laws and the next step's copies was made above.)
   for (std::size_t l = 0; l < law_count_; ++l) {
-    Law& law = laws_[l];
-    warm_[l].signature.reserve(law.signature.size());
-    // Levels of the law and its minimum-norm level.
-    const Index depth = static_cast<Index>(law.levels.size());
-    if (warm_[l].set.nv() != nv_) warm_[l].set.resize(nv_);
-    warm_[l].set.set(depth);
-    law.set.set(depth);
-    law.ranks.resize(law.levels.size());
-    law.nullspaces.resize(law.levels.size());
-    if (law.qdot.size() != nv_) law.qdot.setZero(nv_);
+    laws_[l].ranks.resize(laws_[l].levels.size());
+    laws_[l].nullspaces.resize(laws_[l].levels.size());
   }
   if (law_cascade_.nv() != nv_) law_cascade_.resize(nv_, cascade_.maxRows());
   law_cascade_.reserveRows(cascade_.maxRows());
