@@ -15,7 +15,7 @@ if(SMOOTHSTACK_SANITIZE)
   endif()
 endif()
 
-# Unity builds of the libraries' sources (the allocation test's copy of them too): each
+# Unity builds of the robot library (and of the allocation test's copy of the libraries): each
 # target compiles its sources as batches of 9, so that Pinocchio's and Eigen's headers are
 # parsed and their templates instantiated once per batch instead of once per file. A name
 # local to a source file of the libraries (anonymous namespace, static) must therefore be
@@ -64,7 +64,8 @@ target_include_directories(smoothstack_core PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(smoothstack_core PUBLIC Eigen3::Eigen Threads::Threads)
 smoothstack_warnings(smoothstack_core)
-smoothstack_unity(smoothstack_core)
+# The core (Eigen only, quick to compile) stays file by file: batched, the solver's cascade
+# ran slower in the TALOS cycle (bench_robot, same run: solve 6.0 -> 6.6 us median).
 
 # smoothstack::robot -- the robot and its tasks on Pinocchio's C++ library (from the
 # libpinocchio wheel through cmeel, or any Pinocchio 3.8+ install).
