@@ -105,6 +105,13 @@ void ActiveSet::copyWarmStart(const ActiveSet& other) {
   for (Index l = other.levels(); l < levels(); ++l) std::fill(sets_[l].begin(), sets_[l].end(), 0);
 }
 
+void ActiveSet::copyLevels(const ActiveSet& other, Index levels) {
+  for (Index l = 0; l < levels && l < other.levels(); ++l) {
+    std::copy(other.sets_[l].begin(), other.sets_[l].end(), set(l).begin());
+    std::copy(other.rates_[l].begin(), other.rates_[l].end(), rates_[l].begin());
+  }
+}
+
 std::vector<signed char>& ActiveSet::set(Index level) {
   while (levels() <= level) {
     sets_.emplace_back(static_cast<std::size_t>(nv_), 0);

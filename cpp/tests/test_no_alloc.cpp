@@ -157,3 +157,45 @@ TEST(NoAlloc, StackStepInAndOutOfTransitions) {
   s.step(dt);
   EXPECT_EQ(steps(10), 0) << "during a deactivation";
 }
+
+TEST(NoAlloc, BoundedStepWithConcurrentTransitions) {
+  // Bounds that hold, and three transitions under way at once (activations above other
+  // levels: eight laws, solved sharing the levels above their first
+  // difference): no step of them allocates once they have begun.
+  const Index nv = 20;
+  StackOptions o;
+  o.duration = 0.05;
+  o.damping = 1e-3;
+  Stack s(nv, o);
+  std::vector<std::shared_ptr<LinearTask>> tasks;
+  for (int i = 0; i < 7; ++i) {
+    // 6 rows each on 20 variables: the tasks conflict, so no swap is skipped as compatible.
+    tasks.push_back(std::make_shared<LinearTask>("t" + std::to_string(i), MatrixXd::Random(6, nv),
+                                                 VectorXd::Random(6) * 4.0));
+    if (i < 4) s.push(tasks.back(), 0.0);
+  }
+  s.setBounds(VectorXd::Constant(nv, -0.2), VectorXd::Constant(nv, 0.2));
+  const double dt = 0.002;
+  for (int k = 0; k < 3; ++k) s.step(dt);
+  ASSERT_FALSE(s.saturation().empty()) << "the bounds must hold for this test to mean anything";
+  s.insert(tasks[4], 0);
+  s.insert(tasks[5], 2);
+  s.insert(tasks[6], 4);
+  s.step(dt);  // starts them (logs events, sizes the laws: allowed to allocate)
+  s.step(dt);
+  long news = 0;
+  std::size_t most_laws = 0, most_transitions = 0;
+  for (int k = 0; k < 15; ++k) {
+    {
+      NoAlloc guard;
+      s.step(dt);
+      news += guard.count();
+    }
+    most_laws = std::max(most_laws, s.blend().size());  // (blend() allocates its copy)
+    most_transitions = std::max(most_transitions, s.transitions().size());
+  }
+  EXPECT_EQ(news, 0);
+  EXPECT_FALSE(s.saturation().empty());
+  EXPECT_EQ(most_transitions, 3U);
+  EXPECT_GE(most_laws, 8U);
+}

@@ -41,6 +41,9 @@ class ActiveSet {
   void resize(Index nv);
   /// Takes another's warm start (same nv); allocates only to hold more levels than ever.
   void copyWarmStart(const ActiveSet& other);
+  /// Takes another's sets and multipliers of levels [0, levels) (same nv): a hierarchy that
+  /// shares those levels with it, solved once. Allocates only to hold more levels than ever.
+  void copyLevels(const ActiveSet& other, Index levels);
   Index nv() const { return nv_; }
 
   /// The variables held at a bound after the last solve, by increasing index.

@@ -57,13 +57,19 @@ void StackImpl::buildLaws() {
   // bit k of l is set; its weight is the product of the weights it takes.
   splits_.clear();
   law_count_ = lawCount(blend_, true);  // at most laws_.size() (evaluateBounded made the room)
+  live_choices_ = 0;
+  while ((std::size_t{1} << live_choices_) < law_count_) ++live_choices_;
   const std::vector<BlendLevel>& levels = blend_.levels();
   for (std::size_t l = 0; l < law_count_; ++l) {
     Law& law = laws_[l];
     law.weight = 1.0;
     law.levels.clear();
+    law.forks.clear();
     forSlots(blend_, l, true, [&](std::size_t bit, const BlendSlot& s, bool second, double w) {
-      if (bit) law.weight *= w;
+      if (bit) {
+        law.weight *= w;
+        law.forks.push_back(law.levels.size());
+      }
       const std::size_t begin = second ? s.begin + s.first : s.begin;
       const std::size_t count = second ? s.second : s.first;
       forLevels(levels, begin, count, [&](const BlendLevel& lv) { law.levels.push_back(&lv); });
@@ -86,17 +92,27 @@ void StackImpl::evaluateBounded() {
   // Room for every law this structure can blend (a choice becomes live once its alpha leaves
   // 0), each with its levels, its minimum-norm level and its warm start: allocated at the step
   // the structure changes, not later in the transitions.
-  std::size_t most = 1;
-  for (const BlendSlot& s : blend_.slots()) most <<= s.choice ? 1 : 0;
+  std::size_t most = 1, choices = 0;
+  for (const BlendSlot& s : blend_.slots()) {
+    most <<= s.choice ? 1 : 0;
+    choices += s.choice ? 1 : 0;
+  }
   if (laws_.size() < most) {
     laws_.resize(most);
     warm_.resize(most);
   }
+  if (fork_states_.size() < choices) fork_states_.resize(choices);
+  for (std::size_t c = 0; c < choices; ++c) {
+    Cascade& fc = fork_states_[c].cascade;
+    if (fc.nv() != nv_) fc.resize(nv_, 1);
+  }
   const std::size_t depth = blend_.levels().size();
   for (std::size_t l = 0; l < most; ++l) {
     Law& law = laws_[l];
-    if (law.levels.capacity() >= depth && law.set.nv() == nv_) continue;
+    if (law.levels.capacity() >= depth && law.forks.capacity() >= choices && law.set.nv() == nv_)
+      continue;
     law.levels.reserve(depth);
+    law.forks.reserve(choices);
     law.ranks.reserve(depth);
     law.nullspaces.reserve(depth);
     law.signature.reserve(2 * depth);
@@ -136,14 +152,52 @@ void StackImpl::evaluateBounded() {
   out.setZero();
   changes_ = 0;
   heaviest_ = 0;
-  for (std::size_t l = 0; l < law_count_; ++l) {
+  // The laws share the levels above their first differing choice: solved once. The laws are
+  // taken depth first (choice 0 the slowest to change): law i + 1 differs from law i first at
+  // the choice of i + 1's lowest set bit, counted from the last, and starts from the state
+  // law i left before that choice's slot. A prefix's active sets come from the law that
+  // solved it (its warm start): the same optimum, each law still a strict bounded law.
+  const std::size_t T = live_choices_;
+  std::size_t prev = 0;
+  for (std::size_t i = 0; i < law_count_; ++i) {
+    std::size_t l = 0;  // i's bits reversed: choice c is bit T - 1 - c of i, bit c of l
+    for (std::size_t c = 0; c < T; ++c) l |= ((i >> (T - 1 - c)) & 1U) << c;
     Law& law = laws_[l];
-    if (law.weight <= 0.0 && splits_.empty()) continue;  // no compatibility test needs it
     ActiveSet& set = law.set;
     set.beginSolve();
+    std::size_t first = 0;  // the first choice whose state is not the one restored
+    std::size_t start = 0;  // the first level to solve
+    if (i == 0) {
+      law_cascade_.reset();
+    } else {
+      std::size_t t = 0;
+      while (((i >> t) & 1U) == 0) ++t;
+      const std::size_t c = T - 1 - t;
+      const ForkState& f = fork_states_[c];
+      start = law.forks[c];
+      law_cascade_.copyStateFrom(f.cascade);
+      set.copyLevels(laws_[prev].set, static_cast<Index>(start));
+      set.addChanges(f.changes);
+      set.addPasses(f.passes);
+      if (!f.converged) set.markNotConverged();
+      if (f.held) set.markHeld();
+      for (std::size_t k = 0; k < start; ++k) {
+        law.ranks[k] = laws_[prev].ranks[k];
+        law.nullspaces[k] = laws_[prev].nullspaces[k];
+      }
+      first = c + 1;
+    }
     law_cascade_.setBox(&lower_, &upper_, &set);
-    law_cascade_.reset();
-    for (std::size_t k = 0; k < law.levels.size(); ++k) {
+    for (std::size_t k = start;; ++k) {
+      for (; first < T && law.forks[first] <= k; ++first) {
+        ForkState& f = fork_states_[first];
+        f.cascade.copyStateFrom(law_cascade_);
+        f.changes = set.changes();
+        f.passes = set.passes();
+        f.converged = set.converged();
+        f.held = set.held();
+      }
+      if (k == law.levels.size()) break;
       law.ranks[k] = addLevel(law_cascade_, *law.levels[k]);
       law.nullspaces[k] = law_cascade_.nullspaceDim();
     }
@@ -153,6 +207,7 @@ void StackImpl::evaluateBounded() {
     out.noalias() += law.weight * law.qdot;
     changes_ += set.changes();
     if (law.weight > laws_[heaviest_].weight) heaviest_ = l;
+    prev = l;
   }
   // Round-off of the blend must not leave the box.
   out = out.cwiseMax(lower_).cwiseMin(upper_);

@@ -194,6 +194,7 @@ class StackImpl {
     std::vector<const BlendLevel*> levels;
     std::vector<Index> ranks, nullspaces;  // per level, at the last solve
     std::vector<const Task*> signature;    // its tasks, in order: the same law step to step
+    std::vector<std::size_t> forks;        // per live choice, the level its slot starts at
     VectorXd qdot;
     ActiveSet set;  // its bounds per level: warm start and outcome
   };
@@ -208,8 +209,17 @@ class StackImpl {
   std::vector<Law> laws_;
   std::size_t law_count_ = 0;
   std::vector<Split> splits_;
-  std::vector<WarmStart> warm_;  // the last step's laws, by index
+  std::vector<WarmStart> warm_;   // the last step's laws, by index
+  std::size_t live_choices_ = 0;  // law_count_ = 2^live_choices_
   Cascade law_cascade_;
+  // Per live choice, the cascade and the active set's outcome before its slot, on the path of
+  // the law last solved: the laws that take the same alternatives above it start from there.
+  struct ForkState {
+    Cascade cascade;
+    Index changes = 0, passes = 0;
+    bool converged = true, held = false;
+  };
+  std::vector<ForkState> fork_states_;
   std::size_t heaviest_ = 0;
   bool any_saturated_ = false;
   Index changes_ = 0;
