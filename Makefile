@@ -30,7 +30,7 @@ $(DEPS): pyproject.toml | $(PY)
 	$(PIP) install --quiet "scikit-build-core>=0.10" "nanobind>=2.4" "cmeel-eigen>=3.4" \
 	  "numpy>=1.24" "pin==4.1.0" "libpinocchio[build]==4.1.0" "example-robot-data-loaders>=4.1" "matplotlib>=3.7" \
 	  "meshcat>=0.3.2" "pyyaml>=6.0" "pytest>=7" "pytest-xdist>=3.5" "hypothesis>=6.100" "ruff==0.17.7" "clang-format==23.1.5" \
-	  "mujoco>=3.2,<4"
+	  "mujoco>=3.2,<4" "proxsuite>=0.6"
 	touch $@
 
 # Editable install; the build directory is kept, so a rebuild is incremental. The package's

@@ -203,11 +203,13 @@ void init_solver(nb::module_& m) {
           },
           "levels"_a, "damping"_a = nb::none(), "lower"_a = nb::none(), "upper"_a = nb::none(),
           "Solves the hierarchy; levels[0] has the highest priority.\n\n"
-          "With bounds, the box lower <= qdot <= upper is level 0, strict, above every level: "
-          "the lexicographic least squares whose first level is the box, solved with an active "
-          "set over the saturated variables (warm-started from the last bounded solve). A "
-          "saturated variable leaves every level, its value on the right-hand side; see "
-          "saturation for which, and their multipliers.\n\n"
+          "With bounds, the box lower <= qdot <= upper is level 0, strict, above every level. "
+          "Each level is then its least squares (damped: 1/2 ||J qdot - ref||^2 + damping/2 "
+          "||qdot - qdot_above||^2) under the box, in the affine set the levels above leave "
+          "(each keeps the J qdot it reached), solved with a primal active set per level "
+          "(warm-started from the last bounded solve); then the minimum norm under the box. "
+          "Undamped, the lexicographic optimum. See saturation for the variables held and "
+          "their multipliers.\n\n"
           "Args:\n"
           "    levels: Sequence of (J, ref) with J of shape (m_i, nv), ref (m_i,).\n"
           "    damping: Overrides the solver's damping, globally or one value per level.\n"
