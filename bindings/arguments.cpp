@@ -189,6 +189,10 @@ std::vector<std::string> names(nb::handle h, const std::string& what) {
 }
 
 VectorArray vectorView(nb::handle h, const std::string& what) {
+  // The control loop's case first, in one cast: a 1-D C-contiguous float64 numpy array, viewed
+  // as it is (no conversion). Anything else takes array()'s checks and conversions.
+  VectorArray exact;
+  if (nb::try_cast(h, exact, false)) return exact;
   return nb::cast<VectorArray>(array(h, what, 1));
 }
 
