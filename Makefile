@@ -24,13 +24,16 @@ SOURCES := $(shell find cpp bindings -name '*.cpp' -o -name '*.hpp' -o -name 'CM
 $(PY):
 	$(PYTHON) -m venv $(VENV)
 
-# Build and runtime dependencies, refreshed when pyproject.toml changes.
+# Build and runtime dependencies, refreshed when pyproject.toml changes: its build-system
+# requires, the library's dependencies, and the app and test extras (the same requirements as
+# pyproject.toml's; tests/python/test_extras.py checks that they stay so).
+BUILD_REQS := "scikit-build-core>=0.10" "nanobind>=2.4" "cmeel-eigen>=3.4" "libpinocchio[build]==4.1.0"
+LIB_REQS   := "numpy>=1.24" "pin==4.1.0" "libpinocchio==4.1.0" "example-robot-data-loaders>=4.1"
+APP_REQS   := "pyyaml>=6.0" "matplotlib>=3.7" "meshcat>=0.3.2" "mujoco>=3.2,<4"
+TEST_REQS  := "pytest>=7" "pytest-xdist>=3.5" "hypothesis>=6.100" "ruff==0.17.7" "clang-format==23.1.5"
 $(DEPS): pyproject.toml | $(PY)
 	$(PIP) install --quiet --upgrade pip
-	$(PIP) install --quiet "scikit-build-core>=0.10" "nanobind>=2.4" "cmeel-eigen>=3.4" \
-	  "numpy>=1.24" "pin==4.1.0" "libpinocchio[build]==4.1.0" "example-robot-data-loaders>=4.1" "matplotlib>=3.7" \
-	  "meshcat>=0.3.2" "pyyaml>=6.0" "pytest>=7" "pytest-xdist>=3.5" "hypothesis>=6.100" "ruff==0.17.7" "clang-format==23.1.5" \
-	  "mujoco>=3.2,<4"
+	$(PIP) install --quiet $(BUILD_REQS) $(LIB_REQS) $(APP_REQS) $(TEST_REQS)
 	touch $@
 
 # Editable install; the build directory is kept, so a rebuild is incremental. The package's
@@ -102,16 +105,29 @@ test-python: install
 	    || echo "  could not install Chromium: the browser test will be skipped"; fi
 	$(PY) -m pytest -q -rs -n $(JOBS) --dist loadscope --durations=15
 
-# `pip install .` into a fresh virtual environment (an isolated build from PyPI, not editable),
-# then the README's examples from the installed package alone.
+# The wheel, built once (an isolated build from PyPI), installed into two fresh virtual
+# environments: with the app extra, the README's examples and the command line from the
+# installed package alone; without extras, the library alone (no pyyaml, matplotlib, meshcat
+# imported; the command line names the extra it needs).
 PKG_VENV := build/pkg-venv
+LIB_VENV := build/pkg-venv-lib
+PKG_WHEELS := build/pkg-wheels
 test-package: $(DEPS)
-	rm -rf $(PKG_VENV)
+	rm -rf $(PKG_VENV) $(LIB_VENV) $(PKG_WHEELS)
 	$(PYTHON) -m venv $(PKG_VENV)
 	$(PKG_VENV)/bin/python -m pip install --quiet --upgrade pip
-	$(PKG_VENV)/bin/python -m pip install --quiet --config-settings=build-dir=build/pkg-build .
+	$(PKG_VENV)/bin/python -m pip wheel --quiet --no-deps --config-settings=build-dir=build/pkg-build \
+	  --wheel-dir $(PKG_WHEELS) .
+	$(PKG_VENV)/bin/python -m pip install --quiet "$$(ls $(PKG_WHEELS)/smoothstack-*.whl)[app]"
 	cd build && env -u LD_LIBRARY_PATH $(abspath $(PKG_VENV))/bin/python \
 	  $(CURDIR)/tests/package/check_installed.py $(CURDIR)
+	cd build && env -u LD_LIBRARY_PATH $(abspath $(PKG_VENV))/bin/smoothstack validate \
+	  $(CURDIR)/scenarios/ur5_reach.yaml
+	$(PYTHON) -m venv $(LIB_VENV)
+	$(LIB_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(LIB_VENV)/bin/python -m pip install --quiet $(PKG_WHEELS)/smoothstack-*.whl
+	cd build && env -u LD_LIBRARY_PATH $(abspath $(LIB_VENV))/bin/python \
+	  $(CURDIR)/tests/package/check_library_only.py
 
 # The stages of `make test`, run one after the other; .ci/stages.py prints the wall and CPU
 # time of each at the end (CI's limit is 90 min; the target is 15 on an idle 2-core machine).

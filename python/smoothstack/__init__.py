@@ -1,7 +1,9 @@
 """smoothstack: prioritized task-space control with continuous task scheduling.
 
 The solver and the scheduler live in the C++ core (``smoothstack._core``); this
-package adds robot tasks on Pinocchio, scenario files, figures and reports.
+package adds robot tasks on Pinocchio (the library: numpy and Pinocchio only) and the
+application: scenario files, figures, reports and the command line, which need the ``app``
+extra (``pip install 'smoothstack[app]'``, :mod:`smoothstack.extras`).
 Heavy submodules are imported on first use, so ``import smoothstack`` stays fast.
 """
 
@@ -13,6 +15,7 @@ from typing import Any
 from .exceptions import (
     DuplicateTaskError,
     InvalidInputError,
+    MissingExtraError,
     NotUpdatedError,
     NumericalError,
     ScenarioError,
@@ -59,6 +62,7 @@ _LAZY.update(dict.fromkeys(_CORE, "._core"))
 __all__ = [
     "DuplicateTaskError",
     "InvalidInputError",
+    "MissingExtraError",
     "NotUpdatedError",
     "NumericalError",
     "ScenarioError",

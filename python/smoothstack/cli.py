@@ -9,7 +9,8 @@
 
 Exit codes: 0 success, 2 a usage or scenario error (the message is on stderr, nothing is
 written), 1 a failure while running, or a part of the report (a figure, the 3D replay)
-that could not be written (each on stderr; the rest of the report is written). See
+that could not be written (each on stderr; the rest of the report is written), or the
+``app`` extra not installed (``pip install 'smoothstack[app]'``; nothing is run). See
 ``docs/scenarios.md`` for the file format.
 """
 
@@ -27,7 +28,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .exceptions import ScenarioError
+from .exceptions import MissingExtraError, ScenarioError
+from .extras import check_installed
 
 __all__ = ["main", "build_parser"]
 
@@ -603,8 +605,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
+        if args.command is not None:  # --help and --version work without the app extra
+            check_installed("this command")
     except SystemExit as exc:  # --help (0) or a usage error (2, already printed)
         return int(exc.code) if isinstance(exc.code, int) else EXIT_USAGE
+    except MissingExtraError as exc:  # also from parsing: --set/--a/--b values are YAML
+        sys.stderr.write(f"smoothstack: {exc}\n")
+        return EXIT_FAILURE
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
@@ -620,6 +627,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ScenarioError, _UsageError) as exc:
         sys.stderr.write(f"smoothstack: {exc}\n")
         return EXIT_USAGE
+    except MissingExtraError as exc:  # MuJoCo, for a torque scenario
+        sys.stderr.write(f"smoothstack: {exc}\n")
+        return EXIT_FAILURE
     except KeyboardInterrupt:
         sys.stderr.write("smoothstack: interrupted\n")
         return 130

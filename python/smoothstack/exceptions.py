@@ -18,6 +18,7 @@ __all__ = [
     "ScenarioError",
     "NumericalError",
     "NotUpdatedError",
+    "MissingExtraError",
 ]
 
 
@@ -54,3 +55,12 @@ class NumericalError(SmoothstackError, ArithmeticError):
 
 class NotUpdatedError(SmoothstackError, RuntimeError):
     """A kinematic query on a :class:`~smoothstack.Robot` before its first ``update(q)``."""
+
+
+class MissingExtraError(SmoothstackError, ImportError):
+    """A feature whose optional dependencies (an extra of the package) are not installed.
+
+    ``import smoothstack`` and the library need numpy and Pinocchio only; scenario files,
+    reports and the command line need the ``app`` extra, the MuJoCo plant the ``physics``
+    one. The message names the missing packages and the ``pip install`` command.
+    """

@@ -44,13 +44,15 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 
 from ._convert import boolean, finite_real, vector
 from .exceptions import InvalidInputError, NumericalError, UnknownNameError
+from .extras import require
 from .robot import Robot, close_matches_message
+
+mujoco = require("mujoco", "the MuJoCo simulator (smoothstack.physics)")
 
 __all__ = [
     "SoleBox",

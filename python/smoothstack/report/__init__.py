@@ -26,6 +26,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+from ..extras import check_installed
 from ..runner import Run
 from .metrics import chest_joint, compute_metrics, first_insertion, velocity_unit
 
@@ -117,7 +118,13 @@ def write_report(
 
     Returns:
         The path of ``index.html``.
+
+    Raises:
+        MissingExtraError: matplotlib (or meshcat, for the replay) is not installed (the
+            ``app`` extra); nothing is written.
     """
+    if replay:  # checked before anything is written, as matplotlib by the import below
+        check_installed("writing the report's 3D replay", ["meshcat"])
     from . import figures
     from .html import write_index
 

@@ -16,16 +16,15 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
+from ..extras import require
+from ..runner import STATES, Run
+from .metrics import velocity_unit
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
-
-from ..runner import STATES, Run  # noqa: E402
-from .metrics import velocity_unit  # noqa: E402
+require("matplotlib", "drawing the report's figures").use("Agg")  # before pyplot: no display needed
+plt = require("matplotlib.pyplot", "drawing the report's figures")
+Patch = require("matplotlib.patches", "drawing the report's figures").Patch
 
 __all__ = [
     "ZONE_COLORS",

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from ..extras import require
 from ..runner import Run
 
 __all__ = ["write_replay", "decompose", "DEFAULT_MAX_BYTES"]
@@ -92,6 +93,7 @@ def write_replay(
     """
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)  # meshcat's old zmq imports
+        require("meshcat", "writing the report's 3D replay")  # absent: the extra named
         import meshcat
         import meshcat.animation
         import meshcat.servers.zmqserver  # noqa: F401

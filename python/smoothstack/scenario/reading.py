@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import functools
 from pathlib import Path
-from typing import Any
-
-import yaml
+from typing import TYPE_CHECKING, Any
 
 from ..exceptions import ScenarioError
+from ..extras import require
 from .problems import Path_, Problem, field_name, scenario_error
+
+if TYPE_CHECKING:
+    import yaml
 
 #: Bounds on what a scenario file may make the parser do (far above any real scenario).
 MAX_FILE_BYTES = 10_000_000
@@ -27,28 +29,38 @@ def _refuse(label: str, message: str, line: int | None = None) -> ScenarioError:
     return scenario_error([Problem(label, line, "", message)])
 
 
-class _BoundedLoader(yaml.SafeLoader):
-    """pyyaml's safe loader with the nesting depth bounded (its composer is recursive)."""
+@functools.cache
+def _yaml() -> Any:
+    """The pyyaml module (the ``app`` extra), imported on the first file read."""
+    return require("yaml", "reading a scenario file")
 
-    def __init__(self, stream: str, label: str) -> None:
-        super().__init__(stream)
-        self._depth = 0
-        self._label = label
 
-    def compose_node(self, parent: Any, index: Any) -> Any:
-        self._depth += 1
-        try:
-            if self._depth > MAX_NESTING:
-                mark = self.peek_event().start_mark
-                raise _refuse(
-                    self._label,
-                    f"nested more than {MAX_NESTING} levels deep (lists or mappings inside "
-                    "each other); a scenario needs a few",
-                    mark.line + 1,
-                )
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
+@functools.cache
+def _bounded_loader() -> type:
+    """The safe loader of pyyaml with the nesting depth bounded (its composer is recursive)."""
+
+    class BoundedLoader(_yaml().SafeLoader):
+        def __init__(self, stream: str, label: str) -> None:
+            super().__init__(stream)
+            self._depth = 0
+            self._label = label
+
+        def compose_node(self, parent: Any, index: Any) -> Any:
+            self._depth += 1
+            try:
+                if self._depth > MAX_NESTING:
+                    mark = self.peek_event().start_mark
+                    raise _refuse(
+                        self._label,
+                        f"nested more than {MAX_NESTING} levels deep (lists or mappings "
+                        "inside each other); a scenario needs a few",
+                        mark.line + 1,
+                    )
+                return super().compose_node(parent, index)
+            finally:
+                self._depth -= 1
+
+    return BoundedLoader
 
 
 def _decode(raw: bytes, label: str) -> str:
@@ -84,7 +96,12 @@ def read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
     :data:`MAX_FILE_BYTES`, :data:`MAX_NESTING` levels of nesting, and
     :data:`MAX_ALIAS_VALUES` values repeated through YAML aliases (``*name``), which
     would otherwise let a few hundred bytes expand to billions of values.
+
+    Raises:
+        ScenarioError: The file cannot be read or is not YAML a scenario can mean.
+        MissingExtraError: pyyaml (the ``app`` extra) is not installed.
     """
+    pyyaml = _yaml()  # before the file is read: a missing extra is not a scenario error
     refuse = functools.partial(_refuse, label)
     try:
         if path.is_file() and path.stat().st_size > MAX_FILE_BYTES:
@@ -99,7 +116,7 @@ def read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
     except OSError as exc:
         raise refuse(f"cannot read the file: {exc.strerror or str(exc)}") from None
     text = _decode(raw, label)
-    loader = _BoundedLoader(text, label)
+    loader = _bounded_loader()(text, label)
     marks: dict[Path_, int] = {}
     try:
         node = loader.get_single_node()
@@ -111,12 +128,12 @@ def read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
         if problems:
             raise scenario_error(problems)
         return data, marks
-    except yaml.MarkedYAMLError as exc:
+    except pyyaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
         what = exc.problem or exc.context or "invalid YAML"
         raise refuse(f"YAML syntax error: {what}", line) from None
-    except yaml.YAMLError as exc:
+    except pyyaml.YAMLError as exc:
         raise refuse(f"YAML error: {exc}") from None
     except RecursionError:  # a last resort: the bounds above should make it unreachable
         raise refuse("too deeply nested to be read") from None
@@ -159,10 +176,11 @@ class _Walk:
                     self.marks.get(path[:1]),
                 )
         self.seen.add(id(node))
-        if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
+        pyyaml = _yaml()
+        if isinstance(node, (pyyaml.MappingNode, pyyaml.SequenceNode)):
             self.ancestors.add(id(node))
             try:
-                if isinstance(node, yaml.MappingNode):
+                if isinstance(node, pyyaml.MappingNode):
                     return self._mapping(node, path)
                 return [self.data(item, path + (i,)) for i, item in enumerate(node.value)]
             finally:
@@ -179,7 +197,7 @@ class _Walk:
         merged: set[str] = set()  # keys from a merge, which the mapping's own keys override
         for key_node, value_node in node.value:
             line = key_node.start_mark.line + 1
-            if not isinstance(key_node, yaml.ScalarNode):
+            if not isinstance(key_node, _yaml().ScalarNode):
                 self.problems.append(
                     Problem(label, line, field_name(path), "a key must be a plain name")
                 )

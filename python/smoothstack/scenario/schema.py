@@ -20,10 +20,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from .. import _core
 from ..exceptions import InvalidInputError
+from ..extras import require
 from ..runner import _TIME_TOLERANCE, OPERATION_FIELDS, Operation
 from ..stack import DEFAULTS, OPERATIONS
 from .problems import Checker, Key, Path_, Problem, describe, scenario_error, suggest
@@ -594,6 +594,7 @@ def parse_override(text: str) -> tuple[str, Any]:
 
     Raises:
         ScenarioError: No ``=`` or no key.
+        MissingExtraError: pyyaml (the ``app`` extra) is not installed.
     """
     key, sep, raw = str(text).partition("=")
     key = key.strip()
@@ -601,6 +602,7 @@ def parse_override(text: str) -> tuple[str, Any]:
         raise scenario_error(
             [Problem("command line", None, "", f"expected key=value, got {text!r}")]
         )
+    yaml = require("yaml", "reading a KEY=VALUE setting")
     try:
         value = yaml.safe_load(raw) if raw.strip() else ""
     except yaml.YAMLError:
