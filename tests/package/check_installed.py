@@ -1,5 +1,5 @@
-"""Run by `make test-package` with the Python of a fresh virtual environment into which
-`pip install .` put smoothstack (not editable): the README's Python examples work from the
+"""Run by `make test-package` with the Python of a fresh virtual environment into which the
+wheel was installed with the `app` extra (not editable): the README's Python examples work from the
 installed package alone, Pinocchio's libraries resolve without LD_LIBRARY_PATH, and the
 wheel carries no copy of them."""
 
