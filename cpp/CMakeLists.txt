@@ -34,7 +34,8 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
-set(SMOOTHSTACK_CORE_SOURCES src/solver.cpp src/compaction.cpp src/limits.cpp src/baselines.cpp src/profile.cpp src/task.cpp
+set(SMOOTHSTACK_CORE_SOURCES src/cascade.cpp src/cascade_multipliers.cpp src/bounded_level.cpp
+  src/solver.cpp src/compaction.cpp src/limits.cpp src/baselines.cpp src/profile.cpp src/task.cpp
   src/stack/stack.cpp src/stack/step.cpp src/stack/schedule.cpp src/stack/blend.cpp
   src/stack/evaluate.cpp src/stack/evaluate_bounded.cpp src/stack/compatibility.cpp
   src/stack/names.cpp)

@@ -1,3 +1,5 @@
+// The joint limits as bounds on qdot (limits.hpp): velocityBounds and the validators of the
+// limit options and of the bounds.
 #include "smoothstack/limits.hpp"
 
 #include <algorithm>
@@ -24,10 +26,6 @@ double towards(double d, double v, double gain, double dt, double a) {
   return std::max(-v, step);  // outside: back at bounded speed
 }
 }  // namespace
-
-const char* toString(BoundSide side) noexcept {
-  return side == BoundSide::Lower ? "lower" : "upper";
-}
 
 void validateLimitOptions(const LimitOptions& o) {
   if (!std::isfinite(o.margin) || o.margin < 0.0) {
@@ -84,51 +82,6 @@ void validateBounds(const Eigen::Ref<const VectorXd>& lower,
                          std::to_string(upper(i)) + at);
     }
   }
-}
-
-void ActiveSet::resize(Index nv) {
-  nv_ = nv;
-  sets_.clear();
-  rates_.clear();
-  saturation_.clear();
-  saturation_.reserve(static_cast<std::size_t>(nv));
-  changes_ = passes_ = 0;
-  converged_ = true;
-  held_ = false;
-}
-
-void ActiveSet::copyWarmStart(const ActiveSet& other) {
-  if (other.nv_ != nv_) resize(other.nv_);
-  for (Index l = 0; l < other.levels(); ++l) {
-    std::copy(other.sets_[l].begin(), other.sets_[l].end(), set(l).begin());
-  }
-  for (Index l = other.levels(); l < levels(); ++l) std::fill(sets_[l].begin(), sets_[l].end(), 0);
-}
-
-void ActiveSet::copyLevels(const ActiveSet& other, Index levels) {
-  for (Index l = 0; l < levels && l < other.levels(); ++l) {
-    std::copy(other.sets_[l].begin(), other.sets_[l].end(), set(l).begin());
-    std::copy(other.rates_[l].begin(), other.rates_[l].end(), rates_[l].begin());
-  }
-}
-
-std::vector<signed char>& ActiveSet::set(Index level) {
-  while (levels() <= level) {
-    sets_.emplace_back(static_cast<std::size_t>(nv_), 0);
-    rates_.emplace_back(static_cast<std::size_t>(nv_), 0.0);
-  }
-  return sets_[static_cast<std::size_t>(level)];
-}
-
-std::vector<double>& ActiveSet::rates(Index level) {
-  set(level);
-  return rates_[static_cast<std::size_t>(level)];
-}
-
-void ActiveSet::beginSolve() {
-  changes_ = passes_ = 0;
-  converged_ = true;
-  held_ = false;
 }
 
 }  // namespace smoothstack
