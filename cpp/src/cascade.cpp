@@ -60,7 +60,7 @@ void Cascade::resize(Index nv, Index max_rows) {
 void Cascade::reserveRows(Index max_rows) {
   if (max_rows <= max_rows_) return;
   max_rows_ = max_rows;
-  W_.resize(nv_, max_rows);
+  JZt_.resize(nv_, max_rows);
   Jc_.resize(max_rows, nv_);
   tau_.resize(max_rows);
   perm_.resize(max_rows);
@@ -223,11 +223,12 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
   b.noalias() = ref;
   b.noalias() -= J * qdot_;
 
-  // W = (J Z)^T, r x m. While the levels above used few directions, Z stays implicit:
-  // (J Z)^T = rows K.. of Q^T Z0^T J^T, the K kept reflectors applied in order to J^T.
+  // W = (J Z)^T, r x m, a block of the workspace JZt_. While the levels above used few
+  // directions, Z stays implicit: (J Z)^T = rows K.. of Q^T Z0^T J^T, the K kept reflectors
+  // applied in order to J^T.
   const Index K = off_;
   if (!explicit_) {
-    auto full = W_.topLeftCorner(n, m);
+    auto full = JZt_.topLeftCorner(n, m);
     if (has_metric_) {
       full.noalias() = Z0_.transpose() * J.transpose();  // every column mapped, in order
     } else {
@@ -238,10 +239,10 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
     }
   } else {
     // Coefficient-based: at these sizes (r, m <= a few tens) cheaper than Eigen's blocked GEMM.
-    W_.topLeftCorner(r, m).noalias() =
+    JZt_.topLeftCorner(r, m).noalias() =
         Zbuf_.block(0, off_, n, r).transpose().lazyProduct(Jc.transpose());
   }
-  auto W = W_.block(explicit_ ? 0 : K, 0, r, m);
+  auto W = JZt_.block(explicit_ ? 0 : K, 0, r, m);
 
   // The QR below squares column norms: for |J| ~ 1e-160 or less they underflow to 0 (the
   // level would be dropped as rank 0), for ~1e160 or more they overflow. So it works on
@@ -389,7 +390,7 @@ void Cascade::sensitivity(Index m, Index k, Index r, double damping, double weig
   // The level's solution map applied to the sensitivity right-hand sides B (m x s): the same
   // factorisation as for b, then the same way back to qdot coordinates. D += weight Z Q [Y; 0].
   const Index s = nfix_;
-  auto W = W_.block(explicit_ ? 0 : off_, 0, r, m);
+  auto W = JZt_.block(explicit_ ? 0 : off_, 0, r, m);
   auto Y = Y_.topLeftCorner(r, s);
   Y.setZero();
   if (damping <= 0.0 && k == m) {

@@ -187,7 +187,7 @@ class Cascade {
   VectorXd u_;
   VectorXd qdot_;
   // workspaces
-  MatrixXd W_;    // (J Z)^T, then its Householder QR   (nv x max_rows)
+  MatrixXd JZt_;  // (J Z)^T, then its Householder QR   (nv x max_rows)
   VectorXd tau_;  // Householder coefficients
   Eigen::VectorXi perm_;
   VectorXd b_;  // ref - J qdot, permuted
