@@ -45,7 +45,7 @@ set(SMOOTHSTACK_ROBOT_SOURCES src/robot.cpp src/tasks/robot_task.cpp src/tasks/f
   src/tasks/frame_acceleration_task.cpp src/tasks/relative_frame_acceleration_task.cpp
   src/tasks/com_acceleration_task.cpp
   src/tasks/posture_acceleration_task.cpp src/tasks/force_regularisation_task.cpp
-  src/control_cycle.cpp)
+  src/control_cycle.cpp src/collision.cpp)
 
 function(smoothstack_warnings target)
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
@@ -77,7 +77,7 @@ if(SMOOTHSTACK_BUILD_ROBOT)
   set_target_properties(smoothstack_robot PROPERTIES POSITION_INDEPENDENT_CODE ON
     CXX_EXTENSIONS OFF EXPORT_NAME robot OUTPUT_NAME smoothstack_robot)
   target_link_libraries(smoothstack_robot PUBLIC smoothstack_core pinocchio::pinocchio_default
-    pinocchio::pinocchio_parsers)
+    pinocchio::pinocchio_parsers pinocchio::pinocchio_collision)
   smoothstack_warnings(smoothstack_robot)
   smoothstack_unity(smoothstack_robot)
 endif()
@@ -122,12 +122,12 @@ if(SMOOTHSTACK_BUILD_TESTS)
   set(NOALLOC_SOURCES tests/test_no_alloc.cpp ${SMOOTHSTACK_CORE_SOURCES})
   if(SMOOTHSTACK_BUILD_ROBOT)
     list(APPEND NOALLOC_SOURCES tests/test_no_alloc_robot.cpp tests/test_no_alloc_dynamics.cpp
-      ${SMOOTHSTACK_ROBOT_SOURCES})
+      tests/test_no_alloc_collision.cpp ${SMOOTHSTACK_ROBOT_SOURCES})
   endif()
   add_executable(smoothstack_noalloc_tests ${NOALLOC_SOURCES})
   smoothstack_unity(smoothstack_noalloc_tests)  # the libraries' sources; the tests apart:
   set_source_files_properties(tests/test_no_alloc.cpp tests/test_no_alloc_robot.cpp
-    tests/test_no_alloc_dynamics.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+    tests/test_no_alloc_dynamics.cpp tests/test_no_alloc_collision.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
   target_include_directories(smoothstack_noalloc_tests PRIVATE include)
   target_compile_definitions(smoothstack_noalloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
   target_compile_options(smoothstack_noalloc_tests PRIVATE -UNDEBUG)  # keep eigen_assert live
@@ -136,7 +136,7 @@ if(SMOOTHSTACK_BUILD_TESTS)
     GTest::gtest GTest::gtest_main)
   if(SMOOTHSTACK_BUILD_ROBOT)
     target_link_libraries(smoothstack_noalloc_tests PRIVATE pinocchio::pinocchio_default
-      pinocchio::pinocchio_parsers)
+      pinocchio::pinocchio_parsers pinocchio::pinocchio_collision)
     target_compile_definitions(smoothstack_noalloc_tests PRIVATE
       SMOOTHSTACK_ROBOTS_DIR="${SMOOTHSTACK_ROBOTS_DIR}")
   endif()
@@ -150,7 +150,7 @@ if(SMOOTHSTACK_BUILD_TESTS)
     add_executable(smoothstack_robot_tests tests/test_robot.cpp tests/test_robot_tasks.cpp
       tests/test_robot_limits.cpp tests/test_dynamics.cpp tests/test_dynamics_tasks.cpp
       tests/test_dynamics_contact_change.cpp tests/test_dynamics_relative.cpp
-      tests/test_robot_armature.cpp)
+      tests/test_robot_armature.cpp tests/test_collision.cpp)
     target_link_libraries(smoothstack_robot_tests PRIVATE smoothstack::robot GTest::gtest
       GTest::gtest_main)
     target_compile_definitions(smoothstack_robot_tests PRIVATE
