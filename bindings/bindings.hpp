@@ -42,3 +42,4 @@ void init_stack(nb::module_& m);
 void init_robot(nb::module_& m);
 void init_robot_tasks(nb::module_& m);
 void init_dynamics(nb::module_& m);
+void init_collision(nb::module_& m);

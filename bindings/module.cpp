@@ -16,4 +16,5 @@ NB_MODULE(_core, m) {
   init_robot(m);
   init_robot_tasks(m);
   init_dynamics(m);
+  init_collision(m);
 }

@@ -56,6 +56,8 @@ _CORE = (
     "ComAccelerationTask",
     "PostureAccelerationTask",
     "ForceRegularisationTask",
+    "CollisionModel",
+    "PairDistance",
 )
 _LAZY.update(dict.fromkeys(_CORE, "._core"))
 

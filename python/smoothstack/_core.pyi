@@ -1853,3 +1853,105 @@ class ForceRegularisationTask(DynamicsTask):
         Raises:
             InvalidInputError: no dynamics, no contacts.
         """
+
+class PairDistance:
+    """The distance of one pair of geometries in reach (m, world)."""
+
+    @property
+    def first(self) -> str:
+        """The first geometry's name."""
+
+    @property
+    def second(self) -> str:
+        """The second geometry's name (the obstacle in a robot-obstacle pair)."""
+
+    @property
+    def distance(self) -> float:
+        """m; negative when penetrating."""
+
+    @property
+    def p1(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """Witness point on the first geometry (3,)."""
+
+    @property
+    def p2(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """Witness point on the second geometry (3,)."""
+
+    @property
+    def normal(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """Unit normal from the first to the second."""
+
+    def __repr__(self) -> str:
+        """PairDistance('first', 'second', distance)."""
+
+class CollisionModel:
+    """
+    Collision distances of a robot's geometries (self pairs, minus the SRDF's disabled pairs; without an SRDF, minus adjacent links) and with obstacles in the world, and the velocity-damper rows c qdot >= -gain (d - safety) / (influence - safety) [m/s] with c = n^T (J2(p2) - J1(p1)). Meshes are used as their convex hulls. See docs/architecture.md, 'Collision distances'.
+    """
+
+    def __init__(self, robot: Robot, urdf: str, srdf: str = None, package_dirs: Sequence[str] = None) -> None:
+        """
+        Reads the URDF's (path or XML) collision geometry for `robot`; `srdf` (path or XML, optional) disables pairs; `package_dirs` hold the `package://` meshes.
+        """
+
+    def add_sphere(self, name: str, radius: float, placement: object, links: Sequence[str] = None) -> None:
+        """
+        A sphere (radius m) at a placement (4 x 4); paired with every robot geometry, or with those of `links`.
+        """
+
+    def add_box(self, name: str, size: ArrayLike, placement: object, links: Sequence[str] = None) -> None:
+        """A box of full side lengths `size` (3,) m, centred at the placement."""
+
+    def add_capsule(self, name: str, radius: float, length: float, placement: object, links: Sequence[str] = None) -> None:
+        """
+        A capsule: a segment of `length` m along the placement's z axis, radius m.
+        """
+
+    def add_cylinder(self, name: str, radius: float, length: float, placement: object, links: Sequence[str] = None) -> None:
+        """
+        A cylinder of `radius` and `length` m along the placement's z axis, centred.
+        """
+
+    def add_half_space(self, name: str, normal: ArrayLike, offset: float, placement: object = None, links: Sequence[str] = None) -> None:
+        """
+        The solid half-space {x : normal . x <= offset} (in the placement's frame).
+        """
+
+    def add_mesh(self, name: str, path: str, placement: object, scale: ArrayLike | None = None, links: Sequence[str] = None) -> None:
+        """A mesh file, scaled per axis, used as its convex hull."""
+
+    def set_obstacle_placement(self, name: str, placement: object) -> None:
+        """Moves an obstacle (4 x 4 placement in the world)."""
+
+    def obstacle_placement(self, name: str) -> Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order='F')]:
+        """An obstacle's placement (4 x 4)."""
+
+    def remove_obstacle(self, name: str) -> None:
+        """Removes an obstacle and its pairs."""
+
+    @property
+    def obstacle_names(self) -> list[str]:
+        """The obstacles' names, in the order they were added."""
+
+    @property
+    def geometry_names(self) -> list[str]:
+        """The robot's geometries, then the obstacles."""
+
+    @property
+    def pairs(self) -> list[tuple[str, str]]:
+        """The watched pairs, as (first, second) geometry names."""
+
+    def compute(self, influence: float) -> list[PairDistance]:
+        """
+        The pairs closer than `influence` (m, > 0) at the robot's last update, with their distance, witness points and normal.
+        """
+
+    def compute_all(self) -> list[PairDistance]:
+        """
+        Every pair's exact distance, without the broadphase (slower; a reference).
+        """
+
+    def rows(self, safety: float, influence: float, gain: float) -> tuple[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], list[tuple[str, str]]]:
+        """
+        The damper rows of the last compute()'s pairs closer than `influence`: (C (k, nv), lower (k,) m/s, the pairs' names), for C qdot >= lower.
+        """
