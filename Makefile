@@ -89,8 +89,16 @@ SAN_FLAGS = -G Ninja -DCMAKE_BUILD_TYPE=Debug -DSMOOTHSTACK_BUILD_TESTS=ON \
 test-sanitize: $(CPP_BUILD)/build.ninja
 	cmake -S cpp -B build/cpp-asan $(SAN_FLAGS) -DSMOOTHSTACK_SANITIZE=address,undefined >/dev/null
 	cmake --build build/cpp-asan -j $(JOBS) --target smoothstack_tests smoothstack_robot_tests
-	UBSAN_OPTIONS=halt_on_error=1 ./build/cpp-asan/smoothstack_tests --gtest_brief=1
-	UBSAN_OPTIONS=halt_on_error=1 ./build/cpp-asan/smoothstack_robot_tests --gtest_brief=1
+	@# Each program as $(JOBS) GoogleTest shards run at once (every test runs once, in one
+	@# shard); the shards' output follows, and any failing shard fails the target.
+	@rm -f build/cpp-asan/*.shard*.log; status=0; pids=""; \
+	for t in smoothstack_tests smoothstack_robot_tests; do \
+	  i=0; while [ $$i -lt $(JOBS) ]; do \
+	    GTEST_TOTAL_SHARDS=$(JOBS) GTEST_SHARD_INDEX=$$i UBSAN_OPTIONS=halt_on_error=1 \
+	      ./build/cpp-asan/$$t --gtest_brief=1 > build/cpp-asan/$$t.shard$$i.log 2>&1 & \
+	    pids="$$pids $$!"; i=$$((i + 1)); done; done; \
+	for p in $$pids; do wait $$p || status=1; done; \
+	for f in build/cpp-asan/*.shard*.log; do echo "== $$f"; cat $$f; done; exit $$status
 	cmake -S cpp -B build/cpp-tsan $(SAN_FLAGS) -DSMOOTHSTACK_SANITIZE=thread >/dev/null
 	cmake --build build/cpp-tsan -j $(JOBS) --target smoothstack_tests
 	TSAN_OPTIONS=halt_on_error=1 ./build/cpp-tsan/smoothstack_tests --gtest_brief=1 --gtest_filter='*Thread*'

@@ -15,6 +15,7 @@
 #include <pinocchio/parsers/srdf.hpp>
 #include <pinocchio/parsers/urdf.hpp>
 
+#include "description_source.hpp"
 #include "smoothstack/errors.hpp"
 
 namespace smoothstack {
@@ -43,17 +44,6 @@ struct CollisionModel::Pair {
 };
 
 namespace {
-
-bool looksLikeXmlText(const std::string& s) {
-  const auto it =
-      std::find_if(s.begin(), s.end(), [](unsigned char c) { return !std::isspace(c); });
-  return it != s.end() && *it == '<';
-}
-
-bool readable(const std::string& path) {
-  std::ifstream f(path);
-  return f.good();
-}
 
 std::string num(double x) {
   std::ostringstream out;
@@ -108,8 +98,9 @@ CollisionModel::CollisionModel(std::shared_ptr<const Robot> robot, const Collisi
   if (!robot_) throw InvalidInput("CollisionModel: no robot");
   const pinocchio::Model& model = robot_->model();
   pinocchio::GeometryModel geom;
-  const bool xml = looksLikeXmlText(d.urdf);
-  if (!xml && !readable(d.urdf)) throw InvalidInput("URDF file not found: '" + d.urdf + "'");
+  const bool xml = detail::looksLikeXml(d.urdf);
+  if (!xml && !detail::fileExists(d.urdf))
+    throw InvalidInput("URDF file not found: '" + d.urdf + "'");
   try {
     if (xml) {
       std::istringstream in(d.urdf);
@@ -126,8 +117,9 @@ CollisionModel::CollisionModel(std::shared_ptr<const Robot> robot, const Collisi
   geom.addAllCollisionPairs();
   const bool has_srdf = !d.srdf.empty();
   if (has_srdf) {
-    const bool srdf_xml = looksLikeXmlText(d.srdf);
-    if (!srdf_xml && !readable(d.srdf)) throw InvalidInput("SRDF file not found: '" + d.srdf + "'");
+    const bool srdf_xml = detail::looksLikeXml(d.srdf);
+    if (!srdf_xml && !detail::fileExists(d.srdf))
+      throw InvalidInput("SRDF file not found: '" + d.srdf + "'");
     try {
       if (srdf_xml) {
         pinocchio::srdf::removeCollisionPairsFromXML(model, geom, d.srdf, false);
@@ -322,7 +314,7 @@ void CollisionModel::addMesh(const std::string& name, const std::string& path,
                              const std::vector<std::string>& links) {
   checkNewObstacle(name, placement);
   for (int i = 0; i < 3; ++i) requirePositive(name, "mesh scale", scale[i]);
-  if (!readable(path))
+  if (!detail::fileExists(path))
     throw InvalidInput("obstacle '" + name + "': mesh file not found: '" + path + "'");
   linkGeometries(links);  // validate before the (slow) load
   std::shared_ptr<coal::CollisionGeometry> mesh;

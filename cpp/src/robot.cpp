@@ -17,22 +17,15 @@
 #include <pinocchio/parsers/srdf.hpp>
 #include <pinocchio/parsers/urdf.hpp>
 
+#include "description_source.hpp"
 #include "smoothstack/errors.hpp"
 
 namespace smoothstack {
 
 namespace {
 
-bool looksLikeXml(const std::string& s) {
-  const auto it =
-      std::find_if(s.begin(), s.end(), [](unsigned char c) { return !std::isspace(c); });
-  return it != s.end() && *it == '<';
-}
-
-bool fileExists(const std::string& path) {
-  std::ifstream f(path);
-  return f.good();
-}
+using detail::fileExists;
+using detail::looksLikeXml;
 
 std::size_t editDistance(const std::string& a, const std::string& b) {
   std::vector<std::size_t> row(b.size() + 1);
