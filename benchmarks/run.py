@@ -13,6 +13,9 @@
    two hands, posture and force regularisation in a strict hierarchy, against its Pinocchio
    floor; and the same problem in TSID (``bench_peers.py --dynamics``, in TSID's venv; its
    two levels: contacts hard, tasks weighted), beside its floor from Python. ``--skip-dynamics``.
+   Then the collision distances (``smoothstack_bench_collision``): TALOS's self-collision set
+   (the SRDF's pairs, convex hulls, broadphase) at q0 and bent, compute() + rows(), against
+   every pair without the broadphase and Pinocchio's computeDistances on the raw meshes.
 4. Python (``bench_python.py``, its own process): the API on the same problem, and the full
    TALOS control cycle against a numpy cascade, pink and mink; the parts of the cycle.
 5. Joint limits (``bench_limits.py``, its own process): the TALOS problem with targets that
@@ -60,6 +63,7 @@ ROOT = Path(__file__).resolve().parents[1]
 EXE = "benchmarks/smoothstack_bench_core"
 ROBOT_EXE = "benchmarks/smoothstack_bench_robot"
 DYNAMICS_EXE = "benchmarks/smoothstack_bench_dynamics"
+COLLISION_EXE = "benchmarks/smoothstack_bench_collision"
 # The C++ peers' environments: exact versions (they pin their own Pinocchio). TSID 1.7.1 needs
 # pin 3.4 with these urdfdom and tinyxml2 builds; PlaCo 0.10.2 brings its own pin.
 PEER_REQUIREMENTS = {
@@ -123,7 +127,11 @@ def find_or_build(build_dir: Path | None) -> Path:
         stdout=subprocess.DEVNULL,
     )
     # The robot benchmarks exist only where smoothstack::robot (Pinocchio) is built.
-    for target in ("smoothstack_bench_robot", "smoothstack_bench_dynamics"):
+    for target in (
+        "smoothstack_bench_robot",
+        "smoothstack_bench_dynamics",
+        "smoothstack_bench_collision",
+    ):
         subprocess.run(
             ["cmake", "--build", str(d), "--target", target, "-j", "2"],
             check=False,
@@ -140,6 +148,24 @@ def talos_files() -> tuple[Path, Path]:
     ).stdout.strip()
     data = Path(prefix) / "share" / "example-robot-data" / "robots" / "talos_data"
     return data / "robots" / "talos_reduced.urdf", data / "srdf" / "talos.srdf"
+
+
+def run_collision(exe: Path, quick: bool) -> dict:
+    """bench_collision on example-robot-data's TALOS (its own process; it prints its table)."""
+    robots = talos_files()[0].parents[2]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "collision.json"
+        cmd = [str(exe), "--robots", str(robots), "--out", str(out)]
+        subprocess.run(cmd + (["--quick"] if quick else []), check=True, stdout=subprocess.DEVNULL)
+        return json.loads(out.read_text())
+
+
+def print_collision(col: dict) -> None:
+    print(f"\nCollision distances, TALOS, {col['pairs']} pairs (us): median  p99  worst")
+    for name, case in col["cases"].items():
+        print(
+            f"  {name:<26} {case['median_us']:9.1f} {case['p99_us']:9.1f} {case['worst_us']:9.1f}"
+        )
 
 
 def run_robot(exe: Path, quick: bool) -> dict:
@@ -665,6 +691,8 @@ def print_report(result: dict) -> None:
         print_robot(result["robot"], py, result.get("robot_callgrind", {}))
     if result.get("dynamics"):
         print_dynamics(result["dynamics"])
+    if result.get("collision"):
+        print_collision(result["collision"])
     if result.get("limits"):
         print_limits(result["limits"])
     if result.get("transitions"):
@@ -1076,6 +1104,9 @@ def main(argv: list[str] | None = None) -> int:
     dynamics_exe = exe.parent / Path(DYNAMICS_EXE).name
     if dynamics_exe.is_file() and not args.skip_dynamics:
         result["dynamics"] = run_dynamics(dynamics_exe, args.quick, args.no_peers)
+    collision_exe = exe.parent / Path(COLLISION_EXE).name
+    if collision_exe.is_file():
+        result["collision"] = run_collision(collision_exe, args.quick)
     if not args.skip_python:
         result["python"] = run_python(args.quick, args.skip_cycle)
         result["peers"] = run_peers(result["python"], args.quick, args.no_peers)

@@ -223,6 +223,13 @@ def test_run_quick(tmp_path: Path) -> None:
         for stats in (*robot["cases"].values(), *robot["breakdown"].values()):
             _check_stats(stats)
         assert {"cycle", "pinocchio_floor", "qr_floor"} <= set(robot["cases"])
+    # TALOS's collision distances, when bench_collision was built.
+    if (build / "benchmarks" / "smoothstack_bench_collision").is_file():
+        col = data["collision"]
+        assert col["pairs"] > 800  # the SRDF's pairs of TALOS's 52 geometries
+        assert {"compute_rows_q0", "compute_rows_bent", "all_pairs_exact_q0"} <= set(col["cases"])
+        for case in col["cases"].values():
+            assert 0.0 < case["median_us"] <= case["p99_us"] <= case["worst_us"]
     # The torque-level cycle, when bench_dynamics was built; TSID is skipped with --quick.
     if (build / "benchmarks" / "smoothstack_bench_dynamics").is_file():
         dyn = data["dynamics"]
