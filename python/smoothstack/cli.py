@@ -209,7 +209,7 @@ def _snapshot(outdir: Path) -> dict[str, int]:
 
 
 def _track(runs: Mapping[str, Any], scenario: Any, quiet: bool) -> dict[str, Any]:
-    from .simulation import track
+    from .tracking import track
 
     out = {}
     for label, run in runs.items():

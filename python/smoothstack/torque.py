@@ -39,7 +39,7 @@ import pinocchio as pin
 from . import _core
 from .exceptions import InvalidInputError, NumericalError, UnknownNameError
 from .robot import close_matches_message
-from .scenario.problems import Checker, Path_, describe
+from .scenario.problems import Checker, FieldPath, describe
 from .scenario.reading import read_yaml
 from .scenario.schema import check_stack, length_keys
 
@@ -242,7 +242,7 @@ def load_torque_scenario(path: str | Path) -> TorqueScenario:
     )
 
 
-def _robot(ck: Checker, value: Any, path: Path_) -> str | tuple | None:
+def _robot(ck: Checker, value: Any, path: FieldPath) -> str | tuple | None:
     """``robot:``: an example-robot-data name, or ``{name, armature}``.
 
     ``armature`` [kg·m²] is the motors' inertia at the joints of the simulated robot and of the
@@ -256,7 +256,7 @@ def _robot(ck: Checker, value: Any, path: Path_) -> str | tuple | None:
     ck.keys(value, path, ("name",), ("name", "armature"), "in 'robot'")
     inertia = partial(ck.number, minimum=0.0, unit="kg·m²", what="an armature")
 
-    def armature(item: Any, apath: Path_) -> Any:
+    def armature(item: Any, apath: FieldPath) -> Any:
         if isinstance(item, list):
             got = ck.vector(item, apath, None, unit="kg·m²")
             if got is not None and not np.all(got >= 0.0):
@@ -271,7 +271,7 @@ def _robot(ck: Checker, value: Any, path: Path_) -> str | tuple | None:
     return got["name"], got.get("armature")
 
 
-def _mask(ck: Checker, value: Any, path: Path_) -> tuple[bool, ...] | None:
+def _mask(ck: Checker, value: Any, path: FieldPath) -> tuple[bool, ...] | None:
     """A mask: a name of :data:`_MASKS` or 6 booleans (x, y, z, then the rotations)."""
     if isinstance(value, list) and len(value) == 6 and all(isinstance(m, bool) for m in value):
         return tuple(value)
@@ -309,7 +309,7 @@ def _check_task(ck: Checker, name: str, spec: Any) -> TorqueTaskSpec | None:
     return TorqueTaskSpec(name, kind, **got)
 
 
-def _offset(ck: Checker, value: Any, path: Path_) -> tuple | None:
+def _offset(ck: Checker, value: Any, path: FieldPath) -> tuple | None:
     """A task's ``offset``: (position [m], rpy [rad]) of its target from the initial pose."""
     if not ck.mapping(value, path, "an offset {position, rpy_rad}"):
         return None
@@ -323,7 +323,11 @@ def _offset(ck: Checker, value: Any, path: Path_) -> tuple | None:
 
 
 def _check_event(
-    ck: Checker, path: Path_, e: Any, tasks: Sequence[str] | None, contacts: Sequence[str] | None
+    ck: Checker,
+    path: FieldPath,
+    e: Any,
+    tasks: Sequence[str] | None,
+    contacts: Sequence[str] | None,
 ) -> TorqueEvent | None:
     """A timeline entry (names among ``tasks`` and ``contacts``), None if it has a problem."""
     if not ck.mapping(e, path, "an operation {t, op, ...}"):

@@ -12,7 +12,7 @@ from paper_runs import paper_runs
 from smoothstack.report import write_report
 from smoothstack.report.metrics import compute_metrics, phases
 from smoothstack.runner import Run
-from smoothstack.simulation import track
+from smoothstack.tracking import track
 
 
 @pytest.fixture(scope="module")

@@ -99,7 +99,7 @@ def write_report(
     Args:
         outdir: The folder (created if needed).
         runs: label -> :class:`~smoothstack.runner.Run`, drawn side by side in this order.
-        tracking: label -> :class:`~smoothstack.simulation.Tracking`, optional.
+        tracking: label -> :class:`~smoothstack.tracking.Tracking`, optional.
         title: Page title.
         replay: Write the meshcat replay (needs the runs' robot; starts a local meshcat
             server for a few seconds).

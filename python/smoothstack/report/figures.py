@@ -291,7 +291,7 @@ def fig_chest(
 
     Args:
         runs: label -> run.
-        tracking: label -> :class:`~smoothstack.simulation.Tracking`, or ``None`` (only
+        tracking: label -> :class:`~smoothstack.tracking.Tracking`, or ``None`` (only
             the velocity panel is drawn).
         joint: The joint.
         start: The first insertion (s); the zoom is ``start + window``.

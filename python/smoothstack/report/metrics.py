@@ -1,7 +1,7 @@
 """Numbers that summarise runs: control jumps, phase errors, step times, tracking.
 
 All functions take :class:`~smoothstack.runner.Run` (and
-:class:`~smoothstack.simulation.Tracking`) objects and return plain, JSON-serialisable
+:class:`~smoothstack.tracking.Tracking`) objects and return plain, JSON-serialisable
 values (floats, lists, dicts), ``None`` where a value does not exist.
 """
 
@@ -208,7 +208,7 @@ def tracking_metrics(
     """Tracking error of one joint, and its residual vibration after ``start``.
 
     Args:
-        tracking: A :class:`~smoothstack.simulation.Tracking`.
+        tracking: A :class:`~smoothstack.tracking.Tracking`.
         joint: The joint.
         start: Start of the vibration window (s), e.g. the first insertion.
         window: Length of the vibration window (s).
@@ -222,7 +222,7 @@ def tracking_metrics(
         ``saturated_fraction`` (fraction of servo ticks with a clipped torque, any joint);
         ``wall_time`` (s).
     """
-    from ..simulation import high_pass
+    from ..tracking import high_pass
 
     j = tracking.index(joint)
     e = tracking.error[:, j]

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..exceptions import InvalidInputError
-from .problems import Checker, Path_
+from .problems import Checker, FieldPath
 from .schema import RobotSpec, TaskSpec
 
 if TYPE_CHECKING:
@@ -57,7 +57,7 @@ def set_joints(
     q: np.ndarray,
     values: Mapping[str, float],
     unit: str,
-    path: Path_,
+    path: FieldPath,
     target: str | None = None,
 ) -> np.ndarray:
     """A copy of ``q`` with the 1-dof joints of ``values`` set (problems at ``path``).
@@ -108,7 +108,7 @@ def set_joints(
     return q
 
 
-def reference_configuration(ck: Checker, robot: Any, name: str, path: Path_) -> Any:
+def reference_configuration(ck: Checker, robot: Any, name: str, path: FieldPath) -> Any:
     """The robot's reference configuration ``name``, or ``None`` and a problem."""
     configs = robot.configurations
     if name in configs:

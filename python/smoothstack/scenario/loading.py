@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from .building import build_tasks, initial_q, load_robot
-from .problems import Checker, Path_, Problem, suggest
+from .problems import Checker, FieldPath, Problem, suggest
 from .reading import read_yaml
 from .schema import (
     RobotSpec,
@@ -71,7 +71,7 @@ class Scenario:
     report: dict[str, Any]
     bounds: tuple[np.ndarray, np.ndarray] | None = None
     warnings: list[Problem] = field(default_factory=list)
-    _marks: dict[Path_, int] = field(default_factory=dict, repr=False)
+    _marks: dict[FieldPath, int] = field(default_factory=dict, repr=False)
     _label: str = ""
     _record_width: tuple[int, int, tuple[int, ...]] = (0, 0, ())
 

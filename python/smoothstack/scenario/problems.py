@@ -21,7 +21,7 @@ from .. import _convert
 from ..exceptions import InvalidInputError, ScenarioError
 
 #: A field of the file: keys and list indices from the top, e.g. ``("tasks", "tool", "gain")``.
-Path_ = tuple[Any, ...]
+FieldPath = tuple[Any, ...]
 
 
 @dataclass(frozen=True)
@@ -60,7 +60,7 @@ def scenario_error(problems: list[Problem]) -> ScenarioError:
     return err
 
 
-def field_name(path: Path_) -> str:
+def field_name(path: FieldPath) -> str:
     """``("timeline", 2, "t")`` as ``timeline[2].t``."""
     out = ""
     for part in path:
@@ -105,7 +105,7 @@ class Key:
         missing: The message of an absent required key, instead of ``'key' is required``.
     """
 
-    read: Callable[[Any, Path_], Any] | None = None
+    read: Callable[[Any, FieldPath], Any] | None = None
     required: bool = False
     default: Any = LEFT_OUT
     missing: str = ""
@@ -117,23 +117,23 @@ _NEEDED = Key(required=True)
 class Checker:
     """Collects problems, with the line of each field from the YAML node marks."""
 
-    def __init__(self, file: str, marks: Mapping[Path_, int]) -> None:
+    def __init__(self, file: str, marks: Mapping[FieldPath, int]) -> None:
         self.file = file
         self.marks = marks
         self.problems: list[Problem] = []
         self.warnings: list[Problem] = []
 
-    def line(self, path: Path_) -> int | None:
+    def line(self, path: FieldPath) -> int | None:
         """The line of ``path``, or of its closest parent that has one."""
         while path not in self.marks and path:
             path = path[:-1]
         return self.marks.get(path)
 
-    def add(self, path: Path_, message: str) -> None:
+    def add(self, path: FieldPath, message: str) -> None:
         """Record a problem at ``path``."""
         self.problems.append(Problem(self.file, self.line(path), field_name(path), message))
 
-    def warn(self, path: Path_, message: str) -> None:
+    def warn(self, path: FieldPath, message: str) -> None:
         """Record a warning (valid, but probably not what was meant) at ``path``."""
         self.warnings.append(Problem(self.file, self.line(path), field_name(path), message))
 
@@ -143,7 +143,7 @@ class Checker:
             raise scenario_error(self.problems)
 
     # -------------------------------------------------------------- shapes
-    def mapping(self, value: Any, path: Path_, what: str) -> bool:
+    def mapping(self, value: Any, path: FieldPath, what: str) -> bool:
         """Whether ``value`` is a mapping (else a problem)."""
         if isinstance(value, Mapping):
             return True
@@ -153,7 +153,7 @@ class Checker:
     def keys(
         self,
         value: Mapping[str, Any],
-        path: Path_,
+        path: FieldPath,
         required: Any = (),
         optional: Any = (),
         context: str = "",
@@ -163,7 +163,7 @@ class Checker:
         self.section(value, path, table, context)
         return all(k in value for k in required)
 
-    def fields(self, value: Mapping[str, Any], path: Path_, readers: Mapping[str, Any]) -> dict:
+    def fields(self, value: Mapping[str, Any], path: FieldPath, readers: Mapping[str, Any]) -> dict:
         """Read the keys of ``value`` that ``readers`` names, in the readers' order.
 
         ``readers`` maps a key to ``read(item, path)`` (e.g. a :meth:`number` with its
@@ -174,7 +174,7 @@ class Checker:
     def section(
         self,
         value: Mapping[str, Any],
-        path: Path_,
+        path: FieldPath,
         table: Mapping[str, Key],
         context: str = "",
         out: dict[str, Any] | None = None,
@@ -217,7 +217,7 @@ class Checker:
     def number(
         self,
         value: Any,
-        path: Path_,
+        path: FieldPath,
         *,
         minimum: float | None = None,
         positive: bool = False,
@@ -249,7 +249,9 @@ class Checker:
             return None
         return out
 
-    def integer(self, value: Any, path: Path_, minimum: int = 0, what: str = "an integer") -> int:
+    def integer(
+        self, value: Any, path: FieldPath, minimum: int = 0, what: str = "an integer"
+    ) -> int:
         """An integer ``>= minimum`` (``_convert.integer``; a file's 1.0 is not one), or -1."""
         if isinstance(value, int):
             with contextlib.suppress(InvalidInputError):
@@ -257,7 +259,7 @@ class Checker:
         self.add(path, f"expected {what} >= {minimum}, got {describe(value)}")
         return -1
 
-    def string(self, value: Any, path: Path_, choices: Any = None, what: str = "a name") -> Any:
+    def string(self, value: Any, path: FieldPath, choices: Any = None, what: str = "a name") -> Any:
         """A non-empty string (``_convert.name``), one of ``choices`` if given, or ``None``."""
         try:
             value = _convert.name(value, what)
@@ -274,7 +276,7 @@ class Checker:
             return None
         return value
 
-    def boolean(self, value: Any, path: Path_) -> bool | None:
+    def boolean(self, value: Any, path: FieldPath) -> bool | None:
         """``true`` or ``false`` (``_convert.boolean``), or ``None``."""
         try:
             return _convert.boolean(value, "")
@@ -285,7 +287,7 @@ class Checker:
     def vector(
         self,
         value: Any,
-        path: Path_,
+        path: FieldPath,
         size: int | None,
         unit: str = "",
         what: str = "numbers",
@@ -305,7 +307,7 @@ class Checker:
             return None
         return np.array(out, dtype=np.float64)
 
-    def matrix(self, value: Any, path: Path_, cols: int | None, what: str) -> np.ndarray | None:
+    def matrix(self, value: Any, path: FieldPath, cols: int | None, what: str) -> np.ndarray | None:
         """A list of rows of ``cols`` numbers (rows of one length if ``None``)."""
         if not isinstance(value, list) or not value:
             self.add(path, f"expected {what} (a list of rows), got {describe(value)}")

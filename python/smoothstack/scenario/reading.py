@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..exceptions import ScenarioError
 from ..extras import require
-from .problems import Path_, Problem, field_name, scenario_error
+from .problems import FieldPath, Problem, field_name, scenario_error
 
 if TYPE_CHECKING:
     import yaml
@@ -89,7 +89,7 @@ def _decode(raw: bytes, label: str) -> str:
         ) from None
 
 
-def read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
+def read_yaml(path: Path, label: str) -> tuple[Any, dict[FieldPath, int]]:
     """Parse ``path`` into plain data and the 1-based line of every key and item.
 
     The reader is bounded, so that no file can hang or crash it: at most
@@ -117,7 +117,7 @@ def read_yaml(path: Path, label: str) -> tuple[Any, dict[Path_, int]]:
         raise refuse(f"cannot read the file: {exc.strerror or str(exc)}") from None
     text = _decode(raw, label)
     loader = _bounded_loader()(text, label)
-    marks: dict[Path_, int] = {}
+    marks: dict[FieldPath, int] = {}
     try:
         node = loader.get_single_node()
         if node is None:
@@ -149,7 +149,9 @@ class _Walk:
     time is counted, and a node that contains itself (``&a [*a]``) is refused.
     """
 
-    def __init__(self, loader: Any, marks: dict[Path_, int], problems: list, label: str) -> None:
+    def __init__(
+        self, loader: Any, marks: dict[FieldPath, int], problems: list, label: str
+    ) -> None:
         self.loader = loader
         self.marks = marks
         self.problems = problems
@@ -159,7 +161,7 @@ class _Walk:
         self.ancestors: set[int] = set()
         self.own: dict[int, set[int]] = {}
 
-    def data(self, node: yaml.Node, path: Path_) -> Any:
+    def data(self, node: yaml.Node, path: FieldPath) -> Any:
         self.marks.setdefault(path, node.start_mark.line + 1)
         if id(node) in self.ancestors:
             raise _refuse(
@@ -187,7 +189,7 @@ class _Walk:
                 self.ancestors.discard(id(node))
         return self.loader.construct_object(node, deep=True)
 
-    def _mapping(self, node: yaml.MappingNode, path: Path_) -> dict[str, Any]:
+    def _mapping(self, node: yaml.MappingNode, path: FieldPath) -> dict[str, Any]:
         loader, label = self.loader, self.label
         # A mapping's own keys, before its merges are flattened into it (kept: an aliased
         # mapping is met again, already flattened).

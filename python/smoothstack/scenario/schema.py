@@ -26,7 +26,7 @@ from ..exceptions import InvalidInputError
 from ..extras import require
 from ..runner import _TIME_TOLERANCE, OPERATION_FIELDS, Operation
 from ..stack import DEFAULTS, OPERATIONS
-from .problems import Checker, Key, Path_, Problem, describe, scenario_error, suggest
+from .problems import Checker, FieldPath, Key, Problem, describe, scenario_error, suggest
 
 TASK_TYPES = ("frame", "relative_frame", "posture", "joint", "com", "linear")
 _UNITS = ("rad", "deg")
@@ -134,7 +134,7 @@ def _rpy_matrix(rpy: np.ndarray) -> np.ndarray:
     return np.array(pin.rpy.rpyToMatrix(*[float(a) for a in rpy]))
 
 
-def _rotation(ck: Checker, spec: Mapping[str, Any], path: Path_) -> np.ndarray | None:
+def _rotation(ck: Checker, spec: Mapping[str, Any], path: FieldPath) -> np.ndarray | None:
     """The rotation of a target mapping (one of rpy_deg, rpy_rad, quaternion, matrix)."""
     given = [k for k in _ROTATION_KEYS if k in spec]
     if not given:
@@ -183,7 +183,9 @@ _COM_FORMS = (
 )
 
 
-def _alone(ck: Checker, value: Mapping[str, Any], path: Path_, absolute: Any, forms: str) -> None:
+def _alone(
+    ck: Checker, value: Mapping[str, Any], path: FieldPath, absolute: Any, forms: str
+) -> None:
     """Refuse keys beside ``relative`` (a target is relative or absolute, not both)."""
     for key in value:
         if key == "relative":
@@ -197,7 +199,7 @@ def _alone(ck: Checker, value: Mapping[str, Any], path: Path_, absolute: Any, fo
             )
 
 
-def _pose_target(ck: Checker, value: Any, path: Path_) -> tuple | None:
+def _pose_target(ck: Checker, value: Any, path: FieldPath) -> tuple | None:
     """A frame target: ('absolute', position, rotation) or ('relative', t, R, frame)."""
     if not ck.mapping(value, path, "a target"):
         return None
@@ -220,7 +222,7 @@ def _pose_target(ck: Checker, value: Any, path: Path_) -> tuple | None:
     return ("absolute", pos, _rotation(ck, value, path))
 
 
-def _com_target(ck: Checker, value: Any, path: Path_) -> tuple | None:
+def _com_target(ck: Checker, value: Any, path: FieldPath) -> tuple | None:
     """A CoM target: ('absolute', position) or ('relative', translation)."""
     if not ck.mapping(value, path, "a target"):
         return None
@@ -239,7 +241,7 @@ def _com_target(ck: Checker, value: Any, path: Path_) -> tuple | None:
     return None if vec is None else ("relative" if key == "translation" else "absolute", vec)
 
 
-def _joint_values(ck: Checker, value: Any, path: Path_, allow_list: bool) -> Any:
+def _joint_values(ck: Checker, value: Any, path: FieldPath, allow_list: bool) -> Any:
     """``{name: value}`` (numbers) or, if ``allow_list``, a list of joint names."""
     if allow_list and isinstance(value, list):
         names = []
@@ -263,7 +265,7 @@ def _joint_values(ck: Checker, value: Any, path: Path_, allow_list: bool) -> Any
     return out
 
 
-def _mask(ck: Checker, axes: str, mask: Any, path: Path_) -> Any:
+def _mask(ck: Checker, axes: str, mask: Any, path: FieldPath) -> Any:
     """A mask as the file gives it (a string of axes or booleans), checked by the task."""
     if not (
         isinstance(mask, str) or isinstance(mask, list) and all(isinstance(m, bool) for m in mask)
@@ -276,7 +278,7 @@ def _mask(ck: Checker, axes: str, mask: Any, path: Path_) -> Any:
     return mask
 
 
-def _kind(ck: Checker, value: Mapping[str, Any], path: Path_, key: str, kinds: Any) -> Any:
+def _kind(ck: Checker, value: Mapping[str, Any], path: FieldPath, key: str, kinds: Any) -> Any:
     """The key that says which other keys a mapping has (a task's type, an entry's op)."""
     if key not in value:
         ck.add(path + (key,), f"missing field: '{key}' is required (one of {', '.join(kinds)})")
@@ -311,7 +313,7 @@ def _task_keys(ck: Checker, kind: str) -> dict[str, Key]:
 
 def check_task(ck: Checker, name: str, value: Any, robot_free: bool) -> TaskSpec | None:
     """Check the parameters of task ``name``: its spec, or ``None``."""
-    path: Path_ = ("tasks", name)
+    path: FieldPath = ("tasks", name)
     if not ck.mapping(value, path, f"the parameters of task {name!r}"):
         return None
     kind = _kind(ck, value, path, "type", TASK_TYPES)
@@ -342,7 +344,9 @@ def check_task(ck: Checker, name: str, value: Any, robot_free: bool) -> TaskSpec
     return TaskSpec(name, kind, p, ck.line(path))
 
 
-def check_stack(ck: Checker, value: Any, path: Path_, command_line: bool = False) -> dict[str, Any]:
+def check_stack(
+    ck: Checker, value: Any, path: FieldPath, command_line: bool = False
+) -> dict[str, Any]:
     """Check stack settings: the ``stack:`` section, or the command line's overrides.
 
     Returns:
@@ -390,7 +394,7 @@ def check_limits(
     Returns:
         The stack settings it gives, and the bounds ``(lower, upper)`` or None.
     """
-    path: Path_ = ("limits",)
+    path: FieldPath = ("limits",)
     if not ck.mapping(value, path, "the limits {enabled, margin, gain, acceleration}"):
         return {}, None
     if not robot_free:
@@ -421,7 +425,7 @@ def check_limits(
     return {}, (lower, upper)
 
 
-def _setting(ck: Checker, name: str, value: Any, path: Path_) -> Any:
+def _setting(ck: Checker, name: str, value: Any, path: FieldPath) -> Any:
     """One setting, of the type of its default; then checked by the C++ options too."""
     default = getattr(DEFAULTS, name)
     if isinstance(default, enum.Enum):
@@ -451,7 +455,7 @@ def check_timeline(
 
     A task of ``tasks`` that no entry pushes or inserts is a warning.
     """
-    path: Path_ = ("timeline",)
+    path: FieldPath = ("timeline",)
     if not isinstance(value, list):
         ck.add(
             path,
@@ -461,7 +465,7 @@ def check_timeline(
         return []
     latest = None  # the latest time so far
 
-    def time(value: Any, tpath: Path_) -> float | None:
+    def time(value: Any, tpath: FieldPath) -> float | None:
         nonlocal latest
         t = ck.number(value, tpath, minimum=0.0, unit="s", what="a time")
         if t is None:
@@ -521,7 +525,7 @@ def check_timeline(
 
 def check_robot_spec(ck: Checker, value: Any, base: Path) -> RobotSpec | None:
     """Check ``robot:`` (a name or a URDF mapping; paths relative to ``base``)."""
-    path: Path_ = ("robot",)
+    path: FieldPath = ("robot",)
     if isinstance(value, str):
         from example_robot_data import robots_loader
 
@@ -538,7 +542,7 @@ def check_robot_spec(ck: Checker, value: Any, base: Path) -> RobotSpec | None:
     if not ck.mapping(value, path, "an example-robot-data name or {urdf: PATH, ...}"):
         return None
 
-    def file(name: Any, fpath: Path_) -> str | None:
+    def file(name: Any, fpath: FieldPath) -> str | None:
         name = ck.string(name, fpath, what="a file path")
         if name is None:
             return None
@@ -550,7 +554,7 @@ def check_robot_spec(ck: Checker, value: Any, base: Path) -> RobotSpec | None:
             return None
         return str(full)
 
-    def directories(raw: Any, dpath: Path_) -> tuple[str, ...]:
+    def directories(raw: Any, dpath: FieldPath) -> tuple[str, ...]:
         raw = [raw] if isinstance(raw, str) else raw
         if not isinstance(raw, list):
             ck.add(dpath, f"expected a list of directories, got {describe(raw)}")
@@ -572,7 +576,7 @@ def check_robot_spec(ck: Checker, value: Any, base: Path) -> RobotSpec | None:
 
 def check_initial(ck: Checker, value: Any, robot_free: bool, nv: int | None) -> dict[str, Any]:
     """Check the ``initial:`` section (robot-free: ``q``)."""
-    path: Path_ = ("initial",)
+    path: FieldPath = ("initial",)
     if not ck.mapping(value, path, "the initial state"):
         return {}
     if robot_free:
@@ -675,7 +679,7 @@ def check_sections(ck: Checker, data: Any, file: Path) -> tuple[dict[str, Any], 
     return got, names
 
 
-def _nv(ck: Checker, robot_free: bool, raw: Any, path: Path_) -> int | None:
+def _nv(ck: Checker, robot_free: bool, raw: Any, path: FieldPath) -> int | None:
     """The ``nv:`` of a robot-free scenario (a robot has its own)."""
     if not robot_free:
         ck.add(path, "'nv' is for robot-free scenarios; with 'robot' it is the robot's (remove it)")
@@ -731,7 +735,7 @@ def _report(ck: Checker, value: Any, tasks: Mapping[str, TaskSpec], known: bool)
 
     ``known``: whether the file's task names are known (``tasks:`` is a mapping).
     """
-    path: Path_ = ("report",)
+    path: FieldPath = ("report",)
     if not ck.mapping(value, path, "the report settings"):
         return {}
     name = Key(partial(ck.string, what="a name"))

@@ -18,7 +18,7 @@ import numpy as np
 from .. import _core
 from ..exceptions import DuplicateTaskError, InvalidInputError, UnknownTaskError
 from ..runner import _TIME_TOLERANCE, MAX_RECORD_BYTES, _apply, record_bytes
-from .problems import Checker, Path_, suggest
+from .problems import Checker, FieldPath, suggest
 from .schema import TimelineEntry
 
 #: Most control steps (rate × duration) of one run; see also runner.MAX_RECORD_BYTES.
@@ -101,7 +101,7 @@ def _request(
     ck: Checker, stack: Any, e: TimelineEntry, tasks: Mapping[str, Any], gone: dict[str, float]
 ) -> bool:
     """Request one entry from the stack; return whether it accepted it."""
-    path: Path_ = ("timeline", e.index)
+    path: FieldPath = ("timeline", e.index)
     unknown = [k for k in ("task", "other") if getattr(e, k) not in (None, *tasks)]
     for key in unknown:
         name = getattr(e, key)
@@ -144,7 +144,7 @@ def check_steps(
     rate: float,
     duration: float,
     width: tuple[int, int, tuple[int, ...]],
-    path: Path_,
+    path: FieldPath,
 ) -> None:
     """Refuse runs of more than :data:`MAX_STEPS` steps or too large a record.
 

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 from paper_runs import paper_runs
 
-from smoothstack.simulation import ServoConfig, fixed_base_model, high_pass, residual, track
+from smoothstack.tracking import ServoConfig, fixed_base_model, high_pass, residual, track
 
 JOINT = "torso_1_joint"
 
