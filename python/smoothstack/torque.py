@@ -55,11 +55,6 @@ __all__ = [
 #: The timeline's operations: the stack's, the contact changes, and reference motions.
 TORQUE_OPERATIONS = ("push", "insert", "remove", "swap", "release", "make", "target")
 _TASK_TYPES = ("com", "frame", "relative_frame", "posture")
-_MASKS = {
-    "all": (True,) * 6,
-    "linear": (True,) * 3 + (False,) * 3,
-    "angular": (False,) * 3 + (True,) * 3,
-}
 #: A run counts as a fall when the base drops this much below its initial height [m].
 FALL_DROP = 0.15
 # The keys of each section (the top's required ones first).
@@ -272,12 +267,25 @@ def _robot(ck: Checker, value: Any, path: FieldPath) -> str | tuple | None:
 
 
 def _mask(ck: Checker, value: Any, path: FieldPath) -> tuple[bool, ...] | None:
-    """A mask: a name of :data:`_MASKS` or 6 booleans (x, y, z, then the rotations)."""
-    if isinstance(value, list) and len(value) == 6 and all(isinstance(m, bool) for m in value):
-        return tuple(value)
-    if isinstance(value, str) and value in _MASKS:
-        return _MASKS[value]
-    ck.add(path, f"expected one of {', '.join(_MASKS)} or 6 booleans, got {describe(value)}")
+    """A mask in the velocity level's dialect (:func:`smoothstack.tasks.parse_mask`): letters
+    of ``xyzrpy``, axis names (``x y z rx ry rz``), ``all``/``linear``/``angular`` and the other
+    aliases, or 6 booleans (x, y, z, then the rotations)."""
+    from .tasks.base import parse_mask
+
+    if isinstance(value, str) or (
+        isinstance(value, list)
+        and (all(isinstance(m, bool) for m in value) or all(isinstance(m, str) for m in value))
+    ):
+        try:
+            return tuple(bool(b) for b in parse_mask(value))
+        except InvalidInputError as exc:
+            ck.add(path, str(exc))
+            return None
+    ck.add(
+        path,
+        "expected axis letters of 'xyzrpy', axis names (x y z rx ry rz), all, linear, angular "
+        f"or 6 booleans, got {describe(value)}",
+    )
     return None
 
 
@@ -301,7 +309,7 @@ def _check_task(ck: Checker, name: str, spec: Any) -> TorqueTaskSpec | None:
         "mask": partial(_mask, ck),
         "offset": partial(_offset, ck),
     }
-    got = {"kp": 0.0, "mask": _MASKS["all"], **ck.fields(spec, path, readers)}
+    got = {"kp": 0.0, "mask": (True,) * 6, **ck.fields(spec, path, readers)}
     if any(v is None for v in got.values()):
         return None
     got.setdefault("kd", 2.0 * math.sqrt(got["kp"]))

@@ -392,7 +392,7 @@ def test_all_problems_listed(tmp_path):
             ["outside the limits"],
         ),
         ("unit: deg", "unit: degree", "unit: degree", "initial.unit", ["'deg'"]),
-        ("mask: xyz", "mask: zx", "mask: zx", "tasks.tool.mask", ["subsequence"]),
+        ("mask: xyz", "mask: zx", "mask: zx", "tasks.tool.mask", ["in that order", "axis names"]),
         ("mask: xyz", "mask: 3", "mask: 3", "tasks.tool.mask", ["string of axes"]),
         ("error: decoupled", "error: log3", "error: log3", "tasks.tool.error", ["log6"]),
         (

@@ -307,13 +307,24 @@ def test_masks_select_rows(talos):
         ("xy", "110000"),
         ([1, 0, 0, 0, 0, 1], "100001"),
         (np.array([True] * 6), "111111"),
+        ("linear", "111000"),
+        ("angular", "000111"),
+        # Axis names: one token each, in any order (no letter with two meanings).
+        ("x y rz", "110001"),
+        ("rz, x", "100001"),
+        (["ry"], "000010"),
+        (["yaw", "roll"], "000101"),
+        ("z pitch", "001010"),
     ],
 )
 def test_parse_mask(mask, expected):
     np.testing.assert_array_equal(parse_mask(mask), [c == "1" for c in expected])
 
 
-@pytest.mark.parametrize("mask", ["xyzq", "yx", "", [True] * 5, [False] * 6, [2, 0, 0, 0, 0, 0], 3])
+@pytest.mark.parametrize(
+    "mask",
+    ["xyzq", "yx", "", [True] * 5, [False] * 6, [2, 0, 0, 0, 0, 0], 3, "x qz", ["x", "x"]],
+)
 def test_parse_mask_rejects(mask):
     with pytest.raises(InvalidInputError):
         parse_mask(mask)

@@ -223,7 +223,7 @@ def refused(tmp_path, *changes):
             "stack.profile",
             "unknown value 'wobbly'",
         ),
-        ("mask: angular", "mask: sideways", "tasks.chest.mask", "or 6 booleans"),
+        ("mask: angular", "mask: sideways", "tasks.chest.mask", "axis names"),
     ],
 )
 def test_a_bad_field_is_named_with_its_line_and_what_was_expected(tmp_path, old, new, field, words):
@@ -234,6 +234,16 @@ def test_a_bad_field_is_named_with_its_line_and_what_was_expected(tmp_path, old,
     # The line is the one of the changed text (all of SHORT's flow mappings are on one line).
     text = new.split("\n")[0].replace("{{", "{").replace("}}", "}")
     assert text in lines[p.line - 1], (p, lines[p.line - 1])
+
+
+@pytest.mark.parametrize("mask", ["angular", "rpy", "rotation", "[rx, ry, rz]", "roll pitch yaw"])
+def test_masks_read_as_the_velocity_levels_do(tmp_path, mask):
+    """One mask dialect for both formulations (smoothstack.tasks.parse_mask)."""
+    text = SHORT.replace("mask: angular", f"mask: {mask}")
+    path = tmp_path / "masks.yaml"
+    path.write_text(text.format(rate=1000))
+    chest = torque.load_torque_scenario(path).tasks["chest"]
+    assert chest.mask == (False, False, False, True, True, True)
 
 
 def test_every_problem_of_a_file_is_reported_at_once(tmp_path):

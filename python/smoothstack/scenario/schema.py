@@ -266,14 +266,18 @@ def _joint_values(ck: Checker, value: Any, path: FieldPath, allow_list: bool) ->
 
 
 def _mask(ck: Checker, axes: str, mask: Any, path: FieldPath) -> Any:
-    """A mask as the file gives it (a string of axes or booleans), checked by the task."""
+    """A mask as the file gives it (a string of axes, axis names or booleans), checked by the
+    task (:func:`smoothstack.tasks.parse_mask`)."""
     if not (
-        isinstance(mask, str) or isinstance(mask, list) and all(isinstance(m, bool) for m in mask)
+        isinstance(mask, str)
+        or isinstance(mask, list)
+        and (all(isinstance(m, bool) for m in mask) or all(isinstance(m, str) for m in mask))
     ):
+        names = ", axis names (x y z rx ry rz)" if axes == "xyzrpy" else ""
         ck.add(
             path,
             f"expected a string of axes in the order {axes!r} "
-            f"(e.g. 'xyz') or a list of {len(axes)} true/false, got {describe(mask)}",
+            f"(e.g. 'xyz'){names} or a list of {len(axes)} true/false, got {describe(mask)}",
         )
     return mask
 

@@ -37,22 +37,52 @@ _MASK_ALIASES = {
     "pose": "xyzrpy",
     "position": "xyz",
     "translation": "xyz",
+    "linear": "xyz",
     "orientation": "rpy",
     "rotation": "rpy",
+    "angular": "rpy",
 }
+# Axis names of a pose, one token each (no letter means two things): the translation rows,
+# then the rotation rows about x, y, z (roll, pitch, yaw).
+_POSE_TOKENS = {
+    "x": 0,
+    "y": 1,
+    "z": 2,
+    "rx": 3,
+    "ry": 4,
+    "rz": 5,
+    "roll": 3,
+    "pitch": 4,
+    "yaw": 5,
+}
+
+
+def _tokens(mask: Any) -> list[str] | None:
+    """The axis names of a list of names or of a string of names separated by blanks or
+    commas (``"x y rz"``, ``["x", "yaw"]``); None for any other form."""
+    if isinstance(mask, str):
+        if not any(c in mask for c in " ,"):
+            return None
+        return [t for t in mask.replace(",", " ").lower().split() if t]
+    if isinstance(mask, (list, tuple)) and mask and all(isinstance(t, str) for t in mask):
+        return [t.strip().lower() for t in mask]
+    return None
 
 
 def parse_mask(mask: Any, axes: str = _POSE_AXES) -> np.ndarray:
     """Parse a per-axis selection into a boolean array of ``len(axes)`` entries.
 
     Args:
-        mask: ``None`` (every axis), a sequence of ``len(axes)`` booleans, or a string of
-            axis letters in the canonical order of ``axes``. For a pose (``axes="xyzrpy"``)
-            the letters ``x y z`` are the translation rows and ``r p y`` the rotation rows;
-            a ``y`` that follows ``z``, ``r`` or ``p`` is the yaw: ``"xy"`` is x and y,
-            ``"ry"`` is roll and yaw, ``"zy"`` is z and yaw. Aliases: ``"position"`` and
-            ``"translation"`` (``"xyz"``), ``"orientation"`` and ``"rotation"``
-            (``"rpy"``), ``"all"`` and ``"pose"``.
+        mask: ``None`` (every axis), a sequence of ``len(axes)`` booleans, axis names, or a
+            string of axis letters in the canonical order of ``axes``. Axis names (a pose
+            only), in any order: a list, or a string separated by blanks or commas, of
+            ``x y z`` (translation) and ``rx ry rz`` or ``roll pitch yaw`` (rotation), e.g.
+            ``"x y rz"``. Letters: for a pose (``axes="xyzrpy"``) ``x y z`` are the
+            translation rows and ``r p y`` the rotation rows; a ``y`` that follows ``z``,
+            ``r`` or ``p`` is the yaw: ``"xy"`` is x and y, ``"ry"`` is roll and yaw, ``"zy"``
+            is z and yaw (the names say it without the rule). Aliases: ``"position"``,
+            ``"translation"`` and ``"linear"`` (``"xyz"``), ``"orientation"``, ``"rotation"``
+            and ``"angular"`` (``"rpy"``), ``"all"`` and ``"pose"``.
         axes: The canonical axis letters.
 
     Returns:
@@ -64,6 +94,19 @@ def parse_mask(mask: Any, axes: str = _POSE_AXES) -> np.ndarray:
     n = len(axes)
     if mask is None:
         return np.ones(n, dtype=bool)
+    names = _tokens(mask) if axes == _POSE_AXES else None
+    if names is not None:
+        out = np.zeros(n, dtype=bool)
+        for name in names:
+            if name not in _POSE_TOKENS:
+                raise InvalidInputError(
+                    f"invalid mask {mask!r}: {name!r} is not an axis name "
+                    f"(expected some of {', '.join(_POSE_TOKENS)})"
+                )
+            if out[_POSE_TOKENS[name]]:
+                raise InvalidInputError(f"invalid mask {mask!r}: {name!r} given twice")
+            out[_POSE_TOKENS[name]] = True
+        return out
     if isinstance(mask, str):
         text = mask.strip().lower()
         if axes == _POSE_AXES:
@@ -75,8 +118,14 @@ def parse_mask(mask: Any, axes: str = _POSE_AXES) -> np.ndarray:
         for ch in text:
             k = axes.find(ch, pos)
             if k < 0:
+                hint = (
+                    f", axis names ({' '.join(_POSE_TOKENS)}), one of "
+                    f"{', '.join(_MASK_ALIASES)}, or {n} booleans"
+                    if axes == _POSE_AXES
+                    else f", or {n} booleans"
+                )
                 raise InvalidInputError(
-                    f"invalid mask {mask!r}: letters must be a subsequence of {axes!r}"
+                    f"invalid mask {mask!r}: expected letters of {axes!r} in that order{hint}"
                 )
             out[k] = True
             pos = k + 1
