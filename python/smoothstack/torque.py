@@ -267,9 +267,11 @@ def _robot(ck: Checker, value: Any, path: FieldPath) -> str | tuple | None:
 
 
 def _mask(ck: Checker, value: Any, path: FieldPath) -> tuple[bool, ...] | None:
-    """A mask in the velocity level's dialect (:func:`smoothstack.tasks.parse_mask`): letters
-    of ``xyzrpy``, axis names (``x y z rx ry rz``), ``all``/``linear``/``angular`` and the other
-    aliases, or 6 booleans (x, y, z, then the rotations)."""
+    """A mask in the velocity level's dialect (:func:`smoothstack.tasks.parse_mask`).
+
+    Letters of ``xyzrpy``, axis names (``x y z rx ry rz``), ``all``/``linear``/``angular`` and
+    the other aliases, or 6 booleans (x, y, z, then the rotations).
+    """
     from .tasks.base import parse_mask
 
     if isinstance(value, str) or (

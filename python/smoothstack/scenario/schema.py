@@ -266,8 +266,10 @@ def _joint_values(ck: Checker, value: Any, path: FieldPath, allow_list: bool) ->
 
 
 def _mask(ck: Checker, axes: str, mask: Any, path: FieldPath) -> Any:
-    """A mask as the file gives it (a string of axes, axis names or booleans), checked by the
-    task (:func:`smoothstack.tasks.parse_mask`)."""
+    """A mask as the file gives it (axis letters, axis names or booleans).
+
+    The task checks it (:func:`smoothstack.tasks.parse_mask`).
+    """
     if not (
         isinstance(mask, str)
         or isinstance(mask, list)

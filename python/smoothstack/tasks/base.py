@@ -58,8 +58,10 @@ _POSE_TOKENS = {
 
 
 def _tokens(mask: Any) -> list[str] | None:
-    """The axis names of a list of names or of a string of names separated by blanks or
-    commas (``"x y rz"``, ``["x", "yaw"]``); None for any other form."""
+    """The axis names of a list of names, or of a string of names separated by blanks or commas.
+
+    ``"x y rz"`` and ``["x", "yaw"]`` are names; None for any other form.
+    """
     if isinstance(mask, str):
         if not any(c in mask for c in " ,"):
             return None
