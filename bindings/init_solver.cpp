@@ -3,6 +3,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include <algorithm>
 #include <string>
 
 #include <cmath>
@@ -22,35 +23,102 @@ using smoothstack::MatrixXd;
 using smoothstack::VectorXd;
 
 namespace {
-// The levels [(J, ref), ...] of a Python call, converted and kept for the solve.
+// The levels of a Python call, converted and kept for the solve: each a (J, ref) pair, or a
+// dict with J and ref and/or C with lower and/or upper (inequality rows; a missing side is
+// unbounded).
 struct Levels {
   std::vector<MatrixXd> Js;
   std::vector<VectorXd> refs;
+  std::vector<MatrixXd> Cs;
+  std::vector<VectorXd> lowers, uppers;
   Index nv = 0;
+  bool inequalities = false;  // some level has inequality rows
 
-  // nv < 0: taken from the first J (an empty list then needs it).
+  // nv < 0: taken from the first J or C (an empty list then needs it).
   Levels(nb::handle levels, Index nv_) : nv(nv_) {
     if (!PySequence_Check(levels.ptr()) || PyUnicode_Check(levels.ptr()) ||
         PyBytes_Check(levels.ptr()) || nb::hasattr(levels, "__array__")) {
-      throw smoothstack::InvalidInput("levels must be a sequence of (J, ref) pairs");
+      throw smoothstack::InvalidInput(
+          "levels must be a sequence of (J, ref) pairs or dicts with J, ref, C, lower, upper");
     }
     const Py_ssize_t n = PySequence_Size(levels.ptr());
+    std::vector<bool> has_J;
     for (Py_ssize_t i = 0; i < n; ++i) {
       const std::string level = "level " + std::to_string(i) + ": ";
       nb::object item = nb::steal(PySequence_GetItem(levels.ptr(), i));
+      if (item.is_valid() && PyDict_Check(item.ptr())) {
+        has_J.push_back(readDict(nb::borrow<nb::dict>(item), level));
+        continue;
+      }
       nb::object pair = nb::steal(item.is_valid() ? PySequence_Tuple(item.ptr()) : nullptr);
       if (!pair.is_valid() || PyTuple_GET_SIZE(pair.ptr()) != 2) {
         PyErr_Clear();
-        throw smoothstack::InvalidInput(level + "expected a (J, ref) pair");
+        throw smoothstack::InvalidInput(level +
+                                        "expected a (J, ref) pair or a dict with J, ref, C, "
+                                        "lower, upper");
       }
       Js.push_back(arg::matrix(pair[0], level + "J"));
       refs.push_back(arg::vector(pair[1], level + "ref"));
+      Cs.emplace_back();
+      lowers.emplace_back();
+      uppers.emplace_back();
+      has_J.push_back(true);
       if (nv < 0) nv = Js.back().cols();
     }
     if (nv < 0) {
       throw smoothstack::InvalidInput(
           "an empty list of levels needs nv (use HierarchicalSolver(nv))");
     }
+    for (std::size_t i = 0; i < Js.size(); ++i) {
+      if (!has_J[i]) Js[i].resize(0, nv);
+      if (Cs[i].rows() == 0) Cs[i].resize(0, nv);
+    }
+  }
+
+  // A dict level; returns whether it has J.
+  bool readDict(nb::dict d, const std::string& level) {
+    static const char* const keys[] = {"J", "ref", "C", "lower", "upper"};
+    for (auto [key, value] : d) {
+      const std::string k = nb::isinstance<nb::str>(key) ? nb::cast<std::string>(key) : "";
+      if (std::find(std::begin(keys), std::end(keys), k) == std::end(keys)) {
+        throw smoothstack::InvalidInput(level + "unknown key " + nb::repr(key).c_str() +
+                                        " (a level has J, ref, C, lower, upper)");
+      }
+    }
+    const bool J = d.contains("J"), ref = d.contains("ref"), C = d.contains("C");
+    const bool lo = d.contains("lower"), hi = d.contains("upper");
+    if (J != ref) throw smoothstack::InvalidInput(level + "J and ref go together");
+    if (C != (lo || hi)) {
+      throw smoothstack::InvalidInput(level + "C goes with lower and/or upper");
+    }
+    if (!J && !C) throw smoothstack::InvalidInput(level + "a level needs J and ref, or C");
+    Js.push_back(J ? arg::matrix(d["J"], level + "J") : MatrixXd());
+    refs.push_back(J ? arg::vector(d["ref"], level + "ref") : VectorXd());
+    Cs.push_back(C ? arg::matrix(d["C"], level + "C") : MatrixXd());
+    const Index m = Cs.back().rows();
+    const double inf = std::numeric_limits<double>::infinity();
+    lowers.push_back(lo && !d["lower"].is_none() ? arg::vector(d["lower"], level + "lower")
+                                                 : VectorXd::Constant(m, -inf));
+    uppers.push_back(hi && !d["upper"].is_none() ? arg::vector(d["upper"], level + "upper")
+                                                 : VectorXd::Constant(m, inf));
+    if (nv < 0) nv = J ? Js.back().cols() : Cs.back().cols();
+    inequalities = inequalities || m > 0;
+    return J;
+  }
+
+  // The baselines have no inequality rows.
+  void equalitiesOnly(const char* who) const {
+    if (inequalities) {
+      throw smoothstack::InvalidInput(std::string(who) +
+                                      " takes equality levels only (no C, lower, upper)");
+    }
+  }
+
+  std::vector<smoothstack::InequalityRef> inequalityRefs() const {
+    std::vector<smoothstack::InequalityRef> out;
+    out.reserve(Cs.size());
+    for (std::size_t i = 0; i < Cs.size(); ++i) out.push_back({Cs[i], lowers[i], uppers[i]});
+    return out;
   }
 
   // One damping per level: None -> fallback; a number for all; or one number per level, each
@@ -100,9 +168,10 @@ VectorXd solveLevels(HierarchicalSolver& solver, const Levels& levels,
                      arg::OptionalArray upper) {
   // The arguments are read with the GIL, the solve runs without it (bindings.hpp, "GIL").
   const auto refs = levels.refsFor(dampings);
+  const auto inequalities = levels.inequalityRefs();
   if (lower.h.is_none() && upper.h.is_none()) {
     nb::gil_scoped_release r;
-    return solver.solve(refs);
+    return levels.inequalities ? solver.solve(refs, inequalities) : solver.solve(refs);
   }
   const double inf = std::numeric_limits<double>::infinity();
   const VectorXd lo =
@@ -110,7 +179,8 @@ VectorXd solveLevels(HierarchicalSolver& solver, const Levels& levels,
   const VectorXd hi =
       upper.h.is_none() ? VectorXd::Constant(solver.nv(), inf) : arg::vector(upper.h, "upper");
   nb::gil_scoped_release r;
-  return solver.solve(refs, lo, hi);
+  return levels.inequalities ? solver.solve(refs, inequalities, lo, hi)
+                             : solver.solve(refs, lo, hi);
 }
 
 HierarchicalSolver makeSolver(Index nv, double damping, arg::OptionalArray weight,
@@ -132,10 +202,31 @@ void init_solver(nb::module_& m) {
   m.attr("MAX_VARIABLES") = smoothstack::kMaxVariables;
   m.attr("MAX_TASK_ROWS") = smoothstack::kMaxTaskRows;
 
+  nb::class_<smoothstack::InequalityDiagnostics>(
+      m, "InequalityDiagnostics", "Per-level result of a solve with inequality rows.")
+      .def_ro("violation", &smoothstack::InequalityDiagnostics::violation,
+              "||v||: the level's least violation of its inequality rows (0: all satisfied).")
+      .def_ro("active", &smoothstack::InequalityDiagnostics::active,
+              "The level's inequality rows held at a bound at the solution.")
+      .def_ro("iterations", &smoothstack::InequalityDiagnostics::iterations,
+              "Active-set iterations of the level's solve.")
+      .def_ro("converged", &smoothstack::InequalityDiagnostics::converged,
+              "False: the level stopped at its anti-cycling cap (feasible, not optimal).")
+      .def(
+          "__repr__",
+          [](const smoothstack::InequalityDiagnostics& d) {
+            return "InequalityDiagnostics(violation=" + std::to_string(d.violation) +
+                   ", active=" + std::to_string(d.active) +
+                   ", iterations=" + std::to_string(d.iterations) +
+                   ", converged=" + (d.converged ? "True" : "False") + ")";
+          },
+          "InequalityDiagnostics(violation=..., active=..., iterations=..., converged=...).");
   nb::class_<LevelDiagnostics>(m, "LevelDiagnostics", "Per-level result of a solve.")
       .def_ro("rank", &LevelDiagnostics::rank, "Rank of the projected Jacobian J_i P_{i-1}.")
       .def_ro("residual", &LevelDiagnostics::residual,
               "||J_i qdot - ref_i|| for the final qdot (the level's units per s).")
+      .def_ro("violation", &LevelDiagnostics::violation,
+              "||v|| of the level's inequality rows for the final qdot (0: none or satisfied).")
       .def_ro("nullspace_dim", &LevelDiagnostics::nullspace_dim,
               "Dimension of the null space left after the level.")
       .def(
@@ -143,9 +234,10 @@ void init_solver(nb::module_& m) {
           [](const LevelDiagnostics& d) {
             return "LevelDiagnostics(rank=" + std::to_string(d.rank) +
                    ", residual=" + std::to_string(d.residual) +
-                   ", nullspace_dim=" + std::to_string(d.nullspace_dim) + ")";
+                   ", nullspace_dim=" + std::to_string(d.nullspace_dim) +
+                   ", violation=" + std::to_string(d.violation) + ")";
           },
-          "LevelDiagnostics(rank=..., residual=..., nullspace_dim=...).");
+          "LevelDiagnostics(rank=..., residual=..., nullspace_dim=..., violation=...).");
 
   using smoothstack::SolverOptions;
   const SolverOptions defaults;
@@ -210,8 +302,17 @@ void init_solver(nb::module_& m) {
           "(warm-started from the last bounded solve); then the minimum norm under the box. "
           "Undamped, the lexicographic optimum. See saturation for the variables held and "
           "their multipliers.\n\n"
+          "A level may also hold inequality rows lower_i <= C_i qdot <= upper_i (a dict with "
+          "'C', 'lower' and/or 'upper', with or without 'J' and 'ref'). Each level then "
+          "minimises 1/2 ||J qdot - ref||^2 + 1/2 ||v||^2 (+ damping) subject to lower_i <= "
+          "C_i qdot - v <= upper_i and what the levels above fixed: their J qdot, and their "
+          "inequality rows within the violation v they reached (a row satisfied above stays "
+          "satisfied). An infeasible inequality level gets its least violation; the levels "
+          "below still run (Kanoun, Lamiraux, Wieber 2011). See inequality_diagnostics.\n\n"
           "Args:\n"
-          "    levels: Sequence of (J, ref) with J of shape (m_i, nv), ref (m_i,).\n"
+          "    levels: Sequence of (J, ref) with J of shape (m_i, nv), ref (m_i,), or dicts "
+          "with keys J, ref, C (p_i, nv), lower (p_i,) and upper (p_i,) (-inf/inf or a "
+          "missing side: unbounded).\n"
           "    damping: Overrides the solver's damping, globally or one value per level.\n"
           "    lower: Lower bounds (nv,) on qdot [rad/s or m/s], -inf for none; None: none.\n"
           "    upper: Upper bounds (nv,), inf for none; None: none.\n\n"
@@ -221,6 +322,10 @@ void init_solver(nb::module_& m) {
           "computed.")
       .def_prop_ro("diagnostics", &HierarchicalSolver::diagnostics,
                    "Per level of the last solve: rank, residual, nullspace_dim.")
+      .def_prop_ro("inequality_diagnostics", &HierarchicalSolver::inequalityDiagnostics,
+                   "Per level of the last solve with inequality rows (empty after any other): "
+                   "violation (||v||, the level's least violation of its rows), active (its "
+                   "rows held at a bound), iterations, converged.")
       .def_prop_ro("saturation", &HierarchicalSolver::saturation,
                    "Variables held at a bound by the last solve (empty after an unbounded "
                    "one). Each Saturation has joint, side ('lower' or 'upper'), value (the "
@@ -262,6 +367,7 @@ void init_solver(nb::module_& m) {
       "solve_weighted",
       [](arg::Any levels, arg::Real epsilon) {
         const Levels in(levels.h, -1);
+        in.equalitiesOnly("solve_weighted");
         return smoothstack::solveWeighted(in.refsFor({}), in.nv, arg::real(epsilon, "epsilon"));
       },
       "levels"_a, "epsilon"_a,
@@ -276,6 +382,7 @@ void init_solver(nb::module_& m) {
       "solve_activation",
       [](arg::Any levels, arg::Array activation, arg::Real damping) {
         const Levels in(levels.h, -1);
+        in.equalitiesOnly("solve_activation");
         const VectorXd weights = arg::vector(activation, "activation");
         return smoothstack::solveActivation(
             in.refsFor({}), in.nv,

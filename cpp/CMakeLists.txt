@@ -35,9 +35,10 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
 set(SMOOTHSTACK_CORE_SOURCES src/cascade.cpp src/cascade_multipliers.cpp src/bounded_level.cpp
-  src/solver.cpp src/compaction.cpp src/limits.cpp src/baselines.cpp src/profile.cpp src/task.cpp
+  src/solver.cpp src/inequality_cascade.cpp src/compaction.cpp src/limits.cpp src/baselines.cpp src/profile.cpp src/task.cpp
   src/stack/stack.cpp src/stack/step.cpp src/stack/schedule.cpp src/stack/blend.cpp
-  src/stack/evaluate.cpp src/stack/evaluate_bounded.cpp src/stack/compatibility.cpp
+  src/stack/evaluate.cpp src/stack/evaluate_bounded.cpp src/stack/evaluate_inequality.cpp
+  src/stack/compatibility.cpp
   src/stack/names.cpp)
 set(SMOOTHSTACK_ROBOT_SOURCES src/robot.cpp src/tasks/robot_task.cpp src/tasks/frame_task.cpp
   src/tasks/relative_frame_task.cpp src/tasks/joint_task.cpp src/tasks/posture_task.cpp
@@ -46,7 +47,7 @@ set(SMOOTHSTACK_ROBOT_SOURCES src/robot.cpp src/tasks/robot_task.cpp src/tasks/f
   src/tasks/frame_acceleration_task.cpp src/tasks/relative_frame_acceleration_task.cpp
   src/tasks/com_acceleration_task.cpp
   src/tasks/posture_acceleration_task.cpp src/tasks/force_regularisation_task.cpp
-  src/control_cycle.cpp src/collision.cpp)
+  src/control_cycle.cpp src/collision.cpp src/tasks/collision_task.cpp)
 
 function(smoothstack_warnings target)
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
@@ -115,7 +116,8 @@ if(SMOOTHSTACK_BUILD_TESTS)
   include(GoogleTest)
   add_executable(smoothstack_tests tests/test_solver.cpp tests/test_stack.cpp tests/test_limits.cpp
     tests/test_compaction.cpp
-    tests/test_stack_limits.cpp tests/test_stack_replace.cpp)
+    tests/test_stack_limits.cpp tests/test_stack_replace.cpp tests/test_inequality.cpp
+    tests/test_stack_inequality.cpp)
   target_link_libraries(smoothstack_tests PRIVATE smoothstack::core GTest::gtest GTest::gtest_main)
   gtest_discover_tests(smoothstack_tests)
   # The allocation test compiles the libraries again with Eigen's runtime malloc guard on, and

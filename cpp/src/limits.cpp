@@ -66,22 +66,28 @@ void velocityBounds(const JointLimits& limits, const LimitOptions& options,
   }
 }
 
+void validateBoundValues(const Eigen::Ref<const VectorXd>& lower,
+                         const Eigen::Ref<const VectorXd>& upper, const std::string& where) {
+  for (Index i = 0; i < lower.size(); ++i) {
+    const std::string at = " at index " + std::to_string(i);
+    if (std::isnan(lower(i)) || std::isnan(upper(i)))
+      throw InvalidInput(where + "bounds contain NaN" + at);
+    if (lower(i) == kInf) throw InvalidInput(where + "lower bound is +inf" + at);
+    if (upper(i) == -kInf) throw InvalidInput(where + "upper bound is -inf" + at);
+    if (lower(i) > upper(i)) {
+      throw InvalidInput(where + "lower bound " + std::to_string(lower(i)) + " > upper bound " +
+                         std::to_string(upper(i)) + at);
+    }
+  }
+}
+
 void validateBounds(const Eigen::Ref<const VectorXd>& lower,
                     const Eigen::Ref<const VectorXd>& upper, Index nv) {
   if (lower.size() != nv || upper.size() != nv) {
     throw InvalidInput("bounds must have nv = " + std::to_string(nv) + " entries, got lower " +
                        std::to_string(lower.size()) + " and upper " + std::to_string(upper.size()));
   }
-  for (Index i = 0; i < nv; ++i) {
-    const std::string at = " at index " + std::to_string(i);
-    if (std::isnan(lower(i)) || std::isnan(upper(i))) throw InvalidInput("bounds contain NaN" + at);
-    if (lower(i) == kInf) throw InvalidInput("lower bound is +inf" + at);
-    if (upper(i) == -kInf) throw InvalidInput("upper bound is -inf" + at);
-    if (lower(i) > upper(i)) {
-      throw InvalidInput("lower bound " + std::to_string(lower(i)) + " > upper bound " +
-                         std::to_string(upper(i)) + at);
-    }
-  }
+  validateBoundValues(lower, upper, "");
 }
 
 }  // namespace smoothstack

@@ -5,6 +5,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "smoothstack/errors.hpp"
@@ -99,9 +100,13 @@ void validateWeight(const MatrixXd& W, Index nv) {
 void HierarchicalSolver::setWeight(const MatrixXd& W) {
   validateWeight(W, nv_);
   cascade_.setMetric(W);
+  weight_factor_ = Eigen::LLT<MatrixXd>(W).matrixL();
 }
 
-void HierarchicalSolver::clearWeight() { cascade_.clearMetric(); }
+void HierarchicalSolver::clearWeight() {
+  cascade_.clearMetric();
+  weight_factor_.resize(0, 0);
+}
 
 void HierarchicalSolver::validate(const std::vector<LevelRef>& levels) {
   Index max_rows = 0;
@@ -136,6 +141,7 @@ void HierarchicalSolver::finish(const std::vector<LevelRef>& levels) {
 const VectorXd& HierarchicalSolver::solve(const std::vector<LevelRef>& levels) {
   validate(levels);
   bounded_ = false;
+  inequality_solved_ = false;
   cascade_.reset();
   addLevels(cascade_, levels);
   finish(levels);
@@ -151,6 +157,7 @@ const VectorXd& HierarchicalSolver::solve(const std::vector<LevelRef>& levels,
   lower_ = lower;
   upper_ = upper;
   bounded_ = true;
+  inequality_solved_ = false;
   active_set_.beginSolve();
   cascade_.setBox(&lower_, &upper_, &active_set_);
   cascade_.reset();
@@ -159,6 +166,70 @@ const VectorXd& HierarchicalSolver::solve(const std::vector<LevelRef>& levels,
   cascade_.setBox(nullptr, nullptr, nullptr);
   finish(levels);
   return cascade_.qdot();
+}
+
+namespace {
+bool anyRow(const std::vector<InequalityRef>& inequalities) {
+  return std::any_of(inequalities.begin(), inequalities.end(),
+                     [](const InequalityRef& r) { return r.C.rows() > 0; });
+}
+
+void validateInequalityLevels(const std::vector<LevelRef>& levels,
+                              const std::vector<InequalityRef>& inequalities, Index nv) {
+  if (inequalities.size() != levels.size()) {
+    throw InvalidInput("inequalities: " + std::to_string(inequalities.size()) + " entries for " +
+                       std::to_string(levels.size()) + " levels (one per level)");
+  }
+  for (std::size_t i = 0; i < inequalities.size(); ++i) {
+    validateInequalities(inequalities[i], nv, static_cast<Index>(i));
+  }
+}
+}  // namespace
+
+const VectorXd& HierarchicalSolver::solve(const std::vector<LevelRef>& levels,
+                                          const std::vector<InequalityRef>& inequalities) {
+  validate(levels);
+  validateInequalityLevels(levels, inequalities, nv_);
+  if (!anyRow(inequalities)) return solve(levels);
+  const VectorXd none = VectorXd::Constant(nv_, std::numeric_limits<double>::infinity());
+  return solveInequalities(levels, inequalities, -none, none);
+}
+
+const VectorXd& HierarchicalSolver::solve(const std::vector<LevelRef>& levels,
+                                          const std::vector<InequalityRef>& inequalities,
+                                          const Eigen::Ref<const VectorXd>& lower,
+                                          const Eigen::Ref<const VectorXd>& upper) {
+  validate(levels);
+  validateInequalityLevels(levels, inequalities, nv_);
+  validateBounds(lower, upper, nv_);
+  if (!anyRow(inequalities)) return solve(levels, lower, upper);
+  return solveInequalities(levels, inequalities, lower, upper);
+}
+
+const VectorXd& HierarchicalSolver::solveInequalities(
+    const std::vector<LevelRef>& levels, const std::vector<InequalityRef>& inequalities,
+    const VectorXd& lower, const VectorXd& upper) {
+  std::vector<double> dampings(levels.size());
+  for (std::size_t i = 0; i < levels.size(); ++i) {
+    dampings[i] = levels[i].damping >= 0.0 ? levels[i].damping : options_.damping;
+  }
+  if (inequality_.qdot().size() != nv_) inequality_.resize(nv_);
+  inequality_.setMetricFactor(weight_factor_.size() > 0 ? &weight_factor_ : nullptr);
+  bounded_ = false;
+  inequality_solved_ = true;
+  const VectorXd& qdot =
+      inequality_.solve(levels, inequalities, dampings, lower, upper, options_.rank_threshold);
+  for (std::size_t i = 0; i < levels.size(); ++i) {
+    diagnostics_[i].rank = inequality_.ranks()[i];
+    diagnostics_[i].nullspace_dim = inequality_.nullspaceDims()[i];
+    diagnostics_[i].residual = residualNorm(levels[i].J, levels[i].ref, qdot);
+  }
+  return qdot;
+}
+
+const std::vector<InequalityDiagnostics>& HierarchicalSolver::inequalityDiagnostics() const {
+  static const std::vector<InequalityDiagnostics> none;
+  return inequality_solved_ ? inequality_.diagnostics() : none;
 }
 
 const std::vector<Saturation>& HierarchicalSolver::saturation() const {

@@ -13,6 +13,7 @@
 #include "robots.hpp"
 #include "smoothstack/collision.hpp"
 #include "smoothstack/errors.hpp"
+#include "smoothstack/tasks/collision_task.hpp"
 
 using namespace smoothstack;
 
@@ -320,4 +321,80 @@ TEST(Collision, BadInputThrowsAndChangesNothing) {
   CollisionDescription bad_srdf = ur5Description(false);
   bad_srdf.srdf = "/no/such.srdf";
   EXPECT_THROW(CollisionModel(robot, bad_srdf), InvalidInput);
+}
+
+// CollisionTask: the model's rows as its inequality rows, the free rows after them, the closest
+// pairs kept when they overflow the capacity, bad settings refused.
+TEST(CollisionTask, ItsRowsAreTheModelsClosestFirstWhenTheyOverflow) {
+  auto robot = test::ur5();
+  auto m = std::make_shared<CollisionModel>(robot, ur5Description(false));
+  addEveryShape(*m);
+  const double safety = 0.01, influence = 0.6, gain = 0.5;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    robot->update(test::randomState(*robot, seed).q);
+    m->compute(influence);
+    const Index n = m->rows(safety, influence, gain);
+    ASSERT_GT(n, 2);
+    const MatrixXd C = m->rowMatrix();
+    const VectorXd lower = m->rowLower();
+    const std::vector<std::size_t> pairs = m->rowPairs();
+    for (Index capacity : {n + 3, n - 2}) {
+      CollisionTask t("c", robot, m, capacity, safety, influence, gain);
+      t.update(0.0);
+      validateTaskInequalities(t);
+      EXPECT_EQ(t.pairsInReach(), n);
+      const Index used = std::min(n, capacity);
+      ASSERT_EQ(static_cast<Index>(t.rowPairs().size()), used);
+      // The rows kept: the lowest bounds (the closest pairs), in pair order.
+      std::vector<double> sorted(lower.data(), lower.data() + n);
+      std::sort(sorted.begin(), sorted.end());
+      for (Index k = 0; k < used; ++k) {
+        const auto it = std::find(pairs.begin(), pairs.end(), t.rowPairs()[k]);
+        ASSERT_NE(it, pairs.end());
+        const Index i = it - pairs.begin();
+        EXPECT_TRUE(t.inequalityMatrix().row(k).isApprox(C.row(i)));
+        // The damper's bound -gain r made -gain r / (1 - r): the same at d_s, -inf at entry.
+        const double r = -lower(i) / gain;
+        EXPECT_NEAR(t.inequalityLower()(k), -gain * r / (1.0 - r), 1e-12 * (1.0 + 1.0 / (1.0 - r)));
+        EXPECT_LE(t.inequalityLower()(k), lower(i) + 1e-15);
+        EXPECT_LE(lower(i), sorted[static_cast<std::size_t>(used - 1)]);
+        if (k > 0) EXPECT_LT(t.rowPairs()[k - 1], t.rowPairs()[k]);
+      }
+      for (Index k = used; k < capacity; ++k) {
+        EXPECT_TRUE(t.inequalityMatrix().row(k).isZero());
+        EXPECT_EQ(t.inequalityLower()(k), -INFINITY);
+        EXPECT_EQ(t.inequalityUpper()(k), INFINITY);
+      }
+      double smallest = INFINITY;
+      for (const PairDistance& d : m->distances()) smallest = std::min(smallest, d.distance);
+      EXPECT_EQ(t.smallestDistance(), smallest);
+    }
+  }
+  // The pairs taken: self pairs only, obstacle pairs only; together, all of them.
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    robot->update(test::randomState(*robot, seed).q);
+    CollisionTask all("all", robot, m, 64, safety, influence, gain, CollisionPairs::All);
+    CollisionTask self("self", robot, m, 64, safety, influence, gain, CollisionPairs::Self);
+    CollisionTask world("world", robot, m, 64, safety, influence, gain, CollisionPairs::Obstacles);
+    all.update(0.0);
+    self.update(0.0);
+    world.update(0.0);
+    EXPECT_EQ(self.pairsInReach() + world.pairsInReach(), all.pairsInReach());
+    EXPECT_GT(world.pairsInReach(), 0);
+    for (std::size_t p : self.rowPairs()) EXPECT_LT(m->pairs()[p].second, m->robotGeometryCount());
+    for (std::size_t p : world.rowPairs()) EXPECT_GE(m->pairs()[p].second, m->robotGeometryCount());
+    EXPECT_EQ(std::min(self.smallestDistance(), world.smallestDistance()), all.smallestDistance());
+  }
+  EXPECT_EQ(collisionPairsFromString("obstacles"), CollisionPairs::Obstacles);
+  EXPECT_THROW(collisionPairsFromString("world"), InvalidInput);
+  auto other = test::ur5();
+  EXPECT_THROW(CollisionTask("c", other, m, 4), InvalidInput);
+  EXPECT_THROW(CollisionTask("c", robot, nullptr, 4), InvalidInput);
+  EXPECT_THROW(CollisionTask("c", robot, m, 0), InvalidInput);
+  EXPECT_THROW(CollisionTask("c", robot, m, 4, 0.1, 0.05), InvalidInput);
+  EXPECT_THROW(CollisionTask("c", robot, m, 4, 0.01, 0.05, -1.0), InvalidInput);
+  EXPECT_THROW(CollisionTask("c", robot, m, 4, std::nan(""), 0.05), InvalidInput);
+  CollisionTask t("c", robot, m, 4);
+  EXPECT_THROW(t.setSettings(0.0, 0.0, 1.0), InvalidInput);
+  EXPECT_EQ(t.influence(), 0.05);
 }

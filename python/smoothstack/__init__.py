@@ -41,6 +41,7 @@ _CORE = (
     "solve_activation",
     "HierarchicalSolver",
     "LevelDiagnostics",
+    "InequalityDiagnostics",
     "Saturation",
     "BlendLaw",
     "BlendLevel",
@@ -57,6 +58,7 @@ _CORE = (
     "PostureAccelerationTask",
     "ForceRegularisationTask",
     "CollisionModel",
+    "CollisionTask",
     "PairDistance",
 )
 _LAZY.update(dict.fromkeys(_CORE, "._core"))

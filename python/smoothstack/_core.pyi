@@ -102,6 +102,34 @@ MAX_VARIABLES: int = 2048
 
 MAX_TASK_ROWS: int = 1024
 
+class InequalityDiagnostics:
+    """Per-level result of a solve with inequality rows."""
+
+    @property
+    def violation(self) -> float:
+        """
+        ||v||: the level's least violation of its inequality rows (0: all satisfied).
+        """
+
+    @property
+    def active(self) -> int:
+        """The level's inequality rows held at a bound at the solution."""
+
+    @property
+    def iterations(self) -> int:
+        """Active-set iterations of the level's solve."""
+
+    @property
+    def converged(self) -> bool:
+        """
+        False: the level stopped at its anti-cycling cap (feasible, not optimal).
+        """
+
+    def __repr__(self) -> str:
+        """
+        InequalityDiagnostics(violation=..., active=..., iterations=..., converged=...).
+        """
+
 class LevelDiagnostics:
     """Per-level result of a solve."""
 
@@ -114,11 +142,19 @@ class LevelDiagnostics:
         """||J_i qdot - ref_i|| for the final qdot (the level's units per s)."""
 
     @property
+    def violation(self) -> float:
+        """
+        ||v|| of the level's inequality rows for the final qdot (0: none or satisfied).
+        """
+
+    @property
     def nullspace_dim(self) -> int:
         """Dimension of the null space left after the level."""
 
     def __repr__(self) -> str:
-        """LevelDiagnostics(rank=..., residual=..., nullspace_dim=...)."""
+        """
+        LevelDiagnostics(rank=..., residual=..., nullspace_dim=..., violation=...).
+        """
 
 class SolverOptions:
     """
@@ -180,8 +216,10 @@ class HierarchicalSolver:
 
         With bounds, the box lower <= qdot <= upper is level 0, strict, above every level. Each level is then its least squares (damped: 1/2 ||J qdot - ref||^2 + damping/2 ||qdot - qdot_above||^2) under the box, in the affine set the levels above leave (each keeps the J qdot it reached), solved with a primal active set per level (warm-started from the last bounded solve); then the minimum norm under the box. Undamped, the lexicographic optimum. See saturation for the variables held and their multipliers.
 
+        A level may also hold inequality rows lower_i <= C_i qdot <= upper_i (a dict with 'C', 'lower' and/or 'upper', with or without 'J' and 'ref'). Each level then minimises 1/2 ||J qdot - ref||^2 + 1/2 ||v||^2 (+ damping) subject to lower_i <= C_i qdot - v <= upper_i and what the levels above fixed: their J qdot, and their inequality rows within the violation v they reached (a row satisfied above stays satisfied). An infeasible inequality level gets its least violation; the levels below still run (Kanoun, Lamiraux, Wieber 2011). See inequality_diagnostics.
+
         Args:
-            levels: Sequence of (J, ref) with J of shape (m_i, nv), ref (m_i,).
+            levels: Sequence of (J, ref) with J of shape (m_i, nv), ref (m_i,), or dicts with keys J, ref, C (p_i, nv), lower (p_i,) and upper (p_i,) (-inf/inf or a missing side: unbounded).
             damping: Overrides the solver's damping, globally or one value per level.
             lower: Lower bounds (nv,) on qdot [rad/s or m/s], -inf for none; None: none.
             upper: Upper bounds (nv,), inf for none; None: none.
@@ -196,6 +234,12 @@ class HierarchicalSolver:
     @property
     def diagnostics(self) -> list[LevelDiagnostics]:
         """Per level of the last solve: rank, residual, nullspace_dim."""
+
+    @property
+    def inequality_diagnostics(self) -> list[InequalityDiagnostics]:
+        """
+        Per level of the last solve with inequality rows (empty after any other): violation (||v||, the level's least violation of its rows), active (its rows held at a bound), iterations, converged.
+        """
 
     @property
     def saturation(self) -> list[Saturation]:
@@ -289,6 +333,28 @@ class Task:
     def ref(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
         """Current reference e_dot* (dim,), a copy (the task's units per s)."""
 
+    @property
+    def inequality_dim(self) -> int:
+        """
+        Number of inequality rows lower <= C qdot <= upper (0: an equality task).
+        """
+
+    @property
+    def C(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:
+        """Current inequality matrix (inequality_dim, nv), a copy."""
+
+    @property
+    def lower(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        Current lower bounds of C qdot (inequality_dim,), -inf where none, a copy.
+        """
+
+    @property
+    def upper(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        Current upper bounds of C qdot (inequality_dim,), +inf where none, a copy.
+        """
+
 class LinearTask(Task):
     """
     A task with a Jacobian J (dim, nv) and a reference e_dot* (dim,) that you set.
@@ -296,17 +362,22 @@ class LinearTask(Task):
     For Jacobians computed outside smoothstack, and for tests. The shapes are fixed at construction; set() changes both at once (validated first: on error nothing changes).
     """
 
-    def __init__(self, name: str, J: ArrayLike, ref: ArrayLike) -> None:
+    def __init__(self, name: str, J: ArrayLike | None = None, ref: ArrayLike | None = None, *, C: ArrayLike | None = None, lower: ArrayLike | None = None, upper: ArrayLike | None = None) -> None:
         """
-        A task with Jacobian J (dim, nv) and reference ref (dim,).
+        A task with Jacobian J (dim, nv) and reference ref (dim,), and optionally inequality rows lower <= C qdot <= upper on the same level.
+
+        The level minimises ||J qdot - ref||^2 plus its violation of the inequality rows squared; the levels below keep what it reaches (a row it satisfies stays satisfied).
 
         Args:
             name: Unique name in a stack, a non-empty str.
-            J: Jacobian, shape (dim, nv), dim <= MAX_TASK_ROWS (1024) and nv <= MAX_VARIABLES (2048).
+            J: Jacobian, shape (dim, nv), dim <= MAX_TASK_ROWS (1024) and nv <= MAX_VARIABLES (2048); None (with ref None) for a task of inequality rows only.
             ref: Reference velocity e_dot* of the task, shape (dim,).
+            C: Inequality rows, shape (m, nv), or None.
+            lower: Lower bounds of C qdot (m,), -inf for none; None: -inf everywhere.
+            upper: Upper bounds of C qdot (m,), +inf for none; None: +inf everywhere.
 
         Raises:
-            InvalidInputError: a name that is not a non-empty str, J or ref not numeric arrays (strings refused), of the wrong shapes or sizes, or with NaN/Inf.
+            InvalidInputError: a name that is not a non-empty str, arrays that are not numeric (strings refused), of the wrong shapes or sizes, J or C with NaN/Inf, a NaN bound, lower > upper, lower = +inf or upper = -inf, bounds without C, or no row at all.
         """
 
     @property
@@ -330,8 +401,18 @@ class LinearTask(Task):
     def set(self, J: ArrayLike, ref: ArrayLike) -> None:
         """Sets J and ref together (validated first: on error nothing changes)."""
 
+    def set_inequalities(self, C: ArrayLike, lower: ArrayLike, upper: ArrayLike) -> None:
+        """
+        Sets the inequality rows (the shapes of construction), validated first: on error nothing changes.
+        """
+
+    def set_bounds(self, lower: ArrayLike, upper: ArrayLike) -> None:
+        """
+        Sets the bounds of the inequality rows (C stays), validated first: on error nothing changes.
+        """
+
     def __repr__(self) -> str:
-        """LinearTask('name', dim=..., nv=...)."""
+        """LinearTask('name', dim=..., nv=...[, inequality_dim=...])."""
 
 class Profile(enum.StrEnum):
     """Time profile alpha(s) of a transition, s in [0, 1]."""
@@ -1954,4 +2035,64 @@ class CollisionModel:
     def rows(self, safety: float, influence: float, gain: float) -> tuple[Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], list[tuple[str, str]]]:
         """
         The damper rows of the last compute()'s pairs closer than `influence`: (C (k, nv), lower (k,) m/s, the pairs' names), for C qdot >= lower.
+        """
+
+class CollisionTask(Task):
+    """
+    Collision avoidance as a task of inequality rows: at each step, one velocity-damper row per pair of the collision model within `influence` (m),
+
+        n^T (J2(p2) - J1(p1)) qdot >= -gain (d - safety) / (influence - safety)   [m/s],
+
+    0 at d = safety, -gain at d = influence. The task has `capacity` rows; the pairs in reach fill them in pair order, the rest are free rows (never active); with more pairs in reach than rows, the closest are kept. Put it above the tasks it must override (level 0 or just below the robot's limits). A pair enters at d = influence with the bound -gain: it enters inactive (the law continuous) while it approaches slower than `gain` there.
+    """
+
+    def __init__(self, name: str, robot: Robot, collision: object, capacity: int = 16, safety: float = 0.01, influence: float = 0.05, gain: float = 0.5, pairs: str = 'all') -> None:
+        """
+        Args:
+            name: Unique name in a stack.
+            robot: The smoothstack.Robot the model was made for (the stack updates it).
+            collision: A smoothstack.CollisionModel of that robot (its obstacles may move).
+            capacity: Rows of the task (pairs in reach at once), >= 1.
+            safety: Distance d_s kept [m].
+            influence: Distance d_i where a pair's row appears [m], > safety.
+            gain: Approach speed allowed at d_i [m/s], >= 0.
+            pairs: The model's pairs taken: 'all', 'self' (self-collision) or 'obstacles'.
+
+        Raises:
+            InvalidInputError: a model of another robot, or bad settings.
+        """
+
+    @property
+    def pairs(self) -> str:
+        """The pairs taken: 'all', 'self' or 'obstacles'."""
+
+    @property
+    def safety(self) -> float:
+        """d_s [m]."""
+
+    @property
+    def influence(self) -> float:
+        """d_i [m]."""
+
+    @property
+    def gain(self) -> float:
+        """Approach speed allowed at d_i [m/s]."""
+
+    def set_settings(self, safety: float, influence: float, gain: float) -> None:
+        """Sets the three, validated first."""
+
+    @property
+    def pairs_in_reach(self) -> int:
+        """Pairs within influence at the last step (rows used: at most capacity)."""
+
+    @property
+    def smallest_distance(self) -> float:
+        """
+        The smallest distance over the pairs in reach at the last step [m] (inf: none in reach).
+        """
+
+    @property
+    def row_pairs(self) -> list[tuple[str, str]]:
+        """
+        The pair (first, second geometry names) of each row used at the last step.
         """

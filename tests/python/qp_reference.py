@@ -18,10 +18,12 @@ After the last level, the minimum norm ``1/2 ||x||^2`` under the same constraint
 last level, eq. 6 of Keith et al.). ``delta_k`` is the level's damping (eq. 7-8): with it the
 level's step is the damped least squares in the affine set the levels above leave.
 
-Nothing here calls smoothstack. The QP solver's answers are polished: with the rows ProxQP's
-multipliers hold as equalities, the level is solved again exactly (its KKT system, in numpy), so
-that the reference is accurate to about 1e-10 rather than ProxQP's tolerance; a level it cannot
-solve fails loudly.
+Nothing here calls smoothstack. The QP solver's answers are polished and certified: with the
+rows ProxQP's multipliers hold as equalities, the level is solved again exactly (its KKT system,
+in numpy), and the point is accepted only when it is feasible and multipliers of the right signs
+exist for it (non-negative least squares, so that degenerate vertices are certified too); a set
+that fails is corrected row by row, and a level that cannot be certified fails loudly. The
+reference is then accurate to about 1e-10 rather than ProxQP's tolerance.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import proxsuite
+import scipy.optimize
 
 INF = np.inf
 FEAS = 1e-9  # constraint satisfaction after polishing (scaled by the row's size)
@@ -104,6 +107,18 @@ def _row_basis(E: np.ndarray) -> np.ndarray:
     return Vt[:rank]
 
 
+def _certified(
+    grad: np.ndarray, K: np.ndarray, side: np.ndarray, fixed: np.ndarray, tol: float = 1e-9
+) -> bool:
+    """Whether multipliers of the right signs exist: grad + K^T mu = 0 with mu >= 0 on rows
+    held at their upper bound (side 1), mu <= 0 at their lower bound (side -1), either sign on
+    equality rows. Non-negative least squares, so that dependent held rows (a degenerate
+    vertex, where the minimum-norm multipliers may have the wrong signs) are certified too."""
+    B = np.hstack([K.T * side, -K[fixed].T * side[fixed]])
+    lam, residual = scipy.optimize.nnls(B, -grad)
+    return residual <= tol * (1.0 + np.abs(grad).max(initial=0.0) + np.abs(B).max(initial=0.0))
+
+
 def _solve_level(H, g, E, G, lo, hi, x0, through):
     """min 1/2 z^T H z + g^T z s.t. E z = E through, lo <= G z <= hi: ProxQP, then polished.
 
@@ -155,28 +170,45 @@ def _solve_level(H, g, E, G, lo, hi, x0, through):
         return bool(np.all(gw >= loy - tol) and np.all(gw <= hiy + tol))
 
     # Polish: the rows ProxQP's multipliers hold become equalities and the KKT system is solved
-    # exactly (least squares: Hy may be singular on their null space); a row the exact point
-    # violates joins them. Exact for that set, it is the optimum if it is feasible (the
-    # multipliers' signs are ProxQP's, which solved the problem with them).
+    # exactly (least squares: Hy may be singular on their null space). The point is accepted
+    # only if it is certified: feasible, and every held row's multiplier of the right sign (the
+    # KKT conditions of a convex QP, so it is then the optimum). Otherwise the set is corrected
+    # (a row the exact point violates joins it; a row whose multiplier has the wrong sign
+    # leaves it) and solved again; a set that cannot be certified fails loudly.
     lam_tol = 1e-7 * (1.0 + np.abs(zmul).max(initial=0.0))
     side = np.where(zmul < -lam_tol, -1, np.where(zmul > lam_tol, 1, 0))
-    side[(lo == hi) & np.isfinite(lo)] = -1
-    for _ in range(G.shape[0] + 1):
+    fixed = (lo == hi) & np.isfinite(lo)  # an equality row: held, multiplier of either sign
+    side[fixed] = -1
+    for _ in range(4 * G.shape[0] + 10):
         act = np.flatnonzero(side)
         K = Gy[act]
         k = np.where(side[act] < 0, loy[act], hiy[act])
         m = K.shape[0]
         kkt = np.block([[Hy, K.T], [K, np.zeros((m, m))]])
-        yp = np.linalg.lstsq(kkt, np.concatenate([-gy, k]), rcond=1e-13)[0][: Hy.shape[0]]
-        if feasible(yp):
+        sol = np.linalg.lstsq(kkt, np.concatenate([-gy, k]), rcond=1e-13)[0]
+        yp, mu = sol[: Hy.shape[0]], sol[Hy.shape[0] :]
+        if not feasible(yp):
+            gw = Gy @ yp
+            viol = np.maximum(loy - gw, 0.0) + np.maximum(gw - hiy, 0.0)
+            viol[act] = 0.0
+            i = int(np.argmax(viol))
+            side[i] = -1 if gw[i] < loy[i] else 1
+            continue
+        if m == 0 or _certified(Hy @ yp + gy, K, side[act], fixed[act]):
             return through + N @ yp
-        gw = Gy @ yp
-        viol = np.maximum(loy - gw, 0.0) + np.maximum(gw - hiy, 0.0)
-        viol[act] = 0.0
-        i = int(np.argmax(viol))
-        side[i] = -1 if gw[i] < loy[i] else 1
+        # Not certified: release the held row of most negative (minimum-norm) multiplier.
+        signed = mu * side[act]
+        signed[fixed[act]] = np.inf
+        side[act[int(np.argmin(signed))]] = 0
+    # The polish did not settle (dependent rows, a singular Hy): ProxQP's own point, if it is
+    # certified with the rows it holds to its tolerance.
     if solved and feasible(y):
-        return through + N @ y
+        gw = Gy @ y
+        near = 1e-7 * (1.0 + np.abs(gw))
+        side = np.where(np.abs(gw - loy) <= near, -1, np.where(np.abs(gw - hiy) <= near, 1, 0))
+        act = np.flatnonzero(side)
+        if _certified(Hy @ y + gy, Gy[act], side[act], fixed[act], tol=1e-6):
+            return through + N @ y
     raise AssertionError(f"the QP reference did not solve a level (ProxQP {res.info.status})")
 
 

@@ -45,6 +45,7 @@ struct LevelDiagnostics {
   Index rank = 0;           ///< rank of the projected Jacobian J_i P_{i-1}
   double residual = 0.0;    ///< ||J_i qdot - ref_i|| for the final qdot
   Index nullspace_dim = 0;  ///< dimension of the null space left after level i
+  double violation = 0.0;   ///< ||v|| of level i's inequality rows for the final qdot (0: none)
 };
 
 /// One level of a hierarchy, by reference (no copy).

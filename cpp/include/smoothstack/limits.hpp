@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "smoothstack/active_set.hpp"
@@ -67,5 +68,9 @@ void velocityBounds(const JointLimits& limits, const LimitOptions& options,
 /// lower = +inf or upper = -inf), and lower <= upper.
 void validateBounds(const Eigen::Ref<const VectorXd>& lower,
                     const Eigen::Ref<const VectorXd>& upper, Index nv);
+/// The same checks of the values alone (lower and upper of equal sizes); `where` prefixes the
+/// message.
+void validateBoundValues(const Eigen::Ref<const VectorXd>& lower,
+                         const Eigen::Ref<const VectorXd>& upper, const std::string& where);
 
 }  // namespace smoothstack

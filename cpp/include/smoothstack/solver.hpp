@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "smoothstack/cascade.hpp"
+#include "smoothstack/inequality_cascade.hpp"
 #include "smoothstack/limits.hpp"
 
 namespace smoothstack {
@@ -39,8 +40,22 @@ class HierarchicalSolver {
                         const Eigen::Ref<const VectorXd>& lower,
                         const Eigen::Ref<const VectorXd>& upper);
 
+  /// Levels with inequality rows as well: inequalities[i] (C with 0 rows: none) belongs to
+  /// levels[i] (J with 0 rows: a level of inequalities only). The lexicographic optimum of
+  /// inequality_cascade.hpp, under the box if given (+-inf: no bound). Validates everything
+  /// first. Without any inequality row it is the solve above (the fast path).
+  const VectorXd& solve(const std::vector<LevelRef>& levels,
+                        const std::vector<InequalityRef>& inequalities);
+  const VectorXd& solve(const std::vector<LevelRef>& levels,
+                        const std::vector<InequalityRef>& inequalities,
+                        const Eigen::Ref<const VectorXd>& lower,
+                        const Eigen::Ref<const VectorXd>& upper);
+
   const std::vector<LevelDiagnostics>& diagnostics() const { return diagnostics_; }
-  /// The variables held at a bound by the last solve (empty after an unbounded one).
+  /// Per level of the last solve with inequality rows (empty after any other solve).
+  const std::vector<InequalityDiagnostics>& inequalityDiagnostics() const;
+  /// The variables held at a bound by the last solve (empty after an unbounded one, and after
+  /// one with inequality rows: inequalityDiagnostics() reports those).
   const std::vector<Saturation>& saturation() const;
   /// The active set of the last bounded solve (its changes, passes, convergence).
   const ActiveSet& activeSet() const { return active_set_; }
@@ -50,6 +65,9 @@ class HierarchicalSolver {
   void validate(const std::vector<LevelRef>& levels);
   void addLevels(Cascade& c, const std::vector<LevelRef>& levels);
   void finish(const std::vector<LevelRef>& levels);
+  const VectorXd& solveInequalities(const std::vector<LevelRef>& levels,
+                                    const std::vector<InequalityRef>& inequalities,
+                                    const VectorXd& lower, const VectorXd& upper);
 
   Index nv_;
   SolverOptions options_;
@@ -57,6 +75,9 @@ class HierarchicalSolver {
   ActiveSet active_set_;
   VectorXd lower_, upper_;
   bool bounded_ = false;
+  InequalityCascade inequality_;
+  bool inequality_solved_ = false;  // the last solve had inequality rows
+  MatrixXd weight_factor_;          // L of W = L L^T, for inequality_ (0 x 0: no weight)
   std::vector<LevelDiagnostics> diagnostics_;
 };
 

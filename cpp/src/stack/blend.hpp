@@ -93,4 +93,47 @@ Transition* transitionOf(std::vector<Transition>& transitions, const Task* t);
 /// deactivating, 1 otherwise.
 double contributionWeight(const Transition* tr, Profile profile);
 
+// The laws of a blend, enumerated (the bounded and the inequality evaluators, Stack::blend()).
+
+// A choice both of whose alternatives count: it doubles the laws. Otherwise only the one
+// with a positive weight is taken (a tested swap shows both orders to the test).
+inline bool liveChoice(const BlendSlot& s, bool for_test) {
+  return (s.first_weight > 0.0 && s.second_weight > 0.0) || (for_test && s.test);
+}
+
+// The levels of one alternative that enter a law (a level scaled by 0 is none).
+template <class F>
+void forLevels(const std::vector<BlendLevel>& levels, std::size_t begin, std::size_t count, F f) {
+  for (std::size_t k = begin; k < begin + count; ++k) {
+    const BlendLevel& l = levels[k];
+    if (!l.second && !(l.scale > 0.0)) continue;
+    f(l);
+  }
+}
+
+// Calls f(bit, slot, second) for each choice slot, in order: the law index's bit for a live
+// choice (0 for the others) and whether law `law` takes its second alternative; f(0, slot,
+// false) for a plain slot.
+template <class F>
+void forSlots(const Blend& b, std::size_t law, bool for_test, F f) {
+  std::size_t bit = 1;
+  for (const BlendSlot& s : b.slots()) {
+    if (!s.choice) {
+      f(std::size_t{0}, s, false, 1.0);
+    } else if (liveChoice(s, for_test)) {
+      const bool second = (law & bit) != 0;
+      f(bit, s, second, second ? s.second_weight : s.first_weight);
+      bit <<= 1;
+    } else {
+      f(std::size_t{0}, s, !(s.first_weight > 0.0), 1.0);
+    }
+  }
+}
+
+inline std::size_t lawCount(const Blend& b, bool for_test) {
+  std::size_t n = 1;
+  for (const BlendSlot& s : b.slots()) n <<= s.choice && liveChoice(s, for_test) ? 1 : 0;
+  return n;
+}
+
 }  // namespace smoothstack::detail

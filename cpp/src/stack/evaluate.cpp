@@ -29,7 +29,9 @@ void StackImpl::evaluate() {
   if (diagnostics_.size() != blend_.reported().size()) {
     diagnostics_.resize(blend_.reported().size());
   }
-  if (bounded_) {
+  if (blendHasInequalities()) {
+    evaluateInequality();
+  } else if (bounded_) {
     // The verdict of the unbounded laws decides where no bound holds (the laws are then the
     // same); where one holds, the bounded laws of both orders must agree.
     if (checking && !direct) {

@@ -12,6 +12,7 @@
 
 #include "blend.hpp"
 #include "smoothstack/cascade.hpp"
+#include "smoothstack/inequality_cascade.hpp"
 #include "smoothstack/stack.hpp"
 
 namespace smoothstack::detail {
@@ -137,6 +138,9 @@ class StackImpl {
   // bounded
   void evaluateBounded();
   void buildLaws();
+  // inequalities (evaluate_inequality.cpp)
+  bool blendHasInequalities() const;
+  void evaluateInequality();
   // compatibility
   Verdict dampedVerdict(const BlendSlot& slot, bool bottom, const VectorXd& damped_first,
                         const VectorXd& damped_second);
@@ -222,6 +226,16 @@ class StackImpl {
   std::vector<ForkState> fork_states_;
   std::size_t heaviest_ = 0;
   bool any_saturated_ = false;
+  // The inequality evaluator's laws (a step whose blend holds inequality rows).
+  struct InequalityLaw {
+    double weight = 1.0;
+    std::vector<const BlendLevel*> levels;
+    std::vector<Index> ranks, nullspaces;
+    VectorXd qdot;
+  };
+  std::vector<InequalityLaw> inequality_laws_;
+  std::size_t inequality_law_count_ = 0;
+  InequalityCascade inequality_cascade_;
   Index changes_ = 0;
   std::vector<Saturation> saturation_;
 };

@@ -80,6 +80,12 @@ void StackImpl::checkNewTask(const TaskPtr& task) const {
     throw InvalidInput("task '" + task->name() + "': J has " + std::to_string(task->cols()) +
                        " columns, the stack has nv = " + std::to_string(nv_));
   }
+  if (task->inequalityRows() > 0 && options_.method == Method::Activation) {
+    // Eq. 15's activation weight scales a level's rows: it cannot fade an inequality in.
+    throw InvalidInput("task '" + task->name() +
+                       "' has inequality rows: the activation method cannot schedule them (use "
+                       "the blend method)");
+  }
   if (requestedIndex(task->name()) >= 0) {
     throw DuplicateTask("task '" + task->name() + "' is already in the stack");
   }

@@ -98,6 +98,7 @@ void StackImpl::validateTasks(const Eigen::Ref<const VectorXd>* q) {
     if (!J.allFinite() || !ref.allFinite()) {
       throw InvalidInput("task '" + t.name() + "': J or ref contains NaN or Inf");
     }
+    validateTaskInequalities(t);
   };
   for (auto& r : registry_) r.moved_kinematics = false;
   for (auto& r : processing_) r.moved_kinematics = false;

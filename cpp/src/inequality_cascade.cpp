@@ -1,0 +1,282 @@
+// InequalityCascade (inequality_cascade.hpp): the lexicographic hierarchy with inequality rows
+// at every level, one primal active set per level, dense.
+#include "smoothstack/inequality_cascade.hpp"
+
+#include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "smoothstack/errors.hpp"
+#include "smoothstack/limits.hpp"
+
+namespace smoothstack {
+
+namespace {
+
+constexpr double kUnbounded = std::numeric_limits<double>::infinity();
+
+// A basis of the null space of K (k x n), orthonormal; I for k = 0.
+MatrixXd nullspaceBasis(const MatrixXd& K, Index n, double threshold) {
+  if (K.rows() == 0) return MatrixXd::Identity(n, n);
+  Eigen::ColPivHouseholderQR<MatrixXd> qr(K.transpose());
+  qr.setThreshold(threshold);
+  const Index rank = qr.rank();
+  MatrixXd Q = qr.householderQ() * MatrixXd::Identity(n, n);
+  return Q.rightCols(n - rank);
+}
+
+Index rankOf(const MatrixXd& K, double threshold) {
+  if (K.rows() == 0 || K.cols() == 0) return 0;
+  Eigen::ColPivHouseholderQR<MatrixXd> qr(K);
+  qr.setThreshold(threshold);
+  return qr.rank();
+}
+
+// One level: min 1/2 ||M z - t||^2 subject to Ez z = Ez z0 and lo <= G z <= hi, from z = z0
+// feasible (the equality rows keep the values they have at z0).
+// `state` (one per row of G): 0 free, +1 held at hi, -1 held at lo; it starts empty (every row
+// free) and ends as the active set of the solution.
+struct LevelProblem {
+  const MatrixXd& M;
+  const VectorXd& t;
+  const MatrixXd& Ez;
+  const MatrixXd& G;
+  const VectorXd& lo;
+  const VectorXd& hi;
+};
+
+void solveActiveSet(const LevelProblem& pb, double threshold, VectorXd& z,
+                    std::vector<signed char>& state, InequalityDiagnostics& out) {
+  const Index nz = z.size();
+  const Index rG = pb.G.rows();
+  const Index rE = pb.Ez.rows();
+  state.assign(static_cast<std::size_t>(rG), 0);
+  VectorXd row_norm(rG);
+  for (Index i = 0; i < rG; ++i) row_norm(i) = pb.G.row(i).norm();
+  // Each iteration either adds a row (at most nz independent ones) or releases one with a
+  // negative multiplier, which strictly lowers the objective when the next step is not zero:
+  // the cap bounds what round-off could make cycle at a degenerate vertex.
+  const Index cap = 10 * (nz + rG) + 50;
+  out.converged = false;
+  Index it = 0;
+  std::vector<Index> held;
+  for (; it < cap; ++it) {
+    held.clear();
+    for (Index i = 0; i < rG; ++i)
+      if (state[static_cast<std::size_t>(i)] != 0) held.push_back(i);
+    const Index k = static_cast<Index>(held.size());
+    MatrixXd K(rE + k, nz);
+    if (rE > 0) K.topRows(rE) = pb.Ez;
+    for (Index j = 0; j < k; ++j) K.row(rE + j) = pb.G.row(held[static_cast<std::size_t>(j)]);
+
+    // The minimum-norm least-squares step in the null space of the held rows.
+    const MatrixXd N = nullspaceBasis(K, nz, threshold);
+    const VectorXd r = pb.M * z - pb.t;
+    VectorXd p = VectorXd::Zero(nz);
+    if (N.cols() > 0) {
+      // The threshold decides the rank in compute(): set before it.
+      Eigen::CompleteOrthogonalDecomposition<MatrixXd> cod;
+      cod.setThreshold(threshold);
+      cod.compute(pb.M * N);
+      p = -(N * cod.solve(r));
+    }
+
+    // Ratio test: the first free row the step would cross (lowest index on a tie).
+    double alpha = 1.0;
+    Index block = -1;
+    signed char side = 0;
+    const double pnorm = p.norm();
+    for (Index i = 0; i < rG && pnorm > 0.0; ++i) {
+      if (state[static_cast<std::size_t>(i)] != 0) continue;
+      const double s = pb.G.row(i).dot(p);
+      const double eps = 1e-13 * row_norm(i) * pnorm;
+      const double g = pb.G.row(i).dot(z);
+      double a = kUnbounded;
+      signed char sd = 0;
+      if (s > eps && pb.hi(i) < kUnbounded) {
+        a = std::max(0.0, (pb.hi(i) - g) / s);
+        sd = 1;
+      } else if (s < -eps && pb.lo(i) > -kUnbounded) {
+        a = std::max(0.0, (pb.lo(i) - g) / s);
+        sd = -1;
+      }
+      if (a < alpha) {
+        alpha = a;
+        block = i;
+        side = sd;
+      }
+    }
+    if (block >= 0) {
+      z += alpha * p;
+      state[static_cast<std::size_t>(block)] = side;
+      continue;
+    }
+    z += p;
+
+    // At the minimum on the held rows: their multipliers, grad + K^T mu = 0. A row held at
+    // its upper bound needs mu >= 0, at its lower bound mu <= 0 (lo = hi: either sign).
+    if (k == 0) {
+      out.converged = true;
+      break;
+    }
+    const VectorXd grad = pb.M.transpose() * (pb.M * z - pb.t);
+    Eigen::CompleteOrthogonalDecomposition<MatrixXd> kkt;
+    kkt.setThreshold(threshold);
+    kkt.compute(K.transpose());
+    const VectorXd mu = kkt.solve(-grad);
+    const double tol = 1e-9 * std::max(1.0, grad.lpNorm<Eigen::Infinity>());
+    Index worst = -1;
+    double worst_value = -tol;
+    for (Index j = 0; j < k; ++j) {
+      const Index i = held[static_cast<std::size_t>(j)];
+      if (pb.lo(i) == pb.hi(i)) continue;
+      const double signed_mu = mu(rE + j) * state[static_cast<std::size_t>(i)];
+      if (signed_mu < worst_value) {
+        worst_value = signed_mu;
+        worst = i;
+      }
+    }
+    if (worst < 0) {
+      out.converged = true;
+      break;
+    }
+    state[static_cast<std::size_t>(worst)] = 0;
+  }
+  out.iterations += it + (out.converged ? 1 : 0);
+}
+
+}  // namespace
+
+void validateInequalities(const InequalityRef& rows, Index nv, Index index) {
+  validateInequalities(rows, nv, "level " + std::to_string(index) + ": ");
+}
+
+void validateInequalities(const InequalityRef& rows, Index nv, const std::string& where) {
+  if (rows.C.cols() != nv && rows.C.rows() > 0) {
+    throw InvalidInput(where + "C has " + std::to_string(rows.C.cols()) + " columns, expected " +
+                       std::to_string(nv) + " (nv)");
+  }
+  checkRows(rows.C.rows(), where);
+  if (rows.lower.size() != rows.C.rows() || rows.upper.size() != rows.C.rows()) {
+    throw InvalidInput(where + "C has " + std::to_string(rows.C.rows()) + " rows but lower has " +
+                       std::to_string(rows.lower.size()) + " entries and upper " +
+                       std::to_string(rows.upper.size()));
+  }
+  if (!rows.C.allFinite()) throw InvalidInput(where + "C contains NaN or Inf");
+  validateBoundValues(rows.lower, rows.upper, where + "inequality rows: ");
+}
+
+void InequalityCascade::resize(Index nv) {
+  nv_ = nv;
+  x_ = VectorXd::Zero(nv);
+}
+
+void InequalityCascade::setMetricFactor(const MatrixXd* L) { L_ = L; }
+
+bool InequalityCascade::converged() const {
+  return std::all_of(diagnostics_.begin(), diagnostics_.end(),
+                     [](const InequalityDiagnostics& d) { return d.converged; });
+}
+
+const VectorXd& InequalityCascade::solve(const std::vector<LevelRef>& levels,
+                                         const std::vector<InequalityRef>& inequalities,
+                                         const std::vector<double>& dampings, const VectorXd& lower,
+                                         const VectorXd& upper, double rank_threshold) {
+  const Index n = nv_;
+  const double threshold = std::max(rank_threshold, 1e-14);
+  const std::size_t count = levels.size();
+  diagnostics_.assign(count, {});
+  ranks_.assign(count, 0);
+  nullspace_dims_.assign(count, n);
+  slacks_.assign(count, VectorXd());
+
+  // The box: the rows of the identity with a finite bound, above every level.
+  x_ = VectorXd::Zero(n).cwiseMax(lower).cwiseMin(upper);
+  E_.resize(0, n);
+  Index boxed = 0;
+  for (Index j = 0; j < n; ++j) boxed += (lower(j) > -kUnbounded || upper(j) < kUnbounded) ? 1 : 0;
+  G_ = MatrixXd::Zero(boxed, n);
+  lo_.resize(boxed);
+  hi_.resize(boxed);
+  for (Index j = 0, i = 0; j < n; ++j) {
+    if (lower(j) == -kUnbounded && upper(j) == kUnbounded) continue;
+    G_(i, j) = 1.0;
+    lo_(i) = lower(j);
+    hi_(i) = upper(j);
+    ++i;
+  }
+  const MatrixXd Lt = L_ ? MatrixXd(L_->transpose()) : MatrixXd::Identity(n, n);
+
+  std::vector<signed char> state;
+  for (std::size_t k = 0; k < count; ++k) {
+    const LevelRef& lv = levels[k];
+    const InequalityRef& in = inequalities[k];
+    const Index m = lv.J.rows();
+    const Index p = in.C.rows();
+    const Index nz = n + p;
+    const double delta = dampings[k];
+    const Index damped_rows = delta > 0.0 ? n : 0;
+
+    // z = (x, v); 1/2 ||M z - t||^2 = 1/2 ||A x - b||^2 + 1/2 ||v||^2 + 1/2 delta ||x -
+    // x_prev||_W^2.
+    MatrixXd M = MatrixXd::Zero(m + p + damped_rows, nz);
+    VectorXd t = VectorXd::Zero(M.rows());
+    M.topLeftCorner(m, n) = lv.J;
+    t.head(m) = lv.ref;
+    M.block(m, n, p, p).setIdentity();
+    if (damped_rows > 0) {
+      const double s = std::sqrt(delta);
+      M.bottomLeftCorner(n, n) = s * Lt;
+      t.tail(n) = s * (Lt * x_);
+    }
+    MatrixXd Ez = MatrixXd::Zero(E_.rows(), nz);
+    Ez.leftCols(n) = E_;
+    const Index rG = G_.rows();
+    MatrixXd G = MatrixXd::Zero(rG + p, nz);
+    G.topLeftCorner(rG, n) = G_;
+    G.bottomLeftCorner(p, n) = in.C;
+    G.bottomRightCorner(p, p) = -MatrixXd::Identity(p, p);
+    VectorXd lo(rG + p), hi(rG + p);
+    lo << lo_, in.lower;
+    hi << hi_, in.upper;
+
+    // Start from the level above's solution, each own row's slack its violation there.
+    VectorXd z(nz);
+    z.head(n) = x_;
+    const VectorXd cx = in.C * x_;
+    z.tail(p) = cx - cx.cwiseMax(in.lower).cwiseMin(in.upper);
+
+    const MatrixXd N = nullspaceBasis(E_, n, threshold);
+    ranks_[k] = rankOf(MatrixXd(lv.J * N), threshold);
+
+    InequalityDiagnostics& d = diagnostics_[k];
+    solveActiveSet({M, t, Ez, G, lo, hi}, threshold, z, state, d);
+    x_ = z.head(n);
+    const VectorXd v = z.tail(p);
+    for (Index i = 0; i < p; ++i) d.active += state[static_cast<std::size_t>(rG + i)] != 0 ? 1 : 0;
+    d.violation = v.norm();
+    slacks_[k] = v;
+
+    // What this level fixes for the levels below.
+    E_.conservativeResize(E_.rows() + m, n);
+    E_.bottomRows(m) = lv.J;
+    G_.conservativeResize(rG + p, n);
+    G_.bottomRows(p) = in.C;
+    lo_.conservativeResize(rG + p);
+    hi_.conservativeResize(rG + p);
+    lo_.tail(p) = in.lower + v;
+    hi_.tail(p) = in.upper + v;
+    nullspace_dims_[k] = n - rankOf(E_, threshold);
+  }
+
+  // The implicit last level: the minimum W-norm under everything above.
+  const VectorXd zero = VectorXd::Zero(n);
+  InequalityDiagnostics last;
+  solveActiveSet({Lt, zero, E_, G_, lo_, hi_}, threshold, x_, state, last);
+  if (!last.converged && !diagnostics_.empty()) diagnostics_.back().converged = false;
+  return x_;
+}
+
+}  // namespace smoothstack
