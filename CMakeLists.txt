@@ -45,7 +45,7 @@ nanobind_add_module(_core NB_STATIC NOMINSIZE
   bindings/init_robot.cpp
   bindings/init_robot_tasks.cpp
   bindings/init_dynamics.cpp
-  bindings/init_collision.cpp)
+  bindings/init_collision.cpp bindings/init_inequality_tasks.cpp)
 target_link_libraries(_core PRIVATE smoothstack::core smoothstack::robot)
 # The bindings compile as two unity batches, like the libraries (cpp/CMakeLists.txt): a name
 # local to one bindings/*.cpp must be unique among them.

@@ -24,6 +24,8 @@
    limit violation, largest per-step |Δqdot| when a limit activates). ``--skip-limits``.
    Then ``bench_transitions.py``: the per-step time by number of transitions under way, limits
    on and off, on TALOS with an operation every 80 ms (issue 21's table).
+   Then ``bench_inequalities.py``: the TALOS cycle with a self-collision level and a
+   hand-above-table bound against the same stack without them (issue 23's 2x target).
 6. The C++ peers, TSID and PlaCo (``bench_peers.py``), each in its own virtual environment
    ``build/bench/venv-<peer>`` (created from PyPI on first use, then reused), with a common
    baseline (a numpy cascade) run in every environment and in the main one: their ratios to
@@ -306,6 +308,20 @@ def run_transitions(quick: bool) -> dict:
         out = Path(tmp) / "transitions.json"
         cmd = [sys.executable, str(ROOT / "benchmarks" / "bench_transitions.py"), "--out", str(out)]
         subprocess.run(cmd + (["--seconds", "2"] if quick else []), check=True)
+        return json.loads(out.read_text())
+
+
+def run_inequalities(quick: bool) -> dict:
+    """bench_inequalities.py: TALOS with a self-collision level and a hand bound (issue 23)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "inequalities.json"
+        cmd = [
+            sys.executable,
+            str(ROOT / "benchmarks" / "bench_inequalities.py"),
+            "--out",
+            str(out),
+        ]
+        subprocess.run(cmd + (["--quick"] if quick else []), check=True, stdout=subprocess.DEVNULL)
         return json.loads(out.read_text())
 
 
@@ -700,6 +716,11 @@ def print_report(result: dict) -> None:
 
         print()
         bench_transitions.report(result["transitions"])
+    if result.get("inequalities"):
+        import bench_inequalities
+
+        print()
+        bench_inequalities.report(result["inequalities"])
     if result.get("peers"):
         print_peers(result["peers"], py, result.get("peer_speedups", {}))
     f = result["fits"]
@@ -1113,6 +1134,7 @@ def main(argv: list[str] | None = None) -> int:
         if not args.skip_limits:
             result["limits"] = run_limits(args.quick)
             result["transitions"] = run_transitions(args.quick)
+            result["inequalities"] = run_inequalities(args.quick)
     analyse(result)
 
     print_report(result)

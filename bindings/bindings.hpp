@@ -43,3 +43,4 @@ void init_robot(nb::module_& m);
 void init_robot_tasks(nb::module_& m);
 void init_dynamics(nb::module_& m);
 void init_collision(nb::module_& m);
+void init_inequality_tasks(nb::module_& m);

@@ -11,7 +11,6 @@
 #include "se3.hpp"
 #include "smoothstack/collision.hpp"
 #include "smoothstack/errors.hpp"
-#include "smoothstack/tasks/collision_task.hpp"
 
 using namespace nb::literals;
 
@@ -23,20 +22,6 @@ struct PairDistanceView {
   double distance;
   Eigen::Vector3d p1, p2, normal;
 };
-
-// A placement: a pinocchio.SE3 (its homogeneous matrix) or a 4 x 4 array, in the world [m].
-pinocchio::SE3 placement(nb::handle h) {
-  nb::object matrix = nb::borrow(h);
-  if (nb::hasattr(h, "homogeneous")) matrix = h.attr("homogeneous");
-  const Eigen::MatrixXd M = arg::matrix(matrix, "placement");
-  if (M.rows() != 4 || M.cols() != 4) {
-    throw smoothstack::InvalidInput(
-        "placement must be a 4 x 4 homogeneous matrix or a "
-        "pinocchio.SE3, got shape (" +
-        std::to_string(M.rows()) + ", " + std::to_string(M.cols()) + ")");
-  }
-  return toSE3(Eigen::Matrix4d(M), "placement");
-}
 
 std::vector<std::string> links(arg::Names h) {
   return h.h.is_none() ? std::vector<std::string>{} : arg::names(h.h, "links");
@@ -101,7 +86,7 @@ void init_collision(nb::module_& m) {
           "add_sphere",
           [](CollisionModel& c, arg::Name name, arg::Real radius, arg::Any M, arg::Names on) {
             c.addSphere(arg::name(name, "an obstacle name"), arg::real(radius, "radius"),
-                        placement(M.h), links(on));
+                        placementArgument(M.h), links(on));
           },
           "name"_a, "radius"_a, "placement"_a, "links"_a = nb::none(),
           "A sphere (radius m) at a placement (4 x 4); paired with every robot geometry, or "
@@ -110,7 +95,7 @@ void init_collision(nb::module_& m) {
           "add_box",
           [](CollisionModel& c, arg::Name name, arg::Array size, arg::Any M, arg::Names on) {
             c.addBox(arg::name(name, "an obstacle name"), arg::fixed<3>(size.h, "size"),
-                     placement(M.h), links(on));
+                     placementArgument(M.h), links(on));
           },
           "name"_a, "size"_a, "placement"_a, "links"_a = nb::none(),
           "A box of full side lengths `size` (3,) m, centred at the placement.")
@@ -119,7 +104,7 @@ void init_collision(nb::module_& m) {
           [](CollisionModel& c, arg::Name name, arg::Real radius, arg::Real length, arg::Any M,
              arg::Names on) {
             c.addCapsule(arg::name(name, "an obstacle name"), arg::real(radius, "radius"),
-                         arg::real(length, "length"), placement(M.h), links(on));
+                         arg::real(length, "length"), placementArgument(M.h), links(on));
           },
           "name"_a, "radius"_a, "length"_a, "placement"_a, "links"_a = nb::none(),
           "A capsule: a segment of `length` m along the placement's z axis, radius m.")
@@ -128,7 +113,7 @@ void init_collision(nb::module_& m) {
           [](CollisionModel& c, arg::Name name, arg::Real radius, arg::Real length, arg::Any M,
              arg::Names on) {
             c.addCylinder(arg::name(name, "an obstacle name"), arg::real(radius, "radius"),
-                          arg::real(length, "length"), placement(M.h), links(on));
+                          arg::real(length, "length"), placementArgument(M.h), links(on));
           },
           "name"_a, "radius"_a, "length"_a, "placement"_a, "links"_a = nb::none(),
           "A cylinder of `radius` and `length` m along the placement's z axis, centred.")
@@ -136,7 +121,8 @@ void init_collision(nb::module_& m) {
           "add_half_space",
           [](CollisionModel& c, arg::Name name, arg::Array normal, arg::Real offset, arg::Any M,
              arg::Names on) {
-            const pinocchio::SE3 at = M.h.is_none() ? pinocchio::SE3::Identity() : placement(M.h);
+            const pinocchio::SE3 at =
+                M.h.is_none() ? pinocchio::SE3::Identity() : placementArgument(M.h);
             c.addHalfSpace(arg::name(name, "an obstacle name"), arg::fixed<3>(normal.h, "normal"),
                            arg::real(offset, "offset"), at, links(on));
           },
@@ -149,14 +135,14 @@ void init_collision(nb::module_& m) {
             const Eigen::Vector3d k =
                 scale.h.is_none() ? Eigen::Vector3d::Ones() : arg::fixed<3>(scale.h, "scale");
             c.addMesh(arg::name(name, "an obstacle name"), arg::name(path, "a mesh path"),
-                      placement(M.h), k, links(on));
+                      placementArgument(M.h), k, links(on));
           },
           "name"_a, "path"_a, "placement"_a, "scale"_a = nb::none(), "links"_a = nb::none(),
           "A mesh file, scaled per axis, used as its convex hull.")
       .def(
           "set_obstacle_placement",
           [](CollisionModel& c, arg::Name name, arg::Any M) {
-            c.setObstaclePlacement(arg::name(name, "an obstacle name"), placement(M.h));
+            c.setObstaclePlacement(arg::name(name, "an obstacle name"), placementArgument(M.h));
           },
           "name"_a, "placement"_a, "Moves an obstacle (4 x 4 placement in the world).")
       .def(
@@ -224,67 +210,4 @@ void init_collision(nb::module_& m) {
           "safety"_a, "influence"_a, "gain"_a,
           "The damper rows of the last compute()'s pairs closer than `influence`: (C (k, nv), "
           "lower (k,) m/s, the pairs' names), for C qdot >= lower.");
-
-  nb::class_<CollisionTask, Task>(
-      m, "CollisionTask", nb::is_weak_referenceable(),
-      "Collision avoidance as a task of inequality rows: at each step, one velocity-damper row "
-      "per pair of the collision model within `influence` (m),\n\n"
-      "    n^T (J2(p2) - J1(p1)) qdot >= -gain (d - safety) / (influence - safety)   [m/s],\n\n"
-      "0 at d = safety, -gain at d = influence. The task has `capacity` rows; the pairs in reach "
-      "fill them in pair order, the rest are free rows (never active); with more pairs in reach "
-      "than rows, the closest are kept. Put it above the tasks it must override (level 0 or just "
-      "below the robot's limits). A pair enters at d = influence with the bound -gain: it enters "
-      "inactive (the law continuous) while it approaches slower than `gain` there.")
-      .def(
-          "__init__",
-          [](CollisionTask* self, arg::Name name, arg::RobotObject robot, arg::Any collision,
-             arg::Int capacity, arg::Real safety, arg::Real influence, arg::Real gain,
-             arg::Name pairs) {
-            new (self) CollisionTask(
-                arg::name(name, "a task name"),
-                arg::shared<Robot>(robot.h, "robot must be a smoothstack.Robot"),
-                arg::shared<CollisionModel>(collision.h,
-                                            "collision must be a smoothstack.CollisionModel"),
-                static_cast<Index>(arg::atLeast(capacity.h, "capacity", 1)),
-                arg::real(safety, "safety"), arg::real(influence, "influence"),
-                arg::real(gain, "gain"), collisionPairsFromString(arg::name(pairs, "pairs")));
-          },
-          "name"_a, "robot"_a, "collision"_a, "capacity"_a = 16, "safety"_a = 0.01,
-          "influence"_a = 0.05, "gain"_a = 0.5, "pairs"_a = "all",
-          "Args:\n    name: Unique name in a stack.\n"
-          "    robot: The smoothstack.Robot the model was made for (the stack updates it).\n"
-          "    collision: A smoothstack.CollisionModel of that robot (its obstacles may move).\n"
-          "    capacity: Rows of the task (pairs in reach at once), >= 1.\n"
-          "    safety: Distance d_s kept [m].\n    influence: Distance d_i where a pair's row "
-          "appears [m], > safety.\n    gain: Approach speed allowed at d_i [m/s], >= 0.\n"
-          "    pairs: The model's pairs taken: 'all', 'self' (self-collision) or 'obstacles'.\n\n"
-          "Raises:\n    InvalidInputError: a model of another robot, or bad settings.")
-      .def_prop_ro(
-          "pairs", [](const CollisionTask& t) { return std::string(toString(t.pairs())); },
-          "The pairs taken: 'all', 'self' or 'obstacles'.")
-      .def_prop_ro("safety", &CollisionTask::safety, "d_s [m].")
-      .def_prop_ro("influence", &CollisionTask::influence, "d_i [m].")
-      .def_prop_ro("gain", &CollisionTask::gain, "Approach speed allowed at d_i [m/s].")
-      .def(
-          "set_settings",
-          [](CollisionTask& t, arg::Real safety, arg::Real influence, arg::Real gain) {
-            t.setSettings(arg::real(safety, "safety"), arg::real(influence, "influence"),
-                          arg::real(gain, "gain"));
-          },
-          "safety"_a, "influence"_a, "gain"_a, "Sets the three, validated first.")
-      .def_prop_ro("pairs_in_reach", &CollisionTask::pairsInReach,
-                   "Pairs within influence at the last step (rows used: at most capacity).")
-      .def_prop_ro("smallest_distance", &CollisionTask::smallestDistance,
-                   "The smallest distance over the pairs in reach at the last step [m] (inf: "
-                   "none in reach).")
-      .def_prop_ro(
-          "row_pairs",
-          [](const CollisionTask& t) {
-            std::vector<std::tuple<std::string, std::string>> names;
-            for (std::size_t p : t.rowPairs()) {
-              names.emplace_back(t.model().firstName(p), t.model().secondName(p));
-            }
-            return names;
-          },
-          "The pair (first, second geometry names) of each row used at the last step.");
 }

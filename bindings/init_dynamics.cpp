@@ -47,15 +47,6 @@ const FrameAccelerationTarget& targetArgument(arg::TargetObject h) {
       h.h, "target must be a smoothstack.FrameAccelerationTarget");
 }
 
-pinocchio::SE3 placementArgument(nb::handle h, const std::string& what) {
-  const Eigen::MatrixXd M = arg::matrix(h, what);
-  if (M.rows() != 4 || M.cols() != 4) {
-    throw InvalidInput(what + " must be a 4 x 4 homogeneous matrix, got " +
-                       std::to_string(M.rows()) + " x " + std::to_string(M.cols()));
-  }
-  return toSE3(Eigen::Matrix4d(M), what.c_str());
-}
-
 // ContactTask and ZeroForceTask: (name, dynamics, contact), and the contact's name.
 template <class T>
 void bindContactRows(nb::module_& m, const char* name, const char* doc, const char* init_doc) {

@@ -43,14 +43,34 @@ class PyRobotTask : public RobotTask {
 
  protected:
   void computeError(Eigen::Ref<VectorXd> error) override {
+    if (rows() == 0) return;  // a task of inequality rows only
     constexpr uint64_t hash = nb::detail::str_hash("compute_error");
     nb::detail::ticket t(nb_trampoline, "compute_error", hash, true);
     call(t, error, "compute_error");
   }
   void computeJacobian(Eigen::Ref<MatrixXd> J) override {
+    if (rows() == 0) return;
     constexpr uint64_t hash = nb::detail::str_hash("compute_jacobian");
     nb::detail::ticket t(nb_trampoline, "compute_jacobian", hash, true);
     call(t, J, "compute_jacobian");
+  }
+  void computeInequalities(Eigen::Ref<MatrixXd> C, Eigen::Ref<VectorXd> lower,
+                           Eigen::Ref<VectorXd> upper) override {
+    constexpr uint64_t hash = nb::detail::str_hash("compute_inequalities");
+    nb::detail::ticket t(nb_trampoline, "compute_inequalities", hash, false);
+    if (!t.key.is_valid()) {
+      RobotTask::computeInequalities(C, lower, upper);  // throws: it must be implemented
+      return;
+    }
+    const nb::object result = invoke(t, "compute_inequalities");
+    nb::tuple rows;
+    if (!nb::try_cast(result, rows) || rows.size() != 3) {
+      throw InvalidInput("task '" + name() +
+                         "': compute_inequalities() must return (C, lower, upper)");
+    }
+    copyInto(rows[0], C, "compute_inequalities() C");
+    copyInto(rows[1], lower, "compute_inequalities() lower");
+    copyInto(rows[2], upper, "compute_inequalities() upper");
   }
 
  private:
@@ -58,22 +78,27 @@ class PyRobotTask : public RobotTask {
   // becomes an InvalidInput naming the task (the step then fails with nothing changed).
   template <typename Out>
   void call(const nb::detail::ticket& t, Out& out, const char* what) {
-    nb::object result;
+    copyInto(invoke(t, what), out, (std::string(what) + "()").c_str());
+  }
+  nb::object invoke(const nb::detail::ticket& t, const char* what) {
     try {
-      result = nb_trampoline.base().attr(t.key)();
+      return nb_trampoline.base().attr(t.key)();
     } catch (nb::python_error& e) {
       // "ZeroDivisionError: boom" (the traceback stays with Python's own error reporting).
       const std::string kind = nb::cast<std::string>(e.type().attr("__name__"));
       const std::string message = nb::cast<std::string>(nb::str(e.value()));
       throw InvalidInput("task '" + name() + "': " + what + "() raised " + kind + ": " + message);
     }
+  }
+  template <typename Out>
+  void copyInto(nb::handle result, Out& out, const char* what) {
     using Plain = typename Out::PlainObject;
     Plain value;
     if (!nb::try_cast(result, value)) {
-      throw InvalidInput("task '" + name() + "': " + what + "() must return a float array");
+      throw InvalidInput("task '" + name() + "': " + what + " must return a float array");
     }
     if (value.rows() != out.rows() || value.cols() != out.cols()) {
-      throw InvalidInput("task '" + name() + "': " + what + "() returned shape (" +
+      throw InvalidInput("task '" + name() + "': " + what + " returned shape (" +
                          std::to_string(value.rows()) + ", " + std::to_string(value.cols()) +
                          "), expected (" + std::to_string(out.rows()) + ", " +
                          std::to_string(out.cols()) + ")");
@@ -92,12 +117,15 @@ void init_robot_tasks(nb::module_& m) {
       .def(
           "__init__",
           [](RobotTask* self, arg::Name name, std::shared_ptr<Robot> robot, arg::Int dim,
-             arg::Real gain) {
+             arg::Real gain, arg::Int inequality_dim) {
             new (self) PyRobotTask(arg::name(name, "a task name"), std::move(robot),
-                                   arg::integer(dim, "dim"), arg::real(gain, "gain"));
+                                   arg::integer(dim, "dim"), arg::real(gain, "gain"),
+                                   arg::integer(inequality_dim, "inequality_dim"));
           },
-          "name"_a, "robot"_a, "dim"_a, "gain"_a = 1.0,
-          "A task of dim rows on robot, gain lambda >= 0 [1/s].\n\n"
+          "name"_a, "robot"_a, "dim"_a, "gain"_a = 1.0, "inequality_dim"_a = 0,
+          "A task of dim rows on robot, gain lambda >= 0 [1/s], and inequality_dim inequality "
+          "rows (compute_inequalities() returns (C, lower, upper) for lower <= C qdot <= upper; "
+          "dim may then be 0, and compute_error/compute_jacobian are not called).\n\n"
           "Raises:\n    InvalidInputError: an empty name, a bad dim, no robot, a gain < 0 or not "
           "finite.")
       .def_prop_ro("robot", &RobotTask::robotPtr, "The robot the task reads.")

@@ -17,4 +17,5 @@ NB_MODULE(_core, m) {
   init_robot_tasks(m);
   init_dynamics(m);
   init_collision(m);
+  init_inequality_tasks(m);
 }

@@ -5,6 +5,7 @@
 #include <pinocchio/spatial/se3.hpp>
 #include <string>
 
+#include "arguments.hpp"
 #include "smoothstack/errors.hpp"
 #include "smoothstack/tasks/frame_task.hpp"
 
@@ -23,3 +24,17 @@ inline pinocchio::SE3 toSE3(const Eigen::Matrix4d& M, const std::string& what) {
 }
 
 inline Eigen::Matrix4d homogeneous(const pinocchio::SE3& T) { return T.toHomogeneousMatrix(); }
+
+/// A placement argument: a pinocchio.SE3 (its homogeneous matrix) or a 4 x 4 array (world, m);
+/// InvalidInput naming `what` otherwise.
+inline pinocchio::SE3 placementArgument(nb::handle h, const std::string& what = "placement") {
+  nb::object matrix = nb::borrow(h);
+  if (nb::hasattr(h, "homogeneous")) matrix = h.attr("homogeneous");
+  const Eigen::MatrixXd M = arg::matrix(matrix, what);
+  if (M.rows() != 4 || M.cols() != 4) {
+    throw smoothstack::InvalidInput(
+        what + " must be a 4 x 4 homogeneous matrix or a pinocchio.SE3, " + "got shape (" +
+        std::to_string(M.rows()) + ", " + std::to_string(M.cols()) + ")");
+  }
+  return toSE3(Eigen::Matrix4d(M), what);
+}

@@ -47,7 +47,8 @@ set(SMOOTHSTACK_ROBOT_SOURCES src/robot.cpp src/tasks/robot_task.cpp src/tasks/f
   src/tasks/frame_acceleration_task.cpp src/tasks/relative_frame_acceleration_task.cpp
   src/tasks/com_acceleration_task.cpp
   src/tasks/posture_acceleration_task.cpp src/tasks/force_regularisation_task.cpp
-  src/control_cycle.cpp src/collision.cpp src/tasks/collision_task.cpp)
+  src/control_cycle.cpp src/collision.cpp src/tasks/collision_task.cpp
+  src/tasks/frame_position_bound_task.cpp src/tasks/com_polygon_task.cpp)
 
 function(smoothstack_warnings target)
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")

@@ -59,6 +59,8 @@ _CORE = (
     "ForceRegularisationTask",
     "CollisionModel",
     "CollisionTask",
+    "FramePositionBoundTask",
+    "ComPolygonTask",
     "PairDistance",
 )
 _LAZY.update(dict.fromkeys(_CORE, "._core"))

@@ -1307,9 +1307,9 @@ class RobotTask(Task):
     Base of the tasks on a Robot: e(q), J = de/dq and e_dot* = -gain e + feedforward. Subclass it in Python with compute_error() and compute_jacobian() for a custom task.
     """
 
-    def __init__(self, name: str, robot: Robot, dim: int, gain: float = 1.0) -> None:
+    def __init__(self, name: str, robot: Robot, dim: int, gain: float = 1.0, inequality_dim: int = 0) -> None:
         """
-        A task of dim rows on robot, gain lambda >= 0 [1/s].
+        A task of dim rows on robot, gain lambda >= 0 [1/s], and inequality_dim inequality rows (compute_inequalities() returns (C, lower, upper) for lower <= C qdot <= upper; dim may then be 0, and compute_error/compute_jacobian are not called).
 
         Raises:
             InvalidInputError: an empty name, a bad dim, no robot, a gain < 0 or not finite.
@@ -2066,6 +2066,14 @@ class CollisionTask(Task):
     def pairs(self) -> str:
         """The pairs taken: 'all', 'self' or 'obstacles'."""
 
+    def update(self) -> None:
+        """
+        Recomputes the distances and the rows at the robot's last update (the stack does it each step).
+
+        Raises:
+            NotUpdatedError: before the robot's first update.
+        """
+
     @property
     def safety(self) -> float:
         """d_s [m]."""
@@ -2095,4 +2103,129 @@ class CollisionTask(Task):
     def row_pairs(self) -> list[tuple[str, str]]:
         """
         The pair (first, second geometry names) of each row used at the last step.
+        """
+
+class FramePositionBoundTask(Task):
+    """
+    A frame's position kept in a box of a placement `region` (world): with y = R^T (p - o) its coordinates there [m], lower <= y <= upper (+-inf or None: no bound on that side; one bounded side is a half-space, e.g. the hand above a table: a region on the table top with lower z = 0). Three inequality rows, a velocity damper continuous in q:
+
+        -gain (y - lower) <= R^T J_p qdot <= gain (upper - y)   [m/s],
+
+    J_p the frame's linear Jacobian in world axes. With gain dt < 1 the frame stays inside (to the linearisation error of a step); outside, it comes back at gain times its distance.
+    """
+
+    def __init__(self, name: str, robot: Robot, frame: str, region: object = None, lower: ArrayLike | None = None, upper: ArrayLike | None = None, gain: float = 1.0) -> None:
+        """
+        Args:
+            name: Unique name in a stack.
+            robot: A smoothstack.Robot.
+            frame: The frame whose origin is bounded.
+            region: The box's placement (pinocchio.SE3 or 4 x 4, world); None: the world.
+            lower: (3,) lower bounds of y [m], -inf for none; None: none.
+            upper: (3,) upper bounds of y [m], +inf for none; None: none.
+            gain: 1/s, >= 0.
+
+        Raises:
+            UnknownNameError: no such frame.
+            InvalidInputError: a bad region, lower > upper, NaN bounds, a bad gain.
+        """
+
+    @property
+    def frame(self) -> str:
+        """The frame's name."""
+
+    def update(self) -> None:
+        """
+        Recomputes y and the rows at the robot's last update (the stack does it each step).
+
+        Raises:
+            NotUpdatedError: before the robot's first update.
+        """
+
+    @property
+    def region(self) -> Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order='F')]:
+        """
+        The box's placement (4 x 4, world); set: a pinocchio.SE3 or 4 x 4, validated.
+        """
+
+    @region.setter
+    def region(self, arg: object, /) -> None: ...
+
+    @property
+    def position_bounds(self) -> tuple[Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')], Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]]:
+        """
+        (lower, upper), the position bounds (3,) each [m]; the rows' own bounds on C qdot [m/s] are the task's lower and upper.
+        """
+
+    def set_position_bounds(self, lower: ArrayLike | None, upper: ArrayLike | None) -> None:
+        """Sets both position bounds (None: unbounded), validated first."""
+
+    @property
+    def gain(self) -> float:
+        """1/s, finite and >= 0."""
+
+    @gain.setter
+    def gain(self, arg: float, /) -> None: ...
+
+    @property
+    def position(self) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """y at the last step [m, region coordinates]."""
+
+class ComPolygonTask(Task):
+    """
+    The centre of mass kept above a convex polygon of the ground (a support polygon), shrunk by `margin` [m]: one row per edge i (outward unit normal n_i, vertex v_i), a velocity damper continuous in q,
+
+        n_i^T J_xy qdot <= gain (n_i^T v_i - margin - n_i^T c)   [m/s],
+
+    c the CoM's (x, y) in the world, J_xy its Jacobian's first two rows. Outside, the CoM comes back at gain times its distance; a margin the polygon cannot hold makes the rows conflict, and the level gets its least violation.
+    """
+
+    def __init__(self, name: str, robot: Robot, vertices: ArrayLike, margin: float = 0.0, gain: float = 1.0) -> None:
+        """
+        Args:
+            name: Unique name in a stack.
+            robot: A smoothstack.Robot.
+            vertices: (k, 2), k >= 3, the polygon's vertices in the world's xy plane [m], strictly convex and counterclockwise.
+            margin: m, >= 0.
+            gain: 1/s, >= 0.
+
+        Raises:
+            InvalidInputError: a polygon that is not strictly convex and counterclockwise, NaN, a bad margin or gain.
+        """
+
+    def update(self) -> None:
+        """
+        Recomputes the rows at the robot's last update (the stack does it each step).
+
+        Raises:
+            NotUpdatedError: before the robot's first update.
+        """
+
+    @property
+    def vertices(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:
+        """
+        The polygon (k, 2) [m]; set: as many vertices, validated first (a moving support).
+        """
+
+    @vertices.setter
+    def vertices(self, arg: ArrayLike, /) -> None: ...
+
+    @property
+    def margin(self) -> float:
+        """m, finite and >= 0."""
+
+    @margin.setter
+    def margin(self, arg: float, /) -> None: ...
+
+    @property
+    def gain(self) -> float:
+        """1/s, finite and >= 0."""
+
+    @gain.setter
+    def gain(self, arg: float, /) -> None: ...
+
+    @property
+    def edge_distances(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        n_i^T v_i - margin - n_i^T c per edge at the last step [m] (>= 0 inside).
         """

@@ -179,6 +179,25 @@ def test_bench_transitions_short_run(tmp_path: Path) -> None:
         assert table["0"]["steps"] > 0 and table["1"]["steps"] > 0  # quiet steps and transitions
 
 
+def test_bench_inequalities_short_run(tmp_path: Path) -> None:
+    """bench_inequalities.py --quick: both cases timed, collision pairs in reach, the table."""
+    out = tmp_path / "inequalities.json"
+    done = subprocess.run(
+        [sys.executable, str(BENCH / "bench_inequalities.py"), "--quick", "--out", str(out)],
+        check=True,
+        timeout=300,
+        capture_output=True,
+        text=True,
+    )
+    assert "ratio of medians" in done.stdout
+    data = json.loads(out.read_text())
+    for case in ("equalities", "inequalities"):
+        assert data["cycle"][case]["n"] == 40
+        assert data["cycle"][case]["max_us"] >= data["cycle"][case]["median_us"] > 0
+    q = data["quality"]["inequalities"]
+    assert q["pairs_in_reach_max"] >= 1 and q["smallest_distance_m"] >= 0.01 - 5e-4
+
+
 def test_run_quick(tmp_path: Path) -> None:
     build = _built_core()
     if build is None:

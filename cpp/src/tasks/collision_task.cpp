@@ -11,7 +11,7 @@ namespace smoothstack {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-void checkSettings(const std::string& name, double safety, double influence, double gain) {
+void collisionSettings(const std::string& name, double safety, double influence, double gain) {
   if (!std::isfinite(safety) || !std::isfinite(influence) || !std::isfinite(gain)) {
     throw InvalidInput("collision task '" + name + "': safety, influence and gain must be finite");
   }
@@ -35,7 +35,7 @@ double enteringBound(double damper, double gain) {
   return -gain * r / (1.0 - r);
 }
 
-Index checkedCapacity(const std::string& name, Index capacity) {
+Index collisionCapacity(const std::string& name, Index capacity) {
   if (capacity < 1) {
     throw InvalidInput("collision task '" + name + "': capacity must be >= 1, got " +
                        std::to_string(capacity));
@@ -43,9 +43,9 @@ Index checkedCapacity(const std::string& name, Index capacity) {
   return capacity;
 }
 
-const std::shared_ptr<Robot>& checkedRobot(const std::shared_ptr<Robot>& robot,
-                                           const std::shared_ptr<CollisionModel>& model,
-                                           const std::string& name) {
+const std::shared_ptr<Robot>& collisionRobot(const std::shared_ptr<Robot>& robot,
+                                             const std::shared_ptr<CollisionModel>& model,
+                                             const std::string& name) {
   if (!robot) throw InvalidInput("collision task '" + name + "': robot is null");
   if (!model) throw InvalidInput("collision task '" + name + "': collision model is null");
   if (&model->robot() != robot.get()) {
@@ -78,7 +78,7 @@ const char* toString(CollisionPairs p) noexcept {
 CollisionTask::CollisionTask(std::string name, std::shared_ptr<Robot> robot,
                              std::shared_ptr<CollisionModel> model, Index capacity, double safety,
                              double influence, double gain, CollisionPairs pairs)
-    : Task(name, 0, checkedRobot(robot, model, name)->nv(), checkedCapacity(name, capacity)),
+    : Task(name, 0, collisionRobot(robot, model, name)->nv(), collisionCapacity(name, capacity)),
       robot_(std::move(robot)),
       model_(std::move(model)),
       safety_(safety),
@@ -91,13 +91,13 @@ CollisionTask::CollisionTask(std::string name, std::shared_ptr<Robot> robot,
       lower_(VectorXd::Constant(capacity, -kInf)),
       upper_(VectorXd::Constant(capacity, kInf)),
       smallest_(kInf) {
-  checkSettings(this->name(), safety, influence, gain);
+  collisionSettings(this->name(), safety, influence, gain);
   row_pairs_.reserve(static_cast<std::size_t>(capacity));
   order_.reserve(model_->pairs().size());
 }
 
 void CollisionTask::setSettings(double safety, double influence, double gain) {
-  checkSettings(name(), safety, influence, gain);
+  collisionSettings(name(), safety, influence, gain);
   safety_ = safety;
   influence_ = influence;
   gain_ = gain;

@@ -1,6 +1,7 @@
 #include "smoothstack/tasks/robot_task.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "smoothstack/errors.hpp"
 
@@ -13,12 +14,24 @@ const std::shared_ptr<Robot>& checked(const std::shared_ptr<Robot>& robot) {
 }
 }  // namespace
 
-RobotTask::RobotTask(std::string name, std::shared_ptr<Robot> robot, Index rows, double gain)
-    : Task(std::move(name), rows, checked(robot)->nv()), robot_(std::move(robot)), gain_(0.0) {
+RobotTask::RobotTask(std::string name, std::shared_ptr<Robot> robot, Index rows, double gain,
+                     Index inequality_rows)
+    : Task(std::move(name), rows, checked(robot)->nv(), inequality_rows),
+      robot_(std::move(robot)),
+      gain_(0.0) {
   setGain(gain);
   error_.setZero(rows);
   J_.setZero(rows, cols());
   ref_.setZero(rows);
+  C_.setZero(inequality_rows, cols());
+  lower_.setConstant(inequality_rows, -std::numeric_limits<double>::infinity());
+  upper_.setConstant(inequality_rows, std::numeric_limits<double>::infinity());
+}
+
+void RobotTask::computeInequalities(Eigen::Ref<MatrixXd> /*C*/, Eigen::Ref<VectorXd> /*lower*/,
+                                    Eigen::Ref<VectorXd> /*upper*/) {
+  throw InvalidInput("task '" + name() + "' has " + std::to_string(inequalityRows()) +
+                     " inequality rows but does not compute them (computeInequalities)");
 }
 
 void RobotTask::setGain(double gain) {
@@ -49,6 +62,7 @@ void RobotTask::update(double /*time*/) {
   }
   computeError(error_);
   computeJacobian(J_);
+  if (inequalityRows() > 0) computeInequalities(C_, lower_, upper_);
   ref_.noalias() = -gain_ * error_;
   if (feedforward_) ref_ += *feedforward_;
 }

@@ -229,10 +229,17 @@ class TaskArguments:
     """
 
     def _init_task(
-        self, name: Any, robot: Any, *args: Any, gain: Any, feedforward: Any, damping: Any
+        self,
+        name: Any,
+        robot: Any,
+        *args: Any,
+        gain: Any,
+        feedforward: Any,
+        damping: Any,
+        **base: Any,
     ) -> None:
-        """Construct the C++ base ``(name, robot, *args, gain)``, then the optional arguments."""
-        super().__init__(name, robot, *args, gain)
+        """Construct the C++ base ``(name, robot, *args, gain, **base)``, then the rest."""
+        super().__init__(name, robot, *args, gain, **base)
         if feedforward is not None:
             self.feedforward = feedforward
         if damping is not None:
@@ -302,8 +309,10 @@ class Task(TaskArguments, _core.RobotTask):
     Subclasses implement :meth:`compute_error` and :meth:`compute_jacobian`, reading the
     robot's last update (``self.robot.frame_placement(...)`` etc.); the stack calls them
     back once per step from C++ (with the GIL), checks their shapes and finiteness, and
-    forms ``ė* = −λ e + ė_ff``. For speed, write the task in C++ (derive
-    ``smoothstack::RobotTask``) instead.
+    forms ``ė* = −λ e + ė_ff``. A task with ``inequality_dim > 0`` implements
+    :meth:`compute_inequalities` too: rows ``lower ≤ C q̇ ≤ upper`` on the task's level (with
+    ``dim = 0``, a task of inequality rows only: the other two are then not called). For
+    speed, write the task in C++ (derive ``smoothstack::RobotTask``) instead.
 
     Args:
         name: Unique name of the task in a stack (a non-empty string).
@@ -312,6 +321,7 @@ class Task(TaskArguments, _core.RobotTask):
         gain: ``λ ≥ 0`` in 1/s.
         feedforward: Optional ``ė_ff``, shape ``(dim,)``, in error units per second.
         damping: Optional damping ``δ ≥ 0`` of this task's level; ``None`` uses the stack's.
+        inequality_dim: Number of inequality rows (0: none).
     """
 
     def __init__(
@@ -323,9 +333,16 @@ class Task(TaskArguments, _core.RobotTask):
         gain: float = 1.0,
         feedforward: Any = None,
         damping: float | None = None,
+        inequality_dim: int = 0,
     ) -> None:
         self._init_task(
-            name, check_robot(robot), dim, gain=gain, feedforward=feedforward, damping=damping
+            name,
+            check_robot(robot),
+            dim,
+            gain=gain,
+            feedforward=feedforward,
+            damping=damping,
+            inequality_dim=inequality_dim,
         )
 
     def compute_error(self) -> np.ndarray:
@@ -334,4 +351,12 @@ class Task(TaskArguments, _core.RobotTask):
 
     def compute_jacobian(self) -> np.ndarray:
         """Return ``J = ∂e/∂q`` in the tangent space, shape ``(dim, nv)``."""
+        raise NotImplementedError
+
+    def compute_inequalities(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return ``(C, lower, upper)`` at the robot's last update.
+
+        For ``lower ≤ C q̇ ≤ upper``: ``C`` of shape ``(inequality_dim, nv)``, the bounds
+        ``(inequality_dim,)`` (±inf: no bound on that side), in the rows' units per second.
+        """
         raise NotImplementedError

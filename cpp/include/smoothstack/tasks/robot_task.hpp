@@ -20,8 +20,10 @@ namespace smoothstack {
 /// for whoever reads them after the step (a runner, a report).
 class RobotTask : public Task {
  public:
-  /// Throws InvalidInput on an empty name, a null robot or a bad gain.
-  RobotTask(std::string name, std::shared_ptr<Robot> robot, Index rows, double gain = 1.0);
+  /// Throws InvalidInput on an empty name, a null robot or a bad gain. A task with
+  /// `inequality_rows` > 0 implements computeInequalities() too.
+  RobotTask(std::string name, std::shared_ptr<Robot> robot, Index rows, double gain = 1.0,
+            Index inequality_rows = 0);
 
   const Robot& robot() const { return *robot_; }
   const std::shared_ptr<Robot>& robotPtr() const { return robot_; }
@@ -40,6 +42,9 @@ class RobotTask : public Task {
   const VectorXd& error() const { return error_; }
   const MatrixXd& jacobian() const override { return J_; }
   const VectorXd& reference() const override { return ref_; }
+  const MatrixXd& inequalityMatrix() const override { return C_; }
+  const VectorXd& inequalityLower() const override { return lower_; }
+  const VectorXd& inequalityUpper() const override { return upper_; }
 
  protected:
   /// e at the robot's last update, into error (rows).
@@ -47,6 +52,11 @@ class RobotTask : public Task {
   /// J at the robot's last update, into J (rows x nv). Called after computeError() in a step,
   /// so it may reuse what that computed.
   virtual void computeJacobian(Eigen::Ref<MatrixXd> J) = 0;
+  /// The inequality rows lower <= C qdot <= upper at the robot's last update (inequalityRows()
+  /// of them; +-inf: no bound on that side), after computeJacobian(). Called only for a task
+  /// with inequality rows; the default throws (such a task must implement it).
+  virtual void computeInequalities(Eigen::Ref<MatrixXd> C, Eigen::Ref<VectorXd> lower,
+                                   Eigen::Ref<VectorXd> upper);
 
   std::shared_ptr<Robot> robot_;
 
@@ -56,6 +66,8 @@ class RobotTask : public Task {
   VectorXd error_;
   MatrixXd J_;
   VectorXd ref_;
+  MatrixXd C_;
+  VectorXd lower_, upper_;
 };
 
 /// A selection of the axes [x y z roll pitch yaw] (or [x y z]) of a task; at least one.
