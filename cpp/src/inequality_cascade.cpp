@@ -210,11 +210,25 @@ const VectorXd& InequalityCascade::solve(const std::vector<LevelRef>& levels,
   const MatrixXd Lt = L_ ? MatrixXd(L_->transpose()) : MatrixXd::Identity(n, n);
 
   std::vector<signed char> state;
+  std::vector<Index> kept;
   for (std::size_t k = 0; k < count; ++k) {
     const LevelRef& lv = levels[k];
-    const InequalityRef& in = inequalities[k];
+    const InequalityRef& all = inequalities[k];
     const Index m = lv.J.rows();
-    const Index p = in.C.rows();
+    // A row unbounded on both sides never binds: it takes no slack and is not kept below.
+    kept.clear();
+    for (Index i = 0; i < all.C.rows(); ++i) {
+      if (all.lower(i) > -kUnbounded || all.upper(i) < kUnbounded) kept.push_back(i);
+    }
+    const Index p = static_cast<Index>(kept.size());
+    MatrixXd C(p, n);
+    VectorXd lower_k(p), upper_k(p);
+    for (Index j = 0; j < p; ++j) {
+      const Index i = kept[static_cast<std::size_t>(j)];
+      C.row(j) = all.C.row(i);
+      lower_k(j) = all.lower(i);
+      upper_k(j) = all.upper(i);
+    }
     const Index nz = n + p;
     const double delta = dampings[k];
     const Index damped_rows = delta > 0.0 ? n : 0;
@@ -236,17 +250,17 @@ const VectorXd& InequalityCascade::solve(const std::vector<LevelRef>& levels,
     const Index rG = G_.rows();
     MatrixXd G = MatrixXd::Zero(rG + p, nz);
     G.topLeftCorner(rG, n) = G_;
-    G.bottomLeftCorner(p, n) = in.C;
+    G.bottomLeftCorner(p, n) = C;
     G.bottomRightCorner(p, p) = -MatrixXd::Identity(p, p);
     VectorXd lo(rG + p), hi(rG + p);
-    lo << lo_, in.lower;
-    hi << hi_, in.upper;
+    lo << lo_, lower_k;
+    hi << hi_, upper_k;
 
     // Start from the level above's solution, each own row's slack its violation there.
     VectorXd z(nz);
     z.head(n) = x_;
-    const VectorXd cx = in.C * x_;
-    z.tail(p) = cx - cx.cwiseMax(in.lower).cwiseMin(in.upper);
+    const VectorXd cx = C * x_;
+    z.tail(p) = cx - cx.cwiseMax(lower_k).cwiseMin(upper_k);
 
     const MatrixXd N = nullspaceBasis(E_, n, threshold);
     ranks_[k] = rankOf(MatrixXd(lv.J * N), threshold);
@@ -257,17 +271,18 @@ const VectorXd& InequalityCascade::solve(const std::vector<LevelRef>& levels,
     const VectorXd v = z.tail(p);
     for (Index i = 0; i < p; ++i) d.active += state[static_cast<std::size_t>(rG + i)] != 0 ? 1 : 0;
     d.violation = v.norm();
-    slacks_[k] = v;
+    slacks_[k] = VectorXd::Zero(all.C.rows());
+    for (Index j = 0; j < p; ++j) slacks_[k](kept[static_cast<std::size_t>(j)]) = v(j);
 
     // What this level fixes for the levels below.
     E_.conservativeResize(E_.rows() + m, n);
     E_.bottomRows(m) = lv.J;
     G_.conservativeResize(rG + p, n);
-    G_.bottomRows(p) = in.C;
+    G_.bottomRows(p) = C;
     lo_.conservativeResize(rG + p);
     hi_.conservativeResize(rG + p);
-    lo_.tail(p) = in.lower + v;
-    hi_.tail(p) = in.upper + v;
+    lo_.tail(p) = lower_k + v;
+    hi_.tail(p) = upper_k + v;
     nullspace_dims_[k] = n - rankOf(E_, threshold);
   }
 

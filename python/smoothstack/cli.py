@@ -313,8 +313,10 @@ def _metrics_table(runs: Mapping[str, Any]) -> str:
         f"joint-limit margin [{u['position']}]",
         lambda m: (m["joint_limit_margin"] or {}).get("margin"),
     )
-    row("final stack", lambda m: ", ".join(m["final_stack"] or []) or "(empty)")
     first = runs[labels[0]]
+    for name in first.clearance:
+        row(f"smallest clearance {name} [m]", lambda m, n=name: (m.get("clearance") or {}).get(n))
+    row("final stack", lambda m: ", ".join(m["final_stack"] or []) or "(empty)")
     final = {lbl: metrics["runs"][lbl]["phase_errors"][-1]["errors"] for lbl in labels}
     for name in first.task_names:
         rows.append((f"final ‖e‖ {name}", [_fmt(final[lbl].get(name)) for lbl in labels]))

@@ -72,7 +72,26 @@ _NEEDS = {"task": "a task", "level": "a level", "other": "the other task's name"
 _FLOATS = ("t", "q", "qdot", "step_time", "stack_time", "lower_limits", "upper_limits")
 _INDICES = ("v_indices", "q_indices", "joint_nq", "joint_nv")
 _JSON = ("task_names", "joint_names", "events", "operations")
-_GROUPS = ("error", "task_velocity", "level", "state", "alpha")
+_GROUPS = ("error", "task_velocity", "level", "state", "alpha", "clearance")
+
+
+def clearance(task: Any) -> float | None:
+    """How far an inequality task is from its bounds at its last update [m] (< 0: violated).
+
+    ``CollisionTask``: its smallest distance minus the safety distance (inf: no pair in
+    reach); ``FramePositionBoundTask``: the distance to the nearest bounded side of its box;
+    ``ComPolygonTask``: to the nearest (shrunk) edge. ``None`` for any other task.
+    """
+    if isinstance(task, _core.CollisionTask):
+        return float(task.smallest_distance - task.safety)
+    if isinstance(task, _core.FramePositionBoundTask):
+        lower, upper = task.position_bounds
+        y = task.position
+        sides = np.concatenate([y - lower, upper - y])
+        return float(np.min(sides)) if sides.size else None
+    if isinstance(task, _core.ComPolygonTask):
+        return float(np.min(task.edge_distances))
+    return None
 
 
 @dataclass(frozen=True)
@@ -173,6 +192,9 @@ class Run:
         saturation: Joints held at a bound of q̇ (the joint limits, or the stack's
             bounds) at each step, ``(N, nv)`` int8: +1 at the upper bound, -1 at the lower
             one, 0 free; empty for a run recorded without it.
+        clearance: Of each inequality task (collision, frame bound, CoM polygon), how far it
+            is from its bounds at each step (:func:`clearance`, m; < 0: violated), name ->
+            ``(N,)``; evaluated whether or not the task is in the stack.
         meta: Free-form JSON-serialisable description (mode, robot, parameters...).
     """
 
@@ -198,6 +220,7 @@ class Run:
     joint_nq: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     joint_nv: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     saturation: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int8))
+    clearance: dict[str, np.ndarray] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
 
     # ------------------------------------------------------------------ derived
@@ -326,8 +349,8 @@ class Run:
 
         Arrays keep their names (``t``, ``q``, ``qdot``, ``step_time``...); per-task
         arrays are stored as ``error/<name>``, ``task_velocity/<name>``, ``level/<name>``,
-        ``state/<name>`` and ``alpha/<name>``; events, operations and metadata as JSON
-        strings.
+        ``state/<name>``, ``alpha/<name>`` and ``clearance/<name>``; events, operations and
+        metadata as JSON strings.
 
         Args:
             path: The file to write (``.npz`` is appended by numpy if missing).
@@ -566,6 +589,9 @@ def run_schedule(
     level: dict[str, np.ndarray] = {}
     state: dict[str, np.ndarray] = {}
     alpha: dict[str, np.ndarray] = {}
+    clearances = {
+        name: np.full(n, np.nan) for name, task in tasks.items() if clearance(task) is not None
+    }
 
     def record(name: str, dim: int) -> None:
         """The arrays of one recorded task (error and velocity NaN, absent)."""
@@ -619,6 +645,10 @@ def run_schedule(
                 error[name][k] = task.compute_error()
                 if name in present:
                     velocity[name][k] = task.compute_jacobian() @ qdot
+            if name in clearances:
+                if name not in present:
+                    task.update()  # (the stack's step updated those in it, at this q)
+                clearances[name][k] = clearance(task)
 
         q_log[k] = q
         qdot_log[k] = qdot
@@ -654,5 +684,6 @@ def run_schedule(
         joint_nq=joint_nq,
         joint_nv=joint_nv,
         saturation=saturation,
+        clearance=clearances,
         meta=dict(meta or {}),
     )

@@ -309,3 +309,32 @@ def test_levels_of_either_form_mix_and_equalities_alone_take_the_fast_path():
     # A level of inequalities only, and a one-sided row without the other side given.
     x = smoothstack.solve([{"C": np.ones((1, nv)), "lower": [1.0]}], nv=nv)
     np.testing.assert_allclose(x, np.full(nv, 1.0 / nv), atol=1e-12)
+
+
+def test_free_rows_change_nothing():
+    """A row unbounded on both sides (a CollisionTask's unused capacity) never binds."""
+    rng = np.random.default_rng(71)
+    for trial in range(20):
+        nv = int(rng.integers(3, 10))
+        levels = _random_hierarchy(rng, nv, 3, damping=[0.0, 1e-2][trial % 2])
+        x, plain = _solve(levels, nv)
+        padded = []
+        for lv in levels:
+            A, b, C, lo, hi = lv.rows(nv)
+            extra = rng.standard_normal((2, nv))
+            padded.append(
+                Level(
+                    A=lv.A,
+                    b=lv.b,
+                    C=np.vstack([extra[:1], C, extra[1:]]),
+                    lower=np.concatenate([[-np.inf], lo, [-np.inf]]),
+                    upper=np.concatenate([[np.inf], hi, [np.inf]]),
+                    damping=lv.damping,
+                )
+            )
+        y, solver = _solve(padded, nv)
+        np.testing.assert_allclose(y, x, atol=1e-10, err_msg=f"trial {trial}")
+        pairs = zip(solver.inequality_diagnostics, plain.inequality_diagnostics, strict=True)
+        for d, e in pairs:
+            assert d.violation == pytest.approx(e.violation, abs=1e-10)
+            assert d.active == e.active

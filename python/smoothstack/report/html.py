@@ -91,6 +91,13 @@ def _summary_table(metrics: Mapping[str, Any]) -> str:
         ("time per control step, p99 (ms)", per_run(lambda r: r["step_time"]["p99_ms"])),
         (f"joint-limit margin ({pos})", margin("margin")),
         ("  tightest joint", margin("joint")),
+        *(
+            (
+                f"smallest clearance of {name} (m)",
+                per_run(lambda r, n=name: (r.get("clearance") or {}).get(n)),
+            )
+            for name in sorted({n for lb in labels for n in (runs[lb].get("clearance") or {})})
+        ),
         ("steps with a joint held at a bound", per_run(lambda r: held(r).get("steps_fraction"))),
         ("  joints held", per_run(lambda r: ", ".join(held(r).get("joints") or {}) or "none")),
         ("final stack", per_run(lambda r: ", ".join(r.get("final_stack") or []))),

@@ -289,8 +289,8 @@ def compute_metrics(
 
     Returns:
         ``runs`` (label -> jumps, operation jumps, phase errors, step times, joint-limit
-        margin, final stack, events count), ``tracking`` (label -> tracking metrics),
-        ``ratios`` (classic / smooth) and ``joint``.
+        margin, the smallest clearance of each inequality task, final stack, events count),
+        ``tracking`` (label -> tracking metrics), ``ratios`` (classic / smooth) and ``joint``.
     """
     labels = list(runs)
     first = runs[labels[0]]
@@ -319,6 +319,10 @@ def compute_metrics(
                 {"joint": worst, "margin": margins[worst]} if worst is not None else None
             ),
             "saturation": saturation_metrics(run),
+            "clearance": {
+                name: _f(np.nanmin(c)) if np.isfinite(c).any() else None
+                for name, c in run.clearance.items()
+            },
             "final_stack": run.meta.get("final_stack"),
             "events": len(run.events),
         }

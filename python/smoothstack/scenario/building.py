@@ -175,9 +175,20 @@ def build_tasks(ck: Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
         _, trans, rot, frame = target
         return offset_placement(current, pin.SE3(np.eye(3) if rot is None else rot, trans), frame)
 
+    collision_model = None
+
+    def collision() -> Any:
+        """The collision model of the robot and the scenario's obstacles (built once)."""
+        nonlocal collision_model
+        if collision_model is None:
+            collision_model = build_collision_model(ck, sc)
+        return collision_model
+
     def build(spec: TaskSpec) -> Any:
         """The task of ``spec``, or ``None`` and a problem."""
         p, path = spec.params, ("tasks", spec.name)
+        if spec.type in ("frame_bound", "com_polygon", "collision"):
+            return build_inequality_task(ck, sc, spec, data, frame_id, collision)
         # The task classes' keywords, where the file gives them (the defaults are theirs).
         options = {k: p[k] for k in ("gain", "damping", "mask", "error") if k in p}
         if spec.type == "linear":
@@ -236,6 +247,8 @@ def build_tasks(ck: Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
         task.target = target[task.q_indices]  # the joints' coordinates, in order
         return task
 
+    if sc.obstacles and not any(t.type == "collision" for t in sc.tasks.values()):
+        ck.warn(("obstacles",), "obstacles are seen by 'collision' tasks only, and there is none")
     out: dict[str, Any] = {}
     for spec in sc.tasks.values():
         try:
@@ -248,3 +261,92 @@ def build_tasks(ck: Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
         if task is not None:
             out[spec.name] = task
     return out
+
+
+def build_collision_model(ck: Checker, sc: Scenario) -> Any:
+    """The robot's collision model with the scenario's obstacles, or ``None`` and a problem.
+
+    The geometry is the URDF's collision geometry, minus the SRDF's disabled pairs.
+    """
+    import pinocchio as pin
+
+    from .._core import CollisionModel
+
+    robot = sc.robot
+    try:
+        model = CollisionModel(robot, robot.urdf_path, robot.srdf_path or "", robot.package_dirs)
+    except InvalidInputError as exc:
+        ck.add(("robot",), f"cannot read the robot's collision geometry: {exc}")
+        return None
+    for ob in sc.obstacles.values():
+        path = ("obstacles", ob.name)
+        links = list(ob.links) or None
+        M = pin.SE3(np.eye(3) if ob.rotation is None else ob.rotation, ob.position)
+        p = ob.params
+        try:
+            if ob.shape == "sphere":
+                model.add_sphere(ob.name, p["radius"], M, links)
+            elif ob.shape == "box":
+                model.add_box(ob.name, p["size"], M, links)
+            elif ob.shape == "capsule":
+                model.add_capsule(ob.name, p["radius"], p["length"], M, links)
+            elif ob.shape == "cylinder":
+                model.add_cylinder(ob.name, p["radius"], p["length"], M, links)
+            else:
+                model.add_half_space(ob.name, p["normal"], p["offset"], links)
+        except InvalidInputError as exc:  # an unknown link, mostly
+            ck.add(path + (("links",) if "link" in str(exc) else ()), str(exc))
+    return model
+
+
+def build_inequality_task(
+    ck: Checker, sc: Scenario, spec: TaskSpec, data: Any, frame_id: Any, collision: Any
+) -> Any:
+    """A task of inequality rows (``frame_bound``, ``com_polygon``, ``collision``), or None."""
+    import pinocchio as pin
+
+    from .._core import CollisionTask, ComPolygonTask, FramePositionBoundTask
+
+    p, robot = spec.params, sc.robot
+    options = {k: p[k] for k in ("gain",) if k in p}
+    if spec.type == "frame_bound":
+        fid = frame_id(spec, "frame")
+        if fid is None:
+            return None
+        region = p.get("region")
+        # The region's axes are the world's unless a rotation is given; a relative region's
+        # origin is the frame's starting position, offset in world (or the frame's) axes.
+        placement = pin.SE3.Identity()
+        if region is not None and region[0] == "absolute":
+            _, position, rotation = region
+            placement = pin.SE3(
+                np.eye(3) if rotation is None else rotation,
+                np.zeros(3) if position is None else position,
+            )
+        elif region is not None:
+            _, translation, rotation, axes = region
+            start = data.oMf[fid]
+            offset = translation if axes == "world" else start.rotation @ translation
+            placement = pin.SE3(
+                np.eye(3) if rotation is None else rotation, start.translation + offset
+            )
+        task = FramePositionBoundTask(
+            spec.name,
+            robot,
+            robot.frame_name(fid),
+            placement,
+            p.get("lower"),
+            p.get("upper"),
+            **options,
+        )
+    elif spec.type == "com_polygon":
+        task = ComPolygonTask(spec.name, robot, p["vertices"], p.get("margin", 0.0), **options)
+    else:
+        model = collision()
+        if model is None:
+            return None
+        settings = {k: p[k] for k in ("capacity", "safety", "influence", "gain", "pairs") if k in p}
+        task = CollisionTask(spec.name, robot, model, **settings)
+    if "damping" in p:
+        task.damping = p["damping"]
+    return task

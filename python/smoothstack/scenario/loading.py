@@ -20,6 +20,7 @@ from .building import build_tasks, initial_q, load_robot
 from .problems import Checker, FieldPath, Problem, suggest
 from .reading import read_yaml
 from .schema import (
+    ObstacleSpec,
     RobotSpec,
     TaskSpec,
     TimelineEntry,
@@ -52,6 +53,8 @@ class Scenario:
         timeline: The operations, in time order.
         initial: The ``initial:`` section, checked.
         report: The ``report:`` section (``joint``, ``velocity_task``).
+        obstacles: name -> :class:`ObstacleSpec` of the ``obstacles:`` section (the world of
+            the ``collision`` tasks).
         warnings: Things that are valid but probably unintended (e.g. an unused task).
     """
 
@@ -70,6 +73,7 @@ class Scenario:
     initial: dict[str, Any]
     report: dict[str, Any]
     bounds: tuple[np.ndarray, np.ndarray] | None = None
+    obstacles: dict[str, ObstacleSpec] = field(default_factory=dict)
     warnings: list[Problem] = field(default_factory=list)
     _marks: dict[FieldPath, int] = field(default_factory=dict, repr=False)
     _label: str = ""

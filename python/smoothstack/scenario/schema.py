@@ -28,7 +28,25 @@ from ..runner import _TIME_TOLERANCE, OPERATION_FIELDS, Operation
 from ..stack import DEFAULTS, OPERATIONS
 from .problems import Checker, FieldPath, Key, Problem, describe, scenario_error, suggest
 
-TASK_TYPES = ("frame", "relative_frame", "posture", "joint", "com", "linear")
+TASK_TYPES = (
+    "frame",
+    "relative_frame",
+    "posture",
+    "joint",
+    "com",
+    "linear",
+    "frame_bound",
+    "com_polygon",
+    "collision",
+)
+#: Obstacle shapes of ``obstacles:`` and the keys each needs (besides its placement).
+OBSTACLE_SHAPES = {
+    "sphere": ("radius",),
+    "box": ("size",),
+    "capsule": ("radius", "length"),
+    "cylinder": ("radius", "length"),
+    "halfspace": ("normal", "offset"),
+}
 _UNITS = ("rad", "deg")
 _DAMPING_UNIT = "units of J², e.g. m²"
 
@@ -84,6 +102,19 @@ class TaskSpec:
     name: str
     type: str
     params: dict[str, Any]
+    line: int | None
+
+
+@dataclass(frozen=True)
+class ObstacleSpec:
+    """A checked obstacle of the ``obstacles:`` section (m; the placement in the world)."""
+
+    name: str
+    shape: str
+    params: dict[str, Any]  # radius, size, length, normal, offset: those of its shape
+    position: np.ndarray
+    rotation: np.ndarray | None
+    links: tuple[str, ...]
     line: int | None
 
 
@@ -298,9 +329,26 @@ def _task_keys(ck: Checker, kind: str) -> dict[str, Key]:
     robot = tuple(t for t in TASK_TYPES if t != "linear")
     frame = Key(partial(ck.string, what="a frame name"), required=True)
     joints = partial(_joint_values, ck, allow_list=kind == "joint")
+    meters = partial(ck.number, minimum=0.0, unit="m", what="a distance")
+    bound = partial(ck.vector, size=3, unit="m", what="numbers x, y, z (.inf: none)", infinite=True)
+    gain_unit = "m/s" if kind == "collision" else "1/s"
     table = {
         "type": (Key(required=True), TASK_TYPES),
-        "frame": (frame, frames),
+        "frame": (frame, (*frames, "frame_bound")),
+        "region": (Key(partial(_pose_target, ck)), ("frame_bound",)),
+        "lower": (Key(bound), ("frame_bound",)),
+        "upper": (Key(bound), ("frame_bound",)),
+        "vertices": (
+            Key(
+                partial(ck.matrix, cols=2, what="the polygon's vertices [x, y] (m)"), required=True
+            ),
+            ("com_polygon",),
+        ),
+        "margin": (Key(meters), ("com_polygon",)),
+        "pairs": (Key(partial(ck.string, choices=("all", "self", "obstacles"))), ("collision",)),
+        "capacity": (Key(partial(ck.integer, minimum=1, what="a number of rows")), ("collision",)),
+        "safety": (Key(meters), ("collision",)),
+        "influence": (Key(meters), ("collision",)),
         "reference_frame": (frame, ("relative_frame",)),
         "J": (Key(required=True), ("linear",)),  # read with ref (one per row) in check_task
         "ref": (Key(required=True), ("linear",)),
@@ -309,7 +357,7 @@ def _task_keys(ck: Checker, kind: str) -> dict[str, Key]:
         "target": (Key(partial(_com_target if kind == "com" else _pose_target, ck)), targets),
         "mask": (Key(partial(_mask, ck, "xyz" if kind == "com" else "xyzrpy")), targets),
         "unit": (Key(partial(ck.string, choices=_UNITS)), ("posture", "joint")),
-        "gain": (Key(partial(ck.number, minimum=0.0, unit="1/s", what="a gain")), robot),
+        "gain": (Key(partial(ck.number, minimum=0.0, unit=gain_unit, what="a gain")), robot),
         "error": (Key(partial(ck.string, choices=("log6", "decoupled"))), ("frame",)),
         "damping": (Key(partial(ck.number, minimum=0.0, unit=_DAMPING_UNIT, what="a damping")),),
         "description": (Key(),),  # free text
@@ -634,7 +682,8 @@ def check_sections(ck: Checker, data: Any, file: Path) -> tuple[dict[str, Any], 
     Returns:
         The fields of a :class:`~smoothstack.scenario.loading.Scenario` that could be read
         (``title``, ``description``, ``robot_spec``, ``nv``, ``variables``, ``rate``,
-        ``duration``, ``stack``, ``tasks``, ``timeline``, ``initial``, ``report``), and the
+        ``duration``, ``stack``, ``tasks``, ``timeline``, ``initial``, ``report``,
+        ``obstacles``), and the
         task names of the file (also those whose parameters are wrong; none if ``tasks:``
         is not a mapping), against which the timeline is replayed.
     """
@@ -677,6 +726,7 @@ def check_sections(ck: Checker, data: Any, file: Path) -> tuple[dict[str, Any], 
             default=[],
         ),
         "report": Key(lambda v, p: _report(ck, v, got["tasks"], names is not None), default={}),
+        "obstacles": Key(lambda v, p: check_obstacles(ck, v, robot_free), default={}),
     }
     ck.section(data, (), keys, "at the top level", got)
     limit_settings, got["bounds"] = got.pop("limits")
@@ -734,6 +784,80 @@ def _tasks(ck: Checker, raw: Any, robot_free: bool, nv: int | None) -> dict[str,
                 ("tasks", spec.name, "J"), f"expected rows of nv = {nv} numbers, got {J.shape[1]}"
             )
     return tasks
+
+
+def check_obstacles(ck: Checker, value: Any, robot_free: bool) -> dict[str, ObstacleSpec]:
+    """The ``obstacles:`` section: name -> {shape, its sizes, position, rotation, links}.
+
+    Shapes (:data:`OBSTACLE_SHAPES`): ``sphere`` (radius), ``box`` (size: full side lengths),
+    ``capsule`` and ``cylinder`` (radius, length along their z axis), ``halfspace`` (the
+    points x with normal . x <= offset, in the world). ``position`` [m] and a rotation
+    (``rpy_deg``, ``rpy_rad``, ``quaternion`` or ``matrix``) place it; ``links`` pairs it with
+    those links' geometries only (default: every robot geometry).
+    """
+    path: FieldPath = ("obstacles",)
+    out: dict[str, ObstacleSpec] = {}
+    if not ck.mapping(value, path, "the obstacles {name: {shape: ..., ...}}"):
+        return out
+    if robot_free:
+        ck.add(path, "obstacles need a robot: add 'robot:' at the top of the file")
+        return out
+    positive = partial(ck.number, positive=True, unit="m", what="a size")
+    for name, spec in value.items():
+        opath = path + (name,)
+        if not ck.mapping(spec, opath, f"the obstacle {name!r} {{shape: ..., ...}}"):
+            continue
+        shape = _kind(ck, spec, opath, "shape", tuple(OBSTACLE_SHAPES))
+        if shape is None:
+            continue
+        needs = OBSTACLE_SHAPES[shape]
+        sizes = {
+            "radius": Key(positive),
+            "length": Key(positive),
+            "size": Key(partial(ck.vector, size=3, unit="m", what="side lengths x, y, z")),
+            "normal": Key(partial(ck.vector, size=3, what="numbers (a direction)")),
+            "offset": Key(partial(ck.number, unit="m", what="an offset")),
+        }
+        keys = {
+            "shape": Key(),
+            **{k: replace(sizes[k], required=True) for k in needs},
+            "position": Key(partial(ck.vector, size=3, unit="m"), default=np.zeros(3)),
+            **dict.fromkeys(_ROTATION_KEYS, Key()),  # read by _rotation
+            "links": Key(partial(_names, ck, "a link name")),
+            "description": Key(),
+        }
+        if shape == "halfspace":  # in the world: no placement
+            keys = {k: v for k, v in keys.items() if k not in ("position", *_ROTATION_KEYS)}
+        before = len(ck.problems)
+        got = ck.section(spec, opath, keys, f"for an obstacle of shape '{shape}'")
+        rotation = _rotation(ck, spec, opath) if shape != "halfspace" else None
+        size = got.get("size")
+        if size is not None and np.any(size <= 0.0):
+            ck.add(opath + ("size",), "expected side lengths > 0 m")
+        normal = got.get("normal")
+        if normal is not None and not np.linalg.norm(normal) > 0.0:
+            ck.add(opath + ("normal",), "expected a non-zero normal")
+        if len(ck.problems) > before:
+            continue
+        out[name] = ObstacleSpec(
+            name,
+            shape,
+            {k: got[k] for k in needs},
+            got.get("position", np.zeros(3)),
+            rotation,
+            tuple(got.get("links") or ()),
+            ck.line(opath),
+        )
+    return out
+
+
+def _names(ck: Checker, what: str, value: Any, path: FieldPath) -> list[str] | None:
+    """A non-empty list of names."""
+    if not isinstance(value, list) or not value:
+        ck.add(path, f"expected a list of names, got {describe(value)}")
+        return None
+    names = [ck.string(v, path + (i,), what=what) for i, v in enumerate(value)]
+    return None if None in names else names
 
 
 def _report(ck: Checker, value: Any, tasks: Mapping[str, TaskSpec], known: bool) -> dict[str, Any]:
