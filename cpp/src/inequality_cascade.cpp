@@ -211,6 +211,7 @@ const VectorXd& InequalityCascade::solve(const std::vector<LevelRef>& levels,
 
   std::vector<signed char> state;
   std::vector<Index> kept;
+  MatrixXd N = MatrixXd::Identity(n, n);  // a basis of the null space of E_
   for (std::size_t k = 0; k < count; ++k) {
     const LevelRef& lv = levels[k];
     const InequalityRef& all = inequalities[k];
@@ -262,7 +263,6 @@ const VectorXd& InequalityCascade::solve(const std::vector<LevelRef>& levels,
     const VectorXd cx = C * x_;
     z.tail(p) = cx - cx.cwiseMax(lower_k).cwiseMin(upper_k);
 
-    const MatrixXd N = nullspaceBasis(E_, n, threshold);
     ranks_[k] = rankOf(MatrixXd(lv.J * N), threshold);
 
     InequalityDiagnostics& d = diagnostics_[k];
@@ -283,10 +283,13 @@ const VectorXd& InequalityCascade::solve(const std::vector<LevelRef>& levels,
     hi_.conservativeResize(rG + p);
     lo_.tail(p) = lower_k + v;
     hi_.tail(p) = upper_k + v;
-    nullspace_dims_[k] = n - rankOf(E_, threshold);
+    if (m > 0) N = nullspaceBasis(E_, n, threshold);  // (the next level's rank reads it)
+    nullspace_dims_[k] = N.cols();
   }
 
-  // The implicit last level: the minimum W-norm under everything above.
+  // The implicit last level: the minimum W-norm under everything above (nothing to do when
+  // the equalities above leave no freedom).
+  if (N.cols() == 0) return x_;
   const VectorXd zero = VectorXd::Zero(n);
   InequalityDiagnostics last;
   solveActiveSet({Lt, zero, E_, G_, lo_, hi_}, threshold, x_, state, last);
