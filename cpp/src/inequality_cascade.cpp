@@ -2,6 +2,7 @@
 // at every level, one primal active set per level, dense.
 #include "smoothstack/inequality_cascade.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
@@ -19,7 +20,7 @@ constexpr double kUnbounded = std::numeric_limits<double>::infinity();
 
 // A basis of the null space of K (k x n), orthonormal; I for k = 0.
 MatrixXd nullspaceBasis(const MatrixXd& K, Index n, double threshold) {
-  if (K.rows() == 0) return MatrixXd::Identity(n, n);
+  if (K.rows() == 0 || n == 0) return MatrixXd::Identity(n, n);
   Eigen::ColPivHouseholderQR<MatrixXd> qr(K.transpose());
   qr.setThreshold(threshold);
   const Index rank = qr.rank();
@@ -45,6 +46,9 @@ struct LevelProblem {
   const MatrixXd& G;
   const VectorXd& lo;
   const VectorXd& hi;
+  /// M has full column rank (a damped level, the minimum-norm level): M^T M is positive
+  /// definite, and the steps come from its Cholesky factor instead of a rank-revealing one.
+  bool definite = false;
 };
 
 void solveActiveSet(const LevelProblem& pb, double threshold, VectorXd& z,
@@ -53,6 +57,11 @@ void solveActiveSet(const LevelProblem& pb, double threshold, VectorXd& z,
   const Index rG = pb.G.rows();
   const Index rE = pb.Ez.rows();
   state.assign(static_cast<std::size_t>(rG), 0);
+  if (nz == 0) {  // nothing left to move (the levels above fixed everything)
+    out.converged = true;
+    out.iterations += 1;
+    return;
+  }
   VectorXd row_norm(rG);
   for (Index i = 0; i < rG; ++i) row_norm(i) = pb.G.row(i).norm();
   // Each iteration either adds a row (at most nz independent ones) or releases one with a
@@ -62,6 +71,7 @@ void solveActiveSet(const LevelProblem& pb, double threshold, VectorXd& z,
   out.converged = false;
   Index it = 0;
   std::vector<Index> held;
+  const MatrixXd H = pb.definite ? MatrixXd(pb.M.transpose() * pb.M) : MatrixXd();
   for (; it < cap; ++it) {
     held.clear();
     for (Index i = 0; i < rG; ++i)
@@ -71,16 +81,37 @@ void solveActiveSet(const LevelProblem& pb, double threshold, VectorXd& z,
     if (rE > 0) K.topRows(rE) = pb.Ez;
     for (Index j = 0; j < k; ++j) K.row(rE + j) = pb.G.row(held[static_cast<std::size_t>(j)]);
 
-    // The minimum-norm least-squares step in the null space of the held rows.
-    const MatrixXd N = nullspaceBasis(K, nz, threshold);
+    // The minimum-norm least-squares step in the null space of the held rows (nothing held:
+    // the whole space, without a basis).
     const VectorXd r = pb.M * z - pb.t;
     VectorXd p = VectorXd::Zero(nz);
-    if (N.cols() > 0) {
+    if (pb.definite) {
+      // min 1/2 p^T H p + g^T p over p = N w: (N^T H N) w = -N^T g, H positive definite.
+      const VectorXd g = pb.M.transpose() * r;
+      if (K.rows() == 0) {
+        p = -H.llt().solve(g);
+      } else {
+        const MatrixXd N = nullspaceBasis(K, nz, threshold);
+        if (N.cols() > 0) {
+          const MatrixXd HN = H * N;
+          const MatrixXd reduced = N.transpose() * HN;
+          p = -(N * reduced.llt().solve(N.transpose() * g));
+        }
+      }
+    } else {
       // The threshold decides the rank in compute(): set before it.
       Eigen::CompleteOrthogonalDecomposition<MatrixXd> cod;
       cod.setThreshold(threshold);
-      cod.compute(pb.M * N);
-      p = -(N * cod.solve(r));
+      if (K.rows() == 0) {
+        cod.compute(pb.M);
+        p = -cod.solve(r);
+      } else {
+        const MatrixXd N = nullspaceBasis(K, nz, threshold);
+        if (N.cols() > 0) {
+          cod.compute(pb.M * N);
+          p = -(N * cod.solve(r));
+        }
+      }
     }
 
     // Ratio test: the first free row the step would cross (lowest index on a tie).
@@ -147,6 +178,22 @@ void solveActiveSet(const LevelProblem& pb, double threshold, VectorXd& z,
   out.iterations += it + (out.converged ? 1 : 0);
 }
 
+// The same problem in the null space of the equalities: z = z0 + Z w, Z (nz x r) an
+// orthonormal basis of the null space of Ez, from w = 0. Smaller than the original (r <= nz)
+// and without the equality rows in every working set.
+void solveInNullspace(const LevelProblem& pb, const MatrixXd& Z, double threshold, VectorXd& z,
+                      std::vector<signed char>& state, InequalityDiagnostics& out) {
+  const MatrixXd Mz = pb.M * Z;
+  const VectorXd tz = pb.t - pb.M * z;
+  const MatrixXd Gz = pb.G * Z;
+  const VectorXd g0 = pb.G * z;
+  const VectorXd lo = pb.lo - g0;
+  const VectorXd hi = pb.hi - g0;
+  const MatrixXd none(0, Z.cols());
+  VectorXd w = VectorXd::Zero(Z.cols());
+  solveActiveSet({Mz, tz, none, Gz, lo, hi, pb.definite}, threshold, w, state, out);
+  z.noalias() += Z * w;
+}
 }  // namespace
 
 void validateInequalities(const InequalityRef& rows, Index nv, Index index) {
@@ -246,8 +293,7 @@ const VectorXd& InequalityCascade::solve(const std::vector<LevelRef>& levels,
       M.bottomLeftCorner(n, n) = s * Lt;
       t.tail(n) = s * (Lt * x_);
     }
-    MatrixXd Ez = MatrixXd::Zero(E_.rows(), nz);
-    Ez.leftCols(n) = E_;
+    const MatrixXd Ez(0, nz);  // the equalities above: the null space below takes them
     const Index rG = G_.rows();
     MatrixXd G = MatrixXd::Zero(rG + p, nz);
     G.topLeftCorner(rG, n) = G_;
@@ -266,7 +312,18 @@ const VectorXd& InequalityCascade::solve(const std::vector<LevelRef>& levels,
     ranks_[k] = rankOf(MatrixXd(lv.J * N), threshold);
 
     InequalityDiagnostics& d = diagnostics_[k];
-    solveActiveSet({M, t, Ez, G, lo, hi}, threshold, z, state, d);
+    // In the null space of the equalities above (N; the slacks are free): z = z0 + Z w.
+    MatrixXd Z = MatrixXd::Zero(nz, E_.rows() == 0 ? 0 : N.cols() + p);
+    if (E_.rows() > 0) {
+      Z.topLeftCorner(n, N.cols()) = N;
+      Z.bottomRightCorner(p, p).setIdentity();
+    }
+    const LevelProblem level{M, t, Ez, G, lo, hi, delta > 0.0};
+    if (E_.rows() == 0) {
+      solveActiveSet(level, threshold, z, state, d);  // (Z = I)
+    } else {
+      solveInNullspace(level, Z, threshold, z, state, d);
+    }
     x_ = z.head(n);
     const VectorXd v = z.tail(p);
     for (Index i = 0; i < p; ++i) d.active += state[static_cast<std::size_t>(rG + i)] != 0 ? 1 : 0;
@@ -292,7 +349,7 @@ const VectorXd& InequalityCascade::solve(const std::vector<LevelRef>& levels,
   if (N.cols() == 0) return x_;
   const VectorXd zero = VectorXd::Zero(n);
   InequalityDiagnostics last;
-  solveActiveSet({Lt, zero, E_, G_, lo_, hi_}, threshold, x_, state, last);
+  solveInNullspace({Lt, zero, E_, G_, lo_, hi_, true}, N, threshold, x_, state, last);
   if (!last.converged && !diagnostics_.empty()) diagnostics_.back().converged = false;
   return x_;
 }
