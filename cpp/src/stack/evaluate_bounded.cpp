@@ -9,30 +9,43 @@
 
 namespace smoothstack::detail {
 
-void StackImpl::buildLaws() {
-  // The leaves of the blend: law l takes, at the k-th live choice, its second alternative if
-  // bit k of l is set; its weight is the product of the weights it takes.
+double StackImpl::lawOf(std::size_t l, bool for_test, std::vector<const BlendLevel*>& levels,
+                        std::vector<std::size_t>* forks) const {
+  // Law l takes, at the k-th live choice, its second alternative if bit k of l is set; its
+  // weight is the product of the weights it takes.
+  double weight = 1.0;
+  levels.clear();
+  if (forks) forks->clear();
+  const std::vector<BlendLevel>& all = blend_.levels();
+  forSlots(blend_, l, for_test, [&](std::size_t bit, const BlendSlot& s, bool second, double w) {
+    if (bit) {
+      weight *= w;
+      if (forks) forks->push_back(levels.size());
+    }
+    const std::size_t begin = second ? s.begin + s.first : s.begin;
+    const std::size_t count = second ? s.second : s.first;
+    forLevels(all, begin, count, [&](const BlendLevel& lv) { levels.push_back(&lv); });
+  });
+  return weight;
+}
+
+void StackImpl::collectSplits() {
   splits_.clear();
+  forSlots(blend_, 0, true, [&](std::size_t bit, const BlendSlot& s, bool, double) {
+    if (bit && s.test) splits_.push_back({s.test, bit});
+  });
+}
+
+void StackImpl::buildLaws() {
+  // The leaves of the blend.
   law_count_ = lawCount(blend_, true);  // at most laws_.size() (evaluateBounded made the room)
   live_choices_ = 0;
   while ((std::size_t{1} << live_choices_) < law_count_) ++live_choices_;
-  const std::vector<BlendLevel>& levels = blend_.levels();
   for (std::size_t l = 0; l < law_count_; ++l) {
     Law& law = laws_[l];
-    law.weight = 1.0;
-    law.levels.clear();
-    law.forks.clear();
-    forSlots(blend_, l, true, [&](std::size_t bit, const BlendSlot& s, bool second, double w) {
-      if (bit) {
-        law.weight *= w;
-        law.forks.push_back(law.levels.size());
-      }
-      const std::size_t begin = second ? s.begin + s.first : s.begin;
-      const std::size_t count = second ? s.second : s.first;
-      forLevels(levels, begin, count, [&](const BlendLevel& lv) { law.levels.push_back(&lv); });
-      if (l == 0 && bit && s.test) splits_.push_back({s.test, bit});
-    });
+    law.weight = lawOf(l, true, law.levels, &law.forks);
   }
+  collectSplits();
 }
 
 void StackImpl::evaluateBounded() {
@@ -175,60 +188,30 @@ void StackImpl::evaluateBounded() {
       any_saturated_ = any_saturated_ || !laws_[l].set.saturation().empty();
   }
   // Compatibility of the swaps under test: the bounded laws of both orders must agree.
-  for (const Split& sp : splits_) {
-    double diff = 0.0;
-    for (std::size_t l = 0; l < law_count_; ++l) {
-      if ((l / sp.bit) % 2 == 0) {
-        diff = std::max(diff, (laws_[l].qdot - laws_[l + sp.bit].qdot).lpNorm<Eigen::Infinity>());
-      }
-    }
-    const Verdict v = diff <= options_.compatibility_tolerance ? Verdict::Skip : Verdict::Swap;
-    sp.tr->test.verdict = std::min(sp.tr->test.verdict, v);
-  }
-  // Diagnostics per row, from the heaviest law that holds it (it is written last).
-  for (LevelDiagnostics& d : diagnostics_) d = {0, 0.0, 0};
-  for (std::size_t pass = 0; pass < 2; ++pass) {
-    for (std::size_t l = 0; l < law_count_; ++l) {
-      if ((pass == 0) == (l == heaviest_)) continue;
-      const Law& law = laws_[l];
-      for (std::size_t k = 0; k < law.levels.size(); ++k) {
-        const BlendLevel& lv = *law.levels[k];
-        if (lv.entry >= 0) diagnostics_[lv.entry] = {law.ranks[k], 0.0, law.nullspaces[k]};
-        if (lv.second_entry >= 0) diagnostics_[lv.second_entry] = {0, 0.0, law.nullspaces[k]};
-      }
-    }
-  }
-  const std::vector<const Task*>& reported = blend_.reported();
-  for (std::size_t i = 0; i < reported.size(); ++i) {
-    diagnostics_[i].residual = residualNorm(reported[i]->jacobian(), reported[i]->reference(), out);
-  }
+  judgeSplits(laws_, law_count_);
+  diagnoseLaws(laws_, law_count_, heaviest_, out);
 }
 
 std::vector<BlendLaw> StackImpl::blendLaws() const {
   std::vector<BlendLaw> out;
   if (!evaluated_) return out;  // no step yet (after one, an empty stack blends one empty law)
   const std::size_t n = lawCount(blend_, false);
-  const std::vector<BlendLevel>& levels = blend_.levels();
+  std::vector<const BlendLevel*> levels;
   for (std::size_t l = 0; l < n; ++l) {
     BlendLaw law;
-    law.weight = 1.0;
-    forSlots(blend_, l, false, [&](std::size_t bit, const BlendSlot& s, bool second, double w) {
-      if (bit) law.weight *= w;
-      const std::size_t begin = second ? s.begin + s.first : s.begin;
-      const std::size_t count = second ? s.second : s.first;
-      forLevels(levels, begin, count, [&](const BlendLevel& lv) {
-        BlendLevelInfo info;
-        info.tasks.push_back(lv.task->name());
-        info.scales.push_back(lv.scale);
-        info.damping = damping(lv.task);
-        if (lv.second) {
-          info.tasks.push_back(lv.second->name());
-          info.scales.push_back(lv.second_scale);
-          info.damping = std::max(info.damping, damping(lv.second));
-        }
-        law.levels.push_back(std::move(info));
-      });
-    });
+    law.weight = lawOf(l, false, levels, nullptr);
+    for (const BlendLevel* lv : levels) {
+      BlendLevelInfo info;
+      info.tasks.push_back(lv->task->name());
+      info.scales.push_back(lv->scale);
+      info.damping = damping(lv->task);
+      if (lv->second) {
+        info.tasks.push_back(lv->second->name());
+        info.scales.push_back(lv->second_scale);
+        info.damping = std::max(info.damping, damping(lv->second));
+      }
+      law.levels.push_back(std::move(info));
+    }
     if (law.weight > 0.0) out.push_back(std::move(law));
   }
   return out;

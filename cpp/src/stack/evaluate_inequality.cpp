@@ -62,14 +62,13 @@ bool StackImpl::blendHasInequalities() const {
 }
 
 void StackImpl::evaluateInequality() {
-  const std::vector<BlendLevel>& levels = blend_.levels();
   const std::size_t n = lawCount(blend_, true);
   if (inequality_laws_.size() < n) inequality_laws_.resize(n);
   if (inequality_cascade_.qdot().size() != nv_) inequality_cascade_.resize(nv_);
   constexpr double inf = std::numeric_limits<double>::infinity();
   const VectorXd free_lower = VectorXd::Constant(nv_, -inf);
   const VectorXd free_upper = VectorXd::Constant(nv_, inf);
-  splits_.clear();
+  collectSplits();
   VectorXd& out = cascade_.qdot();
   out.setZero();
   changes_ = 0;
@@ -77,15 +76,7 @@ void StackImpl::evaluateInequality() {
   std::size_t heaviest = 0;
   for (std::size_t l = 0; l < n; ++l) {
     InequalityLaw& law = inequality_laws_[l];
-    law.weight = 1.0;
-    law.levels.clear();
-    forSlots(blend_, l, true, [&](std::size_t bit, const BlendSlot& s, bool second, double w) {
-      if (bit) law.weight *= w;
-      const std::size_t begin = second ? s.begin + s.first : s.begin;
-      const std::size_t count = second ? s.second : s.first;
-      forLevels(levels, begin, count, [&](const BlendLevel& lv) { law.levels.push_back(&lv); });
-      if (l == 0 && bit && s.test) splits_.push_back({s.test, bit});
-    });
+    law.weight = lawOf(l, true, law.levels, nullptr);
     const std::size_t depth = law.levels.size();
     std::vector<MatrixXd> A(depth), C(depth);
     std::vector<VectorXd> b(depth), lo(depth), hi(depth);
@@ -115,37 +106,12 @@ void StackImpl::evaluateInequality() {
   }
   // Round-off of the blend must not leave the box.
   if (bounded_) out = out.cwiseMax(lower_).cwiseMin(upper_);
-  // Compatibility of the swaps under test: the laws of both orders must agree.
-  for (const Split& sp : splits_) {
-    double diff = 0.0;
-    for (std::size_t l = 0; l < n; ++l) {
-      if ((l / sp.bit) % 2 == 0) {
-        diff = std::max(diff, (inequality_laws_[l].qdot - inequality_laws_[l + sp.bit].qdot)
-                                  .lpNorm<Eigen::Infinity>());
-      }
-    }
-    const Verdict v = diff <= options_.compatibility_tolerance ? Verdict::Skip : Verdict::Swap;
-    sp.tr->test.verdict = std::min(sp.tr->test.verdict, v);
-  }
-  // Diagnostics per row, from the heaviest law that holds it (it is written last).
-  for (LevelDiagnostics& d : diagnostics_) d = {};
-  for (std::size_t pass = 0; pass < 2; ++pass) {
-    for (std::size_t l = 0; l < n; ++l) {
-      if ((pass == 0) == (l == heaviest)) continue;
-      const InequalityLaw& law = inequality_laws_[l];
-      for (std::size_t k = 0; k < law.levels.size(); ++k) {
-        const BlendLevel& lv = *law.levels[k];
-        if (lv.entry >= 0) diagnostics_[lv.entry] = {law.ranks[k], 0.0, law.nullspaces[k]};
-        if (lv.second_entry >= 0) diagnostics_[lv.second_entry] = {0, 0.0, law.nullspaces[k]};
-      }
-    }
-  }
+  judgeSplits(inequality_laws_, n);
+  diagnoseLaws(inequality_laws_, n, heaviest, out);
   const std::vector<const Task*>& reported = blend_.reported();
   for (std::size_t i = 0; i < reported.size(); ++i) {
-    diagnostics_[i].residual = residualNorm(reported[i]->jacobian(), reported[i]->reference(), out);
     diagnostics_[i].violation = violationNorm(*reported[i], out);
   }
-  inequality_law_count_ = n;
 }
 
 }  // namespace smoothstack::detail

@@ -4,6 +4,7 @@
 // evaluate_bounded.cpp) and the compatibility test of a swap (compatibility.cpp).
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <mutex>
 #include <optional>
@@ -13,6 +14,7 @@
 #include "blend.hpp"
 #include "smoothstack/cascade.hpp"
 #include "smoothstack/inequality_cascade.hpp"
+#include "smoothstack/solver.hpp"
 #include "smoothstack/stack.hpp"
 
 namespace smoothstack::detail {
@@ -138,9 +140,23 @@ class StackImpl {
   // bounded
   void evaluateBounded();
   void buildLaws();
+  /// Law l of this step's blend: its levels, in order, and for each live choice the level its
+  /// slot starts at (forks, if given); returns its weight.
+  double lawOf(std::size_t l, bool for_test, std::vector<const BlendLevel*>& levels,
+               std::vector<std::size_t>* forks) const;
+  /// The swaps under test, each with the bit of its choice in the law index (splits_).
+  void collectSplits();
   // inequalities (evaluate_inequality.cpp)
   bool blendHasInequalities() const;
   void evaluateInequality();
+  // Both law evaluators (bounded, inequality), over the first `count` of their laws (each
+  // with levels, ranks, nullspaces, qdot): the verdict of the swaps under test (the laws of
+  // both orders must agree), and each row's diagnostics from the heaviest law holding it.
+  template <class LawT>
+  void judgeSplits(const std::vector<LawT>& laws, std::size_t count);
+  template <class LawT>
+  void diagnoseLaws(const std::vector<LawT>& laws, std::size_t count, std::size_t heaviest,
+                    const VectorXd& qdot);
   // compatibility
   Verdict dampedVerdict(const BlendSlot& slot, bool bottom, const VectorXd& damped_first,
                         const VectorXd& damped_second);
@@ -234,10 +250,47 @@ class StackImpl {
     VectorXd qdot;
   };
   std::vector<InequalityLaw> inequality_laws_;
-  std::size_t inequality_law_count_ = 0;
   InequalityCascade inequality_cascade_;
   Index changes_ = 0;
   std::vector<Saturation> saturation_;
 };
+
+template <class LawT>
+void StackImpl::judgeSplits(const std::vector<LawT>& laws, std::size_t count) {
+  for (const Split& sp : splits_) {
+    double diff = 0.0;
+    for (std::size_t l = 0; l < count; ++l) {
+      if ((l / sp.bit) % 2 == 0) {
+        diff = std::max(diff,
+                        (laws[l].qdot - laws[l + sp.bit].qdot).template lpNorm<Eigen::Infinity>());
+      }
+    }
+    const Verdict v = diff <= options_.compatibility_tolerance ? Verdict::Skip : Verdict::Swap;
+    sp.tr->test.verdict = std::min(sp.tr->test.verdict, v);
+  }
+}
+
+template <class LawT>
+void StackImpl::diagnoseLaws(const std::vector<LawT>& laws, std::size_t count, std::size_t heaviest,
+                             const VectorXd& qdot) {
+  for (LevelDiagnostics& d : diagnostics_) d = {};
+  // The heaviest law is written last: a row takes its diagnostics where it has them.
+  for (std::size_t pass = 0; pass < 2; ++pass) {
+    for (std::size_t l = 0; l < count; ++l) {
+      if ((pass == 0) == (l == heaviest)) continue;
+      const LawT& law = laws[l];
+      for (std::size_t k = 0; k < law.levels.size(); ++k) {
+        const BlendLevel& lv = *law.levels[k];
+        if (lv.entry >= 0) diagnostics_[lv.entry] = {law.ranks[k], 0.0, law.nullspaces[k]};
+        if (lv.second_entry >= 0) diagnostics_[lv.second_entry] = {0, 0.0, law.nullspaces[k]};
+      }
+    }
+  }
+  const std::vector<const Task*>& reported = blend_.reported();
+  for (std::size_t i = 0; i < reported.size(); ++i) {
+    diagnostics_[i].residual =
+        residualNorm(reported[i]->jacobian(), reported[i]->reference(), qdot);
+  }
+}
 
 }  // namespace smoothstack::detail
