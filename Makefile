@@ -100,8 +100,8 @@ test-sanitize: $(CPP_BUILD)/build.ninja
 	for p in $$pids; do wait $$p || status=1; done; \
 	for f in build/cpp-asan/*.shard*.log; do echo "== $$f"; cat $$f; done; exit $$status
 	cmake -S cpp -B build/cpp-tsan $(SAN_FLAGS) -DSMOOTHSTACK_SANITIZE=thread >/dev/null
-	cmake --build build/cpp-tsan -j $(JOBS) --target smoothstack_tests
-	TSAN_OPTIONS=halt_on_error=1 ./build/cpp-tsan/smoothstack_tests --gtest_brief=1 --gtest_filter='*Thread*'
+	cmake --build build/cpp-tsan -j $(JOBS) --target smoothstack_thread_tests
+	TSAN_OPTIONS=halt_on_error=1 ./build/cpp-tsan/smoothstack_thread_tests --gtest_brief=1
 
 # The replay's browser smoke test needs Chromium (Debian's package, software WebGL): it is
 # installed if missing where we can (root with apt-get, as in CI); elsewhere the test is
@@ -116,15 +116,20 @@ test-python: install
 # The wheel, built once (an isolated build from PyPI), installed into two fresh virtual
 # environments: with the app extra, the README's examples and the command line from the
 # installed package alone; without extras, the library alone (no pyyaml, matplotlib, meshcat
-# imported; the command line names the extra it needs).
+# imported; the command line names the extra it needs). Where test-cpp has installed the C++
+# libraries (static, position-independent: `make test` runs it first), the wheel's extension
+# links them, as the editable install does, instead of compiling the core a third time; the
+# wheel holds the extension only either way.
 PKG_VENV := build/pkg-venv
 LIB_VENV := build/pkg-venv-lib
 PKG_WHEELS := build/pkg-wheels
 test-package: $(DEPS)
-	rm -rf $(PKG_VENV) $(LIB_VENV) $(PKG_WHEELS)
+	rm -rf $(PKG_VENV) $(LIB_VENV) $(PKG_WHEELS) build/pkg-build
 	$(PYTHON) -m venv $(PKG_VENV)
 	$(PKG_VENV)/bin/python -m pip install --quiet --upgrade pip
 	$(PKG_VENV)/bin/python -m pip wheel --quiet --no-deps --config-settings=build-dir=build/pkg-build \
+	  $$(if [ -f $(CORE_PREFIX)/lib/cmake/smoothstack/smoothstackConfig.cmake ]; then \
+	    echo "--config-settings=cmake.define.SMOOTHSTACK_CORE_PREFIX=$(CORE_PREFIX)"; fi) \
 	  --wheel-dir $(PKG_WHEELS) .
 	$(PKG_VENV)/bin/python -m pip install --quiet "$$(ls $(PKG_WHEELS)/smoothstack-*.whl)[app]"
 	cd build && env -u LD_LIBRARY_PATH $(abspath $(PKG_VENV))/bin/python \

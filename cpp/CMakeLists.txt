@@ -121,6 +121,12 @@ if(SMOOTHSTACK_BUILD_TESTS)
     tests/test_stack_inequality.cpp)
   target_link_libraries(smoothstack_tests PRIVATE smoothstack::core GTest::gtest GTest::gtest_main)
   gtest_discover_tests(smoothstack_tests)
+  # The thread test, a program of its own: make test-sanitize builds it (and the core) alone
+  # under ThreadSanitizer.
+  add_executable(smoothstack_thread_tests tests/test_threads.cpp)
+  target_link_libraries(smoothstack_thread_tests PRIVATE smoothstack::core GTest::gtest
+    GTest::gtest_main)
+  gtest_discover_tests(smoothstack_thread_tests)
   # The allocation test compiles the libraries again with Eigen's runtime malloc guard on, and
   # also counts every operator new of the process.
   set(NOALLOC_SOURCES tests/test_no_alloc.cpp ${SMOOTHSTACK_CORE_SOURCES})
@@ -150,13 +156,25 @@ if(SMOOTHSTACK_BUILD_TESTS)
     GTest::gtest_main)
   gtest_discover_tests(smoothstack_regression_tests)
   if(SMOOTHSTACK_BUILD_ROBOT)
+    # Pinocchio's algorithms as the robot tests' reference (tests/pinocchio_reference.hpp):
+    # compiled once, optimised and never instrumented, so that no test file instantiates
+    # Pinocchio's templates under the sanitizers (the ASan build of the robot tests took
+    # 10 CPU-minutes, 7 of them in three files calling Pinocchio directly).
+    add_library(smoothstack_test_reference STATIC tests/pinocchio_reference.cpp)
+    target_link_libraries(smoothstack_test_reference PUBLIC pinocchio::pinocchio_default
+      pinocchio::pinocchio_parsers)
+    target_compile_features(smoothstack_test_reference PUBLIC cxx_std_17)
+    target_compile_options(smoothstack_test_reference PRIVATE -O1 -g0)
+    if(SMOOTHSTACK_SANITIZE)
+      target_compile_options(smoothstack_test_reference PRIVATE -fno-sanitize=all)
+    endif()
     # The robot tests read example-robot-data's URDFs (TALOS, UR5, Solo-12).
     add_executable(smoothstack_robot_tests tests/test_robot.cpp tests/test_robot_tasks.cpp
       tests/test_robot_limits.cpp tests/test_dynamics.cpp tests/test_dynamics_tasks.cpp
       tests/test_dynamics_contact_change.cpp tests/test_dynamics_relative.cpp
       tests/test_robot_armature.cpp tests/test_collision.cpp)
-    target_link_libraries(smoothstack_robot_tests PRIVATE smoothstack::robot GTest::gtest
-      GTest::gtest_main)
+    target_link_libraries(smoothstack_robot_tests PRIVATE smoothstack::robot
+      smoothstack_test_reference GTest::gtest GTest::gtest_main)
     target_compile_definitions(smoothstack_robot_tests PRIVATE
       SMOOTHSTACK_ROBOTS_DIR="${SMOOTHSTACK_ROBOTS_DIR}")
     gtest_discover_tests(smoothstack_robot_tests)

@@ -3,10 +3,9 @@
 
 #include <cstdlib>
 #include <memory>
-#include <pinocchio/algorithm/frames.hpp>
-#include <pinocchio/algorithm/jacobian.hpp>
 #include <string>
 
+#include "pinocchio_reference.hpp"
 #include "smoothstack/robot.hpp"
 
 namespace smoothstack::test {
@@ -62,11 +61,8 @@ inline State randomState(const Robot& r, unsigned seed) {
 inline Eigen::MatrixXd frameJacobianAt(const Robot& r, const Eigen::VectorXd& q,
                                        pinocchio::FrameIndex f, pinocchio::ReferenceFrame rf) {
   pinocchio::Data data(r.model());
-  pinocchio::computeJointJacobians(r.model(), data, q);
-  pinocchio::updateFramePlacements(r.model(), data);
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, r.nv());
-  pinocchio::getFrameJacobian(r.model(), data, f, rf, J);
-  return J;
+  pin::computeJointJacobiansAndFrames(r.model(), data, q);
+  return pin::getFrameJacobian(r.model(), data, f, rf);
 }
 
 }  // namespace smoothstack::test

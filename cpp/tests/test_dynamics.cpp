@@ -6,14 +6,9 @@
 
 #include <Eigen/Dense>
 #include <functional>
-#include <pinocchio/algorithm/aba.hpp>
-#include <pinocchio/algorithm/center-of-mass.hpp>
-#include <pinocchio/algorithm/constrained-dynamics.hpp>
-#include <pinocchio/algorithm/frames.hpp>
-#include <pinocchio/algorithm/jacobian.hpp>
-#include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/spatial/explog.hpp>
 
+#include "pinocchio_reference.hpp"
 #include "reference.hpp"
 #include "robots.hpp"
 #include "smoothstack/dynamics.hpp"
@@ -112,7 +107,7 @@ TEST_P(Dynamics, MassMatrixAndNonlinearEffectsMatchRnea) {
     EXPECT_LT((M - M.transpose()).norm(), 1e-12 * M.norm());
     for (int k = 0; k < 3; ++k) {
       const VectorXd a = VectorXd::Random(robot->nv()) * 5.0;
-      const VectorXd tau = pinocchio::rnea(robot->model(), data, s.q, s.v, a);
+      const VectorXd tau = test::pin::rnea(robot->model(), data, s.q, s.v, a);
       EXPECT_LT((M * a + dyn->nonlinearEffects() - tau).norm(), 1e-9 * (1.0 + tau.norm()));
     }
     // Positive definite: a Cholesky factorisation succeeds.
@@ -146,31 +141,23 @@ TEST_P(Dynamics, LevelZeroPointsAreForwardDynamicsSolutions) {
     for (Index i = 0; i < dyn->na(); ++i) tau[dyn->actuatedIndices()[i]] = tau_a[i];
 
     const VectorXd residual =
-        pinocchio::rnea(model, data, s.q, s.v, vdot) - dyn->contactJacobian().transpose() * f - tau;
+        test::pin::rnea(model, data, s.q, s.v, vdot) - dyn->contactJacobian().transpose() * f - tau;
     EXPECT_LT(residual.norm(), 1e-8 * (1.0 + tau.norm())) << "seed " << seed;
 
     if (c.contacts.empty()) {
-      const VectorXd a = pinocchio::aba(model, data, s.q, s.v, tau);
+      const VectorXd a = test::pin::aba(model, data, s.q, s.v, tau);
       EXPECT_LT((a - vdot).norm(), 1e-7 * (1.0 + vdot.norm()));
       continue;
     }
-    std::vector<pinocchio::RigidConstraintModel> cmodels;
+    std::vector<test::pin::RigidContact> contacts;
     for (const Contact& ct : dyn->contacts()) {
       const pinocchio::Frame& frame = model.frames[ct.frame];
-      if (ct.type == ContactType::Frame6D) {
-        cmodels.emplace_back(pinocchio::CONTACT_6D, model, frame.parentJoint, frame.placement,
-                             pinocchio::LOCAL);
-      } else {
-        cmodels.emplace_back(pinocchio::CONTACT_3D, model, frame.parentJoint, frame.placement,
-                             pinocchio::LOCAL_WORLD_ALIGNED);
-      }
+      contacts.push_back({frame.parentJoint, frame.placement, ct.type == ContactType::Frame6D});
     }
-    std::vector<pinocchio::RigidConstraintData> cdatas;
-    for (const auto& cm : cmodels) cdatas.emplace_back(cm);
-    pinocchio::initConstraintDynamics(model, data, cmodels, cdatas);
-    const VectorXd a = pinocchio::constraintDynamics(model, data, s.q, s.v, tau, cmodels, cdatas);
+    VectorXd lambda;
+    const VectorXd a = test::pin::constraintDynamics(model, data, s.q, s.v, tau, contacts, lambda);
     EXPECT_LT((a - vdot).norm(), 1e-6 * (1.0 + vdot.norm())) << "seed " << seed;
-    EXPECT_LT((data.lambda_c - f).norm(), 1e-6 * (1.0 + f.norm())) << "seed " << seed;
+    EXPECT_LT((lambda - f).norm(), 1e-6 * (1.0 + f.norm())) << "seed " << seed;
   }
 }
 
@@ -213,7 +200,7 @@ TEST_P(Dynamics, FrameTaskRowsFollowTheDocumentedLaw) {
   const State s = randomState(*robot, 7);
   dyn->compute(s.q, s.v);
   pinocchio::Data data(robot->model());
-  pinocchio::framesForwardKinematics(robot->model(), data, s.q);
+  test::pin::framesForwardKinematics(robot->model(), data, s.q);
   for (const char* name : c.task_frames) {
     const auto f = robot->frameId(name);
     FrameAccelerationTarget target;
@@ -247,11 +234,11 @@ TEST_P(Dynamics, StrictHierarchyOverXMatchesTheSvdCascade) {
   const Case& c = GetParam();
   auto robot = c.robot();
   auto dyn = makeDynamics(c, robot);
-  const double weight = pinocchio::computeTotalMass(robot->model()) * 9.81;
+  const double weight = test::pin::computeTotalMass(robot->model()) * 9.81;
   const State s = randomState(*robot, 11);
   dyn->compute(s.q, s.v);
   pinocchio::Data data(robot->model());
-  pinocchio::framesForwardKinematics(robot->model(), data, s.q);
+  test::pin::framesForwardKinematics(robot->model(), data, s.q);
   // f_ref: the weight shared by the contacts, vertical, in each force's axes.
   const double share = c.contacts.empty() ? 0.0 : weight / c.contacts.size();
   for (const Contact& ct : dyn->contacts()) {
@@ -314,7 +301,7 @@ TEST_P(Dynamics, StrictHierarchyOverXMatchesTheSvdCascade) {
   EXPECT_LT((dyn->torqueMatrix() * x + dyn->torqueOffset() - tau).norm(), 1e-12 * tau.norm());
   VectorXd full = VectorXd::Zero(robot->nv());
   for (Index i = 0; i < dyn->na(); ++i) full[dyn->actuatedIndices()[i]] = tau[i];
-  const VectorXd res = pinocchio::rnea(robot->model(), data, s.q, s.v, x.head(robot->nv())) -
+  const VectorXd res = test::pin::rnea(robot->model(), data, s.q, s.v, x.head(robot->nv())) -
                        dyn->contactJacobian().transpose() * x.tail(dyn->nf()) - full;
   EXPECT_LT(res.norm(), 1e-8 * (1.0 + full.norm()));
 }
@@ -370,12 +357,12 @@ TEST(DynamicsStructure, StaticStandingNeedsTheWeightFromTheFeet) {
   HierarchicalSolver solver(dyn.nx());
   const VectorXd x = solver.solve(p.levels());
   pinocchio::Data data(robot->model());
-  pinocchio::framesForwardKinematics(robot->model(), data, robot->q0());
+  test::pin::framesForwardKinematics(robot->model(), data, robot->q0());
   double vertical = 0.0;
   for (const Contact& c : dyn.contacts()) {
     vertical += (data.oMf[c.frame].rotation() * x.segment<3>(robot->nv() + c.offset)).z();
   }
-  const double weight = pinocchio::computeTotalMass(robot->model()) * 9.81;
+  const double weight = test::pin::computeTotalMass(robot->model()) * 9.81;
   EXPECT_NEAR(vertical, weight, 1e-6 * weight);
   EXPECT_LT(x.head(robot->nv()).norm(), 1e-9);
 }

@@ -8,8 +8,6 @@
 
 #include <cmath>
 #include <functional>
-#include <pinocchio/algorithm/frames.hpp>
-#include <pinocchio/algorithm/joint-configuration.hpp>
 
 #include "robots.hpp"
 #include "smoothstack/dynamics.hpp"
@@ -91,7 +89,7 @@ Jumps run(Mode mode, double dt) {
     const double t = k * dt;
     if (std::abs(t - kRelease) < 0.5 * dt) c.stack.replace("contact:left", c.left_free);
     if (std::abs(t - kMake) < 0.5 * dt) c.stack.replace("released:left", c.left);
-    const VectorXd q = pinocchio::integrate(robot->model(), robot->q0(),
+    const VectorXd q = test::pin::integrate(robot->model(), robot->q0(),
                                             VectorXd(direction * std::sin(kOmega * t)));
     const VectorXd v = direction * (kOmega * std::cos(kOmega * t));
     dyn->compute(q, v);
@@ -174,7 +172,7 @@ std::vector<double> jumpsPerOperation(Mode mode, double dt) {
   auto hand = [&](const char* name, const char* frame, const Eigen::Vector3d& offset) {
     FrameAccelerationTarget t;
     pinocchio::Data d(robot->model());
-    pinocchio::framesForwardKinematics(robot->model(), d, robot->q0());
+    test::pin::framesForwardKinematics(robot->model(), d, robot->q0());
     t.placement = d.oMf[robot->frameId(frame)];
     t.placement.translation() += offset;
     t.kp = 30.0;
@@ -204,7 +202,7 @@ std::vector<double> jumpsPerOperation(Mode mode, double dt) {
   for (int k = 0; k < n; ++k) {
     const double t = k * dt;
     if (next < ops.size() && t >= times[next] - 0.5 * dt) ops[next++]();
-    const VectorXd q = pinocchio::integrate(robot->model(), robot->q0(),
+    const VectorXd q = test::pin::integrate(robot->model(), robot->q0(),
                                             VectorXd(direction * std::sin(kOmega * t)));
     dyn->compute(q, direction * (kOmega * std::cos(kOmega * t)));
     const VectorXd& x = c.stack.step(dt);

@@ -4,9 +4,6 @@
 // the rows held exactly in a Stack, bad input.
 #include <gtest/gtest.h>
 
-#include <pinocchio/algorithm/frames.hpp>
-#include <pinocchio/algorithm/jacobian.hpp>
-#include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/spatial/explog.hpp>
 
 #include "robots.hpp"
@@ -31,18 +28,16 @@ const char* const kB = "gripper_right_base_link";
 // T_BA = T_B^-1 T_A at q, on a Data of its own.
 pinocchio::SE3 relativeAt(const Robot& r, const VectorXd& q) {
   pinocchio::Data d(r.model());
-  pinocchio::framesForwardKinematics(r.model(), d, q);
+  test::pin::framesForwardKinematics(r.model(), d, q);
   return d.oMf[r.frameId(kB)].actInv(d.oMf[r.frameId(kA)]);
 }
 
 // J_rel = J_A - Ad(T_AB) J_B (LOCAL) at q, on a Data of its own.
 MatrixXd relativeJacobianAt(const Robot& r, const VectorXd& q) {
   pinocchio::Data d(r.model());
-  pinocchio::computeJointJacobians(r.model(), d, q);
-  pinocchio::updateFramePlacements(r.model(), d);
-  MatrixXd ja = MatrixXd::Zero(6, r.nv()), jb = MatrixXd::Zero(6, r.nv());
-  pinocchio::getFrameJacobian(r.model(), d, r.frameId(kA), pinocchio::LOCAL, ja);
-  pinocchio::getFrameJacobian(r.model(), d, r.frameId(kB), pinocchio::LOCAL, jb);
+  test::pin::computeJointJacobiansAndFrames(r.model(), d, q);
+  const MatrixXd ja = test::pin::getFrameJacobian(r.model(), d, r.frameId(kA), pinocchio::LOCAL);
+  const MatrixXd jb = test::pin::getFrameJacobian(r.model(), d, r.frameId(kB), pinocchio::LOCAL);
   const pinocchio::SE3 rel = d.oMf[r.frameId(kB)].actInv(d.oMf[r.frameId(kA)]);
   return ja - rel.inverse().toActionMatrix() * jb;
 }

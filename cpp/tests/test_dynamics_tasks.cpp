@@ -9,11 +9,6 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <functional>
-#include <pinocchio/algorithm/center-of-mass.hpp>
-#include <pinocchio/algorithm/frames.hpp>
-#include <pinocchio/algorithm/jacobian.hpp>
-#include <pinocchio/algorithm/joint-configuration.hpp>
-#include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/spatial/explog.hpp>
 
 #include "reference.hpp"
@@ -41,7 +36,7 @@ using Vector6 = Eigen::Matrix<double, 6, 1>;
 
 MatrixXd comJacobianAt(const Robot& r, const VectorXd& q) {
   pinocchio::Data data(r.model());
-  return pinocchio::jacobianCenterOfMass(r.model(), data, q);
+  return test::pin::jacobianCenterOfMass(r.model(), data, q);
 }
 
 // d/dt (J(q(t)) v) at t = 0 along q(t) = q (+) v t: Jdot v by central differences, the
@@ -81,12 +76,12 @@ VectorXd residual(Task& t, const VectorXd& x) {
   return t.jacobian() * x - t.reference();
 }
 
-double weightOf(const Robot& r) { return pinocchio::computeTotalMass(r.model()) * 9.81; }
+double weightOf(const Robot& r) { return test::pin::computeTotalMass(r.model()) * 9.81; }
 
 // The vertical force the contacts carry, in the world (N), at configuration q.
 double verticalForce(const Rig& s, const VectorXd& q, const VectorXd& x) {
   pinocchio::Data data(s.robot->model());
-  pinocchio::framesForwardKinematics(s.robot->model(), data, q);
+  test::pin::framesForwardKinematics(s.robot->model(), data, q);
   double z = 0.0;
   for (const Contact& c : s.dyn->contacts()) {
     const Eigen::Vector3d f = x.segment<3>(s.dyn->nv() + c.offset);
@@ -165,7 +160,7 @@ TEST(DynamicsTasks, RowsMatchIndependentComputations) {
 
       // Floating base: the unactuated rows of rnea(q, v, v_dot) - J_c^T f (Pinocchio's own
       // inverse dynamics), which the torques cannot act on.
-      const VectorXd id = pinocchio::rnea(model, data, st.q, st.v, vdot) - Jc.transpose() * f;
+      const VectorXd id = test::pin::rnea(model, data, st.q, st.v, vdot) - Jc.transpose() * f;
       EXPECT_LT((residual(fb, x) - id.head(6)).norm(), 1e-8 * (1.0 + id.norm()));
       EXPECT_EQ(fb.damping(), std::optional<double>(0.0));
 
@@ -173,7 +168,7 @@ TEST(DynamicsTasks, RowsMatchIndependentComputations) {
       const MatrixXd Jcom = comJacobianAt(r, st.q);
       const VectorXd acom =
           Jcom * vdot + driftOf(r, st, [&](const VectorXd& q) { return comJacobianAt(r, q); });
-      const Eigen::Vector3d c = pinocchio::centerOfMass(model, data, st.q);
+      const Eigen::Vector3d c = test::pin::centerOfMass(model, data, st.q);
       const Eigen::Vector3d pd =
           com.acceleration() - 30.0 * (c - com.position()) - 7.0 * (Jcom * st.v - com.velocity());
       EXPECT_LT((residual(com, x) - (acom - pd)).norm(), 1e-5 * (1.0 + acom.norm()));
@@ -185,7 +180,7 @@ TEST(DynamicsTasks, RowsMatchIndependentComputations) {
       auto JL = [&](const VectorXd& q) { return frameJacobianAt(r, q, fid, pinocchio::LOCAL); };
       const MatrixXd J = JL(st.q);
       const VectorXd a = J * vdot + driftOf(r, st, JL);
-      pinocchio::framesForwardKinematics(model, data, st.q);
+      test::pin::framesForwardKinematics(model, data, st.q);
       const Vector6 e = pinocchio::log6(ft.placement.actInv(data.oMf[fid])).toVector();
       const Vector6 want = a - (ft.acceleration - ft.kp * e - ft.kd * (J * st.v - ft.velocity));
       EXPECT_LT((residual(hand, x) - want).norm(), 1e-5 * (1.0 + want.norm()));
@@ -195,7 +190,7 @@ TEST(DynamicsTasks, RowsMatchIndependentComputations) {
                 1e-5 * (1.0 + want.norm()));
 
       // Posture: every actuated joint's acceleration minus the PD's.
-      const VectorXd dq = pinocchio::difference(model, q_ref, st.q);
+      const VectorXd dq = test::pin::difference(model, q_ref, st.q);
       const VectorXd rp = residual(posture, x);
       ASSERT_EQ(rp.size(), nv - 6);
       for (Index i = 0; i < nv - 6; ++i) {
@@ -220,7 +215,7 @@ TEST(DynamicsTasks, PostureOnAJointSubset) {
   const State st = randomState(r, 5);
   s.dyn->compute(st.q, st.v);
   const VectorXd x = VectorXd::Random(s.dyn->nx());
-  const VectorXd dq = pinocchio::difference(r.model(), r.q0(), st.q);
+  const VectorXd dq = test::pin::difference(r.model(), r.q0(), st.q);
   const VectorXd res = residual(t, x);
   int k = 0;
   for (const char* name : {"arm_left_2_joint", "torso_1_joint"}) {
@@ -357,7 +352,7 @@ RunResult simulate(Mode mode, double dt, bool with_swap) {
   }
   // The hand 10 cm forward of where it is, the head turned by 0.3 rad.
   pinocchio::Data data(r.model());
-  pinocchio::framesForwardKinematics(r.model(), data, q);
+  test::pin::framesForwardKinematics(r.model(), data, q);
   FrameAccelerationTarget ht;
   ht.placement = data.oMf[r.frameId("gripper_left_base_link")];
   ht.placement.translation() += Eigen::Vector3d(0.1, 0.0, 0.05);

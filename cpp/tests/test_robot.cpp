@@ -3,9 +3,6 @@
 
 #include <fstream>
 
-#include <pinocchio/algorithm/frames.hpp>
-#include <pinocchio/algorithm/joint-configuration.hpp>
-
 #include "robots.hpp"
 #include "smoothstack/errors.hpp"
 #include "smoothstack/stack.hpp"
@@ -56,7 +53,7 @@ TEST(Robot, KinematicsMatchPinocchio) {
     const VectorXd q = randomConfiguration(*r, 3);
     r->update(q);
     pinocchio::Data data(r->model());
-    pinocchio::framesForwardKinematics(r->model(), data, q);
+    test::pin::framesForwardKinematics(r->model(), data, q);
     for (pinocchio::FrameIndex f = 0; f < r->model().frames.size(); ++f) {
       EXPECT_TRUE(r->framePlacement(f).isApprox(data.oMf[f], 1e-12)) << r->frameName(f);
     }

@@ -8,11 +8,6 @@
 #include <fstream>
 #include <functional>
 #include <limits>
-#include <pinocchio/algorithm/crba.hpp>
-#include <pinocchio/algorithm/joint-configuration.hpp>
-#include <pinocchio/algorithm/rnea.hpp>
-#include <pinocchio/parsers/srdf.hpp>
-#include <pinocchio/parsers/urdf.hpp>
 #include <sstream>
 
 #include "robots.hpp"
@@ -35,12 +30,7 @@ std::string readFile(const std::string& path) {
 
 // TALOS parsed by Pinocchio alone, with its SRDF's rotor parameters (Pinocchio 4's loader adds
 // rotor inertia x gear ratio^2 to the armature itself).
-pinocchio::Model referenceTalos() {
-  pinocchio::Model model;
-  pinocchio::urdf::buildModel(talosUrdf(), pinocchio::JointModelFreeFlyer(), model);
-  pinocchio::srdf::loadRotorParameters(model, talosSrdf(), false);
-  return model;
-}
+pinocchio::Model referenceTalos() { return test::pin::buildModel(talosUrdf(), true, talosSrdf()); }
 
 // A robot of TALOS's files, with an SRDF (the file's text by default) and options.
 std::shared_ptr<Robot> talosWith(const std::function<void(RobotDescription&)>& edit) {
@@ -100,15 +90,14 @@ TEST(RobotArmature, MassMatrixAndTorquesAreThoseOfTheRobotWithItsMotors) {
   for (unsigned seed = 1; seed <= 5; ++seed) {
     const test::State s = test::randomState(*robot, seed);
     dyn.compute(s.q, s.v);
-    pinocchio::crba(reference, data, s.q, pinocchio::Convention::WORLD);
-    MatrixXd M = data.M.selfadjointView<Eigen::Upper>();
+    const MatrixXd M = test::pin::crba(reference, data, s.q);
     EXPECT_LE((dyn.massMatrix() - M).lpNorm<Eigen::Infinity>(),
               1e-10 * M.lpNorm<Eigen::Infinity>());
     // No contact: x = v_dot, tau = the actuated rows of rnea(q, v, v_dot).
     const VectorXd vdot = VectorXd::Random(robot->nv()) * 5.0;
     VectorXd tau(dyn.na());
     dyn.torque(vdot, tau);
-    const VectorXd rnea = pinocchio::rnea(reference, data, s.q, s.v, vdot);
+    const VectorXd rnea = test::pin::rnea(reference, data, s.q, s.v, vdot);
     EXPECT_LE((tau - rnea(robot->vIndices())).lpNorm<Eigen::Infinity>(),
               1e-9 * (1.0 + rnea.lpNorm<Eigen::Infinity>()));
   }
