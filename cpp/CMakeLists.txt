@@ -6,7 +6,9 @@ option(SMOOTHSTACK_BUILD_BENCHMARKS "Build the C++ benchmarks" OFF)
 option(SMOOTHSTACK_INSTALL "Install the C++ library, headers and CMake package" ON)
 set(SMOOTHSTACK_SANITIZE "" CACHE STRING "Sanitizers for the library and tests, e.g. address,undefined or thread")
 if(SMOOTHSTACK_SANITIZE)
-  add_compile_options(-fsanitize=${SMOOTHSTACK_SANITIZE} -fno-omit-frame-pointer -g)
+  # -g1: the line tables that the reports' stack traces need, without the rest of -g's debug
+  # information (a tenth of the sanitized build's compile time).
+  add_compile_options(-fsanitize=${SMOOTHSTACK_SANITIZE} -fno-omit-frame-pointer -g1)
   add_link_options(-fsanitize=${SMOOTHSTACK_SANITIZE})
   if(SMOOTHSTACK_SANITIZE MATCHES "address")
     # Under ASan, Eigen switches from malloc to its own aligned allocator, whose blocks the
@@ -67,6 +69,11 @@ target_include_directories(smoothstack_core PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(smoothstack_core PUBLIC Eigen3::Eigen Threads::Threads)
 smoothstack_warnings(smoothstack_core)
+if(SMOOTHSTACK_SANITIZE MATCHES "address")
+  # Eigen at -O0 under ASan runs two hundred times slower than optimised: the solver at -O1
+  # halves the sanitized suites' run time (its compile time grows by less than that).
+  target_compile_options(smoothstack_core PRIVATE -O1)
+endif()
 # The core (Eigen only, quick to compile) stays file by file: batched, the solver's cascade
 # ran slower in the TALOS cycle (bench_robot, same run: solve 6.0 -> 6.6 us median).
 
@@ -160,7 +167,8 @@ if(SMOOTHSTACK_BUILD_TESTS)
     # compiled once, optimised and never instrumented, so that no test file instantiates
     # Pinocchio's templates under the sanitizers (the ASan build of the robot tests took
     # 10 CPU-minutes, 7 of them in three files calling Pinocchio directly).
-    add_library(smoothstack_test_reference STATIC tests/pinocchio_reference.cpp)
+    add_library(smoothstack_test_reference STATIC tests/pinocchio_reference.cpp
+      tests/pinocchio_reference_contact.cpp tests/pinocchio_reference_urdf.cpp)
     target_link_libraries(smoothstack_test_reference PUBLIC pinocchio::pinocchio_default
       pinocchio::pinocchio_parsers)
     target_compile_features(smoothstack_test_reference PUBLIC cxx_std_17)

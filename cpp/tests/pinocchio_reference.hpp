@@ -1,10 +1,12 @@
 // Pinocchio's algorithms as the robot tests' independent reference, behind plain functions.
 //
 // Each wrapper calls the Pinocchio algorithm of the same name on concrete Eigen types. They are
-// compiled once, in pinocchio_reference.cpp, and never instrumented by the sanitizers: a test
-// that called the templates itself instantiated Pinocchio's joint visitors in its own object
-// (TALOS's test_dynamics.cpp took 4 min to compile under ASan + UBSan, 1 min of it the
-// constrained dynamics). The code under test stays in the sanitized libraries.
+// compiled once (pinocchio_reference*.cpp, as the library smoothstack_test_reference), with
+// optimisation and never under the sanitizers; where libpinocchio_default holds an explicit
+// instantiation, the wrapper names its argument types and calls it. A test that called the
+// templates itself instantiated Pinocchio's joint visitors in its own object: under ASan +
+// UBSan, TALOS's test_dynamics.cpp took 4 min to compile. The code under test stays in the
+// sanitized libraries.
 #pragma once
 
 #include <Eigen/Core>
