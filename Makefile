@@ -82,17 +82,18 @@ test-cpp: $(CPP_BUILD)/build.ninja
 	./build/cpp-example/swap_example
 	./build/cpp-example/paper_schedule $(TALOS_FILES)
 
-# The C++ suite (core and robot) again under AddressSanitizer + UBSan, and the thread tests
-# under TSan.
+# The C++ suite (core, threads and robot) again under AddressSanitizer + UBSan, and the thread
+# test under TSan (a program of its own: the TSan build compiles the core and that file only).
 SAN_FLAGS = -G Ninja -DCMAKE_BUILD_TYPE=Debug -DSMOOTHSTACK_BUILD_TESTS=ON \
   -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake)" $(ROBOTS_DIR)
 test-sanitize: $(CPP_BUILD)/build.ninja
 	cmake -S cpp -B build/cpp-asan $(SAN_FLAGS) -DSMOOTHSTACK_SANITIZE=address,undefined >/dev/null
-	cmake --build build/cpp-asan -j $(JOBS) --target smoothstack_tests smoothstack_robot_tests
+	cmake --build build/cpp-asan -j $(JOBS) --target smoothstack_tests smoothstack_thread_tests \
+	  smoothstack_robot_tests
 	@# Each program as $(JOBS) GoogleTest shards run at once (every test runs once, in one
 	@# shard); the shards' output follows, and any failing shard fails the target.
 	@rm -f build/cpp-asan/*.shard*.log; status=0; pids=""; \
-	for t in smoothstack_tests smoothstack_robot_tests; do \
+	for t in smoothstack_tests smoothstack_thread_tests smoothstack_robot_tests; do \
 	  i=0; while [ $$i -lt $(JOBS) ]; do \
 	    GTEST_TOTAL_SHARDS=$(JOBS) GTEST_SHARD_INDEX=$$i UBSAN_OPTIONS=halt_on_error=1 \
 	      ./build/cpp-asan/$$t --gtest_brief=1 > build/cpp-asan/$$t.shard$$i.log 2>&1 & \
