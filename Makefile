@@ -43,11 +43,14 @@ $(DEPS): pyproject.toml | $(PY)
 # libraries (installed to build/install) instead of compiling the core a second time; on a
 # fresh clone (make demo) it compiles them itself.
 CORE_PREFIX = $(CURDIR)/build/install
+# The C++ suite's Release libraries, brought up to date and installed to $(CORE_PREFIX): run
+# before the editable install or the wheel links them.
+INSTALL_CORE = cmake --build $(CPP_BUILD) -j $(JOBS) --target smoothstack_core smoothstack_robot && \
+  cmake --install $(CPP_BUILD) --prefix $(CORE_PREFIX) >/dev/null
 $(BUILT): $(DEPS) $(SOURCES)
 	@if [ -f $(CPP_BUILD)/build.ninja ]; then \
 	  echo "linking the C++ libraries of $(CPP_BUILD)"; \
-	  cmake --build $(CPP_BUILD) -j $(JOBS) --target smoothstack_core smoothstack_robot && \
-	  cmake --install $(CPP_BUILD) --prefix $(CORE_PREFIX) >/dev/null && \
+	  $(INSTALL_CORE) && \
 	  $(PIP) install --quiet --no-build-isolation --no-deps -e . \
 	    --config-settings=cmake.define.SMOOTHSTACK_CORE_PREFIX=$(CORE_PREFIX); \
 	else \
@@ -117,10 +120,10 @@ test-python: install
 # The wheel, built once (an isolated build from PyPI), installed into two fresh virtual
 # environments: with the app extra, the README's examples and the command line from the
 # installed package alone; without extras, the library alone (no pyyaml, matplotlib, meshcat
-# imported; the command line names the extra it needs). Where test-cpp has installed the C++
-# libraries (static, position-independent: `make test` runs it first), the wheel's extension
-# links them, as the editable install does, instead of compiling the core a third time; the
-# wheel holds the extension only either way.
+# imported; the command line names the extra it needs). Where the C++ suite's Release build
+# exists (`make test` runs test-cpp first), its libraries (static, position-independent) are
+# brought up to date and the wheel's extension links them, as the editable install does,
+# instead of compiling the core a third time; the wheel holds the extension only either way.
 PKG_VENV := build/pkg-venv
 LIB_VENV := build/pkg-venv-lib
 PKG_WHEELS := build/pkg-wheels
@@ -128,10 +131,11 @@ test-package: $(DEPS)
 	rm -rf $(PKG_VENV) $(LIB_VENV) $(PKG_WHEELS) build/pkg-build
 	$(PYTHON) -m venv $(PKG_VENV)
 	$(PKG_VENV)/bin/python -m pip install --quiet --upgrade pip
+	@core=""; if [ -f $(CPP_BUILD)/build.ninja ]; then $(INSTALL_CORE) || exit 1; \
+	  core="--config-settings=cmake.define.SMOOTHSTACK_CORE_PREFIX=$(CORE_PREFIX)"; fi; \
+	echo "building the wheel $${core:+(linking $(CORE_PREFIX))}"; \
 	$(PKG_VENV)/bin/python -m pip wheel --quiet --no-deps --config-settings=build-dir=build/pkg-build \
-	  $$(if [ -f $(CORE_PREFIX)/lib/cmake/smoothstack/smoothstackConfig.cmake ]; then \
-	    echo "--config-settings=cmake.define.SMOOTHSTACK_CORE_PREFIX=$(CORE_PREFIX)"; fi) \
-	  --wheel-dir $(PKG_WHEELS) .
+	  $$core --wheel-dir $(PKG_WHEELS) .
 	$(PKG_VENV)/bin/python -m pip install --quiet "$$(ls $(PKG_WHEELS)/smoothstack-*.whl)[app]"
 	cd build && env -u LD_LIBRARY_PATH $(abspath $(PKG_VENV))/bin/python \
 	  $(CURDIR)/tests/package/check_installed.py $(CURDIR)

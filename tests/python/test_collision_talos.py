@@ -63,12 +63,11 @@ def _run(avoid: bool, seconds: float = 1.0) -> dict:
         pairs = model.compute(INFLUENCE)
         if pairs:
             smallest = min(smallest, min(p.distance for p in pairs))
-    robot.update(q)
-    reach = max(
+    miss = max(
         float(np.linalg.norm(robot.frame_placement(f).translation - tasks[n].target.translation))
         for n, (f, _) in HANDS.items()
     )
-    return {"smallest": smallest, "qdot_max": qdot_max, "reach": reach}
+    return {"smallest": smallest, "qdot_max": qdot_max, "miss": miss}
 
 
 @pytest.fixture(scope="module")
@@ -82,9 +81,10 @@ def test_without_the_collision_task_the_arms_go_through_each_other(runs):
 
 def test_the_collision_task_keeps_the_arms_apart_to_the_linearisation_error(runs):
     r = runs[True]
+    assert r["smallest"] < INFLUENCE, r  # pairs came into reach: the bound below is not vacuous
     assert r["smallest"] >= SAFETY - ALLOWANCE, r
     assert r["qdot_max"] < 3.0  # the linearisation bound above assumes it
 
 
 def test_the_hands_get_as_close_to_their_targets_as_without_the_task(runs):
-    assert runs[True]["reach"] <= runs[False]["reach"] + 0.03, runs
+    assert runs[True]["miss"] <= runs[False]["miss"] + 0.03, runs
