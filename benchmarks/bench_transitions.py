@@ -2,7 +2,9 @@
 
 The run: TALOS (free flyer, 38 DOF) at 500 Hz, damping 1e-3, a head task, both hands and a
 posture task (``smoothstack.tasks``), targets out of reach ahead of the hands and above the
-head, so that joints reach their limits. Every 80 ms an operation is requested, cycling through
+head, so that joints reach their limits. The first second is not timed (the tasks leave q0 and
+the limits engage), the next has no request (the quiet steps, limits holding); then every 80 ms
+an operation is requested, cycling through
 removals, insertions, swaps and moves of the three frame tasks (0.3 s transitions, so that
 several run at once). Two stacks follow the same schedule in the same process, interleaved step
 by step: ``joint_limits=True`` (the default, the bounded evaluator) and ``joint_limits=False``
@@ -37,6 +39,8 @@ RATE = 500.0
 DT = 1.0 / RATE
 DAMPING = 1e-3
 EVERY = 0.08  # s between two requests
+SETTLE = 1.0  # s first, not timed
+QUIET = 2.0  # s without requests first
 FRAMES = {
     "head": "head_2_link",
     "right": "gripper_right_base_link",
@@ -92,16 +96,20 @@ def run(seconds: float) -> dict:
     counts = {c: [] for c in cases}
     steps = int(round(seconds * RATE))
     every = int(round(EVERY * RATE))
+    settle, quiet = int(round(SETTLE * RATE)), int(round(QUIET * RATE))
     for k in range(steps):
         for c, (stack, tasks) in stacks.items():
-            if k > 0 and k % every == 0:
-                request(stack, tasks, k // every)
+            if k > quiet and (k - quiet) % every == 0:
+                request(stack, tasks, (k - quiet) // every)
+            under_way = len(stack.transitions)
             t0 = time.perf_counter_ns()
             qdot = stack.step(DT, q[c])
             t1 = time.perf_counter_ns()
             q[c] = robot.integrate(q[c], qdot, DT)
+            if k < settle:
+                continue
             times[c].append((t1 - t0) * 1e-3)  # us
-            counts[c].append(len(stack.transitions))
+            counts[c].append(max(under_way, len(stack.transitions)))
     table = {}
     for c in cases:
         t, n = np.array(times[c]), np.minimum(np.array(counts[c]), 4)
@@ -127,7 +135,8 @@ def report(result: dict) -> None:
     quiet = table["limits_on"]["0"]["median_us"]
     print(
         f"TALOS, head + hands + posture, {result['rate']:.0f} Hz, damping {result['damping']}, "
-        f"an operation every {EVERY * 1e3:.0f} ms, {result['seconds']:.0f} s"
+        f"an operation every {EVERY * 1e3:.0f} ms, {result['seconds']:.0f} s (the first "
+        f"{SETTLE:.0f} s untimed, the next {QUIET - SETTLE:.0f} s quiet)"
     )
     print("transitions | steps |  limits on: median   max  (x quiet) | limits off: median   max")
     for b in range(5):

@@ -23,7 +23,9 @@
    them (cost, active-set changes per step), pink and mink with their limits (time, largest
    limit violation, largest per-step |Δqdot| when a limit activates). ``--skip-limits``.
    Then ``bench_transitions.py``: the per-step time by number of transitions under way, limits
-   on and off, on TALOS with an operation every 80 ms (issue 21's table).
+   on and off, on TALOS with an operation every 80 ms (issue 21's table), and the same run in
+   C++ (``smoothstack_bench_transitions``, no Python crossing; its own process, it prints its
+   table).
    Then ``bench_inequalities.py``: the TALOS cycle with a self-collision level and a
    hand-above-table bound against the same stack without them (issue 23's 2x target).
 6. The C++ peers, TSID and PlaCo (``bench_peers.py``), each in its own virtual environment
@@ -66,6 +68,7 @@ EXE = "benchmarks/smoothstack_bench_core"
 ROBOT_EXE = "benchmarks/smoothstack_bench_robot"
 DYNAMICS_EXE = "benchmarks/smoothstack_bench_dynamics"
 COLLISION_EXE = "benchmarks/smoothstack_bench_collision"
+TRANSITIONS_EXE = "benchmarks/smoothstack_bench_transitions"
 # The C++ peers' environments: exact versions (they pin their own Pinocchio). TSID 1.7.1 needs
 # pin 3.4 with these urdfdom and tinyxml2 builds; PlaCo 0.10.2 brings its own pin.
 PEER_REQUIREMENTS = {
@@ -133,6 +136,7 @@ def find_or_build(build_dir: Path | None) -> Path:
         "smoothstack_bench_robot",
         "smoothstack_bench_dynamics",
         "smoothstack_bench_collision",
+        "smoothstack_bench_transitions",
     ):
         subprocess.run(
             ["cmake", "--build", str(d), "--target", target, "-j", "2"],
@@ -307,7 +311,17 @@ def run_transitions(quick: bool) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "transitions.json"
         cmd = [sys.executable, str(ROOT / "benchmarks" / "bench_transitions.py"), "--out", str(out)]
-        subprocess.run(cmd + (["--seconds", "2"] if quick else []), check=True)
+        subprocess.run(cmd + (["--seconds", "4"] if quick else []), check=True)
+        return json.loads(out.read_text())
+
+
+def run_transitions_cpp(exe: Path, quick: bool) -> dict:
+    """smoothstack_bench_transitions: the same table in C++ (its own process; it prints it)."""
+    urdf, srdf = talos_files()
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "transitions_cpp.json"
+        cmd = [str(exe), "--urdf", str(urdf), "--srdf", str(srdf), "--out", str(out)]
+        subprocess.run(cmd + (["--seconds", "4"] if quick else []), check=True)
         return json.loads(out.read_text())
 
 
@@ -1128,6 +1142,9 @@ def main(argv: list[str] | None = None) -> int:
     collision_exe = exe.parent / Path(COLLISION_EXE).name
     if collision_exe.is_file():
         result["collision"] = run_collision(collision_exe, args.quick)
+    transitions_exe = exe.parent / Path(TRANSITIONS_EXE).name
+    if transitions_exe.is_file() and not args.skip_limits:
+        result["transitions_cpp"] = run_transitions_cpp(transitions_exe, args.quick)
     if not args.skip_python:
         result["python"] = run_python(args.quick, args.skip_cycle)
         result["peers"] = run_peers(result["python"], args.quick, args.no_peers)

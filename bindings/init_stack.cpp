@@ -490,10 +490,11 @@ void init_stack(nb::module_& m) {
                    "The joints held at a bound by the last step (list of Saturation: joint, "
                    "side, value, level -- the first level whose objective the bound holds "
                    "back, len(levels) for the minimum-norm level -- and multiplier >= 0; "
-                   "during a blend, those of its heaviest law).")
+                   "during a blend, those held by the first alternative of each transition "
+                   "and the levels below).")
       .def_prop_ro("active_set_changes", released(&Stack::activeSetChanges),
                    "Bounds added or released by the last step's active sets, summed over the "
-                   "laws it blends.")
+                   "levels it solved under the bounds.")
       .def_prop_ro("order", released(&Stack::order),
                    "The requested priority order (names, level 0 first).")
       .def_prop_ro("busy", released(&Stack::busy),

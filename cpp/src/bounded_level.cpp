@@ -257,7 +257,9 @@ void Cascade::finishBounded() {
     // The implicit last level, min ||qdot||_W, under the box: where a bound held, the
     // levels' steps need not be the minimum norm of the final set any more.
     // Its unbounded solution first: strictly convex, so if inside the box it is the answer
-    // (the common case, and no QR of an nv-row level).
+    // (the common case, and no QR of an nv-row level). A cascade may get here without a level
+    // of its own (one continuing from another's state): its workspaces are sized here.
+    prepareScratch();
     if (minNormStepInBox()) {
       std::vector<signed char>& set = box_->set(level_count_);
       std::vector<double>& rates = box_->rates(level_count_);

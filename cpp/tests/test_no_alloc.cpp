@@ -160,8 +160,8 @@ TEST(NoAlloc, StackStepInAndOutOfTransitions) {
 
 TEST(NoAlloc, BoundedStepWithConcurrentTransitions) {
   // Bounds that hold, and three transitions under way at once (activations above other
-  // levels: eight laws, solved sharing the levels above their first
-  // difference): no step of them allocates once they have begun.
+  // levels: forks, eight laws; swaps: blended where they rejoin, under the box): no step of
+  // them allocates once they have begun.
   const Index nv = 20;
   StackOptions o;
   o.duration = 0.05;

@@ -26,14 +26,15 @@ std::vector<std::shared_ptr<LinearTask>> randomTasks(std::mt19937& rng, Index nv
   return out;
 }
 
-// A random schedule of operations on two stacks at once, stepped together.
+// A random schedule of operations on two stacks at once, stepped together: 4 s at a period of
+// 0.01 s / sub, an operation every 0.07 s (the same schedule in time for every sub).
 template <class Check>
-void runSchedule(std::mt19937& rng, Stack& a, Stack& b, Index nv, Check&& check) {
+void runSchedule(std::mt19937& rng, Stack& a, Stack& b, Index nv, Check&& check, int sub = 1) {
   auto tasks = randomTasks(rng, nv, 5);
   std::uniform_int_distribution<int> op(0, 9);
-  const double dt = 0.01;
-  for (int k = 0; k < 400; ++k) {
-    if (k % 7 == 0) {
+  const double dt = 0.01 / sub;
+  for (int k = 0; k < 400 * sub; ++k) {
+    if (k % (7 * sub) == 0) {
       const auto order = a.order();
       const int o = op(rng);
       try {
@@ -76,8 +77,8 @@ void runSchedule(std::mt19937& rng, Stack& a, Stack& b, Index nv, Check&& check)
 }  // namespace
 
 TEST(StackBounds, WideBoundsGiveTheUnboundedLaw) {
-  // The bounded evaluation enumerates the laws the unbounded one blends locally: with bounds
-  // that never hold, both must agree, through every kind of transition.
+  // The bounded walk forks where the unbounded one blends locally (eq. 19, a swap above an
+  // undamped level): with bounds that never hold, both must agree, through every transition.
   for (const Method method : {Method::Blend, Method::Activation}) {
     for (const Strategy strategy : {Strategy::Sequential, Strategy::Direct}) {
       for (int seed = 0; seed < 6; ++seed) {
@@ -115,40 +116,49 @@ TEST(StackBounds, WideBoundsGiveTheUnboundedLaw) {
 }
 
 TEST(StackBounds, TightBoundsHoldAndTheLawStaysContinuous) {
+  // Damped or not, every step inside the box, and the smooth law Lipschitz in time: its
+  // largest per-step change halves when the period halves (a jump would not shrink), and it
+  // stays below the classic law's jump across the box.
   for (int seed = 0; seed < 8; ++seed) {
-    std::mt19937 rng(200 + seed);
-    const Index nv = 6;
-    StackOptions o;
-    o.damping = seed % 2 ? 1e-3 : 0.0;
-    Stack bounded(nv, o), classic(nv, [&] {
-      StackOptions c = o;
-      c.mode = Mode::Classic;
-      return c;
-    }());
-    const VectorXd lo = VectorXd::Constant(nv, -0.3), hi = VectorXd::Constant(nv, 0.4);
-    bounded.setBounds(lo, hi);
-    classic.setBounds(lo, hi);
-    double largest = 0.0, classic_largest = 0.0;
-    VectorXd prev, cprev;
-    int saturated_steps = 0;
-    runSchedule(rng, bounded, classic, nv, [&](int k, const VectorXd& q, const VectorXd& qc) {
-      ASSERT_TRUE(q.allFinite());
-      ASSERT_TRUE((q.array() >= lo.array() - 1e-12).all()) << "step " << k;
-      ASSERT_TRUE((q.array() <= hi.array() + 1e-12).all()) << "step " << k;
-      ASSERT_TRUE((qc.array() >= lo.array() - 1e-12).all()) << "step " << k;
-      ASSERT_TRUE((qc.array() <= hi.array() + 1e-12).all()) << "step " << k;
-      saturated_steps += !bounded.saturation().empty();
-      if (k > 0) {
-        largest = std::max(largest, (q - prev).lpNorm<Eigen::Infinity>());
-        classic_largest = std::max(classic_largest, (qc - cprev).lpNorm<Eigen::Infinity>());
-      }
-      prev = q;
-      cprev = qc;
-    });
-    EXPECT_GT(saturated_steps, 100);
-    // The transitions last 10 steps: the smooth law changes by a fraction of the box per
-    // step, where the classic one jumps across it.
-    EXPECT_LT(largest, 0.5 * classic_largest) << "seed " << seed;
+    double largest[2] = {0.0, 0.0}, classic_largest = 0.0;
+    for (int sub : {1, 2}) {
+      std::mt19937 rng(200 + seed);
+      const Index nv = 6;
+      StackOptions o;
+      o.damping = seed % 2 ? 1e-3 : 0.0;
+      Stack bounded(nv, o), classic(nv, [&] {
+        StackOptions c = o;
+        c.mode = Mode::Classic;
+        return c;
+      }());
+      const VectorXd lo = VectorXd::Constant(nv, -0.3), hi = VectorXd::Constant(nv, 0.4);
+      bounded.setBounds(lo, hi);
+      classic.setBounds(lo, hi);
+      VectorXd prev, cprev;
+      int saturated_steps = 0;
+      double& big = largest[sub - 1];
+      runSchedule(
+          rng, bounded, classic, nv,
+          [&](int k, const VectorXd& q, const VectorXd& qc) {
+            ASSERT_TRUE(q.allFinite());
+            ASSERT_TRUE((q.array() >= lo.array() - 1e-12).all()) << "step " << k;
+            ASSERT_TRUE((q.array() <= hi.array() + 1e-12).all()) << "step " << k;
+            ASSERT_TRUE((qc.array() >= lo.array() - 1e-12).all()) << "step " << k;
+            ASSERT_TRUE((qc.array() <= hi.array() + 1e-12).all()) << "step " << k;
+            saturated_steps += !bounded.saturation().empty();
+            if (k > 0) {
+              big = std::max(big, (q - prev).lpNorm<Eigen::Infinity>());
+              if (sub == 1)
+                classic_largest = std::max(classic_largest, (qc - cprev).lpNorm<Eigen::Infinity>());
+            }
+            prev = q;
+            cprev = qc;
+          },
+          sub);
+      EXPECT_GT(saturated_steps, 100 * sub);
+    }
+    EXPECT_LT(largest[1], 0.65 * largest[0]) << "seed " << seed;
+    EXPECT_LT(largest[0], 0.7 * classic_largest) << "seed " << seed;
   }
 }
 

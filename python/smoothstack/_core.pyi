@@ -944,13 +944,13 @@ class Stack:
     @property
     def saturation(self) -> list[Saturation]:
         """
-        The joints held at a bound by the last step (list of Saturation: joint, side, value, level -- the first level whose objective the bound holds back, len(levels) for the minimum-norm level -- and multiplier >= 0; during a blend, those of its heaviest law).
+        The joints held at a bound by the last step (list of Saturation: joint, side, value, level -- the first level whose objective the bound holds back, len(levels) for the minimum-norm level -- and multiplier >= 0; during a blend, those held by the first alternative of each transition and the levels below).
         """
 
     @property
     def active_set_changes(self) -> int:
         """
-        Bounds added or released by the last step's active sets, summed over the laws it blends.
+        Bounds added or released by the last step's active sets, summed over the levels it solved under the bounds.
         """
 
     @property

@@ -13,6 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -164,19 +165,55 @@ def test_bench_python_quick(tmp_path: Path) -> None:
 
 
 def test_bench_transitions_short_run(tmp_path: Path) -> None:
-    """bench_transitions.py on one second: the table it prints and saves is complete."""
+    """bench_transitions.py on 2.5 s: the first untimed, the quiet steps and the transitions."""
     out = tmp_path / "transitions.json"
     subprocess.run(
-        [sys.executable, str(BENCH / "bench_transitions.py"), "--seconds", "1", "--out", str(out)],
+        [
+            sys.executable,
+            str(BENCH / "bench_transitions.py"),
+            "--seconds",
+            "2.5",
+            "--out",
+            str(out),
+        ],
         check=True,
         timeout=120,
     )
     data = json.loads(out.read_text())
     for case in ("limits_on", "limits_off"):
         table = data["table"][case]
-        assert table["all"]["steps"] == 500
-        assert sum(table[str(b)]["steps"] for b in range(5)) == 500
-        assert table["0"]["steps"] > 0 and table["1"]["steps"] > 0  # quiet steps and transitions
+        assert table["all"]["steps"] == 750  # 2.5 s at 500 Hz, less the first second
+        assert sum(table[str(b)]["steps"] for b in range(5)) == 750
+        assert table["0"]["steps"] >= 500 and table["1"]["steps"] > 0  # quiet, transitions
+
+
+def test_bench_transitions_cpp_short_run(tmp_path: Path) -> None:
+    """smoothstack_bench_transitions on 2.5 s: the same table from C++, and the run's change."""
+    found = [
+        d / "benchmarks" / "smoothstack_bench_transitions"
+        for d in (ROOT / "build" / "cpp", ROOT / "build" / "bench")
+        if (d / "benchmarks" / "smoothstack_bench_transitions").is_file()
+    ]
+    if not found:
+        pytest.skip(
+            "smoothstack_bench_transitions is not built (make bench, or cmake in build/cpp)"
+        )
+    urdf, srdf = _talos_files()
+    out = tmp_path / "transitions_cpp.json"
+    cmd = [str(found[0]), "--urdf", str(urdf), "--srdf", str(srdf), "--seconds", "2.5"]
+    done = subprocess.run(
+        cmd + ["--out", str(out)], check=True, timeout=120, capture_output=True, text=True
+    )
+    assert "whole run" in done.stdout
+    data = json.loads(out.read_text())
+    for case in ("limits_on", "limits_off"):
+        table = data["cases"][case]
+        assert table["all"]["steps"] == 750
+        assert sum(table[str(b)]["steps"] for b in range(5)) == 750
+        assert table["0"]["steps"] >= 500 and table["1"]["steps"] > 0
+        assert np.isfinite(table["largest_change"])
+    bad = subprocess.run([str(found[0]), "--urdf", str(urdf), "--rate", "0"], capture_output=True)
+    assert bad.returncode == 2
 
 
 def test_bench_inequalities_short_run(tmp_path: Path) -> None:

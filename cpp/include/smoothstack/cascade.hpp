@@ -88,6 +88,8 @@ class Cascade {
   /// finishLevels() adds the minimum-norm level under the box if a bound held. The vectors
   /// must outlive the pass (validated by the caller). nullptr: unbounded.
   void setBox(const VectorXd* lower, const VectorXd* upper, ActiveSet* state);
+  /// The active set of the bounded mode (nullptr: unbounded).
+  ActiveSet* boxState() const { return box_; }
 
   /// Fixes qdot[idx] = values as an exact level in the null space the levels above leave
   /// (the bounded mode does it for the variables a level holds at a bound; idx distinct and

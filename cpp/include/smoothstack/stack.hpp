@@ -141,8 +141,10 @@ struct BlendLevelInfo {
   double damping = 0.0;            ///< delta of eq. 7-8 for this level
 };
 
-/// A strict law of the last step's blend and its weight: q̇ = sum of weight * law (clamped to
-/// the bounds when the step was bounded; each law is then solved under them).
+/// A strict law of the last step's blend and its weight: q̇ = sum of weight * law. Under bounds
+/// (joint limits), a swap above damped levels is blended where its two orders rejoin and the
+/// levels below are solved once, under the bounds, from the blend: q̇ is then the sum where the
+/// levels below hold the same bounds from both orders (docs/architecture.md, "Joint limits").
 struct BlendLaw {
   double weight = 0.0;
   std::vector<BlendLevelInfo> levels;  ///< level 0 first
@@ -211,9 +213,10 @@ class Stack {
   VectorXd qdot() const;                              ///< last step's output
   /// Whether the last step was bounded, and its bounds (lower, upper).
   bool bounds(VectorXd* lower, VectorXd* upper) const;
-  /// The variables held at a bound at the last step (of its heaviest law during a blend).
+  /// The variables held at a bound at the last step (during a blend, by the levels of the
+  /// first alternative of each choice and the levels below).
   std::vector<Saturation> saturation() const;
-  /// Active-set changes of the last step, summed over the laws it blends.
+  /// Active-set changes of the last step, summed over the levels it solved under the bounds.
   Index activeSetChanges() const;
   /// The strict laws the last step blended, with their weights (summing to 1): eq. 18 for a
   /// swap, eq. 19 and its extension for a level being (de)activated, the direct blend, each

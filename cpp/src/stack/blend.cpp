@@ -44,9 +44,10 @@ void Blend::addAlternativeLevel(bool second, const BlendLevel& level) {
   (second ? s.second : s.first) += 1;
 }
 
-std::size_t Blend::forks() const {
+std::size_t Blend::forks(bool bounded) const {
   std::size_t n = 0;
-  for (std::size_t i = 0; i + 1 < slots_.size(); ++i) n += slots_[i].choice && !slots_[i].rejoins;
+  const std::size_t end = bounded ? slots_.size() : (slots_.empty() ? 0 : slots_.size() - 1);
+  for (std::size_t i = 0; i < end; ++i) n += slots_[i].choice && (bounded || !slots_[i].rejoins);
   return n;
 }
 

@@ -65,8 +65,9 @@ class Blend {
   std::vector<const Task*>& reported() { return reported_; }
   const std::vector<const Task*>& reported() const { return reported_; }
   /// Choices that are not the last slot and do not rejoin: each doubles the evaluation of
-  /// the slots below it.
-  std::size_t forks() const;
+  /// the slots below it. bounded: every choice, the last slot's included (under the box,
+  /// eq. 19 forks, and so does a swap with an undamped level below it: evaluate.cpp).
+  std::size_t forks(bool bounded = false) const;
 
  private:
   std::vector<BlendSlot> slots_;

@@ -2,7 +2,7 @@
 // level receive its qdot affinely, so a choice whose alternatives leave the same null space
 // (a swap) is blended where it stands and the levels below are computed once; a fork (a level
 // being (de)activated above others) evaluates the slots below it twice, in a cascade of its
-// own. Bounded, evaluate_bounded.cpp solves each law of the blend under the bounds.
+// own. Bounded (evaluate_bounded.cpp), the same walk with every cascade under the box.
 #include <algorithm>
 
 #include "impl.hpp"
@@ -107,7 +107,7 @@ void StackImpl::addLevels(Cascade& c, std::size_t begin, std::size_t count, bool
 
 void StackImpl::sizeForks(const Blend& b) {
   // Allocates only when the stack's structure needs deeper forks than ever before.
-  const std::size_t need = b.forks();
+  const std::size_t need = b.forks(bounded_);  // under the box, a swap may fork too
   const Index rows = cascade_.maxRows();
   while (forks_.size() < need) forks_.emplace_back(nv_, rows);
   while (saved_.size() < need + 1) saved_.emplace_back(VectorXd::Zero(nv_));
@@ -124,11 +124,13 @@ void StackImpl::walk(std::size_t slot, std::size_t depth, std::size_t forks_abov
     const bool last = s + 1 == slots.size();
     if (!sl.choice) {
       addLevels(c, sl.begin, sl.first, true);
-    } else if (sl.rejoins) {
+    } else if (sl.rejoins && !(bounded_walk_ && undampedBelow(s))) {
       evaluateChoice(c, sl, last);
-    } else if (last && sl.first == 1 && sl.second == 0) {
+      if (last && bounded_walk_) return;  // each alternative was a whole law, finished
+    } else if (last && sl.first == 1 && sl.second == 0 && !bounded_walk_) {
       // Eq. 19: at the bottom, the blend of the stacks with and without the level is its
-      // contribution weighted, one level.
+      // contribution weighted, one level (under the box, the two laws: a weighted step from
+      // inside the box may leave it).
       const BlendLevel& l = blend_.levels()[sl.begin];
       const Index rank = addLevel(c, l, sl.first_weight);
       diagnostics_[l.entry] = {rank, 0.0, c.nullspaceDim()};
@@ -138,15 +140,44 @@ void StackImpl::walk(std::size_t slot, std::size_t depth, std::size_t forks_abov
       // depth), then the first alternative here; blended at the end.
       Cascade& other = cascadeAt(depth + 1);
       other.copyStateFrom(c);
+      inheritBox(other, c);
       addLevels(other, sl.begin + sl.first, sl.second, true);
       walk(s + 1, depth + 1, forks_above + 1);
       saved_[forks_above] = other.qdot();
+      if (const ActiveSet* set = other.boxState()) {
+        changes_ += set->changes();
+        any_held_ = any_held_ || set->held();
+      }
       addLevels(c, sl.begin, sl.first, true);
       walk(s + 1, depth, forks_above + 1);
+      if (sl.test) {
+        // (Under the box, a swap with an undamped level below: its two laws compared.)
+        const double diff = (c.qdot() - saved_[forks_above]).lpNorm<Eigen::Infinity>();
+        const Verdict v = diff <= options_.compatibility_tolerance ? Verdict::Skip : Verdict::Swap;
+        sl.test->test.verdict = std::min(sl.test->test.verdict, v);
+      }
       c.qdot() = sl.first_weight * c.qdot() + sl.second_weight * saved_[forks_above];
       return;
     }
   }
+  // Under the box, the implicit last level is the minimum norm under it, where a bound held.
+  if (bounded_walk_) c.finishLevels();
+}
+
+bool StackImpl::undampedBelow(std::size_t slot) const {
+  // Under the box, a damped level's bounded least squares is Lipschitz in the qdot it starts
+  // from; an undamped one's is not (its lexicographic optimum can jump), so a blend swept
+  // through it by alpha could jump too.
+  const std::vector<BlendSlot>& slots = blend_.slots();
+  const std::vector<BlendLevel>& levels = blend_.levels();
+  if (slot + 1 >= slots.size()) return false;
+  for (std::size_t k = slots[slot + 1].begin; k < levels.size(); ++k) {
+    const BlendLevel& l = levels[k];
+    if (!l.second && !(l.scale > 0.0)) continue;
+    const double d = l.second ? std::max(damping(l.task), damping(l.second)) : damping(l.task);
+    if (!(d > 0.0)) return true;
+  }
+  return false;
 }
 
 void StackImpl::evaluateChoice(Cascade& c, const BlendSlot& slot, bool last) {
@@ -158,14 +189,22 @@ void StackImpl::evaluateChoice(Cascade& c, const BlendSlot& slot, bool last) {
   for (std::size_t k = slot.begin; k < slot.begin + slot.first; ++k) {
     damped = damped || damping(levels[k].task) > 0.0;
   }
-  const bool damped_test = tested && damped && !activation;
+  // (Under the box, the test compares the bounded alternatives only: evaluate().)
+  const bool damped_test = tested && damped && !activation && !bounded_walk_;
   if (damped_test) {
     undampedOrders(c, slot);
     pair_above_ = c.qdot();  // the pair's contribution is measured from here
   }
   branch_.copyStateFrom(c);
+  inheritBox(branch_, c);
   addLevels(branch_, slot.begin + slot.first, slot.second, true);
   addLevels(c, slot.begin, slot.first, true);
+  if (last && bounded_walk_) {
+    // Under the box, at the bottom: each alternative with its minimum-norm level, two whole
+    // laws blended (nothing below to solve once from the blend).
+    branch_.finishLevels();
+    c.finishLevels();
+  }
   if (tested) {
     // Compatibility: compare the two leaves of this choice.
     Verdict v = Verdict::Swap;
@@ -178,6 +217,14 @@ void StackImpl::evaluateChoice(Cascade& c, const BlendSlot& slot, bool last) {
     tested->test.verdict = std::min(tested->test.verdict, v);
   }
   c.qdot() = slot.first_weight * c.qdot() + slot.second_weight * branch_.qdot();
+  if (const ActiveSet* set = branch_.boxState()) {
+    // The levels below continue from the blend: where the second alternative held a bound,
+    // the minimum-norm level under the box must run too.
+    changes_ += set->changes();
+    any_held_ = any_held_ || set->held();
+    if (set->held()) c.boxState()->markHeld();
+    if (!set->converged()) c.boxState()->markNotConverged();
+  }
 }
 
 }  // namespace smoothstack::detail

@@ -1,8 +1,9 @@
-// The bounded evaluator: with bounds, the blend is taken between whole strict laws, each
-// solved under the bounds with its own active set. The law of a hierarchy under a box is not
-// affine in the qdot its lower levels receive (the active set depends on every level), so
-// the affine evaluator's blends at a choice would leave the box; a convex combination of laws
-// inside the box stays inside it, and each law is continuous in the bounds and the tasks.
+// The bounded evaluator: the blend of a step under the bounds on qdot, and the laws of the
+// blend as a value (Stack::blend(), the inequality evaluator). The law of a hierarchy under a
+// box is not affine in the qdot its lower levels receive, so a blend of two laws and the levels
+// below solved from a blend differ where the levels below hold different bounds in the two;
+// the walk takes the second (one bounded solve of the levels below, whatever the number of
+// transitions): a law of its own, inside the box, continuous in the weights.
 #include <algorithm>
 
 #include "impl.hpp"
@@ -36,160 +37,65 @@ void StackImpl::collectSplits() {
   });
 }
 
-void StackImpl::buildLaws() {
-  // The leaves of the blend.
-  law_count_ = lawCount(blend_, true);  // at most laws_.size() (evaluateBounded made the room)
-  live_choices_ = 0;
-  while ((std::size_t{1} << live_choices_) < law_count_) ++live_choices_;
-  for (std::size_t l = 0; l < law_count_; ++l) {
-    Law& law = laws_[l];
-    law.weight = lawOf(l, true, law.levels, &law.forks);
+void StackImpl::inheritBox(Cascade& to, const Cascade& from) {
+  // A cascade that continues from another's state: the bounds its levels held, and whether
+  // one held (the minimum-norm level under the box then runs).
+  ActiveSet* t = to.boxState();
+  const ActiveSet* f = from.boxState();
+  if (!t || !f) return;
+  t->beginSolve();
+  t->copyLevels(*f, from.levelCount());
+  if (f->held()) t->markHeld();
+  if (!f->converged()) t->markNotConverged();
+}
+
+void StackImpl::boxCascades(bool on) {
+  // Every cascade of the walk, each with its own active set (its warm start from one step to
+  // the next: the same slot of the blend solves the same levels).
+  const VectorXd* lo = on ? &lower_ : nullptr;
+  const VectorXd* hi = on ? &upper_ : nullptr;
+  if (on) {
+    if (box_sets_.size() < forks_.size() + 2) box_sets_.resize(forks_.size() + 2);
+    for (ActiveSet& s : box_sets_) {
+      if (s.nv() != nv_) s.resize(nv_);
+    }
   }
-  collectSplits();
+  cascade_.setBox(lo, hi, on ? &box_sets_[0] : nullptr);
+  branch_.setBox(lo, hi, on ? &box_sets_[1] : nullptr);
+  for (std::size_t d = 0; d < forks_.size(); ++d) {
+    forks_[d].setBox(lo, hi, on ? &box_sets_[d + 2] : nullptr);
+  }
 }
 
 void StackImpl::evaluateBounded() {
-  // Warm starts: each law starts from the active sets of the last step's law with the same
-  // levels, else from the last step's heaviest law.
-  const std::size_t prev_count = law_count_;
-  if (warm_.size() < prev_count) warm_.resize(prev_count);
-  for (std::size_t l = 0; l < prev_count; ++l) {
-    warm_[l].set.copyWarmStart(laws_[l].set);
-    warm_[l].signature = laws_[l].signature;
-  }
-  const std::size_t prev_heaviest = heaviest_;
-  const bool have_prev = prev_count > 0;
-  // Room for every law this structure can blend (a choice becomes live once its alpha leaves
-  // 0), each with its levels, its minimum-norm level and its warm start: allocated at the step
-  // the structure changes, not later in the transitions.
-  std::size_t most = 1, choices = 0;
-  for (const BlendSlot& s : blend_.slots()) {
-    most <<= s.choice ? 1 : 0;
-    choices += s.choice ? 1 : 0;
-  }
-  if (laws_.size() < most) {
-    laws_.resize(most);
-    warm_.resize(most);
-  }
-  if (fork_states_.size() < choices) fork_states_.resize(choices);
-  for (std::size_t c = 0; c < choices; ++c) {
-    Cascade& fc = fork_states_[c].cascade;
-    if (fc.nv() != nv_) fc.resize(nv_, 1);
-  }
-  const std::size_t depth = blend_.levels().size();
-  for (std::size_t l = 0; l < most; ++l) {
-    Law& law = laws_[l];
-    if (law.levels.capacity() >= depth && law.forks.capacity() >= choices && law.set.nv() == nv_)
-      continue;
-    law.levels.reserve(depth);
-    law.forks.reserve(choices);
-    law.ranks.reserve(depth);
-    law.nullspaces.reserve(depth);
-    law.signature.reserve(2 * depth);
-    warm_[l].signature.reserve(2 * depth);
-    if (law.set.nv() != nv_) law.set.resize(nv_);
-    if (warm_[l].set.nv() != nv_) warm_[l].set.resize(nv_);
-    law.set.set(static_cast<Index>(depth));
-    warm_[l].set.set(static_cast<Index>(depth));
-    if (law.qdot.size() != nv_) law.qdot.setZero(nv_);
-  }
-  buildLaws();
-  for (std::size_t l = 0; l < law_count_; ++l) {
-    Law& law = laws_[l];
-    law.signature.clear();
-    for (const BlendLevel* lv : law.levels) {
-      law.signature.push_back(lv->task);
-      law.signature.push_back(lv->second);
-    }
-    if (!have_prev) continue;
-    std::size_t from = prev_heaviest < prev_count ? prev_heaviest : 0;
-    for (std::size_t p = 0; p < prev_count; ++p) {
-      if (warm_[p].signature == law.signature) {
-        from = p;
-        break;
-      }
-    }
-    law.set.copyWarmStart(warm_[from].set);
-  }
-  // (The room for this step's laws and the next step's copies was made above.)
-  for (std::size_t l = 0; l < law_count_; ++l) {
-    laws_[l].ranks.resize(laws_[l].levels.size());
-    laws_[l].nullspaces.resize(laws_[l].levels.size());
-  }
-  if (law_cascade_.nv() != nv_) law_cascade_.resize(nv_, cascade_.maxRows());
-  law_cascade_.reserveRows(cascade_.maxRows());
-  VectorXd& out = cascade_.qdot();
-  out.setZero();
+  // The affine evaluator's walk, each cascade under the box: a choice whose alternatives
+  // rejoin (a swap, a direct blend) is blended where it rejoins, and the levels below are
+  // solved once under the box from the blend; a fork's two paths are whole bounded laws,
+  // blended at the end. Every level's least squares is solved under the box, so each
+  // alternative and each blend of them is inside it; the levels below a blend keep what the
+  // levels above reach (they move in the null space of their rows), so a transition leaves
+  // the levels above it undisturbed. docs/architecture.md, "Joint limits".
+  boxCascades(true);
   changes_ = 0;
-  heaviest_ = 0;
-  // The laws share the levels above their first differing choice: solved once. The laws are
-  // taken depth first (choice 0 the slowest to change): law i + 1 differs from law i first at
-  // the choice of i + 1's lowest set bit, counted from the last, and starts from the state
-  // law i left before that choice's slot. A prefix's active sets come from the law that
-  // solved it (its warm start): the same optimum, each law still a strict bounded law.
-  const std::size_t T = live_choices_;
-  std::size_t prev = 0;
-  for (std::size_t i = 0; i < law_count_; ++i) {
-    std::size_t l = 0;  // i's bits reversed: choice c is bit T - 1 - c of i, bit c of l
-    for (std::size_t c = 0; c < T; ++c) l |= ((i >> (T - 1 - c)) & 1U) << c;
-    Law& law = laws_[l];
-    ActiveSet& set = law.set;
-    set.beginSolve();
-    std::size_t first = 0;  // the first choice whose state is not the one restored
-    std::size_t start = 0;  // the first level to solve
-    if (i == 0) {
-      law_cascade_.reset();
-    } else {
-      std::size_t t = 0;
-      while (((i >> t) & 1U) == 0) ++t;
-      const std::size_t c = T - 1 - t;
-      const ForkState& f = fork_states_[c];
-      start = law.forks[c];
-      law_cascade_.copyStateFrom(f.cascade);
-      set.copyLevels(laws_[prev].set, static_cast<Index>(start));
-      set.addChanges(f.changes);
-      set.addPasses(f.passes);
-      if (!f.converged) set.markNotConverged();
-      if (f.held) set.markHeld();
-      for (std::size_t k = 0; k < start; ++k) {
-        law.ranks[k] = laws_[prev].ranks[k];
-        law.nullspaces[k] = laws_[prev].nullspaces[k];
-      }
-      first = c + 1;
-    }
-    law_cascade_.setBox(&lower_, &upper_, &set);
-    for (std::size_t k = start;; ++k) {
-      for (; first < T && law.forks[first] <= k; ++first) {
-        ForkState& f = fork_states_[first];
-        f.cascade.copyStateFrom(law_cascade_);
-        f.changes = set.changes();
-        f.passes = set.passes();
-        f.converged = set.converged();
-        f.held = set.held();
-      }
-      if (k == law.levels.size()) break;
-      law.ranks[k] = addLevel(law_cascade_, *law.levels[k]);
-      law.nullspaces[k] = law_cascade_.nullspaceDim();
-    }
-    law_cascade_.finishLevels();
-    law_cascade_.setBox(nullptr, nullptr, nullptr);
-    law.qdot = law_cascade_.qdot();
-    out.noalias() += law.weight * law.qdot;
-    changes_ += set.changes();
-    if (law.weight > laws_[heaviest_].weight) heaviest_ = l;
-    prev = l;
-  }
-  // Round-off of the blend must not leave the box.
+  any_held_ = false;
+  box_sets_[0].beginSolve();
+  cascade_.reset();
+  bounded_walk_ = true;
+  walk(0, 0, 0);
+  bounded_walk_ = false;
+  const ActiveSet& main = box_sets_[0];
+  changes_ += main.changes();
+  any_held_ = any_held_ || main.held();
+  boxCascades(false);
+  VectorXd& out = cascade_.qdot();
+  // Round-off of a blend must not leave the box.
   out = out.cwiseMax(lower_).cwiseMin(upper_);
-  saturation_ = laws_[heaviest_].set.saturation();
-  any_saturated_ = false;
-  for (std::size_t l = 0; l < law_count_; ++l) {
-    if (laws_[l].weight > 0.0 || !splits_.empty())
-      any_saturated_ = any_saturated_ || !laws_[l].set.saturation().empty();
+  saturation_ = main.saturation();
+  any_saturated_ = any_held_ || !saturation_.empty();
+  const std::vector<const Task*>& reported = blend_.reported();
+  for (std::size_t i = 0; i < reported.size(); ++i) {
+    diagnostics_[i].residual = residualNorm(reported[i]->jacobian(), reported[i]->reference(), out);
   }
-  // Compatibility of the swaps under test: the bounded laws of both orders must agree.
-  judgeSplits(laws_, law_count_);
-  diagnoseLaws(laws_, law_count_, heaviest_, out);
 }
 
 std::vector<BlendLaw> StackImpl::blendLaws() const {

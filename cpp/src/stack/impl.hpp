@@ -136,10 +136,12 @@ class StackImpl {
   void sizeForks(const Blend& b);
   void walk(std::size_t slot, std::size_t depth, std::size_t forks_above);
   void evaluateChoice(Cascade& c, const BlendSlot& slot, bool last);
+  bool undampedBelow(std::size_t slot) const;  // a level below this slot is undamped
   Cascade& cascadeAt(std::size_t depth) { return depth == 0 ? cascade_ : forks_[depth - 1]; }
   // bounded
   void evaluateBounded();
-  void buildLaws();
+  void boxCascades(bool on);  // every cascade of the walk in bounded mode, or none
+  void inheritBox(Cascade& to, const Cascade& from);
   /// Law l of this step's blend: its levels, in order, and for each live choice the level its
   /// slot starts at (forks, if given); returns its weight.
   double lawOf(std::size_t l, bool for_test, std::vector<const BlendLevel*>& levels,
@@ -149,7 +151,7 @@ class StackImpl {
   // inequalities (evaluate_inequality.cpp)
   bool blendHasInequalities() const;
   void evaluateInequality();
-  // Both law evaluators (bounded, inequality), over the first `count` of their laws (each
+  // The inequality evaluator, over the first `count` of its laws (each
   // with levels, ranks, nullspaces, qdot): the verdict of the swaps under test (the laws of
   // both orders must agree), and each row's diagnostics from the heaviest law holding it.
   template <class LawT>
@@ -208,39 +210,16 @@ class StackImpl {
   bool bounded_ = false;  // this step
   VectorXd lower_, upper_, robot_lower_, robot_upper_;
 
-  // The bounded evaluator's laws: the leaves of the blend it solves, each under the box.
-  struct Law {
-    double weight = 1.0;
-    std::vector<const BlendLevel*> levels;
-    std::vector<Index> ranks, nullspaces;  // per level, at the last solve
-    std::vector<const Task*> signature;    // its tasks, in order: the same law step to step
-    std::vector<std::size_t> forks;        // per live choice, the level its slot starts at
-    VectorXd qdot;
-    ActiveSet set;  // its bounds per level: warm start and outcome
-  };
-  struct WarmStart {  // a law of the last step: what the same law starts from
-    ActiveSet set;
-    std::vector<const Task*> signature;
-  };
+  // The bounded walk: the active set of cascade_, branch_ and each fork's cascade (their warm
+  // starts), whether it is running, and whether a bound held in any of its cascades.
+  std::vector<ActiveSet> box_sets_;
+  bool bounded_walk_ = false;
+  bool any_held_ = false;
   struct Split {
     Transition* tr;  // a swap whose compatibility is tested: laws l and l + bit differ by it
     std::size_t bit;
   };
-  std::vector<Law> laws_;
-  std::size_t law_count_ = 0;
   std::vector<Split> splits_;
-  std::vector<WarmStart> warm_;   // the last step's laws, by index
-  std::size_t live_choices_ = 0;  // law_count_ = 2^live_choices_
-  Cascade law_cascade_;
-  // Per live choice, the cascade and the active set's outcome before its slot, on the path of
-  // the law last solved: the laws that take the same alternatives above it start from there.
-  struct ForkState {
-    Cascade cascade;
-    Index changes = 0, passes = 0;
-    bool converged = true, held = false;
-  };
-  std::vector<ForkState> fork_states_;
-  std::size_t heaviest_ = 0;
   bool any_saturated_ = false;
   // The inequality evaluator's laws (a step whose blend holds inequality rows).
   struct InequalityLaw {
