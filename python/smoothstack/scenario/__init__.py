@@ -31,7 +31,8 @@ from .loading import Scenario, load_scenario
 from .problems import Problem
 from .reading import MAX_ALIAS_VALUES, MAX_FILE_BYTES, MAX_NESTING
 from .running import LinearRecord, PointRobot, run_scenario
-from .schema import STACK_DEFAULTS, TASK_TYPES, RobotSpec, TaskSpec, TimelineEntry, parse_override
+from .schema import STACK_DEFAULTS, RobotSpec, TimelineEntry, parse_override
+from .task_schema import TASK_TYPES, TaskSpec
 from .validation import MAX_STEPS
 
 __all__ = [

@@ -15,7 +15,8 @@ import numpy as np
 
 from ..exceptions import InvalidInputError
 from .problems import Checker, FieldPath
-from .schema import RobotSpec, TaskSpec
+from .schema import RobotSpec
+from .task_schema import TaskSpec
 
 if TYPE_CHECKING:
     from .loading import Scenario

@@ -19,15 +19,8 @@ import numpy as np
 from .building import build_tasks, initial_q, load_robot
 from .problems import Checker, FieldPath, Problem, suggest
 from .reading import read_yaml
-from .schema import (
-    ObstacleSpec,
-    RobotSpec,
-    TaskSpec,
-    TimelineEntry,
-    check_sections,
-    check_stack,
-    length_keys,
-)
+from .schema import RobotSpec, TimelineEntry, check_sections, check_stack, length_keys
+from .task_schema import ObstacleSpec, TaskSpec
 from .validation import check_steps, replay_timeline
 
 
