@@ -146,6 +146,21 @@ void init_collision(nb::module_& m) {
           },
           "name"_a, "placement"_a, "Moves an obstacle (4 x 4 placement in the world).")
       .def(
+          "set_obstacle_velocity",
+          [](CollisionModel& c, arg::Name name, arg::Array v) {
+            c.setObstacleVelocity(arg::name(name, "an obstacle name"),
+                                  arg::fixed<3>(v.h, "velocity"));
+          },
+          "name"_a, "velocity"_a,
+          "An obstacle's linear velocity in the world (3,) m/s (default 0): the collision rows "
+          "then make the robot give way to it. Moving its placement is the caller's.")
+      .def(
+          "obstacle_velocity",
+          [](const CollisionModel& c, arg::Name name) {
+            return Eigen::Vector3d(c.obstacleVelocity(arg::name(name, "an obstacle name")));
+          },
+          "name"_a, "An obstacle's linear velocity (3,) m/s.")
+      .def(
           "obstacle_placement",
           [](const CollisionModel& c, arg::Name name) {
             return homogeneous(c.obstaclePlacement(arg::name(name, "an obstacle name")));

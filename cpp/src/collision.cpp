@@ -27,6 +27,7 @@ struct CollisionModel::Geometry {
   pinocchio::SE3 placement;         // in its joint's frame (an obstacle's: in the world)
   bool obstacle = false;
   bool half_space = false;
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();      // an obstacle's, world (m/s)
   Eigen::Vector3d local_normal = Eigen::Vector3d::Zero();  // half-space, placement frame
   double local_offset = 0.0;
   // Refreshed by placeGeometries():
@@ -174,6 +175,7 @@ void CollisionModel::resizeWorkspaces() {
   row_pairs_.reserve(pairs_.size());
   C_.setZero(static_cast<Index>(pairs_.size()), robot_->nv());
   lower_.setZero(static_cast<Index>(pairs_.size()));
+  speed_.setZero(static_cast<Index>(pairs_.size()));
   row_count_ = 0;
   computed_influence_ = -1.0;
 }
@@ -338,6 +340,18 @@ const pinocchio::SE3& CollisionModel::obstaclePlacement(const std::string& name)
   return geometries_[obstacleIndex(name)]->placement;
 }
 
+void CollisionModel::setObstacleVelocity(const std::string& name, const Eigen::Vector3d& velocity) {
+  const std::size_t i = obstacleIndex(name);
+  if (!velocity.allFinite()) {
+    throw InvalidInput("obstacle '" + name + "': the velocity must be finite");
+  }
+  geometries_[i]->velocity = velocity;
+}
+
+const Eigen::Vector3d& CollisionModel::obstacleVelocity(const std::string& name) const {
+  return geometries_[obstacleIndex(name)]->velocity;
+}
+
 void CollisionModel::removeObstacle(const std::string& name) {
   const std::size_t index = obstacleIndex(name);
   geometries_.erase(geometries_.begin() + static_cast<std::ptrdiff_t>(index));
@@ -485,6 +499,7 @@ Index CollisionModel::rows(double safety, double influence, double gain) {
     addPointJacobian(b.obstacle ? 0 : b.joint, pd.p2, pd.normal, 1.0, r);
     addPointJacobian(a.joint, pd.p1, pd.normal, -1.0, r);
     lower_[r] = -gain * (pd.distance - safety) / (influence - safety);
+    speed_[r] = b.obstacle ? pd.normal.dot(b.velocity) : 0.0;
     row_pairs_.push_back(pd.pair);
     ++r;
   }

@@ -276,6 +276,42 @@ TEST(Collision, DamperBoundEndpointsAndContinuity) {
   EXPECT_NEAR(m.rowLower()[rowOf(m, ball.pair)] - lower0, -gain * 1e-5 / (0.5 - d - 0.01), 1e-9);
 }
 
+TEST(Collision, AMovingObstacleShiftsItsRowsBoundByItsApproachSpeed) {
+  // d' = n^T (v - J1 qdot) for an obstacle moving at v: the row c qdot >= bound - n^T v.
+  auto robot = test::ur5();
+  CollisionModel m(robot, ur5Description(false));
+  m.addSphere("ball", 0.05, at(0.5, 0.1, 0.4), {"wrist_3_link"});
+  robot->update(robot->q0());
+  const PairDistance ball = m.computeAll().back();
+  m.compute(ball.distance + 0.1);
+  m.rows(0.0, ball.distance + 0.1, 0.3);
+  const Index row = rowOf(m, ball.pair);
+  ASSERT_GE(row, 0);
+  EXPECT_EQ(m.rowObstacleSpeed()[row], 0.0);  // still
+  const double still = m.rowLower()[row];
+  const Eigen::Vector3d v(-0.2, 0.1, 0.05);
+  m.setObstacleVelocity("ball", v);
+  EXPECT_TRUE(m.obstacleVelocity("ball").isApprox(v));
+  m.rows(0.0, ball.distance + 0.1, 0.3);
+  EXPECT_NEAR(m.rowObstacleSpeed()[row], ball.normal.dot(v), 1e-15);
+  EXPECT_EQ(m.rowLower()[row], still);  // the distance term is unchanged
+  // The task subtracts it from its (entering) bound: towards the arm, the bound rises.
+  auto shared = std::make_shared<CollisionModel>(robot, ur5Description(false));
+  shared->addSphere("ball", 0.05, at(0.5, 0.1, 0.4), {"wrist_3_link"});
+  CollisionTask task("avoid", robot, shared, 4, 0.0, ball.distance + 0.1, 0.3,
+                     CollisionPairs::Obstacles);
+  task.update(0.0);
+  const double before = task.inequalityLower()(0);
+  shared->setObstacleVelocity("ball", v);
+  task.update(0.0);
+  EXPECT_NEAR(task.inequalityLower()(0), before - ball.normal.dot(v), 1e-12);
+  // Bad input: nothing changes.
+  EXPECT_THROW(m.setObstacleVelocity("ball", Eigen::Vector3d(0.0, std::nan(""), 0.0)),
+               InvalidInput);
+  EXPECT_THROW(m.setObstacleVelocity("bal", v), UnknownName);
+  EXPECT_TRUE(m.obstacleVelocity("ball").isApprox(v));
+}
+
 TEST(Collision, BadInputThrowsAndChangesNothing) {
   auto robot = test::ur5();
   CollisionModel m(robot, ur5Description(true));

@@ -2004,6 +2004,14 @@ class CollisionModel:
     def set_obstacle_placement(self, name: str, placement: object) -> None:
         """Moves an obstacle (4 x 4 placement in the world)."""
 
+    def set_obstacle_velocity(self, name: str, velocity: ArrayLike) -> None:
+        """
+        An obstacle's linear velocity in the world (3,) m/s (default 0): the collision rows then make the robot give way to it. Moving its placement is the caller's.
+        """
+
+    def obstacle_velocity(self, name: str) -> Annotated[NDArray[numpy.float64], dict(shape=(3), order='C')]:
+        """An obstacle's linear velocity (3,) m/s."""
+
     def obstacle_placement(self, name: str) -> Annotated[NDArray[numpy.float64], dict(shape=(4, 4), order='F')]:
         """An obstacle's placement (4 x 4)."""
 

@@ -519,6 +519,7 @@ def run_schedule(
     q0: Any = None,
     progress: Callable[[int, int], None] | None = None,
     meta: Mapping[str, Any] | None = None,
+    before_step: Callable[[float], None] | None = None,
 ) -> Run:
     """Run a schedule of stack operations on a robot and record the motion.
 
@@ -537,6 +538,8 @@ def run_schedule(
         q0: Initial configuration, shape ``(nq,)``; defaults to ``robot.q0``.
         progress: Called as ``progress(k, N)`` after each step.
         meta: Extra JSON-serialisable description stored in :attr:`Run.meta`.
+        before_step: Called as ``before_step(t)`` before each step, after the operations due
+            at t [s] (the world's motion, e.g. a scenario's moving obstacles).
 
     Returns:
         The :class:`Run`.
@@ -609,6 +612,8 @@ def run_schedule(
         while i_op < len(ops) and ops[i_op].time <= t + _TIME_TOLERANCE:
             _apply(stack, ops[i_op], tasks)
             i_op += 1
+        if before_step is not None:
+            before_step(t)
 
         start = _time.perf_counter()
         qdot = np.array(stack.step(dt, q), dtype=np.float64, copy=True)

@@ -96,6 +96,9 @@ def test_a_moved_obstacle_moves_its_distances(ur5):
         lambda m: m.set_obstacle_placement("no_such_obstacle", np.eye(4)),
         lambda m: m.remove_obstacle("no_such_obstacle"),
         lambda m: m.compute(-0.1),
+        lambda m: m.set_obstacle_velocity("ball", [0.0, np.nan, 0.0]),
+        lambda m: m.set_obstacle_velocity("ball", [0.1, 0.0]),
+        lambda m: m.set_obstacle_velocity("no_such_obstacle", [0.1, 0.0, 0.0]),
     ],
 )
 def test_bad_input_is_refused_and_changes_nothing(ur5, call):
@@ -104,6 +107,7 @@ def test_bad_input_is_refused_and_changes_nothing(ur5, call):
     with pytest.raises(SmoothstackError):
         call(model)
     assert model.pairs == pairs and model.obstacle_names == obstacles
+    np.testing.assert_array_equal(model.obstacle_velocity("ball"), np.zeros(3))
 
 
 def test_rows_need_a_safety_below_the_influence(ur5):

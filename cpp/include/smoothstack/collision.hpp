@@ -12,6 +12,9 @@
 // for every pair with d < influence: the distance may shrink at `gain` m/s when d = influence,
 // ever slower as it nears `safety`, and not at all there (the bound is 0 at d = safety and
 // positive below it, pushing the pair apart). The bound is affine, hence continuous, in d.
+// An obstacle that moves at velocity v (setObstacleVelocity) adds n^T v to d': the row is then
+//     c qdot >= -gain (d - safety) / (influence - safety) - n^T v,
+// so that the robot gives way to an obstacle coming at it (rowObstacleSpeed(): n^T v per row).
 #pragma once
 
 #include <cstddef>
@@ -117,6 +120,10 @@ class CollisionModel {
   /// Moves an obstacle (no allocation). Throws UnknownName, InvalidInput (non-finite).
   void setObstaclePlacement(const std::string& name, const pinocchio::SE3& placement);
   const pinocchio::SE3& obstaclePlacement(const std::string& name) const;
+  /// The linear velocity of an obstacle in the world (m/s; default 0), read by the rows (the
+  /// caller moves its placement). Throws UnknownName, InvalidInput (non-finite).
+  void setObstacleVelocity(const std::string& name, const Eigen::Vector3d& velocity);
+  const Eigen::Vector3d& obstacleVelocity(const std::string& name) const;
   /// Removes an obstacle and its pairs. Throws UnknownName.
   void removeObstacle(const std::string& name);
   std::vector<std::string> obstacleNames() const;
@@ -153,6 +160,9 @@ class CollisionModel {
   /// The rows of the last rows() (count x nv), their lower bounds, their pairs.
   Eigen::Ref<const MatrixXd> rowMatrix() const { return C_.topRows(row_count_); }
   Eigen::Ref<const VectorXd> rowLower() const { return lower_.head(row_count_); }
+  /// Per row, n^T v of its obstacle's velocity (0 for a self pair or a still obstacle), m/s:
+  /// the row's bound is rowLower() minus it.
+  Eigen::Ref<const VectorXd> rowObstacleSpeed() const { return speed_.head(row_count_); }
   const std::vector<std::size_t>& rowPairs() const { return row_pairs_; }
 
  private:
@@ -182,6 +192,7 @@ class CollisionModel {
   std::uint64_t computed_revision_ = 0;  // the robot's revision at that compute()
   MatrixXd C_;
   VectorXd lower_;
+  VectorXd speed_;
   Index row_count_ = 0;
   std::vector<std::size_t> row_pairs_;
 };

@@ -109,6 +109,7 @@ void CollisionTask::update(double /*time*/) {
   const Index capacity = inequalityRows();
   const auto rows = model_->rowMatrix();
   const auto lower = model_->rowLower();
+  const auto speed = model_->rowObstacleSpeed();
   const std::vector<std::size_t>& pairs = model_->rowPairs();
   // The rows of the pairs taken; beyond the capacity, the closest stay (their bound is the
   // lowest), in pair order.
@@ -138,7 +139,8 @@ void CollisionTask::update(double /*time*/) {
   for (std::size_t k = 0; k < order_.size(); ++k) {
     const Index i = order_[k];
     C_.row(static_cast<Index>(k)) = rows.row(i);
-    lower_(static_cast<Index>(k)) = enteringBound(lower(i), gain_);
+    // The obstacle's own approach after the entering shape: still -inf as the row enters.
+    lower_(static_cast<Index>(k)) = enteringBound(lower(i), gain_) - speed(i);
     row_pairs_.push_back(pairs[static_cast<std::size_t>(i)]);
   }
 }

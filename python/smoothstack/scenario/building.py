@@ -140,8 +140,14 @@ def initial_q(ck: Checker, sc: Scenario) -> np.ndarray:
     return q
 
 
-def build_tasks(ck: Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
-    """Create every task at ``q0``; problems are recorded against the task's fields."""
+def build_tasks(
+    ck: Checker, sc: Scenario, q0: np.ndarray, world: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """Create every task at ``q0``; problems are recorded against the task's fields.
+
+    ``world``, if given, receives the collision model the ``collision`` tasks share (key
+    ``"collision"``), so that a run can move its obstacles.
+    """
     import pinocchio as pin
 
     from .._core import LinearTask
@@ -183,6 +189,8 @@ def build_tasks(ck: Checker, sc: Scenario, q0: np.ndarray) -> dict[str, Any]:
         nonlocal collision_model
         if collision_model is None:
             collision_model = build_collision_model(ck, sc)
+            if world is not None:
+                world["collision"] = collision_model
         return collision_model
 
     def build(spec: TaskSpec) -> Any:
@@ -282,7 +290,7 @@ def build_collision_model(ck: Checker, sc: Scenario) -> Any:
     for ob in sc.obstacles.values():
         path = ("obstacles", ob.name)
         links = list(ob.links) or None
-        M = pin.SE3(np.eye(3) if ob.rotation is None else ob.rotation, ob.position)
+        M = pin.SE3(np.eye(3) if ob.rotation is None else ob.rotation, ob.position_at(0.0))
         p = ob.params
         try:
             if ob.shape == "sphere":
@@ -351,3 +359,24 @@ def build_inequality_task(
     if "damping" in p:
         task.damping = p["damping"]
     return task
+
+
+def obstacle_motion(sc: Scenario, model: Any) -> Any:
+    """A ``before_step(t)`` that moves the obstacles with a ``velocity`` to their place at t.
+
+    ``None`` when none moves (or no collision task built the model).
+    """
+    import pinocchio as pin
+
+    moving = [ob for ob in sc.obstacles.values() if ob.velocity is not None]
+    if model is None or not moving:
+        return None
+    rotations = {ob.name: np.eye(3) if ob.rotation is None else ob.rotation for ob in moving}
+    for ob in moving:  # the rows make the robot give way to it
+        model.set_obstacle_velocity(ob.name, ob.velocity)
+
+    def before_step(t: float) -> None:
+        for ob in moving:
+            model.set_obstacle_placement(ob.name, pin.SE3(rotations[ob.name], ob.position_at(t)))
+
+    return before_step

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .building import build_tasks, initial_q, load_robot
+from .building import build_tasks, initial_q, load_robot, obstacle_motion
 from .problems import Checker, FieldPath, Problem, suggest
 from .reading import read_yaml
 from .schema import RobotSpec, TimelineEntry, check_sections, check_stack, length_keys
@@ -131,18 +131,30 @@ class Scenario:
         Raises:
             ScenarioError: An invalid mode or override.
         """
+        return self.build_run(mode, **overrides)[:5]
+
+    def build_run(self, mode: str | None = None, **overrides: Any) -> tuple[Any, ...]:
+        """What :meth:`build` gives, and the motion of the world.
+
+        Returns:
+            ``(robot, stack, tasks, operations, q0, before_step)``: ``before_step(t)`` moves
+            the obstacles that have a ``velocity`` to their place at t [s] (``None`` if none
+            moves).
+        """
         from ..stack import Stack
 
         cfg = self.settings(mode, **overrides)
         q0 = self.initial_configuration()
         ck = Checker(self._label, self._marks)
-        tasks = build_tasks(ck, self, q0)
+        world: dict[str, Any] = {}
+        tasks = build_tasks(ck, self, q0, world)
         ck.raise_problems()
         stack = Stack(self.nv, **cfg)
         if self.bounds is not None:
             stack.set_bounds(*self.bounds)
         ops = [e.operation() for e in self.timeline]
-        return self.robot, stack, tasks, ops, q0
+        before_step = obstacle_motion(self, world.get("collision"))
+        return self.robot, stack, tasks, ops, q0, before_step
 
     def summary(self) -> str:
         """One line: robot, tasks, operations, duration, rate and stack settings."""

@@ -106,7 +106,7 @@ def run_scenario(
     """
     rate_hz, length = scenario.run_length(rate, duration)
     overrides = {**(settings or {}), **overrides}
-    robot, stack, tasks, _, q0 = scenario.build(mode, **overrides)
+    robot, stack, tasks, _, q0, before_step = scenario.build_run(mode, **overrides)
     settings = scenario.settings(mode, **overrides)
     # Linear tasks are pushed as the core objects themselves, recorded through LinearRecord.
     linear = {n: t for n, t in tasks.items() if isinstance(t, _core.LinearTask)}
@@ -149,6 +149,7 @@ def run_scenario(
         q0=q0,
         progress=progress,
         meta=meta,
+        before_step=before_step,
     )
     run = annotate_outcome(run, stack)
     if stack.busy:

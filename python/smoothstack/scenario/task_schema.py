@@ -64,6 +64,11 @@ class ObstacleSpec:
     rotation: np.ndarray | None
     links: tuple[str, ...]
     line: int | None
+    velocity: np.ndarray | None = None  # m/s, world: the position at t is position + t velocity
+
+    def position_at(self, t: float) -> np.ndarray:
+        """Its position at time ``t`` [s] of the run [m, world]."""
+        return self.position if self.velocity is None else self.position + t * self.velocity
 
 
 def _rpy_matrix(rpy: np.ndarray) -> np.ndarray:
@@ -311,8 +316,9 @@ def check_obstacles(ck: Checker, value: Any, robot_free: bool) -> dict[str, Obst
     Shapes (:data:`OBSTACLE_SHAPES`): ``sphere`` (radius), ``box`` (size: full side lengths),
     ``capsule`` and ``cylinder`` (radius, length along their z axis), ``halfspace`` (the
     points x with normal . x <= offset, in the world). ``position`` [m] and a rotation
-    (``rpy_deg``, ``rpy_rad``, ``quaternion`` or ``matrix``) place it; ``links`` pairs it with
-    those links' geometries only (default: every robot geometry).
+    (``rpy_deg``, ``rpy_rad``, ``quaternion`` or ``matrix``) place it; ``velocity`` [m/s, world]
+    moves it during the run (its position at t is position + t velocity; not for a halfspace);
+    ``links`` pairs it with those links' geometries only (default: every robot geometry).
     """
     path: FieldPath = ("obstacles",)
     out: dict[str, ObstacleSpec] = {}
@@ -341,12 +347,15 @@ def check_obstacles(ck: Checker, value: Any, robot_free: bool) -> dict[str, Obst
             "shape": Key(),
             **{k: replace(sizes[k], required=True) for k in needs},
             "position": Key(partial(ck.vector, size=3, unit="m"), default=np.zeros(3)),
+            "velocity": Key(partial(ck.vector, size=3, unit="m/s", what="a velocity x, y, z")),
             **dict.fromkeys(ROTATION_KEYS, Key()),  # read by _rotation
             "links": Key(partial(_names, ck, "a link name")),
             "description": Key(),
         }
         if shape == "halfspace":  # in the world: no placement
-            keys = {k: v for k, v in keys.items() if k not in ("position", *ROTATION_KEYS)}
+            keys = {
+                k: v for k, v in keys.items() if k not in ("position", "velocity", *ROTATION_KEYS)
+            }
         before = len(ck.problems)
         got = ck.section(spec, opath, keys, f"for an obstacle of shape '{shape}'")
         rotation = _rotation(ck, spec, opath) if shape != "halfspace" else None
@@ -366,6 +375,7 @@ def check_obstacles(ck: Checker, value: Any, robot_free: bool) -> dict[str, Obst
             rotation,
             tuple(got.get("links") or ()),
             ck.line(opath),
+            got.get("velocity"),
         )
     return out
 

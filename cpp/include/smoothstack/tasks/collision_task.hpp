@@ -21,7 +21,9 @@ const char* toString(CollisionPairs p) noexcept;
 
 /// Collision avoidance as a task of inequality rows (issue 23). At each update, the model's
 /// pairs within `influence` (m) of each other get one row each,
-///     n^T (J2(p2) - J1(p1)) qdot >= -gain r / (1 - r),   r = (d - safety) / (influence - safety)
+///     n^T (J2(p2) - J1(p1)) qdot >= -gain r / (1 - r) - n^T v,
+///     r = (d - safety) / (influence - safety), v: the obstacle's velocity (0: still, or a self
+///     pair; CollisionModel::setObstacleVelocity)
 /// [m/s] (the rows of CollisionModel::rows, their bound made smooth at entry): 0 at
 /// d = safety, the linear damper's slope -gain / (influence - safety) there (and pushing apart
 /// below it), -inf as the pair comes into reach. So a row always enters inactive, whatever the
