@@ -51,11 +51,7 @@ void StackImpl::evaluate() {
     saturation_.clear();
     cascade_.reset();
     walk(0, 0, 0);
-    const VectorXd& q = cascade_.qdot();
-    const std::vector<const Task*>& reported = blend_.reported();
-    for (std::size_t i = 0; i < reported.size(); ++i) {
-      diagnostics_[i].residual = residualNorm(reported[i]->jacobian(), reported[i]->reference(), q);
-    }
+    reportResiduals(cascade_.qdot());
   }
   for (Transition& tr : transitions_) {
     if (!tr.test.pending) continue;
@@ -105,6 +101,19 @@ void StackImpl::addLevels(Cascade& c, std::size_t begin, std::size_t count, bool
   }
 }
 
+Verdict StackImpl::orderVerdict(double difference) const {
+  // Section IV-C: the two orders give the same law, to the tolerance.
+  return difference <= options_.compatibility_tolerance ? Verdict::Skip : Verdict::Swap;
+}
+
+void StackImpl::reportResiduals(const VectorXd& qdot) {
+  const std::vector<const Task*>& reported = blend_.reported();
+  for (std::size_t i = 0; i < reported.size(); ++i) {
+    diagnostics_[i].residual =
+        residualNorm(reported[i]->jacobian(), reported[i]->reference(), qdot);
+  }
+}
+
 void StackImpl::sizeForks(const Blend& b) {
   // Allocates only when the stack's structure needs deeper forks than ever before.
   const std::size_t need = b.forks(bounded_);  // under the box, a swap may fork too
@@ -118,16 +127,17 @@ void StackImpl::walk(std::size_t slot, std::size_t depth, std::size_t forks_abov
   // The slots from `slot` on, into cascadeAt(depth), which holds the slots above. The
   // diagnostics are those of the first alternative of every choice: it is evaluated last.
   Cascade& c = cascadeAt(depth);
+  const bool boxed = c.boxState() != nullptr;  // the bounded walk (evaluate_bounded.cpp)
   const std::vector<BlendSlot>& slots = blend_.slots();
   for (std::size_t s = slot; s < slots.size(); ++s) {
     const BlendSlot& sl = slots[s];
     const bool last = s + 1 == slots.size();
     if (!sl.choice) {
       addLevels(c, sl.begin, sl.first, true);
-    } else if (sl.rejoins && !(bounded_walk_ && undampedBelow(s))) {
+    } else if (sl.rejoins && !(boxed && undampedBelow(s))) {
       evaluateChoice(c, sl, last);
-      if (last && bounded_walk_) return;  // each alternative was a whole law, finished
-    } else if (last && sl.first == 1 && sl.second == 0 && !bounded_walk_) {
+      if (last && boxed) return;  // each alternative was a whole law, finished
+    } else if (last && sl.first == 1 && sl.second == 0 && !boxed) {
       // Eq. 19: at the bottom, the blend of the stacks with and without the level is its
       // contribution weighted, one level (under the box, the two laws: a weighted step from
       // inside the box may leave it).
@@ -144,24 +154,20 @@ void StackImpl::walk(std::size_t slot, std::size_t depth, std::size_t forks_abov
       addLevels(other, sl.begin + sl.first, sl.second, true);
       walk(s + 1, depth + 1, forks_above + 1);
       saved_[forks_above] = other.qdot();
-      if (const ActiveSet* set = other.boxState()) {
-        changes_ += set->changes();
-        any_held_ = any_held_ || set->held();
-      }
+      if (boxed) countBoxed(other);
       addLevels(c, sl.begin, sl.first, true);
       walk(s + 1, depth, forks_above + 1);
       if (sl.test) {
         // (Under the box, a swap with an undamped level below: its two laws compared.)
         const double diff = (c.qdot() - saved_[forks_above]).lpNorm<Eigen::Infinity>();
-        const Verdict v = diff <= options_.compatibility_tolerance ? Verdict::Skip : Verdict::Swap;
-        sl.test->test.verdict = std::min(sl.test->test.verdict, v);
+        sl.test->test.verdict = std::min(sl.test->test.verdict, orderVerdict(diff));
       }
       c.qdot() = sl.first_weight * c.qdot() + sl.second_weight * saved_[forks_above];
       return;
     }
   }
   // Under the box, the implicit last level is the minimum norm under it, where a bound held.
-  if (bounded_walk_) c.finishLevels();
+  if (boxed) c.finishLevels();
 }
 
 bool StackImpl::undampedBelow(std::size_t slot) const {
@@ -190,7 +196,8 @@ void StackImpl::evaluateChoice(Cascade& c, const BlendSlot& slot, bool last) {
     damped = damped || damping(levels[k].task) > 0.0;
   }
   // (Under the box, the test compares the bounded alternatives only: evaluate().)
-  const bool damped_test = tested && damped && !activation && !bounded_walk_;
+  const bool boxed = c.boxState() != nullptr;
+  const bool damped_test = tested && damped && !activation && !boxed;
   if (damped_test) {
     undampedOrders(c, slot);
     pair_above_ = c.qdot();  // the pair's contribution is measured from here
@@ -199,7 +206,7 @@ void StackImpl::evaluateChoice(Cascade& c, const BlendSlot& slot, bool last) {
   inheritBox(branch_, c);
   addLevels(branch_, slot.begin + slot.first, slot.second, true);
   addLevels(c, slot.begin, slot.first, true);
-  if (last && bounded_walk_) {
+  if (last && boxed) {
     // Under the box, at the bottom: each alternative with its minimum-norm level, two whole
     // laws blended (nothing below to solve once from the blend).
     branch_.finishLevels();
@@ -207,23 +214,18 @@ void StackImpl::evaluateChoice(Cascade& c, const BlendSlot& slot, bool last) {
   }
   if (tested) {
     // Compatibility: compare the two leaves of this choice.
-    Verdict v = Verdict::Swap;
-    const double diff = (c.qdot() - branch_.qdot()).lpNorm<Eigen::Infinity>();
-    if (diff <= options_.compatibility_tolerance) {
-      v = Verdict::Skip;
-    } else if (damped_test) {
-      v = dampedVerdict(slot, last, c.qdot(), branch_.qdot());
-    }
+    Verdict v = orderVerdict((c.qdot() - branch_.qdot()).lpNorm<Eigen::Infinity>());
+    if (v == Verdict::Swap && damped_test) v = dampedVerdict(slot, last, c.qdot(), branch_.qdot());
     tested->test.verdict = std::min(tested->test.verdict, v);
   }
   c.qdot() = slot.first_weight * c.qdot() + slot.second_weight * branch_.qdot();
-  if (const ActiveSet* set = branch_.boxState()) {
+  if (boxed) {
     // The levels below continue from the blend: where the second alternative held a bound,
     // the minimum-norm level under the box must run too.
-    changes_ += set->changes();
-    any_held_ = any_held_ || set->held();
-    if (set->held()) c.boxState()->markHeld();
-    if (!set->converged()) c.boxState()->markNotConverged();
+    countBoxed(branch_);
+    const ActiveSet& set = *branch_.boxState();
+    if (set.held()) c.boxState()->markHeld();
+    if (!set.converged()) c.boxState()->markNotConverged();
   }
 }
 

@@ -77,25 +77,26 @@ void StackImpl::evaluateBounded() {
   // the levels above it undisturbed. docs/architecture.md, "Joint limits".
   boxCascades(true);
   changes_ = 0;
-  any_held_ = false;
+  any_saturated_ = false;
   box_sets_[0].beginSolve();
   cascade_.reset();
-  bounded_walk_ = true;
   walk(0, 0, 0);
-  bounded_walk_ = false;
-  const ActiveSet& main = box_sets_[0];
-  changes_ += main.changes();
-  any_held_ = any_held_ || main.held();
+  countBoxed(cascade_);
+  saturation_ = box_sets_[0].saturation();
+  any_saturated_ = any_saturated_ || !saturation_.empty();
   boxCascades(false);
   VectorXd& out = cascade_.qdot();
   // Round-off of a blend must not leave the box.
   out = out.cwiseMax(lower_).cwiseMin(upper_);
-  saturation_ = main.saturation();
-  any_saturated_ = any_held_ || !saturation_.empty();
-  const std::vector<const Task*>& reported = blend_.reported();
-  for (std::size_t i = 0; i < reported.size(); ++i) {
-    diagnostics_[i].residual = residualNorm(reported[i]->jacobian(), reported[i]->reference(), out);
-  }
+  reportResiduals(out);
+}
+
+void StackImpl::countBoxed(const Cascade& done) {
+  // A cascade of the walk that has solved its levels: its active-set changes, and whether a
+  // bound held in it (the unbounded compatibility verdict then no longer applies).
+  const ActiveSet& set = *done.boxState();
+  changes_ += set.changes();
+  any_saturated_ = any_saturated_ || set.held();
 }
 
 std::vector<BlendLaw> StackImpl::blendLaws() const {

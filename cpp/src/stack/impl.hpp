@@ -136,12 +136,15 @@ class StackImpl {
   void sizeForks(const Blend& b);
   void walk(std::size_t slot, std::size_t depth, std::size_t forks_above);
   void evaluateChoice(Cascade& c, const BlendSlot& slot, bool last);
-  bool undampedBelow(std::size_t slot) const;  // a level below this slot is undamped
+  Verdict orderVerdict(double difference) const;  // Skip if the orders' laws agree
+  void reportResiduals(const VectorXd& qdot);     // each reported row's ||J qdot - ref||
+  bool undampedBelow(std::size_t slot) const;     // a level below this slot is undamped
   Cascade& cascadeAt(std::size_t depth) { return depth == 0 ? cascade_ : forks_[depth - 1]; }
   // bounded
   void evaluateBounded();
   void boxCascades(bool on);  // every cascade of the walk in bounded mode, or none
   void inheritBox(Cascade& to, const Cascade& from);
+  void countBoxed(const Cascade& done);
   /// Law l of this step's blend: its levels, in order, and for each live choice the level its
   /// slot starts at (forks, if given); returns its weight.
   double lawOf(std::size_t l, bool for_test, std::vector<const BlendLevel*>& levels,
@@ -211,16 +214,14 @@ class StackImpl {
   VectorXd lower_, upper_, robot_lower_, robot_upper_;
 
   // The bounded walk: the active set of cascade_, branch_ and each fork's cascade (their warm
-  // starts), whether it is running, and whether a bound held in any of its cascades.
+  // starts; a cascade is under the box while the walk runs).
   std::vector<ActiveSet> box_sets_;
-  bool bounded_walk_ = false;
-  bool any_held_ = false;
   struct Split {
     Transition* tr;  // a swap whose compatibility is tested: laws l and l + bit differ by it
     std::size_t bit;
   };
   std::vector<Split> splits_;
-  bool any_saturated_ = false;
+  bool any_saturated_ = false;  // a bound held in the last bounded step (any of its cascades)
   // The inequality evaluator's laws (a step whose blend holds inequality rows).
   struct InequalityLaw {
     double weight = 1.0;
@@ -244,8 +245,7 @@ void StackImpl::judgeSplits(const std::vector<LawT>& laws, std::size_t count) {
                         (laws[l].qdot - laws[l + sp.bit].qdot).template lpNorm<Eigen::Infinity>());
       }
     }
-    const Verdict v = diff <= options_.compatibility_tolerance ? Verdict::Skip : Verdict::Swap;
-    sp.tr->test.verdict = std::min(sp.tr->test.verdict, v);
+    sp.tr->test.verdict = std::min(sp.tr->test.verdict, orderVerdict(diff));
   }
 }
 
@@ -265,11 +265,7 @@ void StackImpl::diagnoseLaws(const std::vector<LawT>& laws, std::size_t count, s
       }
     }
   }
-  const std::vector<const Task*>& reported = blend_.reported();
-  for (std::size_t i = 0; i < reported.size(); ++i) {
-    diagnostics_[i].residual =
-        residualNorm(reported[i]->jacobian(), reported[i]->reference(), qdot);
-  }
+  reportResiduals(qdot);
 }
 
 }  // namespace smoothstack::detail
