@@ -2,7 +2,9 @@
 // table of benchmarks/bench_transitions.py without the Python crossing; issue 21).
 //
 //   smoothstack_bench_transitions --urdf talos_reduced.urdf --srdf talos.srdf
-//       [--seconds 30] [--out PATH] [--limits on|off|both] [--rate 500]
+//       [--seconds 30] [--out PATH] [--limits on|off|both] [--rate 500] [--worst N]
+//
+// --worst N prints the N slowest steps of each stack with their active-set changes.
 //
 // The run: TALOS (free flyer) at 500 Hz, damping 1e-3, a head task, both hands and a posture
 // task, targets out of reach (the hands 0.8 m ahead, the head 0.4 m up), so that joints reach
@@ -34,8 +36,6 @@ using namespace smoothstack;
 
 namespace {
 
-double kRate = 500.0;  // Hz (--rate)
-double kDt = 1.0 / kRate;
 constexpr double kDamping = 1e-3;
 constexpr double kEvery = 0.08;  // s between two requests
 constexpr double kSettle = 1.0;  // s first, not timed: the tasks leave q0 and limits engage
@@ -121,10 +121,10 @@ void request(Run& run, long k) {
   }
 }
 
-void step(Run& run, bool timed) {
+void step(Run& run, double dt, bool timed) {
   const std::size_t under_way = run.stack->transitions().size();  // not timed (it allocates)
   const auto t0 = Clock::now();
-  const VectorXd& qdot = run.stack->step(kDt, run.q);
+  const VectorXd& qdot = run.stack->step(dt, run.q);
   const auto t1 = Clock::now();
   // The transitions under way during the step: those it started with or that it began.
   const std::size_t n = std::max(under_way, run.stack->transitions().size());
@@ -137,7 +137,7 @@ void step(Run& run, bool timed) {
     }
   }
   run.last_qdot = qdot;
-  run.robot->integrateInto(run.q, qdot, kDt, run.next);
+  run.robot->integrateInto(run.q, qdot, dt, run.next);
   run.q.swap(run.next);
   if (!timed) return;
   const double us = std::chrono::duration<double, std::micro>(t1 - t0).count();
@@ -149,7 +149,8 @@ void step(Run& run, bool timed) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  double seconds = 30.0;
+  double seconds = 30.0, rate = 500.0;  // s, Hz
+  int worst_steps = 0;
   std::string out_path, which = "both";
   RobotDescription description;
   description.free_flyer = true;
@@ -164,22 +165,24 @@ int main(int argc, char** argv) {
     } else if (a == "--srdf" && i + 1 < argc) {
       description.srdf = argv[++i];
     } else if (a == "--rate" && i + 1 < argc) {
-      kRate = std::atof(argv[++i]);
-      kDt = 1.0 / kRate;
+      rate = std::atof(argv[++i]);
+    } else if (a == "--worst" && i + 1 < argc) {
+      worst_steps = std::atoi(argv[++i]);
     } else if (a == "--limits" && i + 1 < argc) {
       which = argv[++i];
     } else {
       std::fprintf(stderr,
                    "usage: %s --urdf PATH --srdf PATH [--seconds S] [--out PATH] "
-                   "[--limits on|off|both] [--rate HZ]\n",
+                   "[--limits on|off|both] [--rate HZ] [--worst N]\n",
                    argv[0]);
       return 2;
     }
   }
-  if (description.urdf.empty() || !(seconds > 0.0) || !(kRate > 0.0) ||
+  if (description.urdf.empty() || !(seconds > 0.0) || !(rate > 0.0) || worst_steps < 0 ||
       (which != "on" && which != "off" && which != "both")) {
     std::fprintf(stderr,
-                 "%s: --urdf is required, --seconds > 0, --rate > 0, --limits on|off|both\n",
+                 "%s: --urdf is required, --seconds > 0, --rate > 0, --worst >= 0, "
+                 "--limits on|off|both\n",
                  argv[0]);
     return 2;
   }
@@ -189,21 +192,21 @@ int main(int argc, char** argv) {
   std::vector<Run> runs(cases.size());
   for (std::size_t c = 0; c < cases.size(); ++c) build(runs[c], description, cases[c].second);
 
-  const long steps = static_cast<long>(seconds * kRate + 0.5);
-  const long every = static_cast<long>(kEvery * kRate + 0.5);
-  const long quiet = static_cast<long>(kQuiet * kRate + 0.5);
-  const long settle = static_cast<long>(kSettle * kRate + 0.5);
+  const long steps = static_cast<long>(seconds * rate + 0.5);
+  const long every = static_cast<long>(kEvery * rate + 0.5);
+  const long quiet = static_cast<long>(kQuiet * rate + 0.5);
+  const long settle = static_cast<long>(kSettle * rate + 0.5);
   for (long k = 0; k < steps; ++k) {
     for (Run& run : runs) {
       if (k > quiet && (k - quiet) % every == 0) request(run, (k - quiet) / every);
-      step(run, k >= settle);
+      step(run, 1.0 / rate, k >= settle);
     }
   }
 
   std::printf(
       "TALOS, head + hands + posture, %.0f Hz, damping %g, an operation every %.0f ms, "
       "%.0f s (the first %.0f s untimed, the next %.0f s quiet; C++)\n",
-      kRate, kDamping, kEvery * 1e3, seconds, kSettle, kQuiet - kSettle);
+      rate, kDamping, kEvery * 1e3, seconds, kSettle, kQuiet - kSettle);
   std::printf("%-10s transitions | steps | median    max (us) | x quiet median\n", "");
   Json j;
   j.raw("{\"schema\": 1, \"seconds\": " + std::to_string(seconds) + ", \"cases\": {");
@@ -242,16 +245,15 @@ int main(int argc, char** argv) {
         run.largest_change, run.largest_at, run.largest_moving);
   }
   j.raw("}}");
-  if (std::getenv("BENCH_WORST")) {
-    for (std::size_t c = 0; c < runs.size(); ++c) {
-      std::vector<std::size_t> idx(runs[c].all.size());
-      for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
-      std::sort(idx.begin(), idx.end(),
-                [&](std::size_t a, std::size_t b) { return runs[c].all[a] > runs[c].all[b]; });
-      for (std::size_t i = 0; i < 8 && i < idx.size(); ++i)
-        std::printf("%s worst: step %zu %.0f us changes %ld\n", cases[c].first.c_str(), idx[i],
-                    runs[c].all[idx[i]], runs[c].changes[idx[i]]);
-    }
+  // The slowest steps and their active-set changes: a slow step with none is the machine's.
+  for (std::size_t c = 0; c < runs.size() && worst_steps > 0; ++c) {
+    std::vector<std::size_t> idx(runs[c].all.size());
+    for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+    std::sort(idx.begin(), idx.end(),
+              [&](std::size_t a, std::size_t b) { return runs[c].all[a] > runs[c].all[b]; });
+    for (std::size_t i = 0; i < static_cast<std::size_t>(worst_steps) && i < idx.size(); ++i)
+      std::printf("%s slowest: timed step %zu, %.0f us, %ld active-set changes\n",
+                  cases[c].first.c_str(), idx[i], runs[c].all[idx[i]], runs[c].changes[idx[i]]);
   }
   if (!out_path.empty()) {
     std::ofstream f(out_path);

@@ -202,9 +202,14 @@ def test_bench_transitions_cpp_short_run(tmp_path: Path) -> None:
     out = tmp_path / "transitions_cpp.json"
     cmd = [str(found[0]), "--urdf", str(urdf), "--srdf", str(srdf), "--seconds", "2.5"]
     done = subprocess.run(
-        cmd + ["--out", str(out)], check=True, timeout=120, capture_output=True, text=True
+        cmd + ["--out", str(out), "--worst", "2"],
+        check=True,
+        timeout=120,
+        capture_output=True,
+        text=True,
     )
     assert "whole run" in done.stdout
+    assert done.stdout.count("slowest: timed step") == 4  # 2 per stack
     data = json.loads(out.read_text())
     for case in ("limits_on", "limits_off"):
         table = data["cases"][case]
