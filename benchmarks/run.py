@@ -159,23 +159,34 @@ def talos_files() -> tuple[Path, Path]:
     return data / "robots" / "talos_reduced.urdf", data / "srdf" / "talos.srdf"
 
 
+def run_json(cmd: list[str], quiet: bool = False) -> dict:
+    """Runs a benchmark that writes its result with ``--out PATH``, and returns that result.
+
+    ``quiet``: its standard output is dropped (a benchmark that prints its own table).
+    """
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "result.json"
+        stdout = subprocess.DEVNULL if quiet else None
+        subprocess.run([*cmd, "--out", str(out)], check=True, stdout=stdout)
+        return json.loads(out.read_text())
+
+
+def bench_script(name: str) -> list[str]:
+    """The command that runs ``benchmarks/<name>`` in this interpreter."""
+    return [sys.executable, str(ROOT / "benchmarks" / name)]
+
+
 def run_collision(exe: Path, quick: bool) -> dict:
     """bench_collision on example-robot-data's TALOS (its own process; it prints its table)."""
     robots = talos_files()[0].parents[2]
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "collision.json"
-        cmd = [str(exe), "--robots", str(robots), "--out", str(out)]
-        subprocess.run(cmd + (["--quick"] if quick else []), check=True, stdout=subprocess.DEVNULL)
-        return json.loads(out.read_text())
+    return run_json([str(exe), "--robots", str(robots), *(["--quick"] if quick else [])], True)
 
 
 def run_robot(exe: Path, quick: bool) -> dict:
     urdf, srdf = talos_files()
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "robot.json"
-        cmd = [str(exe), "--urdf", str(urdf), "--srdf", str(srdf), "--out", str(out)]
-        subprocess.run(cmd + (["--quick"] if quick else []), check=True)
-        return json.loads(out.read_text())
+    return run_json(
+        [str(exe), "--urdf", str(urdf), "--srdf", str(srdf)] + (["--quick"] if quick else [])
+    )
 
 
 DYNAMICS_PAIRS = 3  # alternating (C++, TSID) runs: the two sides run in different processes
@@ -247,10 +258,7 @@ def run_dynamics(exe: Path, quick: bool, no_peers: bool) -> dict:
 
 
 def run_cpp(exe: Path, quick: bool) -> dict:
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "core.json"
-        subprocess.run([str(exe), *(["--quick"] if quick else []), "--out", str(out)], check=True)
-        return json.loads(out.read_text())
+    return run_json([str(exe), *(["--quick"] if quick else [])])
 
 
 def run_callgrind(
@@ -284,54 +292,29 @@ def run_callgrind(
 
 
 def run_python(quick: bool, skip_cycle: bool) -> dict:
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "python.json"
-        cmd = [sys.executable, str(ROOT / "benchmarks" / "bench_python.py"), "--out", str(out)]
-        cmd += ["--quick"] if quick else []
-        cmd += ["--skip-cycle"] if skip_cycle else []
-        subprocess.run(cmd, check=True)
-        return json.loads(out.read_text())
+    cmd = bench_script("bench_python.py") + (["--quick"] if quick else [])
+    return run_json(cmd + (["--skip-cycle"] if skip_cycle else []))
 
 
 def run_limits(quick: bool) -> dict:
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "limits.json"
-        cmd = [sys.executable, str(ROOT / "benchmarks" / "bench_limits.py"), "--out", str(out)]
-        subprocess.run(cmd + (["--quick"] if quick else []), check=True)
-        return json.loads(out.read_text())
+    return run_json(bench_script("bench_limits.py") + (["--quick"] if quick else []))
 
 
 def run_transitions(quick: bool) -> dict:
     """bench_transitions.py: per-step time by number of transitions under way (limits on/off)."""
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "transitions.json"
-        cmd = [sys.executable, str(ROOT / "benchmarks" / "bench_transitions.py"), "--out", str(out)]
-        subprocess.run(cmd + (["--seconds", "4"] if quick else []), check=True)
-        return json.loads(out.read_text())
+    return run_json(bench_script("bench_transitions.py") + (["--seconds", "4"] if quick else []))
 
 
 def run_transitions_cpp(exe: Path, quick: bool) -> dict:
     """smoothstack_bench_transitions: the same table in C++ (its own process; it prints it)."""
     urdf, srdf = talos_files()
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "transitions_cpp.json"
-        cmd = [str(exe), "--urdf", str(urdf), "--srdf", str(srdf), "--out", str(out)]
-        subprocess.run(cmd + (["--seconds", "4"] if quick else []), check=True)
-        return json.loads(out.read_text())
+    cmd = [str(exe), "--urdf", str(urdf), "--srdf", str(srdf)]
+    return run_json(cmd + (["--seconds", "4"] if quick else []))
 
 
 def run_inequalities(quick: bool) -> dict:
     """bench_inequalities.py: TALOS with a self-collision level and a hand bound (issue 23)."""
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "inequalities.json"
-        cmd = [
-            sys.executable,
-            str(ROOT / "benchmarks" / "bench_inequalities.py"),
-            "--out",
-            str(out),
-        ]
-        subprocess.run(cmd + (["--quick"] if quick else []), check=True, stdout=subprocess.DEVNULL)
-        return json.loads(out.read_text())
+    return run_json(bench_script("bench_inequalities.py") + (["--quick"] if quick else []), True)
 
 
 def peer_venv(peer: str) -> tuple[Path | None, str]:
