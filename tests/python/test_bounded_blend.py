@@ -47,6 +47,14 @@ def whole_law(levels, names: list[str]) -> tuple[np.ndarray, set]:
     return q, held(solver)
 
 
+def both_orders(levels) -> tuple[np.ndarray, set, np.ndarray, set]:
+    """The whole laws of the order a-b and of the order b-a, each with the bounds it holds."""
+    return (
+        *whole_law(levels, ["top", "a", "b", "low"]),
+        *whole_law(levels, ["top", "b", "a", "low"]),
+    )
+
+
 def run_swap(levels, dt: float):
     """Steps of a Stack through the swap of a and b: (q̇, weight of the order b-a) per step."""
     stack = ss.Stack(NV, damping=DAMPING, duration=DURATION, skip_compatible=False)
@@ -69,8 +77,7 @@ def run_swap(levels, dt: float):
 @pytest.mark.parametrize("seed", range(12))
 def test_a_bounded_swap_keeps_the_levels_above_and_blends_the_pair_exactly(seed):
     levels = problem(seed)
-    law_ab, held_ab = whole_law(levels, ["top", "a", "b", "low"])
-    law_ba, held_ba = whole_law(levels, ["top", "b", "a", "low"])
+    law_ab, held_ab, law_ba, held_ba = both_orders(levels)
     top_alone, _ = whole_law(levels, ["top"])
     assert held_ab or held_ba, "test premise: a bound holds"
     before, steps = run_swap(levels, 0.01)
@@ -96,8 +103,7 @@ def test_a_bounded_swap_where_the_levels_below_hold_other_bounds_is_lipschitz_in
     found = 0
     for seed in range(40):
         levels = problem(seed)
-        _, held_ab = whole_law(levels, ["top", "a", "b", "low"])
-        _, held_ba = whole_law(levels, ["top", "b", "a", "low"])
+        _, held_ab, _, held_ba = both_orders(levels)
         if held_ab == held_ba:
             continue
         found += 1
@@ -117,7 +123,6 @@ def test_some_seeds_hold_the_same_bounds_in_both_orders():
     same = 0
     for seed in range(12):
         levels = problem(seed)
-        _, held_ab = whole_law(levels, ["top", "a", "b", "low"])
-        _, held_ba = whole_law(levels, ["top", "b", "a", "low"])
+        _, held_ab, _, held_ba = both_orders(levels)
         same += held_ab == held_ba and bool(held_ab)
     assert same >= 2

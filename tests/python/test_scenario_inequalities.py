@@ -4,17 +4,18 @@ run records (and saves), and the problems a bad file reports, at the field that 
 
 from __future__ import annotations
 
-import textwrap
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from smoothstack.exceptions import ScenarioError
 from smoothstack.runner import Run
 from smoothstack.scenario import load_scenario, run_scenario
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import scenario_files  # noqa: E402
+from scenario_files import SCENARIOS, write  # noqa: E402
 
 HEAD = """\
 robot: ur5
@@ -26,16 +27,9 @@ duration: 0.2
 TIMELINE = "timeline:\n  - {t: 0.0, op: push, task: a}\n"
 
 
-def write(tmp_path: Path, text: str) -> Path:
-    path = tmp_path / "scenario.yaml"
-    path.write_text(textwrap.dedent(text))
-    return path
-
-
 def problems(path: Path) -> dict[str, str]:
-    with pytest.raises(ScenarioError) as err:
-        load_scenario(path)
-    return {p.field: p.message for p in err.value.problems}
+    """The file's problems, field -> message."""
+    return {p.field: p.message for p in scenario_files.problems(path)}
 
 
 def test_the_shipped_table_scenario_keeps_the_arm_off_the_table(tmp_path):
