@@ -372,11 +372,12 @@ def obstacle_motion(sc: Scenario, model: Any) -> Any:
     if model is None or not moving:
         return None
     rotations = {ob.name: np.eye(3) if ob.rotation is None else ob.rotation for ob in moving}
-    for ob in moving:  # the rows make the robot give way to it
-        model.set_obstacle_velocity(ob.name, ob.velocity)
 
     def before_step(t: float) -> None:
+        # Where it is and how it moves (the rows make the robot give way to it): set here, so
+        # that a model whose obstacles nobody moves does not see them moving.
         for ob in moving:
             model.set_obstacle_placement(ob.name, pin.SE3(rotations[ob.name], ob.position_at(t)))
+            model.set_obstacle_velocity(ob.name, ob.velocity)
 
     return before_step
