@@ -1,10 +1,20 @@
 cmake_minimum_required(VERSION 3.18)
 project(smoothstack VERSION 0.1.0 LANGUAGES CXX)
 
-option(SMOOTHSTACK_BUILD_TESTS "Build the GoogleTest suite" OFF)
+option(SMOOTHSTACK_BUILD_TESTS "Build the GoogleTest suites" OFF)
 option(SMOOTHSTACK_BUILD_BENCHMARKS "Build the C++ benchmarks" OFF)
 option(SMOOTHSTACK_INSTALL "Install the C++ library, headers and CMake package" ON)
 set(SMOOTHSTACK_SANITIZE "" CACHE STRING "Sanitizers for the library and tests, e.g. address,undefined or thread")
+# The no-allocation test replaces malloc, as the sanitizers' runtimes do: by default it comes
+# with the suites in a build without sanitizers. make test builds it alone in the Release build
+# and the suites once, under ASan and UBSan.
+if(SMOOTHSTACK_BUILD_TESTS AND NOT SMOOTHSTACK_SANITIZE)
+  set(SMOOTHSTACK_NOALLOC_DEFAULT ON)
+else()
+  set(SMOOTHSTACK_NOALLOC_DEFAULT OFF)
+endif()
+option(SMOOTHSTACK_BUILD_NOALLOC_TEST "Build the no-allocation test (not with sanitizers)"
+  ${SMOOTHSTACK_NOALLOC_DEFAULT})
 if(SMOOTHSTACK_SANITIZE)
   # -g1: the line tables that the reports' stack traces need, without the rest of -g's debug
   # information (a tenth of the sanitized build's compile time).
@@ -17,11 +27,11 @@ if(SMOOTHSTACK_SANITIZE)
   endif()
 endif()
 
-# Unity builds of the robot library (and of the allocation test's copy of the libraries): each
-# target compiles its sources as batches of 9, so that Pinocchio's and Eigen's headers are
-# parsed and their templates instantiated once per batch instead of once per file. A name
-# local to a source file of the libraries (anonymous namespace, static) must therefore be
-# unique among them. The test programs are compiled file by file. OFF: all file by file.
+# Unity build of the robot library: its sources compiled as batches of 9, so that Pinocchio's
+# and Eigen's headers are parsed and their templates instantiated once per batch instead of
+# once per file. A name local to one of its source files (anonymous namespace, static) must
+# therefore be unique among them. The test programs are compiled file by file. OFF: all file
+# by file.
 option(SMOOTHSTACK_UNITY_BUILD "Compile the libraries' sources as a few batches" ON)
 function(smoothstack_unity target)
   if(SMOOTHSTACK_UNITY_BUILD)
@@ -116,12 +126,15 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/smoothstackConfig.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smoothstack)
 endif()
 
-if(SMOOTHSTACK_BUILD_TESTS)
+if(SMOOTHSTACK_BUILD_TESTS OR SMOOTHSTACK_BUILD_NOALLOC_TEST)
   enable_testing()
   set(SMOOTHSTACK_ROBOTS_DIR "" CACHE PATH
     "example-robot-data's robots/ folder, for the robot tests")
   find_package(GTest REQUIRED)
   include(GoogleTest)
+endif()
+
+if(SMOOTHSTACK_BUILD_TESTS)
   add_executable(smoothstack_tests tests/test_solver.cpp tests/test_stack.cpp tests/test_limits.cpp
     tests/test_compaction.cpp
     tests/test_stack_limits.cpp tests/test_stack_replace.cpp tests/test_inequality.cpp
@@ -134,30 +147,6 @@ if(SMOOTHSTACK_BUILD_TESTS)
   target_link_libraries(smoothstack_thread_tests PRIVATE smoothstack::core GTest::gtest
     GTest::gtest_main)
   gtest_discover_tests(smoothstack_thread_tests)
-  # The allocation test compiles the libraries again with Eigen's runtime malloc guard on, and
-  # also counts every operator new of the process.
-  set(NOALLOC_SOURCES tests/test_no_alloc.cpp ${SMOOTHSTACK_CORE_SOURCES})
-  if(SMOOTHSTACK_BUILD_ROBOT)
-    list(APPEND NOALLOC_SOURCES tests/test_no_alloc_robot.cpp tests/test_no_alloc_dynamics.cpp
-      tests/test_no_alloc_collision.cpp ${SMOOTHSTACK_ROBOT_SOURCES})
-  endif()
-  add_executable(smoothstack_noalloc_tests ${NOALLOC_SOURCES})
-  smoothstack_unity(smoothstack_noalloc_tests)  # the libraries' sources; the tests apart:
-  set_source_files_properties(tests/test_no_alloc.cpp tests/test_no_alloc_robot.cpp
-    tests/test_no_alloc_dynamics.cpp tests/test_no_alloc_collision.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
-  target_include_directories(smoothstack_noalloc_tests PRIVATE include)
-  target_compile_definitions(smoothstack_noalloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
-  target_compile_options(smoothstack_noalloc_tests PRIVATE -UNDEBUG)  # keep eigen_assert live
-  target_compile_features(smoothstack_noalloc_tests PRIVATE cxx_std_17)
-  target_link_libraries(smoothstack_noalloc_tests PRIVATE Eigen3::Eigen Threads::Threads
-    GTest::gtest GTest::gtest_main)
-  if(SMOOTHSTACK_BUILD_ROBOT)
-    target_link_libraries(smoothstack_noalloc_tests PRIVATE pinocchio::pinocchio_default
-      pinocchio::pinocchio_parsers pinocchio::pinocchio_collision)
-    target_compile_definitions(smoothstack_noalloc_tests PRIVATE
-      SMOOTHSTACK_ROBOTS_DIR="${SMOOTHSTACK_ROBOTS_DIR}")
-  endif()
-  gtest_discover_tests(smoothstack_noalloc_tests)
   add_executable(smoothstack_regression_tests tests/test_regressions.cpp)
   target_link_libraries(smoothstack_regression_tests PRIVATE smoothstack::core GTest::gtest
     GTest::gtest_main)
@@ -187,6 +176,32 @@ if(SMOOTHSTACK_BUILD_TESTS)
       SMOOTHSTACK_ROBOTS_DIR="${SMOOTHSTACK_ROBOTS_DIR}")
     gtest_discover_tests(smoothstack_robot_tests)
   endif()
+endif()
+
+if(SMOOTHSTACK_BUILD_NOALLOC_TEST)
+  # The allocation test: the libraries as they are built (the Release ones, which the Python
+  # package links), a count of every malloc of the process around their calls. It replaces
+  # malloc, which the sanitizers' runtimes do too: it is not built under them.
+  if(SMOOTHSTACK_SANITIZE)
+    message(FATAL_ERROR "SMOOTHSTACK_BUILD_NOALLOC_TEST replaces malloc: not with SMOOTHSTACK_SANITIZE")
+  endif()
+  set(NOALLOC_SOURCES tests/test_no_alloc.cpp)
+  set(NOALLOC_LIBRARIES smoothstack::core)
+  if(SMOOTHSTACK_BUILD_ROBOT)
+    list(APPEND NOALLOC_SOURCES tests/test_no_alloc_robot.cpp tests/test_no_alloc_dynamics.cpp
+      tests/test_no_alloc_collision.cpp)
+    set(NOALLOC_LIBRARIES smoothstack::robot)
+  endif()
+  add_executable(smoothstack_noalloc_tests ${NOALLOC_SOURCES})
+  # -rdynamic: the failure message names the function that allocated (dladdr).
+  set_target_properties(smoothstack_noalloc_tests PROPERTIES ENABLE_EXPORTS ON)
+  target_link_libraries(smoothstack_noalloc_tests PRIVATE ${NOALLOC_LIBRARIES} ${CMAKE_DL_LIBS}
+    GTest::gtest GTest::gtest_main)
+  if(SMOOTHSTACK_BUILD_ROBOT)
+    target_compile_definitions(smoothstack_noalloc_tests PRIVATE
+      SMOOTHSTACK_ROBOTS_DIR="${SMOOTHSTACK_ROBOTS_DIR}")
+  endif()
+  gtest_discover_tests(smoothstack_noalloc_tests)
 endif()
 
 set(SMOOTHSTACK_BENCH_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../benchmarks/cpp)

@@ -1,8 +1,8 @@
 // Collision distances and rows in a control loop: after the first compute(), compute() and
 // rows() of the same pairs should allocate nothing (TALOS's self-collision set and an
-// obstacle). DISABLED: it fails today with ~900 operator new calls per compute(), from inside
-// coal's distance call (Eigen's malloc guard, which covers smoothstack's own code, does not
-// fire); enable it once the allocation is removed or worked around.
+// obstacle). DISABLED: it fails today with ~900 allocations per compute(), from inside coal's
+// distance call (--gtest_also_run_disabled_tests prints where the first comes from); enable it
+// once the allocation is removed or worked around.
 #include <gtest/gtest.h>
 
 #include "no_alloc.hpp"
@@ -38,5 +38,5 @@ TEST(NoAlloc, DISABLED_TalosCollisionComputeAndRows) {
     news += guard.count();
   }
   EXPECT_GT(total_rows, 0);
-  EXPECT_EQ(news, 0) << "operator new calls in compute()/rows()";
+  EXPECT_EQ(news, 0) << "operator new calls in compute()/rows()" << ": " << firstAllocationSite();
 }

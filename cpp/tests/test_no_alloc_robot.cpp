@@ -40,10 +40,10 @@ TEST(NoAlloc, TalosRobotStepWithFourFrameTasks) {
     }
     return guard.count();
   };
-  EXPECT_EQ(steps(20), 0) << "steady state";
+  EXPECT_EQ(steps(20), 0) << "steady state" << ": " << firstAllocationSite();
   stack.remove("task_rgbd_link");
   stack.step(dt, q);  // starts the removal (logs events: allowed to allocate)
-  EXPECT_EQ(steps(10), 0) << "during a swap / deactivation";
+  EXPECT_EQ(steps(10), 0) << "during a swap / deactivation" << ": " << firstAllocationSite();
   EXPECT_GE(robot->revision(), 25u);  // the kinematics really were recomputed
 }
 
@@ -62,7 +62,7 @@ TEST(NoAlloc, PostureAndComTasksStep) {
     robot->integrateInto(q, qdot, 0.002, qnext);
     q.swap(qnext);
   }
-  EXPECT_EQ(guard.count(), 0);
+  EXPECT_EQ(guard.count(), 0) << firstAllocationSite();
 }
 
 TEST(NoAlloc, TalosStepWithSaturatedJoints) {
@@ -96,5 +96,5 @@ TEST(NoAlloc, TalosStepWithSaturatedJoints) {
     robot->integrateInto(q, qdot, dt, qnext);
     q.swap(qnext);
   }
-  EXPECT_EQ(guard.count(), 0);
+  EXPECT_EQ(guard.count(), 0) << firstAllocationSite();
 }
