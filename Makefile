@@ -71,12 +71,13 @@ $(CPP_BUILD)/build.ninja: $(DEPS) cpp/CMakeLists.txt
 	  echo "GoogleTest not found: installing libgtest-dev"; \
 	  (apt-get update -qq && apt-get install -y -qq libgtest-dev) >/dev/null; fi
 	cmake -S cpp -B $(CPP_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release \
-	  -DSMOOTHSTACK_BUILD_TESTS=OFF -DSMOOTHSTACK_BUILD_NOALLOC_TEST=ON \
+	  -DSMOOTHSTACK_BUILD_TESTS=OFF -DSMOOTHSTACK_BUILD_MALLOC_TESTS=ON \
 	  -DSMOOTHSTACK_BUILD_BENCHMARKS=ON \
 	  -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake)" $(ROBOTS_DIR) >/dev/null
 
-# The Release build: the libraries that the Python package links, the benchmarks, and the
-# no-allocation test, which checks those libraries as they are built. The C++ suites are
+# The Release build: the libraries that the Python package links, the benchmarks, the
+# no-allocation test, which checks those libraries as they are built, and the regression test
+# (both replace malloc: not under the sanitizers). The C++ suites are
 # compiled once, under the sanitizers (test-sanitize); `cmake -DSMOOTHSTACK_BUILD_TESTS=ON
 # build/cpp` adds them here too, for a quick edit-test loop (ctest runs them in seconds).
 test-cpp: $(CPP_BUILD)/build.ninja
@@ -90,13 +91,12 @@ test-cpp: $(CPP_BUILD)/build.ninja
 	./build/cpp-example/swap_example
 	./build/cpp-example/paper_schedule $(TALOS_FILES)
 
-# The C++ suites (core, regressions, threads and robot) under AddressSanitizer + UBSan, in a
+# The C++ suites (core, threads and robot) under AddressSanitizer + UBSan, in a
 # Debug build (Eigen's and our assertions live; the core at -O1), and the thread test under
 # TSan (a program of its own: the TSan build compiles the core and that file only).
 SAN_FLAGS = -G Ninja -DCMAKE_BUILD_TYPE=Debug -DSMOOTHSTACK_BUILD_TESTS=ON \
   -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake)" $(ROBOTS_DIR)
-SAN_PROGRAMS = smoothstack_tests smoothstack_regression_tests smoothstack_thread_tests \
-  smoothstack_robot_tests
+SAN_PROGRAMS = smoothstack_tests smoothstack_thread_tests smoothstack_robot_tests
 test-sanitize: $(CPP_BUILD)/build.ninja
 	cmake -S cpp -B build/cpp-asan $(SAN_FLAGS) -DSMOOTHSTACK_SANITIZE=address,undefined >/dev/null
 	cmake --build build/cpp-asan -j $(JOBS) --target $(SAN_PROGRAMS)

@@ -5,16 +5,17 @@ option(SMOOTHSTACK_BUILD_TESTS "Build the GoogleTest suites" OFF)
 option(SMOOTHSTACK_BUILD_BENCHMARKS "Build the C++ benchmarks" OFF)
 option(SMOOTHSTACK_INSTALL "Install the C++ library, headers and CMake package" ON)
 set(SMOOTHSTACK_SANITIZE "" CACHE STRING "Sanitizers for the library and tests, e.g. address,undefined or thread")
-# The no-allocation test replaces malloc, as the sanitizers' runtimes do: by default it comes
-# with the suites in a build without sanitizers. make test builds it alone in the Release build
-# and the suites once, under ASan and UBSan.
+# The no-allocation and regression tests replace malloc, as the sanitizers' runtimes do: by
+# default they come with the suites in a build without sanitizers. make test builds them alone
+# in the Release build, and the suites once, under ASan and UBSan.
 if(SMOOTHSTACK_BUILD_TESTS AND NOT SMOOTHSTACK_SANITIZE)
-  set(SMOOTHSTACK_NOALLOC_DEFAULT ON)
+  set(SMOOTHSTACK_MALLOC_TESTS_DEFAULT ON)
 else()
-  set(SMOOTHSTACK_NOALLOC_DEFAULT OFF)
+  set(SMOOTHSTACK_MALLOC_TESTS_DEFAULT OFF)
 endif()
-option(SMOOTHSTACK_BUILD_NOALLOC_TEST "Build the no-allocation test (not with sanitizers)"
-  ${SMOOTHSTACK_NOALLOC_DEFAULT})
+option(SMOOTHSTACK_BUILD_MALLOC_TESTS
+  "Build the tests that replace malloc: no-allocation, regressions (not with sanitizers)"
+  ${SMOOTHSTACK_MALLOC_TESTS_DEFAULT})
 if(SMOOTHSTACK_SANITIZE)
   # -g1: the line tables that the reports' stack traces need, without the rest of -g's debug
   # information (a tenth of the sanitized build's compile time).
@@ -126,7 +127,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/smoothstackConfig.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smoothstack)
 endif()
 
-if(SMOOTHSTACK_BUILD_TESTS OR SMOOTHSTACK_BUILD_NOALLOC_TEST)
+if(SMOOTHSTACK_BUILD_TESTS OR SMOOTHSTACK_BUILD_MALLOC_TESTS)
   enable_testing()
   set(SMOOTHSTACK_ROBOTS_DIR "" CACHE PATH
     "example-robot-data's robots/ folder, for the robot tests")
@@ -147,10 +148,6 @@ if(SMOOTHSTACK_BUILD_TESTS)
   target_link_libraries(smoothstack_thread_tests PRIVATE smoothstack::core GTest::gtest
     GTest::gtest_main)
   gtest_discover_tests(smoothstack_thread_tests)
-  add_executable(smoothstack_regression_tests tests/test_regressions.cpp)
-  target_link_libraries(smoothstack_regression_tests PRIVATE smoothstack::core GTest::gtest
-    GTest::gtest_main)
-  gtest_discover_tests(smoothstack_regression_tests)
   if(SMOOTHSTACK_BUILD_ROBOT)
     # Pinocchio's algorithms as the robot tests' reference (tests/pinocchio_reference.hpp):
     # compiled once, optimised and never instrumented, so that no test file instantiates
@@ -178,13 +175,12 @@ if(SMOOTHSTACK_BUILD_TESTS)
   endif()
 endif()
 
-if(SMOOTHSTACK_BUILD_NOALLOC_TEST)
-  # The allocation test: the libraries as they are built (the Release ones, which the Python
-  # package links), a count of every malloc of the process around their calls. It replaces
-  # malloc, which the sanitizers' runtimes do too: it is not built under them.
+if(SMOOTHSTACK_BUILD_MALLOC_TESTS)
   if(SMOOTHSTACK_SANITIZE)
-    message(FATAL_ERROR "SMOOTHSTACK_BUILD_NOALLOC_TEST replaces malloc: not with SMOOTHSTACK_SANITIZE")
+    message(FATAL_ERROR "SMOOTHSTACK_BUILD_MALLOC_TESTS replaces malloc: not with SMOOTHSTACK_SANITIZE")
   endif()
+  # The allocation test: the libraries as they are built (the Release ones, which the Python
+  # package links), a count of every malloc of the process around their calls.
   set(NOALLOC_SOURCES tests/test_no_alloc.cpp)
   set(NOALLOC_LIBRARIES smoothstack::core)
   if(SMOOTHSTACK_BUILD_ROBOT)
@@ -202,6 +198,11 @@ if(SMOOTHSTACK_BUILD_NOALLOC_TEST)
       SMOOTHSTACK_ROBOTS_DIR="${SMOOTHSTACK_ROBOTS_DIR}")
   endif()
   gtest_discover_tests(smoothstack_noalloc_tests)
+  # Regressions found in review (one counts Eigen's allocations with its own malloc).
+  add_executable(smoothstack_regression_tests tests/test_regressions.cpp)
+  target_link_libraries(smoothstack_regression_tests PRIVATE smoothstack::core GTest::gtest
+    GTest::gtest_main)
+  gtest_discover_tests(smoothstack_regression_tests)
 endif()
 
 set(SMOOTHSTACK_BENCH_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../benchmarks/cpp)

@@ -1,4 +1,5 @@
-// The scheduler under bounds on qdot: the blends are taken between whole bounded laws.
+// The scheduler under bounds on qdot: the blend of each step solved under the box
+// (evaluate_bounded.cpp).
 #include <gtest/gtest.h>
 
 #include <limits>
