@@ -349,3 +349,106 @@ def test_ur5_with_a_margin_off_the_singular_limit_halves_with_the_period(ur5, da
     the largest per-step change halves with the period."""
     jumps = [max_change(ur5_release_run(ur5, dt, damping, 1e-3)) for dt in (1e-3, 5e-4)]
     assert jumps[1] < 0.7 * jumps[0], jumps
+
+
+# ---------------------------------------------------------------------------- the TALOS case
+
+
+@pytest.fixture(scope="module")
+def talos():
+    return smoothstack.Robot.from_example("talos")
+
+
+TALOS_REACH = {
+    "head": ("head_2_link", [0.3, 0.0, 0.4]),
+    "right": ("gripper_right_base_link", [0.8, -0.3, 0.4]),
+    "left": ("gripper_left_base_link", [0.8, 0.3, 0.4]),
+}
+
+
+def talos_stack(robot, joint_limits: bool = True, box=None):
+    """The benchmark's TALOS stack (benchmarks/bench_transitions.py): head and both hands to
+    targets beyond reach, the posture below, damping 1e-3. `box`: (lower, upper) bounds of
+    one's own instead of the robot's limits."""
+    from smoothstack.tasks import FrameTask, PostureTask
+
+    robot.update(robot.q0)
+    stack = smoothstack.Stack(robot.nv, damping=1e-3, joint_limits=joint_limits)
+    for name, (frame, offset) in TALOS_REACH.items():
+        task = FrameTask(name, robot, frame, gain=2.0)
+        task.set_target_from_current(offset=offset, reference="world")
+        stack.push(task, duration=0.0)
+    stack.push(PostureTask("posture", robot, gain=1.0), duration=0.0)
+    if box is not None:
+        stack.set_bounds(*box)
+    return stack
+
+
+def talos_run(robot, dt: float, seconds: float):
+    stack = talos_stack(robot)
+    q, qs, qdots = np.array(robot.q0), [], []
+    for _ in range(int(round(seconds / dt))):
+        qdot = stack.step(dt, q).copy()
+        qs.append(q.copy())
+        qdots.append(qdot)
+        q = robot.integrate(q, qdot, dt)
+    return np.array(qs), np.array(qdots)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 21: from t = 2 s the right arm's elbow and wrist take turns at their "
+    "velocity bounds and qdot changes by about 5 rad/s per step at every rate from 500 Hz "
+    "to 8 kHz: the bounded law is continuous in q but its Lipschitz constant reaches "
+    "about 5e4 1/s there (about 1e2 without bounds), so an Euler closed loop chatters at "
+    "any period above ~40 us",
+)
+def test_talos_with_limits_halves_its_largest_change_with_the_period(talos):
+    jumps = [max_change(talos_run(talos, dt, 2.3)[1][int(2.0 / dt) :]) for dt in (2e-3, 1e-3)]
+    assert jumps[1] < 0.7 * jumps[0], jumps
+
+
+def test_talos_chattering_is_the_law_not_its_warm_start(talos):
+    """The diagnosis of the xfail above, as facts that hold: at the chattering states a cold
+    solve (a new stack) gives the running stack's qdot, and between two successive states the
+    law is continuous (bisection shrinks its change with the segment) and keeps its steep
+    slope with the box of the first state frozen (the bounds' own dependence on q is not
+    the cause)."""
+    dt = 2e-3
+    qs, qdots = talos_run(talos, dt, 2.02)
+    k0 = int(2.0 / dt)
+    for k in range(k0, len(qs)):
+        cold = talos_stack(talos).step(dt, qs[k])
+        assert np.abs(cold - qdots[k]).max() < 1e-9
+    steps = np.abs(np.diff(qdots[k0:], axis=0)).max(axis=1)
+    assert steps.max() > 2.0  # the chattering is there for this test to mean anything
+    k = k0 + int(steps.argmax())
+    qa, qb = qs[k], qs[k + 1]
+    bounds = talos_stack(talos)
+    bounds.step(dt, qa)
+    box = tuple(np.array(b) for b in bounds.bounds)
+
+    def law(s, frozen=False):
+        stack = talos_stack(talos, joint_limits=not frozen, box=box if frozen else None)
+        return stack.step(dt, qa + s * (qb - qa)).copy()
+
+    lo, hi = 0.0, 1.0
+    widths, changes = [], []
+    for _ in range(20):
+        mid = 0.5 * (lo + hi)
+        left, right = np.abs(law(mid) - law(lo)).max(), np.abs(law(hi) - law(mid)).max()
+        lo, hi = (lo, mid) if left >= right else (mid, hi)
+        widths.append(hi - lo)
+        changes.append(max(left, right))
+    assert changes[-1] < 1e-3 * changes[0]  # continuous: no jump at any s
+
+    # With the box frozen, the law's steepest slope on the segment is still a hundred times
+    # that of the law without a box.
+    def steepest(make):
+        xs = np.array([make(s) for s in np.linspace(0.0, 1.0, 201)])
+        return np.abs(np.diff(xs, axis=0)).max()
+
+    free = steepest(
+        lambda s: talos_stack(talos, joint_limits=False).step(dt, qa + s * (qb - qa)).copy()
+    )
+    assert steepest(lambda s: law(s, frozen=True)) > 100.0 * free
