@@ -158,14 +158,17 @@ void InverseDynamics::compute(const Eigen::Ref<const VectorXd>& q,
   v_ = v;
   com_valid_ = false;
 
-  pinocchio::crba(model_, data_, q_, pinocchio::Convention::WORLD);
+  // Pinocchio's algorithms are precompiled for Eigen::Ref<const VectorXd> arguments: passed
+  // as such, none of them is compiled again here (a VectorXd would instantiate it anew).
+  using ConstRef = Eigen::Ref<const VectorXd>;
+  pinocchio::crba(model_, data_, ConstRef(q_), pinocchio::Convention::WORLD);
   M_.triangularView<Eigen::Upper>() = data_.M.triangularView<Eigen::Upper>();
   M_.triangularView<Eigen::StrictlyLower>() =
       data_.M.transpose().triangularView<Eigen::StrictlyLower>();
-  h_ = pinocchio::nonLinearEffects(model_, data_, q_, v_);
+  h_ = pinocchio::nonLinearEffects(model_, data_, ConstRef(q_), ConstRef(v_));
   // Last, so that data_ holds the placements, velocities and the drift (a = 0) the frame
   // queries read: second-order kinematics with v_dot = 0, then the joint Jacobians.
-  pinocchio::forwardKinematics(model_, data_, q_, v_, zero_);
+  pinocchio::forwardKinematics(model_, data_, ConstRef(q_), ConstRef(v_), ConstRef(zero_));
   pinocchio::computeJointJacobians(model_, data_);
   pinocchio::updateFramePlacements(model_, data_);
 

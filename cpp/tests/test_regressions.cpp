@@ -299,7 +299,7 @@ double alphaOf(const Stack& s, const std::string& name) {
 // in that level's whole null space while the level above only contributed alpha times its
 // correction: qdot = [3e-6, 999.997] where every strict law of the two tasks has |qdot| <= 1.
 // Now the lower stack is blended between "with" and "without" the level being added.
-TEST(RegressionIssue10, ActivationBelowAnActivatingLevelStaysBetweenTheStrictLaws) {
+TEST(RegressionScheduler, ActivationBelowAnActivatingLevelStaysBetweenTheStrictLaws) {
   for (const double low_duration : {0.0, 0.05}) {
     Stack s(2, StackOptions{1.0});
     auto up = task1("up", 1.0, 0.0, 1.0);
@@ -334,7 +334,7 @@ TEST(RegressionIssue10, ActivationBelowAnActivatingLevelStaysBetweenTheStrictLaw
 
 // Issue 10, section 1: with duration 0 and nothing else under way, the first step is the classic
 // law (for every operation: the stack is at rest before each).
-TEST(RegressionIssue10, DurationZeroGivesTheClassicLawAtTheFirstStep) {
+TEST(RegressionScheduler, DurationZeroGivesTheClassicLawAtTheFirstStep) {
   auto a = task1("a", 1.0, 0.0, 1.0);
   auto b = task1("b", 1.0, 1e-3, 1.0);
   StackOptions o;
@@ -357,7 +357,7 @@ TEST(RegressionIssue10, DurationZeroGivesTheClassicLawAtTheFirstStep) {
 
 // Regression (issue 10, section 2): "requested" events were appended without the bound: 5553
 // events kept with max_events = 10.
-TEST(RegressionIssue10, RequestedEventsAreBoundedByMaxEvents) {
+TEST(RegressionScheduler, RequestedEventsAreBoundedByMaxEvents) {
   StackOptions o;
   o.max_events = 10;
   Stack s(3, o);
@@ -411,7 +411,7 @@ bool hasEvent(const std::vector<Event>& events, EventKind kind) {
 // O(delta), so the absolute test never passed and the removal swapped them first. Compatible
 // damped tasks are now recognised on the undamped problem, and the removed task is deactivated
 // where it is (no jump).
-TEST(RegressionIssue10, DampedCompatibleRemovalSkipsTheSwap) {
+TEST(RegressionScheduler, DampedCompatibleRemovalSkipsTheSwap) {
   MatrixXd Ja(1, 3), Jb(1, 3);
   Ja << 1.0, 0.5, 0.0;
   Jb << 0.0, 0.5, 1.0;
@@ -433,7 +433,7 @@ TEST(RegressionIssue10, DampedCompatibleRemovalSkipsTheSwap) {
   EXPECT_LT(jump0, 1.5 / 20);
 }
 
-TEST(RegressionIssue10, DampedIncompatibleRemovalIsStillSwappedSmoothly) {
+TEST(RegressionScheduler, DampedIncompatibleRemovalIsStillSwappedSmoothly) {
   // Conflicting: both act on q0 only, with different references.
   auto a = task1("a", 1.0, 0.0, 1.0);
   auto b = task1("b", 1.0, 0.0, 2.0);
@@ -446,7 +446,7 @@ TEST(RegressionIssue10, DampedIncompatibleRemovalIsStillSwappedSmoothly) {
   EXPECT_LT(jump, 1.5 * 2.0 / 20);  // the laws are at most 2 apart
 }
 
-TEST(RegressionIssue10, CompatibleOnlyThroughNearSingularDirectionsIsSwapped) {
+TEST(RegressionScheduler, CompatibleOnlyThroughNearSingularDirectionsIsSwapped) {
   // Undamped, both tasks are satisfied by qdot = [1, 1000] in either order; damping removes the
   // near-singular direction that this needs, and the damped orders differ by about 1 rad/s.
   auto a = task1("a", 1.0, 0.0, 1.0);
@@ -460,7 +460,7 @@ TEST(RegressionIssue10, CompatibleOnlyThroughNearSingularDirectionsIsSwapped) {
 // Issue 10, section 1: the blend of the stacks with and without a level being activated (and a
 // damped swap's compatibility test) reuse preallocated cascades: steps in the middle of such
 // transitions do not allocate.
-TEST(RegressionIssue10, BlendBelowAnActivatingLevelDoesNotAllocate) {
+TEST(RegressionScheduler, BlendBelowAnActivatingLevelDoesNotAllocate) {
   const Index nv = 20;
   StackOptions o;
   o.duration = 0.1;
@@ -494,7 +494,7 @@ struct Breakable : LinearTask {
 };
 }  // namespace
 
-TEST(RegressionIssue10, AFailingTaskCanStillBeRemoved) {
+TEST(RegressionScheduler, AFailingTaskCanStillBeRemoved) {
   for (const double duration : {0.0, 0.2}) {
     StackOptions o;
     o.duration = 0.2;
