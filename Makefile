@@ -77,9 +77,9 @@ $(CPP_BUILD)/build.ninja: $(DEPS) cpp/CMakeLists.txt
 
 # The Release build: the libraries that the Python package links, the benchmarks, the
 # no-allocation test, which checks those libraries as they are built, and the regression test
-# (both replace malloc: not under the sanitizers). The C++ suites are
-# compiled once, under the sanitizers (test-sanitize); `cmake -DSMOOTHSTACK_BUILD_TESTS=ON
-# build/cpp` adds them here too, for a quick edit-test loop (ctest runs them in seconds).
+# (both replace malloc: not under the sanitizers). The C++ suites are compiled once, under the
+# sanitizers (test-sanitize); `cmake -DSMOOTHSTACK_BUILD_TESTS=ON build/cpp` adds them here
+# too, for a quick edit-test loop (ctest runs them in seconds).
 test-cpp: $(CPP_BUILD)/build.ninja
 	cmake --build $(CPP_BUILD) -j $(JOBS)
 	cd $(CPP_BUILD) && ctest --output-on-failure -j $(JOBS)

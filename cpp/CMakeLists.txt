@@ -181,7 +181,7 @@ if(SMOOTHSTACK_BUILD_MALLOC_TESTS)
   endif()
   # The allocation test: the libraries as they are built (the Release ones, which the Python
   # package links), a count of every malloc of the process around their calls.
-  set(NOALLOC_SOURCES tests/test_no_alloc.cpp)
+  set(NOALLOC_SOURCES tests/test_no_alloc.cpp tests/no_alloc.cpp)
   set(NOALLOC_LIBRARIES smoothstack::core)
   if(SMOOTHSTACK_BUILD_ROBOT)
     list(APPEND NOALLOC_SOURCES tests/test_no_alloc_robot.cpp tests/test_no_alloc_dynamics.cpp
@@ -198,10 +198,11 @@ if(SMOOTHSTACK_BUILD_MALLOC_TESTS)
       SMOOTHSTACK_ROBOTS_DIR="${SMOOTHSTACK_ROBOTS_DIR}")
   endif()
   gtest_discover_tests(smoothstack_noalloc_tests)
-  # Regressions found in review (one counts Eigen's allocations with its own malloc).
-  add_executable(smoothstack_regression_tests tests/test_regressions.cpp)
-  target_link_libraries(smoothstack_regression_tests PRIVATE smoothstack::core GTest::gtest
-    GTest::gtest_main)
+  # Regressions found in review (some count allocations with the same counter).
+  add_executable(smoothstack_regression_tests tests/test_regressions.cpp tests/no_alloc.cpp)
+  set_target_properties(smoothstack_regression_tests PROPERTIES ENABLE_EXPORTS ON)
+  target_link_libraries(smoothstack_regression_tests PRIVATE smoothstack::core ${CMAKE_DL_LIBS}
+    GTest::gtest GTest::gtest_main)
   gtest_discover_tests(smoothstack_regression_tests)
 endif()
 

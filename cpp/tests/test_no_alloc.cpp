@@ -1,96 +1,14 @@
 // Once sizes are fixed, a solve and a Stack step (in and out of transitions) do not allocate:
-// a count of every malloc and operator new of the process, around calls into the libraries as
-// they are built (the Release libraries that the Python package links).
-#include <cxxabi.h>
-#include <dlfcn.h>
+// a count of every malloc and operator new of the process (no_alloc.cpp), around calls into
+// the libraries as they are built (the Release libraries that the Python package links).
 #include <gtest/gtest.h>
 
-#include <cstdio>
 #include <cstdlib>
-#include <new>
 
 #include "smoothstack/solver.hpp"
 #include "smoothstack/stack.hpp"
 
 #include "no_alloc.hpp"
-
-std::atomic<long> g_news{0};
-std::atomic<bool> g_guarded{false};
-std::atomic<void*> g_first_caller{nullptr};
-
-namespace {
-// Counts an allocation; under a guard, the first one keeps its caller.
-inline void counted(void* caller) {
-  ++g_news;
-  void* none = nullptr;
-  if (g_guarded.load(std::memory_order_relaxed))
-    g_first_caller.compare_exchange_strong(none, caller);
-}
-}  // namespace
-
-std::string firstAllocationSite() {
-  void* at = g_first_caller.load();
-  if (!at) return "no allocation recorded";
-  Dl_info info{};
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%p", at);
-  std::string out = std::string("first allocation called from ") + buf;
-  if (dladdr(at, &info) && info.dli_sname) {
-    int status = 0;
-    char* name = abi::__cxa_demangle(info.dli_sname, nullptr, nullptr, &status);
-    out += std::string(" in ") + (status == 0 && name ? name : info.dli_sname);
-    std::free(name);
-  }
-  if (info.dli_fname) out += std::string(" (") + info.dli_fname + ")";
-  return out;
-}
-
-#if defined(__GLIBC__)
-// Every malloc of the process: Eigen's allocations in the libraries (compiled without its
-// runtime guard) and in Pinocchio's precompiled algorithms, and the standard library's. glibc
-// lets a program interpose malloc and forward to its __libc_ functions.
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void __libc_free(void*);
-void* malloc(std::size_t n) {
-  counted(__builtin_return_address(0));
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  counted(__builtin_return_address(0));
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t n) {
-  counted(__builtin_return_address(0));
-  return __libc_realloc(p, n);
-}
-void* memalign(std::size_t alignment, std::size_t n) {
-  counted(__builtin_return_address(0));
-  return __libc_memalign(alignment, n);
-}
-void* aligned_alloc(std::size_t alignment, std::size_t n) {
-  counted(__builtin_return_address(0));
-  return __libc_memalign(alignment, n);
-}
-int posix_memalign(void** out, std::size_t alignment, std::size_t n) {
-  counted(__builtin_return_address(0));
-  *out = __libc_memalign(alignment, n);
-  return *out ? 0 : 12;  // ENOMEM
-}
-void free(void* p) { __libc_free(p); }
-}
-#endif
-
-void* operator new(std::size_t n) {
-  counted(__builtin_return_address(0));
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 using namespace smoothstack;
 
@@ -182,14 +100,14 @@ TEST(NoAlloc, StackStepInAndOutOfTransitions) {
     for (int k = 0; k < n; ++k) s.step(dt);
     return guard.count();
   };
-  EXPECT_EQ(steps(20), 0) << "steady state" << ": " << firstAllocationSite();
+  EXPECT_EQ(steps(20), 0) << "steady state: " << firstAllocationSite();
   s.swap("t1", "t2");
   s.step(dt);  // starts the swap (logs an event: allowed to allocate)
-  EXPECT_EQ(steps(10), 0) << "during an adjacent swap" << ": " << firstAllocationSite();
+  EXPECT_EQ(steps(10), 0) << "during an adjacent swap: " << firstAllocationSite();
   for (int k = 0; k < 30; ++k) s.step(dt);
   s.remove("t3");
   s.step(dt);
-  EXPECT_EQ(steps(10), 0) << "during a deactivation" << ": " << firstAllocationSite();
+  EXPECT_EQ(steps(10), 0) << "during a deactivation: " << firstAllocationSite();
 }
 
 TEST(NoAlloc, BoundedStepWithConcurrentTransitions) {

@@ -38,5 +38,5 @@ TEST(NoAlloc, DISABLED_TalosCollisionComputeAndRows) {
     news += guard.count();
   }
   EXPECT_GT(total_rows, 0);
-  EXPECT_EQ(news, 0) << "operator new calls in compute()/rows()" << ": " << firstAllocationSite();
+  EXPECT_EQ(news, 0) << "operator new calls in compute()/rows(): " << firstAllocationSite();
 }

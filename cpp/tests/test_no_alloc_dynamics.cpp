@@ -112,7 +112,7 @@ TEST(NoAlloc, TorqueLevelTasksOnTheStack) {
   {
     NoAlloc guard;
     for (int k = 0; k < 10; ++k) step(k);
-    EXPECT_EQ(guard.count(), 0) << "at rest" << ": " << firstAllocationSite();
+    EXPECT_EQ(guard.count(), 0) << "at rest: " << firstAllocationSite();
   }
   stack.insert(head, 5);  // its activation starts at the next step (which may allocate)
   step(0);
@@ -121,7 +121,7 @@ TEST(NoAlloc, TorqueLevelTasksOnTheStack) {
   {
     NoAlloc guard;
     for (int k = 0; k < 10; ++k) step(k);
-    EXPECT_EQ(guard.count(), 0) << "during the activation" << ": " << firstAllocationSite();
+    EXPECT_EQ(guard.count(), 0) << "during the activation: " << firstAllocationSite();
   }
   ASSERT_TRUE(stack.busy());
   EXPECT_TRUE(std::isfinite(excess));

@@ -40,10 +40,10 @@ TEST(NoAlloc, TalosRobotStepWithFourFrameTasks) {
     }
     return guard.count();
   };
-  EXPECT_EQ(steps(20), 0) << "steady state" << ": " << firstAllocationSite();
+  EXPECT_EQ(steps(20), 0) << "steady state: " << firstAllocationSite();
   stack.remove("task_rgbd_link");
   stack.step(dt, q);  // starts the removal (logs events: allowed to allocate)
-  EXPECT_EQ(steps(10), 0) << "during a swap / deactivation" << ": " << firstAllocationSite();
+  EXPECT_EQ(steps(10), 0) << "during a swap / deactivation: " << firstAllocationSite();
   EXPECT_GE(robot->revision(), 25u);  // the kinematics really were recomputed
 }
 

@@ -1,5 +1,5 @@
 // Regressions found in review: each test names the bug it once demonstrated. Its own executable:
-// it replaces malloc for the whole process to count Eigen's allocations too.
+// it counts every allocation of the process (no_alloc.cpp replaces malloc).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -11,26 +11,7 @@
 #include "smoothstack/solver.hpp"
 #include "smoothstack/stack.hpp"
 
-// ---- a process-wide malloc counter (Eigen allocates with std::malloc, not operator new) ------
-extern "C" void* __libc_malloc(std::size_t);
-extern "C" void* __libc_calloc(std::size_t, std::size_t);
-extern "C" void* __libc_realloc(void*, std::size_t);
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_mallocs{0};
-}  // namespace
-extern "C" void* malloc(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
-  return __libc_malloc(n);
-}
-extern "C" void* calloc(std::size_t a, std::size_t b) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
-  return __libc_calloc(a, b);
-}
-extern "C" void* realloc(void* p, std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
-  return __libc_realloc(p, n);
-}
+#include "no_alloc.hpp"
 
 using namespace smoothstack;
 
@@ -206,12 +187,10 @@ long mallocsDuringSwap(StackOptions o) {
   for (int k = 0; k < 3; ++k) s.step(0.01);
   s.swap("t0", "t1");
   s.step(0.01);
-  g_mallocs = 0;
-  g_counting = true;
+  NoAlloc guard;
   s.step(0.01);  // 0 < alpha < 1, nothing structural
   s.step(0.01);
-  g_counting = false;
-  return g_mallocs.load();
+  return guard.count();
 }
 
 // Regression (allocation in the steady-state step): the Activation method's pair level has
@@ -474,12 +453,10 @@ TEST(RegressionScheduler, BlendBelowAnActivatingLevelDoesNotAllocate) {
   s.step(0.01);  // four activations at once: three levels with levels below them
   s.step(0.01);
   ASSERT_EQ(s.transitions().size(), 4u);
-  g_mallocs = 0;
-  g_counting = true;
+  NoAlloc guard;
   s.step(0.01);
   s.step(0.01);
-  g_counting = false;
-  EXPECT_EQ(g_mallocs.load(), 0);
+  EXPECT_EQ(guard.count(), 0) << firstAllocationSite();
 }
 
 // Issue 10, section 3: a task whose evaluation fails jams nothing once its removal is asked
