@@ -143,6 +143,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _check_options(scenario: Any, args: argparse.Namespace) -> None:
+    if args.tracking and scenario.formulation == "torque":
+        raise _UsageError(
+            "--tracking: not for a torque scenario (its robot is already simulated, torque "
+            "controlled, in MuJoCo)"
+        )
     if args.tracking and scenario.robot is None:
         raise _UsageError("--tracking needs a robot; this scenario has none")
     if args.tracking and scenario.robot.nq - scenario.robot.nv > int(scenario.robot.free_flyer):
@@ -290,10 +295,46 @@ def _fmt(value: Any, spec: str = ".4g") -> str:
     return str(value)
 
 
+def _text_table(labels: Sequence[str], rows: Sequence[tuple[str, list[str]]]) -> str:
+    width = max(len(r[0]) for r in rows)
+    cols = [max(len(lbl), *(len(r[1][i]) for r in rows)) for i, lbl in enumerate(labels)]
+    lines = [
+        " " * width + "  " + "  ".join(f"{lbl:>{c}}" for lbl, c in zip(labels, cols, strict=True))
+    ]
+    for name, values in rows:
+        lines.append(
+            f"{name:<{width}}  " + "  ".join(f"{v:>{c}}" for v, c in zip(values, cols, strict=True))
+        )
+    return "\n".join(lines)
+
+
+def _torque_table(runs: Mapping[str, Any]) -> str:
+    """The comparison table of torque runs (report.metrics.torque_metrics)."""
+    from .report.metrics import torque_metrics
+
+    metrics = {label: torque_metrics(run) for label, run in runs.items()}
+    labels = list(runs)
+
+    def row(name: str, get: Any) -> tuple[str, list[str]]:
+        return name, [_fmt(get(metrics[lbl])) for lbl in labels]
+
+    rows = [
+        row("outcome", lambda m: f"fell at {m['fall_time']:.2f} s" if m["fell"] else "stood"),
+        row("max |Δτ| per step [N.m]", lambda m: m["largest_jump"]),
+        row("median |Δτ| per step [N.m]", lambda m: m["typical_change"]),
+        row("effort excess [N.m]", lambda m: m["effort_excess"]),
+        row("median step time [ms]", lambda m: m["step_time"]["median_ms"]),
+        row("final stack", lambda m: ", ".join(m["final_stack"] or []) or "(empty)"),
+    ]
+    return _text_table(labels, rows)
+
+
 def _metrics_table(runs: Mapping[str, Any]) -> str:
     """The comparison table printed by ``compare`` (from report.metrics)."""
     from .report.metrics import compute_metrics
 
+    if next(iter(runs.values())).formulation == "torque":
+        return _torque_table(runs)
     metrics = compute_metrics(runs)
     labels = list(runs)
     rows: list[tuple[str, list[str]]] = []
@@ -324,16 +365,7 @@ def _metrics_table(runs: Mapping[str, Any]) -> str:
         a, b = (metrics["runs"][lbl]["jumps"].get("max_dqdot") for lbl in labels)
         ratio = a / b if a is not None and b else None
         rows.append((f"max |Δq̇| ratio {labels[0]} / {labels[1]}", [_fmt(ratio), ""]))
-    width = max(len(r[0]) for r in rows)
-    cols = [max(len(lbl), *(len(r[1][i]) for r in rows)) for i, lbl in enumerate(labels)]
-    lines = [
-        " " * width + "  " + "  ".join(f"{lbl:>{c}}" for lbl, c in zip(labels, cols, strict=True))
-    ]
-    for name, values in rows:
-        lines.append(
-            f"{name:<{width}}  " + "  ".join(f"{v:>{c}}" for v, c in zip(values, cols, strict=True))
-        )
-    return "\n".join(lines)
+    return _text_table(labels, rows)
 
 
 def _label(changes: Mapping[str, Any]) -> str:
@@ -543,58 +575,6 @@ def _is_torque_scenario(path: str) -> bool:
     return isinstance(data, dict) and data.get("formulation") == "torque"
 
 
-def _torque_command(args: argparse.Namespace) -> int:
-    """Runs the command on a torque scenario (:mod:`smoothstack.torque`)."""
-    import numpy as np
-
-    from . import torque
-
-    scenario = torque.load_torque_scenario(args.scenario)
-    if args.command == "validate":
-        print(
-            f"OK {args.scenario}: torque level, {len(scenario.contacts)} contacts, "
-            f"{len(scenario.tasks)} tasks, {len(scenario.timeline)} operations, "
-            f"{scenario.duration:g} s at {scenario.rate:g} Hz"
-        )
-        return EXIT_OK
-    unsupported = [
-        flag
-        for flag, given in (
-            ("--tracking", args.tracking),
-            ("--set", getattr(args, "sets", [])),
-            ("--a", getattr(args, "a", [])),
-            ("--b", getattr(args, "b", [])),
-        )
-        if given
-    ]
-    if unsupported:
-        raise _UsageError(
-            f"{', '.join(unsupported)}: not for a torque scenario (it runs in the simulator "
-            "with the file's stack settings)"
-        )
-    own = str(scenario.stack.get("mode", "smooth"))  # the file's, unless --mode is given
-    modes = ["classic", "smooth"] if args.command == "compare" else [args.mode or own]
-    suffix = "compare" if args.command == "compare" else modes[0]
-    outdir = Path(args.outdir or Path("reports") / f"{Path(args.scenario).stem}-{suffix}")
-    created = _prepare_outdir(outdir)
-    try:
-        runs = {
-            mode: torque.run_torque(scenario, mode, duration=args.duration, rate=args.rate)
-            for mode in modes
-        }
-    except BaseException:
-        _discard_outdir(outdir, created)
-        raise
-    index = torque.write_torque_report(runs, scenario, outdir)
-    if not args.quiet:
-        for mode, run in runs.items():
-            outcome = f"fell at t = {run.fall_time:.2f} s" if run.fell else "stood"
-            jump = float(np.abs(np.diff(run.tau, axis=0)).max()) if len(run.tau) > 1 else 0.0
-            sys.stderr.write(f"{mode}: {outcome}; largest per-step torque change {jump:.3g} N.m\n")
-    print(index)
-    return EXIT_OK
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``smoothstack`` command line.
 
@@ -617,13 +597,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
-    from .scenario import load_scenario
+    from .scenario import load_scenario, load_torque_scenario
 
     command = {"run": _cmd_run, "compare": _cmd_compare, "validate": _cmd_validate}
     try:
         if _is_torque_scenario(args.scenario):
-            return _torque_command(args)
-        scenario = load_scenario(args.scenario)
+            scenario = load_torque_scenario(args.scenario)
+        else:
+            scenario = load_scenario(args.scenario)
         _warn(scenario, running=args.command != "validate")
         return command[args.command](args, scenario)
     except (ScenarioError, _UsageError) as exc:

@@ -11,8 +11,11 @@ the state and integrates ``q`` on the robot's configuration manifold::
         record(t_k, q, qdot, task errors, task velocities J·qdot, stack content)
         q = robot.integrate(q, qdot, 1 / rate)
 
-The resulting :class:`Run` holds plain numpy arrays and can be saved with
-:meth:`Run.save_npz` and read back with :meth:`Run.load_npz`.
+What the stack's output drives is a plant (:mod:`smoothstack.plants`): the kinematic one
+above by default, or a torque-controlled robot in a simulator (the torque formulation,
+``u = x = (v̇, f)``, whose torques and contact forces go into :attr:`Run.signals`). The
+resulting :class:`Run` holds plain numpy arrays and can be saved with :meth:`Run.save_npz`
+and read back with :meth:`Run.load_npz`.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from .stack import OPERATIONS
 __all__ = [
     "OPERATIONS",
     "OPERATION_FIELDS",
+    "PLANT_OPERATIONS",
     "STATES",
     "Operation",
     "Progress",
@@ -65,14 +69,27 @@ OPERATION_FIELDS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "move": (("task", "level"), ("duration",)),
     "clear": ((), ("duration",)),
     "replace": (("task", "other"), ("duration",)),
+    # The torque plant's: a contact released or made (``name``: the contact), a task's target
+    # moved by ``offset`` [m] over ``over`` [s] (a minimum-jerk reference motion).
+    "release": (("name",), ("duration",)),
+    "make": (("name",), ("duration",)),
+    "target": (("task", "offset"), ("over",)),
 }
-_NEEDS = {"task": "a task", "level": "a level", "other": "the other task's name"}
+#: The operations a plant applies (:mod:`smoothstack.plants`), not the stack.
+PLANT_OPERATIONS = ("release", "make", "target")
+_NEEDS = {
+    "task": "a task",
+    "level": "a level",
+    "other": "the other task's name",
+    "name": "a contact's name",
+    "offset": "an offset [m]",
+}
 
 # How a Run's fields are stored by Run.save_npz (besides rate, saturation and meta).
 _FLOATS = ("t", "q", "qdot", "step_time", "stack_time", "lower_limits", "upper_limits")
 _INDICES = ("v_indices", "q_indices", "joint_nq", "joint_nv")
 _JSON = ("task_names", "joint_names", "events", "operations")
-_GROUPS = ("error", "task_velocity", "level", "state", "alpha", "clearance")
+_GROUPS = ("error", "task_velocity", "level", "state", "alpha", "clearance", "signals")
 
 
 def clearance(task: Any) -> float | None:
@@ -109,6 +126,8 @@ class Operation:
             ``tasks``) that takes the level of ``name``.
         level: The target level of ``insert`` and ``move`` (0 = highest priority).
         duration: Transition duration (s); ``None`` uses the stack's default.
+        offset: ``target``: the move of the task's target position [m], (3,).
+        over: ``target``: the move's duration [s].
     """
 
     time: float
@@ -118,15 +137,30 @@ class Operation:
     other: str | None = None
     level: int | None = None
     duration: float | None = None
+    offset: tuple[float, ...] | None = None
+    over: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.op not in OPERATIONS:
-            raise InvalidInputError(f"unknown operation {self.op!r}; expected one of {OPERATIONS}")
+        if self.op not in OPERATION_FIELDS:
+            known = (*OPERATIONS, *PLANT_OPERATIONS)
+            raise InvalidInputError(f"unknown operation {self.op!r}; expected one of {known}")
         if not np.isfinite(self.time) or self.time < 0.0:
             raise InvalidInputError(f"operation time must be finite and >= 0, got {self.time}")
+        if self.offset is not None:
+            offset = np.asarray(self.offset, dtype=np.float64)
+            if offset.shape != (3,) or not np.all(np.isfinite(offset)):
+                raise InvalidInputError(f"offset must be 3 finite numbers, got {self.offset!r}")
+        if not (np.isfinite(self.over) and self.over >= 0.0):
+            raise InvalidInputError(f"over must be finite and >= 0 s, got {self.over}")
         # push and insert need the task itself (or its key), the others a name.
         task = self.task if self.op in ("push", "insert") else self.target_name
-        given = {"task": task, "level": self.level, "other": self.other}
+        given = {
+            "task": task,
+            "level": self.level,
+            "other": self.other,
+            "name": self.name,
+            "offset": self.offset,
+        }
         for key in OPERATION_FIELDS[self.op][0]:
             if given[key] is None:
                 raise InvalidInputError(f"{self.op!r} needs {_NEEDS[key]}")
@@ -151,7 +185,7 @@ class Operation:
             else self.other.name,
             "level": self.level,
             "duration": self.duration,
-        }
+        } | ({"offset": list(self.offset), "over": self.over} if self.offset is not None else {})
 
 
 @dataclass
@@ -161,14 +195,15 @@ class Run:
     Attributes:
         t: Schedule time of each step (s), shape ``(N,)``.
         q: Configuration at the step, before integration, shape ``(N, nq)``.
-        qdot: Stack output, shape ``(N, nv)`` (rad/s, m/s).
+        qdot: Stack output, shape ``(N, nu)``: ``q̇`` (rad/s, m/s; ``nu = nv``) in the
+            velocity formulation, ``x = (v̇, f)`` in the torque formulation.
         task_names: Names of the recorded tasks (the ``tasks`` mapping and any other
             task seen in the stack).
         error: Task error ``e(q)`` of each task, name -> ``(N, dim)``, evaluated at every
             step whether or not the task is in the stack (``NaN`` for a task that could
             not be evaluated, e.g. one only known by name).
-        task_velocity: ``J·q̇`` of each task, name -> ``(N, dim)``, ``NaN`` when the task
-            is not in the stack.
+        task_velocity: ``J·u`` of each task (``u`` the stack output), name -> ``(N, dim)``,
+            ``NaN`` when the task is not in the stack.
         level: Level of each task in the computed stack, name -> ``(N,)`` int, ``-1``
             when absent.
         state: State code (index in :data:`STATES`) of each task, name -> ``(N,)`` int.
@@ -195,6 +230,10 @@ class Run:
         clearance: Of each inequality task (collision, frame bound, CoM polygon), how far it
             is from its bounds at each step (:func:`clearance`, m; < 0: violated), name ->
             ``(N,)``; evaluated whether or not the task is in the stack.
+        signals: What the plant records besides the state (:mod:`smoothstack.plants`), name
+            -> ``(N, width)`` or ``(N,)``: the torque formulation's ``tau`` (N·m), ``force``
+            (the commanded contact forces, N and N·m), ``com`` (m), ``base_height`` (m) and
+            ``wrench:<contact>`` (measured by the simulator); empty for a kinematic run.
         meta: Free-form JSON-serialisable description (mode, robot, parameters...).
     """
 
@@ -221,6 +260,7 @@ class Run:
     joint_nv: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     saturation: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int8))
     clearance: dict[str, np.ndarray] = field(default_factory=dict)
+    signals: dict[str, np.ndarray] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
 
     # ------------------------------------------------------------------ derived
@@ -228,6 +268,19 @@ class Run:
     def dt(self) -> float:
         """Control period (s)."""
         return 1.0 / self.rate
+
+    @property
+    def formulation(self) -> str:
+        """``"velocity"`` or ``"torque"`` (``meta["formulation"]``; velocity if absent)."""
+        return str(self.meta.get("formulation", "velocity"))
+
+    @property
+    def command(self) -> np.ndarray:
+        """What the robot is sent at each step, ``(N, n)``: ``q̇``, or the torques ``tau``.
+
+        A jump of the control law is a jump of this signal (``report.metrics``).
+        """
+        return self.signals["tau"] if self.formulation == "torque" else self.qdot
 
     @property
     def n_steps(self) -> int:
@@ -520,6 +573,7 @@ def run_schedule(
     progress: Callable[[int, int], None] | None = None,
     meta: Mapping[str, Any] | None = None,
     before_step: Callable[[float], None] | None = None,
+    plant: Any = None,
 ) -> Run:
     """Run a schedule of stack operations on a robot and record the motion.
 
@@ -540,6 +594,10 @@ def run_schedule(
         meta: Extra JSON-serialisable description stored in :attr:`Run.meta`.
         before_step: Called as ``before_step(t)`` before each step, after the operations due
             at t [s] (the world's motion, e.g. a scenario's moving obstacles).
+        plant: What the stack's output drives (:mod:`smoothstack.plants`); default a
+            :class:`~smoothstack.plants.KinematicPlant` of ``robot`` from ``q0``. A plant
+            that stops early (a torque-controlled robot that fell) ends the run there: the
+            record then has fewer than ``N`` steps.
 
     Returns:
         The :class:`Run`.
@@ -559,13 +617,22 @@ def run_schedule(
         )
     dt = 1.0 / rate
     n = max(1, int(round(duration * rate)))
-    q = np.array(robot.q0 if q0 is None else q0, dtype=np.float64, copy=True)
-    if q.shape != (robot.nq,):
-        raise InvalidInputError(f"q0 must have shape ({robot.nq},), got {q.shape}")
+    from .plants import KinematicPlant
+
+    if plant is None:
+        q = np.array(robot.q0 if q0 is None else q0, dtype=np.float64, copy=True)
+        if q.shape != (robot.nq,):
+            raise InvalidInputError(f"q0 must have shape ({robot.nq},), got {q.shape}")
+        plant = KinematicPlant(robot, q)
     ops = sorted(operations, key=lambda o: o.time)  # stable: same-time order kept
     for op in ops:
         if not isinstance(op, Operation):
             raise InvalidInputError(f"operations must be Operation objects, got {op!r}")
+        if op.op not in plant.accepts:
+            raise InvalidInputError(
+                f"{op.op!r} is not an operation of the {plant.formulation} formulation; "
+                f"expected one of {plant.accepts}"
+            )
 
     tasks = dict(tasks)
     for op in ops:
@@ -582,11 +649,15 @@ def run_schedule(
             f"{size / 1e9:.1f} GB; at most {MAX_RECORD_BYTES / 1e9:g} GB: lower the rate or "
             "the duration"
         )
+    nu = int(stack.nv)
     q_log = np.empty((n, robot.nq))
-    qdot_log = np.empty((n, robot.nv))
+    qdot_log = np.empty((n, nu))
     step_time = np.empty(n)
     stack_time = np.empty(n)
-    saturation = np.zeros((n, robot.nv), dtype=np.int8)
+    saturation = np.zeros((n, nu), dtype=np.int8)
+    signals = {
+        name: np.full((n, width) if width else n, np.nan) for name, width in plant.signals.items()
+    }
     error: dict[str, np.ndarray] = {}
     velocity: dict[str, np.ndarray] = {}
     level: dict[str, np.ndarray] = {}
@@ -606,17 +677,21 @@ def run_schedule(
         record(name, dims[name])
     state_code = {s: i for i, s in enumerate(STATES)}  # EntryState members are these str
 
-    i_op = 0
+    i_op, m = 0, n  # m: the steps recorded (fewer if the plant stops)
     for k in range(n):
         t = k * dt
         while i_op < len(ops) and ops[i_op].time <= t + _TIME_TOLERANCE:
-            _apply(stack, ops[i_op], tasks)
+            if ops[i_op].op in plant.operations:  # e.g. a torque level's, counted below
+                plant.apply(ops[i_op], t)  # its contacts
+            else:
+                _apply(stack, ops[i_op], tasks)
             i_op += 1
         if before_step is not None:
             before_step(t)
 
+        q = plant.q
         start = _time.perf_counter()
-        qdot = np.array(stack.step(dt, q), dtype=np.float64, copy=True)
+        qdot = plant.control(stack, t, dt)
         step_time[k] = _time.perf_counter() - start
         stack_time[k] = float(stack.time)
 
@@ -650,6 +725,8 @@ def run_schedule(
                 error[name][k] = task.compute_error()
                 if name in present:
                     velocity[name][k] = task.compute_jacobian() @ qdot
+            elif name in present and isinstance(task, _core.DynamicsTask):
+                velocity[name][k] = task.J @ qdot  # a torque-level task: J x (no error kept)
             if name in clearances:
                 if name not in present:
                     task.update()  # (the stack's step updated those in it, at this q)
@@ -657,28 +734,37 @@ def run_schedule(
 
         q_log[k] = q
         qdot_log[k] = qdot
-        q = robot.integrate(q, qdot, dt)
+        going = plant.advance(qdot, dt)
+        for name, value in plant.record().items():
+            signals[name][k] = value
         if progress is not None:
             progress(k, n)
+        if not going:
+            m = k + 1
+            break
 
     # Plain str, int and float: the events go into the run's JSON.
     fields = ("time", "kind", "task", "other", "level", "duration")
     events = [{k: getattr(e, k) for k in fields} | {"kind": e.kind.value} for e in stack.events]
     joint_names = list(getattr(robot, "joint_names", []))
     joint_nq, joint_nv = _joint_sizes(robot, joint_names)
+
+    def cut(groups: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return {name: values[:m] for name, values in groups.items()}
+
     return Run(
-        t=np.arange(n) * dt,
-        q=q_log,
-        qdot=qdot_log,
+        t=np.arange(m) * dt,
+        q=q_log[:m],
+        qdot=qdot_log[:m],
         task_names=names,
-        error=error,
-        task_velocity=velocity,
-        level=level,
-        state=state,
-        alpha=alpha,
+        error=cut(error),
+        task_velocity=cut(velocity),
+        level=cut(level),
+        state=cut(state),
+        alpha=cut(alpha),
         events=events,
-        step_time=step_time,
-        stack_time=stack_time,
+        step_time=step_time[:m],
+        stack_time=stack_time[:m],
         operations=[op.as_dict() for op in ops],
         rate=rate,
         joint_names=joint_names,
@@ -688,7 +774,8 @@ def run_schedule(
         upper_limits=np.asarray(getattr(robot, "upper_limits", np.zeros(0)), dtype=np.float64),
         joint_nq=joint_nq,
         joint_nv=joint_nv,
-        saturation=saturation,
-        clearance=clearances,
-        meta=dict(meta or {}),
+        saturation=saturation[:m],
+        clearance=cut(clearances),
+        signals=cut(signals),
+        meta={"formulation": plant.formulation, **plant.outcome(), **(meta or {})},
     )

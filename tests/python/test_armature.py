@@ -192,7 +192,9 @@ def test_commanded_torques_are_the_simulated_robots_inverse_dynamics(talos):
 
 
 def test_a_torque_scenario_gives_the_robot_its_armature(tmp_path, monkeypatch):
-    torque = pytest.importorskip("smoothstack.torque")
+    pytest.importorskip("yaml")
+    from smoothstack.scenario import torque
+
     text = ROOT_SCENARIO.read_text()
     assert "\nrobot: talos\n" in text
     for given, expected in (("0.05", 0.05), ("[" + ", ".join(["0.2"] * 32) + "]", (0.2,) * 32)):
@@ -201,7 +203,7 @@ def test_a_torque_scenario_gives_the_robot_its_armature(tmp_path, monkeypatch):
             text.replace("\nrobot: talos\n", f"\nrobot: {{name: talos, armature: {given}}}\n")
         )
         sc = torque.load_torque_scenario(path)
-        assert (sc.robot, sc.armature) == ("talos", expected)
+        assert (sc.robot_name, sc.armature) == ("talos", expected)
         # The run builds its robot (the simulated one and the controller's) with it.
         seen = {}
 
@@ -211,7 +213,7 @@ def test_a_torque_scenario_gives_the_robot_its_armature(tmp_path, monkeypatch):
 
         monkeypatch.setattr(ss.Robot, "from_example", staticmethod(from_example))
         with pytest.raises(RuntimeError, match="stop here"):
-            torque.run_torque(sc, "smooth")
+            torque.run_torque_scenario(sc, "smooth")
         monkeypatch.undo()
         assert seen == {"name": "talos", "armature": expected}
     assert torque.load_torque_scenario(ROOT_SCENARIO).armature is None

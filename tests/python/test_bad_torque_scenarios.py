@@ -12,7 +12,8 @@ import pytest
 
 from smoothstack.exceptions import ScenarioError
 
-torque = pytest.importorskip("smoothstack.torque")
+pytest.importorskip("yaml")
+from smoothstack.scenario import torque  # noqa: E402 - the torque scenario schema
 
 GOOD = """\
 formulation: torque
@@ -222,7 +223,7 @@ def test_the_good_file_loads(tmp_path):
 
 
 def test_the_table_has_every_key():
-    # Every key a torque scenario takes (torque.py's tables) is in GOOD, hence in the table.
+    # Every key a torque scenario takes (scenario/torque.py's tables) is in GOOD, so in the table.
     assert {pattern for _, pattern, *_ in leaves()} == set(KINDS)
     assert {k.split(".")[0] for k in KINDS} | {"tasks", "contacts", "timeline"} == set(
         torque._TOP_KEYS

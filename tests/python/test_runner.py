@@ -92,7 +92,7 @@ def test_save_and_load_roundtrip(arm, tmp_path):
     np.testing.assert_array_equal(back.task_velocity["tip"], run.task_velocity["tip"])
     np.testing.assert_array_equal(back.level["posture"], run.level["posture"])
     assert back.events == run.events
-    assert back.meta == {"label": "x"}
+    assert back.meta == {"formulation": "velocity", "label": "x"}
     assert back.joint_names == run.joint_names and back.rate == run.rate
 
 

@@ -13,10 +13,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from smoothstack import torque
 from smoothstack.exceptions import InvalidInputError, ScenarioError, UnknownNameError
 
-torque = pytest.importorskip("smoothstack.torque")
+pytest.importorskip("yaml")
 pytest.importorskip("mujoco")
+
+from smoothstack.report import write_report  # noqa: E402 - needs the app extra
+from smoothstack.runner import Operation, Run  # noqa: E402
+from smoothstack.scenario.torque import load_torque_scenario, run_torque_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -55,7 +60,7 @@ timeline:
 def scenario(tmp_path, rate=1000):
     path = tmp_path / f"short_{rate}.yaml"
     path.write_text(SHORT.format(rate=rate))
-    return torque.load_torque_scenario(path)
+    return load_torque_scenario(path)
 
 
 @pytest.fixture(scope="module")
@@ -64,23 +69,23 @@ def runs(tmp_path_factory):
     out = {}
     for rate in (1000, 2000):
         sc = scenario(tmp, rate)
-        out[rate] = {mode: torque.run_torque(sc, mode) for mode in ("smooth", "classic")}
+        out[rate] = {mode: run_torque_scenario(sc, mode) for mode in ("smooth", "classic")}
     return out, scenario(tmp)
 
 
 def window_jump(run, t0, t1):
-    dtau = np.abs(np.diff(run.tau, axis=0)).max(axis=1)
-    keep = (run.time[1:] >= t0) & (run.time[1:] <= t1)
+    dtau = np.abs(np.diff(run.signals["tau"], axis=0)).max(axis=1)
+    keep = (run.t[1:] >= t0) & (run.t[1:] <= t1)
     return float(dtau[keep].max())
 
 
 def test_smooth_stands_on_one_foot_and_the_contact_force_goes_continuously_to_zero(runs):
     out, _ = runs
     run = out[1000]["smooth"]
-    assert not run.fell
-    assert run.time[-1] > 2.99
-    left = run.force[:, 2]  # the left sole's commanded normal force (entries fx, fy, fz, ...)
-    t = run.time
+    assert run.formulation == "torque" and not run.meta["fell"]
+    assert run.t[-1] > 2.99
+    left = run.signals["force"][:, 2]  # the left sole's commanded normal force (fx, fy, fz, ...)
+    t = run.t
     before = left[(t > 1.4) & (t < 1.5)].mean()
     assert before > 50.0  # the left foot carries a share of the weight when it is released
     released = left[(t > 1.75) & (t < 2.55)]
@@ -88,7 +93,7 @@ def test_smooth_stands_on_one_foot_and_the_contact_force_goes_continuously_to_ze
     ramp = left[(t >= 1.5) & (t <= 1.75)]
     assert np.abs(np.diff(ramp)).max() < 0.1 * before  # no step on the way down
     # The foot leaves the floor in the simulator, and lands again.
-    measured = run.measured["left_foot"][:, 2]
+    measured = run.signals["wrench:left_foot"][:, 2]
     assert np.abs(measured[(t > 2.0) & (t < 2.15)]).max() < 1.0
     assert measured[t > 2.9].mean() > 50.0
 
@@ -99,7 +104,7 @@ def test_the_torque_jumps_of_classic_are_not_those_of_smooth(runs):
     for t0, t1 in ((0.1, 0.7), (1.5, 1.75), (2.6, 2.85)):  # insertion, release, make
         smooth = window_jump(out[1000]["smooth"], t0, t1)
         smooth_half = window_jump(out[2000]["smooth"], t0, t1)
-        if out[1000]["classic"].time[-1] < t1 or out[2000]["classic"].time[-1] < t1:
+        if out[1000]["classic"].t[-1] < t1 or out[2000]["classic"].t[-1] < t1:
             continue  # classic fell before it
         classic = window_jump(out[1000]["classic"], t0, t1)
         classic_half = window_jump(out[2000]["classic"], t0, t1)
@@ -112,7 +117,7 @@ def test_the_torque_jumps_of_classic_are_not_those_of_smooth(runs):
 
 def test_the_report_is_written(runs, tmp_path):
     out, sc = runs
-    index = torque.write_torque_report(out[1000], sc, tmp_path / "report")
+    index = write_report(tmp_path / "report", out[1000], title=sc.title, replay=False)
     metrics = json.loads((tmp_path / "report" / "metrics.json").read_text())
     assert set(metrics) == {"smooth", "classic"}
     assert metrics["smooth"]["fell"] is False
@@ -120,13 +125,13 @@ def test_the_report_is_written(runs, tmp_path):
     assert ops == ["push"] * 4 + ["insert", "insert", "release", "make"]
     # Each operation's jump is the run's largest per-step |Δτ|∞ from its request to the next
     # operation's (targets excepted), recomputed here from the torques.
-    changes = [e.t for e in sc.timeline if e.op != "target"]
+    changes = [e.time for e in sc.timeline if e.op != "target"]
     for mode, run in out[1000].items():
-        dtau = np.abs(np.diff(run.tau, axis=0)).max(axis=1)
+        dtau = np.abs(np.diff(run.signals["tau"], axis=0)).max(axis=1)
         for op in metrics[mode]["operations"]:
             later = [t for t in changes if t > op["t"] + 1e-9]
             end = later[0] if later else np.inf
-            window = (run.time[1:] >= op["t"] - 1e-9) & (run.time[1:] < end - 1e-9)
+            window = (run.t[1:] >= op["t"] - 1e-9) & (run.t[1:] < end - 1e-9)
             assert op["jump"] == pytest.approx(dtau[window].max(), rel=1e-12), (mode, op)
     # What the report is for: classic jumps at the hand's insertion, smooth does not.
     insertion = {m: metrics[m]["operations"][4] for m in metrics}
@@ -134,7 +139,7 @@ def test_the_report_is_written(runs, tmp_path):
     assert insertion["classic"]["jump"] > 5.0 * insertion["smooth"]["jump"]
     for name in ("torques.png", "forces.png", "com.png", "jumps.png"):
         assert (tmp_path / "report" / name).stat().st_size > 1000
-        assert f"<img src='{name}'>" in index.read_text()
+        assert f"<img src='{name}'" in index.read_text()
     # The summary table has one row per run, with metrics.json's numbers.
     rows = re.findall(r"<tr><td>(\w+)</td><td>([^<]*)</td><td>([^<]*)</td>", index.read_text())
     assert {mode: float(largest) for mode, _, largest in rows} == pytest.approx(
@@ -143,7 +148,7 @@ def test_the_report_is_written(runs, tmp_path):
 
 
 def test_the_scenario_file_loads():
-    sc = torque.load_torque_scenario(ROOT / "scenarios" / "talos_torque.yaml")
+    sc = load_torque_scenario(ROOT / "scenarios" / "talos_torque.yaml")
     assert set(sc.contacts) == {"left_foot", "right_foot"}
     assert [e.op for e in sc.timeline].count("release") == 1
 
@@ -171,7 +176,7 @@ def test_bad_files_are_refused_at_their_line(tmp_path, change, field):
     path = tmp_path / "bad.yaml"
     path.write_text(SHORT.replace(change, bad).format(rate=1000))
     with pytest.raises(ScenarioError) as err:
-        torque.load_torque_scenario(path)
+        load_torque_scenario(path)
     problems = err.value.problems
     assert any(p.field == field and p.line is not None for p in problems), problems
 
@@ -185,7 +190,7 @@ def refused(tmp_path, *changes):
     path = tmp_path / "bad.yaml"
     path.write_text(text.format(rate=1000))
     with pytest.raises(ScenarioError) as err:
-        torque.load_torque_scenario(path)
+        load_torque_scenario(path)
     lines = path.read_text().splitlines()
     for p in err.value.problems:
         assert p.file == str(path)
@@ -242,7 +247,7 @@ def test_masks_read_as_the_velocity_levels_do(tmp_path, mask):
     text = SHORT.replace("mask: angular", f"mask: {mask}")
     path = tmp_path / "masks.yaml"
     path.write_text(text.format(rate=1000))
-    chest = torque.load_torque_scenario(path).tasks["chest"]
+    chest = load_torque_scenario(path).tasks["chest"]
     assert chest.mask == (False, False, False, True, True, True)
 
 
@@ -294,7 +299,7 @@ def test_a_decreasing_time_is_named_at_its_own_entry(tmp_path):
 def test_a_run_refuses_a_bad_rate_or_duration(tmp_path, kwargs):
     sc = scenario(tmp_path)
     with pytest.raises(InvalidInputError):
-        torque.run_torque(sc, "smooth", **kwargs)
+        run_torque_scenario(sc, "smooth", **kwargs)
 
 
 @pytest.mark.parametrize(
@@ -320,9 +325,9 @@ def test_the_initial_configuration_and_the_report_joints_are_the_robots(tmp_path
     ):
         path = tmp_path / "bad.yaml"
         path.write_text((SHORT + extra).format(rate=1000))
-        sc = torque.load_torque_scenario(path)
+        sc = load_torque_scenario(path)
         with pytest.raises(UnknownNameError, match=words):
-            torque.run_torque(sc, "smooth", duration=0.01)
+            run_torque_scenario(sc, "smooth", duration=0.01)
 
 
 def test_the_command_line_validates_runs_and_compares_a_torque_scenario(tmp_path, capsys):
@@ -330,7 +335,7 @@ def test_the_command_line_validates_runs_and_compares_a_torque_scenario(tmp_path
 
     path = ROOT / "scenarios" / "talos_torque.yaml"
     assert main(["validate", str(path)]) == 0
-    assert capsys.readouterr().out.startswith(f"OK {path}: torque level, 2 contacts")
+    assert "torque level, robot talos, 2 contacts" in capsys.readouterr().out
     out = tmp_path / "cmp"
     assert main(["compare", str(path), "-o", str(out), "--duration", "0.6", "-q"]) == 0
     metrics = json.loads((out / "metrics.json").read_text())
@@ -372,14 +377,14 @@ def test_a_relative_frame_task_brings_the_hands_together(tmp_path):
 
     path = tmp_path / "grip.yaml"
     path.write_text(GRIP)
-    sc = torque.load_torque_scenario(path)
+    sc = load_torque_scenario(path)
     from smoothstack.physics import TorqueSimulation, place_on_floor
     from smoothstack.robot import Robot
 
     robot = Robot.from_example("talos")
     q0 = place_on_floor(robot, robot.q0, feet=list(sc.contacts.values()))
     sim = TorqueSimulation(robot, q0, timestep=sc.timestep, feet=list(sc.contacts.values()))
-    controller = torque.TorqueController(sc, robot, q0, "smooth")
+    controller = torque.TorqueController(robot, q0, sc.contacts, sc.tasks, sc.stack, "smooth")
     model, data = robot.model, robot.model.createData()
 
     def gap(q):  # the left hand's position in the right hand's frame [m]
@@ -389,7 +394,10 @@ def test_a_relative_frame_task_brings_the_hands_together(tmp_path):
         return b.actInv(a).translation
 
     start = gap(q0)
+    pending = list(sc.timeline)  # the library's loop: requests, then the cycle
     for k in range(1500):
+        while pending and pending[0].time <= k * 1e-3 + 1e-9:
+            controller.apply(pending.pop(0), k * 1e-3)
         q, v = sim.state()
         _, tau = controller.step(k * 1e-3, 1e-3, q, v)
         sim.step(tau)
@@ -397,3 +405,111 @@ def test_a_relative_frame_task_brings_the_hands_together(tmp_path):
     moved = gap(q) - start
     assert abs(moved[1] + 0.06) < 0.01, moved  # 6 cm closer along B's y, within 1 cm
     assert abs(q[2] - q0[2]) < 0.01  # standing
+
+
+# ----------------------------------------------------------------------------- one runner
+
+FALL = """
+formulation: torque
+robot: talos
+rate: 500
+duration: 2.0
+simulator: {timestep: 0.001}
+stack: {duration: 0.2, damping: 1.0e-6}
+contacts: {left_foot: left_sole_link, right_foot: right_sole_link}
+tasks:
+  com: {type: com, kp: 40, kd: 13}
+  posture: {type: posture, kp: 10, kd: 6}
+timeline:
+  - {t: 0.0, op: push, task: com, duration: 0}
+  - {t: 0.0, op: push, task: posture, duration: 0}
+  - {t: 0.1, op: target, task: com, offset: [0.4, 0.0, 0.0], over: 0.3}
+"""
+
+
+def test_a_torque_run_is_a_run_and_round_trips_through_npz(runs, tmp_path):
+    out, sc = runs
+    run = out[1000]["smooth"]
+    assert isinstance(run, Run) and run.formulation == "torque"
+    n = run.n_steps
+    assert run.qdot.shape == (n, 38 + 12)  # x = (v̇, f): TALOS's nv, two 6D contacts
+    assert run.signals["tau"].shape == (n, 32) and run.signals["base_height"].shape == (n,)
+    # The command of a torque run is its torques: the one definition of a jump uses them.
+    np.testing.assert_array_equal(run.command, run.signals["tau"])
+    # The stack's content is recorded as for a velocity run (the hand enters at t = 0.1 s).
+    k = int(round(0.5 * run.rate))
+    assert run.level["right_hand"][k] >= 0 and run.level["right_hand"][50] == -1
+    # J x of a task in the stack: the commanded task acceleration, finite while it is in.
+    assert np.all(np.isfinite(run.task_velocity["com"][k]))
+    loaded = Run.load_npz(run.save_npz(tmp_path / "torque_run"))
+    assert loaded.formulation == "torque" and loaded.meta["fell"] is False
+    for name, values in run.signals.items():
+        np.testing.assert_array_equal(loaded.signals[name], values)
+    np.testing.assert_array_equal(loaded.qdot, run.qdot)
+
+
+def test_a_fall_ends_the_run_and_every_record_has_its_length(tmp_path):
+    path = tmp_path / "fall.yaml"
+    path.write_text(FALL)
+    run = run_torque_scenario(load_torque_scenario(path), "smooth")
+    assert run.meta["fell"] is True and run.n_steps < 1000  # the CoM target is off the feet
+    assert run.meta["fall_time"] == pytest.approx(run.t[-1])
+    for values in (*run.signals.values(), run.q, run.qdot, run.step_time, *run.level.values()):
+        assert len(values) == run.n_steps
+
+
+def test_settings_replace_the_files_and_unknown_ones_are_refused(tmp_path):
+    sc = scenario(tmp_path)
+    assert sc.settings("classic", damping=1e-4) == {
+        "mode": "classic", "duration": 0.2, "damping": 1e-4
+    }  # fmt: skip
+    with pytest.raises(ScenarioError, match="not a setting of a torque scenario"):
+        sc.settings(limits=False)  # a velocity stack's setting
+    with pytest.raises(ScenarioError, match="duration"):
+        sc.settings(duration=-1.0)
+    run = run_torque_scenario(sc, "smooth", duration=0.05, settings={"damping": 1e-4})
+    assert run.meta["settings"]["damping"] == 1e-4 and run.n_steps == 50
+
+
+def test_the_command_line_sets_and_compares_settings_of_a_torque_scenario(tmp_path, capsys):
+    from smoothstack.cli import main
+
+    path = tmp_path / "short.yaml"
+    path.write_text(SHORT.format(rate=1000))
+    out = tmp_path / "run"
+    args = ["run", str(path), "-o", str(out), "--duration", "0.3", "-q"]
+    assert main([*args, "--set", "duration=0.05", "--set", "mode=classic"]) == 0
+    run = Run.load_npz(out / "run_classic.npz")
+    assert run.meta["settings"] == {"mode": "classic", "duration": 0.05, "damping": 1e-6}
+    events = json.loads((out / "events.json").read_text())
+    assert events["runs"]["classic"]["settings"]["duration"] == 0.05
+    # The hand's insertion at 0.1 s finishes within 0.05 s: its level is held from 0.15 s.
+    assert run.state["right_hand"][160] == run.state["com"][160]
+    cmp = tmp_path / "cmp"
+    assert (
+        main(["compare", str(path), "-o", str(cmp), "--duration", "0.3", "-q",
+              "--a", "damping=1.0e-6", "--b", "damping=1.0e-5"]) == 0
+    )  # fmt: skip
+    metrics = json.loads((cmp / "metrics.json").read_text())
+    assert set(metrics) == {"damping=1e-06", "damping=1e-05"}
+    saved = sorted(cmp.glob("run_*.npz"))
+    assert len(saved) == 2
+    assert sorted(Run.load_npz(f).meta["settings"]["damping"] for f in saved) == [1e-6, 1e-5]
+    assert "max |Δτ| per step" in capsys.readouterr().out
+    assert main([*args, "--set", "limits=false"]) == 2
+    assert "not a setting of a torque scenario" in capsys.readouterr().err
+
+
+def test_a_kinematic_run_refuses_the_torque_operations():
+    import smoothstack as ss
+    from smoothstack.runner import run_schedule
+    from smoothstack.scenario import PointRobot
+
+    robot = PointRobot(2, ["a", "b"], np.zeros(2))
+    stack = ss.Stack(2)
+    release = Operation(0.0, "release", name="left_foot")
+    with pytest.raises(InvalidInputError, match="not an operation of the velocity formulation"):
+        run_schedule(robot, stack, {}, [release], rate=100.0, duration=0.1)
+    assert stack.time == 0.0  # refused before anything ran
+    with pytest.raises(InvalidInputError, match="offset"):
+        Operation(0.0, "target", task="com", offset=(0.0, float("nan"), 0.0))

@@ -13,6 +13,9 @@
     errors.png          task errors
     replay.html         the meshcat 3D replay (optional)
 
+The runs of a torque scenario get the torque section instead (:mod:`.torque`: torques,
+contact forces, CoM, per-step torque change; the same ``run_<label>.npz``).
+
 A part that fails (a figure, the replay) does not stop the others: the page says what is
 missing and why, and :func:`write_report` lists it in ``failures`` when given a list.
 """
@@ -81,6 +84,15 @@ def _tracking_note(run: Run, cfg: Mapping[str, Any]) -> str:
     )
 
 
+def _report_problems(outdir: Path, problems: list[str], failures: list[str] | None) -> None:
+    """The parts that could not be written: into ``failures``, or as warnings."""
+    if failures is not None:
+        failures.extend(problems)
+    else:
+        for p in problems:
+            warnings.warn(f"report {outdir}: {p}", UserWarning, stacklevel=3)
+
+
 def write_report(
     outdir: str | Path,
     runs: Mapping[str, Run],
@@ -133,6 +145,13 @@ def write_report(
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     first = next(iter(runs.values()))
+    problems: list[str] = []
+    if first.formulation == "torque":  # the torque section: torques, forces, CoM, jumps
+        from .torque import write_torque_report
+
+        index = write_torque_report(outdir, runs, title, _slug, problems)
+        _report_problems(outdir, problems, failures)
+        return index
     joint = joint or chest_joint(first)
     start = first_insertion(first)
     velocity_task = velocity_task or _velocity_task(runs)
@@ -145,7 +164,6 @@ def write_report(
             record.save_npz(outdir / data_files[-1])
 
     labels = " | ".join(runs)
-    problems: list[str] = []
     figs = []
 
     def figure(name: str, draw: Callable[[Path], Any], caption: str) -> None:
@@ -213,11 +231,7 @@ def write_report(
         notes.append(f"Velocities are in {unit}.")
     notes = [f"Not in this report: {p}" for p in problems] + notes
     metrics["failures"] = list(problems)
-    if failures is not None:
-        failures.extend(problems)
-    else:
-        for p in problems:
-            warnings.warn(f"report {outdir}: {p}", UserWarning, stacklevel=2)
+    _report_problems(outdir, problems, failures)
     (outdir / "metrics.json").write_text(
         json.dumps(metrics, indent=2, default=str), encoding="utf-8"
     )

@@ -20,6 +20,7 @@ __all__ = [
     "typical_change",
     "jump_metrics",
     "operation_jumps",
+    "torque_metrics",
     "phases",
     "phase_errors",
     "step_time_stats",
@@ -60,8 +61,13 @@ def _f(x: Any) -> float | None:
 
 
 def step_changes(run: Run) -> np.ndarray:
-    """``‖q̇_k − q̇_{k−1}‖_∞`` for ``k = 1..N−1`` (rad/s), shape ``(N − 1,)``."""
-    return np.max(np.abs(np.diff(run.qdot, axis=0)), axis=1) if run.n_steps > 1 else np.zeros(0)
+    """The per-step change of what the robot is sent, shape ``(N − 1,)``.
+
+    The one definition of a jump, for both formulations: ``‖u_k − u_{k−1}‖_∞`` for
+    ``k = 1..N−1`` of :attr:`Run.command`, ``q̇`` (rad/s) or the torques ``τ`` (N·m).
+    """
+    u = run.command
+    return np.max(np.abs(np.diff(u, axis=0)), axis=1) if len(u) > 1 else np.zeros(0)
 
 
 def typical_change(run: Run) -> float:
@@ -134,6 +140,43 @@ def operation_jumps(run: Run, steps: int = 1) -> list[dict[str, Any]]:
             }
         )
     return out
+
+
+def torque_metrics(run: Run) -> dict[str, Any]:
+    r"""What a torque run's report compares: its torque jumps at each operation, falls, effort.
+
+    ``largest_jump`` and ``typical_change`` [N·m]: the largest and median of
+    :func:`step_changes` over the run. ``jump`` of an operation: the largest per-step change
+    from its request to the next operation's (reference moves, ``target``, are not
+    operations: they are smooth by themselves), so that a smooth transition's whole course
+    counts, not only its first step.
+    """
+    dtau = step_changes(run)
+    dtau = dtau if dtau.size else np.zeros(1)
+    changes = [op for op in run.operations if op["op"] != "target"]
+    ops = []
+    for i, op in enumerate(changes):
+        t = float(op["time"])
+        if t > run.t[-1]:
+            continue
+        later = [float(c["time"]) for c in changes[i + 1 :] if float(c["time"]) > t + 1e-9]
+        end = later[0] if later else float(run.t[-1]) + 1.0
+        window = (run.t[1:] >= t - 1e-9) & (run.t[1:] < end - 1e-9)
+        jump = float(dtau[window].max()) if window.any() else float("nan")
+        ops.append({"t": t, "op": op["op"], "name": op["task"], "jump": jump})
+    com = run.signals["com"]
+    return {
+        "mode": run.meta.get("mode"),
+        "fell": bool(run.meta.get("fell")),
+        "fall_time": run.meta.get("fall_time"),
+        "largest_jump": float(dtau.max()),
+        "typical_change": float(np.median(dtau)),
+        "operations": ops,
+        "effort_excess": _f(run.meta.get("effort_excess", math.nan)),
+        "com_range": [float(v) for v in np.ptp(com, axis=0)],
+        "step_time": step_time_stats(run),
+        "final_stack": run.meta.get("final_stack"),
+    }
 
 
 def phases(run: Run) -> list[tuple[float, float]]:

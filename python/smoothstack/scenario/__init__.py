@@ -23,6 +23,9 @@ file, the line, the field (e.g. ``tasks.left_hand.gain``) and what was expected.
 :meth:`Scenario.build` creates the robot tasks, the stack and the schedule, and
 :func:`run_scenario` runs them with :func:`smoothstack.runner.run_schedule`.
 
+A file with ``formulation: torque`` is a torque scenario (:mod:`.torque`): its own schema,
+read by :func:`load_torque_scenario`, run by the same :func:`run_scenario`.
+
 The modules, in the order a file goes through them: see ``docs/architecture.md``.
 """
 
@@ -33,6 +36,7 @@ from .reading import MAX_ALIAS_VALUES, MAX_FILE_BYTES, MAX_NESTING
 from .running import LinearRecord, PointRobot, run_scenario
 from .schema import STACK_DEFAULTS, RobotSpec, TimelineEntry, parse_override
 from .task_schema import TASK_TYPES, TaskSpec
+from .torque import TorqueScenario, load_torque_scenario, run_torque_scenario
 from .validation import MAX_STEPS
 
 __all__ = [
@@ -51,7 +55,10 @@ __all__ = [
     "Scenario",
     "TaskSpec",
     "TimelineEntry",
+    "TorqueScenario",
     "load_scenario",
+    "load_torque_scenario",
     "parse_override",
     "run_scenario",
+    "run_torque_scenario",
 ]

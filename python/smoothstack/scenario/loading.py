@@ -71,9 +71,10 @@ class Scenario:
     _marks: dict[FieldPath, int] = field(default_factory=dict, repr=False)
     _label: str = ""
     _record_width: tuple[int, int, tuple[int, ...]] = (0, 0, ())
+    formulation = "velocity"  # (a class attribute: torque scenarios are TorqueScenario)
 
     # -------------------------------------------------------------- settings
-    def settings(self, mode: str | None = None, **overrides: Any) -> dict[str, Any]:
+    def settings(self, mode: str | None = None, /, **overrides: Any) -> dict[str, Any]:
         """The stack settings with ``mode`` and ``overrides`` applied (checked).
 
         Raises:
@@ -114,7 +115,9 @@ class Scenario:
         ck.raise_problems()
         return q0
 
-    def build(self, mode: str | None = None, **overrides: Any) -> tuple[Any, Any, dict, list, Any]:
+    def build(
+        self, mode: str | None = None, /, **overrides: Any
+    ) -> tuple[Any, Any, dict, list, Any]:
         """Create the tasks, an empty stack and the schedule.
 
         Args:
@@ -133,7 +136,7 @@ class Scenario:
         """
         return self.build_run(mode, **overrides)[:5]
 
-    def build_run(self, mode: str | None = None, **overrides: Any) -> tuple[Any, ...]:
+    def build_run(self, mode: str | None = None, /, **overrides: Any) -> tuple[Any, ...]:
         """What :meth:`build` gives, and the motion of the world.
 
         Returns:

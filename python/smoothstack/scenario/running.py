@@ -83,8 +83,11 @@ def run_scenario(
 ) -> Any:
     """Run a scenario with :func:`~smoothstack.runner.run_schedule` (robot-free: a PointRobot).
 
+    A torque scenario runs through the same runner on its torque plant
+    (:func:`smoothstack.scenario.torque.run_torque_scenario`).
+
     Args:
-        scenario: A scenario from :func:`load_scenario`.
+        scenario: A scenario from :func:`load_scenario` (or a torque scenario).
         mode: ``"smooth"`` or ``"classic"``; ``None`` keeps the file's.
         progress: Called as ``progress(k, N)`` after each step.
         rate: Control rate [Hz] replacing the file's.
@@ -104,8 +107,14 @@ def run_scenario(
     Raises:
         ScenarioError: Invalid overrides.
     """
-    rate_hz, length = scenario.run_length(rate, duration)
     overrides = {**(settings or {}), **overrides}
+    if scenario.formulation == "torque":  # the same runner, with the torque plant
+        from .torque import run_torque_scenario
+
+        return run_torque_scenario(
+            scenario, mode, progress, rate=rate, duration=duration, label=label, settings=overrides
+        )
+    rate_hz, length = scenario.run_length(rate, duration)
     robot, stack, tasks, _, q0, before_step = scenario.build_run(mode, **overrides)
     settings = scenario.settings(mode, **overrides)
     # Linear tasks are pushed as the core objects themselves, recorded through LinearRecord.
