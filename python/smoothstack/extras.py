@@ -3,10 +3,10 @@
 ``import smoothstack`` and the library (``Stack``, ``Robot``, the tasks, the solvers,
 ``TorqueController``) need numpy and Pinocchio only. The application needs the ``app`` extra
 (``pip install 'smoothstack[app]'``): pyyaml for scenario files, matplotlib for the report's
-figures, meshcat for its 3D replay, MuJoCo for torque scenarios. ``smoothstack.physics`` (the
-MuJoCo plant) alone needs the ``physics`` extra. The application's modules import these
-packages through :func:`require`, so that a missing one is a :class:`MissingExtraError`
-naming the extra instead of a bare ``ModuleNotFoundError``.
+figures, jinja2 for its HTML page, meshcat for its 3D replay, MuJoCo for torque scenarios.
+``smoothstack.physics`` (the MuJoCo plant) alone needs the ``physics`` extra. The
+application's modules import these packages through :func:`require`, so that a missing one is
+a :class:`MissingExtraError` naming the extra instead of a bare ``ModuleNotFoundError``.
 """
 
 from __future__ import annotations
@@ -26,12 +26,14 @@ EXTRAS = {
     "yaml": ("pyyaml", "app"),
     "matplotlib": ("matplotlib", "app"),
     "meshcat": ("meshcat", "app"),
+    "jinja2": ("jinja2", "app"),
+    "markupsafe": ("jinja2", "app"),  # (jinja2's own dependency)
     "mujoco": ("mujoco", "physics"),
 }
 
 #: What every command of the command line may need (MuJoCo only for torque scenarios: it is
 #: required when the simulator is built).
-APP_MODULES = ("yaml", "matplotlib", "meshcat")
+APP_MODULES = ("yaml", "matplotlib", "jinja2", "meshcat")
 
 
 def install_command(extra: str) -> str:

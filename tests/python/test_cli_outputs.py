@@ -377,3 +377,15 @@ def test_no_swap_cross_in_classic_mode(tmp_path):
 
     run = run_scenario(load_scenario(write(tmp_path, BACK_TO_BACK)), "classic")
     assert swap_marks(run) == []
+
+
+def test_the_page_escapes_what_the_scenario_names(capsys, tmp_path):
+    # A title and task names are the user's text: the page shows them, it does not run them.
+    text = LINEAR.replace("e1", "'<b>e1</b>'")
+    text = text.replace("nv: 3", "title: <script>x()</script>\nnv: 3")
+    outdir = tmp_path / "out"
+    code, _, err = cli(capsys, "run", write(tmp_path, text), "-o", outdir, "-q")
+    assert code == 0, err
+    page = (outdir / "index.html").read_text()
+    assert "<script>" not in page and "<b>e1" not in page
+    assert "&lt;script&gt;x()&lt;/script&gt;" in page and "&lt;b&gt;e1&lt;/b&gt;" in page

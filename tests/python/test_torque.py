@@ -117,7 +117,8 @@ def test_the_torque_jumps_of_classic_are_not_those_of_smooth(runs):
 
 def test_the_report_is_written(runs, tmp_path):
     out, sc = runs
-    index = write_report(tmp_path / "report", out[1000], title=sc.title, replay=False)
+    index = write_report(tmp_path / "report", out[1000], title="<i>short</i>", replay=False)
+    assert "&lt;i&gt;short&lt;/i&gt;" in index.read_text() and "<i>" not in index.read_text()
     metrics = json.loads((tmp_path / "report" / "metrics.json").read_text())
     assert set(metrics) == {"smooth", "classic"}
     assert metrics["smooth"]["fell"] is False
@@ -139,9 +140,10 @@ def test_the_report_is_written(runs, tmp_path):
     assert insertion["classic"]["jump"] > 5.0 * insertion["smooth"]["jump"]
     for name in ("torques.png", "forces.png", "com.png", "jumps.png"):
         assert (tmp_path / "report" / name).stat().st_size > 1000
-        assert f"<img src='{name}'" in index.read_text()
+        assert f'<img src="{name}"' in index.read_text()
     # The summary table has one row per run, with metrics.json's numbers.
-    rows = re.findall(r"<tr><td>(\w+)</td><td>([^<]*)</td><td>([^<]*)</td>", index.read_text())
+    cell = r"<td[^>]*>([^<]*)</td>"
+    rows = re.findall(r"<tr><td[^>]*>(\w+)</td>" + cell + cell, index.read_text())
     assert {mode: float(largest) for mode, _, largest in rows} == pytest.approx(
         {mode: m["largest_jump"] for mode, m in metrics.items()}, rel=1e-2
     )

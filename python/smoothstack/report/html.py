@@ -6,12 +6,20 @@ archived or opened offline.
 
 from __future__ import annotations
 
-import html
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-__all__ = ["write_index"]
+from ..extras import require
+
+__all__ = ["write_index", "render"]
+
+jinja2 = require("jinja2", "writing the report's HTML page")
+Markup = require("markupsafe", "writing the report's HTML page").Markup
+# Autoescape: every value a template prints (titles, task and joint names, captions, file
+# names: all from the user's scenario) is escaped; only the style sheet is marked safe.
+_ENV = jinja2.Environment(autoescape=True, trim_blocks=True, lstrip_blocks=True)
 
 _STYLE = """
 body { font-family: sans-serif; margin: 2em auto; max-width: 1300px; color: #222; }
@@ -39,28 +47,78 @@ def _fmt(x: Any, digits: int = 4) -> str:
         return f"{x:.{digits}g}"
     if isinstance(x, (list, tuple)):
         return ", ".join(_fmt(v, digits) for v in x)
-    return html.escape(str(x))
+    return str(x)
 
 
-def _table(header: Sequence[str], rows: Sequence[Sequence[Any]], left: int = 1) -> str:
-    out = ["<table><tr>"]
-    out += [
-        f'<th class="{"l" if i < left else ""}">{html.escape(h)}</th>' for i, h in enumerate(header)
-    ]
-    out.append("</tr>")
-    for row in rows:
-        out.append(
-            "<tr>"
-            + "".join(
-                f'<td class="{"l" if i < left else ""}">{_fmt(v)}</td>' for i, v in enumerate(row)
-            )
-            + "</tr>"
-        )
-    out.append("</table>")
-    return "\n".join(out)
+@dataclass(frozen=True)
+class Table:
+    """A table of the page: its header and rows (values formatted by the template)."""
+
+    header: Sequence[str]
+    rows: Sequence[Sequence[Any]]
+    left: int = 1  # how many columns are left-aligned (the names)
+    caption: str = ""  # a paragraph above it (bold label first, see _phase_tables)
+    label: str = ""
 
 
-def _summary_table(metrics: Mapping[str, Any]) -> str:
+def _table(header: Sequence[str], rows: Sequence[Sequence[Any]], left: int = 1) -> Table:
+    return Table(list(header), [[_fmt(v) for v in row] for row in rows], left)
+
+
+# The one table layout of the reports (velocity and torque).
+_MACROS = """
+{% macro table(t) %}
+{% if t.caption %}<p><b>{{ t.label }}</b>{{ t.caption }}</p>{% endif %}
+<table>
+<tr>{% for h in t.header %}<th class="{{ 'l' if loop.index0 < t.left }}">{{ h }}</th>
+{%- endfor %}</tr>
+{% for row in t.rows %}
+<tr>{% for v in row %}<td class="{{ 'l' if loop.index0 < t.left }}">{{ v }}</td>
+{%- endfor %}</tr>
+{% endfor %}
+</table>
+{% endmacro %}
+"""
+
+_INDEX = """<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<title>{{ title }}</title><style>{{ style }}</style></head><body>
+<h1>{{ title }}</h1>
+{% for note in notes %}<p class="note">{{ note }}</p>
+{% endfor %}
+<h2>Summary</h2>
+{{ table(summary) }}
+{% if ratios %}{{ table(ratios) }}{% endif %}
+<h2>Figures</h2>
+{% for name, caption in figures %}
+<figure><img src="{{ name }}" alt="{{ caption }}"><figcaption>{{ caption }}</figcaption></figure>
+{% endfor %}
+<h2>Control jumps at the scheduled operations</h2>
+{{ table(operations) }}
+<h2>Task errors by phase</h2>
+{% for t in phases %}{{ table(t) }}{% endfor %}
+{% if replay %}
+<h2>3D replay</h2>
+<p class="note">Robots from left to right: {{ replay.labels | join(", ") }}; {{ replay.geometry }},
+{{ replay.frames }} frames at {{ replay.fps }} fps, {{ "%.1f" | format(replay.bytes / 1e6) }} MB.
+Open <a href="{{ replay.file }}">{{ replay.file }}</a> on its own for a larger view (the
+animation controls are in the viewer's menu).</p>
+<iframe src="{{ replay.file }}" loading="lazy"></iframe>
+{% endif %}
+<h2>Raw data</h2><ul>
+{% for f in data_files %}<li><a href="{{ f }}">{{ f }}</a></li>
+{% endfor %}
+</ul></body></html>
+"""
+
+
+def render(template: str, **values: Any) -> str:
+    """Renders a page of the reports: autoescaped, with the ``table`` macro and ``style``."""
+    page = _ENV.from_string(_MACROS + template).render(style=Markup(_STYLE), **values)
+    return page.strip() + "\n"
+
+
+def _summary_table(metrics: Mapping[str, Any]) -> Table:
     labels = metrics["labels"]
     runs = metrics["runs"]
     tr = metrics.get("tracking", {})
@@ -118,15 +176,15 @@ def _summary_table(metrics: Mapping[str, Any]) -> str:
     return _table(["metric", *labels], [(name, *vals) for name, vals in rows])
 
 
-def _ratio_table(metrics: Mapping[str, Any]) -> str:
+def _ratio_table(metrics: Mapping[str, Any]) -> Table | None:
     r = dict(metrics.get("ratios", {}))
     num, den = r.pop("numerator", "a"), r.pop("denominator", "b")
     if not r:
-        return ""
+        return None
     return _table([f"ratio {num} / {den}", "value"], [(k, v) for k, v in r.items()])
 
 
-def _operation_table(metrics: Mapping[str, Any]) -> str:
+def _operation_table(metrics: Mapping[str, Any]) -> Table:
     labels = metrics["labels"]
     v = (metrics.get("units") or {}).get("velocity", "rad/s")
     ops = metrics["runs"][labels[0]]["operation_jumps"]
@@ -143,7 +201,7 @@ def _operation_table(metrics: Mapping[str, Any]) -> str:
     return _table(header, rows)
 
 
-def _phase_table(metrics: Mapping[str, Any]) -> str:
+def _phase_tables(metrics: Mapping[str, Any]) -> list[Table]:
     out = []
     for lb in metrics["labels"]:
         phases = metrics["runs"][lb]["phase_errors"]
@@ -151,11 +209,10 @@ def _phase_table(metrics: Mapping[str, Any]) -> str:
         rows = [
             (f"{p['start']:.3g}–{p['end']:.3g}", *[p["errors"][n] for n in names]) for p in phases
         ]
-        out.append(
-            f"<p><b>{html.escape(lb)}</b>: ‖e‖ at the end of each phase (– = not in the stack)</p>"
-        )
-        out.append(_table(["phase (s)", *names], rows))
-    return "\n".join(out)
+        t = _table(["phase (s)", *names], rows)
+        caption = ": ‖e‖ at the end of each phase (– = not in the stack)"
+        out.append(Table(t.header, t.rows, t.left, caption=caption, label=lb))
+    return out
 
 
 def write_index(
@@ -183,41 +240,23 @@ def write_index(
         The path of ``index.html``.
     """
     outdir = Path(outdir)
-    parts = [
-        "<!DOCTYPE html>",
-        '<html lang="en"><head><meta charset="utf-8">',
-        f"<title>{html.escape(title)}</title><style>{_STYLE}</style></head><body>",
-        f"<h1>{html.escape(title)}</h1>",
-    ]
-    parts += [f'<p class="note">{html.escape(n)}</p>' for n in notes]
-    parts.append("<h2>Summary</h2>")
-    parts.append(_summary_table(metrics))
-    parts.append(_ratio_table(metrics))
-    parts.append("<h2>Figures</h2>")
-    for name, caption in figures:
-        parts.append(
-            f'<figure><img src="{html.escape(name)}" alt="{html.escape(caption)}">'
-            f"<figcaption>{html.escape(caption)}</figcaption></figure>"
-        )
-    parts.append("<h2>Control jumps at the scheduled operations</h2>")
-    parts.append(_operation_table(metrics))
-    parts.append("<h2>Task errors by phase</h2>")
-    parts.append(_phase_table(metrics))
     if replay:
-        rel = Path(replay["path"]).name
-        parts.append("<h2>3D replay</h2>")
-        parts.append(
-            f'<p class="note">Robots from left to right: '
-            f"{html.escape(', '.join(replay.get('labels', [])))}; "
-            f"{html.escape(str(replay.get('geometry', '')))}, {replay.get('frames')} frames at "
-            f"{replay.get('fps')} fps, {replay.get('bytes', 0) / 1e6:.1f} MB. "
-            f'Open <a href="{html.escape(rel)}">{html.escape(rel)}</a> on its own for a larger '
-            "view (the animation controls are in the viewer's menu).</p>"
-        )
-        parts.append(f'<iframe src="{html.escape(rel)}" loading="lazy"></iframe>')
-    parts.append("<h2>Raw data</h2><ul>")
-    parts += [f'<li><a href="{html.escape(f)}">{html.escape(f)}</a></li>' for f in data_files]
-    parts.append("</ul></body></html>")
+        replay = {
+            "labels": [], "geometry": "", "frames": None, "fps": None, "bytes": 0, **replay,
+            "file": Path(replay["path"]).name,
+        }  # fmt: skip
+    page = render(
+        _INDEX,
+        title=title,
+        notes=list(notes),
+        summary=_summary_table(metrics),
+        ratios=_ratio_table(metrics),
+        figures=list(figures),
+        operations=_operation_table(metrics),
+        phases=_phase_tables(metrics),
+        replay=replay,
+        data_files=list(data_files),
+    )
     path = outdir / "index.html"
-    path.write_text("\n".join(p for p in parts if p), encoding="utf-8")
+    path.write_text(page, encoding="utf-8")
     return path

@@ -15,7 +15,6 @@
 
 from __future__ import annotations
 
-import html
 import json
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -27,6 +26,28 @@ from .metrics import step_changes, torque_metrics
 __all__ = ["write_torque_report"]
 
 _COLORS = {"classic": "tab:red", "smooth": "tab:blue"}
+
+_PAGE = """<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<title>{{ title }}</title><style>{{ style }}</style></head><body>
+<h1>{{ title }}</h1>
+<p>Torque-level stack on the robot simulated in MuJoCo, {{ "%g" | format(rate) }} Hz control.
+Classic applies every operation at once; smooth blends the laws (eq. 18/19), and releases or
+makes a contact through a blend of the stacks with the rigid contact and with its force
+zero.</p>
+{% for p in problems %}<p class="note">Not in this report: {{ p }}</p>
+{% endfor %}
+{{ table(summary) }}
+<h2>Per operation: the largest per-step |Δτ|∞, from its request to the next one's</h2>
+{{ table(operations) }}
+{% for name, caption in images %}
+<h2>{{ caption }}</h2><figure><img src="{{ name }}" alt="{{ caption }}"></figure>
+{% endfor %}
+<h2>Raw data</h2><ul>
+{% for f in data_files %}<li><a href="{{ f }}">{{ f }}</a></li>
+{% endfor %}
+</ul></body></html>
+"""
 
 
 def _color(label: str, run: Run) -> Any:
@@ -55,7 +76,7 @@ def write_torque_report(
         run.save_npz(out / data_files[-1])
     first = next(iter(runs.values()))
     ops = [float(op["time"]) for op in first.operations if op["op"] != "target"]
-    images: list[str] = []
+    images: list[tuple[str, str]] = []
 
     def figure(name: str, caption: str, ylabels: list[str], height: float, draw: Any) -> None:
         try:
@@ -74,10 +95,7 @@ def write_torque_report(
         except Exception as exc:  # noqa: BLE001 - one figure must not stop the report
             problems.append(f"{name}: {type(exc).__name__}: {exc}")
             return
-        images.append(
-            f"<h2>{html.escape(caption)}</h2><img src='{html.escape(name)}' "
-            f"alt='{html.escape(caption)}'>"
-        )
+        images.append((name, caption))
 
     joints = list(first.meta.get("report_joints") or []) or first.joint_names[:3]
 
@@ -139,35 +157,30 @@ def write_torque_report(
     figure("jumps.png", "Per-step torque change", ["max |Δτ| per step [N·m]"], 3.0, jumps)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=str))
 
-    def row(cells: Any, tag: str = "td") -> str:
-        return "<tr>" + "".join(f"<{tag}>{html.escape(str(c))}</{tag}>" for c in cells) + "</tr>"
+    from .html import Table, render
 
-    head = ["run", "outcome", "largest per-step |Δτ|∞ [N·m]", "median per-step |Δτ|∞"]
-    rows = [row([*head, "effort excess [N·m]"], "th")]
+    summary = []
     for label, m in metrics.items():
         fell = f"fell at {m['fall_time']:.2f} s" if m["fell"] else "stands"
         numbers = (m["largest_jump"], m["typical_change"], m["effort_excess"])
-        rows.append(row([label, fell, *("-" if x is None else f"{x:.3g}" for x in numbers)]))
-    op_rows = [row(["t [s]", "operation", *(f"{label} jump [N·m]" for label in metrics)], "th")]
+        summary.append([label, fell, *("-" if x is None else f"{x:.3g}" for x in numbers)])
+    head = ["run", "outcome", "largest per-step |Δτ|∞ [N·m]", "median per-step |Δτ|∞"]
+    op_rows = []
     for i, op in enumerate(next(iter(metrics.values()))["operations"]):
         own = [m["operations"][i : i + 1] for m in metrics.values()]  # [] if that run ended first
         cells = [f"{o[0]['jump']:.3g}" if o else "-" for o in own]
-        op_rows.append(row([f"{op['t']:.2f}", f"{op['op']} {op['name']}", *cells]))
-    intro = (
-        f"Torque-level stack on the robot simulated in MuJoCo, {first.rate:g} Hz control. "
-        "Classic applies every operation at once; smooth blends the laws (eq. 18/19), and "
-        "releases or makes a contact through a blend of the stacks with the rigid contact and "
-        "with its force zero."
-    )
-    missing = "".join(f"<p>Not in this report: {html.escape(p)}</p>" for p in problems)
-    links = "".join(f"<li><a href='{html.escape(f)}'>{html.escape(f)}</a></li>" for f in data_files)
-    page = (
-        f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
-        f"</head><body><h1>{html.escape(title)}</h1><p>{html.escape(intro)}</p>{missing}"
-        f"<table border='1' cellpadding='3'>{''.join(rows)}</table>"
-        "<h2>Per operation: the largest per-step |Δτ|∞, from its request to the next one's</h2>"
-        f"<table border='1' cellpadding='3'>{''.join(op_rows)}</table>"
-        f"{''.join(images)}<h2>Raw data</h2><ul>{links}</ul></body></html>"
+        op_rows.append([f"{op['t']:.2f}", f"{op['op']} {op['name']}", *cells])
+    page = render(
+        _PAGE,
+        title=title,
+        rate=first.rate,
+        problems=problems,
+        summary=Table([*head, "effort excess [N·m]"], summary, left=2),
+        operations=Table(
+            ["t [s]", "operation", *(f"{label} jump [N·m]" for label in metrics)], op_rows, left=2
+        ),
+        images=images,
+        data_files=data_files,
     )
     (out / "index.html").write_text(page, encoding="utf-8")
     return out / "index.html"
