@@ -24,12 +24,12 @@ import sys
 import time
 import traceback
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from .exceptions import MissingExtraError, ScenarioError
-from .extras import check_installed
+from .extras import check_installed, require
 
 __all__ = ["main", "build_parser"]
 
@@ -287,6 +287,30 @@ def _write_outputs(
     return index
 
 
+@contextlib.contextmanager
+def _progress(label: str, enabled: bool) -> Iterator[Callable[[int, int], None] | None]:
+    """A run's progress callback ``(k, n)``: a tqdm bar on stderr, None with ``--quiet``.
+
+    The bar is closed when the run ends, also early (a torque run stops when the robot falls).
+    """
+    if not enabled:
+        yield None
+        return
+    tqdm = require("tqdm", "the progress bar").tqdm
+    bars = []  # made at the first step, when the number of steps is known
+
+    def progress(k: int, n: int) -> None:
+        if not bars:
+            bars.append(tqdm(total=n, desc=f"{label:>10s}", unit=" steps", file=sys.stderr))
+        bars[0].update(k + 1 - bars[0].n)
+
+    try:
+        yield progress
+    finally:
+        for bar in bars:
+            bar.close()
+
+
 def _fmt(value: Any, spec: str = ".4g") -> str:
     if value is None:
         return "-"
@@ -447,7 +471,6 @@ def _run_and_report(
 
     Prints the metrics table (if ``table``) and the report's path; returns the exit code.
     """
-    from .runner import Progress
     from .scenario import run_scenario
 
     _check_options(scenario, args)
@@ -458,15 +481,16 @@ def _run_and_report(
 
     def work() -> tuple[Path, str | None]:
         for label, mode, settings in plan:
-            runs[label] = run_scenario(
-                scenario,
-                mode,
-                Progress(label[:10], not args.quiet),
-                rate=args.rate,
-                duration=args.duration,
-                label=label,
-                settings=settings,
-            )
+            with _progress(label[:10], not args.quiet) as progress:
+                runs[label] = run_scenario(
+                    scenario,
+                    mode,
+                    progress,
+                    rate=args.rate,
+                    duration=args.duration,
+                    label=label,
+                    settings=settings,
+                )
             _warn_unfinished(label, runs[label])
         tracks = _track(runs, scenario, args.quiet) if args.tracking else None
         text = _metrics_table(runs) if table else None

@@ -3,7 +3,8 @@
 ``import smoothstack`` and the library (``Stack``, ``Robot``, the tasks, the solvers,
 ``TorqueController``) need numpy and Pinocchio only. The application needs the ``app`` extra
 (``pip install 'smoothstack[app]'``): pyyaml for scenario files, matplotlib for the report's
-figures, jinja2 for its HTML page, meshcat for its 3D replay, MuJoCo for torque scenarios.
+figures, jinja2 for its HTML page, meshcat for its 3D replay, tqdm for the command line's
+progress bars, MuJoCo for torque scenarios.
 ``smoothstack.physics`` (the MuJoCo plant) alone needs the ``physics`` extra. The
 application's modules import these packages through :func:`require`, so that a missing one is
 a :class:`MissingExtraError` naming the extra instead of a bare ``ModuleNotFoundError``.
@@ -28,12 +29,13 @@ EXTRAS = {
     "meshcat": ("meshcat", "app"),
     "jinja2": ("jinja2", "app"),
     "markupsafe": ("jinja2", "app"),  # (jinja2's own dependency)
+    "tqdm": ("tqdm", "app"),
     "mujoco": ("mujoco", "physics"),
 }
 
 #: What every command of the command line may need (MuJoCo only for torque scenarios: it is
 #: required when the simulator is built).
-APP_MODULES = ("yaml", "matplotlib", "jinja2", "meshcat")
+APP_MODULES = ("yaml", "matplotlib", "jinja2", "meshcat", "tqdm")
 
 
 def install_command(extra: str) -> str:

@@ -21,7 +21,6 @@ and read back with :meth:`Run.load_npz`.
 from __future__ import annotations
 
 import json
-import sys
 import time as _time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
@@ -40,7 +39,6 @@ __all__ = [
     "PLANT_OPERATIONS",
     "STATES",
     "Operation",
-    "Progress",
     "Run",
     "MAX_RECORD_BYTES",
     "annotate_outcome",
@@ -471,44 +469,6 @@ def _json_default(obj: Any) -> Any:
     if isinstance(obj, (np.floating, np.integer)):
         return obj.item()
     return str(obj)
-
-
-class Progress:
-    """A progress callback ``(k, n)``: a bar on stderr, redrawn on a terminal, else one line.
-
-    Args:
-        label: Printed before the bar (right-aligned on 10 characters).
-        enabled: ``False`` prints nothing (``--quiet``).
-        width: Characters of the bar.
-    """
-
-    def __init__(self, label: str, enabled: bool = True, width: int = 28) -> None:
-        self.label = label
-        self.enabled = enabled
-        self.width = width
-        self.start = _time.perf_counter()
-        self.last = -1.0
-
-    def __call__(self, k: int, n: int) -> None:
-        """Report that step ``k`` of ``n`` is done (redrawn at most every 0.1 s)."""
-        if not self.enabled:
-            return
-        stream = sys.stderr
-        done = k + 1 == n
-        tty = getattr(stream, "isatty", lambda: False)()
-        now = _time.perf_counter()
-        if not done and (not tty or now - self.last < 0.1):
-            return
-        self.last = now
-        frac = (k + 1) / n
-        fill = int(round(frac * self.width))
-        bar = "#" * fill + "." * (self.width - fill)
-        line = (
-            f"  {self.label:>10s} [{bar}] {100 * frac:5.1f}% {k + 1}/{n} steps "
-            f"{now - self.start:5.1f} s"
-        )
-        stream.write(("\r" if tty else "") + line + ("\n" if done else ""))
-        stream.flush()
 
 
 def _apply(stack: Any, op: Operation, tasks: Mapping[str, Any]) -> None:

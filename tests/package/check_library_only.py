@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-APP_PACKAGES = ("yaml", "matplotlib", "jinja2", "meshcat", "mujoco")
+APP_PACKAGES = ("yaml", "matplotlib", "jinja2", "meshcat", "tqdm", "mujoco")
 INSTALL = "pip install 'smoothstack[app]'"
 
 # Otherwise the checks below would pass for the wrong reason.
@@ -73,7 +73,8 @@ done = subprocess.run(
 )
 assert done.returncode == 1, (done.returncode, done.stdout, done.stderr)
 assert INSTALL in done.stderr and "Traceback" not in done.stderr, done.stderr
-assert all(p in done.stderr for p in ("pyyaml", "matplotlib", "jinja2", "meshcat")), done.stderr
+needed = ("pyyaml", "matplotlib", "jinja2", "meshcat", "tqdm")
+assert all(p in done.stderr for p in needed), done.stderr
 version = subprocess.run([str(command), "--version"], capture_output=True, text=True, check=False)
 assert version.returncode == 0 and ss.__version__ in version.stdout, version
 

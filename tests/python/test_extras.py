@@ -128,8 +128,8 @@ def test_the_command_line_without_the_app_extra_says_what_to_install(
     code, err = without_extras["cli"]
     assert code == 1
     assert err == (
-        "smoothstack: this command needs pyyaml, matplotlib, jinja2 and meshcat, which are not "
-        f"installed: {INSTALL}\n"
+        "smoothstack: this command needs pyyaml, matplotlib, jinja2, meshcat and tqdm, which are "
+        f"not installed: {INSTALL}\n"
     )
     code, err = without_extras["cli_set"]  # --set's value is read as YAML while parsing
     assert code == 1 and INSTALL in err and "Traceback" not in err
