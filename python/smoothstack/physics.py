@@ -50,7 +50,8 @@ import pinocchio as pin
 from ._convert import boolean, finite_real, vector
 from .exceptions import InvalidInputError, NumericalError, UnknownNameError
 from .extras import require
-from .robot import Robot, close_matches_message
+from .names import close_matches_message
+from .robot import Robot
 
 mujoco = require("mujoco", "the MuJoCo simulator (smoothstack.physics)")
 

@@ -19,7 +19,6 @@ Conventions (as Pinocchio's):
 
 from __future__ import annotations
 
-import difflib
 import os
 from collections.abc import Iterable, Mapping
 from numbers import Integral, Real
@@ -31,32 +30,9 @@ import pinocchio as pin
 from . import _core
 from ._convert import vector
 from .exceptions import InvalidInputError, NotUpdatedError, UnknownNameError
+from .names import close_matches_message
 
-__all__ = ["Robot", "NotUpdatedError", "close_matches_message"]
-
-
-def close_matches_message(kind: str, name: object, candidates: Iterable[str]) -> str:
-    """Return the message of an :class:`UnknownNameError` with the closest matches.
-
-    Args:
-        kind: What was looked up, e.g. ``"frame"``, ``"joint"`` or ``"robot"``.
-        name: The name that was not found.
-        candidates: The valid names.
-
-    Returns:
-        A message such as ``unknown frame 'tool' (closest matches: 'tool0', 'tool1')``.
-    """
-    names = list(candidates)
-    matches = difflib.get_close_matches(str(name), names, n=5, cutoff=0.5)
-    if not matches:
-        # Fall back on substring matches so that e.g. "gripper" still suggests something.
-        needle = str(name).lower()
-        matches = [n for n in names if needle and (needle in n.lower() or n.lower() in needle)]
-        matches = matches[:5]
-    if matches:
-        hint = ", ".join(repr(m) for m in matches)
-        return f"unknown {kind} {name!r} (closest matches: {hint})"
-    return f"unknown {kind} {name!r} ({len(names)} {kind}s available, no close match)"
+__all__ = ["Robot", "NotUpdatedError"]
 
 
 def _same_inertias(a: pin.Model, b: pin.Model) -> bool:

@@ -114,7 +114,7 @@ def reference_configuration(ck: Checker, robot: Any, name: str, path: FieldPath)
     configs = robot.configurations
     if name in configs:
         return configs[name]
-    from ..robot import close_matches_message
+    from ..names import close_matches_message
 
     ck.add(path, close_matches_message("reference configuration", name, configs))
     return None

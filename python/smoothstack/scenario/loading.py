@@ -213,7 +213,7 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
         fields["variables"] = [f"v{i}" for i in range(fields["nv"])]  # nv is bounded by J now
     joint, names = report.get("joint"), fields["variables"]
     if joint is not None and joint not in names:
-        from ..robot import close_matches_message
+        from ..names import close_matches_message
 
         ck.add(
             ("report", "joint"),

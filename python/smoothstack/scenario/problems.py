@@ -9,7 +9,6 @@ that every problem of a file is reported at once.
 from __future__ import annotations
 
 import contextlib
-import difflib
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -19,6 +18,7 @@ import numpy as np
 
 from .. import _convert
 from ..exceptions import InvalidInputError, ScenarioError
+from ..names import did_you_mean
 
 #: A field of the file: keys and list indices from the top, e.g. ``("tasks", "tool", "gain")``.
 FieldPath = tuple[Any, ...]
@@ -72,9 +72,8 @@ def field_name(path: FieldPath) -> str:
 
 
 def suggest(word: str, candidates: Any) -> str:
-    """`` (did you mean 'x'?)`` for the close matches of ``word``, or ``""``."""
-    close = difflib.get_close_matches(str(word), [str(c) for c in candidates], n=3, cutoff=0.6)
-    return f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+    """`` (did you mean 'x'?)`` for the close matches of ``word``, or ``""`` (:mod:`..names`)."""
+    return did_you_mean(word, candidates)
 
 
 def describe(value: Any) -> str:

@@ -307,7 +307,7 @@ def check_robot_spec(ck: Checker, value: Any, base: Path) -> RobotSpec | None:
         from example_robot_data import robots_loader
 
         if value not in robots_loader.ROBOTS:
-            from ..robot import close_matches_message
+            from ..names import close_matches_message
 
             ck.add(
                 path,

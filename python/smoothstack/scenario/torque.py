@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import InvalidInputError, UnknownNameError
+from ..names import close_matches_message
 from ..plants import FALL_DROP, TORQUE_OPERATIONS
-from ..robot import close_matches_message
 from ..runner import Operation, annotate_outcome, run_schedule
 from ..torque import TORQUE_TASK_TYPES, TorqueTaskSpec
 from .problems import Checker, FieldPath, describe
