@@ -55,6 +55,13 @@ auto released(T (Stack::*getter)() const) {
 }
 }  // namespace
 
+// s of a profile: any finite number (clamped to [0, 1]); NaN and Inf are refused.
+static double finiteTime(arg::Real s) {
+  const double x = arg::real(s, "s");
+  if (!std::isfinite(x)) throw InvalidInput("s must be finite, got " + std::to_string(x));
+  return x;
+}
+
 void init_stack(nb::module_& m) {
   using Release = nb::call_guard<nb::gil_scoped_release>;
 
@@ -602,11 +609,26 @@ void init_stack(nb::module_& m) {
   m.def(
       "profile_value",
       [](Setting p, arg::Real s) {
-        return profileValue(parse<Profile>(p, "profile", profileFromString), arg::real(s, "s"));
+        return profileValue(parse<Profile>(p, "profile", profileFromString), finiteTime(s));
       },
       "profile"_a, "s"_a,
       "alpha(s) of a transition profile, s the normalised time (clamped to [0, 1]).\n\n"
-      "Raises:\n    InvalidInputError: an unknown profile name.");
+      "Raises:\n    InvalidInputError: an unknown profile name, s not finite.");
+  m.def(
+      "profile_derivative",
+      [](Setting p, arg::Real s, arg::Int order) {
+        const long long k = arg::integer(order, "order");
+        if (k < 0 || k > 2) {
+          throw InvalidInput("order must be 0, 1 or 2, got " + std::to_string(k));
+        }
+        return profileDerivative(parse<Profile>(p, "profile", profileFromString), finiteTime(s),
+                                 static_cast<int>(k));
+      },
+      "profile"_a, "s"_a, "order"_a = 1,
+      "d^order alpha / ds^order of a transition profile at s (order 0, 1 or 2; 0 outside\n"
+      "[0, 1], where alpha is constant).\n\n"
+      "Raises:\n    InvalidInputError: an unknown profile name, s not finite, an order other\n"
+      "        than 0, 1, 2.");
   m.def(
       "profile_max_slope",
       [](Setting p) { return profileMaxSlope(parse<Profile>(p, "profile", profileFromString)); },

@@ -2,9 +2,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "smoothstack/errors.hpp"
+#include "smoothstack/profile.hpp"
 #include "smoothstack/stack.hpp"
 
 using namespace smoothstack;
@@ -26,6 +28,31 @@ StackOptions linearOptions(double duration) {
 }
 
 }  // namespace
+
+// The derivatives are those of the values: central differences agree inside (0, 1), and
+// they are 0 outside, where alpha is constant.
+TEST(Profile, DerivativesAreThoseOfTheValues) {
+  for (Profile p : {Profile::Linear, Profile::Smoothstep, Profile::Quintic}) {
+    const double h = 1e-5;
+    for (double s = 0.01; s < 1.0; s += 0.0325) {
+      const double d1 = (profileValue(p, s + h) - profileValue(p, s - h)) / (2 * h);
+      const double d2 = (profileDerivative(p, s + h, 1) - profileDerivative(p, s - h, 1)) / (2 * h);
+      EXPECT_NEAR(profileDerivative(p, s, 1), d1, 1e-8) << toString(p) << " s=" << s;
+      EXPECT_NEAR(profileDerivative(p, s, 2), d2, 1e-6) << toString(p) << " s=" << s;
+      EXPECT_EQ(profileDerivative(p, s, 0), profileValue(p, s));
+      EXPECT_LE(std::abs(profileDerivative(p, s, 1)), profileMaxSlope(p) + 1e-12);
+    }
+    for (double s : {-0.5, 0.0, 1.0, 1.5}) {
+      EXPECT_EQ(profileDerivative(p, s, 1), 0.0);
+      EXPECT_EQ(profileDerivative(p, s, 2), 0.0);
+    }
+    EXPECT_THROW(profileDerivative(p, 0.5, 3), InvalidInput);
+    EXPECT_THROW(profileDerivative(p, 0.5, -1), InvalidInput);
+  }
+  // The quintic is C2: its first two derivatives vanish at both ends.
+  EXPECT_NEAR(profileDerivative(Profile::Quintic, 1e-9, 2), 0.0, 1e-6);
+  EXPECT_NEAR(profileDerivative(Profile::Quintic, 1.0 - 1e-9, 2), 0.0, 1e-6);
+}
 
 TEST(Stack, LinearSwapFollowsEq18OnThePaperExample) {
   const double D = 0.1, dt = 0.01;

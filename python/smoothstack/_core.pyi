@@ -1066,7 +1066,17 @@ def profile_value(profile: str, s: float) -> float:
     alpha(s) of a transition profile, s the normalised time (clamped to [0, 1]).
 
     Raises:
-        InvalidInputError: an unknown profile name.
+        InvalidInputError: an unknown profile name, s not finite.
+    """
+
+def profile_derivative(profile: str, s: float, order: int = 1) -> float:
+    """
+    d^order alpha / ds^order of a transition profile at s (order 0, 1 or 2; 0 outside
+    [0, 1], where alpha is constant).
+
+    Raises:
+        InvalidInputError: an unknown profile name, s not finite, an order other
+            than 0, 1, 2.
     """
 
 def profile_max_slope(profile: str) -> float:

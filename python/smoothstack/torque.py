@@ -78,19 +78,21 @@ def _rpy(rpy: Sequence[float]) -> np.ndarray:
     return pin.rpy.rpyToMatrix(*[float(a) for a in rpy])
 
 
-class _MinimumJerk:
-    """A move of a 3-vector from a to b over [t0, t0 + T]: C2, at rest at both ends."""
+class _ReferenceMove:
+    """A move of a 3-vector from a to b over [t0, t0 + T] along the core's quintic profile.
+
+    The minimum-jerk move: C2, at rest (zero velocity and acceleration) at both ends.
+    """
 
     def __init__(self, a: np.ndarray, b: np.ndarray, t0: float, T: float) -> None:
         self.a, self.b, self.t0, self.T = a, b, t0, max(T, 1e-9)
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        s = min(max((t - self.t0) / self.T, 0.0), 1.0)
-        p = 10 * s**3 - 15 * s**4 + 6 * s**5
-        dp = (30 * s**2 - 60 * s**3 + 30 * s**4) / self.T
-        ddp = (60 * s - 180 * s**2 + 120 * s**3) / self.T**2
+        """Position, velocity and acceleration at t [s] (units of a and b, per s, per s²)."""
+        s = (t - self.t0) / self.T
+        p, dp, ddp = (_core.profile_derivative("quintic", s, k) for k in (0, 1, 2))
         d = self.b - self.a
-        return self.a + p * d, dp * d, ddp * d
+        return self.a + p * d, (dp / self.T) * d, (ddp / self.T**2) * d
 
 
 class TorqueController:
@@ -156,7 +158,7 @@ class TorqueController:
         for task in (self.base, *self.rigid.values(), self.regularisation):
             self.stack.push(task, 0.0)
         self.first_user_level = 1 + len(self.contacts)
-        self.moves: dict[str, _MinimumJerk] = {}
+        self.moves: dict[str, _ReferenceMove] = {}
 
     def _task(self, spec: TorqueTaskSpec, data: Any, q0: np.ndarray) -> Any:
         dyn, model = self.dynamics, self.robot.model
@@ -227,7 +229,7 @@ class TorqueController:
             start = now if self.specs[task].type == "com" else now.translation
             if task in self.moves:  # from where the move under way is
                 start = self.moves[task](t)[0]
-            self.moves[task] = _MinimumJerk(start, start + np.asarray(op.offset), t, op.over)
+            self.moves[task] = _ReferenceMove(start, start + np.asarray(op.offset), t, op.over)
 
     def force_references(self, com: np.ndarray) -> None:
         """Sets each sole's share of the weight as its force reference.

@@ -92,6 +92,25 @@ def test_profiles(profile):
         assert (a[1] - a[0]) / (s[1] - s[0]) < 1e-2
 
 
+@pytest.mark.parametrize("profile", ["linear", "smoothstep", "quintic"])
+def test_profile_derivatives_integrate_back_to_the_profile(profile):
+    # Independent of the closed forms: the trapezoidal integrals of alpha'' and alpha' give
+    # alpha' and alpha back (the reference moves of the torque level use all three).
+    s = np.linspace(0.0, 1.0, 20001)
+    d = {k: np.array([ss._core.profile_derivative(profile, x, k) for x in s]) for k in (0, 1, 2)}
+    ds = s[1] - s[0]
+    for k in (1, 2):
+        integral = np.concatenate([[0.0], np.cumsum((d[k][1:] + d[k][:-1]) / 2 * ds)])
+        start = d[k - 1][1] - integral[1]  # the constant, at the first inner point
+        np.testing.assert_allclose(integral[1:-1] + start, d[k - 1][1:-1], atol=2e-6)
+    np.testing.assert_array_equal(d[0], [ss._core.profile_value(profile, x) for x in s])
+    assert ss._core.profile_derivative(profile, 1.5) == 0.0  # constant outside [0, 1]
+    with pytest.raises(ss.InvalidInputError, match="order"):
+        ss._core.profile_derivative(profile, 0.5, 3)
+    with pytest.raises(ss.InvalidInputError, match="finite"):
+        ss._core.profile_derivative(profile, float("nan"))
+
+
 def test_classic_jumps_where_smooth_does_not():
     dt = 0.002
     schedule = {

@@ -14,6 +14,11 @@ enum class Profile {
 /// alpha(s), clamped to [0, 1] outside [0, 1].
 double profileValue(Profile profile, double s) noexcept;
 
+/// d^order alpha / ds^order at s, order 0 (profileValue), 1 or 2; outside [0, 1] alpha is
+/// constant (0 or 1), so its derivatives are 0 there. Linear's alpha'' is 0 (its alpha' jumps
+/// at the ends, smoothstep's alpha'' does). Throws InvalidInput for another order.
+double profileDerivative(Profile profile, double s, int order);
+
 /// max |d alpha / ds| over [0, 1]: 1, 3/2 and 15/8.
 double profileMaxSlope(Profile profile) noexcept;
 
