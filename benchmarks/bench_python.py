@@ -207,11 +207,30 @@ def cycle_cases(quick: bool) -> tuple[dict[str, Callable[[], object]], Callable[
     assert not stack.busy
     state = {"smoothstack": q0.copy()}
 
-    # The cycle a Python control loop runs: one call (step + integrate, Stack.step_integrate).
+    # The cycle a Python control loop runs: one call (step + integrate, Stack.step_integrate),
+    # into its own arrays (out=: q updated in place, nothing allocated).
+    qdot_out = np.empty(robot.nv)
+
     def smoothstack_cycle() -> None:
-        _, state["smoothstack"] = stack.step_integrate(DT, state["smoothstack"], robot)
+        q = state["smoothstack"]
+        stack.step_integrate(DT, q, robot, out=(qdot_out, q))
 
     cases["smoothstack"] = smoothstack_cycle
+
+    # The same call returning new arrays (qdot, q_next).
+    robot3, tasks3, _ = paper_tasks()  # a stack and robot of their own
+    stack3 = smoothstack.Stack(robot3.nv, damping=DAMPING)
+    for t in tasks3.values():
+        stack3.push(t, duration=0.0)
+    stack3.step(DT, q0)
+    state["smoothstack_new_arrays"] = q0.copy()
+
+    def smoothstack_new_arrays() -> None:
+        _, state["smoothstack_new_arrays"] = stack3.step_integrate(
+            DT, state["smoothstack_new_arrays"], robot3
+        )
+
+    cases["smoothstack_new_arrays"] = smoothstack_new_arrays
 
     # The same cycle as two calls: stack.step(dt, q), then robot.integrate(q, qdot, dt).
     robot2, tasks2, _ = paper_tasks()  # a stack and robot of their own

@@ -70,7 +70,8 @@ def print_report(result: dict) -> None:
             )
             print(head)
             notes = {
-                "smoothstack": "smoothstack Stack.step_integrate (strict)",
+                "smoothstack": "smoothstack Stack.step_integrate, out= (strict)",
+                "smoothstack_new_arrays": "  the same returning new arrays",
                 "smoothstack_two_calls": "  the same as Stack.step + Robot.integrate",
                 "numpy_cascade": "numpy cascade, pinv + projectors (strict)",
                 "pink": "pink, weights 1e4/1e2/1 (not strict)",
@@ -180,7 +181,14 @@ def print_robot(robot: dict, py: dict | None, ir: dict) -> None:
     if "smoothstack" in cyc:
         cpp, pyc = med(rc["cycle"]), med(cyc["smoothstack"])
         print(
-            f"  {'whole cycle (Python: step_integrate)':44s} {cpp:9.2f} {pyc:9.2f} {pyc - cpp:9.2f}"
+            f"  {'whole cycle (Python: step_integrate, out=)':44s} {cpp:9.2f} {pyc:9.2f}"
+            f" {pyc - cpp:9.2f}"
+            f"   (Python / C++ = {pyc / cpp:.2f}x)"
+        )
+    if "smoothstack_new_arrays" in cyc:
+        cpp, pyc = med(rc["cycle"]), med(cyc["smoothstack_new_arrays"])
+        print(
+            f"  {'  returning new arrays':44s} {cpp:9.2f} {pyc:9.2f} {pyc - cpp:9.2f}"
             f"   (Python / C++ = {pyc / cpp:.2f}x)"
         )
     if "smoothstack_two_calls" in cyc:

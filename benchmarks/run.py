@@ -510,18 +510,29 @@ def targets(
             }
         )
     if robot and "smoothstack" in cyc:
-        # Not a target of its own: what a Python loop pays, with Robot.integrate's checks.
+        # Issue 20: the Python cycle (one step_integrate into its own arrays, every argument
+        # checked) within 1.1x the C++ one (Stack::step + Robot::integrateInto).
         cpp = med(robot["cases"]["cycle"])
         rows.append(
             {
-                "target": "Python step_integrate vs C++ step + integrateInto",
+                "target": "Python cycle (step_integrate, out=) <= 1.1x the C++ one",
                 "ratio": med(cyc["smoothstack"]) / cpp,
-                "limit": 1.3,
+                "limit": 1.1,
                 "better": "lower",
                 "numbers": f"{med(cyc['smoothstack']):.1f} us vs {cpp:.1f} us",
-                "info": True,
             }
         )
+        if "smoothstack_new_arrays" in cyc:
+            rows.append(
+                {
+                    "target": "  the same returning new arrays, vs C++",
+                    "ratio": med(cyc["smoothstack_new_arrays"]) / cpp,
+                    "limit": 1.3,
+                    "better": "lower",
+                    "numbers": f"{med(cyc['smoothstack_new_arrays']):.1f} us vs {cpp:.1f} us",
+                    "info": True,
+                }
+            )
     if "smoothstack" in cyc:
         ours = med(cyc["smoothstack"])
         for peer, limit in (("mink", 4.0), ("pink", 6.0)):

@@ -5,6 +5,7 @@
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -197,6 +198,20 @@ VectorArray vectorView(nb::handle h, const std::string& what) {
 }
 
 Eigen::VectorXd vector(nb::handle h, const std::string& what) { return map(vectorView(h, what)); }
+
+NewVector newVector(const Eigen::Ref<const Eigen::VectorXd>& x) {
+  // numpy.empty, looked up once (a reference kept for the life of the process).
+  static PyObject* const empty =
+      nb::object(nb::module_::import_("numpy").attr("empty")).release().ptr();
+  const nb::object n = nb::int_(x.size());
+  PyObject* args[] = {n.ptr()};
+  nb::object out = nb::steal(PyObject_Vectorcall(empty, args, 1, nullptr));
+  if (!out.is_valid()) throw nb::python_error();
+  NewVector view;
+  if (!nb::try_cast(out, view, false)) throw std::runtime_error("numpy.empty: not a float64 array");
+  std::copy(x.data(), x.data() + x.size(), view.data());
+  return view;
+}
 
 Eigen::MatrixXd matrix(nb::handle h, const std::string& what) {
   return nb::cast<Eigen::MatrixXd>(array(h, what, 2));

@@ -112,6 +112,13 @@ Eigen::Matrix<double, N, 1> fixed(nb::handle h, const std::string& what) {
   return v;
 }
 
+// A new numpy float64 array (n,) holding x: numpy.empty, then a copy. About 0.3 us against
+// 0.8 us for returning an Eigen vector, which nanobind exports through numpy.asarray and the
+// buffer protocol (a control loop returns one or two vectors a cycle).
+// Returned as it is: nanobind hands back the numpy object an ndarray was made from.
+using NewVector = nb::ndarray<nb::numpy, double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+NewVector newVector(const Eigen::Ref<const Eigen::VectorXd>& x);
+
 // The values of a 1-D view (no copy); its size is the core's check.
 inline Eigen::Map<const Eigen::VectorXd> map(const VectorArray& a) {
   return {a.data(), static_cast<Eigen::Index>(a.shape(0))};

@@ -221,7 +221,7 @@ void init_robot(nb::module_& m) {
           "integrate",
           [](const Robot& r, arg::Array q, arg::Array v, arg::Real dt) {
             const arg::VectorArray qa = arg::vectorView(q.h, "q"), va = arg::vectorView(v.h, "v");
-            return r.integrate(arg::map(qa), arg::map(va), arg::real(dt, "dt"));
+            return arg::newVector(r.integrate(arg::map(qa), arg::map(va), arg::real(dt, "dt")));
           },
           "q"_a, "v"_a, "dt"_a = 1.0,
           "The configuration q (+) v dt (nq,), a new one, as pin.integrate.\n\n"

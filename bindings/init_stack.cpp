@@ -416,13 +416,16 @@ void init_stack(nb::module_& m) {
           "step",
           [](Stack& s, arg::Real dt, arg::OptionalArray q) {
             const double h = arg::real(dt, "dt");
+            VectorXd qdot;  // copied while the GIL is released, as the step returns
             if (q.h.is_none()) {
               nb::gil_scoped_release r;
-              return VectorXd(s.step(h));
+              qdot = s.step(h);
+            } else {
+              const arg::VectorArray a = arg::vectorView(q.h, "q");
+              nb::gil_scoped_release r;
+              qdot = s.step(h, arg::map(a));
             }
-            const arg::VectorArray a = arg::vectorView(q.h, "q");
-            nb::gil_scoped_release r;
-            return VectorXd(s.step(h, arg::map(a)));
+            return arg::newVector(qdot);
           },
           "dt"_a, "q"_a = nb::none(),
           "Returns qdot (nv,) at the stack's current time, then advances its clock by dt.\n\n"
@@ -439,28 +442,73 @@ void init_stack(nb::module_& m) {
           "not finite; the stack, its clock and its transitions are unchanged.")
       .def(
           "step_integrate",
-          [](Stack& s, arg::Real dt, arg::Array q, arg::RobotObject robot) {
+          [](Stack& s, arg::Real dt, arg::Array q, arg::RobotObject robot, nb::handle out) {
             const double h = arg::real(dt, "dt");
             const arg::VectorArray a = arg::vectorView(q.h, "q");
             const Robot& model = arg::instance<Robot>(robot.h, "robot must be a smoothstack.Robot");
             const Eigen::Map<const VectorXd> qv = arg::map(a);
-            nb::gil_scoped_release r;
-            std::pair<VectorXd, VectorXd> out{VectorXd(), VectorXd(model.nq())};
-            out.first = stepIntegrate(s, model, h, qv, out.second);
-            return out;
+            if (out.is_none()) {
+              VectorXd q_next(model.nq()), qdot;
+              {
+                nb::gil_scoped_release r;
+                qdot = stepIntegrate(s, model, h, qv, q_next);
+              }
+              return nb::make_tuple(arg::newVector(qdot), arg::newVector(q_next));
+            }
+            // out = (qdot, q_next): the caller's arrays, written in place (no new array: the
+            // allocation-free form of a Python control loop). q_next may be q itself.
+            using Out = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+            Out qdot_out, q_out;
+            const bool pair = nb::isinstance<nb::tuple>(out) && nb::len(out) == 2;
+            if (!pair || !nb::try_cast(out[0], qdot_out, false) ||
+                !nb::try_cast(out[1], q_out, false)) {
+              throw InvalidInput(
+                  "out must be a tuple (qdot, q_next) of two writable, C-contiguous float64 "
+                  "numpy arrays of shapes (nv,) and (nq,)");
+            }
+            if (static_cast<Index>(qdot_out.shape(0)) != s.nv() ||
+                static_cast<Index>(q_out.shape(0)) != model.nq()) {
+              throw InvalidInput("out must have shapes (" + std::to_string(s.nv()) + ",) and (" +
+                                 std::to_string(model.nq()) + ",), got (" +
+                                 std::to_string(qdot_out.shape(0)) + ",) and (" +
+                                 std::to_string(q_out.shape(0)) + ",)");
+            }
+            if (qdot_out.data() == q_out.data() || qdot_out.data() == a.data()) {
+              throw InvalidInput("out's qdot must be an array of its own (not q or q_next)");
+            }
+            {
+              nb::gil_scoped_release r;
+              Eigen::Map<VectorXd> q_next(q_out.data(), model.nq());
+              const VectorXd* qdot = nullptr;
+              if (q_out.data() == a.data()) {  // in place: q is read while q_next is written
+                VectorXd next(model.nq());
+                qdot = &stepIntegrate(s, model, h, qv, next);
+                q_next = next;
+              } else {
+                qdot = &stepIntegrate(s, model, h, qv, q_next);
+              }
+              Eigen::Map<VectorXd>(qdot_out.data(), s.nv()) = *qdot;
+            }
+            return nb::borrow<nb::tuple>(out);
           },
-          "dt"_a, "q"_a, "robot"_a,
+          nb::sig("def step_integrate(self, dt: float, q: ArrayLike, robot: Robot, "
+                  "out: tuple[NDArray[numpy.float64], NDArray[numpy.float64]] | None = None) "
+                  "-> tuple[NDArray[numpy.float64], NDArray[numpy.float64]]"),
+          "dt"_a, "q"_a, "robot"_a, "out"_a = nb::none(),
           "One control cycle in one C++ call: step(dt, q), then the next configuration.\n\n"
           "The same as qdot = stack.step(dt, q); q_next = robot.integrate(q, qdot, dt) "
           "(q_next = q (+) qdot dt), with one crossing into C++ instead of two: what a Python "
           "control loop runs, qdot, q = stack.step_integrate(dt, q, robot).\n\n"
           "Args:\n    dt: Control period [s], finite and >= 0.\n"
           "    q: Configuration (nq,) of robot at which the tasks are evaluated.\n"
-          "    robot: The robot whose configuration is integrated (its nv is the stack's).\n\n"
+          "    robot: The robot whose configuration is integrated (its nv is the stack's).\n"
+          "    out: None (new arrays are returned), or a tuple (qdot, q_next) of float64 arrays\n"
+          "        (nv,) and (nq,) that are written and returned: a loop that allocates nothing,\n"
+          "        e.g. stack.step_integrate(dt, q, robot, out=(qdot, q)) updates q in place.\n\n"
           "Returns:\n    (qdot, q_next): qdot (nv,) [rad/s, m/s] and the configuration (nq,) "
-          "after dt.\n\n"
-          "Raises:\n    InvalidInputError: bad dt or q, a robot of another nv, or a task's "
-          "J/ref of the wrong shape or not finite; the stack, its clock and the robots are "
+          "after dt (out itself when given).\n\n"
+          "Raises:\n    InvalidInputError: bad dt, q or out, a robot of another nv, or a task's "
+          "J/ref of the wrong shape or not finite; the stack, its clock, the robots and out are "
           "unchanged.")
       .def(
           "set_bounds",

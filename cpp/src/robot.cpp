@@ -238,6 +238,26 @@ void Robot::initialise(const std::string& reference) {
     for (int k = 0; k < jm.nq(); ++k) qi.push_back(jm.idx_q() + k);
     for (int k = 0; k < jm.nv(); ++k) vi.push_back(jm.idx_v() + k);
   }
+  unit_norm_.clear();
+  unit_norm_fallback_ = false;
+  for (pinocchio::JointIndex j = 1; j < pinocchio::JointIndex(model_.njoints); ++j) {
+    const auto& jm = model_.joints[j];
+    if (jm.nq() == jm.nv()) continue;  // a vector space: nothing to normalise
+    const std::string kind = jm.shortname();
+    const Index i = jm.idx_q();
+    if (kind == "JointModelFreeFlyer") {
+      unit_norm_.emplace_back(i + 3, 4);  // x y z, then the quaternion
+    } else if (kind == "JointModelSpherical") {
+      unit_norm_.emplace_back(i, 4);
+    } else if (kind == "JointModelPlanar") {
+      unit_norm_.emplace_back(i + 2, 2);  // x y, then cos sin
+    } else if (kind.rfind("JointModelRUB", 0) == 0 ||
+               kind == "JointModelRevoluteUnboundedUnaligned") {
+      unit_norm_.emplace_back(i, 2);
+    } else {
+      unit_norm_fallback_ = true;  // e.g. a composite joint: Pinocchio's own check
+    }
+  }
   q_indices_ = Eigen::Map<Eigen::VectorXi>(qi.data(), static_cast<Index>(qi.size()));
   v_indices_ = Eigen::Map<Eigen::VectorXi>(vi.data(), static_cast<Index>(vi.size()));
   // Limits per velocity coordinate; "no limit" in a URDF reads as 0 or a huge value.
@@ -350,7 +370,15 @@ void Robot::validateConfiguration(const Eigen::Ref<const VectorXd>& q, const cha
                        " entries, got " + std::to_string(q.size()));
   }
   if (!q.allFinite()) throw InvalidInput(std::string(what) + " must be finite (got NaN or Inf)");
-  if (model_.nq != model_.nv && !pinocchio::isNormalized(model_, q, quaternion_tolerance_)) {
+  bool normalized = true;
+  for (const auto& [start, size] : unit_norm_) {
+    normalized =
+        normalized && std::abs(q.segment(start, size).norm() - 1.0) < quaternion_tolerance_;
+  }
+  if (unit_norm_fallback_) {
+    normalized = normalized && pinocchio::isNormalized(model_, q, quaternion_tolerance_);
+  }
+  if (!normalized) {
     std::ostringstream tol;
     tol << quaternion_tolerance_;
     throw InvalidInput(std::string(what) +

@@ -2,6 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <random>
+
+#include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/multibody/joint/joint-composite.hpp>
 
 #include "robots.hpp"
 #include "smoothstack/errors.hpp"
@@ -73,6 +77,52 @@ TEST(Robot, UpdateSkipsIdenticalConfigurationsAndCountsRevisions) {
   q2[0] += 1e-3;
   r->update(q2);
   EXPECT_EQ(r->revision(), rev + 1);
+}
+
+// validateConfiguration checks the unit-norm coordinates directly (not through Pinocchio's
+// visitor): the same verdict as pinocchio::isNormalized, joint kind by joint kind, composite
+// joints included (Pinocchio's own check then).
+TEST(Robot, UnitNormCheckIsPinocchios) {
+  for (int with_composite = 0; with_composite < 2; ++with_composite) {
+    pinocchio::Model model;
+    using namespace pinocchio;
+    JointIndex j = model.addJoint(0, JointModelFreeFlyer(), SE3::Identity(), "base");
+    j = model.addJoint(j, JointModelSpherical(), SE3::Random(), "ball");
+    j = model.addJoint(j, JointModelPlanar(), SE3::Random(), "planar");
+    j = model.addJoint(j, JointModelRUBZ(), SE3::Random(), "wheel");
+    j = model.addJoint(j,
+                       JointModelRevoluteUnboundedUnaligned(Eigen::Vector3d(1, 2, 3).normalized()),
+                       SE3::Random(), "axle");
+    j = model.addJoint(j, JointModelRX(), SE3::Random(), "hinge");
+    if (with_composite) {
+      JointModelComposite composite{JointModelRUBX()};
+      composite.addJoint(JointModelRY());
+      j = model.addJoint(j, composite, SE3::Random(), "composite");
+    }
+    for (JointIndex k = 1; k < JointIndex(model.njoints); ++k) {
+      model.appendBodyToJoint(k, Inertia::Random(), SE3::Identity());
+    }
+    const Robot robot(model, "");
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> scale(1.0 - 2e-6, 1.0 + 2e-6);
+    int refused = 0;
+    for (int trial = 0; trial < 400; ++trial) {
+      Eigen::VectorXd q = pinocchio::randomConfiguration(model, -Eigen::VectorXd::Ones(model.nq),
+                                                         Eigen::VectorXd::Ones(model.nq));
+      q *= scale(rng);  // every norm by the same factor: about half off by more than 1e-6
+      const bool expected = pinocchio::isNormalized(model, q, robot.quaternionTolerance());
+      bool accepted = true;
+      try {
+        robot.validateConfiguration(q);
+      } catch (const InvalidInput&) {
+        accepted = false;
+      }
+      EXPECT_EQ(accepted, expected) << "trial " << trial << " composite " << with_composite;
+      refused += accepted ? 0 : 1;
+    }
+    EXPECT_GT(refused, 40);  // both verdicts are exercised
+    EXPECT_LT(refused, 360);
+  }
 }
 
 TEST(Robot, BadConfigurationsThrowAndLeaveTheRobotUnchanged) {

@@ -886,7 +886,7 @@ class Stack:
             InvalidInputError: a bad duration or task.
         """
 
-    def step(self, dt: float, q: ArrayLike | None = None) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+    def step(self, dt: float, q: ArrayLike | None = None) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C', device='cpu')]:
         """
         Returns qdot (nv,) at the stack's current time, then advances its clock by dt.
 
@@ -900,7 +900,7 @@ class Stack:
             InvalidInputError: bad dt or q, or a task's J/ref of the wrong shape or not finite; the stack, its clock and its transitions are unchanged.
         """
 
-    def step_integrate(self, dt: float, q: ArrayLike, robot: Robot) -> tuple[Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]]:
+    def step_integrate(self, dt: float, q: ArrayLike, robot: Robot, out: tuple[NDArray[numpy.float64], NDArray[numpy.float64]] | None = None) -> tuple[NDArray[numpy.float64], NDArray[numpy.float64]]:
         """
         One control cycle in one C++ call: step(dt, q), then the next configuration.
 
@@ -910,12 +910,15 @@ class Stack:
             dt: Control period [s], finite and >= 0.
             q: Configuration (nq,) of robot at which the tasks are evaluated.
             robot: The robot whose configuration is integrated (its nv is the stack's).
+            out: None (new arrays are returned), or a tuple (qdot, q_next) of float64 arrays
+                (nv,) and (nq,) that are written and returned: a loop that allocates nothing,
+                e.g. stack.step_integrate(dt, q, robot, out=(qdot, q)) updates q in place.
 
         Returns:
-            (qdot, q_next): qdot (nv,) [rad/s, m/s] and the configuration (nq,) after dt.
+            (qdot, q_next): qdot (nv,) [rad/s, m/s] and the configuration (nq,) after dt (out itself when given).
 
         Raises:
-            InvalidInputError: bad dt or q, a robot of another nv, or a task's J/ref of the wrong shape or not finite; the stack, its clock and the robots are unchanged.
+            InvalidInputError: bad dt, q or out, a robot of another nv, or a task's J/ref of the wrong shape or not finite; the stack, its clock, the robots and out are unchanged.
         """
 
     def set_bounds(self, lower: ArrayLike, upper: ArrayLike) -> None:
@@ -1266,7 +1269,7 @@ class Robot:
             InvalidInputError: a bad q; the robot is then left unchanged.
         """
 
-    def integrate(self, q: ArrayLike, v: ArrayLike, dt: float = 1.0) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+    def integrate(self, q: ArrayLike, v: ArrayLike, dt: float = 1.0) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C', device='cpu')]:
         """
         The configuration q (+) v dt (nq,), a new one, as pin.integrate.
 

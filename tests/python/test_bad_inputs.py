@@ -299,6 +299,24 @@ for desc, value in {
         return env.rstack.step_integrate(DT, env.robot.q0, v)
 
     row(f"robot stack step_integrate(robot {desc})", bad_robot, RS)
+# out=: the caller's arrays (qdot (nv,), q_next (nq,)), checked before the step.
+for desc, make in {
+    "a list": lambda env: [np.empty(6), np.empty(6)],
+    "one array": lambda env: (np.empty(6),),
+    "wrong qdot size": lambda env: (np.empty(5), np.empty(6)),
+    "wrong q size": lambda env: (np.empty(6), np.empty(7)),
+    "float32": lambda env: (np.empty(6, np.float32), np.empty(6)),
+    "read-only": lambda env: (np.empty(6), np.frombuffer(bytes(48))),
+    "not contiguous": lambda env: (np.empty(12)[::2], np.empty(6)),
+    "qdot is q_next": lambda env: (lambda a: (a, a))(np.empty(6)),
+    "qdot is q": lambda env: (env.qin, np.empty(6)),
+}.items():
+
+    def bad_out(env, make=make):
+        env.qin = env.robot.q0.copy()
+        return env.rstack.step_integrate(DT, env.qin, env.robot, out=make(env))
+
+    row(f"robot stack step_integrate(out {desc})", bad_out, RS)
 
 # LinearTask.
 for value in (None, "", 3, b"x", ["x"]):

@@ -100,7 +100,7 @@ def test_step_integrate_equals_step_then_integrate():
     # Two identical stacks on TALOS, through a swap: one call against the two calls, bit for
     # bit, and the configurations they produce stay the same.
     runs = []
-    for one_call in (True, False):
+    for mode in ("one call", "two calls", "out, in place", "out, new q"):
         robot = ss.Robot.from_example("talos")
         stack = ss.Stack(robot.nv, duration=0.02, damping=1e-2)
         for name, frame in (("rh", "gripper_right_base_link"), ("lh", "gripper_left_base_link")):
@@ -108,20 +108,30 @@ def test_step_integrate_equals_step_then_integrate():
             task.set_target_from_current([0.05, 0.0, 0.05], reference="world")
             stack.push(task, duration=0.0)
         q, out = robot.q0, []
+        buffers = (np.empty(robot.nv), robot.q0.copy())  # out=: written in place
         for k in range(30):
             if k == 5:
                 stack.swap("rh", "lh")
-            if one_call:
+            if mode == "one call":
                 qdot, q = stack.step_integrate(0.002, q, robot)
-            else:
+            elif mode == "two calls":
                 qdot = stack.step(0.002, q)
                 q = robot.integrate(q, qdot, 0.002)
+            elif mode == "out, in place":  # q_next is q itself
+                got = stack.step_integrate(0.002, buffers[1], robot, out=buffers)
+                assert got[0] is buffers[0] and got[1] is buffers[1]
+                qdot, q = buffers[0].copy(), buffers[1].copy()
+            else:
+                qdot_out, q_out = np.empty(robot.nv), np.empty(robot.nq)
+                stack.step_integrate(0.002, q, robot, out=(qdot_out, q_out))
+                qdot, q = qdot_out, q_out
             out.append((qdot, q))
         runs.append(out)
     assert np.abs(runs[0][-1][0]).max() > 1e-3  # the tasks do move the robot
-    for (qd1, q1), (qd2, q2) in zip(*runs, strict=True):
-        np.testing.assert_array_equal(qd1, qd2)
-        np.testing.assert_array_equal(q1, q2)
+    for other in runs[1:]:
+        for (qd1, q1), (qd2, q2) in zip(runs[0], other, strict=True):
+            np.testing.assert_array_equal(qd1, qd2)
+            np.testing.assert_array_equal(q1, q2)
 
 
 def test_errors_inside_a_python_task_are_typed_and_change_nothing():

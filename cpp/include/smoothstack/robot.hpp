@@ -153,6 +153,12 @@ class Robot : public Kinematics {
   std::string name_;
   bool free_flyer_ = false;
   double quaternion_tolerance_ = 1e-6;
+  // The coordinates that must have a unit norm (a free flyer's or spherical joint's
+  // quaternion, a planar or unbounded joint's cos/sin): (first index in q, size). Checked
+  // directly, as pinocchio::isNormalized does, without its visitor over every joint;
+  // unit_norm_fallback_ when a joint of another kind has nq != nv (then Pinocchio's check).
+  std::vector<std::pair<Index, Index>> unit_norm_;
+  bool unit_norm_fallback_ = false;
   std::map<std::string, VectorXd> configurations_;
   VectorXd q0_;
   std::vector<pinocchio::JointIndex> joint_ids_;
