@@ -41,7 +41,9 @@ __all__ = [
     "Operation",
     "Run",
     "MAX_RECORD_BYTES",
+    "TIME_TOLERANCE",
     "annotate_outcome",
+    "apply_operation",
     "record_bytes",
     "run_schedule",
 ]
@@ -53,9 +55,9 @@ STATES = ("absent", *(s.value for s in _core.EntryState))
 #: Largest record a run may allocate (bytes): beyond it a run is refused before it starts.
 MAX_RECORD_BYTES = 4_000_000_000
 
-# Times within this many seconds of a control instant count as due at that instant,
-# so that e.g. 0.5 s at 500 Hz lands on step 250 despite rounding.
-_TIME_TOLERANCE = 1e-9
+#: Times within this many seconds of a control instant count as due at that instant,
+#: so that e.g. 0.5 s at 500 Hz lands on step 250 despite rounding.
+TIME_TOLERANCE = 1e-9
 
 #: What each of :data:`OPERATIONS` needs besides its time, and what it may have: (required,
 #: optional) fields (also the keys of a scenario file's timeline entries).
@@ -471,7 +473,14 @@ def _json_default(obj: Any) -> Any:
     return str(obj)
 
 
-def _apply(stack: Any, op: Operation, tasks: Mapping[str, Any]) -> None:
+def apply_operation(stack: Any, op: Operation, tasks: Mapping[str, Any]) -> None:
+    """Requests one of the stack's operations (``tasks``: name -> task, for names in ``op``).
+
+    Raises:
+        UnknownTaskError: ``op`` names a task to push that is not in ``tasks``; the stack's
+            own errors for a request it refuses.
+    """
+
     def resolve(task: Any) -> Any:
         if isinstance(task, str):
             if task not in tasks:
@@ -640,11 +649,11 @@ def run_schedule(
     i_op, m = 0, n  # m: the steps recorded (fewer if the plant stops)
     for k in range(n):
         t = k * dt
-        while i_op < len(ops) and ops[i_op].time <= t + _TIME_TOLERANCE:
+        while i_op < len(ops) and ops[i_op].time <= t + TIME_TOLERANCE:
             if ops[i_op].op in plant.operations:  # e.g. a torque level's, counted below
                 plant.apply(ops[i_op], t)  # its contacts
             else:
-                _apply(stack, ops[i_op], tasks)
+                apply_operation(stack, ops[i_op], tasks)
             i_op += 1
         if before_step is not None:
             before_step(t)

@@ -133,8 +133,8 @@ def test_names_defined_once():
 
     assert runner.OPERATIONS is OPERATIONS and scenario.OPERATIONS is OPERATIONS
     assert scenario.MODES is MODES
-    assert scenario.schema._TIME_TOLERANCE is runner._TIME_TOLERANCE
-    assert scenario.validation._TIME_TOLERANCE is runner._TIME_TOLERANCE
+    assert scenario.schema.TIME_TOLERANCE is runner.TIME_TOLERANCE
+    assert scenario.validation.TIME_TOLERANCE is runner.TIME_TOLERANCE
     assert runner.STATES == ("absent", *(s.value for s in _core.EntryState))
 
 

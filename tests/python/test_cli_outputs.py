@@ -284,7 +284,7 @@ def _captured_figures(monkeypatch):
     from smoothstack.report import figures
 
     saved = {}
-    original = figures._save
+    original = figures.save_figure
 
     def keep(fig, path):
         saved[Path(path).name] = fig
@@ -298,7 +298,7 @@ def _captured_figures(monkeypatch):
         )
         return original(fig, path)
 
-    monkeypatch.setattr(figures, "_save", keep)
+    monkeypatch.setattr(figures, "save_figure", keep)
     return saved
 
 

@@ -244,7 +244,7 @@ def fig_control(runs: Mapping[str, Run], path: str | Path) -> Path:
         ax.grid(alpha=0.3)
         stack_chart(axes[1, col], run, colors)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def fig_task_velocity(runs: Mapping[str, Run], task: str, path: str | Path) -> Path:
@@ -275,7 +275,7 @@ def fig_task_velocity(runs: Mapping[str, Run], task: str, path: str | Path) -> P
         if v is not None and v.shape[1]:
             ax.legend(fontsize=7, ncol=6, loc="upper right")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def fig_chest(
@@ -336,7 +336,7 @@ def fig_chest(
             ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("time (s)")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def fig_errors(runs: Mapping[str, Run], path: str | Path) -> Path:
@@ -354,7 +354,7 @@ def fig_errors(runs: Mapping[str, Run], path: str | Path) -> Path:
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def fig_limits(runs: Mapping[str, Run], path: str | Path) -> Path:
@@ -392,10 +392,11 @@ def fig_limits(runs: Mapping[str, Run], path: str | Path) -> Path:
         ax.set_ylabel("margin (rad, m)")
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def _save(fig: Any, path: str | Path) -> Path:
+def save_figure(fig: Any, path: str | Path) -> Path:
+    """Writes a figure at the reports' resolution and closes it; returns the path."""
     path = Path(path)
     fig.savefig(path, dpi=_DPI)
     plt.close(fig)

@@ -65,7 +65,7 @@ def write_torque_report(
 
     A figure that fails is left out and named in ``problems`` (and on the page).
     """
-    from .figures import _save, plt
+    from .figures import plt, save_figure
 
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
@@ -91,7 +91,7 @@ def write_torque_report(
             axes[0].legend(**legend)
             axes[-1].set_xlabel("t [s]")
             fig.tight_layout()
-            _save(fig, out / name)
+            save_figure(fig, out / name)
         except Exception as exc:  # noqa: BLE001 - one figure must not stop the report
             problems.append(f"{name}: {type(exc).__name__}: {exc}")
             return

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import _core
-from ..runner import _TIME_TOLERANCE, annotate_outcome, run_schedule
+from ..runner import TIME_TOLERANCE, annotate_outcome, run_schedule
 from .building import is_prismatic
 
 if TYPE_CHECKING:
@@ -125,7 +125,7 @@ def run_scenario(
         op = e.operation(linear.get(e.task) if e.op in ("push", "insert") else None)
         if e.op == "replace" and e.other in linear:
             op = dataclasses.replace(op, other=linear[e.other])
-        if e.t >= length - _TIME_TOLERANCE:
+        if e.t >= length - TIME_TOLERANCE:
             skipped.append(e.operation().as_dict())
         else:
             schedule.append(op)

@@ -24,7 +24,7 @@ import numpy as np
 from .. import _core
 from ..exceptions import InvalidInputError
 from ..extras import require
-from ..runner import _TIME_TOLERANCE, OPERATION_FIELDS, Operation
+from ..runner import OPERATION_FIELDS, TIME_TOLERANCE, Operation
 from ..stack import DEFAULTS, OPERATIONS
 from .problems import Checker, FieldPath, Key, Problem, describe, scenario_error, suggest
 from .task_schema import (
@@ -247,13 +247,13 @@ def check_timeline(
         t = ck.number(value, tpath, minimum=0.0, unit="s", what="a time")
         if t is None:
             return None
-        if latest is not None and t < latest - _TIME_TOLERANCE:
+        if latest is not None and t < latest - TIME_TOLERANCE:
             ck.add(
                 tpath,
                 f"times out of order: t = {t:g} s comes after t = {latest:g} s "
                 "(list the operations in time order)",
             )
-        elif duration is not None and t >= duration - _TIME_TOLERANCE:
+        elif duration is not None and t >= duration - TIME_TOLERANCE:
             ck.add(
                 tpath,
                 f"t = {t:g} s is beyond the duration ({duration:g} s): expected 0 <= t < duration",

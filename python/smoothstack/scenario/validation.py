@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import _core
 from ..exceptions import DuplicateTaskError, InvalidInputError, UnknownTaskError
-from ..runner import _TIME_TOLERANCE, MAX_RECORD_BYTES, _apply, record_bytes
+from ..runner import MAX_RECORD_BYTES, TIME_TOLERANCE, apply_operation, record_bytes
 from .problems import Checker, FieldPath, suggest
 from .schema import TimelineEntry
 
@@ -76,7 +76,7 @@ def replay_timeline(
             t = k * dt
             if not stack.busy:
                 culprit = None
-            while i < len(timeline) and timeline[i].t <= t + _TIME_TOLERANCE:
+            while i < len(timeline) and timeline[i].t <= t + TIME_TOLERANCE:
                 if _request(ck, stack, timeline[i], tasks, gone) and culprit is None:
                     culprit = timeline[i]
                 i += 1
@@ -113,7 +113,7 @@ def _request(
         return False
     order = stack.order
     try:
-        _apply(stack, e.operation(), tasks)
+        apply_operation(stack, e.operation(), tasks)
     except InvalidInputError as exc:
         key = _refused_field(e, exc, order)
         name = getattr(e, key) if isinstance(exc, UnknownTaskError) else None
