@@ -21,7 +21,6 @@ import contextlib
 import json
 import shutil
 import sys
-import time
 import traceback
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -213,15 +212,15 @@ def _snapshot(outdir: Path) -> dict[str, int]:
     return {p.name: p.stat().st_mtime_ns for p in outdir.iterdir() if p.is_file()}
 
 
-def _track(runs: Mapping[str, Any], scenario: Any, quiet: bool) -> dict[str, Any]:
-    from .tracking import track
+def _track(runs: Mapping[str, Any], quiet: bool) -> dict[str, Any]:
+    """The servoed tracking each run simulated in its loop (``--tracking``: a TrackingPlant)."""
+    from .tracking import Tracking
 
     out = {}
     for label, run in runs.items():
-        start = time.perf_counter()
-        out[label] = track(run, robot_model=scenario.robot.model)
+        out[label] = Tracking.from_run(run)
         if not quiet:
-            sys.stderr.write(f"  {label:>10s} tracking {time.perf_counter() - start:5.1f} s\n")
+            sys.stderr.write(f"  {label:>10s} tracking {out[label].wall_time:5.1f} s\n")
     return out
 
 
@@ -472,6 +471,7 @@ def _run_and_report(
     Prints the metrics table (if ``table``) and the report's path; returns the exit code.
     """
     from .scenario import run_scenario
+    from .tracking import ServoConfig
 
     _check_options(scenario, args)
     outdir = Path(args.outdir or Path("reports") / f"{scenario.path.stem}-{suffix}")
@@ -490,9 +490,10 @@ def _run_and_report(
                     duration=args.duration,
                     label=label,
                     settings=settings,
+                    servo=ServoConfig() if args.tracking else None,
                 )
             _warn_unfinished(label, runs[label])
-        tracks = _track(runs, scenario, args.quiet) if args.tracking else None
+        tracks = _track(runs, args.quiet) if args.tracking else None
         text = _metrics_table(runs) if table else None
         replay = not args.no_replay
         return _write_outputs(outdir, scenario, runs, tracks, replay, title, failures), text

@@ -9,6 +9,8 @@ The runner's loop is the same for every formulation; the plant is what differs:
 
 * :class:`KinematicPlant` (the velocity formulation): ``u = q̇ = stack.step(dt, q)``,
   integrated on the configuration manifold, ``q ← q ⊕ q̇ dt``.
+* :class:`TrackingPlant`: the same, with the joints' PD servos tracking the integrated q on
+  the fixed-base robot, in the loop (the paper's Section VI-B).
 * :class:`TorquePlant` (the torque formulation): ``u = x = (v̇, f)`` of a
   :class:`smoothstack.torque.TorqueController` at the measured state, ``τ = T x + t``
   applied to a simulator (:class:`smoothstack.physics.TorqueSimulation`) for a whole number
@@ -25,6 +27,7 @@ applies itself; the runner requests the others from the stack), ``signals``
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -36,7 +39,7 @@ from .stack import OPERATIONS
 #: and the contacts), contact changes and reference motions (:meth:`TorqueController.apply`).
 TORQUE_OPERATIONS = ("push", "insert", "remove", "swap", "release", "make", "target")
 
-__all__ = ["KinematicPlant", "TorquePlant", "FALL_DROP", "TORQUE_OPERATIONS"]
+__all__ = ["KinematicPlant", "TrackingPlant", "TorquePlant", "FALL_DROP", "TORQUE_OPERATIONS"]
 
 #: A torque run counts as a fall when the base drops this much below its initial height [m].
 FALL_DROP = 0.15
@@ -79,6 +82,61 @@ class KinematicPlant:
     def outcome(self) -> dict[str, Any]:
         """Nothing to add to the run's meta."""
         return {}
+
+
+class TrackingPlant(KinematicPlant):
+    """The paper's Section VI-B in the loop: the joints' PD servos track the integrated q.
+
+    The reference q* is the integrated q; the robot is fixed-base (its root locked at q0).
+    The kinematic plant, plus one servo period of
+    :class:`smoothstack.tracking.ServoSimulation` per control step towards the joint part of
+    the new q (the servo rate is the control rate). It records the servo's state before the
+    period (``servo_q`` [rad], ``servo_v`` [rad/s]), the torques it commanded over it
+    (``servo_tau`` [N·m]) and which were clipped (``servo_saturated``, 0 or 1): the same
+    numbers as :func:`smoothstack.tracking.track` of the run afterwards (the last step's
+    torques aside: that replay holds the last reference).
+
+    Args:
+        robot: A :class:`smoothstack.robot.Robot` (its ``model``, root first).
+        q0: The initial configuration (nq,).
+        rate: The control rate [Hz].
+        config: A :class:`smoothstack.tracking.ServoConfig` (None: its defaults).
+    """
+
+    def __init__(self, robot: Any, q0: np.ndarray, rate: float, config: Any = None) -> None:
+        from .tracking import ServoConfig, ServoSimulation
+
+        super().__init__(robot, q0)
+        self.servo = ServoSimulation(robot.model, self.q, rate, config or ServoConfig())
+        n = len(self.servo.joint_names)
+        self.signals = {f"servo_{k}": n for k in ("q", "v", "tau", "saturated")}
+        self._row: dict[str, Any] = {}
+        self.wall_time = 0.0  # in the servo simulation [s]
+
+    def advance(self, u: np.ndarray, dt: float) -> bool:
+        """Integrates q̇, then one servo period towards the new reference; always goes on."""
+        self._row = {"servo_q": self.servo.q.copy(), "servo_v": self.servo.v.copy()}
+        super().advance(u, dt)
+        start = time.perf_counter()
+        tau, clipped = self.servo.step(self.q[self.servo.indices])
+        self.wall_time += time.perf_counter() - start
+        self._row |= {"servo_tau": tau, "servo_saturated": clipped}
+        return True
+
+    def record(self) -> dict[str, Any]:
+        """The servo's state before this step's period, its torques and clipped joints."""
+        return self._row
+
+    def outcome(self) -> dict[str, Any]:
+        """The servo's settings and joints (``Run.meta["servo"]``)."""
+        import dataclasses
+
+        return {
+            "servo": dataclasses.asdict(self.servo.config),
+            "servo_joints": self.servo.joint_names,
+            "servo_indices": [int(i) for i in self.servo.indices],
+            "servo_wall_time": self.wall_time,
+        }
 
 
 class TorquePlant:

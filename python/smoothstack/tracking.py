@@ -40,7 +40,15 @@ import pinocchio as pin
 from .exceptions import InvalidInputError, NumericalError
 from .runner import Run
 
-__all__ = ["ServoConfig", "Tracking", "fixed_base_model", "track", "high_pass", "residual"]
+__all__ = [
+    "ServoConfig",
+    "ServoSimulation",
+    "Tracking",
+    "fixed_base_model",
+    "track",
+    "high_pass",
+    "residual",
+]
 
 
 @dataclass(frozen=True)
@@ -124,6 +132,32 @@ class Tracking:
         See :func:`residual` (rad).
         """
         return residual(self.t, self.error[:, self.index(joint)], start, window, cutoff_window)
+
+    @classmethod
+    def from_run(cls, run: Run) -> Tracking:
+        """The tracking a run recorded in the loop (``run_schedule`` with a TrackingPlant).
+
+        Raises:
+            InvalidInputError: The run has no servo signals.
+        """
+        if "servo_q" not in run.signals:
+            raise InvalidInputError("the run has no servo signals (run it with a TrackingPlant)")
+        nv = run.signals["servo_q"].shape[1]
+        idx = np.asarray(run.meta.get("servo_indices", range(run.q.shape[1] - nv, run.q.shape[1])))
+        qdot_ref = run.qdot[:, run.v_indices] if run.v_indices.size else run.qdot[:, -nv:]
+        return cls(  # as track(run) gives it: q_ref the run's q (the servo aimed one step ahead)
+            t=run.t.copy(),
+            joint_names=list(run.meta.get("servo_joints") or run.joint_names),
+            q_ref=run.q[:, idx],
+            qdot_ref=qdot_ref,
+            q=run.signals["servo_q"],
+            qdot=run.signals["servo_v"],
+            tau=run.signals["servo_tau"],
+            saturated=run.signals["servo_saturated"].astype(bool),
+            config=dict(run.meta.get("servo") or {}),
+            label=str(run.meta.get("label", run.meta.get("mode", ""))),
+            wall_time=float(run.meta.get("servo_wall_time", 0.0)),
+        )
 
     def save_npz(self, path: str | Path) -> Path:
         """Write the tracking to a compressed ``.npz`` file."""
@@ -212,6 +246,93 @@ def _gains(model: pin.Model, q: np.ndarray, cfg: ServoConfig) -> tuple[np.ndarra
     return b, kp, kd, ws**2 * m_diag, 2.0 * cfg.spring_damping * ws * m_diag
 
 
+class ServoSimulation:
+    """The fixed-base robot under its joints' PD servos, stepped one servo period at a time.
+
+    The one servo model of the package: :func:`track` drives it with a recorded run's
+    reference, :class:`smoothstack.plants.TrackingPlant` with the stack's, step by step.
+
+    Args:
+        robot_model: The full model (its root, e.g. a free flyer, is locked at ``q0``).
+        q0: The initial full configuration (nq,): the first reference, at whose static
+            equilibrium under gravity the simulation starts.
+        rate: Servo rate [Hz].
+        config: Simulation parameters (its ``rate`` is not read: ``rate`` is).
+
+    Raises:
+        InvalidInputError: A model with a joint whose nq != nv (a continuous joint).
+    """
+
+    def __init__(self, robot_model: pin.Model, q0: np.ndarray, rate: float, config: ServoConfig):
+        cfg = self.config = config
+        model, self.indices = fixed_base_model(robot_model, q0)
+        if not cfg.gravity:
+            model.gravity = pin.Motion.Zero()
+        if model.nq != model.nv:
+            raise InvalidInputError(
+                "the servo simulation supports joints with nq == nv only (no continuous joint)"
+            )
+        self.model = model
+        self.joint_names = [str(n) for n in list(model.names)[1:]]
+        self.substeps = max(1, int(np.ceil(cfg.physics_rate / rate)))
+        self.h = 1.0 / (rate * self.substeps)
+        q_ref0 = np.asarray(q0, dtype=np.float64)[self.indices]
+        self.b, self.kp, self.kd, self.ks, self.ds = _gains(model, q_ref0, cfg)
+        lim = np.asarray(model.effortLimit, dtype=np.float64).copy()
+        lim[~np.isfinite(lim) | (lim <= 0)] = np.inf
+        self.limit = lim
+        self.data = model.createData()
+        if not cfg.elastic:
+            # Rigid drive: the motor inertia adds to the link's (on top of the model's own).
+            model.armature = np.asarray(model.armature, dtype=np.float64) + self.b
+        # Static equilibrium at the first reference: Kp (q* − θ) = g(q), θ − q = g(q) / K_s.
+        compliance = 1.0 / self.kp + (1.0 / self.ks if cfg.elastic else 0.0)
+        q = q_ref0.copy()
+        for _ in range(50):
+            grav = pin.computeGeneralizedGravity(model, self.data, q)
+            q_new = q_ref0 - grav * compliance
+            if np.max(np.abs(q_new - q)) < 1e-13:
+                break
+            q = q_new
+        grav = pin.computeGeneralizedGravity(model, self.data, q)
+        self.q = q
+        self.theta = q + grav / self.ks if cfg.elastic else q.copy()
+        self.v = np.zeros(model.nv)
+        self.theta_dot = np.zeros(model.nv)
+        self.time = 0.0
+
+    def step(self, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One servo period towards the joint reference ``target`` [rad] (n,).
+
+        Returns:
+            The torques commanded over it (after clipping) [N·m] and which were clipped.
+
+        Raises:
+            NumericalError: The simulation diverged (gains too high for the substeps).
+        """
+        cfg, model, data, h = self.config, self.model, self.data, self.h
+        q, v = self.q, self.v
+        if cfg.elastic:
+            raw = self.kp * (target - self.theta) - self.kd * self.theta_dot
+        else:
+            raw = self.kp * (target - q) - self.kd * v
+        tau = np.clip(raw, -self.limit, self.limit) if cfg.clip else raw
+        for _ in range(self.substeps):
+            if cfg.elastic:
+                spring = self.ks * (self.theta - q) + self.ds * (self.theta_dot - v)
+                a = pin.aba(model, data, q, v, spring)
+                self.theta_dot += h * (tau - spring) / self.b
+                self.theta += h * self.theta_dot
+            else:
+                a = pin.aba(model, data, q, v, tau)
+            v += h * a
+            q += h * v
+        if not np.all(np.isfinite(q)):
+            raise NumericalError(f"the servo simulation diverged at t = {self.time:.3f} s")
+        self.time += h * self.substeps
+        return tau, tau != raw
+
+
 def track(
     run: Run,
     config: ServoConfig | None = None,
@@ -241,16 +362,11 @@ def track(
         import example_robot_data
 
         robot_model = example_robot_data.load(str(run.meta.get("robot", "talos"))).model
-    model, idx = fixed_base_model(robot_model, run.q[0])
-    if not cfg.gravity:
-        model.gravity = pin.Motion.Zero()
-    if model.nq != model.nv:
-        raise InvalidInputError("track() supports joints with nq == nv only (no continuous joint)")
-    q_ref = run.q[:, idx]
-    qdot_ref = run.qdot[:, run.v_indices] if run.v_indices.size else run.qdot[:, -model.nv :]
-    names = [str(n) for n in list(model.names)[1:]]
-
     rate = float(cfg.rate or run.rate)
+    sim = ServoSimulation(robot_model, run.q[0], rate, cfg)
+    idx = sim.indices
+    q_ref = run.q[:, idx]
+    qdot_ref = run.qdot[:, run.v_indices] if run.v_indices.size else run.qdot[:, -sim.model.nv :]
     if abs(rate - run.rate) > 1e-9:
         # Resample the reference (zero-order hold) to the servo instants.
         n = int(round(run.t[-1] * rate)) + 1
@@ -260,64 +376,21 @@ def track(
     else:
         t = run.t.copy()
     n = t.size
-    sub = max(1, int(np.ceil(cfg.physics_rate / rate)))
-    h = 1.0 / (rate * sub)
-
-    b, kp, kd, ks, ds = _gains(model, q_ref[0], cfg)
-    lim = np.asarray(model.effortLimit, dtype=np.float64).copy()
-    lim[~np.isfinite(lim) | (lim <= 0)] = np.inf
-    data = model.createData()
-    if not cfg.elastic:
-        # Rigid drive: the motor inertia adds to the link's (on top of the model's own).
-        model.armature = np.asarray(model.armature, dtype=np.float64) + b
-
-    # Static equilibrium at the first reference: Kp (q* − θ) = g(q), θ − q = g(q) / K_s.
-    compliance = 1.0 / kp + (1.0 / ks if cfg.elastic else 0.0)
-    q = q_ref[0].copy()
-    for _ in range(50):
-        grav = pin.computeGeneralizedGravity(model, data, q)
-        q_new = q_ref[0] - grav * compliance
-        if np.max(np.abs(q_new - q)) < 1e-13:
-            break
-        q = q_new
-    grav = pin.computeGeneralizedGravity(model, data, q)
-    theta = q + grav / ks if cfg.elastic else q.copy()
-    v = np.zeros(model.nv)
-    theta_dot = np.zeros(model.nv)
-
-    q_log = np.empty((n, model.nv))
-    v_log = np.empty((n, model.nv))
-    tau_log = np.empty((n, model.nv))
-    sat_log = np.zeros((n, model.nv), dtype=bool)
+    nv = sim.model.nv
+    q_log = np.empty((n, nv))
+    v_log = np.empty((n, nv))
+    tau_log = np.empty((n, nv))
+    sat_log = np.zeros((n, nv), dtype=bool)
     start = time.perf_counter()
     for k in range(n):
-        q_log[k] = q
-        v_log[k] = v
+        q_log[k] = sim.q
+        v_log[k] = sim.v
         # The servo targets the reference of the next instant (the integrated q̇_k).
-        target = q_ref[min(k + 1, n - 1)]
-        if cfg.elastic:
-            raw = kp * (target - theta) - kd * theta_dot
-        else:
-            raw = kp * (target - q) - kd * v
-        tau = np.clip(raw, -lim, lim) if cfg.clip else raw
-        tau_log[k] = tau
-        sat_log[k] = tau != raw
-        for _ in range(sub):
-            if cfg.elastic:
-                spring = ks * (theta - q) + ds * (theta_dot - v)
-                a = pin.aba(model, data, q, v, spring)
-                theta_dot += h * (tau - spring) / b
-                theta += h * theta_dot
-            else:
-                a = pin.aba(model, data, q, v, tau)
-            v += h * a
-            q += h * v
-        if not np.all(np.isfinite(q)):
-            raise NumericalError(f"the servo simulation diverged at t = {t[k]:.3f} s")
+        tau_log[k], sat_log[k] = sim.step(q_ref[min(k + 1, n - 1)])
     wall = time.perf_counter() - start
     return Tracking(
         t=t,
-        joint_names=names,
+        joint_names=sim.joint_names,
         q_ref=q_ref,
         qdot_ref=qdot_ref,
         q=q_log,

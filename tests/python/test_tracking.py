@@ -85,3 +85,28 @@ def test_model_is_untouched(runs):
     track(runs["smooth"], robot_model=model, physics_rate=1000.0, elastic=False)
     np.testing.assert_array_equal(model.armature, armature)
     assert model.gravity == pin.Motion(np.array([0, 0, -9.81, 0, 0, 0]))
+
+
+def test_the_tracking_plant_in_the_loop_is_the_replay_of_the_run():
+    # One servo model (ServoSimulation), two drivers: in the loop (TrackingPlant, through
+    # run_scenario(servo=...)) and afterwards (track(run)): the same servo trajectory.
+    from paper_runs import PAPER
+
+    from smoothstack.scenario import load_scenario, run_scenario
+    from smoothstack.tracking import Tracking
+
+    scenario = load_scenario(PAPER)
+    for elastic in (True, False):
+        cfg = ServoConfig(elastic=elastic)
+        run = run_scenario(scenario, "classic", duration=0.8, servo=cfg)
+        plain = run_scenario(scenario, "classic", duration=0.8)
+        np.testing.assert_array_equal(run.qdot, plain.qdot)  # the servo does not feed back
+        looped, replayed = Tracking.from_run(run), track(plain, cfg)
+        assert looped.joint_names == replayed.joint_names
+        for field in ("q", "qdot", "q_ref", "qdot_ref"):
+            np.testing.assert_array_equal(getattr(looped, field), getattr(replayed, field))
+        # The last step's torques differ: the replay holds the last reference, the loop has
+        # the next one.
+        np.testing.assert_array_equal(looped.tau[:-1], replayed.tau[:-1])
+        assert np.abs(looped.error).max() > 1e-4  # the servos do lag: the check is not empty
+        assert looped.residual_vibration(JOINT, 0.5) == replayed.residual_vibration(JOINT, 0.5)

@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import _core
+from ..exceptions import InvalidInputError
+from ..plants import TrackingPlant
 from ..runner import TIME_TOLERANCE, annotate_outcome, run_schedule
 from .building import is_prismatic
 
@@ -79,6 +81,7 @@ def run_scenario(
     duration: float | None = None,
     label: str | None = None,
     settings: Mapping[str, Any] | None = None,
+    servo: Any = None,
     **overrides: Any,
 ) -> Any:
     """Run a scenario with :func:`~smoothstack.runner.run_schedule` (robot-free: a PointRobot).
@@ -97,6 +100,9 @@ def run_scenario(
         settings: Stack settings replacing the file's (see :meth:`Scenario.build`), by
             name: the transitions' ``duration`` is given here, the keyword ``duration``
             being the run's length.
+        servo: A :class:`smoothstack.tracking.ServoConfig`: the joints' PD servos track the
+            run's q in the loop (:class:`smoothstack.plants.TrackingPlant`, a robot with
+            joints of nq == nv beside its root; ``Tracking.from_run`` reads them back).
         **overrides: More stack settings, as keywords.
 
     Returns:
@@ -111,6 +117,8 @@ def run_scenario(
     if scenario.formulation == "torque":  # the same runner, with the torque plant
         from .torque import run_torque_scenario
 
+        if servo is not None:
+            raise InvalidInputError("servo: a torque scenario's robot is already simulated")
         return run_torque_scenario(
             scenario, mode, progress, rate=rate, duration=duration, label=label, settings=overrides
         )
@@ -148,6 +156,11 @@ def run_scenario(
         if scenario.report.get(key):
             meta[meta_key] = scenario.report[key]
     runner_robot = robot if robot is not None else PointRobot(scenario.nv, scenario.variables, q0)
+    plant = None
+    if servo is not None:
+        if robot is None:
+            raise InvalidInputError("servo: the tracking needs a robot; this scenario has none")
+        plant = TrackingPlant(robot, q0, rate_hz, servo)
     run = run_schedule(
         runner_robot,
         stack,
@@ -159,6 +172,7 @@ def run_scenario(
         progress=progress,
         meta=meta,
         before_step=before_step,
+        plant=plant,
     )
     run = annotate_outcome(run, stack)
     if stack.busy:
