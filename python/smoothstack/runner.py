@@ -558,7 +558,8 @@ def run_schedule(
             the given order (a stable sort by time).
         rate: Control rate (Hz), ``> 0``.
         duration: Length of the run (s); ``N = round(duration * rate)`` steps.
-        q0: Initial configuration, shape ``(nq,)``; defaults to ``robot.q0``.
+        q0: Initial configuration, shape ``(nq,)``; defaults to ``robot.q0`` (not with
+            ``plant``, which starts from its own state).
         progress: Called as ``progress(k, N)`` after each step.
         meta: Extra JSON-serialisable description stored in :attr:`Run.meta`.
         before_step: Called as ``before_step(t)`` before each step, after the operations due
@@ -588,6 +589,8 @@ def run_schedule(
     n = max(1, int(round(duration * rate)))
     from .plants import KinematicPlant
 
+    if plant is not None and q0 is not None:
+        raise InvalidInputError("q0 and plant: the plant starts from its own state; give one")
     if plant is None:
         q = np.array(robot.q0 if q0 is None else q0, dtype=np.float64, copy=True)
         if q.shape != (robot.nq,):

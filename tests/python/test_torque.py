@@ -515,3 +515,9 @@ def test_a_kinematic_run_refuses_the_torque_operations():
     assert stack.time == 0.0  # refused before anything ran
     with pytest.raises(InvalidInputError, match="offset"):
         Operation(0.0, "target", task="com", offset=(0.0, float("nan"), 0.0))
+    from smoothstack.plants import KinematicPlant
+
+    plant = KinematicPlant(robot, np.zeros(2))
+    with pytest.raises(InvalidInputError, match="q0 and plant"):  # not accepted and ignored
+        run_schedule(robot, stack, {}, [], rate=100.0, duration=0.1, q0=np.ones(2), plant=plant)
+    assert stack.time == 0.0

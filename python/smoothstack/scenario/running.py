@@ -168,7 +168,7 @@ def run_scenario(
         schedule,
         rate=rate_hz,
         duration=length,
-        q0=q0,
+        q0=q0 if plant is None else None,  # (a plant starts from its own state)
         progress=progress,
         meta=meta,
         before_step=before_step,
