@@ -195,16 +195,21 @@ def cycle_cases(quick: bool) -> tuple[dict[str, Callable[[], object]], Callable[
     cases: dict[str, Callable[[], object]] = {}
     resets: list[Callable[[], None]] = []
 
-    # smoothstack: the paper's stack, every task active (outside transitions).
-    robot, tasks, q0 = paper_tasks()
+    def paper_stack() -> tuple[object, dict, np.ndarray, smoothstack.Stack]:
+        """A robot of its own and the paper's stack on it, every task active (outside
+        transitions): each smoothstack case keeps its own trajectory."""
+        robot, tasks, q0 = paper_tasks()
+        stack = smoothstack.Stack(robot.nv, damping=DAMPING)
+        for t in tasks.values():
+            stack.push(t, duration=0.0)
+        stack.step(DT, q0)
+        assert not stack.busy
+        return robot, tasks, q0, stack
+
+    robot, tasks, q0, stack = paper_stack()
     targets = {name: t.target for name, t in tasks.items()}
     frames = {name: t.frame for name, t in tasks.items()}
     gains = {name: t.gain for name, t in tasks.items()}
-    stack = smoothstack.Stack(robot.nv, damping=DAMPING)
-    for t in tasks.values():
-        stack.push(t, duration=0.0)
-    stack.step(DT, q0)
-    assert not stack.busy
     state = {"smoothstack": q0.copy()}
 
     # The cycle a Python control loop runs: one call (step + integrate, Stack.step_integrate),
@@ -218,11 +223,7 @@ def cycle_cases(quick: bool) -> tuple[dict[str, Callable[[], object]], Callable[
     cases["smoothstack"] = smoothstack_cycle
 
     # The same call returning new arrays (qdot, q_next).
-    robot3, tasks3, _ = paper_tasks()  # a stack and robot of their own
-    stack3 = smoothstack.Stack(robot3.nv, damping=DAMPING)
-    for t in tasks3.values():
-        stack3.push(t, duration=0.0)
-    stack3.step(DT, q0)
+    robot3, _, _, stack3 = paper_stack()
     state["smoothstack_new_arrays"] = q0.copy()
 
     def smoothstack_new_arrays() -> None:
@@ -233,11 +234,7 @@ def cycle_cases(quick: bool) -> tuple[dict[str, Callable[[], object]], Callable[
     cases["smoothstack_new_arrays"] = smoothstack_new_arrays
 
     # The same cycle as two calls: stack.step(dt, q), then robot.integrate(q, qdot, dt).
-    robot2, tasks2, _ = paper_tasks()  # a stack and robot of their own
-    stack2 = smoothstack.Stack(robot2.nv, damping=DAMPING)
-    for t in tasks2.values():
-        stack2.push(t, duration=0.0)
-    stack2.step(DT, q0)
+    robot2, _, _, stack2 = paper_stack()
     state["smoothstack_two_calls"] = q0.copy()
 
     def smoothstack_two_calls() -> None:

@@ -478,16 +478,10 @@ void init_stack(nb::module_& m) {
             }
             {
               nb::gil_scoped_release r;
+              // q_next may be q itself: Robot::integrateInto handles the aliasing.
               Eigen::Map<VectorXd> q_next(q_out.data(), model.nq());
-              const VectorXd* qdot = nullptr;
-              if (q_out.data() == a.data()) {  // in place: q is read while q_next is written
-                VectorXd next(model.nq());
-                qdot = &stepIntegrate(s, model, h, qv, next);
-                q_next = next;
-              } else {
-                qdot = &stepIntegrate(s, model, h, qv, q_next);
-              }
-              Eigen::Map<VectorXd>(qdot_out.data(), s.nv()) = *qdot;
+              Eigen::Map<VectorXd>(qdot_out.data(), s.nv()) =
+                  stepIntegrate(s, model, h, qv, q_next);
             }
             return nb::borrow<nb::tuple>(out);
           },

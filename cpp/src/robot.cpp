@@ -439,7 +439,13 @@ void Robot::integrateInto(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<
   if (!std::isfinite(dt)) throw InvalidInput("dt must be finite");
   if (out.size() != model_.nq) throw InvalidInput("out must have nq entries");
   vdt_ = v * dt;
-  pinocchio::integrate(model_, q, vdt_, out);
+  if (out.data() == q.data()) {  // in place: Pinocchio reads q while it writes out
+    qnext_.resize(model_.nq);    // (allocates at the first in-place call only)
+    pinocchio::integrate(model_, q, vdt_, qnext_);
+    out = qnext_;
+  } else {
+    pinocchio::integrate(model_, q, vdt_, out);
+  }
   if (model_.nq != model_.nv) pinocchio::normalize(model_, out);
 }
 

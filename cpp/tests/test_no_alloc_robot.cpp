@@ -45,6 +45,11 @@ TEST(NoAlloc, TalosRobotStepWithFourFrameTasks) {
   stack.step(dt, q);  // starts the removal (logs events: allowed to allocate)
   EXPECT_EQ(steps(10), 0) << "during a swap / deactivation: " << firstAllocationSite();
   EXPECT_GE(robot->revision(), 25u);  // the kinematics really were recomputed
+  // In place (out is q), once the first such call has sized the workspace.
+  robot->integrateInto(q, stack.step(dt, q), dt, q);
+  NoAlloc guard;
+  for (int k = 0; k < 10; ++k) robot->integrateInto(q, stack.step(dt, q), dt, q);
+  EXPECT_EQ(guard.count(), 0) << "integrateInto in place: " << firstAllocationSite();
 }
 
 TEST(NoAlloc, PostureAndComTasksStep) {

@@ -125,6 +125,22 @@ TEST(Robot, UnitNormCheckIsPinocchios) {
   }
 }
 
+// integrateInto with out = q gives what it gives into another vector (free flyer included).
+TEST(Robot, IntegrateIntoInPlaceEqualsIntoAnotherVector) {
+  auto robot = test::talos();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::VectorXd q = robot->q0();
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::VectorXd v(robot->nv());
+    for (Eigen::Index i = 0; i < v.size(); ++i) v[i] = u(rng);
+    Eigen::VectorXd other(robot->nq());
+    robot->integrateInto(q, v, 0.01, other);
+    robot->integrateInto(q, v, 0.01, q);
+    EXPECT_EQ(q, other) << "trial " << trial;
+  }
+}
+
 TEST(Robot, BadConfigurationsThrowAndLeaveTheRobotUnchanged) {
   auto r = talos();
   r->update(r->q0());

@@ -27,6 +27,7 @@ applies itself; the runner requests the others from the stack), ``signals``
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -129,8 +130,6 @@ class TrackingPlant(KinematicPlant):
 
     def outcome(self) -> dict[str, Any]:
         """The servo's settings and joints (``Run.meta["servo"]``)."""
-        import dataclasses
-
         return {
             "servo": dataclasses.asdict(self.servo.config),
             "servo_joints": self.servo.joint_names,

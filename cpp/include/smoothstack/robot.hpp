@@ -118,7 +118,8 @@ class Robot : public Kinematics {
   /// q (+) v dt; q validated, v finite (nv). Normalised result.
   VectorXd integrate(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v,
                      double dt = 1.0) const;
-  /// The same into a preallocated out (nq), without allocating: for a control loop.
+  /// The same into a preallocated out (nq), without allocating: for a control loop. out may
+  /// be q itself (the first such call allocates a workspace, the next ones do not).
   void integrateInto(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& v,
                      double dt, Eigen::Ref<VectorXd> out) const;
   /// The tangent vector v with integrate(q0, v, 1) = q1.
@@ -166,10 +167,11 @@ class Robot : public Kinematics {
   JointLimits limits_;
   Eigen::VectorXi q_indices_;
   Eigen::VectorXi v_indices_;
-  mutable VectorXd vdt_;  // integrateInto's workspace
-  VectorXd q_;            // normalised configuration of the last update
-  VectorXd last_input_;   // the q given to it, for the bit-identical skip
-  VectorXd prev_input_;   // the one before, for revert()
+  mutable VectorXd vdt_;    // integrateInto's workspace
+  mutable VectorXd qnext_;  // integrateInto's result when out is q itself
+  VectorXd q_;              // normalised configuration of the last update
+  VectorXd last_input_;     // the q given to it, for the bit-identical skip
+  VectorXd prev_input_;     // the one before, for revert()
   bool updated_ = false;
   bool prev_updated_ = false;
   bool can_revert_ = false;

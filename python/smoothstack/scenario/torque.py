@@ -23,7 +23,7 @@ import numpy as np
 from ..exceptions import InvalidInputError, UnknownNameError
 from ..names import close_matches_message
 from ..plants import FALL_DROP, TORQUE_OPERATIONS
-from ..runner import Operation, annotate_outcome, run_schedule
+from ..runner import TIME_TOLERANCE, Operation, annotate_outcome, run_schedule
 from ..torque import TORQUE_TASK_TYPES, TorqueTaskSpec
 from .problems import Checker, FieldPath, describe
 from .reading import read_yaml
@@ -38,7 +38,6 @@ _TOP_KEYS = tuple(
 )
 #: The stack settings a torque scenario takes (``stack:`` and ``--set``).
 STACK_KEYS = ("duration", "profile", "damping", "strategy", "skip_compatible", "mode")
-_STACK_KEYS = STACK_KEYS
 # The keys of each task type (required, optional); every key given is used.
 _GAINS = ("kp", "kd", "damping")
 _TASK_KEYS = {
@@ -198,8 +197,9 @@ def run_torque_scenario(
     sim = TorqueSimulation(robot, q0, timestep=scenario.timestep, feet=feet)
     controller = TorqueController(robot, q0, scenario.contacts, scenario.tasks, cfg)
     plant = TorquePlant(controller, sim, substeps)
-    schedule = [op for op in scenario.timeline if op.time < duration - 1e-9]
-    skipped = [op.as_dict() for op in scenario.timeline if op.time >= duration - 1e-9]
+    # As a velocity run's: operations at or after the end are left out, and listed.
+    schedule = [op for op in scenario.timeline if op.time < duration - TIME_TOLERANCE]
+    skipped = [op.as_dict() for op in scenario.timeline if op.time >= duration - TIME_TOLERANCE]
     mode = str(cfg.get("mode", "smooth"))
     meta = {
         "mode": mode,
@@ -280,8 +280,8 @@ def load_torque_scenario(path: str | os.PathLike[str]) -> TorqueScenario:
     if top["rate"] and timestep and _substeps(top["rate"], timestep) is None:
         ck.add(("simulator", "timestep"), "the control period must be a whole number of steps")
     # The stack settings the torque level takes, read as the velocity scenarios' are.
-    stack = section("stack", "the stack settings", _STACK_KEYS)
-    stack = check_stack(ck, {k: v for k, v in stack.items() if k in _STACK_KEYS}, ("stack",))
+    stack = section("stack", "the stack settings", STACK_KEYS)
+    stack = check_stack(ck, {k: v for k, v in stack.items() if k in STACK_KEYS}, ("stack",))
     contacts: dict[str, str] = {}
     for name, frame in section("contacts", "the contacts {name: frame}").items():
         if ck.string(frame, ("contacts", name), what="the frame's name") is not None:
@@ -313,6 +313,7 @@ def load_torque_scenario(path: str | os.PathLike[str]) -> TorqueScenario:
     top["robot_name"] = top.pop("robot")
     return TorqueScenario(
         path=path,
+        warnings=list(ck.warnings),
         title=about.get("title") or path.stem,
         configuration=initial["configuration"],
         timestep=timestep,
