@@ -184,12 +184,12 @@ VectorXd solveLevels(HierarchicalSolver& solver, const Levels& levels,
 }
 
 HierarchicalSolver makeSolver(Index nv, double damping, arg::OptionalArray weight,
-                              double rank_threshold) {
+                              double rank_threshold, double null_space_fade) {
   if (!std::isfinite(damping) || damping < 0.0) {
     throw smoothstack::InvalidInput("level 0: damping must be finite and >= 0, got " +
                                     std::to_string(damping));
   }
-  HierarchicalSolver solver(nv, {damping, rank_threshold});
+  HierarchicalSolver solver(nv, {damping, rank_threshold, null_space_fade});
   if (!weight.h.is_none()) solver.setWeight(arg::matrix(weight.h, "weight"));
   return solver;
 }
@@ -249,7 +249,10 @@ void init_solver(nb::module_& m) {
               "delta of eq. 7 for every level without its own [units of J^2].")
       .def_ro("rank_threshold", &SolverOptions::rank_threshold,
               "Singular values below rank_threshold * ||J_i||_F count as zero (relative, "
-              "no unit).");
+              "no unit).")
+      .def_ro("null_space_fade", &SolverOptions::null_space_fade,
+              "K of the fading null space of the damped levels (0: off; no unit).");
+  m.attr("SUGGESTED_NULL_SPACE_FADE") = smoothstack::kSuggestedNullSpaceFade;
 
   nb::class_<HierarchicalSolver>(
       m, "HierarchicalSolver", nb::is_weak_referenceable(),
@@ -261,13 +264,15 @@ void init_solver(nb::module_& m) {
       .def(
           "__init__",
           [](HierarchicalSolver* self, arg::Int nv, arg::Real damping, arg::OptionalArray weight,
-             arg::Real rank_threshold) {
+             arg::Real rank_threshold, arg::Real null_space_fade) {
             new (self)
                 HierarchicalSolver(makeSolver(arg::integer(nv, "nv"), arg::real(damping, "damping"),
-                                              weight, arg::real(rank_threshold, "rank_threshold")));
+                                              weight, arg::real(rank_threshold, "rank_threshold"),
+                                              arg::real(null_space_fade, "null_space_fade")));
           },
           "nv"_a, "damping"_a = defaults.damping, "weight"_a = nb::none(),
           "rank_threshold"_a = defaults.rank_threshold,
+          "null_space_fade"_a = defaults.null_space_fade,
           "A solver for nv variables.\n\n"
           "Args:\n"
           "    nv: Number of velocity variables (columns of every J), 1 to MAX_VARIABLES "
@@ -277,8 +282,14 @@ void init_solver(nb::module_& m) {
           "Euclidean norm (the damping term then uses the same norm).\n"
           "    rank_threshold: Singular values of the projected Jacobian below rank_threshold "
           "* ||J_i||_F (the unprojected Jacobian) count as zero, at any scale of J_i from "
-          "about 1e-300 to 1e300 (J and s J have the same ranks).\n\n"
-          "Raises:\n    InvalidInputError: a bad nv, damping, weight or threshold.")
+          "about 1e-300 to 1e300 (J and s J have the same ranks).\n"
+          "    null_space_fade: K >= 0 of the fading null space (0: off, the default). A damped "
+          "level then hands its directions of singular value sigma^2 < K delta down to the levels "
+          "below with the weight (1 - sigma^2 / (K delta))^2 instead of consuming them, so qdot "
+          "stays continuous when the level's rank changes (a joint held at a singular "
+          "configuration, then released); priority stays strict along the level's other "
+          "directions. 1 is a good value (SUGGESTED_NULL_SPACE_FADE). Not with inequality rows.\n"
+          "\nRaises:\n    InvalidInputError: a bad nv, damping, weight, threshold or fade.")
       .def(
           "set_weight",
           [](HierarchicalSolver& s, arg::Array W) { s.setWeight(arg::matrix(W, "W")); }, "W"_a,
@@ -344,16 +355,18 @@ void init_solver(nb::module_& m) {
   m.def(
       "solve",
       [](arg::Any levels, arg::Any damping, arg::OptionalArray weight, arg::Real rank_threshold,
-         arg::Any nv, arg::OptionalArray lower, arg::OptionalArray upper) {
+         arg::Any nv, arg::OptionalArray lower, arg::OptionalArray upper,
+         arg::Real null_space_fade) {
         const Levels in(levels.h, nv.h.is_none() ? -1 : arg::integer(nv.h, "nv"));
         const std::vector<double> dampings = in.dampings(damping.h, 0.0);
         HierarchicalSolver solver =
-            makeSolver(in.nv, 0.0, weight, arg::real(rank_threshold, "rank_threshold"));
+            makeSolver(in.nv, 0.0, weight, arg::real(rank_threshold, "rank_threshold"),
+                       arg::real(null_space_fade, "null_space_fade"));
         return solveLevels(solver, in, dampings, lower, upper);
       },
       "levels"_a, "damping"_a = defaults.damping, "weight"_a = nb::none(),
       "rank_threshold"_a = defaults.rank_threshold, "nv"_a = nb::none(), "lower"_a = nb::none(),
-      "upper"_a = nb::none(),
+      "upper"_a = nb::none(), "null_space_fade"_a = defaults.null_space_fade,
       "Solves a strict hierarchy once (see HierarchicalSolver and HierarchicalSolver.solve).\n\n"
       "lower/upper bound qdot at level 0, above every level. nv is taken from the Jacobians; "
       "give it for an empty list of levels (the result is then zeros(nv)) or to check the "

@@ -131,6 +131,9 @@ void init_stack(nb::module_& m) {
               "delta of eq. 7-8 for tasks without their own [units of J^2].")
       .def_ro("rank_threshold", &StackOptions::rank_threshold,
               "Relative singular-value threshold of the solver (see HierarchicalSolver).")
+      .def_ro("null_space_fade", &StackOptions::null_space_fade,
+              "K of the fading null space of the damped levels (0: off; see "
+              "HierarchicalSolver).")
       .def_ro("skip_compatible", &StackOptions::skip_compatible,
               "Whether compatible tasks are swapped at once (Section IV-C).")
       .def_ro("compatibility_tolerance", &StackOptions::compatibility_tolerance,
@@ -260,7 +263,7 @@ void init_stack(nb::module_& m) {
              arg::Real damping, Setting strategy, Setting method, arg::Flag skip_compatible,
              arg::Real compatibility_tolerance, arg::Real rank_threshold, arg::Int max_events,
              arg::Flag joint_limits, arg::Real limit_margin, arg::Real limit_gain,
-             arg::Real limit_acceleration) {
+             arg::Real limit_acceleration, arg::Real null_space_fade) {
             StackOptions o;
             o.duration = arg::real(duration, "duration");
             o.profile = parse<Profile>(profile, "profile", profileFromString);
@@ -277,6 +280,7 @@ void init_stack(nb::module_& m) {
             o.limit_margin = arg::real(limit_margin, "limit_margin");
             o.limit_gain = arg::real(limit_gain, "limit_gain");
             o.limit_acceleration = arg::real(limit_acceleration, "limit_acceleration");
+            o.null_space_fade = arg::real(null_space_fade, "null_space_fade");
             new (self) Stack(arg::integer(nv, "nv"), o);
           },
           "nv"_a, "duration"_a = defaults.duration, "profile"_a = defaults.profile,
@@ -288,6 +292,7 @@ void init_stack(nb::module_& m) {
           "joint_limits"_a = defaults.joint_limits, "limit_margin"_a = defaults.limit_margin,
           "limit_gain"_a = defaults.limit_gain,
           "limit_acceleration"_a = defaults.limit_acceleration,
+          "null_space_fade"_a = defaults.null_space_fade,
           "A stack for nv velocity variables.\n\n"
           "Args:\n"
           "    nv: Number of velocity variables (tangent space of the configuration).\n"
@@ -311,7 +316,10 @@ void init_stack(nb::module_& m) {
           "    limit_gain: Fraction of the distance to a position limit one step may cover, in "
           "(0, 1]: the bound gain * (q_max - q) / dt.\n"
           "    limit_acceleration: Braking deceleration [rad/s^2 or m/s^2], > 0: the bound "
-          "sqrt(2 a (q_max - q)) lets a joint stop before its limit (inf: none).\n\n"
+          "sqrt(2 a (q_max - q)) lets a joint stop before its limit (inf: none).\n"
+          "    null_space_fade: K >= 0 of the fading null space of the damped levels (0: off, "
+          "the default; see HierarchicalSolver). Refused (at push) for tasks with inequality "
+          "rows.\n\n"
           "Raises:\n    InvalidInputError: a value of the wrong type, negative or not finite, "
           "an unknown name.")
       // Every call that takes the stack's locks releases the GIL once its arguments are read:

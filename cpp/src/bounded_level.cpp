@@ -136,9 +136,11 @@ Index Cascade::addBoundedLevel(const Eigen::Ref<const MatrixXd>& J,
     if (min_norm) {
       // min 1/2 ||x||_W^2 in the affine set left: the projection, and the multipliers of
       // the held variables as the unbounded cascade's last level gives them (x^T W D).
-      trial_->projectMinNorm(proj_);
+      // (On a faded basis, from the point before the fixed level: minNormMultipliers.)
+      const VectorXd* anchor = faded_ ? &xprev_ : nullptr;
+      trial_->projectMinNorm(proj_, anchor);
       trial_->qdot_ = proj_;
-      trial_->finishLevels();
+      trial_->minNormMultipliers(anchor);
       rank = trial_->nullspaceDim();
     } else {
       rank = trial_->addLevel(J, ref, damping, rank_threshold, 1.0);

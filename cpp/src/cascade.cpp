@@ -12,6 +12,9 @@
 #include <Eigen/Householder>
 #include <algorithm>
 #include <cmath>
+#include <string>
+
+#include "smoothstack/errors.hpp"
 
 namespace smoothstack {
 
@@ -32,9 +35,59 @@ void reflect(Block&& X, const Essential& v, double tau) {
     if (t > 0) col.tail(t) -= d * v;
   }
 }
+
+// Cyclic Jacobi eigendecomposition of the symmetric A (k x k, a few rows): A's diagonal ends
+// as the eigenvalues, V's columns as the eigenvectors. Allocation-free, accurate to round-off
+// of ||A|| (what the fading weights need: they depend on sigma^2 = the eigenvalues of L^T L).
+template <class MA, class MV>
+void jacobiEigen(MA&& A, MV&& V) {
+  const Index k = A.rows();
+  V.setIdentity();
+  for (int sweep = 0; sweep < 64; ++sweep) {
+    double off = 0.0;
+    for (Index q = 1; q < k; ++q) off += A.col(q).head(q).squaredNorm();
+    if (!(off > 1e-32 * A.diagonal().squaredNorm())) break;
+    for (Index p = 0; p + 1 < k; ++p) {
+      for (Index q = p + 1; q < k; ++q) {
+        const double apq = A(p, q);
+        if (apq == 0.0) continue;
+        const double theta = (A(q, q) - A(p, p)) / (2.0 * apq);
+        const double t = (theta >= 0.0 ? 1.0 : -1.0) / (std::abs(theta) + std::hypot(theta, 1.0));
+        const double c = 1.0 / std::sqrt(t * t + 1.0);
+        const double s = t * c;
+        for (Index i = 0; i < k; ++i) {  // A <- A G, V <- V G
+          const double ap = A(i, p), aq = A(i, q);
+          A(i, p) = c * ap - s * aq;
+          A(i, q) = s * ap + c * aq;
+          const double vp = V(i, p), vq = V(i, q);
+          V(i, p) = c * vp - s * vq;
+          V(i, q) = s * vp + c * vq;
+        }
+        for (Index i = 0; i < k; ++i) {  // A <- G^T A
+          const double ap = A(p, i), aq = A(q, i);
+          A(p, i) = c * ap - s * aq;
+          A(q, i) = s * ap + c * aq;
+        }
+        A(p, q) = 0.0;
+        A(q, p) = 0.0;
+      }
+    }
+  }
+}
 }  // namespace
 
 Cascade::Cascade(Index nv, Index max_rows) { resize(nv, max_rows); }
+
+void checkNullSpaceFade(double fade, const char* what) {
+  if (!(std::isfinite(fade) && fade >= 0.0)) {
+    throw InvalidInput(std::string(what) + " must be finite and >= 0, got " + std::to_string(fade));
+  }
+}
+
+void Cascade::setNullSpaceFade(double fade) {
+  checkNullSpaceFade(fade);
+  fade_ratio_ = fade;
+}
 
 void Cascade::resize(Index nv, Index max_rows) {
   if (nv != nv_) {
@@ -69,6 +122,9 @@ void Cascade::reserveRows(Index max_rows) {
   rhs_.resize(2 * max_rows);
   y_.resize(max_rows);
   mtau_.resize(max_rows);
+  fade_g_.resize(max_rows, max_rows);
+  fade_vec_.resize(max_rows, max_rows);
+  fade_w_.resize(max_rows);
   if (work_.size() < nv_ + 2 * max_rows) work_.resize(nv_ + 2 * max_rows);
 }
 
@@ -103,6 +159,7 @@ void Cascade::reset() {
   r_ = map_.size();
   nfix_ = 0;
   level_count_ = 0;
+  faded_ = false;
   qdot_.setZero();
 }
 
@@ -111,6 +168,8 @@ void Cascade::copyStateFrom(const Cascade& other) {
   off_ = other.off_;
   r_ = other.r_;
   explicit_ = other.explicit_;
+  faded_ = other.faded_;
+  fade_ratio_ = other.fade_ratio_;
   map_.copyFrom(other.map_);
   const Index n = map_.size();
   if (explicit_) {
@@ -366,8 +425,34 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
   }
   if (track) sensitivity(m, k, r, damping, weight);
 
+  // Fading null space: the level's weak directions (sigma^2 < K delta), handed down below.
+  // None without damping (nothing computed: undamped levels are unchanged, bit for bit).
+  const Index weak = damping > 0.0 && fade_ratio_ > 0.0
+                         ? weakDirections(W, m, k, damping * inv_scale * inv_scale)
+                         : 0;
+
   // Commit. Z <- Z Q_level: its first k columns span the level's row space, the others the
   // null space left to the levels below.
+  if (weak > 0) {
+    // Z becomes Z Q_level [V_strong, V_weak diag(w), I]: explicit (reflectors keep Z
+    // orthonormal), the level's k columns rotated to its singular directions, strong first;
+    // the weak ones, scaled by their weights, join the null space left below.
+    if (!explicit_) materialize();
+    for (Index i = 0; i < k; ++i) {
+      Zbuf_.block(0, off_ + i, n, r - i)
+          .applyHouseholderOnTheRight(W.col(i).segment(i + 1, r - i - 1), tau_(i), work_.data());
+    }
+    auto Zk = Zbuf_.block(0, off_, n, k);
+    auto T = Ztmp_.topLeftCorner(n, k);
+    T.noalias() = Zk.lazyProduct(fade_vec_.topLeftCorner(k, k));
+    Zk = T;
+    for (Index j = 0; j < weak; ++j) Zk.col(k - weak + j) *= fade_w_(j);
+    if (weight != 0.0) map_.scatterAdd(v_.head(n), weight, qdot_);
+    off_ += k - weak;
+    r_ -= k - weak;
+    faded_ = true;
+    return k;
+  }
   if (!explicit_) {
     // Keep the level's reflectors (global index K + i acts on coordinates K + i ..).
     for (Index i = 0; i < k; ++i) {
@@ -384,6 +469,65 @@ Index Cascade::addLevelImpl(const Eigen::Ref<const MatrixXd>& J,
   off_ += k;
   r_ -= k;
   return k;
+}
+
+Index Cascade::weakDirections(const Eigen::Ref<const MatrixXd>& W, Index m, Index k,
+                              double scaled_damping) {
+  // In the level's QR coordinates it reads L y = c, L = R(0:k, :)^T (m x k): its singular
+  // values are those of J Z (scaled by the power of 2 of addLevelImpl, as the damping).
+  const double bound = fade_ratio_ * scaled_damping;
+  if (k == 0 || !(bound > 0.0)) return 0;
+  auto G = fade_g_.topLeftCorner(k, k);  // L^T L = R R^T
+  for (Index i = 0; i < k; ++i) {
+    for (Index j = 0; j <= i; ++j) {
+      double sum = 0.0;
+      for (Index c = i; c < m; ++c) sum += W(i, c) * W(j, c);
+      G(i, j) = sum;
+      G(j, i) = sum;
+    }
+  }
+  // The common case first: L^T L - K delta I positive definite (its Cholesky succeeds), no
+  // weak direction.
+  auto C = fade_vec_.topLeftCorner(k, k);
+  C = G;
+  C.diagonal().array() -= bound;
+  bool definite = true;
+  for (Index j = 0; j < k && definite; ++j) {
+    double d = C(j, j);
+    for (Index c = 0; c < j; ++c) d -= C(j, c) * C(j, c);
+    if (!(d > 0.0)) {
+      definite = false;
+      break;
+    }
+    d = std::sqrt(d);
+    C(j, j) = d;
+    for (Index i = j + 1; i < k; ++i) {
+      double e = C(i, j);
+      for (Index c = 0; c < j; ++c) e -= C(i, c) * C(j, c);
+      C(i, j) = e / d;
+    }
+  }
+  if (definite) return 0;
+  auto V = fade_vec_.topLeftCorner(k, k);
+  jacobiEigen(G, V);
+  // Strong first (eigenvalues descending), the weak ones last with their weights.
+  for (Index i = 0; i < k; ++i) {
+    Index best = i;
+    for (Index j = i + 1; j < k; ++j) {
+      if (G(j, j) > G(best, best)) best = j;
+    }
+    if (best != i) {
+      std::swap(G(i, i), G(best, best));
+      V.col(i).swap(V.col(best));
+    }
+  }
+  Index weak = 0;
+  while (weak < k && G(k - 1 - weak, k - 1 - weak) < bound) ++weak;
+  for (Index j = 0; j < weak; ++j) {
+    const double f = 1.0 - std::max(G(k - weak + j, k - weak + j), 0.0) / bound;
+    fade_w_(j) = f * f;
+  }
+  return weak;
 }
 
 void Cascade::sensitivity(Index m, Index k, Index r, double damping, double weight) {
@@ -414,6 +558,9 @@ void Cascade::sensitivity(Index m, Index k, Index r, double damping, double weig
       M.topLeftCorner(k, k).triangularView<Eigen::Upper>().solveInPlace(Y.col(j).head(k));
     }
   }
+  // (fixVariables on a faded basis) d(1/2 ||u_fixed||^2)/d(values) = (du/dvalues)^T u: in
+  // the level's QR coordinates, Y^T y (Q orthogonal).
+  if (fix_rate_u_) fix_rate_.head(s).noalias() = Y.topRows(k).transpose() * y_.head(k);
   for (Index i = k - 1; i >= 0; --i) {
     reflect(Y.bottomRows(r - i), W.col(i).segment(i + 1, r - i - 1), tau_(i));
   }
@@ -452,7 +599,7 @@ void Cascade::implicitBasisTimes(const Eigen::Ref<const VectorXd>& u) {
   }
 }
 
-void Cascade::projectMinNorm(VectorXd& out) {
+void Cascade::projectMinNorm(VectorXd& out, const VectorXd* anchor) {
   // The minimum W-norm point of qdot + range(Z): qdot - Z Z^T W qdot (Z^T W Z = I). Z is
   // the null space left on the mapped columns and every unmapped column e_c (set to 0).
   // With a metric every column is mapped, in order.
@@ -460,11 +607,14 @@ void Cascade::projectMinNorm(VectorXd& out) {
   const Index r = r_;
   const Index n = map_.size();
   auto u = u_.head(r);
-  auto g = out.head(n);  // W qdot, or qdot on the mapped columns
+  // (A faded basis: Z Z^T W qdot moves a weak direction of weight w by w^2 of the way, the
+  // minimum of 1/2 ||u||^2 + (W qdot)^T Z u; from the anchor, see minNormMultipliers.)
+  const VectorXd& x = anchor ? *anchor : qdot_;
+  auto g = out.head(n);  // W x, or x on the mapped columns
   if (has_metric_) {
-    g.noalias() = metric_ * qdot_;
+    g.noalias() = metric_ * x;
   } else {
-    for (Index i = 0; i < n; ++i) g(i) = qdot_(map_.column(i));
+    for (Index i = 0; i < n; ++i) g(i) = x(map_.column(i));
   }
   if (explicit_) {
     u.noalias() = Zbuf_.block(0, off_, n, r).transpose() * g;

@@ -42,9 +42,17 @@ void Cascade::fixVariables(const Eigen::Ref<const Eigen::VectorXi>& idx,
   // The sensitivity of this level to its own values is the identity.
   B_.topLeftCorner(s, s).setIdentity();
   xbefore_ = qdot_;
-  addLevelImpl(E, values, 0.0, 1e-12, 1.0, true);
   // The step this level takes, against its sensitivity: what a damped level below charges
-  // for the fixed values (its damping term covers this step too, see addBoundedLevel).
+  // for the fixed values (its damping term covers this step too, see addBoundedLevel). The
+  // damping is ||u||^2 in the basis coordinates: on an orthonormal basis that is the step's
+  // W-norm, (x after - before)^T W D; on a faded one, u_fixed^T du/dvalues (sensitivity()).
+  fix_rate_u_ = faded_;
+  if (fix_rate_u_) fix_rate_.head(s).setZero();
+  addLevelImpl(E, values, 0.0, 1e-12, 1.0, true);
+  if (fix_rate_u_) {
+    fix_rate_u_ = false;
+    return;
+  }
   xbefore_ = qdot_ - xbefore_;
   if (has_metric_) {
     v_.noalias() = metric_ * xbefore_;
@@ -71,16 +79,27 @@ void Cascade::finishLevels() {
     finishBounded();
     return;
   }
+  minNormMultipliers(nullptr);
+}
+
+void Cascade::minNormMultipliers(const VectorXd* anchor) {
   if (nfix_ == 0) return;
-  // The implicit last level, min 1/2 ||qdot||_W^2: derivative qdot^T W D.
+  // The implicit last level, min 1/2 ||qdot||_W^2: derivative qdot^T W D. On a faded basis
+  // the level is min_u 1/2 ||u||^2 + (W x0)^T Z u from the point x0 before the fixed level
+  // (the same on an orthonormal basis): derivative x0^T W D + u_fixed^T du/dvalues.
   auto g = grad_.head(nfix_);
+  const VectorXd& x = anchor ? *anchor : qdot_;
   if (has_metric_) {
-    v_.noalias() = metric_ * qdot_;
+    v_.noalias() = metric_ * x;
   } else {
-    v_ = qdot_;
+    v_ = x;
   }
   g.noalias() = D_.leftCols(nfix_).transpose() * v_;
-  const double scale = v_.norm();
+  double scale = v_.norm();
+  if (anchor) {
+    g += fix_rate_.head(nfix_);
+    scale += qdot_.norm();
+  }
   for (Index j = 0; j < nfix_; ++j) gtol_(j) = 1e-9 * scale * D_.col(j).norm() + 1e-300;
   recordMultipliers(grad_, gtol_, 0.0);
 }

@@ -65,6 +65,7 @@ void validateOptions(const SolverOptions& o) {
     throw InvalidInput("rank_threshold must be finite and >= 0, got " +
                        std::to_string(o.rank_threshold));
   }
+  checkNullSpaceFade(o.null_space_fade);
 }
 }  // namespace
 
@@ -73,11 +74,13 @@ HierarchicalSolver::HierarchicalSolver(Index nv, SolverOptions options)
   checkVariables(nv);
   validateOptions(options);
   cascade_.resize(nv, 6);
+  cascade_.setNullSpaceFade(options.null_space_fade);
 }
 
 void HierarchicalSolver::setOptions(const SolverOptions& options) {
   validateOptions(options);
   options_ = options;
+  cascade_.setNullSpaceFade(options.null_space_fade);
 }
 
 void validateWeight(const MatrixXd& W, Index nv) {
@@ -209,6 +212,11 @@ const VectorXd& HierarchicalSolver::solve(const std::vector<LevelRef>& levels,
 const VectorXd& HierarchicalSolver::solveInequalities(
     const std::vector<LevelRef>& levels, const std::vector<InequalityRef>& inequalities,
     const VectorXd& lower, const VectorXd& upper) {
+  if (options_.null_space_fade > 0.0) {
+    throw InvalidInput(
+        "null_space_fade is not implemented for levels with inequality rows yet (use "
+        "null_space_fade = 0)");
+  }
   std::vector<double> dampings(levels.size());
   for (std::size_t i = 0; i < levels.size(); ++i) {
     dampings[i] = levels[i].damping >= 0.0 ? levels[i].damping : options_.damping;

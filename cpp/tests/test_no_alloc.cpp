@@ -80,6 +80,38 @@ TEST(NoAlloc, HierarchicalSolve) {
   EXPECT_EQ(news, 0) << firstAllocationSite();
 }
 
+// The fading null space's path (a damped level with weak directions: its eigendecomposition
+// and explicit faded basis), unbounded and under a box that holds.
+TEST(NoAlloc, HierarchicalSolveWithAFadingNullSpace) {
+  const Index nv = 12;
+  std::vector<MatrixXd> J;
+  std::vector<VectorXd> r;
+  for (int i = 0; i < 3; ++i) {
+    J.push_back(MatrixXd::Random(3, nv));
+    r.push_back(VectorXd::Random(3));
+  }
+  J[0].row(2) = J[0].row(1) + 1e-3 * J[0].row(0).reverse();  // a weak direction at delta 0.1
+  std::vector<LevelRef> levels;
+  for (int i = 0; i < 3; ++i) levels.push_back({J[i], r[i], -1.0});
+  HierarchicalSolver s(nv, {1e-1, 1e-10, 1.0});
+  const VectorXd lo = VectorXd::Constant(nv, -0.05), hi = VectorXd::Constant(nv, 0.05);
+  const VectorXd lo2 = 0.5 * lo;
+  s.solve(levels);
+  s.solve(levels, lo, hi);
+  s.solve(levels, lo2, hi);
+  long news = 0;
+  {
+    NoAlloc guard;
+    for (int k = 0; k < 10; ++k) {
+      s.solve(levels);
+      s.solve(levels, k % 2 ? lo : lo2, hi);
+    }
+    news = guard.count();
+  }
+  EXPECT_FALSE(s.saturation().empty());
+  EXPECT_EQ(news, 0) << firstAllocationSite();
+}
+
 TEST(NoAlloc, StackStepInAndOutOfTransitions) {
   const Index nv = 38;
   StackOptions o;

@@ -5,6 +5,7 @@
 #include <Eigen/QR>
 #include <Eigen/SVD>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "reference.hpp"
@@ -235,4 +236,80 @@ TEST(Limits, SizesAboveTheBoundsAreInvalidInput) {
   // At the bounds themselves: accepted.
   EXPECT_NO_THROW(Stack{kMaxVariables});
   EXPECT_NO_THROW(LinearTask("max", MatrixXd::Zero(kMaxTaskRows, 2), VectorXd::Zero(kMaxTaskRows)));
+}
+
+// The fading null space (SolverOptions::null_space_fade) against the reference's faded
+// cascade, on random problems with rank-deficient levels and dampings large enough that
+// kept directions are weak (sigma^2 < K delta), so that the fading changes the result.
+TEST(HierarchicalSolver, NullSpaceFadeMatchesTheFadedReference) {
+  std::mt19937 gen(5);
+  int changed = 0;
+  for (int trial = 0; trial < 120; ++trial) {
+    const Index nv = 3 + trial % 9;
+    const Problem p = randomProblem(gen, nv, 2 + trial % 4, trial % 3 == 0);
+    const double damping = trial % 2 ? 1e-1 : 1e-2;
+    const double fade = trial % 3 == 2 ? 4.0 : 1.0;
+    HierarchicalSolver s(nv, {damping, 1e-10, fade});
+    const VectorXd q = s.solve(p.levels());
+    const VectorXd expected = reference(p, nv, damping, fade);
+    EXPECT_LE((q - expected).norm(), 1e-9 * std::max(1.0, expected.norm())) << "trial " << trial;
+    changed += (expected - reference(p, nv, damping)).norm() > 1e-6;
+  }
+  EXPECT_GT(changed, 10);  // the fading mattered on a fair share of the problems
+}
+
+TEST(HierarchicalSolver, NullSpaceFadeIsOffByDefaultAndNothingUndamped) {
+  std::mt19937 gen(6);
+  for (int trial = 0; trial < 30; ++trial) {
+    const Index nv = 4 + trial % 6;
+    const Problem p = randomProblem(gen, nv, 3, trial % 2 == 0);
+    HierarchicalSolver plain(nv, {1e-1, 1e-10});
+    HierarchicalSolver off(nv, {1e-1, 1e-10, 0.0});
+    EXPECT_EQ(plain.options().null_space_fade, 0.0);
+    EXPECT_TRUE(plain.solve(p.levels()) == off.solve(p.levels()));  // bit for bit
+    HierarchicalSolver undamped(nv, {0.0, 1e-10});
+    HierarchicalSolver faded_undamped(nv, {0.0, 1e-10, 1.0});
+    EXPECT_TRUE(undamped.solve(p.levels()) == faded_undamped.solve(p.levels()));
+  }
+}
+
+TEST(HierarchicalSolver, NullSpaceFadeContinuousThroughARankChange) {
+  // Level 0 = [e1; t e2] (its second singular value t), level 1 wants x2 = 1. Exact null space:
+  // at t = 0 level 1 gets x2 = 1, at any t above the rank threshold it gets nothing (x2 is
+  // level 0's damped t * 0 / (t^2 + delta) = 0): a jump of 1. Faded: x2(t) -> 1 as t -> 0.
+  const double delta = 1e-2;
+  auto solveAt = [&](double t, double fade) {
+    MatrixXd J0 = MatrixXd::Zero(2, 3), J1 = MatrixXd::Zero(1, 3);
+    J0(0, 0) = 1.0;
+    J0(1, 1) = t;
+    J1(0, 1) = 1.0;
+    const VectorXd r0 = VectorXd::Constant(2, 0.5), r1 = VectorXd::Constant(1, 1.0);
+    HierarchicalSolver s(3, {delta, 1e-10, fade});
+    return VectorXd(s.solve({{J0, r0}, {J1, r1}}));
+  };
+  EXPECT_NEAR(solveAt(0.0, 0.0)(1), 1.0 / (1.0 + delta), 1e-12);           // level 1 damped too
+  EXPECT_GT(std::abs(solveAt(1e-6, 0.0)(1) - solveAt(0.0, 0.0)(1)), 0.9);  // the jump
+  double previous = 0.0;
+  for (double t : {1e-2, 5e-3, 2.5e-3, 1.25e-3}) {
+    const double change = (solveAt(t, 1.0) - solveAt(0.0, 1.0)).lpNorm<Eigen::Infinity>();
+    if (previous > 0.0) {
+      EXPECT_LT(change, 0.6 * previous) << "t " << t;  // Lipschitz: halves with t
+    }
+    previous = change;
+  }
+  // Past sigma^2 = K delta the level consumes the direction, as without fading.
+  EXPECT_TRUE(solveAt(0.2, 1.0).isApprox(solveAt(0.2, 0.0), 1e-14));
+}
+
+TEST(HierarchicalSolver, NullSpaceFadeRefusesBadValuesAndInequalityRows) {
+  for (double bad : {-1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    EXPECT_THROW(HierarchicalSolver(3, {0.0, 1e-10, bad}), InvalidInput);
+    StackOptions o;
+    o.null_space_fade = bad;
+    EXPECT_THROW(Stack(3, o), InvalidInput);
+  }
+  HierarchicalSolver s(3, {1e-2, 1e-10, 1.0});
+  const MatrixXd J = MatrixXd::Identity(1, 3), C = MatrixXd::Identity(1, 3);
+  const VectorXd r = VectorXd::Ones(1), lo = VectorXd::Zero(1), hi = VectorXd::Ones(1);
+  EXPECT_THROW(s.solve({{J, r}}, {{C, lo, hi}}), InvalidInput);
 }

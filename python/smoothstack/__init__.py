@@ -62,6 +62,7 @@ _CORE = (
     "FramePositionBoundTask",
     "ComPolygonTask",
     "PairDistance",
+    "SUGGESTED_NULL_SPACE_FADE",
 )
 _LAZY.update(dict.fromkeys(_CORE, "._core"))
 

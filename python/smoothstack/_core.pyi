@@ -174,6 +174,12 @@ class SolverOptions:
         Singular values below rank_threshold * ||J_i||_F count as zero (relative, no unit).
         """
 
+    @property
+    def null_space_fade(self) -> float:
+        """K of the fading null space of the damped levels (0: off; no unit)."""
+
+SUGGESTED_NULL_SPACE_FADE: float = 1.0
+
 class HierarchicalSolver:
     """
     Strict-priority least squares (eq. 5), damped (eq. 7-8), minimum (W-)norm (eq. 6).
@@ -181,7 +187,7 @@ class HierarchicalSolver:
     Level i solves min_{qdot in S_i} 1/2 ||J_i qdot - e_dot*_i||^2 + 1/2 delta_i ||qdot||_W^2 in the null space S_i of the levels above, so a lower level never changes the residual of a higher one. The workspaces are kept between calls: once the problem's shape is fixed, a solve does not allocate in C++.
     """
 
-    def __init__(self, nv: int, damping: float = 0.0, weight: ArrayLike | None = None, rank_threshold: float = 1e-10) -> None:
+    def __init__(self, nv: int, damping: float = 0.0, weight: ArrayLike | None = None, rank_threshold: float = 1e-10, null_space_fade: float = 0.0) -> None:
         """
         A solver for nv variables.
 
@@ -190,9 +196,10 @@ class HierarchicalSolver:
             damping: Default delta >= 0 of eq. 7 (units of J^2, e.g. m^2/rad^2).
             weight: Optional SPD matrix W (nv, nv): minimum qdot^T W qdot instead of the Euclidean norm (the damping term then uses the same norm).
             rank_threshold: Singular values of the projected Jacobian below rank_threshold * ||J_i||_F (the unprojected Jacobian) count as zero, at any scale of J_i from about 1e-300 to 1e300 (J and s J have the same ranks).
+            null_space_fade: K >= 0 of the fading null space (0: off, the default). A damped level then hands its directions of singular value sigma^2 < K delta down to the levels below with the weight (1 - sigma^2 / (K delta))^2 instead of consuming them, so qdot stays continuous when the level's rank changes (a joint held at a singular configuration, then released); priority stays strict along the level's other directions. 1 is a good value (SUGGESTED_NULL_SPACE_FADE). Not with inequality rows.
 
         Raises:
-            InvalidInputError: a bad nv, damping, weight or threshold.
+            InvalidInputError: a bad nv, damping, weight, threshold or fade.
         """
 
     def set_weight(self, W: ArrayLike) -> None:
@@ -257,7 +264,7 @@ class HierarchicalSolver:
         False if the last bounded solve stopped at its anti-cycling cap (qdot is then inside the box, the lexicographic optimum not guaranteed).
         """
 
-def solve(levels: object, damping: object = 0.0, weight: ArrayLike | None = None, rank_threshold: float = 1e-10, nv: object = None, lower: ArrayLike | None = None, upper: ArrayLike | None = None) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+def solve(levels: object, damping: object = 0.0, weight: ArrayLike | None = None, rank_threshold: float = 1e-10, nv: object = None, lower: ArrayLike | None = None, upper: ArrayLike | None = None, null_space_fade: float = 0.0) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
     """
     Solves a strict hierarchy once (see HierarchicalSolver and HierarchicalSolver.solve).
 
@@ -617,6 +624,12 @@ class StackOptions:
         """
 
     @property
+    def null_space_fade(self) -> float:
+        """
+        K of the fading null space of the damped levels (0: off; see HierarchicalSolver).
+        """
+
+    @property
     def skip_compatible(self) -> bool:
         """Whether compatible tasks are swapped at once (Section IV-C)."""
 
@@ -791,7 +804,7 @@ class Stack:
     The defaults are those of StackOptions (smoothstack.stack.DEFAULTS). The enum settings may be given as their enum (Mode...) or by name; the properties mode, profile, strategy and method return the enum, a string enum equal to its name (stack.mode == 'smooth').
     """
 
-    def __init__(self, nv: int, duration: float = 0.3, profile: str = Profile.SMOOTHSTEP, mode: str = Mode.SMOOTH, damping: float = 0.0, strategy: str = Strategy.SEQUENTIAL, method: str = Method.BLEND, skip_compatible: bool = True, compatibility_tolerance: float = 1e-06, rank_threshold: float = 1e-10, max_events: int = 100000, joint_limits: bool = True, limit_margin: float = 0.0, limit_gain: float = 0.5, limit_acceleration: float = 10.0) -> None:
+    def __init__(self, nv: int, duration: float = 0.3, profile: str = Profile.SMOOTHSTEP, mode: str = Mode.SMOOTH, damping: float = 0.0, strategy: str = Strategy.SEQUENTIAL, method: str = Method.BLEND, skip_compatible: bool = True, compatibility_tolerance: float = 1e-06, rank_threshold: float = 1e-10, max_events: int = 100000, joint_limits: bool = True, limit_margin: float = 0.0, limit_gain: float = 0.5, limit_acceleration: float = 10.0, null_space_fade: float = 0.0) -> None:
         """
         A stack for nv velocity variables.
 
@@ -811,6 +824,7 @@ class Stack:
             limit_margin: Distance kept from the position limits [rad or m], >= 0.
             limit_gain: Fraction of the distance to a position limit one step may cover, in (0, 1]: the bound gain * (q_max - q) / dt.
             limit_acceleration: Braking deceleration [rad/s^2 or m/s^2], > 0: the bound sqrt(2 a (q_max - q)) lets a joint stop before its limit (inf: none).
+            null_space_fade: K >= 0 of the fading null space of the damped levels (0: off, the default; see HierarchicalSolver). Refused (at push) for tasks with inequality rows.
 
         Raises:
             InvalidInputError: a value of the wrong type, negative or not finite, an unknown name.

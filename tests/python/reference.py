@@ -6,6 +6,9 @@ and projectors, SVD everywhere); it never imports smoothstack.
 * :func:`hierarchy` -- eq. 5 (undamped cascade), eq. 8 (damped cascade with the exact
   projector ``P_{i-1}`` of the stacked higher Jacobians), optionally with a weighted
   minimum norm ``min q'W q'`` (change of variable ``q' = L^{-T} v`` with ``W = L L^T``).
+  With ``fade=K``, damped, the *fading null space* (``null_space_fade``,
+  docs/architecture.md): a damped level's weak directions (``sigma^2 < K delta``) are handed
+  to the levels below with the weight ``(1 - sigma^2 / (K delta))^2``.
 * :func:`weighted_eq12` -- the weighted single problem of eq. 12.
 * :func:`activation_eq15` -- eq. 15 (``(HJ)^+ H e``) and its damped version eq. 16.
 * :func:`blend_swap`, :func:`activation_bottom` -- eq. 18 (extended to n tasks) and eq. 19.
@@ -120,6 +123,41 @@ def _dampings(damping, nlev: int) -> list[float]:
     return d
 
 
+def fade_weight(s: np.ndarray, damping: float, fade: float) -> np.ndarray:
+    """Weight of a damped level's direction of singular value ``s`` in the null space it
+    hands down: ``(1 - s^2 / (K delta))^2`` below ``K delta``, 0 above (C1 in ``s``)."""
+    if damping <= 0.0 or fade <= 0.0:
+        return np.zeros_like(s)
+    return np.clip(1.0 - s**2 / (fade * damping), 0.0, None) ** 2
+
+
+def faded_cascade(Js, refs, n, deltas, gains, tol, fade):
+    """The damped cascade on a *fading* null-space basis ``Z`` (not orthonormal): level i
+    solves ``min ||J_i (v + Z u) - e_i||^2 + delta_i ||u||^2`` (SVD of ``J_i Z``), then
+    ``Z <- Z [w_k v_k (weak), v_k (null)]``. With no weak direction, ``Z`` stays orthonormal
+    and this is eq. 8."""
+    v = np.zeros(n)
+    Z = np.eye(n)
+    ranks, nulls = [], []
+    for i, (J, e) in enumerate(zip(Js, refs, strict=True)):
+        scale = spectral_norm(J)
+        r = Z.shape[1]
+        rank = 0
+        if r > 0 and J.shape[0] > 0 and scale > 0.0:
+            U, s, Vt = np.linalg.svd(J @ Z, full_matrices=True)
+            keep = s > tol * scale
+            rank = int(np.count_nonzero(keep))
+            d = deltas[i]
+            inv = s[keep] / (s[keep] ** 2 + d) if d > 0.0 else 1.0 / s[keep]
+            v = v + gains[i] * (Z @ (Vt[:rank].T @ (inv * (U[:, :rank].T @ (e - J @ v)))))
+            w = np.ones(r)
+            w[:rank] = fade_weight(s[:rank], d, fade)
+            Z = (Z @ Vt.T)[:, w > 0.0] * w[w > 0.0]
+        ranks.append(rank)
+        nulls.append(Z.shape[1])
+    return v, ranks, nulls
+
+
 def hierarchy_diag(
     levels: Sequence[Level],
     n: int,
@@ -127,12 +165,14 @@ def hierarchy_diag(
     weight: np.ndarray | None = None,
     tol: float = TOL,
     gains: Sequence[float] | None = None,
+    fade: float | None = None,
 ) -> tuple[np.ndarray, list[RefDiag]]:
     """Cascade of eq. 5 / eq. 8, returning ``q'`` and per-level diagnostics.
 
     ``gains[i]`` multiplies the increment of level ``i`` (eq. 19 uses ``alpha`` on the
     last level; 1 everywhere else).  ``weight`` imposes the weighted minimum norm: the
-    cascade runs in ``v = L^T q'`` on ``J_i L^{-T}`` and maps back.
+    cascade runs in ``v = L^T q'`` on ``J_i L^{-T}`` and maps back. ``fade``: the K of
+    the fading null space (damped levels only); ``None`` (or 0) for the exact projector of eq. 8.
     """
     nlev = len(levels)
     deltas = _dampings(damping, nlev)
@@ -145,18 +185,10 @@ def hierarchy_diag(
     Js = [np.asarray(J, float).reshape(-1, n) @ LinvT for J, _ in levels]
     refs = [np.asarray(r, float).reshape(-1) for _, r in levels]
 
-    v = np.zeros(n)
-    P = np.eye(n)
-    ranks, nulls = [], []
-    for i in range(nlev):
-        J, e = Js[i], refs[i]
-        scale = spectral_norm(J)
-        JP = J @ P
-        Minv, rank = pinv(JP, scale=scale, tol=tol, damping=deltas[i])
-        v = v + gains[i] * (Minv @ (e - J @ v))
-        P = projector(Js[: i + 1], n, tol=tol)
-        ranks.append(rank)
-        nulls.append(int(round(np.trace(P))))
+    if fade and any(d > 0.0 for d in deltas):
+        v, ranks, nulls = faded_cascade(Js, refs, n, deltas, gains, tol, fade)
+    else:
+        v, ranks, nulls = _projector_cascade(Js, refs, n, deltas, gains, tol)
     q = LinvT @ v
     diags = [
         RefDiag(
@@ -169,9 +201,30 @@ def hierarchy_diag(
     return q, diags
 
 
-def hierarchy(levels, n, damping=0.0, weight=None, tol=TOL, gains=None) -> np.ndarray:
-    """Solution of the strict (eq. 5) or damped (eq. 8) hierarchy."""
-    return hierarchy_diag(levels, n, damping=damping, weight=weight, tol=tol, gains=gains)[0]
+def _projector_cascade(Js, refs, n, deltas, gains, tol):
+    """Eq. 5 / eq. 8 with the exact projector of the stacked higher Jacobians."""
+    nlev = len(Js)
+    v = np.zeros(n)
+    P = np.eye(n)
+    ranks, nulls = [], []
+    for i in range(nlev):
+        J, e = Js[i], refs[i]
+        scale = spectral_norm(J)
+        JP = J @ P
+        Minv, rank = pinv(JP, scale=scale, tol=tol, damping=deltas[i])
+        v = v + gains[i] * (Minv @ (e - J @ v))
+        P = projector(Js[: i + 1], n, tol=tol)
+        ranks.append(rank)
+        nulls.append(int(round(np.trace(P))))
+    return v, ranks, nulls
+
+
+def hierarchy(levels, n, damping=0.0, weight=None, tol=TOL, gains=None, fade=None):
+    """Solution of the strict (eq. 5) or damped (eq. 8) hierarchy; with ``fade=K``, damped
+    levels hand down their weak directions (the fading null space)."""
+    return hierarchy_diag(
+        levels, n, damping=damping, weight=weight, tol=tol, gains=gains, fade=fade
+    )[0]
 
 
 def hierarchy_nullspace(levels: Sequence[Level], n: int, tol: float = TOL) -> np.ndarray:

@@ -93,6 +93,7 @@ def test_defaults_come_from_the_cpp_options():
         "limit_margin",
         "limit_gain",
         "limit_acceleration",
+        "null_space_fade",
     ]
     python = _defaults(ss.Stack.__init__)
     core = _core.Stack(3).options

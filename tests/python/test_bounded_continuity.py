@@ -22,7 +22,8 @@ never calls smoothstack. What the tests establish:
   elbow at +-pi) holds the arm where that level's rank is decided on round-off: a lower
   level's null-space motion vanishes when the joint leaves the limit (the issue's case, a
   jump of 0.86 rad/s at any rate). A margin on the limits moves the rest point off the
-  singularity and the law halves with the period again.
+  singularity and the law halves with the period again; so does the opt-in fading null
+  space (``null_space_fade``), without a margin.
 
 The two discontinuities are strict xfails: they document what the semantics do today, and
 turn into failures (XPASS) once a change of the semantics removes them.
@@ -306,16 +307,18 @@ def ur5():
     return smoothstack.Robot.from_example("ur5")
 
 
-def ur5_release_run(robot, dt: float, damping: float, margin: float, seconds: float = 0.6):
+def ur5_release_run(
+    robot, dt: float, damping: float, margin: float, seconds: float = 0.6, fade: float = 0.0
+):
     """The issue's run: tool0 to a target beyond reach, the posture below, the elbow
     (joint 2) started 0.05 rad below its upper limit (pi, the folded-elbow singularity).
-    Returns every step's qdot."""
+    ``fade`` is the stack's null_space_fade. Returns every step's qdot."""
     from smoothstack.tasks import FrameTask, PostureTask
 
     q = np.array(robot.q0)
     q[2] = robot.upper_limits[2] - 0.05
     robot.update(q)
-    stack = smoothstack.Stack(robot.nv, damping=damping, limit_margin=margin)
+    stack = smoothstack.Stack(robot.nv, damping=damping, limit_margin=margin, null_space_fade=fade)
     tool = FrameTask("tool", robot, "tool0", gain=3.0)
     tool.set_target_from_current(offset=[0.8, 0.6, 0.5], reference="world")
     stack.push(tool, duration=0.0)
@@ -343,6 +346,21 @@ def test_ur5_elbow_release_at_its_singular_limit_is_continuous(ur5):
     assert jumps[1] < 0.7 * jumps[0], jumps
 
 
+@pytest.mark.parametrize("damping", [1e-4, 1e-3])
+def test_ur5_elbow_release_with_a_fading_null_space_halves_with_the_period(ur5, damping):
+    """The same run at the singular limit, with ``null_space_fade``: the tool level hands
+    its weak direction down with a weight that fades with its singular value, so the
+    posture's motion along it no longer vanishes in one step when the elbow leaves the
+    limit; the largest per-step change halves with the period (1 ms, 0.5 ms, 0.25 ms)."""
+    fade = smoothstack.SUGGESTED_NULL_SPACE_FADE
+    jumps = [
+        max_change(ur5_release_run(ur5, dt, damping, 0.0, fade=fade)) for dt in (1e-3, 5e-4, 2.5e-4)
+    ]
+    assert jumps[1] < 0.6 * jumps[0] and jumps[2] < 0.6 * jumps[1], jumps
+    default = max_change(ur5_release_run(ur5, 2.5e-4, damping, 0.0))
+    assert jumps[2] < 0.2 * default, (jumps, default)  # the exact law's jump, for scale
+
+
 @pytest.mark.parametrize("damping", [1e-3, 1e-2])
 def test_ur5_with_a_margin_off_the_singular_limit_halves_with_the_period(ur5, damping):
     """The same run with the elbow resting 1 mrad inside its limit, off the singularity:
@@ -366,14 +384,16 @@ TALOS_REACH = {
 }
 
 
-def talos_stack(robot, joint_limits: bool = True, box=None):
+def talos_stack(robot, joint_limits: bool = True, box=None, fade: float = 0.0):
     """The benchmark's TALOS stack (benchmarks/bench_transitions.py): head and both hands to
     targets beyond reach, the posture below, damping 1e-3. `box`: (lower, upper) bounds of
-    one's own instead of the robot's limits."""
+    one's own instead of the robot's limits; `fade`: the stack's null_space_fade."""
     from smoothstack.tasks import FrameTask, PostureTask
 
     robot.update(robot.q0)
-    stack = smoothstack.Stack(robot.nv, damping=1e-3, joint_limits=joint_limits)
+    stack = smoothstack.Stack(
+        robot.nv, damping=1e-3, joint_limits=joint_limits, null_space_fade=fade
+    )
     for name, (frame, offset) in TALOS_REACH.items():
         task = FrameTask(name, robot, frame, gain=2.0)
         task.set_target_from_current(offset=offset, reference="world")
@@ -384,8 +404,8 @@ def talos_stack(robot, joint_limits: bool = True, box=None):
     return stack
 
 
-def talos_run(robot, dt: float, seconds: float):
-    stack = talos_stack(robot)
+def talos_run(robot, dt: float, seconds: float, fade: float = 0.0):
+    stack = talos_stack(robot, fade=fade)
     q, qs, qdots = np.array(robot.q0), [], []
     for _ in range(int(round(seconds / dt))):
         qdot = stack.step(dt, q).copy()
@@ -406,6 +426,16 @@ def talos_run(robot, dt: float, seconds: float):
 def test_talos_with_limits_halves_its_largest_change_with_the_period(talos):
     jumps = [max_change(talos_run(talos, dt, 2.3)[1][int(2.0 / dt) :]) for dt in (2e-3, 1e-3)]
     assert jumps[1] < 0.7 * jumps[0], jumps
+
+
+def test_talos_with_a_fading_null_space_does_not_chatter(talos):
+    """The run of the xfail above with ``null_space_fade``: the arm levels hand their weak
+    directions down with fading weights, and from t = 2 s q̇ changes by less than 0.05 rad/s
+    per step at 500 Hz and 1 kHz (about 5 rad/s with the exact null space)."""
+    fade = smoothstack.SUGGESTED_NULL_SPACE_FADE
+    for dt in (2e-3, 1e-3):
+        qdots = talos_run(talos, dt, 2.3, fade=fade)[1]
+        assert max_change(qdots[int(2.0 / dt) :]) < 0.05
 
 
 def test_talos_chattering_is_the_law_not_its_warm_start(talos):

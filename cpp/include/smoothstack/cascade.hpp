@@ -10,6 +10,19 @@
 //     qdot <- qdot + w Z u,    Z <- Z Q2   (Q2: null-space part of the QR's Q).
 // No n x n projector is ever formed and nothing is allocated once the workspaces have
 // their size.
+//
+// Fading null space (damped levels, opt-in: setNullSpaceFade(K), K > 0; off by default, which
+// is eq. 8 with the exact null space). A damped level's kept directions whose
+// singular value is weak, sigma^2 < K delta, are not consumed: they are
+// handed to the levels below as basis columns scaled by w = (1 - sigma^2 / (K delta))^2,
+// which goes from 1 at sigma = 0 (a null direction) to 0 at sigma^2 = K delta (a consumed
+// one), C1 in sigma. Z is then no longer orthonormal; a level below still solves the
+// problem above in the coordinates u (damping delta ||u||^2), so its step along a weak
+// direction costs delta / w^2 per unit and vanishes as w -> 0: the null space handed down,
+// and with it qdot, is continuous when the level's rank changes. Strict priority is exact on
+// the level's directions with sigma^2 >= K delta; along a weak one the levels below disturb
+// it by sigma w per unit of their coordinate (<= 0.29 sqrt(K delta)). Undamped levels, and
+// damped levels with no weak direction, are unchanged (the same operations, bit for bit).
 #pragma once
 
 #include <Eigen/Core>
@@ -34,6 +47,13 @@ constexpr Index kMaxVariables = 2048;
 /// Largest number of rows of one task or level (workspaces of a few rows x rows and
 /// nv x rows matrices).
 constexpr Index kMaxTaskRows = 1024;
+/// A suggested K of the fading null space (setNullSpaceFade): a damped level's direction is
+/// weak, and handed down with a weight, when sigma^2 < K delta; at K = 1 that is where the
+/// damping outweighs the direction's own gain (the level's damped step reaches less than half
+/// of what it asks there).
+constexpr double kSuggestedNullSpaceFade = 1.0;
+/// Throws InvalidInput unless fade is finite and >= 0 (`what` names the option).
+void checkNullSpaceFade(double fade, const char* what = "null_space_fade");
 
 /// Throws InvalidInput unless 0 < nv <= kMaxVariables. `what` names the owner ("nv", ...).
 void checkVariables(Index nv, const char* what = "nv");
@@ -116,8 +136,15 @@ class Cascade {
   const VectorXd& qdot() const { return qdot_; }
   VectorXd& qdot() { return qdot_; }
   Index nv() const { return nv_; }
-  /// Dimension of the null space left (untouched columns included, see compaction.hpp).
+  /// Dimension of the null space left (untouched columns included, see compaction.hpp; a
+  /// damped level's weak directions, handed down with a weight, included).
   Index nullspaceDim() const { return r_ + nv_ - map_.size(); }
+  /// True once a damped level of this pass handed weak directions down (Z not orthonormal).
+  bool faded() const { return faded_; }
+  /// K of the fading null space for the damped levels of the next passes (0: off, eq. 8 with
+  /// the exact null space). Throws InvalidInput unless finite and >= 0.
+  void setNullSpaceFade(double fade);
+  double nullSpaceFade() const { return fade_ratio_; }
   Index maxRows() const { return max_rows_; }
 
  private:
@@ -133,9 +160,18 @@ class Cascade {
   bool minNormStepInBox();
   bool inBox(Index j, double x) const;  // lower_j <= x <= upper_j, to round-off
   void implicitBasisTimes(const Eigen::Ref<const VectorXd>& u);  // v_ = Z u (implicit Z)
-  void projectMinNorm(VectorXd& out);  // out = the minimum-norm point of qdot + range(Z)
-  int metric_rev_ = 0;                 // changes of the metric, for the scratch cascades
-  int metric_seen_ = -1;               // (a scratch cascade) the metric revision it holds
+  // out = the minimum-norm point of qdot + range(Z): qdot - Z Z^T W anchor, anchor = qdot
+  // (nullptr) or the point before the fixed level (a faded basis, see minNormMultipliers).
+  void projectMinNorm(VectorXd& out, const VectorXd* anchor = nullptr);
+  // The implicit minimum-norm level's multipliers of the fixed variables (anchor as above).
+  void minNormMultipliers(const VectorXd* anchor);
+  // Weak directions of the level just factorised (k kept, scaled damping): their number,
+  // with fade_vec_ / fade_w_ set. 0 without damping or when none is weak.
+  // W: the level's QR (its first k rows hold R^T's upper trapezoid, L = R(0:k, :)^T).
+  Index weakDirections(const Eigen::Ref<const MatrixXd>& W, Index m, Index k,
+                       double scaled_damping);
+  int metric_rev_ = 0;    // changes of the metric, for the scratch cascades
+  int metric_seen_ = -1;  // (a scratch cascade) the metric revision it holds
   Index addLevelImpl(const Eigen::Ref<const MatrixXd>& J, const Eigen::Ref<const VectorXd>& ref,
                      double damping, double rank_threshold, double weight, bool track);
   void recordMultipliers(const VectorXd& gradient, const VectorXd& tolerance, double damping);
@@ -158,7 +194,16 @@ class Cascade {
   VectorXd mtau_;         // Householder coefficients of the damped least squares
   MatrixXd metric_;       // W, for the minimum W-norm level's multipliers
   VectorXd fix_rate_;     // per fixed variable: (qdot after - before the fixed level)^T W D
+                          // (in the coordinates u: u_fixed^T du/dvalues, a faded basis)
   VectorXd xbefore_;
+  bool fix_rate_u_ = false;  // sensitivity(): compute fix_rate_ in the coordinates u
+
+  // Fading null space (weakDirections, commitFaded)
+  double fade_ratio_ = 0.0;  // K of the fading null space (0: off)
+  bool faded_ = false;       // a weak direction was handed down in this pass
+  MatrixXd fade_g_;          // L^T L of the level, then its eigenvectors' rotations (rows x rows)
+  MatrixXd fade_vec_;        // its eigenvectors, strong first (rows x rows)
+  VectorXd fade_w_;          // the weak ones' weights
 
   // Bounded mode (setBox)
   const VectorXd* box_lower_ = nullptr;

@@ -16,6 +16,12 @@ namespace smoothstack {
 struct SolverOptions {
   double damping = 0.0;           ///< delta of eq. 7, for every level without its own
   double rank_threshold = 1e-10;  ///< singular values below threshold * ||J_i|| count as zero
+  /// K of the fading null space (cascade.hpp): a damped level hands its directions with
+  /// sigma^2 < K delta down to the levels below, weighted by (1 - sigma^2 / (K delta))^2, so
+  /// that q̇ stays continuous when a damped level's rank changes (a bound holding a joint at a
+  /// singularity, then releasing it). 0: off, eq. 8 with the exact null space. Not yet with
+  /// inequality rows (InvalidInput).
+  double null_space_fade = 0.0;
 };
 
 /// The strict hierarchy of eq. 5 (damped: eq. 8), minimum norm (eq. 6) or minimum W-norm.

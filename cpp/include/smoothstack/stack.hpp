@@ -87,6 +87,9 @@ struct StackOptions {
   Method method = Method::Blend;
   double damping = SolverOptions{}.damping;  ///< delta of eq. 7-8 for tasks without their own
   double rank_threshold = SolverOptions{}.rank_threshold;  ///< see HierarchicalSolver
+  /// K of the fading null space of the damped levels (SolverOptions::null_space_fade; 0: off).
+  /// Not yet with tasks that have inequality rows (push refuses them).
+  double null_space_fade = SolverOptions{}.null_space_fade;
   bool skip_compatible = true;  ///< swap compatible tasks at once (Section IV-C)
   /// ||qdot[i|j] - qdot[j|i]||_inf [rad/s] under which a swap is skipped; with damping, the
   /// undamped laws are compared (docs/architecture.md, "Compatible swaps and damping").

@@ -116,9 +116,13 @@ void StackImpl::reportResiduals(const VectorXd& qdot) {
 
 void StackImpl::sizeForks(const Blend& b) {
   // Allocates only when the stack's structure needs deeper forks than ever before.
-  const std::size_t need = b.forks(bounded_);  // under the box, a swap may fork too
+  // Under the box, or with the fading null space, a swap may fork too.
+  const std::size_t need = b.forks(bounded_ || options_.null_space_fade > 0.0);
   const Index rows = cascade_.maxRows();
-  while (forks_.size() < need) forks_.emplace_back(nv_, rows);
+  while (forks_.size() < need) {
+    forks_.emplace_back(nv_, rows);
+    forks_.back().setNullSpaceFade(options_.null_space_fade);
+  }
   while (saved_.size() < need + 1) saved_.emplace_back(VectorXd::Zero(nv_));
   for (Cascade& c : forks_) c.reserveRows(rows);
 }
@@ -134,7 +138,7 @@ void StackImpl::walk(std::size_t slot, std::size_t depth, std::size_t forks_abov
     const bool last = s + 1 == slots.size();
     if (!sl.choice) {
       addLevels(c, sl.begin, sl.first, true);
-    } else if (sl.rejoins && !(boxed && undampedBelow(s))) {
+    } else if (sl.rejoins && !(boxed && undampedBelow(s)) && !fadedChoice(sl)) {
       evaluateChoice(c, sl, last);
       if (last && boxed) return;  // each alternative was a whole law, finished
     } else if (last && sl.first == 1 && sl.second == 0 && !boxed) {
@@ -168,6 +172,19 @@ void StackImpl::walk(std::size_t slot, std::size_t depth, std::size_t forks_abov
   }
   // Under the box, the implicit last level is the minimum norm under it, where a bound held.
   if (boxed) c.finishLevels();
+}
+
+bool StackImpl::fadedChoice(const BlendSlot& slot) const {
+  // The two orders of a swap leave the same exact null space, not the same faded one (a
+  // level's weak directions depend on the levels above it): with the fading null space, a
+  // choice with a damped level forks, and the levels below are solved in each alternative.
+  if (!(options_.null_space_fade > 0.0)) return false;
+  const std::vector<BlendLevel>& levels = blend_.levels();
+  for (std::size_t k = slot.begin; k < slot.begin + slot.first + slot.second; ++k) {
+    const BlendLevel& l = levels[k];
+    if (damping(l.task) > 0.0 || (l.second && damping(l.second) > 0.0)) return true;
+  }
+  return false;
 }
 
 bool StackImpl::undampedBelow(std::size_t slot) const {

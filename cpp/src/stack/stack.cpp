@@ -28,6 +28,7 @@ StackImpl::StackImpl(Index nv, StackOptions options) : nv_(nv), options_(options
   if (!std::isfinite(options.rank_threshold) || options.rank_threshold < 0.0) {
     throw InvalidInput("rank_threshold must be finite and >= 0");
   }
+  checkNullSpaceFade(options.null_space_fade);
   if (!std::isfinite(options.compatibility_tolerance) || options.compatibility_tolerance < 0.0) {
     throw InvalidInput("compatibility_tolerance must be finite and >= 0");
   }
@@ -43,6 +44,8 @@ StackImpl::StackImpl(Index nv, StackOptions options) : nv_(nv), options_(options
   pending_upper_.setZero(nv);
   cascade_.resize(nv, 6);
   branch_.resize(nv, 6);
+  cascade_.setNullSpaceFade(options.null_space_fade);
+  branch_.setNullSpaceFade(options.null_space_fade);
   pairJ_.resize(12, nv);
   pairRef_.resize(12);
   qdot_.setZero(nv);
@@ -85,6 +88,11 @@ void StackImpl::checkNewTask(const TaskPtr& task) const {
     throw InvalidInput("task '" + task->name() +
                        "' has inequality rows: the activation method cannot schedule them (use "
                        "the blend method)");
+  }
+  if (task->inequalityRows() > 0 && options_.null_space_fade > 0.0) {
+    throw InvalidInput("task '" + task->name() +
+                       "' has inequality rows: null_space_fade is not implemented for them yet "
+                       "(use null_space_fade = 0)");
   }
   if (requestedIndex(task->name()) >= 0) {
     throw DuplicateTask("task '" + task->name() + "' is already in the stack");

@@ -64,6 +64,7 @@ _SETTING_NUMBERS = {
     "damping": ("a damping", DAMPING_UNIT, False),
     "compatibility_tolerance": ("a tolerance", "rad/s or m/s", False),
     "rank_threshold": ("a number", "", True),
+    "null_space_fade": ("a fade ratio", "", False),
     "limit_margin": ("a margin", "rad or m", False),
     "limit_gain": ("a gain in (0, 1]", "", True),
     "limit_acceleration": ("an acceleration", "rad/s² or m/s²", True),
