@@ -139,6 +139,7 @@ ROBOT_LABELS = {
     "cycle": "Stack::step(dt, q) + Robot::integrateInto",
     "pinocchio_floor": "floor: Pinocchio kinematics, 4 frame Jacobians",
     "qr_floor": "floor: HouseholderQR of stacked J (24x38)",
+    "cycle_faded": "the cycle with null_space_fade = 1 (opt-in)",
 }
 PART_LABELS = {
     "robot_update": "kinematics: Robot::update(q)",
@@ -162,7 +163,8 @@ def print_robot(robot: dict, py: dict | None, ir: dict) -> None:
     )
     print(head)
     for key, label in ROBOT_LABELS.items():
-        print(fmt_case(label, rc[key], floors, ir.get(key)))
+        if key in rc:  # an older result file may lack a case
+            print(fmt_case(label, rc[key], floors, ir.get(key)))
     # The parts, C++ beside Python (each called alone); the crossing is what Python adds.
     bd = robot["breakdown"]
     pyb = (py or {}).get("cycle_breakdown", {})

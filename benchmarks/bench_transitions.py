@@ -6,10 +6,11 @@ head, so that joints reach their limits. The first second is not timed (the task
 the limits engage), the next has no request (the quiet steps, limits holding); then every 80 ms
 an operation is requested, cycling through
 removals, insertions, swaps and moves of the three frame tasks (0.3 s transitions, so that
-several run at once). Two stacks follow the same schedule in the same process, interleaved step
-by step: ``joint_limits=True`` (the default, the bounded evaluator) and ``joint_limits=False``
-(the affine one). The time of a step is that of ``stack.step(dt, q)`` (the robot update, the
-tasks, the evaluation); the integration is outside it.
+several run at once). Three stacks follow the same schedule in the same process, interleaved
+step by step: ``joint_limits=True`` (the default, the bounded evaluator), ``joint_limits=False``
+(the affine one) and ``joint_limits=True`` with the opt-in ``null_space_fade = 1``. The time
+of a step is that of ``stack.step(dt, q)`` (the robot update, the tasks, the evaluation); the
+integration is outside it.
 
 Printed: per number of transitions under way at the step (0, 1, 2, 3, 4+), the number of
 steps, the median and the worst step, for both stacks, and the ratios of the limits-on medians
@@ -49,7 +50,7 @@ FRAMES = {
 REACH = {"head": [0.3, 0.0, 0.4], "right": [0.8, -0.3, 0.4], "left": [0.8, 0.3, 0.4]}
 
 
-def build(robot, limits: bool):
+def build(robot, limits: bool, fade: float = 0.0):
     import smoothstack
     from smoothstack.tasks import FrameTask, PostureTask
 
@@ -60,7 +61,9 @@ def build(robot, limits: bool):
         target = pin.SE3(pose.rotation, pose.translation + np.asarray(REACH[name]))
         tasks[name] = FrameTask(name, robot, frame, target=target, gain=2.0)
     tasks["posture"] = PostureTask("posture", robot, gain=1.0)
-    stack = smoothstack.Stack(robot.nv, damping=DAMPING, joint_limits=limits, duration=0.3)
+    stack = smoothstack.Stack(
+        robot.nv, damping=DAMPING, joint_limits=limits, duration=0.3, null_space_fade=fade
+    )
     for name in ("head", "right", "left", "posture"):
         stack.push(tasks[name], 0.0)
     return stack, tasks
@@ -89,8 +92,9 @@ def run(seconds: float) -> dict:
     import smoothstack
 
     robot = smoothstack.Robot.from_example("talos")
-    cases = {"limits_on": True, "limits_off": False}
-    stacks = {c: build(robot, on) for c, on in cases.items()}
+    fade = smoothstack.SUGGESTED_NULL_SPACE_FADE
+    cases = {"limits_on": (True, 0.0), "limits_off": (False, 0.0), "limits_on_faded": (True, fade)}
+    stacks = {c: build(robot, *args) for c, args in cases.items()}
     q = {c: robot.q0.copy() for c in cases}
     times = {c: [] for c in cases}
     counts = {c: [] for c in cases}
@@ -138,23 +142,38 @@ def report(result: dict) -> None:
         f"an operation every {EVERY * 1e3:.0f} ms, {result['seconds']:.0f} s (the first "
         f"{SETTLE:.0f} s untimed, the next {QUIET - SETTLE:.0f} s quiet)"
     )
-    print("transitions | steps |  limits on: median   max  (x quiet) | limits off: median   max")
+    faded = table.get("limits_on_faded")  # absent from results older than the fade
+    print(
+        "transitions | steps |  limits on: median   max  (x quiet) | limits off: median   max"
+        + (" | on, null_space_fade 1: median   max" if faded else "")
+    )
     for b in range(5):
         on, off = table["limits_on"][str(b)], table["limits_off"][str(b)]
         if not on["steps"]:
             continue
         label = f"{b}+" if b == 4 else str(b)
         ratio = on["median_us"] / quiet if quiet else float("nan")
-        print(
+        line = (
             f"{label:>11} | {on['steps']:5d} | {on['median_us']:9.1f} {on['max_us']:8.1f} us "
             f"({ratio:4.2f}x) | {off['median_us']:9.1f} {off['max_us']:8.1f} us"
         )
+        if faded and faded[str(b)]["steps"]:
+            f = faded[str(b)]
+            line += f" | {f['median_us']:9.1f} {f['max_us']:8.1f} us"
+        print(line)
     on, off = table["limits_on"]["all"], table["limits_off"]["all"]
     print(
         f"whole run: limits on median {on['median_us']:.1f}, p99 {on['p99_us']:.1f}, worst "
         f"{on['max_us']:.1f} us ({on['max_us'] / quiet:.1f}x the quiet median); limits off "
         f"median {off['median_us']:.1f}, worst {off['max_us']:.1f} us"
     )
+    if faded:
+        f = faded["all"]
+        print(
+            f"whole run, limits on with null_space_fade = 1: median {f['median_us']:.1f}, p99 "
+            f"{f['p99_us']:.1f}, worst {f['max_us']:.1f} us (the schedule is the same; the "
+            "trajectory is the faded law's)"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:

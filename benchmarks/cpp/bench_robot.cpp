@@ -71,7 +71,7 @@ struct Problem {
   VectorXd q0;
 };
 
-Problem makeProblem(const RobotDescription& description) {
+Problem makeProblem(const RobotDescription& description, double null_space_fade = 0.0) {
   Problem p;
   p.robot = std::make_shared<Robot>(description);
   p.q0 = p.robot->q0();
@@ -86,6 +86,7 @@ Problem makeProblem(const RobotDescription& description) {
   }
   StackOptions options;
   options.damping = kDamping;
+  options.null_space_fade = null_space_fade;
   p.stack = std::make_unique<Stack>(p.robot->nv(), options);
   for (const auto& t : p.tasks) p.stack->push(t, 0.0);
   p.stack->step(kDt, p.q0);
@@ -143,15 +144,23 @@ int main(int argc, char** argv) {
   // breakdown (which reads a fixed state).
   Problem cyc = makeProblem(description);
   Problem part = makeProblem(description);
+  // The same cycle with the opt-in fading null space (the head level has weak directions).
+  Problem faded = makeProblem(description, kSuggestedNullSpaceFade);
   const Robot& robot = *cyc.robot;
   const Index nv = robot.nv();
 
-  Trajectory traj;
+  Trajectory traj, traj_faded;
   traj.reset(cyc.q0);
+  traj_faded.reset(faded.q0);
   auto cycle = [&] {
     const VectorXd& qdot = cyc.stack->step(kDt, traj.q);
     cyc.robot->integrateInto(traj.q, qdot, kDt, traj.next);
     traj.q.swap(traj.next);
+  };
+  auto cycle_faded = [&] {
+    const VectorXd& qdot = faded.stack->step(kDt, traj_faded.q);
+    faded.robot->integrateInto(traj_faded.q, qdot, kDt, traj_faded.next);
+    traj_faded.q.swap(traj_faded.next);
   };
 
   // Floor 1: Pinocchio alone, the kinematics the four frame tasks read.
@@ -213,6 +222,7 @@ int main(int argc, char** argv) {
   main_cases.push_back({"cycle", cycle, {}});
   main_cases.push_back({"pinocchio_floor", pin_floor, {}});
   main_cases.push_back({"qr_floor", qr_floor, {}});
+  main_cases.push_back({"cycle_faded", cycle_faded, {}});
   std::vector<Case> parts;
   parts.push_back({"robot_update", robot_update, {}});
   parts.push_back({"tasks_update", tasks_update, {}});
@@ -225,7 +235,10 @@ int main(int argc, char** argv) {
     for (auto* group : {&main_cases, &parts}) {
       for (auto& c : *group) {
         if (c.name != callgrind_case) continue;
-        collectInstructions(c.fn, iters, [&] { traj.reset(cyc.q0); });
+        collectInstructions(c.fn, iters, [&] {
+          traj.reset(cyc.q0);
+          traj_faded.reset(faded.q0);
+        });
         return 0;
       }
     }
@@ -234,7 +247,10 @@ int main(int argc, char** argv) {
   }
 
   const Budget budget = quick ? Budget{20, 2, 25} : Budget{1000, 20, 500};
-  runInterleaved(main_cases, budget, [&] { traj.reset(cyc.q0); });
+  runInterleaved(main_cases, budget, [&] {
+    traj.reset(cyc.q0);
+    traj_faded.reset(faded.q0);
+  });
   runInterleaved(parts, budget);
 
   // The levels' ranks at the last step, to show the problem is the paper's.

@@ -255,9 +255,10 @@ bool Cascade::minNormStepInBox() {
 void Cascade::finishBounded() {
   const VectorXd& lo = *box_lower_;
   const VectorXd& hi = *box_upper_;
-  if (box_->held() && nullspaceDim() > 0) {
-    // The implicit last level, min ||qdot||_W, under the box: where a bound held, the
-    // levels' steps need not be the minimum norm of the final set any more.
+  if ((box_->held() || faded_) && nullspaceDim() > 0) {
+    // The implicit last level, min ||qdot||_W, under the box: where a bound held (or on a
+    // faded basis, see finishLevels), the levels' steps need not be the minimum norm of the
+    // final set any more.
     // Its unbounded solution first: strictly convex, so if inside the box it is the answer
     // (the common case, and no QR of an nv-row level). A cascade may get here without a level
     // of its own (one continuing from another's state): its workspaces are sized here.

@@ -103,6 +103,7 @@ void Cascade::resize(Index nv, Index max_rows) {
   hcoeffs_.resize(nv);
   v_.resize(nv);
   u_.resize(nv);
+  minnorm_.resize(nv);
   qdot_.setZero(nv);
   work_.resize(std::max<Index>(nv, 1) + 2 * std::max<Index>(max_rows, 1));
   max_rows_ = 0;

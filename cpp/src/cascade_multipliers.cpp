@@ -79,6 +79,13 @@ void Cascade::finishLevels() {
     finishBounded();
     return;
   }
+  if (faded_ && nullspaceDim() > 0) {
+    // On a faded basis the levels' steps need not be orthogonal to the null space left, so
+    // the minimum norm (eq. 6) is no longer implicit: its level, made explicit. Run in every
+    // faded pass, bounded or not, so that a bound's activation does not switch it on.
+    projectMinNorm(minnorm_);
+    qdot_ = minnorm_;
+  }
   minNormMultipliers(nullptr);
 }
 

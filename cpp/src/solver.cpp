@@ -147,6 +147,7 @@ const VectorXd& HierarchicalSolver::solve(const std::vector<LevelRef>& levels) {
   inequality_solved_ = false;
   cascade_.reset();
   addLevels(cascade_, levels);
+  if (cascade_.faded()) cascade_.finishLevels();  // the minimum-norm level, explicit there
   finish(levels);
   return cascade_.qdot();
 }

@@ -26,7 +26,9 @@ struct Problem {
 // S / (S^2 + damping) U^T (ref_i - J_i q); then Z <- Z [w_j v_j] over the directions of
 // weight w_j > 0: 1 for a null direction, (1 - s_j^2 / (K damping))^2 for a kept one (the
 // fading null space, K = fade; 0 undamped, with fade = 0 or when s_j^2 >= K damping). With no
-// weak direction Z stays orthonormal and this is eq. 8 with the exact projector.
+// weak direction Z stays orthonormal and this is eq. 8 with the exact projector. With fade > 0,
+// the minimum norm is then explicit: q <- q - Z Z^T q (a no-op on an orthonormal Z, to which
+// q is orthogonal).
 inline VectorXd reference(const Problem& p, Index nv, double damping, double fade = 0.0) {
   VectorXd q = VectorXd::Zero(nv);
   MatrixXd Z = MatrixXd::Identity(nv, nv);
@@ -56,6 +58,7 @@ inline VectorXd reference(const Problem& p, Index nv, double damping, double fad
     }
     Z = next.leftCols(c);
   }
+  if (fade > 0.0 && Z.cols() > 0) q -= Z * (Z.transpose() * q);
   return q;
 }
 

@@ -142,6 +142,44 @@ TEST(NoAlloc, StackStepInAndOutOfTransitions) {
   EXPECT_EQ(steps(10), 0) << "during a deactivation: " << firstAllocationSite();
 }
 
+TEST(NoAlloc, StackStepWithAFadingNullSpace) {
+  // null_space_fade on, levels with a weak direction each: a swap (a fork with the fade) and an
+  // activation at the bottom (eq. 19, a fork too) under way, with and without bounds that
+  // hold: no step allocates once they have begun.
+  const Index nv = 12;
+  for (const bool bounded : {false, true}) {
+    StackOptions o;
+    o.duration = 0.05;
+    o.damping = 1e-1;
+    o.null_space_fade = kSuggestedNullSpaceFade;
+    Stack s(nv, o);
+    std::vector<std::shared_ptr<LinearTask>> tasks;
+    for (int i = 0; i < 4; ++i) {
+      MatrixXd J = MatrixXd::Random(3, nv);
+      J.row(2) = J.row(1) + 1e-3 * J.row(0).reverse();  // sigma^2 << K delta: a weak direction
+      tasks.push_back(
+          std::make_shared<LinearTask>("t" + std::to_string(i), J, VectorXd::Random(3) * 4.0));
+      if (i < 3) s.push(tasks.back(), 0.0);
+    }
+    if (bounded) s.setBounds(VectorXd::Constant(nv, -0.3), VectorXd::Constant(nv, 0.3));
+    const double dt = 0.002;
+    for (int k = 0; k < 3; ++k) s.step(dt);
+    if (bounded) ASSERT_FALSE(s.saturation().empty()) << "the bounds must hold";
+    s.swap("t0", "t1");
+    s.push(tasks[3]);
+    s.step(dt);  // starts them (logs events, sizes the forks: allowed to allocate)
+    s.step(dt);
+    long news = 0;
+    for (int k = 0; k < 10; ++k) {
+      NoAlloc guard;
+      s.step(dt);
+      news += guard.count();
+    }
+    EXPECT_EQ(s.transitions().size(), 2U);
+    EXPECT_EQ(news, 0) << (bounded ? "bounded: " : "unbounded: ") << firstAllocationSite();
+  }
+}
+
 TEST(NoAlloc, BoundedStepWithConcurrentTransitions) {
   // Bounds that hold, and three transitions under way at once (activations above other
   // levels: forks, eight laws; swaps: blended where they rejoin, under the box): no step of

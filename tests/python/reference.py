@@ -134,8 +134,9 @@ def fade_weight(s: np.ndarray, damping: float, fade: float) -> np.ndarray:
 def faded_cascade(Js, refs, n, deltas, gains, tol, fade):
     """The damped cascade on a *fading* null-space basis ``Z`` (not orthonormal): level i
     solves ``min ||J_i (v + Z u) - e_i||^2 + delta_i ||u||^2`` (SVD of ``J_i Z``), then
-    ``Z <- Z [w_k v_k (weak), v_k (null)]``. With no weak direction, ``Z`` stays orthonormal
-    and this is eq. 8."""
+    ``Z <- Z [w_k v_k (weak), v_k (null)]``; at the end the minimum-norm level,
+    ``v <- v - Z Z^T v``. With no weak direction, ``Z`` stays orthonormal, v is orthogonal to
+    it, and this is eq. 8."""
     v = np.zeros(n)
     Z = np.eye(n)
     ranks, nulls = [], []
@@ -155,6 +156,9 @@ def faded_cascade(Js, refs, n, deltas, gains, tol, fade):
             Z = (Z @ Vt.T)[:, w > 0.0] * w[w > 0.0]
         ranks.append(rank)
         nulls.append(Z.shape[1])
+    # On a faded basis the levels' steps need not be orthogonal to the null space left: the
+    # minimum-norm level (eq. 6) is explicit, the minimum of 1/2 ||u||^2 + v^T Z u.
+    v = v - Z @ (Z.T @ v)
     return v, ranks, nulls
 
 

@@ -180,7 +180,7 @@ def test_bench_transitions_short_run(tmp_path: Path) -> None:
         timeout=120,
     )
     data = json.loads(out.read_text())
-    for case in ("limits_on", "limits_off"):
+    for case in ("limits_on", "limits_off", "limits_on_faded"):
         table = data["table"][case]
         assert table["all"]["steps"] == 750  # 2.5 s at 500 Hz, less the first second
         assert sum(table[str(b)]["steps"] for b in range(5)) == 750
@@ -283,7 +283,7 @@ def test_run_quick(tmp_path: Path) -> None:
         assert robot["nv"] == 38 and robot["rows"] == 24 and len(robot["frames"]) == 4
         for stats in (*robot["cases"].values(), *robot["breakdown"].values()):
             _check_stats(stats)
-        assert {"cycle", "pinocchio_floor", "qr_floor"} <= set(robot["cases"])
+        assert {"cycle", "pinocchio_floor", "qr_floor", "cycle_faded"} <= set(robot["cases"])
     # TALOS's collision distances, when bench_collision was built.
     if (build / "benchmarks" / "smoothstack_bench_collision").is_file():
         col = data["collision"]

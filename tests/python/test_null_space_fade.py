@@ -146,14 +146,11 @@ def test_a_rank_change_of_a_damped_level_is_continuous(damping):
         assert jump_exact > 1e-2 and jump_faded < 1e-5, (jump_exact, jump_faded)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="under a box, the minimum-norm level (solved once a bound is held) also moves "
-    "along the weak directions the last levels hand down, by w^2 of x's component: it "
-    "switches on with a finite step when a bound activates (docs/architecture.md)",
-)
 @pytest.mark.parametrize("damping", [1e-3, 1e-1])
 def test_a_rank_change_under_a_box_is_continuous(damping):
+    """The same paths under a box that binds along them: the minimum-norm level runs in every
+    faded pass (not only once a bound is held), so a bound's activation does not switch on
+    its step along the weak directions; the largest per-step change halves with the step."""
     for changes in rank_change_steps(damping, FADE, bounded=True):
         assert changes[1] < 0.6 * changes[0] and changes[2] < 0.6 * changes[1], changes
 
@@ -206,21 +203,18 @@ def faded_basis(J: np.ndarray, Z: np.ndarray, damping: float, fade: float) -> np
 
 def faded_bounded_reference(levels, nv, damping, fade, lower, upper):
     """Each level: min 1/2 ||J x - ref||^2 + delta/2 ||u||^2 over x = x_above + Z u in the box,
-    Z the faded basis the levels above hand down (enumeration of the active set, box_qp); then,
-    if a bound was held, the minimum-norm level min 1/2 ||u||^2 + x^T Z u in the box."""
+    Z the faded basis the levels above hand down (enumeration of the active set, box_qp); then
+    the minimum-norm level min 1/2 ||u||^2 + x^T Z u in the box."""
     x = np.zeros(nv)
     Z = np.eye(nv)
-    held = False
     for J, ref in levels:
         H = Z.T @ J.T @ J @ Z + damping * np.eye(Z.shape[1])
         g = Z.T @ J.T @ (J @ x - ref)
-        free = x + Z @ np.linalg.solve(H, -g) if Z.shape[1] else x
-        held = held or bool(np.any(free < lower - 1e-12) or np.any(free > upper + 1e-12))
         x = box_qp(H, g, x, Z, lower, upper)
         Z = faded_basis(J, Z, damping, fade)
-    if not held:
-        return x
-    return box_qp(np.eye(Z.shape[1]), Z.T @ x, x, Z, lower, upper)
+    # The minimum-norm level: wherever a bound was held, and in every faded pass (on a faded
+    # basis the steps need not be orthogonal to Z); elsewhere a no-op (x orthogonal to Z).
+    return box_qp(np.eye(Z.shape[1]), Z.T @ x, x, Z, lower, upper) if Z.shape[1] else x
 
 
 @pytest.mark.parametrize("seed", range(4))

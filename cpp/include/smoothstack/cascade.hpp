@@ -213,6 +213,7 @@ class Cascade {
   bool box_rejected_ = false;       // it did not
   std::unique_ptr<Cascade> trial_;  // that level with its held variables fixed
   VectorXd xcur_, xprev_, proj_;
+  VectorXd minnorm_;  // finishLevels on a faded pass, unbounded: the minimum-norm point
   Eigen::VectorXi box_idx_;
   VectorXd box_val_;
   std::vector<char> tabu_;

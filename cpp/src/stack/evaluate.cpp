@@ -141,10 +141,12 @@ void StackImpl::walk(std::size_t slot, std::size_t depth, std::size_t forks_abov
     } else if (sl.rejoins && !(boxed && undampedBelow(s)) && !fadedChoice(sl)) {
       evaluateChoice(c, sl, last);
       if (last && boxed) return;  // each alternative was a whole law, finished
-    } else if (last && sl.first == 1 && sl.second == 0 && !boxed) {
+    } else if (last && sl.first == 1 && sl.second == 0 && !boxed &&
+               !(options_.null_space_fade > 0.0)) {
       // Eq. 19: at the bottom, the blend of the stacks with and without the level is its
       // contribution weighted, one level (under the box, the two laws: a weighted step from
-      // inside the box may leave it).
+      // inside the box may leave it; with the fading null space too: each law's explicit
+      // minimum-norm level is not affine in the weight).
       const BlendLevel& l = blend_.levels()[sl.begin];
       const Index rank = addLevel(c, l, sl.first_weight);
       diagnostics_[l.entry] = {rank, 0.0, c.nullspaceDim()};
@@ -170,8 +172,9 @@ void StackImpl::walk(std::size_t slot, std::size_t depth, std::size_t forks_abov
       return;
     }
   }
-  // Under the box, the implicit last level is the minimum norm under it, where a bound held.
-  if (boxed) c.finishLevels();
+  // Under the box, the implicit last level is the minimum norm under it, where a bound held;
+  // on a faded basis it is explicit, boxed or not (Cascade::finishLevels).
+  if (boxed || c.faded()) c.finishLevels();
 }
 
 bool StackImpl::fadedChoice(const BlendSlot& slot) const {
