@@ -369,6 +369,51 @@ def test_ur5_with_a_margin_off_the_singular_limit_halves_with_the_period(ur5, da
     assert jumps[1] < 0.7 * jumps[0], jumps
 
 
+# ---------------------------------------------------------------------------- the Panda case
+
+
+def panda_reach_run(dt: float, damping: float, fade: float, seconds: float = 0.5):
+    """The Panda hand to a target beyond reach (+[0.6, 0.5, 0.4] m in world), gain 3, the
+    posture below, from q0 (shoulder joint 1 at 0). Returns every step's qdot."""
+    from smoothstack.tasks import FrameTask, PostureTask
+
+    robot = smoothstack.Robot.from_example("panda")
+    q = np.array(robot.q0)
+    robot.update(q)
+    stack = smoothstack.Stack(robot.nv, damping=damping, null_space_fade=fade)
+    hand = FrameTask("hand", robot, "panda_hand", gain=3.0)
+    hand.set_target_from_current(offset=[0.6, 0.5, 0.4], reference="world")
+    stack.push(hand, duration=0.0)
+    stack.push(PostureTask("posture", robot, gain=1.0), duration=0.0)
+    qdots = []
+    for _ in range(int(round(seconds / dt))):
+        qdot = stack.step(dt, q)
+        qdots.append(qdot.copy())
+        q = robot.integrate(q, qdot, dt)
+    return np.array(qdots)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 21, the flip on a robot: at t = 0.38 s joint 3 reaches its velocity bound, "
+    "held by the hand level, while the shoulder (joint 1) crosses 0, where joints 0 and 2 "
+    "align; the arm's self-motion, the posture's freedom, then has a component along joint 3 "
+    "that changes sign, and the posture's motion along it (0.2 rad/s on joints 0 and 2) "
+    "appears and vanishes at once: 0.22 rad/s at every rate, with or without the fade",
+)
+@pytest.mark.parametrize("fade", [0.0, 1.0])
+def test_panda_shoulder_crossing_under_a_held_bound_halves_with_the_period(fade):
+    jumps = [max_change(panda_reach_run(dt, 1e-2, fade)) for dt in (1e-3, 5e-4)]
+    assert jumps[1] < 0.7 * jumps[0], jumps
+
+
+def test_panda_at_a_large_damping_halves_with_the_period():
+    """The same run at damping 1e-1: the hand level no longer holds the bound there, and the
+    largest per-step change halves with the period (1 ms, 0.5 ms, 0.25 ms)."""
+    jumps = [max_change(panda_reach_run(dt, 1e-1, 0.0)) for dt in (1e-3, 5e-4, 2.5e-4)]
+    assert jumps[1] < 0.6 * jumps[0] and jumps[2] < 0.6 * jumps[1], jumps
+
+
 # ---------------------------------------------------------------------------- the TALOS case
 
 
