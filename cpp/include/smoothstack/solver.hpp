@@ -19,8 +19,9 @@ struct SolverOptions {
   /// K of the fading null space (cascade.hpp): a damped level hands its directions with
   /// sigma^2 < K delta down to the levels below, weighted by (1 - sigma^2 / (K delta))^2, so
   /// that q̇ stays continuous when a damped level's rank changes (a bound holding a joint at a
-  /// singularity, then releasing it). 0: off, eq. 8 with the exact null space. Not yet with
-  /// inequality rows (InvalidInput).
+  /// singularity, then releasing it); a pass that fades ends with the minimum-norm level made
+  /// explicit (eq. 6 is no longer implicit on a faded basis). 0: off, eq. 8 with the exact
+  /// null space. Not yet with inequality rows (InvalidInput).
   double null_space_fade = 0.0;
 };
 
