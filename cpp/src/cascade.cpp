@@ -9,6 +9,7 @@
 #include "smoothstack/cascade.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/Householder>
 #include <algorithm>
 #include <cmath>
@@ -510,7 +511,20 @@ Index Cascade::weakDirections(const Eigen::Ref<const MatrixXd>& W, Index m, Inde
   }
   if (definite) return 0;
   auto V = fade_vec_.topLeftCorner(k, k);
-  jacobiEigen(G, V);
+  // Up to 8 rows (every frame task), Eigen's tridiagonal QR on storage of fixed capacity (no
+  // allocation; about 4x cheaper than the cyclic Jacobi on 6 x 6); the Jacobi above beyond.
+  using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 8, 8>;
+  bool solved = false;
+  if (k <= 8) {
+    Eigen::SelfAdjointEigenSolver<Small> eig(Small(G), Eigen::ComputeEigenvectors);
+    if (eig.info() == Eigen::Success) {
+      V = eig.eigenvectors();
+      G.setZero();
+      G.diagonal() = eig.eigenvalues();
+      solved = true;
+    }
+  }
+  if (!solved) jacobiEigen(G, V);
   // Strong first (eigenvalues descending), the weak ones last with their weights.
   for (Index i = 0; i < k; ++i) {
     Index best = i;
