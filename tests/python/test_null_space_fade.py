@@ -336,3 +336,23 @@ def test_the_scenario_files_take_the_setting(tmp_path):
     assert scenario.build(null_space_fade=2.0)[1] is not stack
     with pytest.raises(ScenarioError, match=r"stack\.null_space_fade: .*>= 0"):
         scenario.build(null_space_fade=-1.0)
+
+
+def test_the_shipped_ur5_scenario_shows_the_jump_and_its_fading():
+    """scenarios/ur5_elbow_release.yaml through the runner: with the exact null space the
+    elbow's release jumps by the same amount at 1 and 2 kHz; with the fade the largest
+    per-step change halves with the period."""
+    from scenario_files import SCENARIOS
+
+    from smoothstack.scenario import load_scenario, run_scenario
+
+    scenario = load_scenario(SCENARIOS / "ur5_elbow_release.yaml")
+
+    def largest(fade: float, rate: float) -> float:
+        run = run_scenario(scenario, rate=rate, duration=0.6, null_space_fade=fade)
+        return float(np.abs(np.diff(np.asarray(run.qdot), axis=0)).max())
+
+    exact = [largest(0.0, rate) for rate in (1000.0, 2000.0)]
+    faded = [largest(FADE, rate) for rate in (1000.0, 2000.0)]
+    assert exact[1] > 0.8 * exact[0] and exact[1] > 0.5, exact
+    assert faded[1] < 0.6 * faded[0] and faded[1] < 0.2 * exact[1], faded
