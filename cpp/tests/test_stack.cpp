@@ -3,8 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
 
+#include "reference.hpp"
 #include "smoothstack/errors.hpp"
 #include "smoothstack/profile.hpp"
 #include "smoothstack/stack.hpp"
@@ -290,4 +292,115 @@ TEST(Stack, ActivationAboveOthersIsReversedWhereItIs) {
   EXPECT_FALSE(swapped);
   // Removed after 0.4 of its activation: reversed over 0.04 s, 4 steps (plus the last one).
   EXPECT_LE(s.time(), 0.05 + 0.06 + 1e-9);
+}
+
+// With the fading null space, q̇ is the blend of the faded laws (reference.hpp, fade = K) at
+// every step of a swap, an activation at the bottom and a removal under way: the forks the
+// fade needs (a swap of damped levels, eq. 19 at the bottom) evaluate each law whole.
+TEST(Stack, FadingNullSpaceBlendsTheFadedLaws) {
+  const Index nv = 6;
+  const double damping = 0.1;
+  std::mt19937 gen(4);
+  std::normal_distribution<double> normal;
+  auto random = [&](Index rows, Index cols) {
+    MatrixXd M(rows, cols);
+    for (Index i = 0; i < rows; ++i)
+      for (Index j = 0; j < cols; ++j) M(i, j) = normal(gen);
+    return M;
+  };
+  StackOptions o;
+  o.duration = 0.05;
+  o.damping = damping;
+  o.null_space_fade = kSuggestedNullSpaceFade;
+  o.skip_compatible = false;
+  Stack s(nv, o);
+  std::map<std::string, std::pair<MatrixXd, VectorXd>> data;
+  std::vector<std::shared_ptr<LinearTask>> tasks;
+  for (int i = 0; i < 4; ++i) {
+    MatrixXd J = random(2, nv);
+    J.row(1) = J.row(0) + 1e-2 * J.row(1);  // sigma^2 well below K delta: a weak direction
+    const VectorXd ref = random(2, 1);
+    const std::string name = "t" + std::to_string(i);
+    data[name] = {J, ref};
+    tasks.push_back(std::make_shared<LinearTask>(name, J, ref));
+    if (i < 3) s.push(tasks.back(), 0.0);
+  }
+  s.step(0.01);
+  s.swap("t0", "t1");
+  s.push(tasks[3]);
+  double largest_fade_effect = 0.0;
+  for (int k = 0; k < 20; ++k) {
+    if (k == 8) s.remove("t2");
+    const VectorXd q = s.step(0.01);
+    VectorXd expected = VectorXd::Zero(nv), exact = VectorXd::Zero(nv);
+    for (const BlendLaw& law : s.blend()) {
+      tests::Problem p;
+      for (const BlendLevelInfo& level : law.levels) {
+        ASSERT_EQ(level.damping, damping);
+        MatrixXd J(0, nv);
+        VectorXd r(0);
+        for (std::size_t t = 0; t < level.tasks.size(); ++t) {
+          const auto& [Jt, rt] = data.at(level.tasks[t]);
+          MatrixXd J2(J.rows() + Jt.rows(), nv);
+          J2 << J, level.scales[t] * Jt;
+          VectorXd r2(r.size() + rt.size());
+          r2 << r, level.scales[t] * rt;
+          J = J2;
+          r = r2;
+        }
+        p.J.push_back(J);
+        p.ref.push_back(r);
+      }
+      expected += law.weight * tests::reference(p, nv, damping, kSuggestedNullSpaceFade);
+      exact += law.weight * tests::reference(p, nv, damping);
+    }
+    ASSERT_TRUE(q.allFinite());
+    EXPECT_LT((q - expected).lpNorm<Eigen::Infinity>(), 1e-9) << "step " << k;
+    largest_fade_effect =
+        std::max(largest_fade_effect, (expected - exact).lpNorm<Eigen::Infinity>());
+  }
+  EXPECT_GT(largest_fade_effect, 1e-3);  // the fading changes these laws
+  EXPECT_EQ(s.order(), (std::vector<std::string>{"t1", "t0", "t3"}));
+}
+
+// The same kind of schedule under bounds that hold, with the fading null space: every step
+// finite and inside the box, the bounds held (the faded bounded forks, run under the
+// sanitizers by this suite).
+TEST(Stack, FadingNullSpaceUnderBoundsStaysInsideThem) {
+  const Index nv = 8;
+  StackOptions o;
+  o.duration = 0.05;
+  o.damping = 0.1;
+  o.null_space_fade = kSuggestedNullSpaceFade;
+  Stack s(nv, o);
+  std::mt19937 gen(7);
+  std::normal_distribution<double> normal;
+  std::vector<std::shared_ptr<LinearTask>> tasks;
+  for (int i = 0; i < 4; ++i) {
+    MatrixXd J(3, nv);
+    for (Index r = 0; r < 3; ++r)
+      for (Index c = 0; c < nv; ++c) J(r, c) = normal(gen);
+    J.row(2) = J.row(1) + 1e-3 * J.row(0);  // a weak direction
+    VectorXd ref(3);
+    for (Index r = 0; r < 3; ++r) ref(r) = 4.0 * normal(gen);
+    tasks.push_back(std::make_shared<LinearTask>("t" + std::to_string(i), J, ref));
+    if (i < 3) s.push(tasks.back(), 0.0);
+  }
+  const VectorXd lo = VectorXd::Constant(nv, -0.3), hi = VectorXd::Constant(nv, 0.3);
+  s.setBounds(lo, hi);
+  s.step(0.01);
+  s.swap("t0", "t2");
+  s.push(tasks[3]);
+  bool held = false;
+  for (int k = 0; k < 40; ++k) {
+    if (k == 15) s.remove("t1");
+    const VectorXd q = s.step(0.01);
+    ASSERT_TRUE(q.allFinite()) << "step " << k;
+    EXPECT_TRUE((q.array() >= lo.array() - 1e-12).all() && (q.array() <= hi.array() + 1e-12).all())
+        << "step " << k;
+    held = held || !s.saturation().empty();
+  }
+  EXPECT_TRUE(held) << "the bounds must hold for this test to mean anything";
+  EXPECT_FALSE(s.busy());
+  EXPECT_EQ(s.order(), (std::vector<std::string>{"t2", "t0", "t3"}));
 }
