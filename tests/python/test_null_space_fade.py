@@ -219,28 +219,32 @@ def faded_bounded_reference(levels, nv, damping, fade, lower, upper):
 
 @pytest.mark.parametrize("seed", range(4))
 def test_the_bounded_solve_is_the_faded_reference(seed):
-    """Random 2-level problems in 3-4 variables whose first level has a weak direction, under
-    boxes that bind: the warm-started solver against the enumeration."""
+    """Random problems in 2-4 variables, 1-3 levels of 1-3 rows (some with a near-parallel
+    pair of rows: a weak direction), dampings 1e-2 to 1, under boxes that bind: the
+    warm-started solver against the enumeration."""
     rng = np.random.default_rng(100 + seed)
-    damping = 1e-1
-    checked = 0
-    for _ in range(15):
-        nv = int(rng.integers(3, 5))
-        U, _ = np.linalg.qr(rng.standard_normal((2, 2)))
-        V, _ = np.linalg.qr(rng.standard_normal((nv, nv)))
-        J0 = U @ np.diag([1.5, rng.uniform(0.0, 0.3)]) @ V[:, :2].T  # sigma_2^2 < delta
-        levels = [
-            (J0, rng.standard_normal(2)),
-            (rng.standard_normal((1, nv)), rng.standard_normal(1)),
-        ]
+    saturated = differs = 0
+    for _ in range(40):
+        nv = int(rng.integers(2, 5))
+        levels = []
+        for _ in range(int(rng.integers(1, 4))):
+            m = int(rng.integers(1, 4))
+            J = rng.standard_normal((m, nv))
+            if m > 1 and rng.integers(2):
+                J[1] = J[0] + rng.uniform(0.0, 0.3) * rng.standard_normal(nv)
+            levels.append((J, 2.0 * rng.standard_normal(m)))
+        damping = float(rng.choice([1e-2, 1e-1, 1.0]))
         free = ss.solve(levels, damping=damping, null_space_fade=FADE)
-        half = rng.uniform(0.3, 0.9) * np.abs(free) + 1e-2
+        half = rng.uniform(0.2, 1.2) * np.abs(free) + 1e-2
         solver = ss.HierarchicalSolver(nv, damping=damping, null_space_fade=FADE)
         x = solver.solve(levels, lower=-half, upper=half)
         expected = faded_bounded_reference(levels, nv, damping, FADE, -half, half)
         np.testing.assert_allclose(x, expected, atol=1e-8)
-        checked += bool(solver.saturation)
-    assert checked >= 5  # the boxes bind
+        saturated += bool(solver.saturation)
+        exact = ss.solve(levels, damping=damping, lower=-half, upper=half)
+        differs += np.abs(x - exact).max() > 1e-6
+    assert saturated >= 15  # the boxes bind
+    assert differs >= 5  # and the fading matters
 
 
 # ----------------------------------------------------------------------------- the stack
