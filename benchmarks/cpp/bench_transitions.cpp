@@ -2,7 +2,7 @@
 // table of benchmarks/bench_transitions.py without the Python crossing; issue 21).
 //
 //   smoothstack_bench_transitions --urdf talos_reduced.urdf --srdf talos.srdf
-//       [--seconds 30] [--out PATH] [--limits on|off|both] [--rate 500] [--worst N]
+//       [--seconds 30] [--out PATH] [--limits on|off|both|all] [--rate 500] [--worst N]
 //
 // --worst N prints the N slowest steps of each stack with their active-set changes.
 //
@@ -11,8 +11,9 @@
 // their limits. The first second is not timed (the tasks leave q0, the limits engage); the
 // second has no request (the quiet steps, limits holding); then every 80 ms an operation is
 // requested, cycling through removals, insertions,
-// swaps and moves of the three frame tasks (0.3 s transitions). The two stacks (limits on: the
-// bounded evaluator; off: the affine one) follow the same schedule, interleaved step by step.
+// swaps and moves of the three frame tasks (0.3 s transitions). The stacks (limits on: the
+// bounded evaluator; off: the affine one; with --limits all, the default, also limits on with
+// the opt-in null_space_fade = 1) follow the same schedule, interleaved step by step.
 // A step's time is Stack::step(dt, q): the robot update, the tasks, the evaluation.
 #include <pinocchio/spatial/se3.hpp>
 
@@ -71,7 +72,7 @@ struct Run {
   std::vector<long> changes;  // active-set changes of each step
 };
 
-void build(Run& run, const RobotDescription& description, bool limits) {
+void build(Run& run, const RobotDescription& description, bool limits, double fade) {
   run.robot = std::make_shared<Robot>(description);
   Robot& robot = *run.robot;
   robot.update(robot.q0());
@@ -85,6 +86,7 @@ void build(Run& run, const RobotDescription& description, bool limits) {
   StackOptions options;
   options.damping = kDamping;
   options.joint_limits = limits;
+  options.null_space_fade = fade;
   options.duration = 0.3;
   run.stack = std::make_unique<Stack>(robot.nv(), options);
   for (const TaskPtr& t : run.frames) run.stack->push(t, 0.0);
@@ -151,7 +153,7 @@ void step(Run& run, double dt, bool timed) {
 int main(int argc, char** argv) {
   double seconds = 30.0, rate = 500.0;  // s, Hz
   int worst_steps = 0;
-  std::string out_path, which = "both";
+  std::string out_path, which = "all";
   RobotDescription description;
   description.free_flyer = true;
   for (int i = 1; i < argc; ++i) {
@@ -173,24 +175,31 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: %s --urdf PATH --srdf PATH [--seconds S] [--out PATH] "
-                   "[--limits on|off|both] [--rate HZ] [--worst N]\n",
+                   "[--limits on|off|both|all] [--rate HZ] [--worst N]\n",
                    argv[0]);
       return 2;
     }
   }
   if (description.urdf.empty() || !(seconds > 0.0) || !(rate > 0.0) || worst_steps < 0 ||
-      (which != "on" && which != "off" && which != "both")) {
+      (which != "on" && which != "off" && which != "both" && which != "all")) {
     std::fprintf(stderr,
                  "%s: --urdf is required, --seconds > 0, --rate > 0, --worst >= 0, "
-                 "--limits on|off|both\n",
+                 "--limits on|off|both|all\n",
                  argv[0]);
     return 2;
   }
-  std::vector<std::pair<std::string, bool>> cases;
-  if (which != "off") cases.emplace_back("limits_on", true);
-  if (which != "on") cases.emplace_back("limits_off", false);
+  struct Case {
+    std::string name;
+    bool limits;
+    double fade;
+  };
+  std::vector<Case> cases;
+  if (which != "off") cases.push_back({"limits_on", true, 0.0});
+  if (which != "on") cases.push_back({"limits_off", false, 0.0});
+  if (which == "all") cases.push_back({"limits_on_faded", true, kSuggestedNullSpaceFade});
   std::vector<Run> runs(cases.size());
-  for (std::size_t c = 0; c < cases.size(); ++c) build(runs[c], description, cases[c].second);
+  for (std::size_t c = 0; c < cases.size(); ++c)
+    build(runs[c], description, cases[c].limits, cases[c].fade);
 
   const long steps = static_cast<long>(seconds * rate + 0.5);
   const long every = static_cast<long>(kEvery * rate + 0.5);
@@ -207,14 +216,14 @@ int main(int argc, char** argv) {
       "TALOS, head + hands + posture, %.0f Hz, damping %g, an operation every %.0f ms, "
       "%.0f s (the first %.0f s untimed, the next %.0f s quiet; C++)\n",
       rate, kDamping, kEvery * 1e3, seconds, kSettle, kQuiet - kSettle);
-  std::printf("%-10s transitions | steps | median    max (us) | x quiet median\n", "");
+  std::printf("%-15s transitions | steps | median    max (us) | x quiet median\n", "");
   Json j;
   j.raw("{\"schema\": 1, \"seconds\": " + std::to_string(seconds) + ", \"cases\": {");
   for (std::size_t c = 0; c < runs.size(); ++c) {
     Run& run = runs[c];
     const Stats quiet = stats(run.times[0]);
     if (c) j.raw(", ");
-    j.str(cases[c].first);
+    j.str(cases[c].name);
     j.raw(": {");
     for (int b = 0; b < kBins; ++b) {
       const Stats s = stats(run.times[b]);
@@ -224,7 +233,7 @@ int main(int argc, char** argv) {
         const double worst = *std::max_element(run.times[b].begin(), run.times[b].end());
         j.raw(", \"median_us\": " + std::to_string(s.median) +
               ", \"max_us\": " + std::to_string(worst));
-        std::printf("%-10s %10d%s | %5zu | %7.1f %8.1f | %5.2fx\n", cases[c].first.c_str(), b,
+        std::printf("%-15s %10d%s | %5zu | %7.1f %8.1f | %5.2fx\n", cases[c].name.c_str(), b,
                     b == kBins - 1 ? "+" : " ", s.n, s.median, worst,
                     quiet.n ? s.median / quiet.median : 0.0);
       }
@@ -238,10 +247,10 @@ int main(int argc, char** argv) {
           "}, \"largest_change\": " + std::to_string(run.largest_change) +
           ", \"largest_change_in_transitions\": " + std::to_string(run.largest_moving) + "}");
     std::printf(
-        "%-10s whole run: median %.1f, p99 %.1f, worst %.1f us (%.1fx the quiet median); "
+        "%-15s whole run: median %.1f, p99 %.1f, worst %.1f us (%.1fx the quiet median); "
         "largest per-step change of qdot %.3f rad/s (t = %.3f s), %.3f with transitions "
         "under way\n",
-        cases[c].first.c_str(), a.median, a.p99, worst, quiet.n ? worst / quiet.median : 0.0,
+        cases[c].name.c_str(), a.median, a.p99, worst, quiet.n ? worst / quiet.median : 0.0,
         run.largest_change, run.largest_at, run.largest_moving);
   }
   j.raw("}}");
@@ -253,7 +262,7 @@ int main(int argc, char** argv) {
               [&](std::size_t a, std::size_t b) { return runs[c].all[a] > runs[c].all[b]; });
     for (std::size_t i = 0; i < static_cast<std::size_t>(worst_steps) && i < idx.size(); ++i)
       std::printf("%s slowest: timed step %zu, %.0f us, %ld active-set changes\n",
-                  cases[c].first.c_str(), idx[i], runs[c].all[idx[i]], runs[c].changes[idx[i]]);
+                  cases[c].name.c_str(), idx[i], runs[c].all[idx[i]], runs[c].changes[idx[i]]);
   }
   if (!out_path.empty()) {
     std::ofstream f(out_path);

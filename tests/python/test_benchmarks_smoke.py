@@ -209,9 +209,9 @@ def test_bench_transitions_cpp_short_run(tmp_path: Path) -> None:
         text=True,
     )
     assert "whole run" in done.stdout
-    assert done.stdout.count("slowest: timed step") == 4  # 2 per stack
+    assert done.stdout.count("slowest: timed step") == 6  # 2 per stack
     data = json.loads(out.read_text())
-    for case in ("limits_on", "limits_off"):
+    for case in ("limits_on", "limits_off", "limits_on_faded"):
         table = data["cases"][case]
         assert table["all"]["steps"] == 750
         assert sum(table[str(b)]["steps"] for b in range(5)) == 750
