@@ -40,8 +40,7 @@ void Cascade::prepareScratch() {
     }
     x.metric_seen_ = metric_rev_;
   }
-  if (xcur_.size() != nv_) {
-    proj_.resize(nv_);
+  if (xcur_.size() != nv_) {  // (proj_ is sized with the cascade: resize)
     xcur_.resize(nv_);
     xprev_.resize(nv_);
     box_idx_.resize(nv_);

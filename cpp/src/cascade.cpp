@@ -37,38 +37,26 @@ void reflect(Block&& X, const Essential& v, double tau) {
   }
 }
 
-// Cyclic Jacobi eigendecomposition of the symmetric A (k x k, a few rows): A's diagonal ends
-// as the eigenvalues, V's columns as the eigenvectors. Allocation-free, accurate to round-off
-// of ||A|| (what the fading weights need: they depend on sigma^2 = the eigenvalues of L^T L).
+// Cyclic Jacobi eigendecomposition of the symmetric A (k x k), with Eigen's rotations: A's
+// diagonal ends as the eigenvalues, V's columns as the eigenvectors. Allocation-free for any
+// k, accurate to round-off of ||A|| (what the fading weights need: they depend on sigma^2 =
+// the eigenvalues of L^T L). Eigen's SelfAdjointEigenSolver would allocate for a size that
+// changes from level to level.
 template <class MA, class MV>
 void jacobiEigen(MA&& A, MV&& V) {
   const Index k = A.rows();
   V.setIdentity();
+  Eigen::JacobiRotation<double> rot;
   for (int sweep = 0; sweep < 64; ++sweep) {
     double off = 0.0;
     for (Index q = 1; q < k; ++q) off += A.col(q).head(q).squaredNorm();
     if (!(off > 1e-32 * A.diagonal().squaredNorm())) break;
     for (Index p = 0; p + 1 < k; ++p) {
       for (Index q = p + 1; q < k; ++q) {
-        const double apq = A(p, q);
-        if (apq == 0.0) continue;
-        const double theta = (A(q, q) - A(p, p)) / (2.0 * apq);
-        const double t = (theta >= 0.0 ? 1.0 : -1.0) / (std::abs(theta) + std::hypot(theta, 1.0));
-        const double c = 1.0 / std::sqrt(t * t + 1.0);
-        const double s = t * c;
-        for (Index i = 0; i < k; ++i) {  // A <- A G, V <- V G
-          const double ap = A(i, p), aq = A(i, q);
-          A(i, p) = c * ap - s * aq;
-          A(i, q) = s * ap + c * aq;
-          const double vp = V(i, p), vq = V(i, q);
-          V(i, p) = c * vp - s * vq;
-          V(i, q) = s * vp + c * vq;
-        }
-        for (Index i = 0; i < k; ++i) {  // A <- G^T A
-          const double ap = A(p, i), aq = A(q, i);
-          A(p, i) = c * ap - s * aq;
-          A(q, i) = s * ap + c * aq;
-        }
+        if (A(p, q) == 0.0 || !rot.makeJacobi(A, p, q)) continue;
+        A.applyOnTheLeft(p, q, rot.adjoint());  // A <- G^T A G, zeroing A(p, q)
+        A.applyOnTheRight(p, q, rot);
+        V.applyOnTheRight(p, q, rot);  // V <- V G
         A(p, q) = 0.0;
         A(q, p) = 0.0;
       }
@@ -104,7 +92,7 @@ void Cascade::resize(Index nv, Index max_rows) {
   hcoeffs_.resize(nv);
   v_.resize(nv);
   u_.resize(nv);
-  minnorm_.resize(nv);
+  proj_.resize(nv);
   qdot_.setZero(nv);
   work_.resize(std::max<Index>(nv, 1) + 2 * std::max<Index>(max_rows, 1));
   max_rows_ = 0;
@@ -488,28 +476,15 @@ Index Cascade::weakDirections(const Eigen::Ref<const MatrixXd>& W, Index m, Inde
       G(j, i) = sum;
     }
   }
-  // The common case first: L^T L - K delta I positive definite (its Cholesky succeeds), no
-  // weak direction.
-  auto C = fade_vec_.topLeftCorner(k, k);
-  C = G;
-  C.diagonal().array() -= bound;
-  bool definite = true;
-  for (Index j = 0; j < k && definite; ++j) {
-    double d = C(j, j);
-    for (Index c = 0; c < j; ++c) d -= C(j, c) * C(j, c);
-    if (!(d > 0.0)) {
-      definite = false;
-      break;
-    }
-    d = std::sqrt(d);
-    C(j, j) = d;
-    for (Index i = j + 1; i < k; ++i) {
-      double e = C(i, j);
-      for (Index c = 0; c < j; ++c) e -= C(i, c) * C(j, c);
-      C(i, j) = e / d;
-    }
+  // The common case first: L^T L - K delta I positive definite (its Cholesky, in place in
+  // fade_vec_, succeeds), no weak direction.
+  {
+    Eigen::Ref<MatrixXd> C = fade_vec_.topLeftCorner(k, k);
+    C = G;
+    C.diagonal().array() -= bound;
+    const Eigen::LLT<Eigen::Ref<MatrixXd>> llt(C);
+    if (llt.info() == Eigen::Success) return 0;
   }
-  if (definite) return 0;
   auto V = fade_vec_.topLeftCorner(k, k);
   // Up to 8 rows (every frame task), Eigen's tridiagonal QR on storage of fixed capacity (no
   // allocation; about 4x cheaper than the cyclic Jacobi on 6 x 6); the Jacobi above beyond.

@@ -83,8 +83,8 @@ void Cascade::finishLevels() {
     // On a faded basis the levels' steps need not be orthogonal to the null space left, so
     // the minimum norm (eq. 6) is no longer implicit: its level, made explicit. Run in every
     // faded pass, bounded or not, so that a bound's activation does not switch it on.
-    projectMinNorm(minnorm_);
-    qdot_ = minnorm_;
+    projectMinNorm(proj_);
+    qdot_ = proj_;
   }
   minNormMultipliers(nullptr);
 }

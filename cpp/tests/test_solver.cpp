@@ -258,6 +258,32 @@ TEST(HierarchicalSolver, NullSpaceFadeMatchesTheFadedReference) {
   EXPECT_GT(changed, 10);  // the fading mattered on a fair share of the problems
 }
 
+TEST(HierarchicalSolver, NullSpaceFadeMatchesTheFadedReferenceOnTallLevels) {
+  // Levels of 9 to 14 rows of full rank with one weak direction each: the eigendecomposition
+  // of more than 8 rows (the Jacobi path; a robot's posture level) against the reference.
+  std::mt19937 gen(8);
+  std::normal_distribution<double> n;
+  const double damping = 1e-1;
+  for (int trial = 0; trial < 12; ++trial) {
+    const Index nv = 30;
+    Problem p;
+    for (int l = 0; l < 2; ++l) {
+      const Index m = 9 + (trial + 3 * l) % 6;
+      const MatrixXd A = MatrixXd::NullaryExpr(m, nv, [&] { return n(gen); });
+      Eigen::JacobiSVD<MatrixXd> svd(A, Eigen::ComputeThinU | Eigen::ComputeThinV);
+      VectorXd s = svd.singularValues();
+      s(m - 1) = 0.3 * std::sqrt(damping);  // sigma^2 < K delta: weak
+      p.J.push_back(svd.matrixU() * s.asDiagonal() * svd.matrixV().transpose());
+      p.ref.push_back(VectorXd::NullaryExpr(m, [&] { return n(gen); }));
+    }
+    HierarchicalSolver s(nv, {damping, 1e-10, kSuggestedNullSpaceFade});
+    const VectorXd q = s.solve(p.levels());
+    const VectorXd expected = reference(p, nv, damping, kSuggestedNullSpaceFade);
+    EXPECT_LE((q - expected).norm(), 1e-9 * std::max(1.0, expected.norm())) << "trial " << trial;
+    EXPECT_GT((expected - reference(p, nv, damping)).norm(), 1e-6) << "trial " << trial;
+  }
+}
+
 TEST(HierarchicalSolver, NullSpaceFadeIsOffByDefaultAndNothingUndamped) {
   std::mt19937 gen(6);
   for (int trial = 0; trial < 30; ++trial) {

@@ -212,8 +212,7 @@ class Cascade {
   bool box_check_ = false;          // addLevelImpl: commit only a solution inside the box
   bool box_rejected_ = false;       // it did not
   std::unique_ptr<Cascade> trial_;  // that level with its held variables fixed
-  VectorXd xcur_, xprev_, proj_;
-  VectorXd minnorm_;  // finishLevels on a faded pass, unbounded: the minimum-norm point
+  VectorXd xcur_, xprev_, proj_;    // proj_: a minimum-norm point (projectMinNorm's output)
   Eigen::VectorXi box_idx_;
   VectorXd box_val_;
   std::vector<char> tabu_;

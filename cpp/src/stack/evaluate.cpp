@@ -117,7 +117,7 @@ void StackImpl::reportResiduals(const VectorXd& qdot) {
 void StackImpl::sizeForks(const Blend& b) {
   // Allocates only when the stack's structure needs deeper forks than ever before.
   // Under the box, or with the fading null space, a swap may fork too.
-  const std::size_t need = b.forks(bounded_ || options_.null_space_fade > 0.0);
+  const std::size_t need = b.forks(bounded_ || fades());
   const Index rows = cascade_.maxRows();
   while (forks_.size() < need) {
     forks_.emplace_back(nv_, rows);
@@ -141,8 +141,7 @@ void StackImpl::walk(std::size_t slot, std::size_t depth, std::size_t forks_abov
     } else if (sl.rejoins && !(boxed && undampedBelow(s)) && !fadedChoice(sl)) {
       evaluateChoice(c, sl, last);
       if (last && boxed) return;  // each alternative was a whole law, finished
-    } else if (last && sl.first == 1 && sl.second == 0 && !boxed &&
-               !(options_.null_space_fade > 0.0)) {
+    } else if (last && sl.first == 1 && sl.second == 0 && !boxed && !fades()) {
       // Eq. 19: at the bottom, the blend of the stacks with and without the level is its
       // contribution weighted, one level (under the box, the two laws: a weighted step from
       // inside the box may leave it; with the fading null space too: each law's explicit
@@ -181,7 +180,7 @@ bool StackImpl::fadedChoice(const BlendSlot& slot) const {
   // The two orders of a swap leave the same exact null space, not the same faded one (a
   // level's weak directions depend on the levels above it): with the fading null space, a
   // choice with a damped level forks, and the levels below are solved in each alternative.
-  if (!(options_.null_space_fade > 0.0)) return false;
+  if (!fades()) return false;
   const std::vector<BlendLevel>& levels = blend_.levels();
   for (std::size_t k = slot.begin; k < slot.begin + slot.first + slot.second; ++k) {
     const BlendLevel& l = levels[k];

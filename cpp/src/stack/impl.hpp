@@ -139,6 +139,7 @@ class StackImpl {
   Verdict orderVerdict(double difference) const;  // Skip if the orders' laws agree
   void reportResiduals(const VectorXd& qdot);     // each reported row's ||J qdot - ref||
   bool undampedBelow(std::size_t slot) const;     // a level below this slot is undamped
+  bool fades() const { return options_.null_space_fade > 0.0; }  // the fading null space
   bool fadedChoice(const BlendSlot& slot) const;  // its alternatives may hand down different
                                                   // faded null spaces (null_space_fade)
   Cascade& cascadeAt(std::size_t depth) { return depth == 0 ? cascade_ : forks_[depth - 1]; }

@@ -89,7 +89,7 @@ void StackImpl::checkNewTask(const TaskPtr& task) const {
                        "' has inequality rows: the activation method cannot schedule them (use "
                        "the blend method)");
   }
-  if (task->inequalityRows() > 0 && options_.null_space_fade > 0.0) {
+  if (task->inequalityRows() > 0 && fades()) {
     throw InvalidInput("task '" + task->name() +
                        "' has inequality rows: null_space_fade is not implemented for them yet "
                        "(use null_space_fade = 0)");
