@@ -1,15 +1,23 @@
-// Test helpers shared by the solver's tests: a hierarchy of dense levels, and the damped
+// Test helpers shared by the solver's and the stack's tests: seeded Gaussian matrices, a
+// hierarchy of dense levels, and the damped
 // cascade (eq. 8 with the fading null space of cascade.hpp) computed the textbook way
 // (thresholded SVDs, explicit bases), an independent reference for HierarchicalSolver and
 // the compacted cascade.
 #pragma once
 
 #include <Eigen/Dense>
+#include <random>
 #include <vector>
 
 #include "smoothstack/solver.hpp"
 
 namespace smoothstack::tests {
+
+// A rows x cols matrix of standard normal entries drawn from gen.
+inline MatrixXd gaussian(std::mt19937& gen, Index rows, Index cols) {
+  std::normal_distribution<double> n;
+  return MatrixXd::NullaryExpr(rows, cols, [&] { return n(gen); });
+}
 
 struct Problem {
   std::vector<MatrixXd> J;

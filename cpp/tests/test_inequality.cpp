@@ -9,19 +9,16 @@
 #include <limits>
 #include <random>
 
+#include "reference.hpp"
 #include "smoothstack/errors.hpp"
 #include "smoothstack/solver.hpp"
 
 using namespace smoothstack;
+using tests::gaussian;
 
 namespace {
 
 constexpr double kUnbounded = std::numeric_limits<double>::infinity();
-
-MatrixXd gaussian(std::mt19937& gen, Index rows, Index cols) {
-  std::normal_distribution<double> n;
-  return MatrixXd::NullaryExpr(rows, cols, [&] { return n(gen); });
-}
 
 struct Hierarchy {
   std::vector<MatrixXd> J, C;

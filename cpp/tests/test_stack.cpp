@@ -301,13 +301,6 @@ TEST(Stack, FadingNullSpaceBlendsTheFadedLaws) {
   const Index nv = 6;
   const double damping = 0.1;
   std::mt19937 gen(4);
-  std::normal_distribution<double> normal;
-  auto random = [&](Index rows, Index cols) {
-    MatrixXd M(rows, cols);
-    for (Index i = 0; i < rows; ++i)
-      for (Index j = 0; j < cols; ++j) M(i, j) = normal(gen);
-    return M;
-  };
   StackOptions o;
   o.duration = 0.05;
   o.damping = damping;
@@ -317,9 +310,9 @@ TEST(Stack, FadingNullSpaceBlendsTheFadedLaws) {
   std::map<std::string, std::pair<MatrixXd, VectorXd>> data;
   std::vector<std::shared_ptr<LinearTask>> tasks;
   for (int i = 0; i < 4; ++i) {
-    MatrixXd J = random(2, nv);
+    MatrixXd J = tests::gaussian(gen, 2, nv);
     J.row(1) = J.row(0) + 1e-2 * J.row(1);  // sigma^2 well below K delta: a weak direction
-    const VectorXd ref = random(2, 1);
+    const VectorXd ref = tests::gaussian(gen, 2, 1);
     const std::string name = "t" + std::to_string(i);
     data[name] = {J, ref};
     tasks.push_back(std::make_shared<LinearTask>(name, J, ref));
@@ -374,15 +367,11 @@ TEST(Stack, FadingNullSpaceUnderBoundsStaysInsideThem) {
   o.null_space_fade = kSuggestedNullSpaceFade;
   Stack s(nv, o);
   std::mt19937 gen(7);
-  std::normal_distribution<double> normal;
   std::vector<std::shared_ptr<LinearTask>> tasks;
   for (int i = 0; i < 4; ++i) {
-    MatrixXd J(3, nv);
-    for (Index r = 0; r < 3; ++r)
-      for (Index c = 0; c < nv; ++c) J(r, c) = normal(gen);
+    MatrixXd J = tests::gaussian(gen, 3, nv);
     J.row(2) = J.row(1) + 1e-3 * J.row(0);  // a weak direction
-    VectorXd ref(3);
-    for (Index r = 0; r < 3; ++r) ref(r) = 4.0 * normal(gen);
+    const VectorXd ref = 4.0 * tests::gaussian(gen, 3, 1);
     tasks.push_back(std::make_shared<LinearTask>("t" + std::to_string(i), J, ref));
     if (i < 3) s.push(tasks.back(), 0.0);
   }

@@ -307,21 +307,20 @@ def ur5():
     return smoothstack.Robot.from_example("ur5")
 
 
-def ur5_release_run(
-    robot, dt: float, damping: float, margin: float, seconds: float = 0.6, fade: float = 0.0
-):
-    """The issue's run: tool0 to a target beyond reach, the posture below, the elbow
-    (joint 2) started 0.05 rad below its upper limit (pi, the folded-elbow singularity).
-    ``fade`` is the stack's null_space_fade. Returns every step's qdot."""
+def reach_run(
+    robot, frame: str, offset, q0, dt: float, damping: float, seconds: float, **options
+) -> np.ndarray:
+    """A frame task to a target beyond reach (`offset` [m] in world from its pose at q0),
+    gain 3, the posture below (gain 1), integrated from q0; `options` go to the Stack
+    (limit_margin, null_space_fade). Returns every step's qdot."""
     from smoothstack.tasks import FrameTask, PostureTask
 
-    q = np.array(robot.q0)
-    q[2] = robot.upper_limits[2] - 0.05
+    q = np.array(q0)
     robot.update(q)
-    stack = smoothstack.Stack(robot.nv, damping=damping, limit_margin=margin, null_space_fade=fade)
-    tool = FrameTask("tool", robot, "tool0", gain=3.0)
-    tool.set_target_from_current(offset=[0.8, 0.6, 0.5], reference="world")
-    stack.push(tool, duration=0.0)
+    stack = smoothstack.Stack(robot.nv, damping=damping, **options)
+    reach = FrameTask("reach", robot, frame, gain=3.0)
+    reach.set_target_from_current(offset=offset, reference="world")
+    stack.push(reach, duration=0.0)
     stack.push(PostureTask("posture", robot, gain=1.0), duration=0.0)
     qdots = []
     for _ in range(int(round(seconds / dt))):
@@ -329,6 +328,27 @@ def ur5_release_run(
         qdots.append(qdot.copy())
         q = robot.integrate(q, qdot, dt)
     return np.array(qdots)
+
+
+def ur5_release_run(
+    robot, dt: float, damping: float, margin: float, seconds: float = 0.6, fade: float = 0.0
+):
+    """The issue's run: tool0 to a target beyond reach, the posture below, the elbow
+    (joint 2) started 0.05 rad below its upper limit (pi, the folded-elbow singularity).
+    ``fade`` is the stack's null_space_fade. Returns every step's qdot."""
+    q0 = np.array(robot.q0)
+    q0[2] = robot.upper_limits[2] - 0.05
+    return reach_run(
+        robot,
+        "tool0",
+        [0.8, 0.6, 0.5],
+        q0,
+        dt,
+        damping,
+        seconds,
+        limit_margin=margin,
+        null_space_fade=fade,
+    )
 
 
 def max_change(qdots) -> float:
@@ -372,25 +392,17 @@ def test_ur5_with_a_margin_off_the_singular_limit_halves_with_the_period(ur5, da
 # ---------------------------------------------------------------------------- the Panda case
 
 
-def panda_reach_run(dt: float, damping: float, fade: float, seconds: float = 0.5):
-    """The Panda hand to a target beyond reach (+[0.6, 0.5, 0.4] m in world), gain 3, the
-    posture below, from q0 (shoulder joint 1 at 0). Returns every step's qdot."""
-    from smoothstack.tasks import FrameTask, PostureTask
+@pytest.fixture(scope="module")
+def panda():
+    return smoothstack.Robot.from_example("panda")
 
-    robot = smoothstack.Robot.from_example("panda")
-    q = np.array(robot.q0)
-    robot.update(q)
-    stack = smoothstack.Stack(robot.nv, damping=damping, null_space_fade=fade)
-    hand = FrameTask("hand", robot, "panda_hand", gain=3.0)
-    hand.set_target_from_current(offset=[0.6, 0.5, 0.4], reference="world")
-    stack.push(hand, duration=0.0)
-    stack.push(PostureTask("posture", robot, gain=1.0), duration=0.0)
-    qdots = []
-    for _ in range(int(round(seconds / dt))):
-        qdot = stack.step(dt, q)
-        qdots.append(qdot.copy())
-        q = robot.integrate(q, qdot, dt)
-    return np.array(qdots)
+
+def panda_reach_run(robot, dt: float, damping: float, fade: float, seconds: float = 0.5):
+    """The Panda hand to a target beyond reach (+[0.6, 0.5, 0.4] m in world), the posture
+    below, from q0 (shoulder joint 1 at 0). Returns every step's qdot."""
+    return reach_run(
+        robot, "panda_hand", [0.6, 0.5, 0.4], robot.q0, dt, damping, seconds, null_space_fade=fade
+    )
 
 
 @pytest.mark.xfail(
@@ -402,15 +414,15 @@ def panda_reach_run(dt: float, damping: float, fade: float, seconds: float = 0.5
     "appears and vanishes at once: 0.22 rad/s at every rate, with or without the fade",
 )
 @pytest.mark.parametrize("fade", [0.0, 1.0])
-def test_panda_shoulder_crossing_under_a_held_bound_halves_with_the_period(fade):
-    jumps = [max_change(panda_reach_run(dt, 1e-2, fade)) for dt in (1e-3, 5e-4)]
+def test_panda_shoulder_crossing_under_a_held_bound_halves_with_the_period(panda, fade):
+    jumps = [max_change(panda_reach_run(panda, dt, 1e-2, fade)) for dt in (1e-3, 5e-4)]
     assert jumps[1] < 0.7 * jumps[0], jumps
 
 
-def test_panda_at_a_large_damping_halves_with_the_period():
+def test_panda_at_a_large_damping_halves_with_the_period(panda):
     """The same run at damping 1e-1: the hand level no longer holds the bound there, and the
     largest per-step change halves with the period (1 ms, 0.5 ms, 0.25 ms)."""
-    jumps = [max_change(panda_reach_run(dt, 1e-1, 0.0)) for dt in (1e-3, 5e-4, 2.5e-4)]
+    jumps = [max_change(panda_reach_run(panda, dt, 1e-1, 0.0)) for dt in (1e-3, 5e-4, 2.5e-4)]
     assert jumps[1] < 0.6 * jumps[0] and jumps[2] < 0.6 * jumps[1], jumps
 
 
