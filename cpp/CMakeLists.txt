@@ -28,15 +28,16 @@ if(SMOOTHSTACK_SANITIZE)
   endif()
 endif()
 
-# Unity build of the robot library: its sources compiled as batches of 9, so that Pinocchio's
-# and Eigen's headers are parsed and their templates instantiated once per batch instead of
-# once per file. A name local to one of its source files (anonymous namespace, static) must
-# therefore be unique among them. The test programs are compiled file by file. OFF: all file
-# by file.
-option(SMOOTHSTACK_UNITY_BUILD "Compile the libraries' sources as a few batches" ON)
-function(smoothstack_unity target)
+# Unity build of the robot library and of the test programs: their sources compiled as
+# batches, so that Pinocchio's, Eigen's and GoogleTest's headers are parsed and their
+# templates instantiated once per batch instead of once per file (the test programs under
+# ASan/UBSan: 392 -> 190 CPU-s). A name local to one of a target's source files (anonymous
+# namespace, static, a using-declaration at file scope) must therefore be unique among them
+# or mean the same thing in each. OFF: all file by file.
+option(SMOOTHSTACK_UNITY_BUILD "Compile the libraries' and tests' sources as a few batches" ON)
+function(smoothstack_unity target batch)
   if(SMOOTHSTACK_UNITY_BUILD)
-    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 9)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${batch})
   endif()
 endfunction()
 
@@ -100,7 +101,7 @@ if(SMOOTHSTACK_BUILD_ROBOT)
   target_link_libraries(smoothstack_robot PUBLIC smoothstack_core pinocchio::pinocchio_default
     pinocchio::pinocchio_parsers pinocchio::pinocchio_collision)
   smoothstack_warnings(smoothstack_robot)
-  smoothstack_unity(smoothstack_robot)
+  smoothstack_unity(smoothstack_robot 9)
 endif()
 
 # --- install + CMake package: find_package(smoothstack) / smoothstack::smoothstack
@@ -140,7 +141,21 @@ if(SMOOTHSTACK_BUILD_TESTS)
     tests/test_compaction.cpp
     tests/test_stack_limits.cpp tests/test_stack_replace.cpp tests/test_inequality.cpp
     tests/test_stack_inequality.cpp)
-  target_link_libraries(smoothstack_tests PRIVATE smoothstack::core GTest::gtest GTest::gtest_main)
+  # The tests' independent references (reference.hpp), compiled once, optimised and never
+  # instrumented: the enumeration of every bound assignment at -O0 under ASan was half of the
+  # sanitized core suite's run time.
+  add_library(smoothstack_test_support STATIC tests/reference.cpp)
+  target_include_directories(smoothstack_test_support PUBLIC
+    ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  target_link_libraries(smoothstack_test_support PUBLIC Eigen3::Eigen)
+  target_compile_features(smoothstack_test_support PUBLIC cxx_std_17)
+  target_compile_options(smoothstack_test_support PRIVATE -O1 -g0)
+  if(SMOOTHSTACK_SANITIZE)
+    target_compile_options(smoothstack_test_support PRIVATE -fno-sanitize=all)
+  endif()
+  target_link_libraries(smoothstack_tests PRIVATE smoothstack::core smoothstack_test_support
+    GTest::gtest GTest::gtest_main)
+  smoothstack_unity(smoothstack_tests 4)
   gtest_discover_tests(smoothstack_tests)
   # The thread test, a program of its own: make test-sanitize builds it (and the core) alone
   # under ThreadSanitizer.
@@ -168,7 +183,8 @@ if(SMOOTHSTACK_BUILD_TESTS)
       tests/test_dynamics_contact_change.cpp tests/test_dynamics_relative.cpp
       tests/test_robot_armature.cpp tests/test_collision.cpp)
     target_link_libraries(smoothstack_robot_tests PRIVATE smoothstack::robot
-      smoothstack_test_reference GTest::gtest GTest::gtest_main)
+      smoothstack_test_reference smoothstack_test_support GTest::gtest GTest::gtest_main)
+    smoothstack_unity(smoothstack_robot_tests 5)
     target_compile_definitions(smoothstack_robot_tests PRIVATE
       SMOOTHSTACK_ROBOTS_DIR="${SMOOTHSTACK_ROBOTS_DIR}")
     gtest_discover_tests(smoothstack_robot_tests)
@@ -189,6 +205,9 @@ if(SMOOTHSTACK_BUILD_MALLOC_TESTS)
     set(NOALLOC_LIBRARIES smoothstack::robot)
   endif()
   add_executable(smoothstack_noalloc_tests ${NOALLOC_SOURCES})
+  # The counting allocator stays a file of its own (it replaces malloc and operator new).
+  set_source_files_properties(tests/no_alloc.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+  smoothstack_unity(smoothstack_noalloc_tests 4)
   # -rdynamic: the failure message names the function that allocated (dladdr).
   set_target_properties(smoothstack_noalloc_tests PROPERTIES ENABLE_EXPORTS ON)
   target_link_libraries(smoothstack_noalloc_tests PRIVATE ${NOALLOC_LIBRARIES} ${CMAKE_DL_LIBS}

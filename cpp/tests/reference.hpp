@@ -1,11 +1,16 @@
 // Test helpers shared by the solver's and the stack's tests: seeded Gaussian matrices, a
-// hierarchy of dense levels, and the damped
-// cascade (eq. 8 with the fading null space of cascade.hpp) computed the textbook way
-// (thresholded SVDs, explicit bases), an independent reference for HierarchicalSolver and
-// the compacted cascade.
+// hierarchy of dense levels, and two independent references computed the textbook way
+// (thresholded SVDs, explicit bases or projectors): the damped cascade (eq. 8 with the fading
+// null space of cascade.hpp) for HierarchicalSolver and the compacted cascade, and the
+// enumeration of every bound assignment for the bounded solver.
+//
+// They are compiled once, optimised and never instrumented (reference.cpp, the
+// smoothstack_test_support library): what the sanitizers check is the library, and a reference
+// at -O0 under ASan cost the suites more than the rest of their tests.
 #pragma once
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -13,11 +18,10 @@
 
 namespace smoothstack::tests {
 
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+
 // A rows x cols matrix of standard normal entries drawn from gen.
-inline MatrixXd gaussian(std::mt19937& gen, Index rows, Index cols) {
-  std::normal_distribution<double> n;
-  return MatrixXd::NullaryExpr(rows, cols, [&] { return n(gen); });
-}
+MatrixXd gaussian(std::mt19937& gen, Index rows, Index cols);
 
 struct Problem {
   std::vector<MatrixXd> J;
@@ -37,37 +41,18 @@ struct Problem {
 // weak direction Z stays orthonormal and this is eq. 8 with the exact projector. With fade > 0,
 // the minimum norm is then explicit: q <- q - Z Z^T q (a no-op on an orthonormal Z, to which
 // q is orthogonal).
-inline VectorXd reference(const Problem& p, Index nv, double damping, double fade = 0.0) {
-  VectorXd q = VectorXd::Zero(nv);
-  MatrixXd Z = MatrixXd::Identity(nv, nv);
-  for (std::size_t i = 0; i < p.J.size(); ++i) {
-    // An empty level asks nothing (Eigen's SVD needs rows); an empty basis leaves nothing.
-    if (p.J[i].rows() == 0 || Z.cols() == 0) continue;
-    const MatrixXd A = p.J[i] * Z;
-    Eigen::JacobiSVD<MatrixXd> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const double tol = 1e-10 * p.J[i].norm();
-    const VectorXd& s = svd.singularValues();
-    Index k = 0;
-    while (k < s.size() && s(k) > tol) ++k;
-    const VectorXd b = p.ref[i] - p.J[i] * q;
-    for (Index j = 0; j < k; ++j) {
-      q +=
-          Z * svd.matrixV().col(j) * (s(j) / (s(j) * s(j) + damping) * svd.matrixU().col(j).dot(b));
-    }
-    MatrixXd next(nv, Z.cols());
-    Index c = 0;
-    for (Index j = 0; j < Z.cols(); ++j) {
-      double w = 1.0;
-      if (j < k) {
-        const double f = damping > 0.0 && fade > 0.0 ? 1.0 - s(j) * s(j) / (fade * damping) : 0.0;
-        w = f > 0.0 ? f * f : 0.0;
-      }
-      if (w > 0.0) next.col(c++) = w * (Z * svd.matrixV().col(j));
-    }
-    Z = next.leftCols(c);
-  }
-  if (fade > 0.0 && Z.cols() > 0) q -= Z * (Z.transpose() * q);
-  return q;
-}
+VectorXd reference(const Problem& p, Index nv, double damping, double fade = 0.0);
+
+// Equality levels under a box lower <= x <= upper at level 0 (either side may be infinite).
+struct BoxProblem : Problem {
+  VectorXd lower, upper;
+};
+
+// The lexicographic optimum of an undamped BoxProblem by enumeration: every assignment of the
+// variables to {free, at lower, at upper}, each an equality hierarchy with the fixed
+// variables' values (SVD pseudo-inverses, explicit projectors, minimum norm over the free
+// ones); the best feasible one in the order (level residuals..., ||x||) is kept. 3^n
+// hierarchies: for a few variables only.
+VectorXd enumerationReference(const BoxProblem& p);
 
 }  // namespace smoothstack::tests

@@ -42,10 +42,10 @@ MatrixXd relativeJacobianAt(const Robot& r, const VectorXd& q) {
   return ja - rel.inverse().toActionMatrix() * jb;
 }
 
-struct Rig {
+struct TwoFeetRig {
   std::shared_ptr<Robot> robot = test::talos();
   std::shared_ptr<InverseDynamics> dyn;
-  Rig() {
+  TwoFeetRig() {
     dyn = std::make_shared<InverseDynamics>(robot);
     dyn->addContact("left", "left_sole_link", ContactType::Frame6D);
     dyn->addContact("right", "right_sole_link", ContactType::Frame6D);
@@ -66,7 +66,7 @@ FrameAccelerationTarget someTarget() {
 }  // namespace
 
 TEST(RelativeFrameAccelerationTask, RowsMatchFiniteDifferencesOfTheRelativePose) {
-  Rig s;
+  TwoFeetRig s;
   const Robot& r = *s.robot;
   const FrameAccelerationTarget target = someTarget();
   RelativeFrameAccelerationTask task("grip", s.dyn, kA, kB, target);
@@ -101,7 +101,7 @@ TEST(RelativeFrameAccelerationTask, RowsMatchFiniteDifferencesOfTheRelativePose)
 }
 
 TEST(RelativeFrameAccelerationTask, AMaskKeepsRowsAndAStackHoldsThem) {
-  Rig s;
+  TwoFeetRig s;
   const Robot& r = *s.robot;
   std::srand(7);
   const VectorXd q = r.q0();
@@ -135,7 +135,7 @@ TEST(RelativeFrameAccelerationTask, AMaskKeepsRowsAndAStackHoldsThem) {
 }
 
 TEST(RelativeFrameAccelerationTask, BadInputThrowsBeforeAnyChange) {
-  Rig s;
+  TwoFeetRig s;
   const FrameAccelerationTarget good = someTarget();
   EXPECT_THROW(RelativeFrameAccelerationTask("g", s.dyn, kA, kA, good), InvalidInput);
   EXPECT_THROW(RelativeFrameAccelerationTask("g", s.dyn, "no_frame", kB, good), UnknownName);

@@ -1,13 +1,14 @@
 // Bounds on qdot at level 0 (limits.hpp) against an independent reference: every assignment
 // of the variables to {free, at lower, at upper}, each an equality hierarchy solved with SVD
-// pseudo-inverses and explicit projectors, the lexicographically best feasible one kept.
+// pseudo-inverses and explicit projectors, the lexicographically best feasible one kept
+// (tests::enumerationReference, reference.hpp).
 #include <gtest/gtest.h>
 
-#include <Eigen/SVD>
 #include <cmath>
 #include <limits>
 #include <random>
 
+#include "reference.hpp"
 #include "smoothstack/errors.hpp"
 #include "smoothstack/limits.hpp"
 #include "smoothstack/solver.hpp"
@@ -16,94 +17,12 @@ using namespace smoothstack;
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using tests::kInf;
 
-struct Problem {
-  std::vector<MatrixXd> J;
-  std::vector<VectorXd> ref;
-  VectorXd lower, upper;
-  std::vector<LevelRef> levels() const {
-    std::vector<LevelRef> out;
-    for (std::size_t i = 0; i < J.size(); ++i) out.push_back({J[i], ref[i], -1.0});
-    return out;
-  }
-};
-
-MatrixXd pinv(const MatrixXd& A, double tol) {
-  Eigen::JacobiSVD<MatrixXd> svd(A, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  VectorXd s = svd.singularValues();
-  for (Index i = 0; i < s.size(); ++i) s(i) = s(i) > tol ? 1.0 / s(i) : 0.0;
-  return svd.matrixV() * s.asDiagonal() * svd.matrixU().transpose();
-}
-
-// The equality hierarchy with x[fixed] = values, minimum norm over the free variables.
-VectorXd fixedHierarchy(const Problem& p, const std::vector<int>& state) {
-  const Index n = p.lower.size();
-  VectorXd x = VectorXd::Zero(n);
-  MatrixXd P = MatrixXd::Identity(n, n);
-  for (Index j = 0; j < n; ++j) {
-    if (state[j] == 0) continue;
-    x(j) = state[j] == 1 ? p.lower(j) : p.upper(j);
-    P(j, j) = 0.0;
-  }
-  for (std::size_t i = 0; i < p.J.size(); ++i) {
-    const MatrixXd A = p.J[i] * P;
-    const MatrixXd Ap = pinv(A, 1e-10 * p.J[i].norm());
-    x += Ap * (p.ref[i] - p.J[i] * x);
-    P -= Ap * A;
-  }
-  return x;
-}
-
-// Lexicographic order of (level residuals..., ||x||), with a relative tolerance.
-bool better(const Problem& p, const VectorXd& a, const VectorXd& b) {
-  for (std::size_t i = 0; i < p.J.size(); ++i) {
-    const double ra = (p.J[i] * a - p.ref[i]).norm();
-    const double rb = (p.J[i] * b - p.ref[i]).norm();
-    // Tight: a nearly flat level must still rank its candidates (round-off is ~1e-15).
-    const double tol = 1e-11 * (1.0 + p.ref[i].norm() + p.J[i].norm() * (a.norm() + b.norm()));
-    if (ra < rb - tol) return true;
-    if (ra > rb + tol) return false;
-  }
-  return a.norm() < b.norm() - 1e-8 * (1.0 + a.norm());
-}
-
-VectorXd reference(const Problem& p) {
-  const Index n = p.lower.size();
-  std::vector<int> state(n, 0);
-  VectorXd best;
-  bool found = false;
-  for (;;) {
-    bool valid = true;
-    for (Index j = 0; j < n; ++j) {
-      if ((state[j] == 1 && !std::isfinite(p.lower(j))) ||
-          (state[j] == 2 && !std::isfinite(p.upper(j))))
-        valid = false;
-    }
-    if (valid) {
-      const VectorXd x = fixedHierarchy(p, state);
-      bool feasible = true;
-      for (Index j = 0; j < n; ++j) {
-        const double tol = 1e-9 * (1.0 + std::abs(x(j)));
-        if (x(j) < p.lower(j) - tol || x(j) > p.upper(j) + tol) feasible = false;
-      }
-      if (feasible && (!found || better(p, x, best))) {
-        best = x;
-        found = true;
-      }
-    }
-    Index j = 0;
-    while (j < n && state[j] == 2) state[j++] = 0;
-    if (j == n) break;
-    ++state[j];
-  }
-  return best;
-}
-
-Problem randomProblem(std::mt19937& rng, Index n) {
+tests::BoxProblem randomBoxProblem(std::mt19937& rng, Index n) {
   std::normal_distribution<double> g;
   std::uniform_int_distribution<int> levels(1, 3), rows(1, 3), kind(0, 3);
-  Problem p;
+  tests::BoxProblem p;
   const int L = levels(rng);
   for (int i = 0; i < L; ++i) {
     const int m = rows(rng);
@@ -135,11 +54,11 @@ TEST(BoundedSolver, MatchesTheEnumerationReference) {
   int cut = 0;
   for (int trial = 0; trial < 2000; ++trial) {
     const Index n = 2 + trial % 4;
-    const Problem p = randomProblem(rng, n);
+    const tests::BoxProblem p = randomBoxProblem(rng, n);
     HierarchicalSolver solver(n);
     const VectorXd unbounded = solver.solve(p.levels());
     const VectorXd x = solver.solve(p.levels(), p.lower, p.upper);
-    const VectorXd expected = reference(p);
+    const VectorXd expected = tests::enumerationReference(p);
     ASSERT_TRUE(solver.activeSet().converged()) << "trial " << trial;
     for (Index j = 0; j < n; ++j) {
       ASSERT_GE(x(j), p.lower(j) - 1e-12) << "trial " << trial;
@@ -166,7 +85,7 @@ TEST(BoundedSolver, WideBoxesAndWarmStartsChangeNothing) {
   std::mt19937 rng(5);
   for (int trial = 0; trial < 50; ++trial) {
     const Index n = 3 + trial % 5;
-    Problem p = randomProblem(rng, n);
+    tests::BoxProblem p = randomBoxProblem(rng, n);
     HierarchicalSolver solver(n);
     const VectorXd free = solver.solve(p.levels());
     const VectorXd wide =
@@ -185,7 +104,7 @@ TEST(BoundedSolver, DampedLevelsStayInsideTheBox) {
   std::mt19937 rng(7);
   for (int trial = 0; trial < 100; ++trial) {
     const Index n = 3 + trial % 4;
-    const Problem p = randomProblem(rng, n);
+    const tests::BoxProblem p = randomBoxProblem(rng, n);
     HierarchicalSolver solver(n, {1e-2, 1e-10});
     const VectorXd x = solver.solve(p.levels(), p.lower, p.upper);
     ASSERT_TRUE(x.allFinite());
@@ -196,7 +115,7 @@ TEST(BoundedSolver, DampedLevelsStayInsideTheBox) {
     }
     // Vanishing damping: the strict bounded optimum.
     HierarchicalSolver light(n, {1e-12, 1e-10});
-    const VectorXd expected = reference(p);
+    const VectorXd expected = tests::enumerationReference(p);
     const VectorXd y = light.solve(p.levels(), p.lower, p.upper);
     EXPECT_LT((y - expected).norm(), 1e-4 * (1.0 + expected.norm())) << "trial " << trial;
   }

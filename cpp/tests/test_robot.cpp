@@ -17,7 +17,7 @@ using smoothstack::test::tiago;
 using smoothstack::test::ur5;
 
 namespace {
-VectorXd randomConfiguration(const Robot& r, unsigned seed) {
+VectorXd nearQ0(const Robot& r, unsigned seed) {
   std::srand(seed);
   VectorXd v = VectorXd::Random(r.nv()) * 0.5;
   return r.integrate(r.q0(), v, 1.0);
@@ -54,7 +54,7 @@ TEST(Robot, FromXmlStringEqualsFromFile) {
 
 TEST(Robot, KinematicsMatchPinocchio) {
   for (auto r : {talos(), ur5(), tiago()}) {
-    const VectorXd q = randomConfiguration(*r, 3);
+    const VectorXd q = nearQ0(*r, 3);
     r->update(q);
     pinocchio::Data data(r->model());
     test::pin::framesForwardKinematics(r->model(), data, q);
@@ -68,7 +68,7 @@ TEST(Robot, UpdateSkipsIdenticalConfigurationsAndCountsRevisions) {
   auto r = ur5();
   EXPECT_FALSE(r->isUpdated());
   EXPECT_THROW(r->q(), NotUpdated);
-  const VectorXd q = randomConfiguration(*r, 1);
+  const VectorXd q = nearQ0(*r, 1);
   r->update(q);
   const auto rev = r->revision();
   r->update(q);
@@ -158,7 +158,7 @@ TEST(Robot, BadConfigurationsThrowAndLeaveTheRobotUnchanged) {
 
 TEST(Robot, IntegrateDifferenceRoundTrip) {
   for (auto r : {talos(), ur5(), tiago()}) {
-    const VectorXd q0 = randomConfiguration(*r, 5);
+    const VectorXd q0 = nearQ0(*r, 5);
     const VectorXd v = VectorXd::Random(r->nv()) * 0.3;
     const VectorXd q1 = r->integrate(q0, v, 0.7);
     EXPECT_TRUE(r->difference(q0, q1).isApprox(0.7 * v, 1e-9));
@@ -197,7 +197,7 @@ TEST(Robot, LockedJointsAreRemovedAtTheirReferenceValue) {
 
 TEST(Robot, RevertUndoesTheLastUpdateOnce) {
   auto r = ur5();
-  const VectorXd q1 = randomConfiguration(*r, 1), q2 = randomConfiguration(*r, 2);
+  const VectorXd q1 = nearQ0(*r, 1), q2 = nearQ0(*r, 2);
   r->update(q1);
   const pinocchio::SE3 at_q1 = r->framePlacement(r->frameId("tool0"));
   r->update(q2);

@@ -7,6 +7,7 @@
 #include <limits>
 #include <map>
 
+#include "reference.hpp"
 #include "smoothstack/errors.hpp"
 #include "smoothstack/solver.hpp"
 #include "smoothstack/stack.hpp"
@@ -15,7 +16,7 @@ using namespace smoothstack;
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using tests::kInf;
 constexpr Index kNv = 4;
 
 using Tasks = std::map<std::string, std::shared_ptr<LinearTask>>;

@@ -5,6 +5,7 @@
 #include <limits>
 #include <random>
 
+#include "reference.hpp"
 #include "smoothstack/errors.hpp"
 #include "smoothstack/stack.hpp"
 
@@ -12,7 +13,7 @@ using namespace smoothstack;
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
+using tests::kInf;
 
 std::vector<std::shared_ptr<LinearTask>> randomTasks(std::mt19937& rng, Index nv, int count) {
   std::normal_distribution<double> g;
