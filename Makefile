@@ -93,26 +93,34 @@ test-cpp: $(CPP_BUILD)/build.ninja
 
 # The C++ suites (core, threads and robot) under AddressSanitizer + UBSan, in a
 # Debug build (Eigen's and our assertions live; the core at -O1), and the thread test under
-# TSan (a program of its own: the TSan build compiles the core and that file only).
+# TSan (a program of its own: the TSan build compiles the core and that file only). The TSan
+# build and run go on beside the ASan build, one job (the ASan build leaves a core idle at its
+# end); its output follows the ASan shards', and either failing fails the target.
 SAN_FLAGS = -G Ninja -DCMAKE_BUILD_TYPE=Debug -DSMOOTHSTACK_BUILD_TESTS=ON \
   -DCMAKE_PREFIX_PATH="$$($(PY) -m cmeel cmake)" $(ROBOTS_DIR)
 SAN_PROGRAMS = smoothstack_tests smoothstack_thread_tests smoothstack_robot_tests
+TSAN_LOG := build/cpp-tsan.log
 test-sanitize: $(CPP_BUILD)/build.ninja
-	cmake -S cpp -B build/cpp-asan $(SAN_FLAGS) -DSMOOTHSTACK_SANITIZE=address,undefined >/dev/null
-	cmake --build build/cpp-asan -j $(JOBS) --target $(SAN_PROGRAMS)
-	@# Each program as $(JOBS) GoogleTest shards run at once (every test runs once, in one
-	@# shard); the shards' output follows, and any failing shard fails the target.
-	@rm -f build/cpp-asan/*.shard*.log; status=0; pids=""; \
-	for t in $(SAN_PROGRAMS); do \
-	  i=0; while [ $$i -lt $(JOBS) ]; do \
-	    GTEST_TOTAL_SHARDS=$(JOBS) GTEST_SHARD_INDEX=$$i UBSAN_OPTIONS=halt_on_error=1 \
-	      ./build/cpp-asan/$$t --gtest_brief=1 > build/cpp-asan/$$t.shard$$i.log 2>&1 & \
-	    pids="$$pids $$!"; i=$$((i + 1)); done; done; \
-	for p in $$pids; do wait $$p || status=1; done; \
-	for f in build/cpp-asan/*.shard*.log; do echo "== $$f"; cat $$f; done; exit $$status
-	cmake -S cpp -B build/cpp-tsan $(SAN_FLAGS) -DSMOOTHSTACK_SANITIZE=thread >/dev/null
-	cmake --build build/cpp-tsan -j $(JOBS) --target smoothstack_thread_tests
-	TSAN_OPTIONS=halt_on_error=1 ./build/cpp-tsan/smoothstack_thread_tests --gtest_brief=1
+	@rm -f $(TSAN_LOG); \
+	( cmake -S cpp -B build/cpp-tsan $(SAN_FLAGS) -DSMOOTHSTACK_SANITIZE=thread >/dev/null && \
+	  cmake --build build/cpp-tsan -j 1 --target smoothstack_thread_tests && \
+	  TSAN_OPTIONS=halt_on_error=1 ./build/cpp-tsan/smoothstack_thread_tests --gtest_brief=1 \
+	) > $(TSAN_LOG) 2>&1 & tsan=$$!; \
+	cmake -S cpp -B build/cpp-asan $(SAN_FLAGS) -DSMOOTHSTACK_SANITIZE=address,undefined >/dev/null && \
+	cmake --build build/cpp-asan -j $(JOBS) --target $(SAN_PROGRAMS); status=$$?; \
+	if [ $$status = 0 ]; then \
+	  : "Each program as $(JOBS) GoogleTest shards run at once (every test runs once, in one"; \
+	  : "shard); the shards' output follows, and any failing shard fails the target."; \
+	  rm -f build/cpp-asan/*.shard*.log; pids=""; \
+	  for t in $(SAN_PROGRAMS); do \
+	    i=0; while [ $$i -lt $(JOBS) ]; do \
+	      GTEST_TOTAL_SHARDS=$(JOBS) GTEST_SHARD_INDEX=$$i UBSAN_OPTIONS=halt_on_error=1 \
+	        ./build/cpp-asan/$$t --gtest_brief=1 > build/cpp-asan/$$t.shard$$i.log 2>&1 & \
+	      pids="$$pids $$!"; i=$$((i + 1)); done; done; \
+	  for p in $$pids; do wait $$p || status=1; done; \
+	  for f in build/cpp-asan/*.shard*.log; do echo "== $$f"; cat $$f; done; fi; \
+	wait $$tsan || status=1; echo "== $(TSAN_LOG) (ThreadSanitizer)"; cat $(TSAN_LOG); \
+	exit $$status
 
 # The replay's browser smoke test needs Chromium (Debian's package, software WebGL): it is
 # installed if missing where we can (root with apt-get, as in CI); elsewhere the test is
@@ -156,7 +164,10 @@ test-package: $(DEPS)
 
 # The stages of `make test`, run one after the other; .ci/stages.py prints the wall and CPU
 # time of each at the end (CI's limit is 90 min; the target is 15 on an idle 2-core machine).
-TEST_STAGES := lint test-cpp test-sanitize test-python test-package
+# test-python and test-package run at once (`a+b`): the package's builds and installs wait on
+# pip most of their time. The editable install is a stage of its own before them, so that the
+# two never build the C++ libraries at the same time.
+TEST_STAGES := lint test-cpp test-sanitize install test-python+test-package
 test:
 	@$(PYTHON) .ci/stages.py $(MAKE) $(TEST_STAGES)
 

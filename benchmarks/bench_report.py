@@ -103,6 +103,11 @@ def print_report(result: dict) -> None:
 
         print()
         bench_inequalities.report(result["inequalities"])
+    if result.get("inequality_reference"):
+        import bench_inequality_reference
+
+        print()
+        bench_inequality_reference.report(result["inequality_reference"])
     if result.get("peers"):
         print_peers(result["peers"], py, result.get("peer_speedups", {}))
     f = result["fits"]

@@ -27,7 +27,9 @@
    C++ (``smoothstack_bench_transitions``, no Python crossing; its own process, it prints its
    table).
    Then ``bench_inequalities.py``: the TALOS cycle with a self-collision level and a
-   hand-above-table bound against the same stack without them (issue 23's 2x target).
+   hand-above-table bound against the same stack without them (issue 23's 2x target), and
+   ``bench_inequality_reference.py``: the inequality hierarchy against the cascade of QPs of
+   the tests on 2000 seeded problems (issue 23: equal to 1e-8; 100 with ``--quick``).
 6. The C++ peers, TSID and PlaCo (``bench_peers.py``), each in its own virtual environment
    ``build/bench/venv-<peer>`` (created from PyPI on first use, then reused), with a common
    baseline (a numpy cascade) run in every environment and in the main one: their ratios to
@@ -315,6 +317,12 @@ def run_transitions_cpp(exe: Path, quick: bool) -> dict:
 def run_inequalities(quick: bool) -> dict:
     """bench_inequalities.py: TALOS with a self-collision level and a hand bound (issue 23)."""
     return run_json(bench_script("bench_inequalities.py") + (["--quick"] if quick else []), True)
+
+
+def run_inequality_reference(quick: bool) -> dict:
+    """bench_inequality_reference.py: 2000 seeded hierarchies against the QP cascade."""
+    cmd = bench_script("bench_inequality_reference.py")
+    return run_json(cmd + (["--problems", "100"] if quick else []), True)
 
 
 def peer_venv(peer: str) -> tuple[Path | None, str]:
@@ -736,6 +744,7 @@ def main(argv: list[str] | None = None) -> int:
             result["limits"] = run_limits(args.quick)
             result["transitions"] = run_transitions(args.quick)
             result["inequalities"] = run_inequalities(args.quick)
+            result["inequality_reference"] = run_inequality_reference(args.quick)
     analyse(result)
 
     print_report(result)

@@ -240,6 +240,35 @@ def test_bench_inequalities_short_run(tmp_path: Path) -> None:
     assert q["pairs_in_reach_max"] >= 1 and q["smallest_distance_m"] >= 0.01 - 5e-4
 
 
+def test_bench_inequality_reference_short_run(tmp_path: Path) -> None:
+    """bench_inequality_reference.py on 40 problems: every one within 1e-8 of the QP cascade."""
+    out = tmp_path / "reference.json"
+    done = subprocess.run(
+        [
+            sys.executable,
+            str(BENCH / "bench_inequality_reference.py"),
+            "--problems",
+            "40",
+            "--out",
+            str(out),
+        ],
+        check=True,
+        timeout=300,
+        capture_output=True,
+        text=True,
+    )
+    assert "[PASS] within 1e-08 max(1, |x_ref|) of the reference: 40 of 40" in done.stdout
+    data = json.loads(out.read_text())
+    assert data["problems"] == 40 and data["within"] == 40
+    assert data["largest_x_error"] <= 1e-8 and data["largest_violation_error"] <= 1e-8
+    bad = subprocess.run(
+        [sys.executable, str(BENCH / "bench_inequality_reference.py"), "--problems", "0"],
+        capture_output=True,
+        text=True,
+    )
+    assert bad.returncode != 0 and "--problems must be at least 1" in bad.stderr
+
+
 def test_run_quick(tmp_path: Path) -> None:
     build = _built_core()
     if build is None:
@@ -277,6 +306,8 @@ def test_run_quick(tmp_path: Path) -> None:
     for point in data["cpp"]["scaling_dof"]["points"] + data["cpp"]["scaling_levels"]["points"]:
         _check_stats(point["solver"])
     assert "python" in data and "cycle" in data["python"]
+    reference = data["inequality_reference"]
+    assert reference["problems"] == 100 and reference["within"] == 100
     # The robot cycle in C++, when smoothstack::robot was built with the benchmarks.
     if (build / "benchmarks" / "smoothstack_bench_robot").is_file():
         robot = data["robot"]
