@@ -30,7 +30,7 @@ $(PY):
 BUILD_REQS := "scikit-build-core>=0.10" "nanobind>=2.4" "cmeel-eigen>=3.4" "libpinocchio[build]==4.1.0"
 LIB_REQS   := "numpy>=1.24" "pin==4.1.0" "libpinocchio==4.1.0" "example-robot-data-loaders>=4.1"
 APP_REQS   := "pyyaml>=6.0" "matplotlib>=3.7" "jinja2>=3.1" "meshcat>=0.3.2" "tqdm>=4.66" "mujoco>=3.2"
-TEST_REQS  := "pytest>=7" "pytest-xdist>=3.5" "hypothesis>=6.100" "ruff==0.17.7" "clang-format==23.1.5" "proxsuite>=0.6"
+TEST_REQS  := "pytest>=7" "pytest-xdist>=3.5" "hypothesis>=6.100" "ruff==0.17.7" "clang-format==23.1.5" "proxsuite>=0.6" "daqp==0.11.0"
 $(DEPS): pyproject.toml | $(PY)
 	$(PIP) install --quiet --upgrade pip
 	$(PIP) install --quiet $(BUILD_REQS) $(LIB_REQS) $(APP_REQS) $(TEST_REQS)

@@ -108,6 +108,14 @@ def print_report(result: dict) -> None:
 
         print()
         bench_inequality_reference.report(result["inequality_reference"])
+    if result.get("daqp"):
+        print()
+        if "skipped" in result["daqp"]:
+            print(f"DAQP's hierarchical mode: skipped ({result['daqp']['skipped']})")
+        else:
+            import bench_daqp
+
+            bench_daqp.report(result["daqp"])
     if result.get("peers"):
         print_peers(result["peers"], py, result.get("peer_speedups", {}))
     f = result["fits"]

@@ -29,7 +29,9 @@
    Then ``bench_inequalities.py``: the TALOS cycle with a self-collision level and a
    hand-above-table bound against the same stack without them (issue 23's 2x target), and
    ``bench_inequality_reference.py``: the inequality hierarchy against the cascade of QPs of
-   the tests on 2000 seeded problems (issue 23: equal to 1e-8; 100 with ``--quick``).
+   the tests on 2000 seeded problems (issue 23: equal to 1e-8; 100 with ``--quick``), and
+   ``bench_daqp.py``: DAQP's hierarchical mode against both on 200 undamped problems (20 with
+   ``--quick``; skipped, with the reason, where daqp is not installed).
 6. The C++ peers, TSID and PlaCo (``bench_peers.py``), each in its own virtual environment
    ``build/bench/venv-<peer>`` (created from PyPI on first use, then reused), with a common
    baseline (a numpy cascade) run in every environment and in the main one: their ratios to
@@ -323,6 +325,16 @@ def run_inequality_reference(quick: bool) -> dict:
     """bench_inequality_reference.py: 2000 seeded hierarchies against the QP cascade."""
     cmd = bench_script("bench_inequality_reference.py")
     return run_json(cmd + (["--problems", "100"] if quick else []), True)
+
+
+def run_daqp(quick: bool) -> dict:
+    """bench_daqp.py: DAQP's hierarchical mode, smoothstack and the QP cascade (issue 23)."""
+    import importlib.util
+
+    if importlib.util.find_spec("daqp") is None:
+        return {"skipped": "daqp is not installed (pip install daqp==0.11.0)"}
+    cmd = bench_script("bench_daqp.py")
+    return run_json(cmd + (["--problems", "20"] if quick else []), True)
 
 
 def peer_venv(peer: str) -> tuple[Path | None, str]:
@@ -745,6 +757,7 @@ def main(argv: list[str] | None = None) -> int:
             result["transitions"] = run_transitions(args.quick)
             result["inequalities"] = run_inequalities(args.quick)
             result["inequality_reference"] = run_inequality_reference(args.quick)
+            result["daqp"] = run_daqp(args.quick)
     analyse(result)
 
     print_report(result)

@@ -269,6 +269,29 @@ def test_bench_inequality_reference_short_run(tmp_path: Path) -> None:
     assert bad.returncode != 0 and "--problems must be at least 1" in bad.stderr
 
 
+def test_bench_daqp_short_run(tmp_path: Path) -> None:
+    """bench_daqp.py on 12 problems: smoothstack within 1e-8 of the reference on every one, and
+    DAQP in the formulation that matches the lexicographic problem within 1e-6 (its defaults
+    solve the problem of unit-norm rows: not asserted)."""
+    pytest.importorskip("daqp")
+    out = tmp_path / "daqp.json"
+    subprocess.run(
+        [sys.executable, str(BENCH / "bench_daqp.py"), "--problems", "12", "--out", str(out)],
+        check=True,
+        timeout=300,
+        capture_output=True,
+        text=True,
+    )
+    data = json.loads(out.read_text())
+    n = data["problems"]
+    assert n + len(data["reference_failed"]) == 12 and n >= 10
+    agreement = data["agreement"]
+    assert agreement["smoothstack"]["within_1e-08"] == n
+    assert agreement["DAQP weighted, primal_tol 1e-10"]["within_1e-06"] == n
+    # DAQP's warm path (update, then solve) gives its cold answer.
+    assert data["daqp_warm_vs_cold"]["weighted, primal_tol 1e-10"]["largest"] < 1e-6
+
+
 def test_run_quick(tmp_path: Path) -> None:
     build = _built_core()
     if build is None:
@@ -308,6 +331,10 @@ def test_run_quick(tmp_path: Path) -> None:
     assert "python" in data and "cycle" in data["python"]
     reference = data["inequality_reference"]
     assert reference["problems"] == 100 and reference["within"] == 100
+    assert (
+        "skipped" in data["daqp"]
+        or data["daqp"]["problems"] + len(data["daqp"]["reference_failed"]) == 20
+    )
     # The robot cycle in C++, when smoothstack::robot was built with the benchmarks.
     if (build / "benchmarks" / "smoothstack_bench_robot").is_file():
         robot = data["robot"]
