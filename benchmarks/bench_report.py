@@ -116,6 +116,11 @@ def print_report(result: dict) -> None:
             import bench_daqp
 
             bench_daqp.report(result["daqp"])
+    if result.get("collision_peers"):
+        import bench_collision_peers
+
+        print()
+        bench_collision_peers.report(result["collision_peers"])
     if result.get("peers"):
         print_peers(result["peers"], py, result.get("peer_speedups", {}))
     f = result["fits"]

@@ -31,7 +31,10 @@
    ``bench_inequality_reference.py``: the inequality hierarchy against the cascade of QPs of
    the tests on 2000 seeded problems (issue 23: equal to 1e-8; 100 with ``--quick``), and
    ``bench_daqp.py``: DAQP's hierarchical mode against both on 200 undamped problems (20 with
-   ``--quick``; skipped, with the reason, where daqp is not installed).
+   ``--quick``; skipped, with the reason, where daqp is not installed), and
+   ``bench_collision_peers.py``: a UR5 sent through a table, smoothstack's ``CollisionTask``
+   against mink's ``CollisionAvoidanceLimit`` and pink's ``SelfCollisionBarrier`` at 250 and
+   500 Hz (time, smallest distance, |Δqdot| where a pair comes into reach).
 6. The C++ peers, TSID and PlaCo (``bench_peers.py``), each in its own virtual environment
    ``build/bench/venv-<peer>`` (created from PyPI on first use, then reused), with a common
    baseline (a numpy cascade) run in every environment and in the main one: their ratios to
@@ -335,6 +338,11 @@ def run_daqp(quick: bool) -> dict:
         return {"skipped": "daqp is not installed (pip install daqp==0.11.0)"}
     cmd = bench_script("bench_daqp.py")
     return run_json(cmd + (["--problems", "20"] if quick else []), True)
+
+
+def run_collision_peers(quick: bool) -> dict:
+    """bench_collision_peers.py: the UR5 and the table, smoothstack, mink and pink (issue 23)."""
+    return run_json(bench_script("bench_collision_peers.py") + (["--quick"] if quick else []), True)
 
 
 def peer_venv(peer: str) -> tuple[Path | None, str]:
@@ -758,6 +766,7 @@ def main(argv: list[str] | None = None) -> int:
             result["inequalities"] = run_inequalities(args.quick)
             result["inequality_reference"] = run_inequality_reference(args.quick)
             result["daqp"] = run_daqp(args.quick)
+            result["collision_peers"] = run_collision_peers(args.quick)
     analyse(result)
 
     print_report(result)

@@ -6,6 +6,7 @@ produced finite, positive numbers, so that the scripts never rot.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import os
@@ -290,6 +291,30 @@ def test_bench_daqp_short_run(tmp_path: Path) -> None:
     assert agreement["DAQP weighted, primal_tol 1e-10"]["within_1e-06"] == n
     # DAQP's warm path (update, then solve) gives its cold answer.
     assert data["daqp_warm_vs_cold"]["weighted, primal_tol 1e-10"]["largest"] < 1e-6
+
+
+def test_bench_collision_peers_short_run(tmp_path: Path) -> None:
+    """bench_collision_peers.py --quick: smoothstack keeps the arm above the table, and where a
+    pair comes into reach fast (reach gain 5) its change of qdot halves with the period; a peer
+    that is not installed is reported as skipped (make test does not install pink and mink)."""
+    out = tmp_path / "collision_peers.json"
+    done = subprocess.run(
+        [sys.executable, str(BENCH / "bench_collision_peers.py"), "--quick", "--out", str(out)],
+        check=True,
+        timeout=300,
+        capture_output=True,
+        text=True,
+    )
+    assert "| smoothstack | 500 |" in done.stdout
+    data = json.loads(out.read_text())
+    fast = data["runs"]["reach_gain_5"]["smoothstack"]
+    for rate in ("250", "500"):
+        assert fast[rate]["steps_below_safety"] == 0
+        assert fast[rate]["smallest_distance_m"] >= data["info"]["safety_m"] - 1e-3
+    assert fast["500"]["max_dqdot_at_entry"] < 0.7 * fast["250"]["max_dqdot_at_entry"]
+    for peer in ("mink", "pink"):
+        if importlib.util.find_spec(peer) is None:
+            assert peer in data["info"]["skipped"]
 
 
 def test_run_quick(tmp_path: Path) -> None:
