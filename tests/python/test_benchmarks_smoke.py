@@ -22,6 +22,19 @@ BENCH = ROOT / "benchmarks"
 EXE = "benchmarks/smoothstack_bench_core"
 
 
+def _run_script(tmp_path: Path, script: str, *args: str) -> tuple[str, dict]:
+    """Runs ``benchmarks/<script> args --out JSON``; its standard output and its JSON."""
+    out = tmp_path / f"{Path(script).stem}.json"
+    done = subprocess.run(
+        [sys.executable, str(BENCH / script), *args, "--out", str(out)],
+        check=True,
+        timeout=300,
+        capture_output=True,
+        text=True,
+    )
+    return done.stdout, json.loads(out.read_text())
+
+
 def _check_stats(stats: dict) -> None:
     assert stats["n"] > 0
     for key in ("median_us", "p99_us", "mean_us", "min_us"):
@@ -224,16 +237,8 @@ def test_bench_transitions_cpp_short_run(tmp_path: Path) -> None:
 
 def test_bench_inequalities_short_run(tmp_path: Path) -> None:
     """bench_inequalities.py --quick: both cases timed, collision pairs in reach, the table."""
-    out = tmp_path / "inequalities.json"
-    done = subprocess.run(
-        [sys.executable, str(BENCH / "bench_inequalities.py"), "--quick", "--out", str(out)],
-        check=True,
-        timeout=300,
-        capture_output=True,
-        text=True,
-    )
-    assert "ratio of medians" in done.stdout
-    data = json.loads(out.read_text())
+    stdout, data = _run_script(tmp_path, "bench_inequalities.py", "--quick")
+    assert "ratio of medians" in stdout
     for case in ("equalities", "inequalities"):
         assert data["cycle"][case]["n"] == 40
         assert data["cycle"][case]["max_us"] >= data["cycle"][case]["median_us"] > 0
@@ -243,23 +248,8 @@ def test_bench_inequalities_short_run(tmp_path: Path) -> None:
 
 def test_bench_inequality_reference_short_run(tmp_path: Path) -> None:
     """bench_inequality_reference.py on 40 problems: every one within 1e-8 of the QP cascade."""
-    out = tmp_path / "reference.json"
-    done = subprocess.run(
-        [
-            sys.executable,
-            str(BENCH / "bench_inequality_reference.py"),
-            "--problems",
-            "40",
-            "--out",
-            str(out),
-        ],
-        check=True,
-        timeout=300,
-        capture_output=True,
-        text=True,
-    )
-    assert "[PASS] within 1e-08 max(1, |x_ref|) of the reference: 40 of 40" in done.stdout
-    data = json.loads(out.read_text())
+    stdout, data = _run_script(tmp_path, "bench_inequality_reference.py", "--problems", "40")
+    assert "[PASS] within 1e-08 max(1, |x_ref|) of the reference: 40 of 40" in stdout
     assert data["problems"] == 40 and data["within"] == 40
     assert data["largest_x_error"] <= 1e-8 and data["largest_violation_error"] <= 1e-8
     bad = subprocess.run(
@@ -275,15 +265,7 @@ def test_bench_daqp_short_run(tmp_path: Path) -> None:
     DAQP in the formulation that matches the lexicographic problem within 1e-6 (its defaults
     solve the problem of unit-norm rows: not asserted)."""
     pytest.importorskip("daqp")
-    out = tmp_path / "daqp.json"
-    subprocess.run(
-        [sys.executable, str(BENCH / "bench_daqp.py"), "--problems", "12", "--out", str(out)],
-        check=True,
-        timeout=300,
-        capture_output=True,
-        text=True,
-    )
-    data = json.loads(out.read_text())
+    _, data = _run_script(tmp_path, "bench_daqp.py", "--problems", "12")
     n = data["problems"]
     assert n + len(data["reference_failed"]) == 12 and n >= 10
     agreement = data["agreement"]
@@ -297,16 +279,8 @@ def test_bench_collision_peers_short_run(tmp_path: Path) -> None:
     """bench_collision_peers.py --quick: smoothstack keeps the arm above the table, and where a
     pair comes into reach fast (reach gain 5) its change of qdot halves with the period; a peer
     that is not installed is reported as skipped (make test does not install pink and mink)."""
-    out = tmp_path / "collision_peers.json"
-    done = subprocess.run(
-        [sys.executable, str(BENCH / "bench_collision_peers.py"), "--quick", "--out", str(out)],
-        check=True,
-        timeout=300,
-        capture_output=True,
-        text=True,
-    )
-    assert "| smoothstack | 500 |" in done.stdout
-    data = json.loads(out.read_text())
+    stdout, data = _run_script(tmp_path, "bench_collision_peers.py", "--quick")
+    assert "| smoothstack | 500 |" in stdout
     fast = data["runs"]["reach_gain_5"]["smoothstack"]
     for rate in ("250", "500"):
         assert fast[rate]["steps_below_safety"] == 0
