@@ -164,10 +164,7 @@ test-package: $(DEPS)
 
 # The stages of `make test`, run one after the other; .ci/stages.py prints the wall and CPU
 # time of each at the end (CI's limit is 90 min; the target is 15 on an idle 2-core machine).
-# test-python and test-package run at once (`a+b`): the package's builds and installs wait on
-# pip most of their time. The editable install is a stage of its own before them, so that the
-# two never build the C++ libraries at the same time.
-TEST_STAGES := lint test-cpp test-sanitize install test-python+test-package
+TEST_STAGES := lint test-cpp test-sanitize test-python test-package
 test:
 	@$(PYTHON) .ci/stages.py $(MAKE) $(TEST_STAGES)
 
