@@ -60,7 +60,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(ROOT / "tests" / "python"))
 from bench_peers import write_result  # noqa: E402
 from qp_reference import Level, lexicographic  # noqa: E402
-from random_hierarchies import as_dict, random_hierarchy  # noqa: E402
+from random_hierarchies import as_dict, seeded_problem  # noqa: E402
 
 import smoothstack  # noqa: E402
 
@@ -78,14 +78,7 @@ SENSE_EQ = 5  # DAQP: active + immutable, an equality
 
 def problem(index: int):
     """Problem ``index`` of the sweep: (levels, nv, lower, upper), the same on every run."""
-    rng = np.random.default_rng([SEED, index])
-    nv = int(rng.integers(8, 25))
-    levels = random_hierarchy(rng, nv, int(rng.integers(2, 5)))
-    lower = upper = None
-    if index % 2 == 0:
-        box = rng.uniform(0.3, 1.5, nv)
-        lower, upper = -box, box
-    return levels, nv, lower, upper
+    return seeded_problem(SEED, index, (8, 25), (2, 5), boxed=index % 2 == 0)
 
 
 def normalized(levels: list[Level], nv: int) -> list[Level]:

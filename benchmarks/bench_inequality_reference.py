@@ -38,7 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(ROOT / "tests" / "python"))
 from bench_peers import write_result  # noqa: E402
 from qp_reference import lexicographic  # noqa: E402
-from random_hierarchies import as_dict, random_hierarchy  # noqa: E402
+from random_hierarchies import as_dict, seeded_problem  # noqa: E402
 
 import smoothstack  # noqa: E402
 
@@ -49,14 +49,8 @@ TOL = 1e-8  # issue 23: equal to the cascade of QPs to 1e-8
 
 def problem(index: int):
     """Problem ``index`` of the sweep: (levels, nv, lower, upper), the same on every run."""
-    rng = np.random.default_rng([SEED, index])
-    nv = int(rng.integers(3, 13))
-    levels = random_hierarchy(rng, nv, int(rng.integers(1, 5)), DAMPINGS[index % 3])
-    lower = upper = None
-    if (index // 3) % 3 == 0:
-        box = rng.uniform(0.3, 1.5, nv)
-        lower, upper = -box, box
-    return levels, nv, lower, upper
+    damping, boxed = DAMPINGS[index % 3], (index // 3) % 3 == 0
+    return seeded_problem(SEED, index, (3, 13), (1, 5), damping, boxed)
 
 
 def sweep(n: int) -> dict:

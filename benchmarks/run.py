@@ -59,6 +59,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "BLIS
 
 import argparse  # noqa: E402
 import datetime  # noqa: E402
+import importlib.util  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
 import re  # noqa: E402
@@ -332,8 +333,6 @@ def run_inequality_reference(quick: bool) -> dict:
 
 def run_daqp(quick: bool) -> dict:
     """bench_daqp.py: DAQP's hierarchical mode, smoothstack and the QP cascade (issue 23)."""
-    import importlib.util
-
     if importlib.util.find_spec("daqp") is None:
         return {"skipped": "daqp is not installed (pip install daqp==0.11.0)"}
     cmd = bench_script("bench_daqp.py")

@@ -2,7 +2,8 @@
 ``test_inequalities.py`` and the 2000-problem benchmark
 ``benchmarks/bench_inequality_reference.py``: rank-deficient levels, conflicting and infeasible
 inequality rows, one-sided rows. Nothing here calls smoothstack; ``as_dict`` turns a level into
-the dict that ``smoothstack.solve`` takes.
+the dict that ``smoothstack.solve`` takes; ``seeded_problem`` is one problem of a benchmark's
+seeded sweep.
 """
 
 from __future__ import annotations
@@ -64,3 +65,17 @@ def random_hierarchy(rng, nv, nlev, damping=0.0):
         level.damping = damping
         levels.append(level)
     return levels
+
+
+def seeded_problem(seed, index, nv_range, levels_range, damping=0.0, boxed=False):
+    """Problem ``index`` of a benchmark's sweep, the same on every run: a random hierarchy on
+    ``nv`` variables (``nv_range``, ``levels_range`` half-open as numpy's ``integers``), and with
+    ``boxed`` a box ``-b <= x <= b``, b uniform in [0.3, 1.5]. (levels, nv, lower, upper)."""
+    rng = np.random.default_rng([seed, index])
+    nv = int(rng.integers(*nv_range))
+    levels = random_hierarchy(rng, nv, int(rng.integers(*levels_range)), damping)
+    lower = upper = None
+    if boxed:
+        box = rng.uniform(0.3, 1.5, nv)
+        lower, upper = -box, box
+    return levels, nv, lower, upper
