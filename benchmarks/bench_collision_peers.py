@@ -227,18 +227,40 @@ def smoothstack_controller(scene: Scene, dt: float) -> Controller:
     return Controller(step, reset)
 
 
-def mujoco_model(scene: Scene):
-    """mjcf_from_robot's MJCF with the links' collision meshes and the table as geoms."""
+def _mujoco_primitive(g) -> tuple[str, tuple] | None:
+    """A coal box, cylinder or sphere as MuJoCo's geom type and size (half sides; radius and
+    half length; radius); None for another geometry."""
+    import coal
+
+    if isinstance(g, coal.Box):
+        return "box", tuple(g.halfSide)
+    if isinstance(g, coal.Cylinder):
+        return "cylinder", (g.radius, g.halfLength)
+    if isinstance(g, coal.Sphere):
+        return "sphere", (g.radius,)
+    return None
+
+
+def mujoco_model(scene: Scene, sites: tuple[str, ...] = (TOOL,), table: bool = True):
+    """mjcf_from_robot's MJCF with the links' collision geometries and the table as geoms.
+
+    ``scene.link_geometries``: the URDF's collision geometries taken (meshes, which MuJoCo
+    collides as their convex hulls, boxes, cylinders, spheres); ``sites``: the frames marked
+    with a site; ``table``: the table box added (bench_collision_talos_peers.py: none).
+    """
+    import coal
     import mujoco
     import pinocchio as pin
 
     from smoothstack.physics import mjcf_from_robot
 
     robot = scene.robot
-    root = ET.fromstring(mjcf_from_robot(robot, feet=(), sites=[TOOL], joint_limits=False))
+    root = ET.fromstring(mjcf_from_robot(robot, feet=(), sites=list(sites), joint_limits=False))
     bodies = {}  # Pinocchio joint name -> its MuJoCo body
     for body in root.iter("body"):
         joint = body.find("joint")
+        if joint is None:
+            joint = body.find("freejoint")  # a free flyer's root body
         if joint is not None:
             bodies[joint.get("name")] = body
     asset = ET.SubElement(root, "asset")
@@ -255,17 +277,25 @@ def mujoco_model(scene: Scene):
     for go in full.geometryObjects:
         if go.name not in scene.link_geometries:
             continue
-        if not go.meshPath:
-            raise RuntimeError(f"{go.name}: only meshes are translated to MuJoCo here")
-        scale = " ".join(repr(float(s)) for s in go.meshScale)
-        ET.SubElement(asset, "mesh", name=go.name, file=go.meshPath, scale=scale)
         body = bodies[model.names[go.parentJoint]]
-        geom = ET.SubElement(body, "geom", name=go.name, type="mesh", mesh=go.name)
+        g = go.geometry
+        primitive = _mujoco_primitive(g)
+        if primitive is not None:
+            kind, size = primitive
+            geom = ET.SubElement(body, "geom", name=go.name, type=kind)
+            geom.set("size", " ".join(repr(float(x)) for x in size))
+        elif isinstance(g, coal.BVHModelBase) and go.meshPath:
+            scale = " ".join(repr(float(s)) for s in go.meshScale)
+            ET.SubElement(asset, "mesh", name=go.name, file=go.meshPath, scale=scale)
+            geom = ET.SubElement(body, "geom", name=go.name, type="mesh", mesh=go.name)
+        else:
+            raise RuntimeError(f"{go.name}: {type(g).__name__} is not translated to MuJoCo here")
         pose(geom, go.placement)
-    world = root.find("worldbody")
-    table = ET.SubElement(world, "geom", name="table", type="box")
-    table.set("size", " ".join(repr(0.5 * s) for s in TABLE_SIZE))
-    pose(table, table_placement())
+    if table:
+        world = root.find("worldbody")
+        box = ET.SubElement(world, "geom", name="table", type="box")
+        box.set("size", " ".join(repr(0.5 * s) for s in TABLE_SIZE))
+        pose(box, table_placement())
     return mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
 
 
@@ -395,22 +425,37 @@ def run(ctrl: Controller, steps: int) -> tuple[np.ndarray, np.ndarray, list[int]
     return np.array(qs), np.array(qdots), times
 
 
-def quality(scene: Scene, qs: np.ndarray, qdots: np.ndarray, dt: float) -> dict:
+def quality(
+    scene: Scene,
+    qs: np.ndarray,
+    qdots: np.ndarray,
+    dt: float,
+    safety: float = SAFETY,
+    influence: float = INFLUENCE,
+    watched: np.ndarray | None = None,
+    excluded: np.ndarray | None = None,
+) -> dict:
+    """The run's distances and changes of qdot; ``watched``: a mask of the pairs whose
+    pressing starts the pressed phase (None: all); ``excluded``: a mask of the changes
+    (``jumps``' indices) left out of the maxima (None: none)."""
     d = scene.distances(qs)  # (steps + 1, pairs)
     jumps = np.abs(np.diff(qdots, axis=0)).max(axis=1)  # jumps[k-1]: from step k-1 to k
     # The first change is left out (kept apart): at q0 mink's frame task gives another first
     # qdot than pink's and smoothstack's (its log6 Jacobian's coupling term differs while
     # the rotation error is zero), not a collision effect.
     first, jumps[0] = float(jumps[0]), 0.0
+    if excluded is not None:
+        jumps[excluded] = 0.0
     # Step k (its q: qs[k]) is where a pair's row appears: d >= d_i at k-1, < d_i at k.
-    entering = np.flatnonzero(np.any((d[1:-1] < INFLUENCE) & (d[:-2] >= INFLUENCE), axis=1)) + 1
+    entering = np.flatnonzero(np.any((d[1:-1] < influence) & (d[:-2] >= influence), axis=1)) + 1
     speeds = [float(np.max(d[k - 1] - d[k]) / dt) for k in entering]  # approach at entry
     near = np.zeros(len(jumps), bool)
     for k in entering:  # the jumps into step k-1, into step k, into step k+1
         near[max(k - 2, 0) : min(k + 1, len(jumps))] = True
     smallest = d.min(axis=1)
     # Pressed: from the first step within PRESSED of d_s on (the arm held on the table).
-    held = np.flatnonzero(smallest[1:-1] < SAFETY + PRESSED)
+    pressing = smallest if watched is None else d[:, watched].min(axis=1)
+    held = np.flatnonzero(pressing[1:-1] < safety + PRESSED)
     start = int(held[0]) if held.size else len(jumps)  # jumps[start:]: into pressed steps
     approach, pressed = jumps[:start], jumps[start:]
     return {
@@ -428,17 +473,37 @@ def quality(scene: Scene, qs: np.ndarray, qdots: np.ndarray, dt: float) -> dict:
         "approach_speed_at_entry_m_s": max(speeds) if speeds else None,
         "first_step_dqdot": first,
         "max_abs_qdot": float(np.abs(qdots).max()),
-        "steps_below_safety": int(np.count_nonzero(smallest < SAFETY)),
+        "steps_below_safety": int(np.count_nonzero(smallest < safety)),
     }
 
 
 def measure(seconds: float, rounds: int, skipped: dict, reach_gain: float) -> tuple[dict, dict]:
     scene = make_scene(reach_gain)
+    results = run_controllers(scene, MAKERS, CONTROLLERS, seconds, rounds, skipped, quality)
+    info = {
+        "pairs": [f"{n} - table" for n in scene.link_geometries],
+        "tool_start_m": scene.start.translation.tolist(),
+        "target_m": scene.target.translation.tolist(),
+    }
+    return results, info
+
+
+def run_controllers(
+    scene,
+    makers: dict,
+    names: tuple[str, ...],
+    seconds: float,
+    rounds: int,
+    skipped: dict,
+    measure_run: Callable[..., dict],
+) -> dict:
+    """Each controller at each rate: ``rounds`` interleaved timed runs; the first measured
+    by ``measure_run(scene, qs, qdots, dt)``; the ratios 500 / 250 Hz."""
     ctrls: dict[tuple[str, int], Controller] = {}
-    for name in CONTROLLERS:
+    for name in names:
         for rate in RATES:
             try:
-                ctrls[name, rate] = MAKERS[name](scene, 1.0 / rate)
+                ctrls[name, rate] = makers[name](scene, 1.0 / rate)
             except Exception as err:  # ImportError, or the peer's model does not build
                 skipped[name] = f"{type(err).__name__}: {err}"
                 break
@@ -454,7 +519,7 @@ def measure(seconds: float, rounds: int, skipped: dict, reach_gain: float) -> tu
                 continue
             samples[name, rate] += times
             if r == 0:
-                row = quality(scene, qs, qdots, 1.0 / rate)
+                row = measure_run(scene, qs, qdots, 1.0 / rate)
                 results.setdefault(name, {})[str(rate)] = row
     for (name, rate), s in samples.items():
         if name in skipped or not s:
@@ -473,12 +538,7 @@ def measure(seconds: float, rounds: int, skipped: dict, reach_gain: float) -> tu
                 by_rate["ratio_max_dqdot_pressed"] = (
                     hi["max_dqdot_pressed"] / lo["max_dqdot_pressed"]
                 )
-    info = {
-        "pairs": [f"{n} - table" for n in scene.link_geometries],
-        "tool_start_m": scene.start.translation.tolist(),
-        "target_m": scene.target.translation.tolist(),
-    }
-    return results, info
+    return results
 
 
 # ----------------------------------------------------------------------------- report
@@ -509,14 +569,16 @@ def report(result: dict) -> None:
     print(f"versions: {versions}; QP solver of pink and mink: {info.get('qp_solver')}")
 
 
-def _table(runs: dict, info: dict) -> None:
+def _table(
+    runs: dict, info: dict, names: tuple[str, ...] = CONTROLLERS, error: str = "tool err cm"
+) -> None:
     head = (
-        "| controller | Hz | median us | p99 us | worst us | min dist cm | tool err cm "
+        f"| controller | Hz | median us | p99 us | worst us | min dist cm | {error} "
         "| approach | entry | pressed | ratio approach / entry / pressed |"
     )
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
-    for name in CONTROLLERS:
+    for name in names:
         if name in info["skipped"]:
             print(f"| {name} | skipped: {info['skipped'][name]} |")
             continue

@@ -121,6 +121,15 @@ def print_report(result: dict) -> None:
 
         print()
         bench_collision_peers.report(result["collision_peers"])
+    talos = result.get("collision_talos_peers")
+    if talos:
+        print()
+        if "skipped" in talos:
+            print(f"Self-collision against mink and pink on TALOS: skipped ({talos['skipped']})")
+        else:
+            import bench_collision_talos_peers
+
+            bench_collision_talos_peers.report(talos)
     if result.get("peers"):
         print_peers(result["peers"], py, result.get("peer_speedups", {}))
     f = result["fits"]

@@ -34,7 +34,9 @@
    ``--quick``; skipped, with the reason, where daqp is not installed), and
    ``bench_collision_peers.py``: a UR5 sent through a table, smoothstack's ``CollisionTask``
    against mink's ``CollisionAvoidanceLimit`` and pink's ``SelfCollisionBarrier`` at 250 and
-   500 Hz (time, smallest distance, |Δqdot| where a pair comes into reach).
+   500 Hz (time, smallest distance, |Δqdot| where a pair comes into reach), and
+   ``bench_collision_talos_peers.py``: the same three on TALOS's self pairs, its grippers sent
+   across each other (not with ``--quick``).
 6. The C++ peers, TSID and PlaCo (``bench_peers.py``), each in its own virtual environment
    ``build/bench/venv-<peer>`` (created from PyPI on first use, then reused), with a common
    baseline (a numpy cascade) run in every environment and in the main one: their ratios to
@@ -342,6 +344,14 @@ def run_daqp(quick: bool) -> dict:
 def run_collision_peers(quick: bool) -> dict:
     """bench_collision_peers.py: the UR5 and the table, smoothstack, mink and pink (issue 23)."""
     return run_json(bench_script("bench_collision_peers.py") + (["--quick"] if quick else []), True)
+
+
+def run_collision_talos_peers(quick: bool) -> dict:
+    """bench_collision_talos_peers.py: TALOS's grippers across each other, smoothstack, mink and
+    pink on its self pairs (issue 23). Not with --quick: its smoke test runs it."""
+    if quick:
+        return {"skipped": "--quick (test_bench_collision_talos_peers_short_run runs it)"}
+    return run_json(bench_script("bench_collision_talos_peers.py"), True)
 
 
 def peer_venv(peer: str) -> tuple[Path | None, str]:
@@ -766,6 +776,7 @@ def main(argv: list[str] | None = None) -> int:
             result["inequality_reference"] = run_inequality_reference(args.quick)
             result["daqp"] = run_daqp(args.quick)
             result["collision_peers"] = run_collision_peers(args.quick)
+            result["collision_talos_peers"] = run_collision_talos_peers(args.quick)
     analyse(result)
 
     print_report(result)

@@ -49,6 +49,11 @@ struct LevelProblem {
   /// M has full column rank (a damped level, the minimum-norm level): M^T M is positive
   /// definite, and the steps come from its Cholesky factor instead of a rank-revealing one.
   bool definite = false;
+  /// The norm of each row of G before a reduction to a null space (nullptr: G's own). A row
+  /// that the reduction made zero up to round-off (it is a combination of the equalities
+  /// above: its value cannot change) is then seen as such, and never held: held, its
+  /// round-off would stand for a direction and forbid it.
+  const VectorXd* row_scale = nullptr;
 };
 
 void solveActiveSet(const LevelProblem& pb, double threshold, VectorXd& z,
@@ -62,8 +67,15 @@ void solveActiveSet(const LevelProblem& pb, double threshold, VectorXd& z,
     out.iterations += 1;
     return;
   }
+  // A row whose norm here is below the rank threshold of its own is constant to round-off:
+  // it never blocks a step, so it is never held.
   VectorXd row_norm(rG);
-  for (Index i = 0; i < rG; ++i) row_norm(i) = pb.G.row(i).norm();
+  std::vector<bool> constant(static_cast<std::size_t>(rG));
+  for (Index i = 0; i < rG; ++i) {
+    const double here = pb.G.row(i).norm();
+    row_norm(i) = pb.row_scale ? (*pb.row_scale)(i) : here;
+    constant[static_cast<std::size_t>(i)] = here <= threshold * row_norm(i);
+  }
   // Each iteration either adds a row (at most nz independent ones) or releases one with a
   // negative multiplier, which strictly lowers the objective when the next step is not zero:
   // the cap bounds what round-off could make cycle at a degenerate vertex.
@@ -120,7 +132,8 @@ void solveActiveSet(const LevelProblem& pb, double threshold, VectorXd& z,
     signed char side = 0;
     const double pnorm = p.norm();
     for (Index i = 0; i < rG && pnorm > 0.0; ++i) {
-      if (state[static_cast<std::size_t>(i)] != 0) continue;
+      if (state[static_cast<std::size_t>(i)] != 0 || constant[static_cast<std::size_t>(i)])
+        continue;
       const double s = pb.G.row(i).dot(p);
       const double eps = 1e-13 * row_norm(i) * pnorm;
       const double g = pb.G.row(i).dot(z);
@@ -190,8 +203,10 @@ void solveInNullspace(const LevelProblem& pb, const MatrixXd& Z, double threshol
   const VectorXd lo = pb.lo - g0;
   const VectorXd hi = pb.hi - g0;
   const MatrixXd none(0, Z.cols());
+  // Z is orthonormal: a step of w moves z as far, so the rows' own norms scale the ratio test.
+  const VectorXd scale = pb.G.rowwise().norm();
   VectorXd w = VectorXd::Zero(Z.cols());
-  solveActiveSet({Mz, tz, none, Gz, lo, hi, pb.definite}, threshold, w, state, out);
+  solveActiveSet({Mz, tz, none, Gz, lo, hi, pb.definite, &scale}, threshold, w, state, out);
   z.noalias() += Z * w;
 }
 }  // namespace

@@ -381,8 +381,12 @@ TEST(CollisionTask, ItsRowsAreTheModelsClosestFirstWhenTheyOverflow) {
       EXPECT_EQ(t.pairsInReach(), n);
       const Index used = std::min(n, capacity);
       ASSERT_EQ(static_cast<Index>(t.rowPairs().size()), used);
-      // The rows kept: the lowest bounds (the closest pairs), in pair order.
-      std::vector<double> sorted(lower.data(), lower.data() + n);
+      // The rows kept: the closest pairs (no obstacle moves: the highest bounds), in pair order.
+      std::map<std::size_t, double> distance;
+      for (const PairDistance& d : m->distances()) distance[d.pair] = d.distance;
+      std::vector<double> sorted;
+      for (Index i = 0; i < n; ++i)
+        sorted.push_back(distance.at(pairs[static_cast<std::size_t>(i)]));
       std::sort(sorted.begin(), sorted.end());
       for (Index k = 0; k < used; ++k) {
         const auto it = std::find(pairs.begin(), pairs.end(), t.rowPairs()[k]);
@@ -393,7 +397,10 @@ TEST(CollisionTask, ItsRowsAreTheModelsClosestFirstWhenTheyOverflow) {
         const double r = -lower(i) / gain;
         EXPECT_NEAR(t.inequalityLower()(k), -gain * r / (1.0 - r), 1e-12 * (1.0 + 1.0 / (1.0 - r)));
         EXPECT_LE(t.inequalityLower()(k), lower(i) + 1e-15);
-        EXPECT_LE(lower(i), sorted[static_cast<std::size_t>(used - 1)]);
+        EXPECT_LE(distance.at(t.rowPairs()[k]), sorted[static_cast<std::size_t>(used - 1)]);
+        EXPECT_GE(lower(i), -gain * (sorted[static_cast<std::size_t>(used - 1)] - safety) /
+                                    (influence - safety) -
+                                1e-12);
         if (k > 0) EXPECT_LT(t.rowPairs()[k - 1], t.rowPairs()[k]);
       }
       for (Index k = used; k < capacity; ++k) {

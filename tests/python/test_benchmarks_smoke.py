@@ -291,6 +291,42 @@ def test_bench_collision_peers_short_run(tmp_path: Path) -> None:
             assert peer in data["info"]["skipped"]
 
 
+def test_bench_collision_talos_peers_short_run(tmp_path: Path) -> None:
+    """bench_collision_talos_peers.py --quick (0.6 s): TALOS's arms crossing. smoothstack keeps
+    every self pair at d_s to 1 mm (a step's linearisation error, and a hull's witness jump,
+    stay far below it: the full run's smallest is 0.03 mm under d_s) while pairs did come to
+    d_s; its task never held more pairs than its rows (the benchmark's capacity is its
+    measure of the pairs in reach); the JSON holds every measure. A peer that is not installed
+    (make test does not install pink and mink) is reported as skipped, with the reason; an
+    installed one kept the pairs as far apart."""
+    stdout, data = _run_script(tmp_path, "bench_collision_talos_peers.py", "--quick")
+    assert "| smoothstack | 500 |" in stdout and "witness point jumps" in stdout
+    info = data["info"]
+    safety = info["safety_m"]
+    assert info["pairs"] == 883 and info["full_set_pairs"] == 887
+    assert {"pairs_in_reach_at_q0", "full_set_us", "hand_start_m", "target_m"} <= set(info)
+    keys = {"smallest_distance_m", "max_dqdot_approach", "max_dqdot_at_entry"}
+    keys |= {"max_dqdot_pressed", "max_dqdot_at_entry_without_switches", "switches"}
+    keys |= {"final_hand_errors_m", "joint_limit_excess_rad", "cycle"}
+    ours = data["runs"]["smoothstack"]
+    for rate in ("250", "500"):
+        row = ours[rate]
+        assert keys <= set(row), keys - set(row)
+        assert safety - 1e-3 <= row["smallest_distance_m"] < safety + 2e-3, row
+        assert 0 < row["task_pairs_in_reach_max"] < info["capacity"]
+        assert row["entries"] > 0 and row["cycle"]["n"] > 0
+    assert {"ratio_max_dqdot_approach", "ratio_max_dqdot_at_entry"} <= set(ours)
+    for peer, module in (("mink", "mink"), ("mink_default_gain", "mink"), ("pink", "pink")):
+        if importlib.util.find_spec(module) is None:
+            assert module in info["skipped"][peer], info["skipped"]
+            continue
+        assert peer not in info["skipped"], info["skipped"]
+        for rate in ("250", "500"):
+            assert keys <= set(data["runs"][peer][rate])
+        if peer != "mink_default_gain":  # its bound holds only within a step of d_s
+            assert data["runs"][peer]["500"]["smallest_distance_m"] >= safety - 1e-3
+
+
 def test_run_quick(tmp_path: Path) -> None:
     build = _built_core()
     if build is None:

@@ -88,6 +88,31 @@ def test_degenerate_vertices_match_the_cascade_of_qps():
         assert all(d.converged for d in solver.inequality_diagnostics)
 
 
+def test_rows_the_levels_above_made_constant_never_hold_a_direction():
+    """Inequality rows that are combinations of a lower level's equality rows: in that level's
+    null space they are zero up to round-off, and active. Held, their round-off stood for a
+    direction and forbade it: the levels below stopped short of their optimum (6 of the first
+    100 problems; on TALOS a self-collision row did it to the posture level, and the legs moved).
+    Damped only: on these degenerate vertices, undamped, the reference's QP solver takes up to
+    a minute a problem."""
+    for seed in range(200):
+        rng = np.random.default_rng(seed + 500)
+        nv = int(rng.integers(4, 9))
+        damping = (1e-3, 1e-2)[seed % 2]
+        J1, r1 = rng.standard_normal((2, nv)), rng.standard_normal(2)
+        x1 = np.linalg.lstsq(J1, r1, rcond=None)[0]
+        C = np.vstack([rng.standard_normal((3, 2)) @ J1, rng.standard_normal((2, nv))])
+        lower = C @ x1 - np.r_[0.0, 0.0, 0.0, rng.uniform(0.0, 0.3, 2)]  # three rows active
+        levels = [
+            Level(C=C, lower=lower, upper=np.full(5, np.inf), damping=damping),
+            Level(A=J1, b=r1, damping=damping),
+            Level(A=np.eye(nv), b=3.0 * rng.standard_normal(nv), damping=damping),
+        ]
+        x, solver = _solve(levels, nv)
+        np.testing.assert_allclose(x, lexicographic(levels, nv).x, atol=TOL, err_msg=f"{seed}")
+        assert all(d.converged for d in solver.inequality_diagnostics)
+
+
 def test_the_papers_example_with_loose_inequalities_is_unchanged():
     """Section III: qdot[1|2] = [1 1 2]; rows that never bind change nothing."""
     eye = np.eye(3)

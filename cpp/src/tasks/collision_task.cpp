@@ -111,8 +111,9 @@ void CollisionTask::update(double /*time*/) {
   const auto lower = model_->rowLower();
   const auto speed = model_->rowObstacleSpeed();
   const std::vector<std::size_t>& pairs = model_->rowPairs();
-  // The rows of the pairs taken; beyond the capacity, the closest stay (their bound is the
-  // lowest), in pair order.
+  // The rows of the pairs taken; beyond the capacity, those with the most restrictive bounds
+  // stay (the highest: the closest pairs, and obstacles coming fastest), in pair order. The
+  // ones left out are the farthest, whose rows bind last (at d_i their bound is -inf).
   const auto taken = [&](std::size_t pair) {
     if (pairs_ == CollisionPairs::All) return true;
     const bool obstacle = model_->pairs()[pair].second >= model_->robotGeometryCount();
@@ -129,7 +130,10 @@ void CollisionTask::update(double /*time*/) {
   in_reach_ = static_cast<Index>(order_.size());
   if (in_reach_ > capacity) {
     std::nth_element(order_.begin(), order_.begin() + capacity, order_.end(),
-                     [&](Index a, Index b) { return lower(a) < lower(b); });
+                     [&](Index a, Index b) {
+                       const double ba = lower(a) - speed(a), bb = lower(b) - speed(b);
+                       return ba > bb || (ba == bb && a < b);
+                     });
     order_.resize(static_cast<std::size_t>(capacity));
     std::sort(order_.begin(), order_.end());
   }
