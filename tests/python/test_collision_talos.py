@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from qp_reference import Level, lexicographic
 
 import smoothstack as ss
 from smoothstack.tasks import FrameTask, PostureTask
@@ -33,8 +34,22 @@ HANDS = {
 }
 
 
-def _run(avoid: bool, seconds: float = 1.0) -> dict:
-    """Move the hands across; the smallest self distance, the largest |q̇|, the hands' miss."""
+def _levels(stack) -> list[dict]:
+    """The stack's levels as solved at its last step (each task's rows, in priority order)."""
+    levels = []
+    for name in stack.order:
+        task = stack.task(name)
+        level = {"J": np.array(task.J), "ref": np.array(task.ref)}
+        if getattr(task, "inequality_dim", 0):
+            level |= {"C": np.array(task.C), "lower": np.array(task.lower)}
+            level["upper"] = np.array(task.upper)
+        levels.append(level)
+    return levels
+
+
+def _run(avoid: bool, seconds: float = 1.0, sample_every: int = 0) -> dict:
+    """Move the hands across; the smallest self distance, the largest |q̇|, the hands' miss;
+    every ``sample_every`` steps (0: never), the step's levels, box and q̇."""
     robot = ss.Robot.from_example("talos")
     robot.update(robot.q0)
     model = ss.CollisionModel(robot, robot.urdf_path, robot.srdf_path or "", robot.package_dirs)
@@ -49,7 +64,7 @@ def _run(avoid: bool, seconds: float = 1.0) -> dict:
         tasks[name] = FrameTask(name, robot, frame, target=start[name], gain=2.0)
         stack.push(tasks[name], 0.0)
     stack.push(PostureTask("posture", robot, gain=1.0), 0.0)
-    q, smallest, qdot_max = robot.q0.copy(), np.inf, 0.0
+    q, smallest, qdot_max, samples = robot.q0.copy(), np.inf, 0.0, []
     steps = round(seconds / DT)
     for k in range(steps):
         s = 0.5 * (1.0 - np.cos(np.pi * (k + 1) / steps))  # 0 -> 1 over the run
@@ -59,6 +74,8 @@ def _run(avoid: bool, seconds: float = 1.0) -> dict:
             tasks[name].target = target
         qdot, q = stack.step_integrate(DT, q, robot)
         qdot_max = max(qdot_max, float(np.max(np.abs(qdot))))
+        if sample_every and k % sample_every == 0:
+            samples.append((k, _levels(stack), stack.bounds, qdot.copy()))
         robot.update(q)
         pairs = model.compute(INFLUENCE)
         if pairs:
@@ -67,12 +84,12 @@ def _run(avoid: bool, seconds: float = 1.0) -> dict:
         float(np.linalg.norm(robot.frame_placement(f).translation - tasks[n].target.translation))
         for n, (f, _) in HANDS.items()
     )
-    return {"smallest": smallest, "qdot_max": qdot_max, "miss": miss}
+    return {"smallest": smallest, "qdot_max": qdot_max, "miss": miss, "samples": samples}
 
 
 @pytest.fixture(scope="module")
 def runs():
-    return {avoid: _run(avoid) for avoid in (False, True)}
+    return {avoid: _run(avoid, sample_every=5 if avoid else 0) for avoid in (False, True)}
 
 
 def test_without_the_collision_task_the_arms_go_through_each_other(runs):
@@ -88,3 +105,63 @@ def test_the_collision_task_keeps_the_arms_apart_to_the_linearisation_error(runs
 
 def test_the_hands_get_as_close_to_their_targets_as_without_the_task(runs):
     assert runs[True]["miss"] <= runs[False]["miss"] + 0.03, runs
+
+
+def test_every_sampled_step_is_the_cascade_of_qps(runs):
+    """Every 5th step of the run with the collision level: the stack's q̇ is the lexicographic
+    optimum of its levels under its box, by the cascade of QPs of the tests (ProxQP, polished).
+    A row that the levels above had made constant once stopped the posture level short of its
+    optimum here, and the legs, which no level asks to move, moved."""
+    binding = 0
+    for k, levels, bounds, qdot in runs[True]["samples"]:
+        ref_levels = []
+        for lv in levels:
+            rows = {"C": lv["C"], "lower": lv["lower"], "upper": lv["upper"]} if "C" in lv else {}
+            ref_levels.append(Level(A=lv["J"], b=lv["ref"], damping=1e-2, **rows))
+        lower, upper = bounds if bounds is not None else (None, None)
+        expected = lexicographic(ref_levels, qdot.size, lower, upper).x
+        np.testing.assert_allclose(qdot, expected, atol=1e-7, err_msg=f"step {k}")
+        C, lo = levels[0]["C"], levels[0]["lower"]
+        binding += bool(np.any(np.abs(C @ qdot - lo) < 1e-9))
+    assert binding >= 5  # collision rows held at their bound at some of the samples
+
+
+def test_the_grippers_crossing_at_250_hz_is_the_cascade_of_qps_where_a_row_was_constant():
+    """bench_collision_talos_peers.py's smoothstack run (each gripper 0.30 m forward, 0.20 m
+    up, 0.15 m past the midline, along a 1 s ramp; no joint limits; 250 Hz): from t = 1.3 s a
+    collision row held at its bound is a combination of the hand levels' rows, and the
+    posture level used to stop short of its optimum there (the legs moved at 0.34 rad/s)."""
+    dt = 1.0 / 250.0
+    robot = ss.Robot.from_example("talos")
+    robot.update(robot.q0)
+    model = ss.CollisionModel(robot, robot.urdf_path, robot.srdf_path or "", robot.package_dirs)
+    stack = ss.Stack(robot.nv, damping=1e-2, joint_limits=False)
+    stack.push(ss.CollisionTask("self", robot, model, 64, SAFETY, INFLUENCE, GAIN, "self"), 0.0)
+    stack.push(
+        FrameTask("waist", robot, "base_link", target=robot.frame_placement("base_link")), 0.0
+    )
+    start, tasks = {}, {}
+    for name, (frame, _) in HANDS.items():
+        start[name] = robot.frame_placement(frame)
+        tasks[name] = FrameTask(name, robot, frame, target=start[name], gain=2.0)
+        stack.push(tasks[name], 0.0)
+    stack.push(PostureTask("posture", robot, gain=1.0), 0.0)
+    q, compared = robot.q0.copy(), 0
+    for k in range(345):
+        s = 0.5 * (1.0 - np.cos(np.pi * min((k + 1) * dt, 1.0)))
+        for name, (_, sign) in HANDS.items():
+            target = start[name].copy()
+            p = start[name].translation + s * np.array([0.3, 0.0, 0.2])
+            p[1] = (1 - s) * start[name].translation[1] + s * sign * 0.15
+            target.translation = p
+            tasks[name].target = target
+        qdot, q = stack.step_integrate(dt, q, robot)
+        if k >= 315 and k % 3 == 0:
+            levels = _levels(stack)
+            ref_levels = [Level(A=lv["J"], b=lv["ref"], damping=1e-2) for lv in levels]
+            top = levels[0]
+            ref_levels[0] = Level(C=top["C"], lower=top["lower"], upper=top["upper"], damping=1e-2)
+            expected = lexicographic(ref_levels, robot.nv).x
+            np.testing.assert_allclose(qdot, expected, atol=1e-7, err_msg=f"step {k}")
+            compared += 1
+    assert compared == 10
