@@ -254,7 +254,9 @@ const VectorXd& InequalityCascade::solve(const std::vector<LevelRef>& levels,
   nullspace_dims_.assign(count, n);
   slacks_.assign(count, VectorXd());
 
-  // The box: the rows of the identity with a finite bound, above every level.
+  // The box: the rows of the identity with a finite bound, above every level. The first level
+  // starts from the point of the box nearest 0 (feasible), and its damping is eq. 7's, towards
+  // 0, as in Cascade, whether 0 is in the box or not.
   x_ = VectorXd::Zero(n).cwiseMax(lower).cwiseMin(upper);
   E_.resize(0, n);
   Index boxed = 0;
@@ -306,7 +308,7 @@ const VectorXd& InequalityCascade::solve(const std::vector<LevelRef>& levels,
     if (damped_rows > 0) {
       const double s = std::sqrt(delta);
       M.bottomLeftCorner(n, n) = s * Lt;
-      t.tail(n) = s * (Lt * x_);
+      if (k > 0) t.tail(n) = s * (Lt * x_);  // (k = 0: the anchor 0, t's zeros)
     }
     const MatrixXd Ez(0, nz);  // the equalities above: the null space below takes them
     const Index rG = G_.rows();

@@ -16,7 +16,9 @@ stays satisfied, a row violated above keeps its least violation), and the box. A
 inequality level is not an error: it gets its least violation and the levels below still run.
 After the last level, the minimum norm ``1/2 ||x||^2`` under the same constraints (the implicit
 last level, eq. 6 of Keith et al.). ``delta_k`` is the level's damping (eq. 7-8): with it the
-level's step is the damped least squares in the affine set the levels above leave.
+level's step is the damped least squares in the affine set the levels above leave; x_{k-1} is
+the level above's solution, and 0 for the first level (eq. 7's damping, in the box or not; its
+start is the point of the box nearest 0).
 
 Nothing here calls smoothstack. The QP solver's answers are polished and certified: with the
 rows ProxQP's multipliers hold as equalities, the level is solved again exactly (its KKT system,
@@ -219,6 +221,7 @@ def lexicographic(levels: list[Level], nv: int, lower=None, upper=None) -> Solut
     if cons.G.shape[0]:
         x = np.clip(x, cons.lo, cons.hi)
     out = Solution(x=x)
+    anchor = np.zeros(nv)  # the first level's damping is towards 0 (eq. 7), in the box or not
     for level in levels:
         A, b, C, lo, hi = level.rows(nv)
         p = C.shape[0]
@@ -229,7 +232,7 @@ def lexicographic(levels: list[Level], nv: int, lower=None, upper=None) -> Solut
         H[:nv, :nv] = A.T @ A + delta * np.eye(nv)
         H[nv:, nv:] = np.eye(p)
         g = np.zeros(n)
-        g[:nv] = -A.T @ b - delta * x
+        g[:nv] = -A.T @ b - delta * anchor
         E = np.hstack([cons.E, np.zeros((cons.E.shape[0], p))])
         G = np.vstack(
             [np.hstack([cons.G, np.zeros((cons.G.shape[0], p))]), np.hstack([C, -np.eye(p)])]
@@ -243,6 +246,7 @@ def lexicographic(levels: list[Level], nv: int, lower=None, upper=None) -> Solut
         cons.add_inequalities(C, lo + v, hi + v)
         out.iterates.append(x.copy())
         out.slacks.append(v.copy())
+        anchor = x
     # The minimum norm under everything above.
     H = np.eye(nv)
     x = _solve_level(H, np.zeros(nv), cons.E, cons.G, cons.lo, cons.hi, x, x)

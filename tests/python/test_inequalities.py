@@ -172,6 +172,33 @@ def test_the_box_as_an_inequality_level_is_the_box_of_the_fast_path(damping):
     assert held > 20
 
 
+@pytest.mark.parametrize("damping", [1e-3, 1e-1])
+def test_a_box_without_zero_gives_both_paths_one_law(damping):
+    """A box that excludes 0 (a joint past its limit is sent back: both its bounds of one sign).
+    The first level's damping is towards 0 on both paths: the joint box's fast path and the
+    inequality cascade (a loose inequality row takes the stack there) give one law, the cascade
+    of QPs's. It used to be towards the box's point nearest 0 on the second path only."""
+    rng = np.random.default_rng(int(damping * 1e4) + 61)
+    for trial in range(30):
+        nv = int(rng.integers(3, 9))
+        levels = [
+            (rng.standard_normal((int(rng.integers(1, nv)), nv)), rng.standard_normal(1))
+            for _ in range(int(rng.integers(1, 3)))
+        ]
+        levels = [(J, rng.standard_normal(J.shape[0])) for J, _ in levels]
+        lower, upper = -np.ones(nv), np.ones(nv)
+        lower[0], upper[0] = 0.05, 0.6  # 0 outside, on joint 0
+        fast = smoothstack.solve(levels, damping=damping, lower=lower, upper=upper)
+        loose = {"J": np.zeros((0, nv)), "ref": [], "C": np.ones((1, nv))}
+        loose |= {"lower": [-1e3], "upper": [1e3]}
+        general = smoothstack.solve([*levels, loose], damping=damping, lower=lower, upper=upper)
+        expected = lexicographic(
+            [Level(A=J, b=r, damping=damping) for J, r in levels], nv, lower, upper
+        )
+        np.testing.assert_allclose(fast, expected.x, atol=TOL, err_msg=f"trial {trial}")
+        np.testing.assert_allclose(general, fast, atol=1e-9, err_msg=f"trial {trial}")
+
+
 def test_a_weight_is_the_scaled_problem():
     """min ||x||_W with W = L L^T is min ||y|| with y = L^T x: J x = (J L^-T) y."""
     rng = np.random.default_rng(61)

@@ -19,7 +19,8 @@
 // row is released by the sign of its multiplier. A row of the level's own inequalities held
 // at a bound is a least-squares row on the bound it violates (its multiplier is its slack).
 // The start of each level is the solution of the one above, feasible by construction; it is
-// also the anchor x_{k-1} of the level's damping.
+// also the anchor x_{k-1} of the level's damping. The first level starts from the point of the
+// box nearest 0, and its anchor is 0 (eq. 7's damping, as in Cascade), in the box or not.
 //
 // This is the dense reference implementation of the method (it allocates, and each iteration
 // factorises its working set anew): the joint box alone keeps the fast path of Cascade.
