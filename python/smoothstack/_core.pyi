@@ -2076,9 +2076,10 @@ class CollisionTask(Task):
     """
     Collision avoidance as a task of inequality rows: at each step, one velocity-damper row per pair of the collision model within `influence` (m),
 
-        n^T (J2(p2) - J1(p1)) qdot >= -gain (d - safety) / (influence - safety)   [m/s],
+        n^T (J2(p2) - J1(p1)) qdot >= -gain r / (1 - r) - n^T v   [m/s],
+        r = (d - safety) / (influence - safety),
 
-    0 at d = safety, -gain at d = influence. The task has `capacity` rows; the pairs in reach fill them in pair order, the rest are free rows (never active); with more pairs in reach than rows, the closest are kept. Put it above the tasks it must override (level 0 or just below the robot's limits). A pair enters at d = influence with the bound -gain: it enters inactive (the law continuous) while it approaches slower than `gain` there.
+    v the obstacle's velocity (0 for a self pair or a still obstacle): 0 at d = safety, the linear damper's slope -gain / (influence - safety) there (pushing apart below it), -inf as the pair comes into reach, so a row always enters inactive, whatever the approach speed, and the law stays continuous. The task has `capacity` rows; the pairs in reach fill them in pair order, the rest are free rows (never active); with more pairs in reach than rows, the most restrictive bounds are kept (the closest pairs, and obstacles coming fastest). Put it above the tasks it must override (level 0 or just below the robot's limits).
     """
 
     def __init__(self, name: str, robot: Robot, collision: object, capacity: int = 16, safety: float = 0.01, influence: float = 0.05, gain: float = 0.5, pairs: str = 'all') -> None:

@@ -30,9 +30,10 @@ const char* toString(CollisionPairs p) noexcept;
 /// approach speed, and the law stays continuous (the linear damper, mink's and PlaCo's, enters
 /// active when a pair approaches faster than its gain, and qdot jumps). The task has
 /// `capacity` rows, fixed; the pairs in reach fill them in pair order and the rest are free
-/// rows (C = 0, bounds +-inf, never active). With more pairs in reach than rows, the closest
-/// `capacity` pairs are kept (size capacity for the scene: pairsInReach() says how many there
-/// were). gain = 0 keeps the linear damper's 0: no approach at all within influence.
+/// rows (C = 0, bounds +-inf, never active). With more pairs in reach than rows, the
+/// `capacity` most restrictive bounds are kept (the closest pairs, and obstacles coming
+/// fastest; size capacity for the scene: pairsInReach() says how many there were). gain = 0 keeps
+/// the linear damper's 0: no approach at all within influence.
 class CollisionTask : public Task {
  public:
   /// Throws InvalidInput on an empty name, a null robot or model, a model on another robot,
