@@ -47,15 +47,27 @@ def _levels(stack) -> list[dict]:
     return levels
 
 
-def _run(avoid: bool, seconds: float = 1.0, sample_every: int = 0) -> dict:
-    """Move the hands across; the smallest self distance, the largest |q̇|, the hands' miss;
-    every ``sample_every`` steps (0: never), the step's levels, box and q̇."""
+def _reference(levels: list[dict], nv: int, bounds=None) -> np.ndarray:
+    """The cascade of QPs's optimum of ``_levels``' levels (damping 1e-2) under the box."""
+    ref_levels = []
+    for lv in levels:
+        rows = {"C": lv["C"], "lower": lv["lower"], "upper": lv["upper"]} if "C" in lv else {}
+        ref_levels.append(Level(A=lv["J"], b=lv["ref"], damping=1e-2, **rows))
+    lower, upper = bounds if bounds is not None else (None, None)
+    return lexicographic(ref_levels, nv, lower, upper).x
+
+
+def _talos_stack(capacity: int, joint_limits: bool = True):
+    """TALOS at q0 and its stack: the self-collision level (capacity 0: none), the waist held,
+    the two hands (gain 2, targets at their start), the posture; damping 1e-2. Returns the
+    robot, the collision model, the stack, the hands' start placements and their tasks."""
     robot = ss.Robot.from_example("talos")
     robot.update(robot.q0)
     model = ss.CollisionModel(robot, robot.urdf_path, robot.srdf_path or "", robot.package_dirs)
-    stack = ss.Stack(robot.nv, damping=1e-2)
-    if avoid:
-        stack.push(ss.CollisionTask("self", robot, model, 32, SAFETY, INFLUENCE, GAIN, "self"), 0.0)
+    stack = ss.Stack(robot.nv, damping=1e-2, joint_limits=joint_limits)
+    if capacity:
+        avoid = ss.CollisionTask("self", robot, model, capacity, SAFETY, INFLUENCE, GAIN, "self")
+        stack.push(avoid, 0.0)
     waist = FrameTask("waist", robot, "base_link", target=robot.frame_placement("base_link"))
     stack.push(waist, 0.0)
     start, tasks = {}, {}
@@ -64,6 +76,13 @@ def _run(avoid: bool, seconds: float = 1.0, sample_every: int = 0) -> dict:
         tasks[name] = FrameTask(name, robot, frame, target=start[name], gain=2.0)
         stack.push(tasks[name], 0.0)
     stack.push(PostureTask("posture", robot, gain=1.0), 0.0)
+    return robot, model, stack, start, tasks
+
+
+def _run(avoid: bool, seconds: float = 1.0, sample_every: int = 0) -> dict:
+    """Move the hands across; the smallest self distance, the largest |q̇|, the hands' miss;
+    every ``sample_every`` steps (0: never), the step's levels, box and q̇."""
+    robot, model, stack, start, tasks = _talos_stack(32 if avoid else 0)
     q, smallest, qdot_max, samples = robot.q0.copy(), np.inf, 0.0, []
     steps = round(seconds / DT)
     for k in range(steps):
@@ -110,16 +129,10 @@ def test_the_hands_get_as_close_to_their_targets_as_without_the_task(runs):
 def test_every_sampled_step_is_the_cascade_of_qps(runs):
     """Every 5th step of the run with the collision level: the stack's q̇ is the lexicographic
     optimum of its levels under its box, by the cascade of QPs of the tests (ProxQP, polished).
-    A row that the levels above had made constant once stopped the posture level short of its
-    optimum here, and the legs, which no level asks to move, moved."""
+    (This run never met the constant row of the next test: it passed before that fix too.)"""
     binding = 0
     for k, levels, bounds, qdot in runs[True]["samples"]:
-        ref_levels = []
-        for lv in levels:
-            rows = {"C": lv["C"], "lower": lv["lower"], "upper": lv["upper"]} if "C" in lv else {}
-            ref_levels.append(Level(A=lv["J"], b=lv["ref"], damping=1e-2, **rows))
-        lower, upper = bounds if bounds is not None else (None, None)
-        expected = lexicographic(ref_levels, qdot.size, lower, upper).x
+        expected = _reference(levels, qdot.size, bounds)
         np.testing.assert_allclose(qdot, expected, atol=1e-7, err_msg=f"step {k}")
         C, lo = levels[0]["C"], levels[0]["lower"]
         binding += bool(np.any(np.abs(C @ qdot - lo) < 1e-9))
@@ -132,20 +145,7 @@ def test_the_grippers_crossing_at_250_hz_is_the_cascade_of_qps_where_a_row_was_c
     collision row held at its bound is a combination of the hand levels' rows, and the
     posture level used to stop short of its optimum there (the legs moved at 0.34 rad/s)."""
     dt = 1.0 / 250.0
-    robot = ss.Robot.from_example("talos")
-    robot.update(robot.q0)
-    model = ss.CollisionModel(robot, robot.urdf_path, robot.srdf_path or "", robot.package_dirs)
-    stack = ss.Stack(robot.nv, damping=1e-2, joint_limits=False)
-    stack.push(ss.CollisionTask("self", robot, model, 64, SAFETY, INFLUENCE, GAIN, "self"), 0.0)
-    stack.push(
-        FrameTask("waist", robot, "base_link", target=robot.frame_placement("base_link")), 0.0
-    )
-    start, tasks = {}, {}
-    for name, (frame, _) in HANDS.items():
-        start[name] = robot.frame_placement(frame)
-        tasks[name] = FrameTask(name, robot, frame, target=start[name], gain=2.0)
-        stack.push(tasks[name], 0.0)
-    stack.push(PostureTask("posture", robot, gain=1.0), 0.0)
+    robot, _, stack, start, tasks = _talos_stack(64, joint_limits=False)
     q, compared = robot.q0.copy(), 0
     for k in range(345):
         s = 0.5 * (1.0 - np.cos(np.pi * min((k + 1) * dt, 1.0)))
@@ -157,11 +157,7 @@ def test_the_grippers_crossing_at_250_hz_is_the_cascade_of_qps_where_a_row_was_c
             tasks[name].target = target
         qdot, q = stack.step_integrate(dt, q, robot)
         if k >= 315 and k % 3 == 0:
-            levels = _levels(stack)
-            ref_levels = [Level(A=lv["J"], b=lv["ref"], damping=1e-2) for lv in levels]
-            top = levels[0]
-            ref_levels[0] = Level(C=top["C"], lower=top["lower"], upper=top["upper"], damping=1e-2)
-            expected = lexicographic(ref_levels, robot.nv).x
+            expected = _reference(_levels(stack), robot.nv)
             np.testing.assert_allclose(qdot, expected, atol=1e-7, err_msg=f"step {k}")
             compared += 1
     assert compared == 10
