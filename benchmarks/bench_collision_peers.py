@@ -548,6 +548,43 @@ def _cell(value, fmt: str) -> str:
     return "n/a" if value is None else format(value, fmt)
 
 
+def _ratios(name: str, by_rate: dict, rate: int, suffix: str = "") -> str:
+    """The ratio column, 500 Hz / 250 Hz of approach / entry / pressed (``ratio_max_dqdot_<k>
+    <suffix>``), on the last rate's row only; pink has no entry (no detection distance)."""
+    if rate != RATES[-1]:
+        return ""
+    keys = ("approach", "at_entry", "pressed")
+    cells = [_cell(by_rate.get(f"ratio_max_dqdot_{k}{suffix}"), ".2f") for k in keys]
+    if name == "pink":
+        cells[1] = "n/a"
+    return " / ".join(cells)
+
+
+def _print_versions(info: dict) -> None:
+    names = ("pin-pink", "mink", "mujoco", "pin")
+    versions = ", ".join(f"{k} {info[k]}" for k in names if k in info)
+    print(f"versions: {versions}; QP solver of pink and mink: {info.get('qp_solver')}")
+
+
+def finish(info: dict, runs: dict, quick: bool, out: Path | None, report_fn) -> int:
+    """The versions into ``info``, the result printed by ``report_fn`` and written to ``out``
+    (None: not written); main()'s end, this script's and bench_collision_talos_peers.py's."""
+    import pinocchio as pin
+
+    info["pin"] = pin.__version__
+    for dist in ("pin-pink", "mink", "mujoco", "coal", "qpsolvers", "daqp"):
+        with contextlib.suppress(Exception):
+            info[dist] = version(dist)
+    with contextlib.suppress(Exception):
+        info["qp_solver"] = qp_solver()
+    result = {"schema": 1, "quick": quick, "python": sys.version.split()[0]}
+    result |= {"info": info, "runs": runs}
+    report_fn(result)
+    if out:
+        write_result(result, out)
+    return 0
+
+
 def report(result: dict) -> None:
     """The table (markdown): one row per controller and rate; the ratios on the 500 Hz row."""
     info = result["info"]
@@ -564,9 +601,7 @@ def report(result: dict) -> None:
     for key, runs in result["runs"].items():
         print(f"\n{key.replace('_', ' ')} 1/s")
         _table(runs, info)
-    names = ("pin-pink", "mink", "mujoco", "pin")
-    versions = ", ".join(f"{k} {info[k]}" for k in names if k in info)
-    print(f"versions: {versions}; QP solver of pink and mink: {info.get('qp_solver')}")
+    _print_versions(info)
 
 
 def _table(
@@ -590,13 +625,7 @@ def _table(
             c = row["cycle"]
             # pink has no detection distance: no row enters at d_i.
             entry = "n/a" if name == "pink" else _cell(row["max_dqdot_at_entry"], ".3f")
-            ratio = ""
-            if rate == RATES[-1]:
-                keys = ("approach", "at_entry", "pressed")
-                cells = [_cell(by_rate.get(f"ratio_max_dqdot_{k}"), ".2f") for k in keys]
-                if name == "pink":
-                    cells[1] = "n/a"
-                ratio = " / ".join(cells)
+            ratio = _ratios(name, by_rate, rate)
             print(
                 f"| {name} | {rate} | {c['median_us']:.0f} | {c['p99_us']:.0f} | "
                 f"{c['max_us']:.0f} | {row['smallest_distance_m'] * 100:.2f} | "
@@ -628,20 +657,7 @@ def main(argv: list[str] | None = None) -> int:
         for g in REACH_GAINS:
             runs[f"reach_gain_{g:g}"], scene_info = measure(seconds, rounds, info["skipped"], g)
     info |= scene_info
-    import pinocchio as pin
-
-    info["pin"] = pin.__version__
-    for dist in ("pin-pink", "mink", "mujoco", "coal", "qpsolvers", "daqp"):
-        with contextlib.suppress(Exception):
-            info[dist] = version(dist)
-    with contextlib.suppress(Exception):
-        info["qp_solver"] = qp_solver()
-    result = {"schema": 1, "quick": args.quick, "python": sys.version.split()[0]}
-    result |= {"info": info, "runs": runs}
-    report(result)
-    if args.out:
-        write_result(result, args.out)
-    return 0
+    return finish(info, runs, args.quick, args.out, report)
 
 
 if __name__ == "__main__":

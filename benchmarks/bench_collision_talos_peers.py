@@ -72,7 +72,6 @@ import sys  # noqa: E402
 import time  # noqa: E402
 import xml.etree.ElementTree as ET  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
-from importlib.metadata import version  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -80,7 +79,6 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_collision_peers as peers  # noqa: E402
 from bench_collision_peers import RATES, Controller, mujoco_model, qp_solver  # noqa: E402
-from bench_peers import write_result  # noqa: E402
 
 SECONDS = 2.0
 QUICK_SECONDS = 0.6  # --quick: the shoulders near d_s, the hands not yet met
@@ -608,9 +606,7 @@ def report(result: dict) -> None:
     if cost:
         cells = ", ".join(f"{k} {v:.0f}" for k, v in cost.items() if k != "mink_pairs")
         print(f"\nthe full set ({info['full_set_pairs']} pairs) at q0, us per call: {cells}")
-    names = ("pin-pink", "mink", "mujoco", "pin")
-    versions = ", ".join(f"{k} {info[k]}" for k in names if k in info)
-    print(f"versions: {versions}; QP solver of pink and mink: {info.get('qp_solver')}")
+    peers._print_versions(info)
 
 
 def _switch_table(runs: dict, info: dict) -> None:
@@ -634,15 +630,7 @@ def _switch_table(runs: dict, info: dict) -> None:
             entry = (
                 "n/a" if name == "pink" else cell(row["max_dqdot_at_entry_without_switches"], ".3f")
             )
-            ratio = ""
-            if rate == RATES[-1]:
-                keys = ("approach", "at_entry", "pressed")
-                cells = [
-                    cell(by_rate.get(f"ratio_max_dqdot_{k}_without_switches"), ".2f") for k in keys
-                ]
-                if name == "pink":
-                    cells[1] = "n/a"
-                ratio = " / ".join(cells)
+            ratio = peers._ratios(name, by_rate, rate, "_without_switches")
             print(
                 f"| {name} | {rate} | {cell(get['approach'], '.3f')} | {entry} | "
                 f"{cell(get['pressed'], '.3f')} | {ratio} | {row['switches']} | "
@@ -678,20 +666,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         logging.disable(logging.NOTSET)
     info |= scene_info
-    import pinocchio as pin
-
-    info["pin"] = pin.__version__
-    for dist in ("pin-pink", "mink", "mujoco", "coal", "qpsolvers", "daqp"):
-        with contextlib.suppress(Exception):
-            info[dist] = version(dist)
-    with contextlib.suppress(Exception):
-        info["qp_solver"] = qp_solver()
-    result = {"schema": 1, "quick": args.quick, "python": sys.version.split()[0]}
-    result |= {"info": info, "runs": runs}
-    report(result)
-    if args.out:
-        write_result(result, args.out)
-    return 0
+    return peers.finish(info, runs, args.quick, args.out, report)
 
 
 if __name__ == "__main__":
