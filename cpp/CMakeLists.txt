@@ -26,6 +26,13 @@ if(SMOOTHSTACK_SANITIZE)
     # uninstrumented Pinocchio libraries cannot free (and the reverse): keep Eigen's ABI.
     add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   endif()
+  if(SMOOTHSTACK_SANITIZE MATCHES "undefined")
+    # The first UBSan report ends the program, as UBSAN_OPTIONS=halt_on_error=1 does at run
+    # time (make test-sanitize sets both): every check stays, and without the code that lets a
+    # program go on after a report the sanitized objects are half the size and compile about
+    # a third faster (cascade.cpp 49 -> 33 s, robot.cpp 68 -> 44 s).
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
 endif()
 
 # Unity build of the robot library and of the test programs: their sources compiled as
@@ -137,10 +144,10 @@ if(SMOOTHSTACK_BUILD_TESTS OR SMOOTHSTACK_BUILD_MALLOC_TESTS)
 endif()
 
 if(SMOOTHSTACK_BUILD_TESTS)
-  add_executable(smoothstack_tests tests/test_solver.cpp tests/test_stack.cpp tests/test_limits.cpp
-    tests/test_compaction.cpp
-    tests/test_stack_limits.cpp tests/test_stack_replace.cpp tests/test_inequality.cpp
-    tests/test_stack_inequality.cpp)
+  # Defined longest first: Ninja starts the ready compilations in the order of definition,
+  # so the robot tests' large batches start early and the short ones fill the end (the
+  # sanitized build ended with one core idle for 50 s when they came last).
+
   # The tests' independent references (reference.hpp), compiled once, optimised and never
   # instrumented: the enumeration of every bound assignment at -O0 under ASan was half of the
   # sanitized core suite's run time.
@@ -153,16 +160,6 @@ if(SMOOTHSTACK_BUILD_TESTS)
   if(SMOOTHSTACK_SANITIZE)
     target_compile_options(smoothstack_test_support PRIVATE -fno-sanitize=all)
   endif()
-  target_link_libraries(smoothstack_tests PRIVATE smoothstack::core smoothstack_test_support
-    GTest::gtest GTest::gtest_main)
-  smoothstack_unity(smoothstack_tests 4)
-  gtest_discover_tests(smoothstack_tests)
-  # The thread test, a program of its own: make test-sanitize builds it (and the core) alone
-  # under ThreadSanitizer.
-  add_executable(smoothstack_thread_tests tests/test_threads.cpp)
-  target_link_libraries(smoothstack_thread_tests PRIVATE smoothstack::core GTest::gtest
-    GTest::gtest_main)
-  gtest_discover_tests(smoothstack_thread_tests)
   if(SMOOTHSTACK_BUILD_ROBOT)
     # Pinocchio's algorithms as the robot tests' reference (tests/pinocchio_reference.hpp):
     # compiled once, optimised and never instrumented, so that no test file instantiates
@@ -189,6 +186,20 @@ if(SMOOTHSTACK_BUILD_TESTS)
       SMOOTHSTACK_ROBOTS_DIR="${SMOOTHSTACK_ROBOTS_DIR}")
     gtest_discover_tests(smoothstack_robot_tests)
   endif()
+  add_executable(smoothstack_tests tests/test_solver.cpp tests/test_stack.cpp tests/test_limits.cpp
+    tests/test_compaction.cpp
+    tests/test_stack_limits.cpp tests/test_stack_replace.cpp tests/test_inequality.cpp
+    tests/test_stack_inequality.cpp)
+  target_link_libraries(smoothstack_tests PRIVATE smoothstack::core smoothstack_test_support
+    GTest::gtest GTest::gtest_main)
+  smoothstack_unity(smoothstack_tests 4)
+  gtest_discover_tests(smoothstack_tests)
+  # The thread test, a program of its own: make test-sanitize builds it (and the core) alone
+  # under ThreadSanitizer.
+  add_executable(smoothstack_thread_tests tests/test_threads.cpp)
+  target_link_libraries(smoothstack_thread_tests PRIVATE smoothstack::core GTest::gtest
+    GTest::gtest_main)
+  gtest_discover_tests(smoothstack_thread_tests)
 endif()
 
 if(SMOOTHSTACK_BUILD_MALLOC_TESTS)

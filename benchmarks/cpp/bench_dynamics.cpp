@@ -342,7 +342,9 @@ int main(int argc, char** argv) {
     states.next();
     const VectorXd& q = states.q[states.k];
     const VectorXd& v = states.v[states.k];
-    pinocchio::crba(model, data, q, pinocchio::Convention::WORLD);
+    // q as the Eigen::Ref that libpinocchio_default instantiates crba for (InverseDynamics
+    // calls it so): a VectorXd would instantiate the algorithm here (20 s of compile time).
+    pinocchio::crba(model, data, Eigen::Ref<const VectorXd>(q), pinocchio::Convention::WORLD);
     pinocchio::nonLinearEffects(model, data, q, v);
     pinocchio::forwardKinematics(model, data, q, v, zero);
     pinocchio::computeJointJacobians(model, data);
