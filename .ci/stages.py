@@ -23,7 +23,7 @@ LOG_DIR = Path("build/stages")
 def run_stage(make: str, targets: list[str]) -> list[tuple[str, float, float, int]]:
     """Run ``targets`` at once; (target, wall s, CPU s, exit status) of each, in order."""
     start = time.monotonic()
-    running: dict[int, tuple[str, object]] = {}
+    running: dict[int, tuple[str, object, subprocess.Popen]] = {}
     for k, target in enumerate(targets):
         log = None
         if k > 0:
@@ -34,18 +34,25 @@ def run_stage(make: str, targets: list[str]) -> list[tuple[str, float, float, in
             stdout=log,
             stderr=subprocess.STDOUT if log else None,
         )
-        running[proc.pid] = (target, log)
+        running[proc.pid] = (target, log, proc)
     ended: dict[str, tuple[float, float, int]] = {}
-    while running:
-        # wait4: the CPU time of this target's processes alone, when several run at once.
-        pid, status, usage = os.wait4(-1, 0)
-        if pid not in running:
-            continue
-        target, log = running.pop(pid)
-        if log is not None:
-            log.close()
-        code = os.waitstatus_to_exitcode(status)
-        ended[target] = (time.monotonic() - start, usage.ru_utime + usage.ru_stime, code)
+    try:
+        while running:
+            # wait4: the CPU time of this target's processes alone, when several run at once.
+            pid, status, usage = os.wait4(-1, 0)
+            if pid not in running:
+                continue
+            target, log, proc = running.pop(pid)
+            if log is not None:
+                log.close()
+            code = os.waitstatus_to_exitcode(status)
+            proc.returncode = code  # reaped here, not by Popen
+            ended[target] = (time.monotonic() - start, usage.ru_utime + usage.ru_stime, code)
+    except BaseException:
+        # Interrupted (Ctrl-C, a CI timeout): the targets still running go too.
+        for _, _, proc in running.values():
+            proc.terminate()
+        raise
     for target in targets[1:]:
         print(f"\n== {target} (ran beside {targets[0]}): {LOG_DIR / (target + '.log')}")
         sys.stdout.write((LOG_DIR / f"{target}.log").read_text(errors="replace"))
