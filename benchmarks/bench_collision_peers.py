@@ -349,26 +349,33 @@ def mink_controller(scene: Scene, dt: float, gain: float | None = None) -> Contr
     return Controller(step, reset)
 
 
-def pink_controller(scene: Scene, dt: float) -> Controller:
+def pink_configuration(scene):
+    """pink's Configuration of the scene's robot at q0, with its own copy of the geometry."""
     import pink
     import pinocchio as pin
-    from pink.barriers import SelfCollisionBarrier
 
     model = scene.robot.model
-    geometry = pin.GeometryModel(scene.geometry)  # its own copy
-    conf = pink.Configuration(
+    geometry = pin.GeometryModel(scene.geometry)
+    return pink.Configuration(
         model,
         model.createData(),
         scene.q0.copy(),
         collision_model=geometry,
         collision_data=pin.GeometryData(geometry),
     )
+
+
+def pink_controller(scene: Scene, dt: float) -> Controller:
+    import pink
+    from pink.barriers import SelfCollisionBarrier
+
+    conf = pink_configuration(scene)
     task = pink.tasks.FrameTask(
         TOOL, position_cost=1.0, orientation_cost=1.0, gain=min(1.0, scene.reach_gain * dt)
     )
     task.set_target(scene.target)
     barrier = SelfCollisionBarrier(
-        n_collision_pairs=len(geometry.collisionPairs),
+        n_collision_pairs=len(scene.geometry.collisionPairs),
         gain=SLOPE,
         safe_displacement_gain=0.0,
         d_min=SAFETY,

@@ -322,6 +322,14 @@ def mujoco_maps(mj_model, scene: Scene):
     return to_mj, from_mj
 
 
+def _set_hand_targets(hands: dict, plan: list[dict], state: dict) -> None:
+    """A peer's hand tasks to this step's targets (the plan's last past its end); next step."""
+    targets = plan[min(state["k"], len(plan) - 1)]
+    for h, task in hands.items():
+        task.set_target(targets[h])
+    state["k"] += 1
+
+
 def mink_controller(scene: Scene, dt: float, gain: float | None = None) -> Controller:
     """mink; ``gain`` None: ``SLOPE dt^2``, its bound then the others' linear damper."""
     import mink
@@ -359,10 +367,8 @@ def mink_controller(scene: Scene, dt: float, gain: float | None = None) -> Contr
     state = {"k": 0}
 
     def step() -> tuple[np.ndarray, np.ndarray]:
-        qpos, targets = conf.q.copy(), plan[min(state["k"], len(plan) - 1)]
-        for h, task in hands.items():
-            task.set_target(targets[h])
-        state["k"] += 1
+        qpos = conf.q.copy()
+        _set_hand_targets(hands, plan, state)
         v = mink.solve_ik(
             conf, tasks, dt, solver=solver, damping=DAMPING, limits=[avoid], constraints=[waist]
         )
@@ -378,18 +384,9 @@ def mink_controller(scene: Scene, dt: float, gain: float | None = None) -> Contr
 
 def pink_controller(scene: Scene, dt: float) -> Controller:
     import pink
-    import pinocchio as pin
     from pink.barriers import SelfCollisionBarrier
 
-    model = scene.robot.model
-    geometry = pin.GeometryModel(scene.geometry)  # its own copy
-    conf = pink.Configuration(
-        model,
-        model.createData(),
-        scene.q0.copy(),
-        collision_model=geometry,
-        collision_data=pin.GeometryData(geometry),
-    )
+    conf = peers.pink_configuration(scene)
     waist = pink.tasks.FrameTask(WAIST, position_cost=1.0, orientation_cost=1.0, gain=1.0)
     waist.set_target(scene.waist)
     plan = scene.targets(dt)
@@ -414,10 +411,8 @@ def pink_controller(scene: Scene, dt: float) -> Controller:
     state = {"k": 0}
 
     def step() -> tuple[np.ndarray, np.ndarray]:
-        q, targets = conf.q.copy(), plan[min(state["k"], len(plan) - 1)]
-        for h, task in hands.items():
-            task.set_target(targets[h])
-        state["k"] += 1
+        q = conf.q.copy()
+        _set_hand_targets(hands, plan, state)
         v = pink.solve_ik(
             conf,
             tasks,
