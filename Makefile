@@ -164,10 +164,10 @@ test-package: $(DEPS)
 
 # The stages of `make test`, run one after the other; .ci/stages.py prints the wall and CPU
 # time of each at the end (CI's limit is 90 min; the target is 15 on an idle 2-core machine).
-# test-package runs beside test-sanitize (`a+b`; its output follows): the wheel's build and
-# the two virtual environments' installs, much of it waiting on pip, fill the cores that the
-# sanitized builds' last compilations and shards leave idle. They share no build directory
-# (test-package only installs build/cpp's libraries, up to date after test-cpp).
+# test-package runs beside test-sanitize (`a+b`; its output follows): alone it left a core
+# idle part of the time (pip's downloads and installs), as the sanitized builds' last
+# compilations do. They share no build directory (test-package only installs build/cpp's
+# libraries, up to date after test-cpp).
 TEST_STAGES := lint test-cpp test-sanitize+test-package test-python
 test:
 	@$(PYTHON) .ci/stages.py $(MAKE) $(TEST_STAGES)

@@ -30,7 +30,7 @@ if(SMOOTHSTACK_SANITIZE)
     # The first UBSan report ends the program, as UBSAN_OPTIONS=halt_on_error=1 does at run
     # time (make test-sanitize sets both): every check stays, and without the code that lets a
     # program go on after a report the sanitized objects are half the size and compile about
-    # a third faster (cascade.cpp 49 -> 33 s, robot.cpp 68 -> 44 s).
+    # a fifth to a third faster (cascade.cpp 49 -> 39 s, robot.cpp 68 -> 44 s).
     add_compile_options(-fno-sanitize-recover=undefined)
   endif()
 endif()
@@ -144,8 +144,8 @@ if(SMOOTHSTACK_BUILD_TESTS OR SMOOTHSTACK_BUILD_MALLOC_TESTS)
 endif()
 
 if(SMOOTHSTACK_BUILD_TESTS)
-  # Defined longest first: Ninja starts the ready compilations in the order of definition,
-  # so the robot tests' large batches start early and the short ones fill the end (the
+  # The robot tests first: Ninja starts the ready compilations in the order of definition,
+  # so their large batches start early and the core tests' shorter ones fill the end (the
   # sanitized build ended with one core idle for 50 s when they came last).
 
   # The tests' independent references (reference.hpp), compiled once, optimised and never
